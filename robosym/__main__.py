@@ -1,0 +1,3 @@
+from robosym.cli import main
+
+main()

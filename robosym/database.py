@@ -1,0 +1,207 @@
+"""Opening model.db: engines, connection settings, transactions and schema revisions.
+
+Every SQLite connection gets ``PRAGMA foreign_keys=ON`` (in the connect hook: the pragma is
+ignored inside a transaction) and a busy timeout; the driver's own BEGINs are switched off
+(``isolation_level=None``) and a write transaction begins with ``BEGIN IMMEDIATE``, so that a
+second writer waits for the busy timeout instead of failing half-way, and a failed command
+rolls back whole.  WAL is a property of the file and is set once, by :func:`init_database`.
+
+``--db`` takes a path (SQLite) or a SQLAlchemy URL.
+"""
+
+from __future__ import annotations
+
+import os
+import sqlite3
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Iterator
+
+from alembic import command
+from alembic.config import Config
+from alembic.runtime.migration import MigrationContext
+from alembic.script import ScriptDirectory
+from sqlalchemy import Engine, create_engine, event, inspect
+from sqlalchemy.engine import Connection
+from sqlalchemy.exc import DatabaseError as SADatabaseError
+from sqlalchemy.exc import OperationalError
+from sqlalchemy.orm import Session
+
+from robosym.errors import DatabaseError
+
+MIGRATIONS = Path(__file__).resolve().parent / "migrations"
+if not (MIGRATIONS / "env.py").exists():  # running from a source checkout
+    MIGRATIONS = Path(__file__).resolve().parent.parent / "migrations"
+
+DEFAULT_DB = "model.db"
+
+
+def busy_timeout_seconds() -> float:
+    return float(os.environ.get("ROBOSYM_BUSY_TIMEOUT", "10"))
+
+
+def database_url(db: str) -> str:
+    """A SQLAlchemy URL for ``db`` (a path, or already a URL)."""
+    if "://" in db:
+        return db
+    return f"sqlite:///{Path(db)}"
+
+
+def is_sqlite(url: str) -> bool:
+    return url.startswith("sqlite")
+
+
+def make_engine(db: str, *, write: bool) -> Engine:
+    """An engine for ``db``; ``write`` makes every transaction BEGIN IMMEDIATE (SQLite)."""
+    url = database_url(db)
+    if not is_sqlite(url):
+        return create_engine(url)
+    engine = create_engine(url, connect_args={"timeout": busy_timeout_seconds()})
+
+    @event.listens_for(engine, "connect")
+    def _on_connect(dbapi_conn: sqlite3.Connection, _record: object) -> None:
+        dbapi_conn.isolation_level = None
+        cur = dbapi_conn.cursor()
+        cur.execute("PRAGMA foreign_keys=ON")
+        cur.execute(f"PRAGMA busy_timeout={int(busy_timeout_seconds() * 1000)}")
+        cur.close()
+
+    @event.listens_for(engine, "begin")
+    def _on_begin(conn: Connection) -> None:
+        conn.exec_driver_sql("BEGIN IMMEDIATE" if write else "BEGIN")
+
+    return engine
+
+
+def alembic_config(connection: Connection | None = None) -> Config:
+    cfg = Config()
+    cfg.set_main_option("script_location", str(MIGRATIONS))
+    if connection is not None:
+        cfg.attributes["connection"] = connection
+    return cfg
+
+
+def head_revision() -> str:
+    head = ScriptDirectory.from_config(alembic_config()).get_current_head()
+    assert head is not None
+    return head
+
+
+def _current_revision(conn: Connection) -> str | None:
+    return MigrationContext.configure(conn).get_current_revision()
+
+
+def _sqlite_path(db: str) -> Path | None:
+    url = database_url(db)
+    if not is_sqlite(url):
+        return None
+    return Path(url.removeprefix("sqlite:///"))
+
+
+def init_database(db: str) -> str:
+    """Create model.db at the head revision (WAL on).  Refuses an existing robosym DB."""
+    path = _sqlite_path(db)
+    if path is not None and path.exists() and path.stat().st_size > 0:
+        raise DatabaseError(f"{path} already exists; use it, or remove it to start afresh")
+    if path is not None and not path.parent.exists():
+        raise DatabaseError(f"directory {path.parent} does not exist")
+    engine = make_engine(db, write=True)
+    try:
+        if path is not None:
+            raw = sqlite3.connect(path, isolation_level=None)
+            try:
+                raw.execute("PRAGMA journal_mode=WAL")
+            finally:
+                raw.close()
+        with engine.begin() as conn:
+            command.upgrade(alembic_config(conn), "head")
+    except OperationalError as exc:
+        raise DatabaseError(f"cannot create {db}: {exc.orig}") from exc
+    finally:
+        engine.dispose()
+    return head_revision()
+
+
+def upgrade_database(db: str) -> tuple[str | None, str]:
+    """Migrate an older model.db to the head revision; returns (from, to)."""
+    engine = _open_engine(db, write=True)
+    try:
+        with engine.begin() as conn:
+            before = _current_revision(conn)
+            _refuse_unknown(db, before)
+            command.upgrade(alembic_config(conn), "head")
+        return before, head_revision()
+    finally:
+        engine.dispose()
+
+
+def _refuse_unknown(db: str, rev: str | None) -> None:
+    if rev is None:
+        raise DatabaseError(f"{db} is not a robosym database (no schema revision)")
+    script = ScriptDirectory.from_config(alembic_config())
+    try:
+        script.get_revision(rev)
+    except Exception as exc:  # alembic raises several kinds for an unknown revision
+        raise DatabaseError(
+            f"{db} is at schema revision {rev}, which this robosym does not know "
+            "(made by a newer version?); upgrade robosym"
+        ) from exc
+
+
+def _open_engine(db: str, *, write: bool) -> Engine:
+    path = _sqlite_path(db)
+    if path is not None and not path.exists():
+        raise DatabaseError(f"no model database at {path}; run 'robosym init' or 'robosym form'")
+    if path is not None:
+        with open(path, "rb") as fh:
+            header = fh.read(16)
+        if header and header != b"SQLite format 3\x00":
+            raise DatabaseError(f"{path} is not an SQLite database")
+    return make_engine(db, write=write)
+
+
+def open_engine(db: str, *, write: bool) -> Engine:
+    """An engine on an existing robosym database at the head revision, or DatabaseError."""
+    engine = _open_engine(db, write=write)
+    try:
+        with engine.connect() as conn:
+            names = set(inspect(conn).get_table_names())
+            if "alembic_version" not in names:
+                raise DatabaseError(f"{db} is not a robosym database")
+            rev = _current_revision(conn)
+    except SADatabaseError as exc:
+        engine.dispose()
+        raise DatabaseError(f"cannot read {db}: {exc.orig}") from exc
+    except DatabaseError:
+        engine.dispose()
+        raise
+    _refuse_unknown(db, rev)
+    if rev != head_revision():
+        engine.dispose()
+        raise DatabaseError(
+            f"{db} is at schema revision {rev}, older than this robosym's {head_revision()}; "
+            "run 'robosym upgrade'"
+        )
+    return engine
+
+
+@contextmanager
+def transaction(engine: Engine) -> Iterator[Session]:
+    """A session whose transaction commits on success and rolls back on any error.
+
+    Library functions take the session and never commit; callers own the transaction."""
+    try:
+        with Session(engine) as session, session.begin():
+            yield session
+    except OperationalError as exc:
+        msg = str(exc.orig)
+        if "locked" in msg or "busy" in msg:
+            raise DatabaseError(
+                f"the database is busy (another robosym is writing); waited "
+                f"{busy_timeout_seconds():g} s, try again when it has finished"
+            ) from exc
+        if "readonly" in msg or "read-only" in msg:
+            raise DatabaseError(f"the database is read-only: {msg}") from exc
+        if "disk" in msg or "full" in msg:
+            raise DatabaseError(f"cannot write the database: {msg}") from exc
+        raise DatabaseError(f"database error: {msg}") from exc

@@ -1,0 +1,292 @@
+"""num_values: numerical values of the model from the calculating graph.
+
+Two paths, one result:
+
+* :func:`num_values` navigates the database bottom-up as the paper does: the inputs (type 2
+  from the state, type 1 from the parameters) are written into ``graph_variable.value``, then
+  for each level one query reads the addends of that level's variables with their factors'
+  values, and one bulk UPDATE writes the level's values.  One state at a time.
+* :class:`Plan` is compiled once from the level-ordered rows into NumPy index arrays and
+  evaluates N states at once (no query per state): for each level and each number of factors
+  f, ``value[lhs] += k · x[f₁] ··· x[f_f]`` as array operations over (addends, states).
+
+Both return a dict of arrays with leading batch shape (N,):
+"H" (N, n, n) full symmetric, "C" (N, n, n, n) with C[i][j][k] = C[i][k][j], "G" (N, n),
+"B" (N, n, k) for closed chains, "P" (N, n) when q̇ and q̈ are given (σ defaults to 0).
+Units: SI (rad, m, N·m, N).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping
+
+import numpy as np
+from sqlalchemy import bindparam, select, update
+from sqlalchemy.orm import Session
+
+from robosym import schema as t
+from robosym.errors import InputError
+from robosym.graph import COMPUTED, CONSTANT, PARAMETER, CalculatingGraph, Element
+from robosym.store import ModelInfo, load_graph
+
+
+@dataclass
+class State:
+    """One or many states: arrays of shape (N, n) (σ: (N, k)); None when not given."""
+
+    q: np.ndarray
+    qd: np.ndarray | None = None
+    qdd: np.ndarray | None = None
+    sigma: np.ndarray | None = None
+
+    @property
+    def count(self) -> int:
+        return self.q.shape[0]
+
+
+def make_state(n: int, k: int, q: object, qd: object = None, qdd: object = None,
+               sigma: object = None) -> State:
+    """Validate and shape the inputs: each is (n,) or (N, n); σ is (k,) or (N, k)."""
+
+    def arr(x: object, width: int, name: str) -> np.ndarray | None:
+        if x is None:
+            return None
+        try:
+            a = np.array(x, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise InputError(f"{name} must be a list of numbers") from exc
+        if a.ndim == 1:
+            a = a[None, :]
+        if a.ndim != 2 or a.shape[1] != width:
+            raise InputError(f"{name} must have {width} entries per state, got shape {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise InputError(f"{name} contains NaN or infinity")
+        return a
+
+    qa = arr(q, n, "q")
+    assert qa is not None
+    st = State(qa, arr(qd, n, "qd"), arr(qdd, n, "qdd"), arr(sigma, k, "sigma") if k else None)
+    for other, name in ((st.qd, "qd"), (st.qdd, "qdd"), (st.sigma, "sigma")):
+        if other is not None and other.shape[0] != st.count:
+            raise InputError(f"{name} has {other.shape[0]} states but q has {st.count}")
+    return st
+
+
+def input_values(kind: str | None, index: int | None, st: State) -> np.ndarray:
+    """Values (N,) of one type-2 input for every state."""
+    assert index is not None
+    if kind == "sin":
+        return np.sin(st.q[:, index])
+    if kind == "cos":
+        return np.cos(st.q[:, index])
+    if kind == "q":
+        return st.q[:, index]
+    src = {"qd": st.qd, "qdd": st.qdd, "sigma": st.sigma}[kind or ""]
+    if src is None:  # a velocity term asked without velocities: zero (P needs qd, qdd)
+        return np.zeros(st.count)
+    return src[:, index]
+
+
+def parameter_values(graph: CalculatingGraph, params: Mapping[str, float] | None) -> dict[int, float]:
+    """Value of every type-1 variable: the given value, else the nominal one."""
+    params = dict(params or {})
+    out = {}
+    known = set()
+    for v in graph.variables:
+        if v.type == PARAMETER:
+            known.add(v.name)
+            val = params.get(v.name, v.value)
+            if val is None:
+                raise InputError(f"parameter {v.name} has no value; give --param {v.name}=VALUE")
+            out[v.code] = float(val)
+    unknown = sorted(set(params) - known)
+    if unknown:
+        raise InputError(f"unknown parameter {unknown[0]}; the model's parameters are: "
+                         + (", ".join(sorted(known)) or "none"))
+    return out
+
+
+class Plan:
+    """The calculating graph compiled into NumPy index arrays, for batch evaluation."""
+
+    def __init__(self, graph: CalculatingGraph) -> None:
+        self.graph = graph
+        self.codes = [v.code for v in graph.variables]
+        self.index = {c: i for i, c in enumerate(self.codes)}
+        by_code = graph.by_code()
+        self.inputs = [
+            (self.index[v.code], v.input_kind, v.input_index)
+            for v in graph.variables if v.type not in (PARAMETER, CONSTANT, COMPUTED)
+        ]
+        self.constants = [(self.index[v.code], v.value or 0.0)
+                          for v in graph.variables if v.type == CONSTANT]
+        # steps[level] = list of (lhs index array, coef array, factor index matrix (m, f))
+        levels: dict[int, dict[int, list[tuple[int, float, tuple[int, ...]]]]] = {}
+        for a in graph.addends:
+            lvl = by_code[a.code].level
+            levels.setdefault(lvl, {}).setdefault(len(a.factors), []).append(
+                (self.index[a.code], a.value, tuple(self.index[f] for f in a.factors))
+            )
+        self.steps = []
+        for lvl in sorted(levels):
+            groups = []
+            for nf, rows in sorted(levels[lvl].items()):
+                lhs = np.array([r[0] for r in rows], dtype=np.int64)
+                coef = np.array([r[1] for r in rows], dtype=float)
+                fac = np.array([r[2] for r in rows], dtype=np.int64).reshape(len(rows), nf)
+                groups.append((lhs, coef, fac))
+            self.steps.append(groups)
+        self.elements = graph.elements
+
+    def values(self, st: State, params: Mapping[str, float] | None = None) -> np.ndarray:
+        """All variable values, shape (n_variables, N)."""
+        N = st.count
+        V = np.zeros((len(self.codes), N))
+        for idx, kind, i in self.inputs:
+            V[idx] = input_values(kind, i, st)
+        for idx, val in self.constants:
+            V[idx] = val
+        for code, val in parameter_values(self.graph, params).items():
+            V[self.index[code]] = val
+        for groups in self.steps:
+            for lhs, coef, fac in groups:
+                prod = np.repeat(coef[:, None], N, axis=1)
+                for j in range(fac.shape[1]):
+                    prod *= V[fac[:, j]]
+                np.add.at(V, lhs, prod)
+        return V
+
+    def evaluate(self, n: int, k: int, st: State, params: Mapping[str, float] | None = None,
+                 chunk: int = 4096) -> dict[str, np.ndarray]:
+        """The model's quantities for every state (see the module docstring for shapes)."""
+        outs = []
+        for s in range(0, st.count, chunk):
+            sub = State(
+                st.q[s : s + chunk],
+                None if st.qd is None else st.qd[s : s + chunk],
+                None if st.qdd is None else st.qdd[s : s + chunk],
+                None if st.sigma is None else st.sigma[s : s + chunk],
+            )
+            V = self.values(sub, params)
+            outs.append(assemble(self.elements, lambda c, V=V: V[self.index[c]], n, k,
+                                 sub.count, sub))
+        return {key: np.concatenate([o[key] for o in outs]) for key in outs[0]}
+
+
+def assemble(elements: list[Element], value_of, n: int, k: int, N: int,  # type: ignore[no-untyped-def]
+             st: State) -> dict[str, np.ndarray]:
+    """Fill full arrays from the stored elements (H symmetric, C symmetric in j, k)."""
+    H = np.zeros((N, n, n))
+    C = np.zeros((N, n, n, n))
+    G = np.zeros((N, n))
+    B = np.zeros((N, n, k))
+    P = np.zeros((N, n))
+    for e in elements:
+        v = value_of(e.code)
+        if e.quantity == "H":
+            H[:, e.i, e.j] = v
+            H[:, e.j, e.i] = v
+        elif e.quantity == "C":
+            C[:, e.i, e.j, e.k] = v
+            C[:, e.i, e.k, e.j] = v
+        elif e.quantity == "G":
+            G[:, e.i] = v
+        elif e.quantity == "B":
+            B[:, e.i, e.j] = v
+        elif e.quantity == "P":
+            P[:, e.i] = v
+    out = {"H": H, "C": C, "G": G}
+    if k:
+        out["B"] = B
+    if st.qd is not None and st.qdd is not None:
+        out["P"] = P
+    return out
+
+
+def evaluate_graph(graph: CalculatingGraph, n: int, k: int, st: State,
+                   params: Mapping[str, float] | None = None) -> dict[str, np.ndarray]:
+    """Batch evaluation of an in-memory graph (compiles a :class:`Plan`)."""
+    return Plan(graph).evaluate(n, k, st, params)
+
+
+def batch_values(session: Session, info: ModelInfo, st: State,
+                 params: Mapping[str, float] | None = None) -> dict[str, np.ndarray]:
+    """The batch path: compile a plan from the level-ordered rows, evaluate every state."""
+    return Plan(load_graph(session, info.graph_id)).evaluate(info.n, info.n_constraints, st, params)
+
+
+def num_values(session: Session, info: ModelInfo, st: State,
+               params: Mapping[str, float] | None = None) -> dict[str, np.ndarray]:
+    """The paper's num_values for one state: bottom-up, one query per level, values written
+    into ``graph_variable.value``.  Returns arrays with a leading axis of length 1."""
+    if st.count != 1:
+        raise InputError("num_values evaluates one state; use the batch path for many")
+    gid = info.graph_id
+    gv = t.GraphVariable.__table__
+    ga = t.GraphAddend.__table__
+    gf = t.GraphFactor.__table__
+    values: dict[int, float] = {}
+    # Inputs: parameters (given or nominal) and the state's coordinate quantities.
+    param_rows = session.execute(
+        select(gv.c.code, gv.c.name).where(gv.c.graph_id == gid, gv.c.type == PARAMETER)
+    ).all()
+    nominal = info.options.get("parameters", {})
+    given = dict(params or {})
+    unknown = sorted(set(given) - {r.name for r in param_rows})
+    if unknown:
+        raise InputError(f"unknown parameter {unknown[0]}")
+    for code, name in param_rows:
+        values[code] = float(given.get(name, nominal.get(name, 0.0)))
+    for code, kind, idx in session.execute(
+        select(gv.c.code, gv.c.input_kind, gv.c.input_index)
+        .where(gv.c.graph_id == gid, gv.c.type == 2)
+    ):
+        values[code] = float(input_values(kind, idx, st)[0])
+    for code, val in session.execute(
+        select(gv.c.code, gv.c.value).where(gv.c.graph_id == gid, gv.c.type == CONSTANT)
+    ):
+        values[code] = float(val or 0.0)
+    upd = (
+        update(gv)
+        .where(gv.c.graph_id == bindparam("g"), gv.c.code == bindparam("c"))
+        .values(value=bindparam("v"))
+    )
+    session.execute(upd, [{"g": gid, "c": c, "v": v} for c, v in values.items()])
+    max_level = session.execute(
+        select(gv.c.level).where(gv.c.graph_id == gid).order_by(gv.c.level.desc()).limit(1)
+    ).scalar() or 0
+    fv = gv.alias("fv")
+    for level in range(1, max_level + 1):
+        # One query: this level's addends, each with its factors' values (NULL: no factor).
+        rows = session.execute(
+            select(ga.c.code, ga.c.id, ga.c.value, fv.c.value)
+            .select_from(
+                ga.join(gv, (gv.c.graph_id == ga.c.graph_id) & (gv.c.code == ga.c.code))
+                .outerjoin(gf, gf.c.addend_id == ga.c.id)
+                .outerjoin(fv, (fv.c.graph_id == gf.c.graph_id) & (fv.c.code == gf.c.variable_code))
+            )
+            .where(gv.c.graph_id == gid, gv.c.level == level)
+            .order_by(ga.c.id)
+        ).all()
+        level_vals: dict[int, float] = {}
+        prods: dict[int, list[float]] = {}
+        for code, aid, coef, fval in rows:
+            p = prods.get(aid)
+            if p is None:
+                p = prods[aid] = [code, coef]
+            if fval is not None:
+                p[1] *= fval
+        for code, prod in prods.values():
+            level_vals[code] = level_vals.get(code, 0.0) + prod
+        if level_vals:
+            session.execute(upd, [{"g": gid, "c": c, "v": v} for c, v in level_vals.items()])
+            values.update(level_vals)
+    me = t.ModelElement
+    elements = [
+        Element(r.quantity, r.i, r.j, r.k, r.variable_code)
+        for r in session.execute(
+            select(me.quantity, me.i, me.j, me.k, me.variable_code).where(me.graph_id == gid)
+        )
+    ]
+    return assemble(elements, lambda c: values.get(c, 0.0), info.n, info.n_constraints, 1, st)

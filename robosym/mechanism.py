@@ -1,0 +1,259 @@
+"""Description of a robotic mechanism, independent of any method that forms its equations.
+
+Pure module: no database, no file formats.  The loaders in :mod:`robosym.loaders` turn DH,
+modified DH, general-frame (YAML/JSON) and URDF documents into one :class:`Mechanism`; the
+Newton–Euler formation reads only this.
+
+Conventions (see ../shared/DESIGN.md section 4):
+
+* Bodies are numbered 1..n in everything a person reads; ``Mechanism.bodies[i-1]`` is moved
+  by joint ``i``.  Every body has exactly one joint (fixed joints are merged on input), and a
+  body's parent comes before it (``parent`` is a 0-based index into ``bodies``, or -1 for the
+  fixed base).
+* The frame of body ``i`` is the joint frame *after* the joint motion: the pose of body ``i``
+  relative to its parent's frame is ``T(origin) · J(q_i)``, where ``J`` is a rotation by
+  ``q_i`` about ``axis`` (revolute) or a translation by ``q_i`` along ``axis`` (prismatic),
+  exactly as URDF composes ``<origin>`` and ``<axis>``.
+* Rotations are numeric (3×3 NumPy arrays, snapped so that entries within 1e-12 of 0 and ±1
+  are exact).  Lengths, masses, centres of mass and inertias are :class:`Lin` values: a
+  constant plus a linear combination of named parameters, so any of them can be kept symbolic
+  (type-1 variables of the calculating graph).
+* Inertial data are given in the body frame: ``mass``, ``com`` (centre of mass) and
+  ``inertia`` (tensor about the centre of mass, axes of the body frame).  SI units.
+* Gravity is a numeric vector in the base frame, default (0, 0, -9.81).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal, Mapping, Sequence
+
+import numpy as np
+
+JointKind = Literal["revolute", "prismatic"]
+CutKind = Literal["revolute", "prismatic", "spherical", "rigid"]
+
+SNAP_TOLERANCE = 1e-12
+
+
+def snap(x: float) -> float:
+    """Return ``x`` with values within 1e-12 of 0, 1 or -1 made exact (cos(pi/2) -> 0)."""
+    for target in (0.0, 1.0, -1.0):
+        if abs(x - target) <= SNAP_TOLERANCE:
+            return target
+    return float(x)
+
+
+def snap_array(a: np.ndarray) -> np.ndarray:
+    """Element-wise :func:`snap` of a float array (returns a new array)."""
+    out = np.array(a, dtype=float)
+    flat = out.reshape(-1)
+    for i, v in enumerate(flat):
+        flat[i] = snap(v)
+    return out
+
+
+@dataclass(frozen=True)
+class Lin:
+    """A scalar that is a constant plus a linear combination of named parameters.
+
+    ``Lin(0.4318)`` is a number; ``Lin(0.0, (("a2", 1.0),))`` is the parameter ``a2``;
+    ``Lin(0.1, (("d3", -0.5),))`` is ``0.1 - 0.5*d3``.  Terms are sorted by name and never
+    have a zero coefficient, so equal values compare equal.
+    """
+
+    const: float = 0.0
+    terms: tuple[tuple[str, float], ...] = ()
+
+    @staticmethod
+    def of(x: "float | str | Lin") -> "Lin":
+        if isinstance(x, Lin):
+            return x
+        if isinstance(x, str):
+            return Lin(0.0, ((x, 1.0),))
+        return Lin(snap(float(x)))
+
+    @staticmethod
+    def combine(pairs: "Sequence[tuple[float, Lin]]") -> "Lin":
+        """Σ c·x over ``(c, x)`` pairs, with exact zero terms dropped."""
+        const = 0.0
+        acc: dict[str, float] = {}
+        for c, x in pairs:
+            const += c * x.const
+            for name, k in x.terms:
+                acc[name] = acc.get(name, 0.0) + c * k
+        terms = tuple(sorted((n, snap(k)) for n, k in acc.items() if snap(k) != 0.0))
+        return Lin(snap(const), terms)
+
+    def __add__(self, other: "Lin") -> "Lin":
+        return Lin.combine([(1.0, self), (1.0, other)])
+
+    def scale(self, c: float) -> "Lin":
+        return Lin.combine([(c, self)])
+
+    @property
+    def is_zero(self) -> bool:
+        return self.const == 0.0 and not self.terms
+
+    @property
+    def is_numeric(self) -> bool:
+        return not self.terms
+
+    def value(self, params: Mapping[str, float]) -> float:
+        """Numeric value with ``params`` (name -> value) substituted."""
+        return self.const + sum(k * params[n] for n, k in self.terms)
+
+
+def lin_vector(values: "Sequence[float | str | Lin]") -> tuple[Lin, Lin, Lin]:
+    a, b, c = (Lin.of(v) for v in values)
+    return (a, b, c)
+
+
+def lin_matvec(R: np.ndarray, v: "Sequence[Lin]") -> tuple[Lin, Lin, Lin]:
+    """R·v for a numeric 3×3 R and a vector of Lin."""
+    return tuple(Lin.combine([(float(R[i, j]), v[j]) for j in range(3)]) for i in range(3))  # type: ignore[return-value]
+
+
+def lin_rotate_tensor(R: np.ndarray, I: "Sequence[Sequence[Lin]]") -> tuple[tuple[Lin, ...], ...]:
+    """R·I·Rᵀ for a numeric rotation R and a 3×3 tensor of Lin."""
+    return tuple(
+        tuple(
+            Lin.combine([(float(R[i, a] * R[j, b]), I[a][b]) for a in range(3) for b in range(3)])
+            for j in range(3)
+        )
+        for i in range(3)
+    )
+
+
+@dataclass(frozen=True)
+class Body:
+    """One body of the mechanism and the joint that moves it relative to its parent.
+
+    ``origin_rotation`` (3×3) and ``origin_translation`` (3 Lin) place the joint frame in the
+    parent's frame at q = 0; ``axis`` is the unit joint axis in the body (joint) frame.
+    """
+
+    name: str
+    joint_name: str
+    joint_kind: JointKind
+    parent: int
+    origin_rotation: np.ndarray
+    origin_translation: tuple[Lin, Lin, Lin]
+    axis: np.ndarray
+    mass: Lin
+    com: tuple[Lin, Lin, Lin]
+    inertia: tuple[tuple[Lin, Lin, Lin], tuple[Lin, Lin, Lin], tuple[Lin, Lin, Lin]]
+
+
+@dataclass(frozen=True)
+class Closure:
+    """A cut joint closing a loop: the frames ``frame_a`` on body ``body_a`` and ``frame_b``
+    on body ``body_b`` (0-based indices, -1 = base; rotation numeric, translation Lin, both in
+    that body's frame) coincide when the loop is closed, up to the motion the cut joint
+    allows: rotation about the common z axis (revolute), translation along it (prismatic),
+    any rotation (spherical) or none (rigid).
+
+    The constrained directions, in the order of the columns of B, are those of
+    :func:`constrained_directions`, expressed in ``frame_a``.
+    """
+
+    name: str
+    kind: CutKind
+    body_a: int
+    rotation_a: np.ndarray
+    translation_a: tuple[Lin, Lin, Lin]
+    body_b: int
+    rotation_b: np.ndarray
+    translation_b: tuple[Lin, Lin, Lin]
+
+
+def constrained_directions(kind: CutKind) -> tuple[str, ...]:
+    """The relative-motion directions a cut joint forbids, as B's columns are ordered:
+    'vx','vy','vz' (translation along the axes of frame_a) and 'wx','wy','wz' (rotation)."""
+    return {
+        "revolute": ("vx", "vy", "vz", "wx", "wy"),
+        "prismatic": ("vx", "vy", "wx", "wy", "wz"),
+        "spherical": ("vx", "vy", "vz"),
+        "rigid": ("vx", "vy", "vz", "wx", "wy", "wz"),
+    }[kind]
+
+
+@dataclass
+class Mechanism:
+    """A serial chain, tree or closed chain ready for formation.
+
+    ``parameters`` maps every symbolic parameter name used in any :class:`Lin` to its nominal
+    value.  ``source_format`` is 'yaml', 'json' or 'urdf'; ``source_text`` the document as read.
+    """
+
+    name: str
+    bodies: list[Body]
+    gravity: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, -9.81]))
+    parameters: dict[str, float] = field(default_factory=dict)
+    closures: list[Closure] = field(default_factory=list)
+    source_format: str = "yaml"
+    source_text: str = ""
+    warnings: list[str] = field(default_factory=list)
+
+    @property
+    def n(self) -> int:
+        """Number of joints (generalized coordinates)."""
+        return len(self.bodies)
+
+    @property
+    def joint_names(self) -> list[str]:
+        return [b.joint_name for b in self.bodies]
+
+    @property
+    def n_constraints(self) -> int:
+        """Number of columns of B (constrained directions over all closures)."""
+        return sum(len(constrained_directions(c.kind)) for c in self.closures)
+
+    def numeric(self) -> "Mechanism":
+        """A copy with every parameter replaced by its nominal value (``form --numeric``)."""
+        p = self.parameters
+
+        def num(x: Lin) -> Lin:
+            return Lin(snap(x.value(p)))
+
+        def vec(v: Sequence[Lin]) -> tuple[Lin, Lin, Lin]:
+            return (num(v[0]), num(v[1]), num(v[2]))
+
+        bodies = [
+            Body(
+                name=b.name,
+                joint_name=b.joint_name,
+                joint_kind=b.joint_kind,
+                parent=b.parent,
+                origin_rotation=b.origin_rotation,
+                origin_translation=vec(b.origin_translation),
+                axis=b.axis,
+                mass=num(b.mass),
+                com=vec(b.com),
+                inertia=(vec(b.inertia[0]), vec(b.inertia[1]), vec(b.inertia[2])),
+            )
+            for b in self.bodies
+        ]
+        closures = [
+            Closure(
+                c.name, c.kind, c.body_a, c.rotation_a, vec(c.translation_a),
+                c.body_b, c.rotation_b, vec(c.translation_b),
+            )
+            for c in self.closures
+        ]
+        return Mechanism(
+            self.name, bodies, self.gravity.copy(), {}, closures,
+            self.source_format, self.source_text, list(self.warnings),
+        )
+
+    def children(self, i: int) -> list[int]:
+        """0-based indices of the bodies whose parent is body ``i`` (-1: the base)."""
+        return [k for k, b in enumerate(self.bodies) if b.parent == i]
+
+    def ancestors(self, i: int) -> list[int]:
+        """0-based indices of body ``i`` and every body between it and the base, root first."""
+        chain = []
+        while i >= 0:
+            chain.append(i)
+            i = self.bodies[i].parent
+        return chain[::-1]

@@ -1,0 +1,354 @@
+"""Reading and writing the in-memory model containers to the tables, in bulk.
+
+Writes are Core ``insert()`` statements with lists of rows (executemany), never one ORM object
+per row; deletes are set-based.  Functions take a session and never commit: the caller owns
+the transaction (:func:`robosym.database.transaction`).
+
+One database holds one model: one mechanism and its calculating graph.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from datetime import datetime, timezone
+from typing import Any, Iterable, Sequence
+
+from sqlalchemy import delete, func, insert, select, update
+from sqlalchemy.orm import Session
+
+from robosym import schema as t
+from robosym.analytic import AnalyticExpressions, AnalyticVariable
+from robosym.errors import PhaseError
+from robosym.graph import Addend, CalculatingGraph, Element, Variable
+from robosym.mechanism import Mechanism
+from robosym.phases import NO_EXPRESSIONS, NO_GRAPH
+
+BATCH = 20_000
+
+
+def now() -> datetime:
+    return datetime.now(timezone.utc).replace(tzinfo=None)
+
+
+@dataclass
+class ModelInfo:
+    """What every command needs to know of the stored model."""
+
+    mechanism_id: int
+    graph_id: int
+    name: str
+    joint_names: list[str]
+    joint_kinds: list[str]
+    n: int
+    n_constraints: int
+    graph_phase: int
+    expressions_id: int | None
+    expr_phase: int
+    options: dict[str, Any]
+
+
+def _chunks(rows: Sequence[dict[str, Any]], size: int = BATCH) -> Iterable[Sequence[dict[str, Any]]]:
+    for i in range(0, len(rows), size):
+        yield rows[i : i + size]
+
+
+def bulk_insert(session: Session, table: Any, rows: Sequence[dict[str, Any]]) -> None:
+    for chunk in _chunks(rows):
+        session.execute(insert(table), list(chunk))
+
+
+def model_info(session: Session) -> ModelInfo | None:
+    """The stored model, or None if the database holds none."""
+    g = session.execute(select(t.CalculatingGraph).order_by(t.CalculatingGraph.id)).scalars().first()
+    if g is None:
+        return None
+    m = session.get(t.Mechanism, g.mechanism_id)
+    assert m is not None
+    e = session.execute(
+        select(t.AnalyticExpressions).where(t.AnalyticExpressions.graph_id == g.id)
+    ).scalars().first()
+    return ModelInfo(
+        mechanism_id=m.id,
+        graph_id=g.id,
+        name=m.name,
+        joint_names=json.loads(m.joint_names),
+        joint_kinds=json.loads(m.joint_kinds),
+        n=m.n_joints,
+        n_constraints=m.n_constraints,
+        graph_phase=g.phase,
+        expressions_id=e.id if e else None,
+        expr_phase=e.phase if e else NO_EXPRESSIONS,
+        options=json.loads(m.options),
+    )
+
+
+def require_model(session: Session) -> ModelInfo:
+    info = model_info(session)
+    if info is None:
+        raise PhaseError("the database holds no model; run 'robosym form MECHANISM' first")
+    return info
+
+
+def phases(session: Session) -> tuple[int, int]:
+    info = model_info(session)
+    if info is None:
+        return NO_GRAPH, NO_EXPRESSIONS
+    return info.graph_phase, info.expr_phase
+
+
+def delete_model(session: Session) -> None:
+    """graph_destruct: remove the model, mechanism included (the pass log stays)."""
+    for table in (
+        t.Factor, t.AnalyticAddend, t.AnalyticVariable, t.AnalyticExpressions,
+        t.ModelElement, t.GraphFactor, t.GraphAddend, t.GraphVariable,
+        t.PassCheckpoint, t.CalculatingGraph, t.Mechanism,
+    ):
+        session.execute(delete(table))
+
+
+def save_model(
+    session: Session, mech: Mechanism, graph: CalculatingGraph, phase: int, options: dict[str, Any]
+) -> int:
+    """Insert the mechanism and its calculating graph; returns the graph id."""
+    opts = dict(options)
+    opts["parameters"] = {
+        v.name: v.value for v in graph.variables if v.type == 1 and v.value is not None
+    }
+    mech_id = session.execute(
+        insert(t.Mechanism).values(
+            name=mech.name,
+            source_format=mech.source_format,
+            source_document=mech.source_text,
+            joint_names=json.dumps(mech.joint_names),
+            joint_kinds=json.dumps([b.joint_kind for b in mech.bodies]),
+            n_joints=mech.n,
+            n_constraints=mech.n_constraints,
+            options=json.dumps(opts),
+            created_at=now(),
+        )
+    ).inserted_primary_key[0]
+    graph_id = session.execute(
+        insert(t.CalculatingGraph).values(mechanism_id=mech_id, phase=phase, updated_at=now())
+    ).inserted_primary_key[0]
+    write_graph(session, graph_id, graph)
+    return int(graph_id)
+
+
+def write_graph(session: Session, graph_id: int, graph: CalculatingGraph) -> None:
+    """Insert every variable, addend, factor and element of ``graph`` (bulk)."""
+    bulk_insert(session, t.GraphVariable.__table__, [
+        {
+            "graph_id": graph_id, "code": v.code, "name": v.name, "type": v.type,
+            "level": v.level, "value": v.value, "input_kind": v.input_kind,
+            "input_index": v.input_index, "marked": 0,
+        }
+        for v in graph.variables
+    ])
+    insert_addends(session, graph_id, graph.addends)
+    bulk_insert(session, t.ModelElement.__table__, [
+        {"graph_id": graph_id, "quantity": e.quantity, "i": e.i, "j": e.j, "k": e.k,
+         "variable_code": e.code, "form": "recursive"}
+        for e in graph.elements
+    ])
+
+
+def insert_addends(session: Session, graph_id: int, addends: Sequence[Addend]) -> None:
+    """Insert graph addends and their factor rows, assigning addend ids in one go."""
+    start = (session.execute(select(func.max(t.GraphAddend.id))).scalar() or 0) + 1
+    rows = []
+    frows = []
+    for offset, a in enumerate(addends):
+        aid = start + offset
+        rows.append({"id": aid, "graph_id": graph_id, "code": a.code, "value": a.value})
+        for pos, f in enumerate(a.factors):
+            frows.append(
+                {"addend_id": aid, "position": pos, "graph_id": graph_id, "variable_code": f}
+            )
+    bulk_insert(session, t.GraphAddend.__table__, rows)
+    bulk_insert(session, t.GraphFactor.__table__, frows)
+
+
+def load_graph(session: Session, graph_id: int) -> CalculatingGraph:
+    """Read the whole calculating graph back into memory (addends in level order)."""
+    gv = t.GraphVariable
+    variables = [
+        Variable(r.code, r.name, r.type, r.level, r.value, r.input_kind, r.input_index)
+        for r in session.execute(
+            select(gv.code, gv.name, gv.type, gv.level, gv.value, gv.input_kind, gv.input_index)
+            .where(gv.graph_id == graph_id)
+            .order_by(gv.level, gv.code)
+        )
+    ]
+    factors: dict[int, list[int]] = {}
+    for aid, code in session.execute(
+        select(t.GraphFactor.addend_id, t.GraphFactor.variable_code)
+        .where(t.GraphFactor.graph_id == graph_id)
+        .order_by(t.GraphFactor.addend_id, t.GraphFactor.position)
+    ):
+        factors.setdefault(aid, []).append(code)
+    addends = [
+        Addend(code, value, tuple(factors.get(aid, ())))
+        for aid, code, value in session.execute(
+            select(t.GraphAddend.id, t.GraphAddend.code, t.GraphAddend.value)
+            .where(t.GraphAddend.graph_id == graph_id)
+            .order_by(t.GraphAddend.id)
+        )
+    ]
+    me = t.ModelElement
+    elements = [
+        Element(r.quantity, r.i, r.j, r.k, r.variable_code)
+        for r in session.execute(
+            select(me.quantity, me.i, me.j, me.k, me.variable_code)
+            .where(me.graph_id == graph_id)
+            .order_by(me.quantity, me.i, me.j, me.k)
+        )
+    ]
+    return CalculatingGraph(variables, addends, elements)
+
+
+def element_forms(session: Session, graph_id: int) -> dict[str, str]:
+    """Which form (recursive / expanded) each quantity's elements are kept in."""
+    me = t.ModelElement
+    out: dict[str, set[str]] = {}
+    for q, form in session.execute(
+        select(me.quantity, me.form).where(me.graph_id == graph_id).distinct()
+    ):
+        out.setdefault(q, set()).add(form)
+    return {q: "+".join(sorted(f)) for q, f in out.items()}
+
+
+def replace_graph(session: Session, graph_id: int, graph: CalculatingGraph,
+                  forms: dict[str, str] | None = None) -> None:
+    """Replace the stored graph's variables, addends and elements by ``graph`` (set-based
+    deletes, then bulk inserts), keeping each element's recorded form unless ``forms`` gives
+    a new one per quantity."""
+    old_forms = element_forms(session, graph_id)
+    session.execute(delete(t.ModelElement).where(t.ModelElement.graph_id == graph_id))
+    session.execute(delete(t.GraphFactor).where(t.GraphFactor.graph_id == graph_id))
+    session.execute(delete(t.GraphAddend).where(t.GraphAddend.graph_id == graph_id))
+    session.execute(delete(t.GraphVariable).where(t.GraphVariable.graph_id == graph_id))
+    write_graph(session, graph_id, graph)
+    merged = {**old_forms, **(forms or {})}
+    for q, form in merged.items():
+        session.execute(
+            update(t.ModelElement)
+            .where(t.ModelElement.graph_id == graph_id, t.ModelElement.quantity == q)
+            .values(form=form)
+        )
+
+
+def set_graph_phase(session: Session, graph_id: int, phase_from: int, phase_to: int) -> None:
+    """Compare-and-set of the graph's phase: exactly one row must move."""
+    res = session.execute(
+        update(t.CalculatingGraph)
+        .where(t.CalculatingGraph.id == graph_id, t.CalculatingGraph.phase == phase_from)
+        .values(phase=phase_to, updated_at=now())
+    )
+    if res.rowcount != 1:  # type: ignore[attr-defined]
+        raise PhaseError("the model's phase changed while this command ran; run it again")
+
+
+def count_rows(session: Session, graph_id: int, expressions_id: int | None = None) -> int:
+    """Rows the model occupies now (graph variables, addends, factors; analytic rows too)."""
+    n = 0
+    for table in (t.GraphVariable, t.GraphAddend, t.GraphFactor):
+        n += session.execute(
+            select(func.count()).select_from(table).where(table.graph_id == graph_id)
+        ).scalar() or 0
+    if expressions_id is not None:
+        for table2 in (t.AnalyticVariable, t.AnalyticAddend, t.Factor):
+            n += session.execute(
+                select(func.count()).select_from(table2)
+                .where(table2.expressions_id == expressions_id)
+            ).scalar() or 0
+    return n
+
+
+# -- analytic expressions ------------------------------------------------------------------
+
+def save_expressions(session: Session, graph_id: int, a: AnalyticExpressions, phase: int) -> int:
+    eid = session.execute(
+        insert(t.AnalyticExpressions).values(graph_id=graph_id, phase=phase)
+    ).inserted_primary_key[0]
+    write_expressions(session, int(eid), a)
+    return int(eid)
+
+
+def write_expressions(session: Session, expressions_id: int, a: AnalyticExpressions) -> None:
+    bulk_insert(session, t.AnalyticVariable.__table__, [
+        {"expressions_id": expressions_id, "code": v.code, "kind": v.kind, "name": v.name,
+         "value": None, "graph_code": v.graph_code}
+        for v in a.variables.values()
+    ])
+    start = (session.execute(select(func.max(t.AnalyticAddend.id))).scalar() or 0) + 1
+    rows, frows = [], []
+    aid = start
+    for code, expr in a.expressions.items():
+        for mono, coef in expr.items():
+            rows.append({"id": aid, "expressions_id": expressions_id, "code": code, "value": coef})
+            for var, degree in mono:
+                frows.append({"addend_id": aid, "variable_code": var,
+                              "expressions_id": expressions_id, "degree": degree})
+            aid += 1
+    bulk_insert(session, t.AnalyticAddend.__table__, rows)
+    bulk_insert(session, t.Factor.__table__, frows)
+
+
+def load_expressions(session: Session, expressions_id: int) -> AnalyticExpressions:
+    av = t.AnalyticVariable.__table__
+    variables = {
+        r.code: AnalyticVariable(r.code, r.kind, r.name, r.graph_code)
+        for r in session.execute(
+            select(av.c.code, av.c.kind, av.c.name, av.c.graph_code)
+            .where(av.c.expressions_id == expressions_id)
+        )
+    }
+    monos: dict[int, list[tuple[int, int]]] = {}
+    for aid, var, degree in session.execute(
+        select(t.Factor.addend_id, t.Factor.variable_code, t.Factor.degree)
+        .where(t.Factor.expressions_id == expressions_id)
+    ):
+        monos.setdefault(aid, []).append((var, degree))
+    expressions: dict[int, dict[tuple[tuple[int, int], ...], float]] = {}
+    for aid, code, value in session.execute(
+        select(t.AnalyticAddend.id, t.AnalyticAddend.code, t.AnalyticAddend.value)
+        .where(t.AnalyticAddend.expressions_id == expressions_id)
+        .order_by(t.AnalyticAddend.id)
+    ):
+        mono = tuple(sorted(monos.get(aid, ())))
+        expressions.setdefault(code, {})[mono] = value
+    for v in variables.values():
+        if v.kind == "main":
+            expressions.setdefault(v.code, {})
+    return AnalyticExpressions(variables, expressions)
+
+
+def replace_expressions(session: Session, expressions_id: int, a: AnalyticExpressions) -> None:
+    session.execute(delete(t.Factor).where(t.Factor.expressions_id == expressions_id))
+    session.execute(delete(t.AnalyticAddend).where(t.AnalyticAddend.expressions_id == expressions_id))
+    session.execute(
+        delete(t.AnalyticVariable).where(t.AnalyticVariable.expressions_id == expressions_id)
+    )
+    write_expressions(session, expressions_id, a)
+
+
+def set_expr_phase(session: Session, expressions_id: int, phase_from: int, phase_to: int) -> None:
+    res = session.execute(
+        update(t.AnalyticExpressions)
+        .where(t.AnalyticExpressions.id == expressions_id,
+               t.AnalyticExpressions.phase == phase_from)
+        .values(phase=phase_to)
+    )
+    if res.rowcount != 1:  # type: ignore[attr-defined]
+        raise PhaseError("the expressions' phase changed while this command ran; run it again")
+
+
+def destroy_expressions(session: Session, expressions_id: int) -> None:
+    """exp_destruct."""
+    session.execute(delete(t.Factor).where(t.Factor.expressions_id == expressions_id))
+    session.execute(delete(t.AnalyticAddend).where(t.AnalyticAddend.expressions_id == expressions_id))
+    session.execute(
+        delete(t.AnalyticVariable).where(t.AnalyticVariable.expressions_id == expressions_id)
+    )
+    session.execute(delete(t.AnalyticExpressions).where(t.AnalyticExpressions.id == expressions_id))
