@@ -1,0 +1,128 @@
+"""The CLI: every command has help and a place in the README; errors are one line, exit 2."""
+
+from __future__ import annotations
+
+import json
+import sqlite3
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from robosym.cli import cli
+from tests.conftest import EXAMPLES, ROOT
+
+README = (ROOT / "README.md").read_text()
+
+
+@pytest.mark.parametrize("name", sorted(cli.commands))
+def test_every_command_has_help_and_a_readme_entry(name: str) -> None:
+    res = CliRunner().invoke(cli, [name, "--help"], catch_exceptions=False)
+    assert res.exit_code == 0
+    assert "--db" in res.output
+    assert f"`robosym {name}" in README
+
+
+def test_readme_opens_with_the_two_commands() -> None:
+    blocks = README.split("```sh")[1:3]
+    assert "robosym run examples/puma560.yaml" in blocks[0]
+    assert "pip install -e '.[test]' && python -m pytest" in blocks[1]
+    ci = (ROOT / ".ci" / "run").read_text()
+    assert "pip install -e '.[test]' && python -m pytest" in ci
+
+
+def _run(*args: str) -> tuple[int, str]:
+    res = CliRunner().invoke(cli, list(args), catch_exceptions=False)
+    return res.exit_code, res.output
+
+
+def test_form_status_eval_roundtrip(tmp_path: Path) -> None:
+    db = str(tmp_path / "m.db")
+    code, out = _run("form", str(EXAMPLES / "puma560.yaml"), "--db", db)
+    assert code == 0, out
+    code, out = _run("status", "--db", db, "--json")
+    st = json.loads(out)
+    assert st["phase"]["graph"] == "Starting graph"
+    assert st["joints"] == [f"q{i}" for i in range(1, 7)] or len(st["joints"]) == 6
+    assert st["operations"]["total"] > 0
+    assert set(st["variables_by_type_level"]) >= {"2", "3"}
+    assert st["elements"]["H"]["structurally_zero"] >= 1  # H[1,6] of a PUMA is zero
+    code, out = _run("eval", "--db", db, "--q", "[0,0,0,0,0,0]", "--json")
+    assert code == 0
+    res = json.loads(out)
+    # DESIGN.md test vector (Pinocchio): hG(0) = (0, 37.4837, 0.248929, 0, 0, 0)
+    assert np.allclose(res["G"], [0, 37.4837, 0.248929, 0, 0, 0], atol=1e-4)
+    # num_values wrote the values into the database
+    con = sqlite3.connect(db)
+    vals = con.execute(
+        "select v.value from model_element e join graph_variable v on v.graph_id=e.graph_id "
+        "and v.code=e.variable_code where e.quantity='G' and e.i=1").fetchall()
+    con.close()
+    assert abs(vals[0][0] - 37.4837) < 1e-4
+
+
+def test_eval_states_batch_equals_single(tmp_path: Path) -> None:
+    db = str(tmp_path / "m.db")
+    assert _run("form", str(EXAMPLES / "puma560.yaml"), "--db", db)[0] == 0
+    rng = np.random.default_rng(3)
+    states = [{"q": rng.uniform(-3, 3, 6).tolist(), "qd": rng.normal(size=6).tolist(),
+               "qdd": rng.normal(size=6).tolist()} for _ in range(3)]
+    f = tmp_path / "states.json"
+    f.write_text(json.dumps(states))
+    code, out = _run("eval", "--db", db, "--states", str(f), "--json")
+    assert code == 0, out
+    batch = json.loads(out)["samples"]
+    for s, b in zip(states, batch):
+        code, out = _run("eval", "--db", db, "--q", json.dumps(s["q"]), "--qd",
+                         json.dumps(s["qd"]), "--qdd", json.dumps(s["qdd"]), "--json")
+        one = json.loads(out)
+        for key in ("H", "C", "G", "P"):
+            assert np.allclose(one[key], b[key], rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["eval", "--q", "[1,2]"], "6 entries"),
+    (["eval", "--q", "not json"], "not valid JSON"),
+    (["eval", "--q", "[0,0,0,0,0,0]", "--param", "nope=1"], "unknown parameter"),
+    (["eval", "--q", "[0,0,0,0,0,0]", "--qd", "[0,0,0,0,0,0]"], "both --qd and --qdd"),
+    (["eval"], "--q"),
+    (["choose", "--quantity", "X"], "unknown quantity"),
+])
+def test_bad_input_is_one_line_exit_2(tmp_path: Path, args: list[str], needle: str) -> None:
+    db = str(tmp_path / "m.db")
+    assert _run("form", str(EXAMPLES / "puma560.yaml"), "--db", db)[0] == 0
+    if args[0] == "choose":
+        _run("redundant", "--db", db)
+    res = CliRunner().invoke(cli, [*args, "--db", db])
+    assert res.exit_code == 2, res.output
+    assert needle in res.output
+    assert res.output.strip().count("\n") == 0
+    assert "Traceback" not in res.output
+
+
+def test_form_bad_file_writes_nothing(tmp_path: Path) -> None:
+    db = str(tmp_path / "m.db")
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: x\nlinks: 3\n")
+    code, out = _run("form", str(bad), "--db", db)
+    assert code == 2
+    assert not Path(db).exists()
+
+
+def test_destroy(tmp_path: Path) -> None:
+    db = str(tmp_path / "m.db")
+    assert _run("form", str(EXAMPLES / "planar_2r.yaml"), "--db", db)[0] == 0
+    assert _run("destroy", "--db", db)[0] == 0
+    st = json.loads(_run("status", "--db", db, "--json")[1])
+    assert st["tables"]["graph_variable"] == 0
+    assert st["phase"]["graph"] == "no graph"
+
+
+def test_module_entry_point() -> None:
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-m", "robosym", "--help"], capture_output=True,
+                         text=True, check=True, cwd=ROOT)
+    assert "graph_form" in out.stdout
