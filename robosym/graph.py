@@ -73,3 +73,38 @@ class CalculatingGraph:
 
     def by_code(self) -> dict[int, Variable]:
         return {v.code: v for v in self.variables}
+
+
+def compute_levels(graph: CalculatingGraph) -> dict[int, int]:
+    """Level of every variable: 0 for types 0–2, 1 + max level of the factors for type 3
+    (an expression without factors, a constant, is level 1).  Iterative, no recursion."""
+    deps: dict[int, set[int]] = {}
+    for a in graph.addends:
+        deps.setdefault(a.code, set()).update(a.factors)
+    level: dict[int, int] = {}
+    for v in graph.variables:
+        if v.type != COMPUTED:
+            level[v.code] = 0
+    for v in graph.variables:
+        if v.code in level:
+            continue
+        stack: list[tuple[int, bool]] = [(v.code, False)]
+        while stack:
+            c, ready = stack.pop()
+            if c in level:
+                continue
+            fs = deps.get(c, set())
+            if ready:
+                level[c] = 1 + max((level[f] for f in fs), default=0)
+                continue
+            stack.append((c, True))
+            stack.extend((f, False) for f in fs if f not in level)
+    return level
+
+
+def with_levels(graph: CalculatingGraph) -> CalculatingGraph:
+    """The graph with every variable's level recomputed."""
+    lv = compute_levels(graph)
+    for v in graph.variables:
+        v.level = lv[v.code]
+    return graph

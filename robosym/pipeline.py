@@ -11,14 +11,22 @@ from __future__ import annotations
 import json
 from typing import Any, Callable, Mapping
 
-from sqlalchemy import text, update
+from sqlalchemy import bindparam, delete, insert, select, text, update
 from sqlalchemy.orm import Session
 
 from robosym import schema as t
 from robosym import store
-from robosym.analytic import MAIN
+from robosym import phases as ph
+from robosym.analytic import MAIN, AnalyticExpressions
 from robosym.errors import InputError
-from robosym.graph import COMPUTED, CalculatingGraph
+from robosym.graph import (
+    COMPUTED,
+    Addend,
+    CalculatingGraph,
+    Variable,
+    compute_levels,
+    with_levels,
+)
 from robosym.opcount import OpCount, addend_cost, expression_cost, graph_cost
 from robosym.store import ModelInfo
 
@@ -120,6 +128,215 @@ def choose(s: Session, info: ModelInfo, options: Mapping[str, Any]) -> str:
     return f"{len(roots)} top variables marked, {marked} variables in the subgraph"
 
 
+# -- exp_form ... extraction_of_monomes ---------------------------------------------------
+#
+# While the analytic expressions exist, the marked top variables (roots) keep their recursive
+# form in *shadow* variables: exp_form copies each root's addends to a new variable (named
+# "<root>~recursive"), so reconnect_ident and connect_prod may rewrite the roots, and the
+# cost gate of extraction_of_monomes can still compare both forms.  The shadows are dropped
+# (unreachable) when the graph is reduced again.
+
+SHADOW_KEY = "recursive_forms"
+
+
+def _roots(s: Session, graph_id: int) -> set[int]:
+    return set(s.execute(select(t.GraphVariable.code).where(
+        t.GraphVariable.graph_id == graph_id, t.GraphVariable.marked == 2)).scalars())
+
+
+def _save_state(s: Session, graph_id: int, key: str, state: Any) -> None:
+    s.execute(delete(t.PassCheckpoint).where(t.PassCheckpoint.graph_id == graph_id,
+                                             t.PassCheckpoint.pass_name == key))
+    s.execute(insert(t.PassCheckpoint).values(graph_id=graph_id, pass_name=key,
+                                              state=json.dumps(state)))
+
+
+def _load_state(s: Session, graph_id: int, key: str) -> Any:
+    raw = s.execute(select(t.PassCheckpoint.state).where(
+        t.PassCheckpoint.graph_id == graph_id, t.PassCheckpoint.pass_name == key)).scalar()
+    return json.loads(raw) if raw else None
+
+
+def _rewrite_roots(s: Session, info: ModelInfo, g: CalculatingGraph,
+                   new_addends: dict[int, list[Addend]], new_vars: list[Variable]) -> None:
+    """Replace the addends of some variables and add new variables, then recompute every
+    level (bulk: changed rows only)."""
+    old_levels = {v.code: v.level for v in g.variables}
+    g.variables.extend(new_vars)
+    g.addends = [a for a in g.addends if a.code not in new_addends]
+    for adds in new_addends.values():
+        g.addends.extend(adds)
+    levels = compute_levels(g)
+    # New variables first (their factors exist already or are among them, any order works
+    # for the FK because factors reference variables, not levels).
+    store.bulk_insert(s, t.GraphVariable.__table__, [
+        {"graph_id": info.graph_id, "code": v.code, "name": v.name, "type": v.type,
+         "level": levels[v.code], "value": v.value, "input_kind": v.input_kind,
+         "input_index": v.input_index, "marked": 1}
+        for v in new_vars
+    ])
+    codes = list(new_addends)
+    for i in range(0, len(codes), 500):
+        chunk = codes[i:i + 500]
+        ids = select(t.GraphAddend.id).where(t.GraphAddend.graph_id == info.graph_id,
+                                             t.GraphAddend.code.in_(chunk))
+        s.execute(delete(t.GraphFactor).where(t.GraphFactor.addend_id.in_(ids)))
+        s.execute(delete(t.GraphAddend).where(t.GraphAddend.graph_id == info.graph_id,
+                                              t.GraphAddend.code.in_(chunk)))
+    store.insert_addends(s, info.graph_id, [a for adds in new_addends.values() for a in adds])
+    changed = [{"g": info.graph_id, "c": c, "lv": lv} for c, lv in levels.items()
+               if c in old_levels and old_levels[c] != lv]
+    if changed:
+        gv = t.GraphVariable.__table__
+        s.execute(update(gv).where(gv.c.graph_id == bindparam("g"), gv.c.code == bindparam("c"))
+                  .values(level=bindparam("lv")), changed)
+
+
+def expand(s: Session, info: ModelInfo, options: Mapping[str, Any]) -> str:
+    """exp_form: fully developed expressions of the marked top variables."""
+    from robosym.passes.exp_form import DEFAULT_BUDGET
+    from robosym.passes.exp_form import expand as exp_form
+
+    g = store.load_graph(s, info.graph_id)
+    roots = _roots(s, info.graph_id)
+    # P_i = Σ H_ij q̈_j + ... is kept over the other top variables rather than expanded
+    # through them (its expansion would repeat every H, C and hG term).
+    p_codes = {e.code for e in g.elements if e.quantity == "P"}
+    others = roots - p_codes
+    expand_roots = others if others else roots
+    budget = int(options.get("budget") or DEFAULT_BUDGET)
+    a = exp_form(g, expand_roots, budget)
+    # Shadows: the recursive form of every root, for the cost gate.
+    top = max(v.code for v in g.variables)
+    shadows: dict[str, int] = {}
+    new_vars, new_adds = [], {}
+    names = {v.code: v.name for v in g.variables}
+    for r in sorted(expand_roots):
+        top += 1
+        shadows[str(r)] = top
+        new_vars.append(Variable(top, f"{names[r]}~recursive", COMPUTED))
+        new_adds[top] = [Addend(top, ad.value, ad.factors) for ad in g.addends if ad.code == r]
+    _rewrite_roots(s, info, g, new_adds, new_vars)
+    _save_state(s, info.graph_id, SHADOW_KEY, shadows)
+    store.save_expressions(s, info.graph_id, a, ph.STARTING_EXPRESSIONS)
+    opaque = sum(1 for v in a.variables.values()
+                 if v.kind != MAIN and v.graph_code is not None
+                 and g.by_code()[v.graph_code].type == COMPUTED)
+    terms = sum(len(e) for e in a.expressions.values())
+    return (f"{len(a.expressions)} expressions, {terms} addends, {opaque} opaque elementary "
+            f"variables (budget {budget})")
+
+
+def trig(s: Session, info: ModelInfo, options: Mapping[str, Any]) -> str:
+    """trigonometric_ident: C² = 1 − S², sum angles as new graph variables."""
+    from robosym.passes.trigonometric_ident import apply_trig
+
+    assert info.expressions_id is not None
+    g = store.load_graph(s, info.graph_id)
+    a = store.load_expressions(s, info.expressions_id)
+    before = sum(len(e) for e in a.expressions.values())
+    a2, new_vars, new_adds = apply_trig(a, g)
+    by: dict[int, list[Addend]] = {}
+    for ad in new_adds:
+        by.setdefault(ad.code, []).append(ad)
+    _rewrite_roots(s, info, g, by, new_vars)
+    store.replace_expressions(s, info.expressions_id, a2)
+    after = sum(len(e) for e in a2.expressions.values())
+    return f"{before} -> {after} addends, {len(new_vars)} sum-angle variables"
+
+
+def dedupe(s: Session, info: ModelInfo, options: Mapping[str, Any]) -> str:
+    """neglect_ident + reconnect_ident: identical expressions kept once; the erased one's
+    graph node is disconnected from its factors and connected to the kept one's node."""
+    from robosym.passes.neglect_ident import find_identical
+
+    assert info.expressions_id is not None
+    g = store.load_graph(s, info.graph_id)
+    a = store.load_expressions(s, info.expressions_id)
+    a2, erased = find_identical(a)
+    rewired: dict[int, list[Addend]] = {}
+    for gone, (kept, factor) in erased.items():
+        ge, gk = a.variables[gone].graph_code, a.variables[kept].graph_code
+        if ge is None or gk is None:
+            continue
+        rewired[ge] = [Addend(ge, factor, (gk,))]
+    _rewrite_roots(s, info, g, rewired, [])
+    store.replace_expressions(s, info.expressions_id, a2)
+    return f"{len(erased)} identical expressions reconnected"
+
+
+def _graph_addends(a: AnalyticExpressions, code: int) -> list[Addend]:
+    """An analytic expression written as graph addends (a degree e is e repeated factors)."""
+    gc = {c: v.graph_code for c, v in a.variables.items()}
+    lhs = gc[code]
+    assert lhs is not None
+    out = []
+    for mono, coef in a.expressions[code].items():
+        factors = tuple(f for var, d in mono for f in [gc[var]] * d)
+        out.append(Addend(lhs, coef, factors))  # type: ignore[arg-type]
+    return out or [Addend(lhs, 0.0, ())]
+
+
+def divide(s: Session, info: ModelInfo, options: Mapping[str, Any]) -> str:
+    """divide_prod + connect_prod: E = Σ A·B + R; every new product expression gets a graph
+    node and the divided expressions are connected to them in the graph."""
+    from robosym.passes.divide_prod import divide_products
+
+    assert info.expressions_id is not None
+    g = store.load_graph(s, info.graph_id)
+    a = store.load_expressions(s, info.expressions_id)
+    a2 = divide_products(a)
+    top = max(v.code for v in g.variables)
+    new_vars = []
+    for c in sorted(a2.variables):
+        v = a2.variables[c]
+        if v.kind == MAIN and v.graph_code is None:
+            top += 1
+            v.graph_code = top
+            new_vars.append(Variable(top, v.name, COMPUTED))
+    g_types = {v.code: v.type for v in g.variables} | {v.code: COMPUTED for v in new_vars}
+    rewritten = {a2.variables[c].graph_code: _graph_addends(a2, c) for c in a2.expressions
+                 if g_types.get(a2.variables[c].graph_code) == COMPUTED}
+    _rewrite_roots(s, info, g, rewritten, new_vars)  # type: ignore[arg-type]
+    store.replace_expressions(s, info.expressions_id, a2)
+    return f"{len(new_vars)} product expressions"
+
+
+def extract(s: Session, info: ModelInfo, options: Mapping[str, Any]) -> str:
+    """extraction_of_monomes (new calculating graph, with levels), the cost gate per quantity,
+    exp_destruct, and the clean-up of what no element needs any more."""
+    from robosym.passes.cost_gate import gate
+    from robosym.passes.extraction_of_monomes import extract_monomials
+    from robosym.passes.redundant_operations import reduce_graph
+
+    assert info.expressions_id is not None
+    g = store.load_graph(s, info.graph_id)
+    a = store.load_expressions(s, info.expressions_id)
+    new_vars, new_adds, _ = extract_monomials(a, g)
+    replaced = {ad.code for ad in new_adds}
+    new = CalculatingGraph(
+        [Variable(v.code, v.name, v.type, v.level, v.value, v.input_kind, v.input_index)
+         for v in [*g.variables, *new_vars]],
+        [ad for ad in g.addends if ad.code not in replaced] + list(new_adds),
+        list(g.elements),
+    )
+    with_levels(new)
+    shadows = {int(k): v for k, v in (_load_state(s, info.graph_id, SHADOW_KEY) or {}).items()}
+    old = CalculatingGraph(list(g.variables), [
+        ad for ad in g.addends if ad.code not in shadows
+    ] + [Addend(r, ad.value, ad.factors) for r, sh in shadows.items()
+         for ad in g.addends if ad.code == sh], list(g.elements))
+    with_levels(old)
+    quantities = sorted({e.quantity for e in g.elements})
+    final, choice = gate(old, new, quantities)
+    final = reduce_graph(final)
+    with_levels(final)
+    store.destroy_expressions(s, info.expressions_id)
+    s.execute(delete(t.PassCheckpoint).where(t.PassCheckpoint.graph_id == info.graph_id))
+    store.replace_graph(s, info.graph_id, final, forms=choice)
+    return "kept " + ", ".join(f"{q}: {f}" for q, f in sorted(choice.items()))
+
+
 PASSES: dict[str, Callable[[Session, ModelInfo, Mapping[str, Any]], str]] = {}
 
 
@@ -130,6 +347,11 @@ def _register() -> None:
     needs = {
         "redundant": ("robosym.passes.redundant_operations", "reduce_graph", redundant),
         "choose": ("robosym.passes.graph_choice", "select_roots", choose),
+        "expand": ("robosym.passes.exp_form", "expand", expand),
+        "trig": ("robosym.passes.trigonometric_ident", "apply_trig", trig),
+        "dedupe": ("robosym.passes.neglect_ident", "find_identical", dedupe),
+        "divide": ("robosym.passes.divide_prod", "divide_products", divide),
+        "extract": ("robosym.passes.extraction_of_monomes", "extract_monomials", extract),
     }
     for command, (module, attr, fn) in needs.items():
         try:

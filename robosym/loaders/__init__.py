@@ -1,0 +1,76 @@
+"""Mechanism input: YAML / JSON documents and URDF files → :class:`robosym.mechanism.Mechanism`.
+
+``load_mechanism(path)`` picks the format by extension (``.yaml``/``.yml``, ``.json``,
+``.urdf``); ``load_mechanism_text(text, fmt, name)`` does the same for text already read.
+Every failure is a :class:`robosym.errors.InputError` whose message is one line starting
+with the source name, e.g. ``puma.yaml: links[2].mass: -1 is less than the minimum of 0``.
+Conventions of each format are in :mod:`robosym.loaders.document` and
+:mod:`robosym.loaders.urdf`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from robosym.errors import InputError
+from robosym.loaders.common import MAX_BYTES
+from robosym.loaders.document import load_json_text, load_yaml_text
+from robosym.loaders.urdf import load_urdf_text
+from robosym.mechanism import Mechanism
+
+__all__ = ["FORMATS", "format_of", "load_mechanism", "load_mechanism_text"]
+
+FORMATS = {".yaml": "yaml", ".yml": "yaml", ".json": "json", ".urdf": "urdf"}
+_LOADERS = {"yaml": load_yaml_text, "json": load_json_text, "urdf": load_urdf_text}
+# Failures of the parsers and of our own conversion that mean "bad input", never a traceback.
+_INPUT_FAILURES = (ValueError, TypeError, KeyError, IndexError, ArithmeticError, RecursionError)
+
+
+def _one_line(message: str) -> str:
+    return " ".join(message.split())
+
+
+def format_of(path: str | Path) -> str:
+    """'yaml', 'json' or 'urdf' from the file extension."""
+    suffix = Path(path).suffix.lower()
+    if suffix not in FORMATS:
+        raise InputError(
+            f"{Path(path).name}: unknown mechanism format {suffix or '(no extension)'!r}; "
+            "expected .yaml, .yml, .json or .urdf"
+        )
+    return FORMATS[suffix]
+
+
+def load_mechanism(path: str | Path) -> Mechanism:
+    """Read and convert a mechanism file (format chosen by extension)."""
+    p = Path(path)
+    fmt = format_of(p)
+    try:
+        size = p.stat().st_size
+        if size > MAX_BYTES:
+            raise InputError(f"{p.name}: file is {size} bytes, more than the limit of {MAX_BYTES}")
+        text = p.read_text(encoding="utf-8")
+    except InputError:
+        raise
+    except UnicodeDecodeError:
+        raise InputError(f"{p.name}: not UTF-8 text") from None
+    except OSError as e:
+        raise InputError(f"{p.name}: cannot read ({e.strerror or e})") from None
+    return load_mechanism_text(text, fmt, p.name)
+
+
+def load_mechanism_text(text: str, fmt: str, name: str) -> Mechanism:
+    """Convert ``text`` in format ``fmt`` ('yaml', 'json' or 'urdf'); ``name`` (usually the
+    file name) starts every error message."""
+    if fmt not in _LOADERS:
+        raise InputError(f"{name}: unknown mechanism format {fmt!r}; expected yaml, json or urdf")
+    if len(text.encode("utf-8", errors="replace")) > MAX_BYTES:
+        raise InputError(f"{name}: document larger than the limit of {MAX_BYTES} bytes")
+    try:
+        return _LOADERS[fmt](text)
+    except InputError as e:
+        raise InputError(_one_line(f"{name}: {e}")) from None
+    except _INPUT_FAILURES as e:
+        raise InputError(
+            _one_line(f"{name}: invalid {fmt} input ({type(e).__name__}: {e})")
+        ) from None

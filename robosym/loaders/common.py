@@ -1,0 +1,137 @@
+"""Geometry and validation shared by the document and URDF loaders.
+
+A *pose* here is a pair ``(R, p)``: a numeric, snapped 3×3 rotation and a translation of three
+:class:`~robosym.mechanism.Lin` values.  Composition is the usual
+``(R1, p1)·(R2, p2) = (R1 R2, R1 p2 + p1)``; translations composed through numeric rotations
+stay linear in the parameters.
+
+Elementary rotations follow the right-hand rule: ``Rz(t) = [[c, -s, 0], [s, c, 0], [0, 0, 1]]``;
+URDF's roll-pitch-yaw is ``R = Rz(yaw) Ry(pitch) Rx(roll)``.
+
+Checks on inertial data (applied to nominal values when a quantity is symbolic): mass ≥ 0;
+inertia tensor symmetric and positive semi-definite (refused otherwise); triangle
+inequalities of the principal moments (Ixx + Iyy ≥ Izz, ...) only warned about, because the
+published PUMA 560 data break them.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from robosym.errors import InputError
+from robosym.mechanism import Lin, lin_matvec, snap_array
+
+MAX_LINKS = 1000
+MAX_BYTES = 10 * 1024 * 1024
+MAX_ABS = 1e12
+# Relative tolerance for symmetry, positive semi-definiteness and triangle inequalities.
+INERTIA_TOLERANCE = 1e-9
+
+LinVec = tuple[Lin, Lin, Lin]
+LinTensor = tuple[tuple[Lin, Lin, Lin], tuple[Lin, Lin, Lin], tuple[Lin, Lin, Lin]]
+Pose = tuple[np.ndarray, LinVec]
+
+ZERO_VEC: LinVec = (Lin(), Lin(), Lin())
+
+
+def rot_x(t: float) -> np.ndarray:
+    c, s = math.cos(t), math.sin(t)
+    return snap_array(np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]]))
+
+
+def rot_y(t: float) -> np.ndarray:
+    c, s = math.cos(t), math.sin(t)
+    return snap_array(np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]]))
+
+
+def rot_z(t: float) -> np.ndarray:
+    c, s = math.cos(t), math.sin(t)
+    return snap_array(np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]))
+
+
+def rpy_matrix(rpy: Sequence[float]) -> np.ndarray:
+    """URDF roll-pitch-yaw: Rz(yaw)·Ry(pitch)·Rx(roll)."""
+    r, p, y = (float(v) for v in rpy)
+    return snap_array(rot_z(y) @ rot_y(p) @ rot_x(r))
+
+
+def axis_angle_matrix(axis: np.ndarray, t: float) -> np.ndarray:
+    """Rotation by ``t`` about the unit vector ``axis`` (Rodrigues)."""
+    k = np.asarray(axis, dtype=float)
+    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    return snap_array(np.eye(3) + math.sin(t) * K + (1.0 - math.cos(t)) * (K @ K))
+
+
+def unit_axis(values: Sequence[float], where: str) -> np.ndarray:
+    """Normalize a joint axis; a zero axis is refused."""
+    v = np.asarray(values, dtype=float)
+    norm = float(np.linalg.norm(v))
+    if not norm > 1e-9:
+        raise InputError(f"{where}: joint axis {list(map(float, v))} has zero length")
+    return snap_array(v / norm)
+
+
+def vec_add(a: Sequence[Lin], b: Sequence[Lin]) -> LinVec:
+    return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
+
+
+def rotation(R: np.ndarray) -> Pose:
+    return (snap_array(R), ZERO_VEC)
+
+
+def translation(p: Sequence[Lin]) -> Pose:
+    return (np.eye(3), (p[0], p[1], p[2]))
+
+
+def compose(*poses: Pose) -> Pose:
+    """Product of poses, left to right."""
+    R = np.eye(3)
+    p: LinVec = ZERO_VEC
+    for R2, p2 in poses:
+        p = vec_add(lin_matvec(R, p2), p)
+        R = snap_array(R @ R2)
+    return (R, p)
+
+
+def numeric_tensor(I: np.ndarray) -> LinTensor:
+    rows = [tuple(Lin.of(float(I[i, j])) for j in range(3)) for i in range(3)]
+    return (rows[0], rows[1], rows[2])  # type: ignore[return-value]
+
+
+def check_finite(x: float, where: str) -> float:
+    """Refuse NaN, infinities and absurd magnitudes."""
+    if not math.isfinite(x):
+        raise InputError(f"{where}: {x} is not a finite number")
+    if abs(x) > MAX_ABS:
+        raise InputError(f"{where}: |{x:g}| exceeds the limit {MAX_ABS:g}")
+    return x
+
+
+def check_mass(m: float, where: str) -> None:
+    if m < 0.0:
+        raise InputError(f"{where}: mass {m:g} is negative")
+
+
+def check_inertia(I: np.ndarray, where: str) -> list[str]:
+    """Refuse a non-symmetric or indefinite tensor; return triangle-inequality warnings."""
+    scale = max(1.0, float(np.max(np.abs(I))))
+    tol = INERTIA_TOLERANCE * scale
+    if float(np.max(np.abs(I - I.T))) > tol:
+        raise InputError(f"{where}: inertia tensor {I.tolist()} is not symmetric")
+    eig = np.linalg.eigvalsh(0.5 * (I + I.T))
+    if float(eig[0]) < -tol:
+        raise InputError(
+            f"{where}: inertia tensor is not positive semi-definite "
+            f"(smallest eigenvalue {float(eig[0]):.6g})"
+        )
+    warnings = []
+    a, b, c = (float(e) for e in eig)
+    if a + b < c - tol:
+        warnings.append(
+            f"{where}: principal moments {a:.6g}, {b:.6g}, {c:.6g} violate the triangle "
+            "inequality (not physically consistent)"
+        )
+    return warnings

@@ -1,0 +1,349 @@
+"""URDF → :class:`Mechanism`.
+
+Parsed with ``defusedxml`` (DTDs, entities and external references refused).  URDF already
+uses robosym's convention: the pose of a child link in its parent link is
+``Trans(xyz) Rz(yaw) Ry(pitch) Rx(roll) · J(q)`` and the child link frame is the joint frame
+after the motion.
+
+* Joints ``revolute``, ``continuous`` (both revolute) and ``prismatic`` become bodies;
+  ``fixed`` joints are merged: the child link is rigidly attached to the body that carries
+  its parent link, its inertial data are added to that body's (parallel-axis theorem,
+  ``I = Σ Iₖ + mₖ(|dₖ|² E − dₖdₖᵀ)``, ``dₖ`` = COM of k − combined COM), and the joints below
+  it hang from that body with composed origins.  Links fixed to the root link belong to the
+  base and their inertia is dropped, as Pinocchio does.
+* ``floating``, ``planar`` and ``<mimic>`` joints are refused.
+* Body order is Pinocchio's (``pin.buildModelFromUrdf(path).names[1:]``): depth first from the
+  root link, the child joints of each link visited in increasing byte order of the joint name
+  (urdfdom keeps joints in a ``std::map``), fixed joints traversed in place.
+* Links without ``<inertial>`` have zero mass.  URDF has no symbolic parameters; gravity is
+  the default (0, 0, -9.81).
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+from xml.etree.ElementTree import Element
+
+import defusedxml
+import defusedxml.ElementTree as DET
+import numpy as np
+
+from robosym.errors import InputError
+from robosym.loaders.common import (
+    MAX_LINKS,
+    Pose,
+    check_finite,
+    check_inertia,
+    check_mass,
+    compose,
+    numeric_tensor,
+    rotation,
+    rpy_matrix,
+    translation,
+    unit_axis,
+)
+from robosym.mechanism import Body, Lin, Mechanism, snap_array
+
+MOVING = {"revolute": "revolute", "continuous": "revolute", "prismatic": "prismatic"}
+REFUSED = {
+    "floating": "floating joints are not supported (robosym models fixed-base mechanisms)",
+    "planar": "planar joints are not supported; model them as two prismatic and one revolute joint",
+}
+
+
+@dataclass
+class _Inertial:
+    """Mass, COM and inertia about the COM, numeric, in some frame."""
+
+    mass: float = 0.0
+    com: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    inertia: np.ndarray = field(default_factory=lambda: np.zeros((3, 3)))
+
+
+@dataclass(frozen=True)
+class _Joint:
+    name: str
+    kind: str
+    parent: str
+    child: str
+    rotation: np.ndarray
+    xyz: np.ndarray
+    axis: np.ndarray
+
+
+# ---------------------------------------------------------------------------------------------
+# XML
+
+
+def parse_xml(text: str) -> Element:
+    try:
+        return DET.fromstring(text, forbid_dtd=True)
+    except defusedxml.DefusedXmlException as e:
+        raise InputError(
+            f"URDF refused: {type(e).__name__} (DTDs and entities are not allowed)"
+        ) from None
+    except ET.ParseError as e:
+        raise InputError(f"XML syntax error: {e}") from None
+
+
+def _floats(text: str | None, n: int, default: tuple[float, ...], where: str) -> np.ndarray:
+    if text is None:
+        return np.array(default, dtype=float)
+    parts = text.split()
+    if len(parts) != n:
+        raise InputError(f"{where}: expected {n} numbers, got {text!r}")
+    try:
+        values = [float(p) for p in parts]
+    except ValueError:
+        raise InputError(f"{where}: {text!r} is not a list of numbers") from None
+    return np.array([check_finite(v, where) for v in values])
+
+
+def _attr(el: Element, name: str, where: str) -> str:
+    value = el.get(name)
+    if value is None or not value.strip():
+        raise InputError(f"{where}: missing attribute {name!r}")
+    return value.strip()
+
+
+def _origin(el: Element, where: str) -> tuple[np.ndarray, np.ndarray]:
+    """(rotation, xyz) of an ``<origin>`` child (identity when absent)."""
+    o = el.find("origin")
+    if o is None:
+        return np.eye(3), np.zeros(3)
+    xyz = _floats(o.get("xyz"), 3, (0.0, 0.0, 0.0), f"{where} origin xyz")
+    rpy = _floats(o.get("rpy"), 3, (0.0, 0.0, 0.0), f"{where} origin rpy")
+    return rpy_matrix(rpy), snap_array(xyz)
+
+
+def _link_inertial(link: Element, where: str, warnings: list[str]) -> _Inertial:
+    """The inertial data of a link in the link frame."""
+    el = link.find("inertial")
+    if el is None:
+        return _Inertial()
+    R, xyz = _origin(el, f"{where} inertial")
+    m_el = el.find("mass")
+    mass = (
+        0.0
+        if m_el is None
+        else float(_floats(_attr(m_el, "value", f"{where} mass"), 1, (), f"{where} mass")[0])
+    )
+    check_mass(mass, f"{where} mass")
+    i_el = el.find("inertia")
+    I = np.zeros((3, 3))
+    if i_el is not None:
+        v = {
+            k: float(_floats(i_el.get(k, "0"), 1, (), f"{where} inertia {k}")[0])
+            for k in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")
+        }
+        I = np.array(
+            [
+                [v["ixx"], v["ixy"], v["ixz"]],
+                [v["ixy"], v["iyy"], v["iyz"]],
+                [v["ixz"], v["iyz"], v["izz"]],
+            ]
+        )
+    warnings.extend(check_inertia(I, f"{where} inertia"))
+    return _Inertial(mass, xyz, R @ I @ R.T)
+
+
+def _joint(el: Element, where: str) -> _Joint:
+    name = _attr(el, "name", where)
+    where = f"joint {name!r}"
+    kind = _attr(el, "type", where)
+    if kind in REFUSED:
+        raise InputError(f"{where}: {REFUSED[kind]}")
+    if kind not in MOVING and kind != "fixed":
+        raise InputError(f"{where}: unknown joint type {kind!r}")
+    if el.find("mimic") is not None:
+        raise InputError(
+            f"{where}: mimic joints are not supported (each joint must be independent)"
+        )
+    parent, child = el.find("parent"), el.find("child")
+    if parent is None or child is None:
+        raise InputError(f"{where}: needs <parent link=...> and <child link=...>")
+    R, xyz = _origin(el, where)
+    axis_el = el.find("axis")
+    raw_axis = _floats(
+        None if axis_el is None else axis_el.get("xyz"), 3, (1.0, 0.0, 0.0), f"{where} axis"
+    )
+    axis = unit_axis(raw_axis, where) if kind in MOVING else np.array([1.0, 0.0, 0.0])
+    return _Joint(
+        name, kind, _attr(parent, "link", where), _attr(child, "link", where), R, xyz, axis
+    )
+
+
+# ---------------------------------------------------------------------------------------------
+# Tree
+
+
+def _root(links: list[str], joints: list[_Joint]) -> str:
+    """The unique root link, with multiple parents, unknown links and cycles refused."""
+    known = set(links)
+    parent_joint: dict[str, str] = {}
+    for j in joints:
+        for role, link in (("parent", j.parent), ("child", j.child)):
+            if link not in known:
+                raise InputError(f"joint {j.name!r}: unknown {role} link {link!r}")
+        if j.child in parent_joint:
+            raise InputError(
+                f"link {j.child!r} is the child of joints {parent_joint[j.child]!r} and "
+                f"{j.name!r}: a URDF must be a tree (loops cannot be declared in URDF)"
+            )
+        parent_joint[j.child] = j.name
+    roots = [name for name in links if name not in parent_joint]
+    if not roots:
+        raise InputError("the joints form a cycle: no root link")
+    if len(roots) > 1:
+        raise InputError(
+            f"several root links {', '.join(map(repr, roots))}: a URDF must be one tree"
+        )
+    reached = {roots[0]}
+    frontier = [roots[0]]
+    kids: dict[str, list[str]] = {}
+    for j in joints:
+        kids.setdefault(j.parent, []).append(j.child)
+    while frontier:
+        for c in kids.get(frontier.pop(), []):
+            if c not in reached:
+                reached.add(c)
+                frontier.append(c)
+    cycle = [name for name in links if name not in reached]
+    if cycle:
+        raise InputError(
+            f"links {', '.join(map(repr, cycle))} form a cycle of joints "
+            "(loops cannot be declared in URDF)"
+        )
+    return roots[0]
+
+
+def _children(joints: list[_Joint]) -> dict[str, list[_Joint]]:
+    """Child joints of each link in Pinocchio's order (by joint name, byte order)."""
+    out: dict[str, list[_Joint]] = {}
+    for j in joints:
+        out.setdefault(j.parent, []).append(j)
+    for v in out.values():
+        v.sort(key=lambda j: j.name.encode("utf-8"))
+    return out
+
+
+def _combine(parts: list[_Inertial]) -> _Inertial:
+    """Parallel-axis sum of inertial data given in one frame."""
+    mass = sum(p.mass for p in parts)
+    if mass <= 0.0:
+        return _Inertial(0.0, np.zeros(3), sum((p.inertia for p in parts), np.zeros((3, 3))))
+    com = sum(p.mass * p.com for p in parts) / mass
+    inertia = np.zeros((3, 3))
+    for p in parts:
+        d = p.com - com
+        inertia += p.inertia + p.mass * (float(d @ d) * np.eye(3) - np.outer(d, d))
+    return _Inertial(mass, com, inertia)
+
+
+def _move(part: _Inertial, R: np.ndarray, p: np.ndarray) -> _Inertial:
+    """Inertial data expressed in a frame where the original frame has pose (R, p)."""
+    return _Inertial(part.mass, R @ part.com + p, R @ part.inertia @ R.T)
+
+
+def _numeric_pose(pose: Pose) -> tuple[np.ndarray, np.ndarray]:
+    R, p = pose
+    return R, np.array([x.const for x in p])
+
+
+def mechanism_from_urdf(root_el: Element, text: str) -> Mechanism:
+    if root_el.tag != "robot":
+        raise InputError(f"the root element is <{root_el.tag}>, not <robot>")
+    name = root_el.get("name") or "robot"
+    warnings: list[str] = []
+    link_els = root_el.findall("link")
+    if len(link_els) > MAX_LINKS:
+        raise InputError(f"too many links ({len(link_els)} > {MAX_LINKS})")
+    links: list[str] = []
+    inertials: dict[str, _Inertial] = {}
+    for k, el in enumerate(link_els):
+        lname = _attr(el, "name", f"link #{k + 1}")
+        if lname in inertials:
+            raise InputError(f"duplicate link name {lname!r}")
+        links.append(lname)
+        inertials[lname] = _link_inertial(el, f"link {lname!r}", warnings)
+    joints = [_joint(el, f"joint #{k + 1}") for k, el in enumerate(root_el.findall("joint"))]
+    seen: set[str] = set()
+    for j in joints:
+        if j.name in seen:
+            raise InputError(f"duplicate joint name {j.name!r}")
+        seen.add(j.name)
+    root = _root(links, joints)
+    bodies, parts = _walk(root, _children(joints), inertials)
+    return Mechanism(
+        name=name,
+        bodies=[_finish(b, _combine(p)) for b, p in zip(bodies, parts, strict=True)],
+        source_format="urdf",
+        source_text=text,
+        warnings=warnings,
+    )
+
+
+@dataclass
+class _Draft:
+    """A body before its merged inertial data are known."""
+
+    name: str
+    joint: _Joint
+    parent: int
+    origin: Pose
+
+
+def _walk(
+    root: str, children: dict[str, list[_Joint]], inertials: dict[str, _Inertial]
+) -> tuple[list[_Draft], list[list[_Inertial]]]:
+    """Depth-first walk in Pinocchio's order; moving joints are numbered as they are reached,
+    fixed joints merge their child link into the body that carries their parent link."""
+    identity: Pose = (np.eye(3), (Lin(), Lin(), Lin()))
+    bodies: list[_Draft] = []
+    parts: list[list[_Inertial]] = []
+    # (joint, body carrying the joint's parent link (-1: base), pose of that link in the body)
+    stack: list[tuple[_Joint, int, Pose]] = [
+        (j, -1, identity) for j in reversed(children.get(root, []))
+    ]
+    while stack:
+        j, body, pose = stack.pop()
+        xyz = (Lin.of(float(j.xyz[0])), Lin.of(float(j.xyz[1])), Lin.of(float(j.xyz[2])))
+        jpose = compose(pose, translation(xyz), rotation(j.rotation))
+        if j.kind == "fixed":
+            child_body, child_pose = body, jpose
+        else:
+            child_body, child_pose = len(bodies), identity
+            bodies.append(_Draft(j.child, j, body, jpose))
+            parts.append([])
+        if child_body >= 0:
+            R, p = _numeric_pose(child_pose)
+            parts[child_body].append(_move(inertials[j.child], R, p))
+        stack.extend((c, child_body, child_pose) for c in reversed(children.get(j.child, [])))
+    if len(bodies) > MAX_LINKS:
+        raise InputError(f"too many links ({len(bodies)} moving joints > {MAX_LINKS})")
+    return bodies, parts
+
+
+def _finish(draft: _Draft, inertial: _Inertial) -> Body:
+    R, p = draft.origin
+    return Body(
+        name=draft.name,
+        joint_name=draft.joint.name,
+        joint_kind="prismatic" if MOVING[draft.joint.kind] == "prismatic" else "revolute",
+        parent=draft.parent,
+        origin_rotation=R,
+        origin_translation=p,
+        axis=draft.joint.axis,
+        mass=Lin.of(inertial.mass),
+        com=(
+            Lin.of(float(inertial.com[0])),
+            Lin.of(float(inertial.com[1])),
+            Lin.of(float(inertial.com[2])),
+        ),
+        inertia=numeric_tensor(snap_array(inertial.inertia)),
+    )
+
+
+def load_urdf_text(text: str) -> Mechanism:
+    return mechanism_from_urdf(parse_xml(text), text)

@@ -1,0 +1,273 @@
+"""exp_form: fully developed analytic expressions of the marked variables of a graph.
+
+Pure pass (no database): ``expand(g, roots, budget) -> AnalyticExpressions``.
+
+Each marked root r becomes a main analytic variable (``graph_code = r``) whose expression is
+r developed into a polynomial of *elementary variables* (Eq. 2 with degrees):
+
+    x = Σᵢ kᵢ Πⱼ xᵢⱼ    ⇒    dev(x) = Σᵢ kᵢ Πⱼ dev(xᵢⱼ),
+
+with dev(c) = c for a type-0 constant (folded into the coefficients) and dev(y) = y for a
+type-1 or type-2 variable y (an elementary variable).  The development is memoised per graph
+variable and computed bottom-up in topological order, so a shared sub-expression is
+developed once however many roots use it.
+
+Budget: a variable whose development would have more than ``budget`` addends (or whose
+partial products already have) stays *opaque*: it becomes an elementary variable with
+``graph_code`` = that variable, keeps its graph definition, and its users multiply by it as
+by any other elementary variable.  A root beyond the budget gets its degree-one definition
+with every computed factor opaque.
+
+Coefficients: terms of one monomial are summed while the largest |coefficient| that went
+into it is remembered; a sum with |Σ| <= 1e-12 · max |contribution| is exactly zero and the
+term vanishes (DESIGN.md §7; the pairwise rule |a+b| <= 1e-12·max(|a|,|b|) is the case of
+two contributions).  Sums within 1e-12 of ±1 become ±1 exactly.
+
+Internally a monomial is a sorted tuple of analytic codes, repeated once per degree; it is
+turned into the ``(code, degree)`` pairs of :mod:`robosym.analytic` at the end.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+
+from robosym.analytic import ELEMENTARY, MAIN, AnalyticExpressions, AnalyticVariable, Expression
+from robosym.graph import COMPUTED, CONSTANT, CalculatingGraph
+
+CANCEL_TOLERANCE = 1e-12
+DEFAULT_BUDGET = 2000
+
+Flat = tuple[int, ...]          # monomial with repeated codes
+FlatPoly = dict[Flat, float]
+
+
+class BudgetExceeded(Exception):
+    """Internal signal: a development grew beyond the budget."""
+
+
+class Accumulator:
+    """Σ of terms with the cancellation rule against the largest contribution.
+
+    ``add(mono, k)`` collects, ``result()`` returns {mono: Σk} without the terms that are
+    round-off of zero and with ±1 snapped exactly.  ``limit`` raises BudgetExceeded as soon as
+    more than ``limit`` distinct monomials are held.
+    """
+
+    __slots__ = ("limit", "scale", "sums")
+
+    def __init__(self, limit: int | None = None) -> None:
+        self.sums: dict = {}
+        self.scale: dict = {}
+        self.limit = limit
+
+    def add(self, mono: object, k: float) -> None:
+        if k == 0.0:
+            return
+        sums = self.sums
+        old = sums.get(mono)
+        if old is None:
+            sums[mono] = k
+            self.scale[mono] = abs(k)
+            if self.limit is not None and len(sums) > self.limit:
+                raise BudgetExceeded
+        else:
+            sums[mono] = old + k
+            a = abs(k)
+            if a > self.scale[mono]:
+                self.scale[mono] = a
+
+    def result(self) -> dict:
+        return _finish(self.sums, self.scale)
+
+
+def _finish(sums: dict, scale: dict) -> dict:
+    """The sums without round-off zeros (against the largest contribution), ±1 snapped."""
+    out = {}
+    for m, k in sums.items():
+        a = abs(k)
+        if a <= CANCEL_TOLERANCE * scale[m]:
+            continue
+        if abs(a - 1.0) <= CANCEL_TOLERANCE:
+            k = 1.0 if k > 0 else -1.0
+        out[m] = k
+    return out
+
+
+def _mul(a: FlatPoly, b: FlatPoly, limit: int | None) -> FlatPoly:
+    """a·b with the cancellation rule; BudgetExceeded beyond ``limit`` terms.
+
+    (The hot loop of the pass: Accumulator.add is inlined.)"""
+    if len(a) < len(b):
+        a, b = b, a
+    cap = limit if limit is not None else -1
+    sums: dict = {}
+    scale: dict = {}
+    get = sums.get
+    for mb, kb in b.items():
+        for ma, ka in a.items():
+            mono = tuple(sorted(ma + mb)) if ma and mb else (ma or mb)
+            k = ka * kb
+            old = get(mono)
+            if old is None:
+                sums[mono] = k
+                scale[mono] = abs(k)
+                if len(sums) == cap + 1:
+                    raise BudgetExceeded
+            else:
+                sums[mono] = old + k
+                if abs(k) > scale[mono]:
+                    scale[mono] = abs(k)
+    return _finish(sums, scale)
+
+
+def to_expression(p: Mapping[Flat, float]) -> Expression:
+    """Repeated-code monomials -> sorted (code, degree) pairs."""
+    out: Expression = {}
+    for mono, k in p.items():
+        pairs: list[tuple[int, int]] = []
+        for c in mono:
+            if pairs and pairs[-1][0] == c:
+                pairs[-1] = (c, pairs[-1][1] + 1)
+            else:
+                pairs.append((c, 1))
+        out[tuple(pairs)] = k
+    return out
+
+
+def _topological_order(deps: Mapping[int, list[int]], roots: Iterable[int]) -> list[int]:
+    """Codes reachable from ``roots`` through ``deps``, each after every code it uses."""
+    order: list[int] = []
+    done: set[int] = set()
+    for start in roots:
+        if start in done:
+            continue
+        done.add(start)
+        stack = [(start, iter(deps.get(start, ())))]
+        while stack:
+            code, it = stack[-1]
+            for f in it:
+                if f not in done:
+                    done.add(f)
+                    stack.append((f, iter(deps.get(f, ()))))
+                    break
+            else:
+                stack.pop()
+                order.append(code)
+    return order
+
+
+def element_names(g: CalculatingGraph) -> dict[int, str]:
+    """Readable 1-based name of the first Element of each graph code: 'H[1,2]', 'C[1][2][3]'."""
+    names: dict[int, str] = {}
+    for e in g.elements:
+        if e.code in names:
+            continue
+        if e.quantity == "C":
+            names[e.code] = f"C[{e.i + 1}][{e.j + 1}][{e.k + 1}]"
+        elif e.quantity in ("H", "B"):
+            names[e.code] = f"{e.quantity}[{e.i + 1},{e.j + 1}]"
+        else:
+            names[e.code] = f"{e.quantity}[{e.i + 1}]"
+    return names
+
+
+def expand(g: CalculatingGraph, roots: set[int], budget: int = DEFAULT_BUDGET
+           ) -> AnalyticExpressions:
+    """Fully developed analytic expressions of the graph variables ``roots``.
+
+    Returns main analytic variables with codes 1..len(roots) (roots in increasing graph code,
+    ``graph_code`` = root, named after their Element when they have one) and elementary
+    variables after them (``graph_code`` = a type-1/2 variable or an opaque type-3 one).
+    """
+    by_code = g.by_code()
+    defs: dict[int, list[tuple[float, tuple[int, ...]]]] = {}
+    for a in g.addends:
+        v = by_code.get(a.code)
+        if v is not None and v.type == COMPUTED:
+            defs.setdefault(a.code, []).append((a.value, a.factors))
+    deps = {c: [f for _, fs in adds for f in fs] for c, adds in defs.items()}
+
+    result = AnalyticExpressions()
+    sorted_roots = sorted(roots)
+    names = element_names(g)
+    for i, r in enumerate(sorted_roots, start=1):
+        name = names.get(r) or (by_code[r].name if r in by_code else str(r))
+        result.variables[i] = AnalyticVariable(i, MAIN, name, r)
+    elementary: dict[int, int] = {}  # graph code -> analytic code
+
+    def elementary_poly(code: int) -> FlatPoly:
+        ac = elementary.get(code)
+        if ac is None:
+            ac = result.next_code()
+            v = by_code.get(code)
+            result.variables[ac] = AnalyticVariable(ac, ELEMENTARY,
+                                                    v.name if v else str(code), code)
+            elementary[code] = ac
+        return {(ac,): 1.0}
+
+    memo: dict[int, FlatPoly] = {}
+
+    def leaf(code: int) -> FlatPoly:
+        v = by_code.get(code)
+        if v is not None and v.type == CONSTANT:
+            c = float(v.value or 0.0)
+            return {(): c} if c != 0.0 else {}
+        return elementary_poly(code)
+
+    def develop(code: int, limit: int) -> FlatPoly:
+        sums: dict = {}
+        scale: dict = {}
+        get = sums.get
+        for k, factors in defs.get(code, ()):
+            term: FlatPoly = {(): float(k)}
+            for f in factors:
+                term = _mul(term, memo[f], limit)
+                if not term:
+                    break
+            for m, c in term.items():
+                old = get(m)
+                if old is None:
+                    sums[m] = c
+                    scale[m] = abs(c)
+                else:
+                    sums[m] = old + c
+                    if abs(c) > scale[m]:
+                        scale[m] = abs(c)
+            if len(sums) > limit:
+                raise BudgetExceeded
+        return _finish(sums, scale)
+
+    over_budget: set[int] = set()
+    for code in _topological_order(deps, sorted_roots):
+        v = by_code.get(code)
+        if v is None or v.type != COMPUTED:
+            memo[code] = leaf(code)
+            continue
+        try:
+            memo[code] = develop(code, budget)
+        except BudgetExceeded:
+            over_budget.add(code)
+            memo[code] = elementary_poly(code)
+
+    for i, r in enumerate(sorted_roots, start=1):
+        p = memo[r]
+        if r in over_budget:
+            # Root beyond the budget: its own definition over opaque computed factors.
+            acc = Accumulator()
+            for k, factors in defs.get(r, ()):
+                term: FlatPoly = {(): float(k)}
+                for f in factors:
+                    fv = by_code.get(f)
+                    fp = elementary_poly(f) if fv is not None and fv.type == COMPUTED \
+                        else leaf(f)
+                    term = _mul(term, fp, None)
+                for m, c in term.items():
+                    acc.add(m, c)
+            p = acc.result()
+        result.expressions[i] = to_expression(p)
+    # Drop elementary variables that no expression uses (an over-budget root's own one).
+    used = {c for e in result.expressions.values() for m in e for c, _ in m}
+    for ac in [c for c, v in result.variables.items() if v.kind == ELEMENTARY]:
+        if ac not in used:
+            del result.variables[ac]
+    return result

@@ -1,0 +1,208 @@
+"""redundant_operations: remove the operations that do no work from a calculating graph.
+
+Pure pass (no database): ``reduce_graph(g) -> g'`` with every Element's value unchanged.
+
+Every type-3 variable x = Σᵢ kᵢ Πⱼ xᵢⱼ (Eq. 2) is rewritten bottom-up, factors before
+products, into one of three *reduced forms*:
+
+* a constant   x = k           (no addend, or one addend without factors),
+* an alias     x = k · y       (one addend with one factor),
+* an expression with at least two addends, or one addend with two or more factors.
+
+While an addend is rewritten
+
+* a type-0 factor c, or a factor whose reduced form is a constant c, is folded into the
+  coefficient (k ← k·c), so multiplications by 0 and 1 vanish and an addend with k = 0 is
+  dropped (adding 0);
+* a factor that is an alias k'·y is replaced by y and k ← k·k' (aliases collapse);
+* the factors are sorted, and addends with equal factor multisets are merged by adding their
+  coefficients under the cancellation rule |a+b| <= 1e-12·max(|a|,|b|) (DESIGN.md §7).
+
+Two reduced expressions that are identical (same addends) are hash-consed: the later one
+becomes an alias of the first (the same value is never computed twice).
+
+Elements: an Element whose variable reduces to 0 is identically zero and is dropped (the
+graph convention: zero elements are absent).  One whose variable is an alias 1·y is repointed
+to y (y may be an input variable); k·y with k ≠ 1 and constants k keep a one-addend definition.
+Finally every variable no Element needs is dropped and levels are recomputed
+(0 for types 0–2, 1 + the highest factor level for type 3).
+"""
+
+from __future__ import annotations
+
+from robosym.graph import (
+    COMPUTED,
+    CONSTANT,
+    Addend,
+    CalculatingGraph,
+    Element,
+    Variable,
+)
+
+CANCEL_TOLERANCE = 1e-12
+
+Factors = tuple[int, ...]
+Terms = dict[Factors, float]
+
+
+def _snap_unit(k: float) -> float:
+    """Coefficients within 1e-12 (relative) of ±1 become exactly ±1: a product of folded
+    constants like 1.0000000000000002 must not cost a multiplication."""
+    if abs(abs(k) - 1.0) <= CANCEL_TOLERANCE:
+        return 1.0 if k > 0 else -1.0
+    return k
+
+
+def _topological_order(deps: dict[int, list[int]]) -> list[int]:
+    """The codes of ``deps`` (code -> codes it uses), each after every code of ``deps`` it
+    uses (iterative DFS: graphs are deep, and the stored levels may be stale)."""
+    order: list[int] = []
+    done: set[int] = set()
+    for start in deps:
+        if start in done:
+            continue
+        done.add(start)
+        stack = [(start, iter(deps[start]))]
+        while stack:
+            code, it = stack[-1]
+            for f in it:
+                if f in deps and f not in done:
+                    done.add(f)
+                    stack.append((f, iter(deps[f])))
+                    break
+            else:
+                stack.pop()
+                order.append(code)
+    return order
+
+
+def reduce_graph(g: CalculatingGraph) -> CalculatingGraph:
+    """Return a new graph without redundant operations; ``g`` is not modified.
+
+    Every Element keeps its value (up to 1e-12 relative from re-association of constant
+    coefficients); Elements that are identically zero are dropped.
+    """
+    by_code = g.by_code()
+    defs: dict[int, list[Addend]] = {
+        v.code: [] for v in g.variables if v.type == COMPUTED
+    }
+    for a in g.addends:
+        # An addend of a variable that is not type 3 would be ignored by the evaluator.
+        if a.code in defs:
+            defs[a.code].append(a)
+
+    # Reduced forms: constants[x] = k, aliases[x] = (k, y), exprs[x] = {factors: k}.
+    constants: dict[int, float] = {}
+    for v in g.variables:
+        if v.type == CONSTANT:
+            constants[v.code] = float(v.value) if v.value is not None else 0.0
+    aliases: dict[int, tuple[float, int]] = {}
+    exprs: dict[int, Terms] = {}
+    seen_exprs: dict[tuple[tuple[Factors, float], ...], int] = {}
+
+    deps = {c: [f for a in adds for f in a.factors] for c, adds in defs.items()}
+    for code in _topological_order(deps):
+        terms: Terms = {}
+        scale: dict[Factors, float] = {}  # largest |coefficient| that went into each term
+        for a in defs[code]:
+            k = float(a.value)
+            kept: list[int] = []
+            for f in a.factors:
+                if f in constants:
+                    k *= constants[f]
+                elif f in aliases:
+                    c, y = aliases[f]
+                    k *= c
+                    kept.append(y)
+                else:
+                    kept.append(f)
+                if k == 0.0:
+                    break
+            if k == 0.0:
+                continue
+            key = tuple(sorted(kept))
+            old = terms.get(key)
+            if old is None:
+                terms[key] = k
+                scale[key] = abs(k)
+            else:
+                terms[key] = old + k
+                scale[key] = max(scale[key], abs(k))
+        terms = {
+            m: _snap_unit(k)
+            for m, k in terms.items()
+            if abs(k) > CANCEL_TOLERANCE * scale[m]
+        }
+        if not terms:
+            constants[code] = 0.0
+        elif len(terms) == 1 and len(next(iter(terms))) <= 1:
+            ((factors, k),) = terms.items()
+            if not factors:
+                constants[code] = k
+            else:
+                aliases[code] = (k, factors[0])
+        else:
+            sig = tuple(sorted(terms.items()))
+            twin = seen_exprs.get(sig)
+            if twin is not None:
+                aliases[code] = (1.0, twin)
+            else:
+                seen_exprs[sig] = code
+                exprs[code] = terms
+
+    # Elements and the one-addend definitions that they still need.
+    elements: list[Element] = []
+    extra: dict[int, Terms] = {}
+    for e in g.elements:
+        c = e.code
+        if c in constants and by_code.get(c) is not None and by_code[c].type == COMPUTED:
+            k = constants[c]
+            if k == 0.0:
+                continue
+            extra[c] = {(): k}
+        elif by_code.get(c) is not None and by_code[c].type == CONSTANT:
+            if constants[c] == 0.0:
+                continue
+        elif c in aliases:
+            k, y = aliases[c]
+            if k == 1.0:
+                c = y
+            else:
+                extra[c] = {(y,): k}
+        elements.append(Element(e.quantity, e.i, e.j, e.k, c))
+
+    definitions: dict[int, Terms] = dict(exprs)
+    definitions.update(extra)
+
+    # Keep what the Elements need.
+    live: set[int] = set()
+    stack = [e.code for e in elements]
+    while stack:
+        c = stack.pop()
+        if c in live:
+            continue
+        live.add(c)
+        for factors in definitions.get(c, ()):
+            stack.extend(factors)
+
+    levels: dict[int, int] = {}
+    live_deps = {c: [f for m in t for f in m] for c, t in definitions.items() if c in live}
+    for c in _topological_order(live_deps):
+        levels[c] = 1 + max(
+            (levels.get(f, 0) for factors in definitions[c] for f in factors), default=0
+        )
+
+    variables: list[Variable] = []
+    addends: list[Addend] = []
+    for v in g.variables:
+        if v.code not in live:
+            continue
+        if v.type == COMPUTED:
+            variables.append(Variable(v.code, v.name, v.type, levels[v.code], v.value,
+                                      v.input_kind, v.input_index))
+            for factors, k in definitions[v.code].items():
+                addends.append(Addend(v.code, k, factors))
+        else:
+            variables.append(Variable(v.code, v.name, v.type, 0, v.value,
+                                      v.input_kind, v.input_index))
+    return CalculatingGraph(variables, addends, elements)

@@ -1,0 +1,4 @@
+name: bad
+geometry: dh
+links:
+  - {name: base, mass: 1}

@@ -1,0 +1,4 @@
+name: bad
+geometry: dh
+links:
+  - {name: a, mass: .nan}

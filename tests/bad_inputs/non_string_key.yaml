@@ -1,0 +1,5 @@
+name: bad
+geometry: dh
+parameters: {1: 2.0}
+links:
+  - {name: a, mass: 1}

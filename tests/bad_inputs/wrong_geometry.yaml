@@ -1,0 +1,4 @@
+name: bad
+geometry: screw
+links:
+  - {name: a, mass: 1}

@@ -1,0 +1,6 @@
+<?xml version="1.0"?>
+<robot name="bad">
+  <link name="base"></link>
+  <link name="a"></link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="a"/><axis xyz="0 0 0"/></joint>
+</robot>

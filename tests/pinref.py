@@ -1,0 +1,68 @@
+"""Pinocchio reference models built from robosym data, for numerical cross-checks.
+
+``model_from_mechanism`` places joint ``i`` at ``SE3(origin_rotation, origin_translation)``
+in its parent joint's frame, with a revolute/prismatic joint about/along ``axis``
+(``JointModelRevoluteUnaligned`` / ``JointModelPrismaticUnaligned``), and appends the body's
+inertia ``pin.Inertia(mass, com, inertia_about_com)`` in the joint frame.  Parameters are
+replaced by their nominal values.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from robosym.mechanism import Lin, Mechanism
+
+
+def _values(v: tuple[Lin, ...], params: dict[str, float]) -> np.ndarray:
+    return np.array([x.value(params) for x in v])
+
+
+def model_from_mechanism(mech: Mechanism) -> pin.Model:
+    """A ``pin.Model`` whose joint i is robosym's body i (joint ids are 1-based)."""
+    p = mech.parameters
+    model = pin.Model()
+    model.name = mech.name
+    model.gravity = pin.Motion(np.asarray(mech.gravity, dtype=float), np.zeros(3))
+    for b in mech.bodies:
+        placement = pin.SE3(
+            np.asarray(b.origin_rotation, dtype=float), _values(b.origin_translation, p)
+        )
+        axis = np.asarray(b.axis, dtype=float)
+        joint = (
+            pin.JointModelRevoluteUnaligned(axis)
+            if b.joint_kind == "revolute"
+            else pin.JointModelPrismaticUnaligned(axis)
+        )
+        jid = model.addJoint(b.parent + 1, joint, placement, b.joint_name)
+        inertia = np.array([[x.value(p) for x in row] for row in b.inertia])
+        model.appendBodyToJoint(
+            jid, pin.Inertia(b.mass.value(p), _values(b.com, p), inertia), pin.SE3.Identity()
+        )
+    return model
+
+
+def closure_frames(mech: Mechanism) -> list[tuple[str, tuple[int, pin.SE3], tuple[int, pin.SE3]]]:
+    """Each closure as (kind, (joint id, placement) of frame a, same for frame b)."""
+    p = mech.parameters
+    out = []
+    for c in mech.closures:
+        a = (c.body_a + 1, pin.SE3(np.asarray(c.rotation_a, float), _values(c.translation_a, p)))
+        b = (c.body_b + 1, pin.SE3(np.asarray(c.rotation_b, float), _values(c.translation_b, p)))
+        out.append((c.kind, a, b))
+    return out
+
+
+def pin_configuration(model: pin.Model, q: np.ndarray) -> np.ndarray:
+    """Pinocchio's configuration vector for joint coordinates ``q`` (one per joint): a
+    continuous (unbounded revolute) joint has nq = 2, (cos q, sin q)."""
+    out: list[float] = []
+    for k, joint in enumerate(model.joints[1:]):
+        qi = float(q[joint.idx_v])
+        if joint.nq == 2 and joint.nv == 1:
+            out.extend((np.cos(qi), np.sin(qi)))
+        else:
+            assert joint.nq == 1, f"joint {k + 1} has nq={joint.nq}"
+            out.append(qi)
+    return np.array(out)
