@@ -1,0 +1,134 @@
+"""cost_gate: per quantity, keep the cheaper of the recursive and the expanded form.
+
+Pure module.  DESIGN.md section 6: expansion pays for H and hG, while for the velocity terms
+the recursive Newton–Euler graph is often cheaper.  For every quantity q (H, C, G, B, P: the
+``quantity`` of the graph's elements) the operation count (:func:`robosym.opcount.graph_cost`
+with the elements of q as roots, multiplications + additions + function calls) of
+
+* the *recursive* form: the old calculating graph, and
+* the *expanded* form: the new graph, after exp_form … extraction_of_monomes,
+
+is compared; the strictly cheaper one is kept (ties keep the recursive form, which is the
+unchanged one).
+
+Contract between the two graphs: a code means the same quantity (the same value) in both;
+the new graph only redefines the top variables and adds variables with new codes.  So any
+mix of the two forms evaluates to the same model, and :func:`final_graph` may take each
+top variable's addends from the graph its quantity chose and every other variable's from
+the graph that defines it (the new one first).
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+
+from robosym.graph import COMPUTED, Addend, CalculatingGraph, Element, Variable
+from robosym.opcount import graph_cost
+from robosym.passes.extraction_of_monomes import graph_levels
+
+EXPANDED, RECURSIVE = "expanded", "recursive"
+
+
+def _roots(g: CalculatingGraph, quantity: str) -> list[int]:
+    return [e.code for e in g.elements if e.quantity == quantity]
+
+
+def choose_forms(
+    old: CalculatingGraph, new: CalculatingGraph, quantities: list[str] | tuple[str, ...]
+) -> dict[str, str]:
+    """{quantity: "expanded" | "recursive"} for every quantity with elements in either graph;
+    the form whose reachable operation count (total) is strictly lower wins, ties keep the
+    recursive form."""
+    choice: dict[str, str] = {}
+    for q in quantities:
+        r_old, r_new = _roots(old, q), _roots(new, q)
+        if not r_old and not r_new:
+            continue
+        if not r_new:
+            choice[q] = RECURSIVE
+        elif not r_old:
+            choice[q] = EXPANDED
+        else:
+            c_old = graph_cost(old, r_old).total
+            c_new = graph_cost(new, r_new).total
+            choice[q] = EXPANDED if c_new < c_old else RECURSIVE
+    return choice
+
+
+def final_graph(
+    old: CalculatingGraph, new: CalculatingGraph, choice: dict[str, str]
+) -> CalculatingGraph:
+    """The graph that keeps, per quantity, the chosen form of its top variables.
+
+    Elements of quantity q come from the graph ``choice[q]`` names (the old graph for a
+    quantity absent from ``choice``); a top variable shared by quantities with different
+    choices keeps its recursive addends.  Every other computed variable takes its addends
+    from the new graph if it defines it, else from the old one.  Computed variables not
+    reachable from the elements are dropped; levels are recomputed.
+    """
+    quantities = {e.quantity for e in old.elements} | {e.quantity for e in new.elements}
+    elements: list[Element] = []
+    top_source: dict[int, str] = {}
+    for q in sorted(quantities):
+        src = new if choice.get(q, RECURSIVE) == EXPANDED else old
+        form = EXPANDED if src is new else RECURSIVE
+        for e in src.elements:
+            if e.quantity == q:
+                elements.append(Element(e.quantity, e.i, e.j, e.k, e.code))
+                if top_source.get(e.code) != RECURSIVE:
+                    top_source[e.code] = form
+
+    old_add: dict[int, list[Addend]] = defaultdict(list)
+    new_add: dict[int, list[Addend]] = defaultdict(list)
+    for ad in old.addends:
+        old_add[ad.code].append(ad)
+    for ad in new.addends:
+        new_add[ad.code].append(ad)
+
+    by_code: dict[int, Variable] = old.by_code()
+    by_code.update(new.by_code())
+
+    def definition(code: int) -> list[Addend]:
+        v = by_code.get(code)
+        if v is not None and v.type != COMPUTED:
+            return []  # inputs and constants have no expression
+        form = top_source.get(code)
+        if form == RECURSIVE and code in old_add:
+            return old_add[code]
+        if form == EXPANDED and code in new_add:
+            return new_add[code]
+        return new_add[code] if code in new_add else old_add.get(code, [])
+
+    # Walk from the elements, taking each variable's chosen definition.
+    addends: list[Addend] = []
+    seen: set[int] = set()
+    stack = [e.code for e in elements]
+    while stack:
+        c = stack.pop()
+        if c in seen:
+            continue
+        seen.add(c)
+        for ad in definition(c):
+            addends.append(Addend(ad.code, ad.value, tuple(ad.factors)))
+            stack.extend(ad.factors)
+
+    defined = {ad.code for ad in addends}
+    levels = graph_levels(addends, {})
+    variables: list[Variable] = []
+    for code in sorted(by_code):
+        v = by_code[code]
+        if v.type == COMPUTED and code not in seen:
+            continue
+        level = levels.get(code, 0) if code in defined else (0 if v.type != COMPUTED else 1)
+        variables.append(
+            Variable(v.code, v.name, v.type, level, v.value, v.input_kind, v.input_index)
+        )
+    return CalculatingGraph(variables=variables, addends=addends, elements=elements)
+
+
+def gate(
+    old: CalculatingGraph, new: CalculatingGraph, quantities: list[str] | tuple[str, ...]
+) -> tuple[CalculatingGraph, dict[str, str]]:
+    """:func:`choose_forms` then :func:`final_graph`."""
+    choice = choose_forms(old, new, quantities)
+    return final_graph(old, new, choice), choice

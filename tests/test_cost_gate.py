@@ -1,0 +1,192 @@
+"""cost_gate: per quantity the cheaper form, the final graph evaluates to the same model;
+and the whole reduction (expand → trig → divide → extract → gate) on the PUMA 560."""
+
+from __future__ import annotations
+
+import math
+import random
+
+import pytest
+
+from robosym.graph import (
+    COMPUTED,
+    COORDINATE,
+    PARAMETER,
+    Addend,
+    CalculatingGraph,
+    Element,
+    Variable,
+)
+from robosym.opcount import graph_cost
+from robosym.passes.cost_gate import EXPANDED, RECURSIVE, choose_forms, final_graph, gate
+from tests.analytic_eval_helper import eval_graph
+
+
+def _inputs() -> list[Variable]:
+    return [
+        Variable(1, "x", COORDINATE, 0, input_kind="q", input_index=0),
+        Variable(2, "y", COORDINATE, 0, input_kind="q", input_index=1),
+        Variable(3, "m", PARAMETER, 0, value=2.0),
+    ]
+
+
+def _old() -> CalculatingGraph:
+    # u = x + y (shared);  H: h = u·u·m (cheap, recursive);  G: w = 3·u, then
+    # G = w·x + w·y  (a dear recursive form of 3·u·u).
+    v = [
+        *_inputs(),
+        Variable(10, "u", COMPUTED, 1),
+        Variable(11, "h", COMPUTED, 2),
+        Variable(12, "w", COMPUTED, 2),
+        Variable(13, "g", COMPUTED, 3),
+    ]
+    ad = [
+        Addend(10, 1.0, (1,)),
+        Addend(10, 1.0, (2,)),
+        Addend(11, 1.0, (10, 10, 3)),
+        Addend(12, 3.0, (10,)),
+        Addend(13, 1.0, (12, 1)),
+        Addend(13, 1.0, (12, 2)),
+        Addend(13, 2.0, (12, 1, 1, 2)),
+        Addend(13, -2.0, (12, 2, 1, 1)),
+    ]
+    el = [Element("H", 0, 0, 0, 11), Element("G", 0, 0, 0, 13)]
+    return CalculatingGraph(v, ad, el)
+
+
+def _new() -> CalculatingGraph:
+    # The expanded forms: h = m·x² + 2·m·x·y + m·y² (dearer), g = 3·T·T with T = u (cheaper).
+    v = [
+        *_inputs(),
+        Variable(10, "u", COMPUTED, 1),
+        Variable(11, "h", COMPUTED, 1),
+        Variable(13, "g", COMPUTED, 2),
+    ]
+    ad = [
+        Addend(10, 1.0, (1,)),
+        Addend(10, 1.0, (2,)),
+        Addend(11, 1.0, (3, 1, 1)),
+        Addend(11, 2.0, (3, 1, 2)),
+        Addend(11, 1.0, (3, 2, 2)),
+        Addend(13, 3.0, (10, 10)),
+    ]
+    el = [Element("H", 0, 0, 0, 11), Element("G", 0, 0, 0, 13)]
+    return CalculatingGraph(v, ad, el)
+
+
+def _values(g: CalculatingGraph, x: float, y: float) -> dict[int, float]:
+    return eval_graph(g, {1: x, 2: y})
+
+
+def _check_levels(g: CalculatingGraph) -> None:
+    by_code = g.by_code()
+    facs: dict[int, list[int]] = {}
+    for ad in g.addends:
+        facs.setdefault(ad.code, []).extend(ad.factors)
+    for v in g.variables:
+        if v.type != COMPUTED:
+            assert v.level == 0
+        else:
+            assert v.level == 1 + max((by_code[f].level for f in facs.get(v.code, [])), default=0)
+
+
+def test_choice_per_quantity():
+    old, new = _old(), _new()
+    choice = choose_forms(old, new, ["H", "G", "C"])
+    assert choice == {"H": RECURSIVE, "G": EXPANDED}
+    fin = final_graph(old, new, choice)
+    for q in ("H", "G"):
+        roots = [e.code for e in fin.elements if e.quantity == q]
+        best = min(graph_cost(old, roots).total, graph_cost(new, roots).total)
+        assert graph_cost(fin, roots).total == best
+    for x, y in [(0.3, -1.2), (2.0, 0.5)]:
+        vo, vf = _values(old, x, y), _values(fin, x, y)
+        for e in old.elements:
+            assert math.isclose(vo[e.code], vf[e.code], rel_tol=1e-12)
+    assert 12 not in fin.by_code()  # w is not used by the chosen forms any more
+    _check_levels(fin)
+
+
+def test_gate_and_ties_keep_recursive():
+    old = _old()
+    fin, choice = gate(old, old, ["H", "G"])
+    assert choice == {"H": RECURSIVE, "G": RECURSIVE}
+    assert graph_cost(fin).total == graph_cost(old).total
+    _check_levels(fin)
+
+
+def test_quantity_in_one_graph_only():
+    old, new = _old(), _new()
+    new.elements = [e for e in new.elements if e.quantity == "G"]
+    choice = choose_forms(old, new, ["H", "G"])
+    assert choice["H"] == RECURSIVE
+    fin = final_graph(old, new, choice)
+    assert {e.quantity for e in fin.elements} == {"H", "G"}
+
+
+# -- the whole reduction on a real model ---------------------------------------------------
+
+
+def _reduce_puma(quantities: tuple[str, ...]):
+    loaders = pytest.importorskip("robosym.loaders")
+    ne = pytest.importorskip("robosym.newton_euler")
+    ro = pytest.importorskip("robosym.passes.redundant_operations")
+    ef = pytest.importorskip("robosym.passes.exp_form")
+    ti = pytest.importorskip("robosym.passes.trigonometric_ident")
+    from robosym.passes.divide_prod import divide_products, expressions_cost
+    from robosym.passes.extraction_of_monomes import extract_monomials
+
+    g = ro.reduce_graph(ne.form_graph(loaders.load_mechanism("examples/puma560.yaml")))
+    roots = {e.code for e in g.elements if e.quantity in quantities}
+    a = ef.expand(g, roots)
+    a2, trig_vars, trig_addends = ti.apply_trig(a, g)[:3]
+    g2 = CalculatingGraph(g.variables + list(trig_vars), g.addends + list(trig_addends), g.elements)
+    b = divide_products(a2)
+    assert expressions_cost(b).total <= expressions_cost(a2).total
+    new_vars, addends, _ = extract_monomials(b, g2)
+    replaced = {ad.code for ad in addends}
+    h = CalculatingGraph(
+        g2.variables + new_vars,
+        [ad for ad in g2.addends if ad.code not in replaced] + addends,
+        g2.elements,
+    )
+    return g2, h
+
+
+def _puma_point(g: CalculatingGraph, seed: int) -> dict[int, float]:
+    rng = random.Random(seed)
+    q = [rng.uniform(-3, 3) for _ in range(6)]
+    qd = [rng.uniform(-2, 2) for _ in range(6)]
+    point = {}
+    for v in g.variables:
+        if v.input_kind == "sin":
+            point[v.code] = math.sin(q[v.input_index])
+        elif v.input_kind == "cos":
+            point[v.code] = math.cos(q[v.input_index])
+        elif v.input_kind == "qd":
+            point[v.code] = qd[v.input_index]
+        elif v.input_kind is not None:
+            point[v.code] = rng.uniform(-1, 1)
+    return point
+
+
+def test_puma_reduced_model_targets():
+    old, new = _reduce_puma(("H", "C", "G"))
+    fin, choice = gate(old, new, ["H", "C", "G"])
+    assert choice == {"H": EXPANDED, "C": EXPANDED, "G": EXPANDED}
+
+    def cost(q: str):
+        return graph_cost(fin, [e.code for e in fin.elements if e.quantity == q])
+
+    # DESIGN.md section 8.
+    assert cost("G").mul <= 35 and cost("G").add <= 13
+    assert cost("H").mul <= 246 and cost("H").add <= 147
+    roots = [e.code for e in fin.elements if e.quantity in ("H", "C", "G")]
+    total = graph_cost(fin, roots)
+    assert total.mul + total.add <= 1165
+    for seed in range(2):
+        p = _puma_point(old, seed)
+        vo, vf = eval_graph(old, p), eval_graph(fin, p)
+        for c in roots:
+            assert abs(vo[c] - vf[c]) <= 1e-9 * max(1.0, abs(vo[c]))
+    _check_levels(fin)
