@@ -128,15 +128,23 @@ class Plan:
             levels.setdefault(lvl, {}).setdefault(len(a.factors), []).append(
                 (self.index[a.code], a.value, tuple(self.index[f] for f in a.factors))
             )
+        # Per level: the addends of every factor count f are computed as one array
+        # product each, then summed into their left-hand sides with one reduceat (addends
+        # sorted by left-hand side) — no per-row Python and no slow np.add.at.
         self.steps = []
         for lvl in sorted(levels):
+            rows = sorted(
+                (r for nf in sorted(levels[lvl]) for r in levels[lvl][nf]), key=lambda r: r[0]
+            )
+            lhs_all = np.array([r[0] for r in rows], dtype=np.int64)
+            starts = np.flatnonzero(np.r_[True, lhs_all[1:] != lhs_all[:-1]])
             groups = []
-            for nf, rows in sorted(levels[lvl].items()):
-                lhs = np.array([r[0] for r in rows], dtype=np.int64)
-                coef = np.array([r[1] for r in rows], dtype=float)
-                fac = np.array([r[2] for r in rows], dtype=np.int64).reshape(len(rows), nf)
-                groups.append((lhs, coef, fac))
-            self.steps.append(groups)
+            for nf in sorted(levels[lvl]):
+                pos = np.array([i for i, r in enumerate(rows) if len(r[2]) == nf], dtype=np.int64)
+                coef = np.array([rows[i][1] for i in pos], dtype=float)
+                fac = np.array([rows[i][2] for i in pos], dtype=np.int64).reshape(len(pos), nf)
+                groups.append((pos, coef, fac))
+            self.steps.append((len(rows), lhs_all[starts], starts, groups))
         self.elements = graph.elements
 
     def values(self, st: State, params: Mapping[str, float] | None = None) -> np.ndarray:
@@ -149,12 +157,17 @@ class Plan:
             V[idx] = val
         for code, val in parameter_values(self.graph, params).items():
             V[self.index[code]] = val
-        for groups in self.steps:
-            for lhs, coef, fac in groups:
-                prod = np.repeat(coef[:, None], N, axis=1)
-                for j in range(fac.shape[1]):
-                    prod *= V[fac[:, j]]
-                np.add.at(V, lhs, prod)
+        for n_rows, targets, starts, groups in self.steps:
+            terms = np.empty((n_rows, N))
+            for pos, coef, fac in groups:
+                if fac.shape[1] == 0:
+                    prod = np.repeat(coef[:, None], N, axis=1)
+                else:
+                    prod = V[fac[:, 0]] * coef[:, None]
+                    for j in range(1, fac.shape[1]):
+                        prod *= V[fac[:, j]]
+                terms[pos] = prod
+            V[targets] = np.add.reduceat(terms, starts, axis=0)
         return V
 
     def evaluate(self, n: int, k: int, st: State, params: Mapping[str, float] | None = None,

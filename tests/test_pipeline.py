@@ -1,0 +1,149 @@
+"""The reduction pipeline through the database: every pass preserves the model's values,
+reports operation counts, and an interrupted `reduce` resumed by running it again finishes
+with exactly the model of an uninterrupted run."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from robosym import api, store
+from robosym import phases as ph
+from robosym.database import open_engine, transaction
+from robosym.evaluate import Plan, make_state
+from tests.conftest import EXAMPLES, ROOT
+
+MECHANISMS = ["puma560.yaml", "torso_two_arms.yaml", "fourbar.yaml", "planar_2r.yaml"]
+
+
+def _graph(db: str):  # type: ignore[no-untyped-def]
+    engine = open_engine(db, write=False)
+    with transaction(engine) as s:
+        info = store.require_model(s)
+        g = store.load_graph(s, info.graph_id)
+    engine.dispose()
+    return info, g
+
+
+def _snapshots(tmp: Path, name: str) -> list[tuple[str, object]]:
+    db = str(tmp / f"{name}.db")
+    api.form(db, str(EXAMPLES / name))
+    snaps = [("graph_form", _graph(db))]
+    for tr in ph.REDUCTION:
+        r = api.run_pass(db, tr.command)
+        assert r.phase_to == ph.describe(tr.graph_to, tr.expr_to)
+        snaps.append((tr.method, _graph(db)))
+    return snaps
+
+
+@pytest.fixture(scope="module", params=MECHANISMS)
+def pipeline(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory):  # type: ignore[no-untyped-def]
+    return request.param, _snapshots(tmp_path_factory.mktemp("pipe"), request.param)
+
+
+def _eval(info, g, seed: int):  # type: ignore[no-untyped-def]
+    rng = np.random.default_rng(seed)
+    n, k = info.n, info.n_constraints
+    state = make_state(n, k, rng.uniform(-np.pi, np.pi, (4, n)), rng.normal(size=(4, n)),
+                       rng.normal(size=(4, n)), rng.normal(size=(4, k)) if k else None)
+    params = {p: v * (1 + 0.1 * rng.normal()) for p, v in info.options["parameters"].items()}
+    return Plan(g).evaluate(n, k, state, params)
+
+
+@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(seed=st.integers(0, 2**31))
+def test_every_pass_preserves_values(pipeline, seed: int) -> None:  # type: ignore[no-untyped-def]
+    name, snaps = pipeline
+    ref = _eval(*snaps[0][1], seed)
+    for method, (info, g) in snaps[1:]:
+        out = _eval(info, g, seed)
+        for key, val in ref.items():
+            scale = max(1.0, float(np.abs(val).max()))
+            err = float(np.abs(out[key] - val).max()) / scale
+            assert err <= 1e-9, f"{name}: {method} changed {key} by {err:.2e}"
+
+
+def test_reduce_lowers_the_operation_count(pipeline) -> None:  # type: ignore[no-untyped-def]
+    from robosym.opcount import graph_cost
+
+    name, snaps = pipeline
+    first = graph_cost(snaps[0][1][1]).total
+    last = graph_cost(snaps[-1][1][1]).total
+    assert last <= first, name
+
+
+def test_reduce_again_after_marking_a_subgraph(tmp_path: Path) -> None:
+    db = str(tmp_path / "m.db")
+    api.form(db, str(EXAMPLES / "puma560.yaml"))
+    info0, g0 = _graph(db)
+    api.reduce(db, {"quantities": ["G"]})
+    assert api.status(db)["phase"]["graph"] == "Reduced graph"
+    results = api.reduce(db, {"quantities": ["H"]})
+    assert results[0].command == "choose"
+    info, g = _graph(db)
+    ref, out = _eval(info0, g0, 1), _eval(info, g, 1)
+    for key in ref:
+        assert np.allclose(out[key], ref[key], rtol=1e-9, atol=1e-9)
+    log = api.status(db)["pass_log"]
+    assert [r["pass"] for r in log].count("graph_choice") == 2
+
+
+def _fingerprint(db: str) -> tuple:
+    con = sqlite3.connect(db)
+    rows = (
+        tuple(con.execute("select code, name, type, level from graph_variable order by code")),
+        tuple(con.execute("select a.code, a.value, group_concat(f.variable_code) from graph_addend a "
+                          "left join graph_factor f on f.addend_id = a.id group by a.id "
+                          "order by a.code, a.value, 3")),
+        tuple(con.execute("select quantity, i, j, k, variable_code from model_element order by 1,2,3,4")),
+        tuple(con.execute("select phase from calculating_graph")),
+    )
+    assert con.execute("pragma integrity_check").fetchone()[0] == "ok"
+    assert con.execute("pragma foreign_key_check").fetchall() == []
+    con.close()
+    return rows
+
+
+@pytest.mark.slow
+def test_sigkill_during_reduce_then_rerun_gives_the_same_model(tmp_path: Path) -> None:
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    cmd = [sys.executable, "-m", "robosym"]
+    ref_db = str(tmp_path / "ref.db")
+    subprocess.run([*cmd, "form", str(EXAMPLES / "puma560.yaml"), "--db", ref_db, "-q"],
+                   check=True, env=env)
+    subprocess.run([*cmd, "reduce", "--db", ref_db, "-q"], check=True, env=env)
+    reference = _fingerprint(ref_db)
+    kills = 0
+    for delay in (0.6, 1.2, 1.8, 2.4):
+        db = str(tmp_path / f"k{delay}.db")
+        subprocess.run([*cmd, "form", str(EXAMPLES / "puma560.yaml"), "--db", db, "-q"],
+                       check=True, env=env)
+        proc = subprocess.Popen([*cmd, "reduce", "--db", db, "-q"], env=env)
+        time.sleep(delay)
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGKILL)
+            kills += 1
+        proc.wait()
+        con = sqlite3.connect(db)
+        assert con.execute("pragma integrity_check").fetchone()[0] == "ok"
+        phase = con.execute("select phase from calculating_graph").fetchone()[0]
+        con.close()
+        assert phase in ph.GRAPH_PHASE_NAMES
+        st_json = json.loads(subprocess.run([*cmd, "status", "--db", db, "--json"], check=True,
+                                            env=env, capture_output=True, text=True).stdout)
+        if st_json["phase"]["graph"] != "Reduced graph" or any(
+                r["pass"] == "graph_choice" for r in st_json["pass_log"]) is False:
+            subprocess.run([*cmd, "reduce", "--db", db, "-q"], check=True, env=env)
+        assert _fingerprint(db) == reference
+    assert kills >= 1
