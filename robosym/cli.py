@@ -6,10 +6,13 @@ Each command opens the database through one library function and formats its ans
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import json
 import sys
-from typing import Any, Callable
+import threading
+import time
+from typing import Any, Callable, Iterator
 
 import click
 import numpy as np
@@ -18,6 +21,35 @@ from robosym import api
 from robosym.errors import InputError, RobosymError
 
 DB_HELP = "model database: a path (SQLite) or a SQLAlchemy URL [default: $ROBOSYM_DB or model.db]"
+
+
+@contextlib.contextmanager
+def progress(label: str, quiet: bool) -> Iterator[None]:
+    """After about two seconds, show on a terminal that ``label`` is still running (elapsed
+    seconds on stderr, rewritten in place); nothing when stderr is not a terminal or quiet."""
+    if quiet or not sys.stderr.isatty():
+        yield
+        return
+    done = threading.Event()
+    t0 = time.monotonic()
+
+    def tick() -> None:
+        shown = False
+        while not done.wait(0.5):
+            if time.monotonic() - t0 >= 2.0:
+                sys.stderr.write(f"\r{label} … {time.monotonic() - t0:5.1f} s")
+                sys.stderr.flush()
+                shown = True
+        if shown:
+            sys.stderr.write("\r" + " " * (len(label) + 12) + "\r")
+
+    th = threading.Thread(target=tick, daemon=True)
+    th.start()
+    try:
+        yield
+    finally:
+        done.set()
+        th.join()
 
 
 def db_option(f: Callable[..., Any]) -> Callable[..., Any]:
@@ -97,8 +129,9 @@ def _print_form(r: api.FormResult) -> None:
 def form(mechanism: str, db: str, replace: bool, numeric: bool, symbolic_inertia: bool,
          quiet: bool) -> None:
     """graph_form: form the Newton–Euler model of MECHANISM (YAML, JSON or URDF)."""
-    r = api.form(db, mechanism, replace=replace, numeric=numeric,
-                 symbolic_inertia=symbolic_inertia)
+    with progress("graph_form", quiet):
+        r = api.form(db, mechanism, replace=replace, numeric=numeric,
+                     symbolic_inertia=symbolic_inertia)
     if not quiet:
         _print_form(r)
 
@@ -116,7 +149,8 @@ def _pass_command(name: str, method: str, doc: str) -> None:
     @quiet_option
     @reports_errors
     def _cmd(db: str, quiet: bool) -> None:
-        r = api.run_pass(db, name)
+        with progress(method, quiet):
+            r = api.run_pass(db, name)
         if not quiet:
             _print_pass(r)
 
@@ -147,7 +181,9 @@ def _split(values: tuple[str, ...]) -> list[str]:
 @reports_errors
 def choose(db: str, quantity: tuple[str, ...], element: tuple[str, ...], quiet: bool) -> None:
     """graph_choice: mark the whole model or chosen quantities / elements for reduction."""
-    r = api.run_pass(db, "choose", {"quantities": _split(quantity), "elements": list(element)})
+    with progress("graph_choice", quiet):
+        r = api.run_pass(db, "choose",
+                         {"quantities": _split(quantity), "elements": list(element)})
     if not quiet:
         _print_pass(r)
 
@@ -171,8 +207,9 @@ def _print_reduce_table(results: list[api.PassResult]) -> None:
 @reports_errors
 def reduce(db: str, quantity: tuple[str, ...], element: tuple[str, ...], quiet: bool) -> None:
     """Run every reduction step from the current phase (redundant ... extract)."""
-    results = api.reduce(db, {"quantities": _split(quantity), "elements": list(element)},
-                         progress=None if quiet else _print_pass)
+    with progress("reduce", quiet):
+        results = api.reduce(db, {"quantities": _split(quantity), "elements": list(element)},
+                             progress=None if quiet else _print_pass)
     if not quiet:
         _print_reduce_table(results)
 
