@@ -144,7 +144,15 @@ class Plan:
                 coef = np.array([rows[i][1] for i in pos], dtype=float)
                 fac = np.array([rows[i][2] for i in pos], dtype=np.int64).reshape(len(pos), nf)
                 groups.append((pos, coef, fac))
-            self.steps.append((len(rows), lhs_all[starts], starts, groups))
+            # Slot j holds the j-th addend of every left-hand side that has more than j:
+            # the sum is a first assignment plus one vectorised += per slot (faster than
+            # reduceat over many short segments).
+            counts = np.diff(np.r_[starts, len(rows)])
+            slots = []
+            for j in range(int(counts.max())):
+                has = np.flatnonzero(counts > j)
+                slots.append((lhs_all[starts[has]], starts[has] + j))
+            self.steps.append((len(rows), slots, groups))
         self.elements = graph.elements
 
     def values(self, st: State, params: Mapping[str, float] | None = None) -> np.ndarray:
@@ -157,7 +165,7 @@ class Plan:
             V[idx] = val
         for code, val in parameter_values(self.graph, params).items():
             V[self.index[code]] = val
-        for n_rows, targets, starts, groups in self.steps:
+        for n_rows, slots, groups in self.steps:
             terms = np.empty((n_rows, N))
             for pos, coef, fac in groups:
                 if fac.shape[1] == 0:
@@ -167,11 +175,14 @@ class Plan:
                     for j in range(1, fac.shape[1]):
                         prod *= V[fac[:, j]]
                 terms[pos] = prod
-            V[targets] = np.add.reduceat(terms, starts, axis=0)
+            targets, first = slots[0]
+            V[targets] = terms[first]
+            for targets, rows_j in slots[1:]:
+                V[targets] += terms[rows_j]
         return V
 
     def evaluate(self, n: int, k: int, st: State, params: Mapping[str, float] | None = None,
-                 chunk: int = 4096) -> dict[str, np.ndarray]:
+                 chunk: int = 2048) -> dict[str, np.ndarray]:
         """The model's quantities for every state (see the module docstring for shapes)."""
         outs = []
         for s in range(0, st.count, chunk):
