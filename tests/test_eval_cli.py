@@ -1,0 +1,45 @@
+"""eval on closed chains: --complete closes the loop from the independent joints; the
+completed state is consistent (loop residual ~ 0) and B comes out in the JSON."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+from click.testing import CliRunner
+
+from robosym.cli import cli
+from tests.conftest import EXAMPLES
+
+
+def _run(*args: str) -> tuple[int, str]:
+    res = CliRunner().invoke(cli, list(args), catch_exceptions=False)
+    return res.exit_code, res.output
+
+
+def test_complete_closes_the_fourbar(tmp_path: Path) -> None:
+    from robosym.closure import loop_residual
+    from robosym.loaders import load_mechanism
+
+    db = str(tmp_path / "m.db")
+    assert _run("form", str(EXAMPLES / "fourbar.yaml"), "--db", db, "-q")[0] == 0
+    mech = load_mechanism(EXAMPLES / "fourbar.yaml")
+    # A rough guess for the dependent joints; joint 1 (the crank) is independent.
+    req = {"q": [0.7, 1.0, 1.5][: mech.n], "independent": [1]}
+    code, out = _run("eval", "--db", db, "--complete", json.dumps(req), "--json")
+    assert code == 0, out
+    res = json.loads(out)
+    assert abs(res["q"][0] - 0.7) < 1e-15
+    assert np.max(np.abs(loop_residual(mech, np.array(res["q"])))) < 1e-9
+    code, out = _run("eval", "--db", db, "--q", json.dumps(res["q"]), "--json")
+    full = json.loads(out)
+    assert np.array(full["B"]).shape == (mech.n, mech.n_constraints)
+
+
+def test_complete_refused_on_open_chain(tmp_path: Path) -> None:
+    db = str(tmp_path / "m.db")
+    assert _run("form", str(EXAMPLES / "planar_2r.yaml"), "--db", db, "-q")[0] == 0
+    res = CliRunner().invoke(cli, ["eval", "--db", db, "--complete", '{"q": [0, 0], "independent": [1]}'])
+    assert res.exit_code == 2
+    assert "closed chains" in res.output
