@@ -1,0 +1,554 @@
+"""model_print: the calculating graph printed as text, Python (NumPy) or C99.
+
+Only the variables reachable from the chosen elements are printed, in level order, each
+computed once.  A computed variable that is one element's value and no other variable's
+factor is written straight into that element; every other computed variable is a temporary
+``t1, t2, ...``.  The inputs are S1 = sin q1, C1 = cos q1, qᵢ of a prismatic joint, q̇ᵢ
+(``qd1``), q̈ᵢ (``qdd1``), σₗ (``sigma1``) and the parameters.
+
+Every expression is printed as the graph stores it, Y = Σ kᵢ · Π xⱼ, so that the printed
+operators are exactly the operation count of :func:`robosym.opcount.graph_cost` (DESIGN.md
+section 5): one ``*`` per factor beyond the first, one more for a coefficient |k| ≠ 1, one
+``+``/``-`` per addend beyond the first (a leading unary minus is free), one ``sin``/``cos``
+call per sin/cos input used.  The code between the ``begin computation`` and ``end
+computation`` comments holds exactly those operators; the header states the count.
+
+Names that come from the mechanism file (model, joints, parameters) are never printed raw:
+:class:`Namer` makes them ASCII identifiers that are no keyword, builtin or generated name of
+any printed language, unique after sanitising; comments get :func:`comment_safe` text.
+"""
+
+from __future__ import annotations
+
+import builtins
+import keyword
+import math
+import re
+import unicodedata
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import ClassVar
+
+from sqlalchemy.orm import Session
+
+from robosym import store
+from robosym.errors import InputError
+from robosym.graph import (
+    COMPUTED,
+    CONSTANT,
+    PARAMETER,
+    QUANTITIES,
+    CalculatingGraph,
+    Element,
+    compute_levels,
+)
+from robosym.opcount import OpCount, graph_cost, reachable
+
+LANGUAGES = ("text", "python", "c")
+
+
+def _words(text: str) -> list[str]:
+    return text.split()
+
+
+_C_KEYWORDS = _words("""auto break case char const continue default do double else enum
+extern float for goto if inline int long register restrict return short signed sizeof static
+struct switch typedef union unsigned void volatile while _Bool _Complex _Imaginary bool true
+false NULL asm typeof main""")
+# Names of the C library (math.h, stdlib.h, string.h, stdio.h) that gcc knows as builtins or
+# macros: a function or local of that name would clash with <math.h> or a builtin.
+_C_LIBRARY = set(_words("""abort abs atexit atof atoi atol calloc div exit free getenv labs
+malloc qsort rand realloc srand strtod strtol system memchr memcmp memcpy memmove memset strcat
+strchr strcmp strcpy strlen strncat strncmp strncpy strrchr strstr printf fprintf sprintf
+snprintf puts putchar scanf fopen fclose fputs errno assert offsetof stdin stdout stderr EOF
+HUGE_VAL HUGE_VALF HUGE_VALL INFINITY NAN MATH_ERRNO MATH_ERREXCEPT math_errhandling
+fpclassify isfinite isinf isnan isnormal signbit isgreater isgreaterequal isless islessequal
+islessgreater isunordered float_t double_t linux unix i386 param"""))
+for _f in _words("""acos asin atan atan2 cos sin tan acosh asinh atanh cosh sinh tanh exp
+exp2 expm1 frexp ldexp log log10 log1p log2 logb ilogb modf scalbn scalbln cbrt fabs hypot pow
+sqrt erf erfc lgamma tgamma ceil floor nearbyint rint lrint llrint round lround llround trunc
+fmod remainder remquo copysign nan nextafter nexttoward fdim fmax fmin fma gamma j0 j1 jn y0 y1
+yn sincos exp10 pow10 significand drem"""):
+    _C_LIBRARY.update((_f, _f + "f", _f + "l"))
+
+# Names the printed code itself uses (inputs, outputs, module constants, helpers).
+_INTERNAL = {"q", "qd", "qdd", "sigma", "param", "params", "H", "C", "G", "B", "P", "np",
+             "numpy", "PARAMETERS", "N_JOINTS", "N_CONSTRAINTS", "value", "given", "missing",
+             "unknown", "shape", "out", "sin", "cos"}
+_RESERVED = (set(_C_KEYWORDS) | _C_LIBRARY | set(keyword.kwlist) | set(keyword.softkwlist)
+             | set(dir(builtins)) | _INTERNAL)
+_GENERATED = re.compile(r"(S|C|q|qd|qdd|sigma|t)[0-9]+|(FP|M|E)_.*|_.*|.*__.*", re.ASCII)
+
+
+def _ascii_word(name: str) -> str:
+    s = unicodedata.normalize("NFKD", str(name))
+    s = s.encode("ascii", "ignore").decode("ascii")
+    s = re.sub(r"[^A-Za-z0-9_]", "_", s)
+    s = re.sub(r"_+", "_", s).strip("_")
+    return s
+
+
+class Namer:
+    """Safe, unique identifiers for names from a mechanism file."""
+
+    def __init__(self) -> None:
+        self.used: set[str] = set()
+
+    def identifier(self, name: str, fallback: str = "x") -> str:
+        s = _ascii_word(name)[:60].rstrip("_") or fallback
+        if s[0].isdigit():
+            s = f"{fallback}_{s}"
+        if s in _RESERVED or _GENERATED.fullmatch(s):
+            s = f"{s}_"
+        base, k = s, 2
+        while s in self.used or s in _RESERVED or _GENERATED.fullmatch(s):
+            s = f"{base}{k}"
+            k += 1
+        self.used.add(s)
+        return s
+
+
+def comment_safe(text: str, limit: int = 80) -> str:
+    """Text that can sit inside any comment of any printed language: printable ASCII without
+    comment delimiters, backslashes, question marks (C trigraphs) or line breaks."""
+    s = unicodedata.normalize("NFKD", str(text)).encode("ascii", "ignore").decode("ascii")
+    s = re.sub(r"[^A-Za-z0-9 _.,:;=+\-()\[\]{}<>!@#$%^&|~]", "_", s)
+    s = s.replace("*/", "_").replace("/*", "_")
+    return s[:limit]
+
+
+def number(x: float) -> str:
+    """A float literal valid in Python and C that reads back exactly (repr precision)."""
+    x = float(x)
+    if x != x or x in (float("inf"), float("-inf")):
+        raise InputError(f"the graph holds a non-finite number {x!r}; it cannot be printed")
+    s = repr(x)
+    if "e" not in s and "." not in s:
+        s += ".0"
+    return s
+
+
+def _flat(q: str, i: int, j: int, k: int, n: int, nc: int) -> int:
+    if q == "H":
+        return i * n + j
+    if q == "C":
+        return (i * n + j) * n + k
+    if q == "B":
+        return i * nc + j
+    return i
+
+
+def _shape(q: str, n: int, nc: int) -> tuple[int, ...]:
+    return {"H": (n, n), "C": (n, n, n), "G": (n,), "B": (n, nc), "P": (n,)}[q]
+
+
+def _mirrors(e: Element) -> list[tuple[int, int, int]]:
+    """Every full-array position (i, j, k) the stored element stands for."""
+    if e.quantity == "H":
+        return sorted({(e.i, e.j, 0), (e.j, e.i, 0)})
+    if e.quantity == "C":
+        return sorted({(e.i, e.j, e.k), (e.i, e.k, e.j)})
+    return [(e.i, e.j, e.k)]
+
+
+def _positions(q: str, n: int, nc: int) -> list[tuple[int, int, int]]:
+    if q == "H":
+        return [(i, j, 0) for i in range(n) for j in range(n)]
+    if q == "C":
+        return [(i, j, k) for i in range(n) for j in range(n) for k in range(n)]
+    if q == "B":
+        return [(i, j, 0) for i in range(n) for j in range(nc)]
+    return [(i, 0, 0) for i in range(n)]
+
+
+@dataclass
+class Statement:
+    """One line of the computation: ``target = expr`` (``kind``: 'fn', 'temp', 'element',
+    'copy', 'zero', 'input')."""
+
+    kind: str
+    target: str
+    expr: str
+
+
+class Printer:
+    """The language-independent part: which variables, in which order, under which names,
+    and every expression with exactly the operators of the operation count.  Subclasses set
+    the language's details as class attributes and write the frame around the body."""
+
+    lang: ClassVar[str] = ""
+    comment: ClassVar[str] = "# {}"
+    statement: ClassVar[str] = "{target} = {expr}"
+    temp_statement: ClassVar[str] = "{target} = {expr}"
+    indent: ClassVar[str] = ""
+    sin: ClassVar[str] = "sin"
+    cos: ClassVar[str] = "cos"
+    q_input: ClassVar[str] = "q{i1}"      # how joint i's q appears inside sin()/cos()
+    inputs: ClassVar[dict[str, str]] = {}  # kind -> read of the input (empty: a bare name)
+    print_zeros: ClassVar[bool] = False     # zero elements written explicitly
+    print_mirrors: ClassVar[bool] = True    # H[j,i] and C[i][k][j] written too
+
+    def __init__(self, graph: CalculatingGraph, info: store.ModelInfo,
+                 quantities: Sequence[str]) -> None:
+        self.graph, self.info = graph, info
+        self.n, self.nc = info.n, info.n_constraints
+        self.quantities = self._choose(quantities)
+        self.elements = sorted(
+            (e for e in graph.elements if e.quantity in self.quantities),
+            key=lambda e: (QUANTITIES.index(e.quantity), e.i, e.j, e.k))
+        roots = [e.code for e in self.elements]
+        self.cost: OpCount = graph_cost(graph, roots)
+        self.live = reachable(graph, roots)
+        self.by_code = graph.by_code()
+        self.addends: dict[int, list[tuple[float, tuple[int, ...]]]] = {}
+        for a in graph.addends:
+            if a.code in self.live:
+                self.addends.setdefault(a.code, []).append((a.value, a.factors))
+        levels = compute_levels(graph)
+        self.order = sorted(self.live, key=lambda c: (levels.get(c, 0), c))
+        self.used_kinds = {self.by_code[c].input_kind for c in self.live
+                           if c in self.by_code and self.by_code[c].type not in
+                           (CONSTANT, PARAMETER, COMPUTED)}
+        self._name_things()
+
+    # -- choosing and naming ---------------------------------------------------------------
+
+    def _choose(self, quantities: Sequence[str]) -> list[str]:
+        have = [q for q in QUANTITIES if q != "B" or self.nc]
+        if not quantities:
+            return have
+        out = []
+        for q in quantities:
+            Q = str(q).strip().upper()
+            if Q not in QUANTITIES:
+                raise InputError(f"unknown quantity {comment_safe(q)!r}; choose from "
+                                 + ", ".join(QUANTITIES))
+            if Q not in have:
+                raise InputError(f"the model of {comment_safe(self.info.name)} has no {Q} "
+                                 "(it has no closure)")
+            if Q not in out:
+                out.append(Q)
+        return [q for q in QUANTITIES if q in out]
+
+    def _name_things(self) -> None:
+        namer = Namer()
+        self.function_name = namer.identifier(self.info.name, "model")
+        self.parameters = [self.by_code[c] for c in sorted(self.live)
+                           if c in self.by_code and self.by_code[c].type == PARAMETER]
+        self.param_names = {v.code: namer.identifier(v.name, "p") for v in self.parameters}
+        self.joint_names = [comment_safe(j, 40) for j in self.info.joint_names]
+        # Element variables written straight into their element: one element, no other use.
+        uses: dict[int, int] = {}
+        for c in self.live:
+            for _, fs in self.addends.get(c, ()):
+                for f in set(fs):
+                    uses[f] = uses.get(f, 0) + 1
+        per_code: dict[int, list[Element]] = {}
+        for e in self.elements:
+            per_code.setdefault(e.code, []).append(e)
+        self.element_of: dict[int, Element] = {
+            c: es[0] for c, es in per_code.items()
+            if len(es) == 1 and not uses.get(c) and self.by_code[c].type == COMPUTED}
+        self.per_code = per_code
+        self.names: dict[int, str] = {}
+        t = 0
+        for c in self.order:
+            v = self.by_code[c]
+            if v.type == PARAMETER:
+                self.names[c] = self.param_names[c]
+            elif v.type == CONSTANT:
+                self.names[c] = self._constant(v.value or 0.0)
+            elif v.type != COMPUTED:
+                self.names[c] = self._input_name(v.input_kind, v.input_index)
+            elif c not in self.element_of:
+                t += 1
+                self.names[c] = f"t{t}"
+
+    @staticmethod
+    def _input_name(kind: str | None, index: int | None) -> str:
+        prefix = {"sin": "S", "cos": "C", "q": "q", "qd": "qd", "qdd": "qdd", "sigma": "sigma"}
+        if kind not in prefix or index is None:
+            raise InputError(f"graph input of unknown kind {kind!r}; it cannot be printed")
+        return f"{prefix[kind]}{index + 1}"
+
+    @staticmethod
+    def _constant(x: float) -> str:
+        s = number(x)
+        return f"({s})" if s.startswith("-") else s
+
+    # -- expressions -----------------------------------------------------------------------
+
+    def expression(self, code: int) -> str:
+        """Σ k·Πx of a computed variable with exactly its counted operators."""
+        terms = self.addends.get(code, [])
+        if not terms:
+            return "0.0"
+        out = []
+        for pos, (k, fs) in enumerate(terms):
+            names = [self.names[f] for f in fs]
+            neg = math.copysign(1.0, k) < 0
+            mag = abs(k)
+            if not names:
+                body = number(mag)
+            elif mag == 1.0:
+                body = "*".join(names)
+            else:
+                body = "*".join([number(mag), *names])
+            if pos == 0:
+                out.append(("-" if neg else "") + body)
+            else:
+                out.append((" - " if neg else " + ") + body)
+        return "".join(out)
+
+    # -- language hooks --------------------------------------------------------------------
+
+    def element_target(self, q: str, i: int, j: int, k: int) -> str:
+        raise NotImplementedError
+
+    def input_read(self, kind: str, index: int) -> str:
+        return self.inputs[kind].format(i=index, i1=index + 1)
+
+    def frame(self, header: list[str], body: list[str]) -> str:
+        raise NotImplementedError
+
+    # -- the body --------------------------------------------------------------------------
+
+    def statements(self) -> list[Statement]:
+        out: list[Statement] = []
+        for c in self.order:
+            v = self.by_code[c]
+            if v.type == COMPUTED:
+                expr = self.expression(c)
+                if c in self.element_of:
+                    e = self.element_of[c]
+                    out.append(Statement("element", self.element_target(e.quantity, e.i, e.j,
+                                                                        e.k), expr))
+                    out.extend(self._mirror_statements(e))
+                    continue
+                out.append(Statement("temp", self.names[c], expr))
+            elif v.input_kind in ("sin", "cos") and v.input_index is not None:
+                fn = self.sin if v.input_kind == "sin" else self.cos
+                arg = self.q_input.format(i=v.input_index, i1=v.input_index + 1)
+                out.append(Statement("fn", self.names[c], f"{fn}({arg})"))
+            elif v.type not in (CONSTANT, PARAMETER) and self.inputs:
+                assert v.input_kind is not None and v.input_index is not None
+                out.append(Statement("input", self.names[c],
+                                     self.input_read(v.input_kind, v.input_index)))
+            if c in self.per_code and c not in self.element_of:
+                for e in self.per_code[c]:
+                    out.append(Statement("element", self.element_target(
+                        e.quantity, e.i, e.j, e.k), self.names[c]))
+                    out.extend(self._mirror_statements(e))
+        if self.print_zeros:
+            written = {(e.quantity, *m) for e in self.elements for m in _mirrors(e)}
+            for q in self.quantities:
+                for pos in _positions(q, self.n, self.nc):
+                    if (q, *pos) not in written:
+                        out.append(Statement("zero", self.element_target(q, *pos), "0.0"))
+        return out
+
+    def _mirror_statements(self, e: Element) -> list[Statement]:
+        if not self.print_mirrors:
+            return []
+        first = (e.i, e.j, e.k)
+        src = self.element_target(e.quantity, *first)
+        return [Statement("copy", self.element_target(e.quantity, *m), src)
+                for m in _mirrors(e) if m != first]
+
+    def body_lines(self) -> list[str]:
+        lines = []
+        for s in self.statements():
+            tmpl = self.temp_statement if s.kind in ("temp", "fn", "input") else self.statement
+            lines.append(self.indent + tmpl.format(target=s.target, expr=s.expr))
+        return lines
+
+    # -- header ----------------------------------------------------------------------------
+
+    def header_lines(self) -> list[str]:
+        c = self.cost
+        joints = ", ".join(f"{i + 1} {name} ({comment_safe(kind, 12)})" for i, (name, kind)
+                           in enumerate(zip(self.joint_names, self.info.joint_kinds, strict=False)))
+        lines = [
+            f"model {comment_safe(self.info.name)}: dynamic model "
+            "P = H(q) qdd + qd' C(q) qd + G(q) + B(q) sigma, printed by robosym",
+            f"joints ({self.n}): {joints}",
+        ]
+        if self.nc:
+            lines.append(f"closure constraints: {self.nc} (columns of B, reactions sigma)")
+        lines += [
+            "quantities: " + ", ".join(self.quantities),
+            f"operations: mul {c.mul}, add {c.add}, fn {c.fn}, total {c.total}",
+            "(S1 = sin q1, C1 = cos q1, qd1 = dq1/dt, qdd1 = d2q1/dt2, sigma1 = reaction 1)",
+        ]
+        return lines
+
+    def print(self) -> str:
+        return self.frame(self.header_lines(), self.body_lines())
+
+    def commented(self, lines: Sequence[str]) -> list[str]:
+        return [self.comment.format(line) for line in lines]
+
+
+class TextPrinter(Printer):
+    """The model as the paper prints it: assignments in level order, 1-based elements."""
+
+    lang = "text"
+    print_mirrors = False
+
+    def element_target(self, q: str, i: int, j: int, k: int) -> str:
+        if q == "H" or q == "B":
+            return f"{q}[{i + 1},{j + 1}]"
+        if q == "C":
+            return f"C[{i + 1}][{j + 1}][{k + 1}]"
+        return f"{q}[{i + 1}]"
+
+    def header_lines(self) -> list[str]:
+        lines = super().header_lines()
+        if self.parameters:
+            lines.append("parameters: " + ", ".join(
+                f"{self.param_names[v.code]} = "
+                + ("(no value)" if v.value is None else number(v.value))
+                for v in self.parameters))
+        lines.append("H[i,j] = H[j,i] and C[i][j][k] = C[i][k][j]; elements not listed are 0")
+        return lines
+
+    def frame(self, header: list[str], body: list[str]) -> str:
+        out = [*self.commented(header), "", "# begin computation", *body]
+        out += ["# end computation", ""]
+        return "\n".join(out)
+
+
+class PythonPrinter(Printer):
+    """A module that needs only NumPy; the function is vectorised over leading batch axes."""
+
+    lang = "python"
+    indent = "    "
+    sin, cos = "np.sin", "np.cos"
+    q_input = "q[..., {i}]"
+    inputs: ClassVar[dict[str, str]] = {
+        "q": "q[..., {i}]", "qd": "qd[..., {i}]", "qdd": "qdd[..., {i}]",
+        "sigma": "sigma[..., {i}]"}
+
+    def element_target(self, q: str, i: int, j: int, k: int) -> str:
+        idx = {"H": (i, j), "B": (i, j), "C": (i, j, k)}.get(q, (i,))
+        return f"{q}[..., {', '.join(str(x) for x in idx)}]"
+
+    def frame(self, header: list[str], body: list[str]) -> str:
+        f, n, nc = self.function_name, self.n, self.nc
+        args = ["q"] + [a for a in ("qd", "qdd", "sigma") if a in self.used_kinds]
+        if self.parameters:
+            args.append("params")
+        sig = ", ".join(["q"] + [f"{a}=None" for a in args[1:]])
+        out = [*self.commented(header), "", "import numpy as np", ""]
+        out.append(f"N_JOINTS = {n}")
+        out.append(f"N_CONSTRAINTS = {nc}")
+        if self.parameters:
+            out.append("PARAMETERS = {")
+            for v in self.parameters:
+                val = "None" if v.value is None else number(v.value)
+                out.append(f"    {v.name!r}: {val},")
+            out.append("}")
+        out += ["", "", f"def {f}({sig}):"]
+        doc = ("Quantities " + ", ".join(self.quantities) + " of the model; q has shape "
+               "(..., N_JOINTS); returns a dict of arrays with the same leading shape.")
+        out.append(f"    {doc!r}")
+        out.append("    q = np.asarray(q, dtype=float)")
+        for a, width in (("qd", "N_JOINTS"), ("qdd", "N_JOINTS"), ("sigma", "N_CONSTRAINTS")):
+            if a in args:
+                out.append(f"    {a} = np.zeros(q.shape[:-1] + ({width},)) if {a} is None "
+                           f"else np.asarray({a}, dtype=float)")
+        if self.parameters:
+            out += [
+                "    given = dict(params or {})",
+                "    unknown = sorted(set(given) - set(PARAMETERS))",
+                "    if unknown:",
+                "        raise ValueError('unknown parameter ' + repr(unknown[0]))",
+                "    value = {**PARAMETERS, **given}",
+                "    missing = sorted(k for k, v in value.items() if v is None)",
+                "    if missing:",
+                "        raise ValueError('parameter ' + repr(missing[0]) + ' has no value')",
+            ]
+            for v in self.parameters:
+                out.append(f"    {self.param_names[v.code]} = np.asarray(value[{v.name!r}], "
+                           "dtype=float)")
+        for q in self.quantities:
+            shape = "".join(f"{d}, " for d in _shape(q, n, nc))
+            out.append(f"    {q} = np.zeros(q.shape[:-1] + ({shape.rstrip()}))")
+        out += ["    # begin computation", *body, "    # end computation"]
+        out.append("    return {" + ", ".join(f"{q!r}: {q}" for q in self.quantities) + "}")
+        return "\n".join(out) + "\n"
+
+
+class CPrinter(Printer):
+    """One self-contained C99 function; arrays row-major, outputs filled entirely."""
+
+    lang = "c"
+    comment = " * {}"
+    statement = "{target} = {expr};"
+    temp_statement = "const double {target} = {expr};"
+    indent = "    "
+    q_input = "q[{i}]"
+    inputs: ClassVar[dict[str, str]] = {
+        "q": "q[{i}]", "qd": "qd[{i}]", "qdd": "qdd[{i}]", "sigma": "sigma[{i}]"}
+    print_zeros = True
+
+    def element_target(self, q: str, i: int, j: int, k: int) -> str:
+        return f"{q}[{_flat(q, i, j, k, self.n, self.nc)}]"
+
+    def _arguments(self) -> list[tuple[str, str]]:
+        args = [("const double *", "q")]
+        args += [("const double *", a) for a in ("qd", "qdd", "sigma") if a in self.used_kinds]
+        if self.parameters:
+            args.append(("const double *", "param"))
+        args += [("double *", q) for q in self.quantities]
+        return args
+
+    def signature(self) -> str:
+        return (f"void {self.function_name}("
+                + ", ".join(f"{t}{a}" for t, a in self._arguments()) + ")")
+
+    def header_lines(self) -> list[str]:
+        n, nc = self.n, self.nc
+        sizes = {"q": n, "qd": n, "qdd": n, "sigma": nc, "param": len(self.parameters),
+                 "H": n * n, "C": n * n * n, "G": n, "B": n * nc, "P": n}
+        lines = [*super().header_lines(), "", self.signature() + ";", ""]
+        lines.append("array lengths: " + ", ".join(
+            f"{a}[{sizes[a]}]" for _, a in self._arguments()))
+        lines.append("row-major: H[i*n+j], C[(i*n+j)*n+k], B[i*k+j] (0-based, n = "
+                     f"{n}{f', k = {nc}' if nc else ''}); H symmetric, C[i][j][k] = C[i][k][j]")
+        for pos, v in enumerate(self.parameters):
+            nominal = "no nominal value" if v.value is None else f"nominal {number(v.value)}"
+            ident = self.param_names[v.code]
+            if comment_safe(v.name, 40) != ident:
+                nominal += f"; named {comment_safe(v.name, 40)} in the model"
+            lines.append(f"param[{pos}] = {ident} ({nominal})")
+        return lines
+
+    def frame(self, header: list[str], body: list[str]) -> str:
+        out = ["/*", *self.commented(header), " */", "", "#include <math.h>", ""]
+        out += [self.signature(), "{"]
+        if "q" not in self.used_kinds and not ({"sin", "cos"} & self.used_kinds):
+            out.append("    (void)q;")
+        for pos, v in enumerate(self.parameters):
+            out.append(f"    const double {self.param_names[v.code]} = param[{pos}];")
+        out += ["    /* begin computation */", *body, "    /* end computation */", "}", ""]
+        return "\n".join(out)
+
+
+PRINTERS: dict[str, type[Printer]] = {"text": TextPrinter, "python": PythonPrinter,
+                                      "c": CPrinter}
+
+
+def print_graph(graph: CalculatingGraph, info: store.ModelInfo, lang: str,
+                quantities: Sequence[str] = ()) -> str:
+    """The in-memory graph printed in ``lang`` (text, python or c)."""
+    if lang not in PRINTERS:
+        raise InputError(f"unknown language {comment_safe(lang)!r}; choose from "
+                         + ", ".join(LANGUAGES))
+    return PRINTERS[lang](graph, info, quantities).print()
+
+
+def print_model(session: Session, info: store.ModelInfo, lang: str,
+                quantities: list[str]) -> str:
+    """model_print: the stored model's chosen quantities (empty: all it has) in ``lang``."""
+    return print_graph(store.load_graph(session, info.graph_id), info, lang, quantities)
