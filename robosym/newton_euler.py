@@ -440,8 +440,149 @@ def _body_inertia(b: GraphBuilder, mech: Mechanism, i: int, symbolic: bool
     return atom(m, "m"), hh, (tuple(II[0]), tuple(II[1]), tuple(II[2]))  # type: ignore[return-value]
 
 
+
+# ---- P by the recursive Newton–Euler algorithm (q̇, q̈ as variables) -----------------------
+def _vnode(b: GraphBuilder, raw: Sequence[Poly], name: str) -> Vec3:
+    """The components of a raw vector as atoms (variables where needed)."""
+    return tuple(b.node(raw[c], f"{name}{'xyz'[c]}") if raw[c] else {}  # type: ignore[return-value]
+                 for c in range(3))
+
+
+def _vadd_into(acc: Sequence[Poly], v: Sequence[Poly], c: float = 1.0) -> None:
+    for r in range(3):
+        if v[r]:
+            P.add_into(acc[r], v[r], c)
+
+
+def _matvec_into(acc: Sequence[Poly], M: Sequence[Sequence[Poly]], v: Sequence[Poly],
+                 transpose: bool) -> None:
+    for r in range(3):
+        for k in range(3):
+            m = M[k][r] if transpose else M[r][k]
+            if m and v[k]:
+                P.mul_into(acc[r], m, v[k])
+
+
+def _scaled(s: Poly, v: Sequence[float]) -> Vec3:
+    """The atoms s·v for a variable atom s and a constant vector v."""
+    return tuple(P.scale(s, float(v[c])) if v[c] != 0.0 else {}  # type: ignore[return-value]
+                 for c in range(3))
+
+
+def _recursive_tau(b: GraphBuilder, mech: Mechanism, kin: Kinematics, qd: list[int],
+                   qdd: list[int], grav: np.ndarray, symbolic_inertia: bool) -> list[Poly]:
+    """τᵢ of the plain recursive Newton–Euler algorithm in body frames, over q̇ᵢ, q̈ᵢ.
+
+    Forward (body axes, v̇₀ = −gravity):
+        ωᵢ = Qᵀωₚ [+ a q̇ᵢ],  ω̇ᵢ = Qᵀω̇ₚ [+ a q̈ᵢ + (Qᵀωₚ) × a q̇ᵢ],
+        v̇ᵢ = Qᵀ(v̇ₚ + ω̇ₚ × r + ωₚ × (ωₚ × r)) [+ a q̈ᵢ + 2 ωᵢ × a q̇ᵢ  (prismatic)].
+    Wrenches about the body origin: Fᵢ = m v̇ᵢ + ω̇ᵢ × h + ωᵢ × (ωᵢ × h),
+    Nᵢ = I_O ω̇ᵢ + ωᵢ × (I_O ωᵢ) + h × v̇ᵢ; backward fᵢ = Fᵢ + Σ Q_c f_c,
+    nᵢ = Nᵢ + Σ (Q_c n_c + r_c × Q_c f_c); τᵢ = a·nᵢ or a·fᵢ.  Exact zeros vanish (axis = z
+    leaves one component), every sum of products of atoms becomes one variable, and the
+    builder shares identical terms.
+    """
+    n = mech.n
+    W: list[Vec3] = []
+    WD: list[Vec3] = []
+    VD: list[Vec3] = []
+    Z: Vec3 = ({}, {}, {})
+    for i, body in enumerate(mech.bodies):
+        Q, r, ax = kin.Q[i], kin.r[i], kin.axis[i]
+        p = body.parent
+        nm = str(i + 1)
+        if p < 0:
+            w_p, wd_p, vd_p = Z, Z, _cvec(grav)
+        else:
+            w_p, wd_p, vd_p = W[p], WD[p], VD[p]
+        # X = v̇ₚ + ω̇ₚ × r + ωₚ × (ωₚ × r) in the parent's axes.
+        X: list[Poly] = [dict(vd_p[c]) for c in range(3)]
+        if _nonzero(r):
+            _cross_into(X, wd_p, r)
+            if _nonzero(w_p):
+                u: list[Poly] = [{}, {}, {}]
+                _cross_into(u, w_p, r)
+                _cross_into(X, w_p, _vnode(b, u, f"wr{nm}"))
+        Xn = _vnode(b, X, f"X{nm}")
+        wq: list[Poly] = [{}, {}, {}]
+        _matvec_into(wq, Q, w_p, True)
+        wd: list[Poly] = [{}, {}, {}]
+        _matvec_into(wd, Q, wd_p, True)
+        vd: list[Poly] = [{}, {}, {}]
+        _matvec_into(vd, Q, Xn, True)
+        aqd = _scaled(P.var(qd[i]), ax)
+        aqdd = _scaled(P.var(qdd[i]), ax)
+        if kin.kind[i] == "revolute":
+            wqn = _vnode(b, wq, f"wq{nm}")
+            _vadd_into(wd, aqdd)
+            _cross_into(wd, wqn, aqd)
+            w = [dict(wqn[c]) for c in range(3)]
+            _vadd_into(w, aqd)
+            w_i = _vnode(b, w, f"w{nm}")
+        else:
+            w_i = _vnode(b, wq, f"w{nm}")
+            _vadd_into(vd, aqdd)
+            _cross_into(vd, w_i, aqd, 2.0)
+        W.append(w_i)
+        WD.append(_vnode(b, wd, f"wd{nm}"))
+        VD.append(_vnode(b, vd, f"vd{nm}"))
+
+    children: list[list[int]] = [[] for _ in range(n)]
+    for i, body in enumerate(mech.bodies):
+        if body.parent >= 0:
+            children[body.parent].append(i)
+    f_tot: list[Vec3 | None] = [None] * n
+    n_tot: list[Vec3 | None] = [None] * n
+    tau: list[Poly] = [{} for _ in range(n)]
+    for i in reversed(range(n)):
+        nm = str(i + 1)
+        m, h, I = _body_inertia(b, mech, i, symbolic_inertia)
+        w_i, wd_i, vd_i = W[i], WD[i], VD[i]
+        F: list[Poly] = [{}, {}, {}]
+        N: list[Poly] = [{}, {}, {}]
+        if m:
+            for c in range(3):
+                if vd_i[c]:
+                    P.mul_into(F[c], m, vd_i[c])
+        _cross_into(F, wd_i, h)
+        if _nonzero(h) and _nonzero(w_i):
+            u = [{}, {}, {}]
+            _cross_into(u, w_i, h)
+            _cross_into(F, w_i, _vnode(b, u, f"wh{nm}"))
+        _cross_into(N, h, vd_i)
+        _matvec_into(N, I, wd_i, False)
+        if _nonzero(w_i):
+            Iw: list[Poly] = [{}, {}, {}]
+            _matvec_into(Iw, I, w_i, False)
+            if _nonzero(Iw):
+                _cross_into(N, w_i, _vnode(b, Iw, f"Iw{nm}"))
+        for c in children[i]:
+            fc = [{}, {}, {}]  # type: list[Poly]
+            _matvec_into(fc, kin.Q[c], f_tot[c], False)  # type: ignore[arg-type]
+            fcn = _vnode(b, fc, f"Qf{c + 1}")
+            _vadd_into(F, fcn)
+            _cross_into(N, kin.r[c], fcn)
+            _matvec_into(N, kin.Q[c], n_tot[c], False)  # type: ignore[arg-type]
+            f_tot[c] = n_tot[c] = None
+        f_i = _vnode(b, F, f"f{nm}")
+        n_i = _vnode(b, N, f"n{nm}")
+        f_tot[i], n_tot[i] = f_i, n_i
+        src = n_i if kin.kind[i] == "revolute" else f_i
+        ax = kin.axis[i]
+        t: Poly = {}
+        for c in range(3):
+            if ax[c] != 0.0 and src[c]:
+                P.add_into(t, src[c], float(ax[c]))
+        tau[i] = t
+    return tau
+
+
 # ---- the method ---------------------------------------------------------------------------
-def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False) -> CalculatingGraph:
+P_FORMS = ("recursive", "formula")
+
+
+def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
+               p_form: str = "recursive") -> CalculatingGraph:
     """Form P = H q̈ + q̇ᵀC q̇ + hG + Bσ of ``mech`` into a calculating graph.
 
     Type-2 inputs: S{i}, C{i} (revolute) or q{i} (prismatic), qd{i}, qdd{i}, sigma{l}.
@@ -449,7 +590,14 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False) -> Calculatin
     inertial data of body i are the parameters m{i}, MX{i}..MZ{i} (m·c) and XX{i}..ZZ{i}
     (about the body origin), which makes the model linear in them.  Elements (0-based):
     H (i <= j), C (j <= k), G, B (n × n_constraints), P.
+
+    ``p_form``: "recursive" (default) forms Pᵢ by the recursive Newton–Euler algorithm with
+    q̇ᵢ, q̈ᵢ as variables, plus Σₗ Bᵢₗσₗ (far fewer operations); "formula" forms
+    Pᵢ = Σⱼ Hᵢⱼq̈ⱼ + Σ Cᵢⱼₖq̇ⱼq̇ₖ + Gᵢ + Σₗ Bᵢₗσₗ over the element variables.
+    H, C, G and B do not depend on it.
     """
+    if p_form not in P_FORMS:
+        raise InputError(f"p_form must be one of {P_FORMS}, not {p_form!r}")
     from .closure import form_closure_matrix  # closure imports this module's builder
 
     b = GraphBuilder()
@@ -605,17 +753,22 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False) -> Calculatin
         b.rename(code, f"B{i + 1}_{l + 1}")
         B_code[(i, l)] = code
         elements.append(Element("B", i, l, 0, code))
+    rtau = (_recursive_tau(b, mech, kin, qd, qdd, grav, symbolic_inertia)
+             if p_form == "recursive" else None)
     for i in range(n):
         p: Poly = {}
-        for j in range(n):
-            c = H_code.get((min(i, j), max(i, j)))
-            if c is not None:
-                P.add_term_into(p, tuple(sorted((c, qdd[j]))), 1.0)
-        for (ii, j, k), c in C_code.items():
-            if ii == i:
-                P.add_term_into(p, tuple(sorted((c, qd[j], qd[k]))), 1.0 if j == k else 2.0)
-        if i in G_code:
-            P.add_term_into(p, (G_code[i],), 1.0)
+        if rtau is not None:
+            P.add_into(p, rtau[i])
+        else:
+            for j in range(n):
+                c = H_code.get((min(i, j), max(i, j)))
+                if c is not None:
+                    P.add_term_into(p, tuple(sorted((c, qdd[j]))), 1.0)
+            for (ii, j, k), c in C_code.items():
+                if ii == i:
+                    P.add_term_into(p, tuple(sorted((c, qd[j], qd[k]))), 1.0 if j == k else 2.0)
+            if i in G_code:
+                P.add_term_into(p, (G_code[i],), 1.0)
         for (ii, l), c in B_code.items():
             if ii == i:
                 P.add_term_into(p, tuple(sorted((c, sigma[l]))), 1.0)

@@ -246,3 +246,18 @@ def test_examples_puma560_yaml_matches_sample() -> None:
     b = evaluate_graph(form_graph(samples.puma560()), 6, 0, q, qd, qdd)
     for k in ("H", "C", "G", "P"):
         assert rel_err(a[k], b[k]) <= TOL
+
+
+def test_formula_p_form_matches_pinocchio(case: tuple) -> None:
+    """P formed over H, C, G (p_form="formula") equals RNEA and the default recursive P."""
+    mech, graph, model = case
+    n = mech.n
+    data = model.createData()
+    formula = form_graph(mech, p_form="formula")
+    q, qd, qdd = states(n, 3, 6)
+    a = evaluate_graph(formula, n, 0, q, qd, qdd)
+    b = evaluate_graph(graph, n, 0, q, qd, qdd)
+    for s in range(len(q)):
+        assert rel_err(a["P"][s], pin.rnea(model, data, q[s], qd[s], qdd[s])) <= TOL
+    for k in ("H", "C", "G", "P"):
+        assert rel_err(a[k], b[k]) <= TOL
