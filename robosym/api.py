@@ -41,6 +41,11 @@ def ensure_database(db: str) -> None:
         path = Path(url.removeprefix("sqlite:///"))
         if not path.exists() or path.stat().st_size == 0:
             init_database(db)
+        return
+    from robosym.database import server_is_empty
+
+    if server_is_empty(db):
+        init_database(db)
 
 
 def init(db: str) -> str:

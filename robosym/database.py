@@ -55,7 +55,7 @@ def make_engine(db: str, *, write: bool) -> Engine:
     """An engine for ``db``; ``write`` makes every transaction BEGIN IMMEDIATE (SQLite)."""
     url = database_url(db)
     if not is_sqlite(url):
-        return create_engine(url)
+        return _server_engine(url, write=write)
     engine = create_engine(url, connect_args={"timeout": busy_timeout_seconds()})
 
     @event.listens_for(engine, "connect")
@@ -69,6 +69,27 @@ def make_engine(db: str, *, write: bool) -> Engine:
     @event.listens_for(engine, "begin")
     def _on_begin(conn: Connection) -> None:
         conn.exec_driver_sql("BEGIN IMMEDIATE" if write else "BEGIN")
+
+    return engine
+
+
+# Writers on a server serialise on one advisory lock, the counterpart of SQLite's BEGIN
+# IMMEDIATE: a second writer waits up to the busy timeout, then fails with "busy".
+WRITER_LOCK = 0x726F626F  # "robo"
+
+
+def _server_engine(url: str, *, write: bool) -> Engine:
+    try:
+        engine = create_engine(url)
+    except Exception as exc:  # unknown dialect, missing driver
+        raise DatabaseError(f"cannot use database URL {url!r}: {exc}") from exc
+    if write and engine.dialect.name == "postgresql":
+
+        @event.listens_for(engine, "begin")
+        def _on_begin(conn: Connection) -> None:
+            ms = int(busy_timeout_seconds() * 1000)
+            conn.exec_driver_sql(f"SET LOCAL lock_timeout = {ms}")
+            conn.exec_driver_sql(f"SELECT pg_advisory_xact_lock({WRITER_LOCK})")
 
     return engine
 
@@ -105,6 +126,8 @@ def init_database(db: str) -> str:
         raise DatabaseError(f"{path} already exists; use it, or remove it to start afresh")
     if path is not None and not path.parent.exists():
         raise DatabaseError(f"directory {path.parent} does not exist")
+    if path is None and not server_is_empty(db):
+        raise DatabaseError(f"{db} already holds tables; use it, or drop them to start afresh")
     engine = make_engine(db, write=True)
     try:
         if path is not None:
@@ -120,6 +143,19 @@ def init_database(db: str) -> str:
     finally:
         engine.dispose()
     return head_revision()
+
+
+def server_is_empty(db: str) -> bool:
+    """True if the server database ``db`` has no tables at all (a new database)."""
+    engine = make_engine(db, write=False)
+    try:
+        with engine.connect() as conn:
+            return not inspect(conn).get_table_names()
+    except SADatabaseError as exc:
+        raise DatabaseError(f"cannot connect to {engine.url.render_as_string()}: "
+                            f"{str(exc.orig).strip().splitlines()[0]}") from exc
+    finally:
+        engine.dispose()
 
 
 def upgrade_database(db: str) -> tuple[str | None, str]:
@@ -171,7 +207,13 @@ def open_engine(db: str, *, write: bool) -> Engine:
             rev = _current_revision(conn)
     except SADatabaseError as exc:
         engine.dispose()
-        raise DatabaseError(f"cannot read {db}: {exc.orig}") from exc
+        msg = str(exc.orig)
+        if "locked" in msg or "lock timeout" in msg:
+            raise DatabaseError(
+                f"the database is busy (another robosym is writing); waited "
+                f"{busy_timeout_seconds():g} s, try again when it has finished"
+            ) from exc
+        raise DatabaseError(f"cannot read {db}: {msg.strip().splitlines()[0]}") from exc
     except DatabaseError:
         engine.dispose()
         raise
@@ -195,7 +237,7 @@ def transaction(engine: Engine) -> Iterator[Session]:
             yield session
     except OperationalError as exc:
         msg = str(exc.orig)
-        if "locked" in msg or "busy" in msg:
+        if "locked" in msg or "busy" in msg or "lock timeout" in msg:
             raise DatabaseError(
                 f"the database is busy (another robosym is writing); waited "
                 f"{busy_timeout_seconds():g} s, try again when it has finished"

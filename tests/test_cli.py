@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import sqlite3
 from pathlib import Path
 
 import numpy as np
@@ -37,8 +36,8 @@ def _run(*args: str) -> tuple[int, str]:
     return res.exit_code, res.output
 
 
-def test_form_status_eval_roundtrip(tmp_path: Path) -> None:
-    db = str(tmp_path / "m.db")
+def test_form_status_eval_roundtrip(backend_url: str) -> None:
+    db = backend_url
     code, out = _run("form", str(EXAMPLES / "puma560.yaml"), "--db", db)
     assert code == 0, out
     code, out = _run("status", "--db", db, "--json")
@@ -54,16 +53,21 @@ def test_form_status_eval_roundtrip(tmp_path: Path) -> None:
     # DESIGN.md test vector (Pinocchio): hG(0) = (0, 37.4837, 0.248929, 0, 0, 0)
     assert np.allclose(res["G"], [0, 37.4837, 0.248929, 0, 0, 0], atol=1e-4)
     # num_values wrote the values into the database
-    con = sqlite3.connect(db)
-    vals = con.execute(
-        "select v.value from model_element e join graph_variable v on v.graph_id=e.graph_id "
-        "and v.code=e.variable_code where e.quantity='G' and e.i=1").fetchall()
-    con.close()
+    from sqlalchemy import text
+
+    from robosym.database import open_engine
+
+    engine = open_engine(db, write=False)
+    with engine.connect() as con:
+        vals = con.execute(text(
+            "select v.value from model_element e join graph_variable v on v.graph_id=e.graph_id "
+            "and v.code=e.variable_code where e.quantity='G' and e.i=1")).fetchall()
+    engine.dispose()
     assert abs(vals[0][0] - 37.4837) < 1e-4
 
 
-def test_eval_states_batch_equals_single(tmp_path: Path) -> None:
-    db = str(tmp_path / "m.db")
+def test_eval_states_batch_equals_single(tmp_path: Path, backend_url: str) -> None:
+    db = backend_url
     assert _run("form", str(EXAMPLES / "puma560.yaml"), "--db", db)[0] == 0
     rng = np.random.default_rng(3)
     states = [{"q": rng.uniform(-3, 3, 6).tolist(), "qd": rng.normal(size=6).tolist(),
@@ -89,8 +93,8 @@ def test_eval_states_batch_equals_single(tmp_path: Path) -> None:
     (["eval"], "--q"),
     (["choose", "--quantity", "X"], "unknown quantity"),
 ])
-def test_bad_input_is_one_line_exit_2(tmp_path: Path, args: list[str], needle: str) -> None:
-    db = str(tmp_path / "m.db")
+def test_bad_input_is_one_line_exit_2(backend_url: str, args: list[str], needle: str) -> None:
+    db = backend_url
     assert _run("form", str(EXAMPLES / "puma560.yaml"), "--db", db)[0] == 0
     if args[0] == "choose":
         _run("redundant", "--db", db)
@@ -110,8 +114,8 @@ def test_form_bad_file_writes_nothing(tmp_path: Path) -> None:
     assert not Path(db).exists()
 
 
-def test_destroy(tmp_path: Path) -> None:
-    db = str(tmp_path / "m.db")
+def test_destroy(backend_url: str) -> None:
+    db = backend_url
     assert _run("form", str(EXAMPLES / "planar_2r.yaml"), "--db", db)[0] == 0
     assert _run("destroy", "--db", db)[0] == 0
     st = json.loads(_run("status", "--db", db, "--json")[1])

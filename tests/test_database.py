@@ -96,3 +96,16 @@ def test_older_revision_names_upgrade(db: str, monkeypatch: pytest.MonkeyPatch) 
 
 def test_head_revision() -> None:
     assert head_revision() == "0001"
+
+
+def test_migrations_agree_with_models_on_every_backend(any_db: str) -> None:
+    engine = open_engine(any_db, write=False)
+    with engine.connect() as conn:
+        diff = compare_metadata(MigrationContext.configure(conn), Base.metadata)
+    engine.dispose()
+    assert diff == []
+
+
+def test_init_refuses_a_database_that_holds_a_model(any_db: str) -> None:
+    with pytest.raises(DatabaseError, match="already"):
+        init_database(any_db)

@@ -18,11 +18,11 @@ def _run(*args: str) -> tuple[int, str]:
     return res.exit_code, res.output
 
 
-def test_complete_closes_the_fourbar(tmp_path: Path) -> None:
+def test_complete_closes_the_fourbar(backend_url: str) -> None:
     from robosym.closure import loop_residual
     from robosym.loaders import load_mechanism
 
-    db = str(tmp_path / "m.db")
+    db = backend_url
     assert _run("form", str(EXAMPLES / "fourbar.yaml"), "--db", db, "-q")[0] == 0
     mech = load_mechanism(EXAMPLES / "fourbar.yaml")
     # A rough guess for the dependent joints; joint 1 (the crank) is independent.
@@ -43,3 +43,37 @@ def test_complete_refused_on_open_chain(tmp_path: Path) -> None:
     res = CliRunner().invoke(cli, ["eval", "--db", db, "--complete", '{"q": [0, 0], "independent": [1]}'])
     assert res.exit_code == 2
     assert "closed chains" in res.output
+
+
+def test_second_writer_waits_then_reports_busy(backend_url: str, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    """While another connection holds the writer lock, a pass waits for the busy timeout and
+    exits 2 with one line; the model is untouched and the pass can run afterwards."""
+    import sqlite3
+
+    import sqlalchemy as sa
+
+    from robosym.database import WRITER_LOCK
+
+    db = backend_url
+    assert _run("form", str(EXAMPLES / "planar_2r.yaml"), "--db", db, "-q")[0] == 0
+    monkeypatch.setenv("ROBOSYM_BUSY_TIMEOUT", "1")
+    if db.startswith("postgresql"):
+        holder_engine = sa.create_engine(db)
+        holder = holder_engine.connect()
+        holder.exec_driver_sql(f"SELECT pg_advisory_lock({WRITER_LOCK})")
+    else:
+        raw = sqlite3.connect(db, isolation_level=None)
+        raw.execute("BEGIN IMMEDIATE")
+    t0 = __import__("time").monotonic()
+    res = CliRunner().invoke(cli, ["redundant", "--db", db])
+    waited = __import__("time").monotonic() - t0
+    if db.startswith("postgresql"):
+        holder.close()
+        holder_engine.dispose()  # the session-level lock goes with the connection
+    else:
+        raw.rollback()
+        raw.close()
+    assert res.exit_code == 2, res.output
+    assert "busy" in res.output and res.output.strip().count("\n") == 0
+    assert waited >= 0.9
+    assert CliRunner().invoke(cli, ["redundant", "--db", db, "-q"]).exit_code == 0

@@ -3,7 +3,6 @@ with exit status 2 and a message naming the current phase and the next command."
 
 from __future__ import annotations
 
-import sqlite3
 
 import numpy as np
 import pytest
@@ -41,12 +40,16 @@ def _tiny_model(db: str, graph_phase: int, expr_phase: int) -> None:
 
 
 def _snapshot(db: str) -> list[tuple]:
-    con = sqlite3.connect(db)
+    from sqlalchemy import text
+
+    engine = open_engine(db, write=False)
     rows = []
-    for table in ("calculating_graph", "graph_variable", "graph_addend", "graph_factor",
-                  "analytic_expressions", "pass_log"):
-        rows.append(tuple(con.execute(f"select * from {table} order by 1")))
-    con.close()
+    with engine.connect() as con:
+        for table in ("calculating_graph", "graph_variable", "graph_addend", "graph_factor",
+                      "analytic_expressions", "pass_log"):
+            rows.append(tuple(tuple(r) for r in con.execute(
+                text(f"select * from {table} order by 1, 2"))))
+    engine.dispose()
     return rows
 
 
@@ -59,10 +62,11 @@ STATES = [(g, e) for g in (ph.STARTING_GRAPH, ph.REDUCED_GRAPH, ph.MARKED_GRAPH,
 
 @pytest.mark.parametrize("state", STATES)
 @pytest.mark.parametrize("command", PASS_COMMANDS)
-def test_guard_refuses_out_of_order(db: str, state: tuple[int, int], command: str) -> None:
+def test_guard_refuses_out_of_order(any_db: str, state: tuple[int, int], command: str) -> None:
     t = ph.TRANSITIONS[command]
     if (t.graph_from, t.expr_from) == state:
         pytest.skip("in order")
+    db = any_db
     _tiny_model(db, *state)
     before = _snapshot(db)
     res = CliRunner().invoke(cli, [command, "--db", db], catch_exceptions=False)

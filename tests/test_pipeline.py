@@ -22,7 +22,7 @@ from robosym import api, store
 from robosym import phases as ph
 from robosym.database import open_engine, transaction
 from robosym.evaluate import Plan, make_state
-from tests.conftest import EXAMPLES, ROOT
+from tests.conftest import EXAMPLES, PG_URL, ROOT, new_database_url
 
 MECHANISMS = ["puma560.yaml", "torso_two_arms.yaml", "fourbar.yaml", "planar_2r.yaml"]
 
@@ -36,8 +36,7 @@ def _graph(db: str):  # type: ignore[no-untyped-def]
     return info, g
 
 
-def _snapshots(tmp: Path, name: str) -> list[tuple[str, object]]:
-    db = str(tmp / f"{name}.db")
+def _snapshots(db: str, name: str) -> list[tuple[str, object]]:
     api.form(db, str(EXAMPLES / name))
     snaps = [("graph_form", _graph(db))]
     for tr in ph.REDUCTION:
@@ -47,9 +46,20 @@ def _snapshots(tmp: Path, name: str) -> list[tuple[str, object]]:
     return snaps
 
 
-@pytest.fixture(scope="module", params=MECHANISMS)
+PARAMS = [pytest.param((m, b), id=f"{m}-{b}", marks=(
+    [pytest.mark.skipif(not PG_URL, reason="no PostgreSQL server")] if b == "postgresql" else []))
+    for m in MECHANISMS for b in ("sqlite", "postgresql")]
+
+
+@pytest.fixture(scope="module", params=PARAMS)
 def pipeline(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory):  # type: ignore[no-untyped-def]
-    return request.param, _snapshots(tmp_path_factory.mktemp("pipe"), request.param)
+    name, backend = request.param
+    gen = new_database_url(backend, tmp_path_factory.mktemp("pipe"))
+    db = next(gen)
+    try:
+        yield name, _snapshots(db, name)
+    finally:
+        gen.close()
 
 
 def _eval(info, g, seed: int):  # type: ignore[no-untyped-def]
@@ -83,8 +93,8 @@ def test_reduce_lowers_the_operation_count(pipeline) -> None:  # type: ignore[no
     assert last <= first, name
 
 
-def test_reduce_again_after_marking_a_subgraph(tmp_path: Path) -> None:
-    db = str(tmp_path / "m.db")
+def test_reduce_again_after_marking_a_subgraph(backend_url: str) -> None:
+    db = backend_url
     api.form(db, str(EXAMPLES / "puma560.yaml"))
     info0, g0 = _graph(db)
     api.reduce(db, {"quantities": ["G"]})
