@@ -154,10 +154,26 @@ class PassResult:
 def run_pass(db: str, command: str, options: Mapping[str, Any] | None = None) -> PassResult:
     """Run one reduction step: check its phase, do its work, log it and move the phase, all
     in one transaction."""
+    from robosym import pipeline
+
     options = dict(options or {})
     fn = _pass_functions().get(command)
+    batched = pipeline.BATCHED.get(command)
     engine = open_engine(db, write=True)
     try:
+        t0 = time.perf_counter()
+        if batched is not None and fn is not None:
+            # Checkpointed batches, each its own transaction; the phase moves at the end.
+            with transaction(engine) as s:
+                info = store.require_model(s)
+                tr = ph.check(command, info.graph_phase, info.expr_phase)
+                ctx = batched.start(s, info, options, current_cost(s, info),
+                                    store.count_rows(s, info.graph_id, info.expressions_id))
+            for b in batched.remaining(ctx):
+                with transaction(engine) as s:
+                    info = store.require_model(s)
+                    ph.check(command, info.graph_phase, info.expr_phase)
+                    batched.step(s, info, ctx, b)
         with transaction(engine) as s:
             info = store.require_model(s)
             tr = ph.check(command, info.graph_phase, info.expr_phase)
@@ -165,11 +181,16 @@ def run_pass(db: str, command: str, options: Mapping[str, Any] | None = None) ->
                 from robosym.errors import NotBuiltError
 
                 raise NotBuiltError(f"'{command}' ({tr.method}) is not built yet")
-            t0 = time.perf_counter()
             started = store.now()
-            before = current_cost(s, info)
-            rows_before = store.count_rows(s, info.graph_id, info.expressions_id)
-            note = fn(s, info, options)
+            if batched is not None:
+                cp = ctx["cp"]
+                before = OpCount(cp["before"]["mul"], cp["before"]["add"], cp["before"]["fn"])
+                rows_before = cp["rows_before"]
+                note = batched.finish(s, info, ctx)
+            else:
+                before = current_cost(s, info)
+                rows_before = store.count_rows(s, info.graph_id, info.expressions_id)
+                note = fn(s, info, options)
             info2 = store.require_model(s)
             if info2.graph_phase != tr.graph_to:
                 store.set_graph_phase(s, info.graph_id, info.graph_phase, tr.graph_to)

@@ -11,13 +11,13 @@ from __future__ import annotations
 import json
 from typing import Any, Callable, Mapping
 
-from sqlalchemy import bindparam, delete, insert, select, text, update
+from sqlalchemy import bindparam, delete, func, insert, select, text, update
 from sqlalchemy.orm import Session
 
 from robosym import schema as t
 from robosym import store
 from robosym import phases as ph
-from robosym.analytic import MAIN, AnalyticExpressions
+from robosym.analytic import MAIN, AnalyticExpressions, AnalyticVariable
 from robosym.errors import InputError
 from robosym.graph import (
     COMPUTED,
@@ -39,8 +39,8 @@ def model_cost(s: Session, info: ModelInfo) -> OpCount:
     cover (unmarked elements, opaque elementary variables), where a main variable's graph node
     counts as computed by its expression."""
     g = store.load_graph(s, info.graph_id)
-    if info.expressions_id is None:
-        return graph_cost(g)
+    if info.expressions_id is None or info.expr_phase == ph.NO_EXPRESSIONS:
+        return graph_cost(g)  # no expressions, or exp_form still writing its batches
     a = store.load_expressions(s, info.expressions_id)
     covered = {v.graph_code for v in a.variables.values() if v.kind == MAIN and v.graph_code}
     cost = OpCount()
@@ -192,39 +192,110 @@ def _rewrite_roots(s: Session, info: ModelInfo, g: CalculatingGraph,
                   .values(level=bindparam("lv")), changed)
 
 
-def expand(s: Session, info: ModelInfo, options: Mapping[str, Any]) -> str:
-    """exp_form: fully developed expressions of the marked top variables."""
-    from robosym.passes.exp_form import DEFAULT_BUDGET
-    from robosym.passes.exp_form import expand as exp_form
+class ExpandInBatches:
+    """exp_form, written in checkpointed batches of top variables.
 
-    g = store.load_graph(s, info.graph_id)
-    roots = _roots(s, info.graph_id)
-    # P_i = Σ H_ij q̈_j + ... is kept over the other top variables rather than expanded
-    # through them (its expansion would repeat every H, C and hG term).
-    p_codes = {e.code for e in g.elements if e.quantity == "P"}
-    others = roots - p_codes
-    expand_roots = others if others else roots
-    budget = int(options.get("budget") or DEFAULT_BUDGET)
-    a = exp_form(g, expand_roots, budget)
-    # Shadows: the recursive form of every root, for the cost gate.
-    top = max(v.code for v in g.variables)
-    shadows: dict[str, int] = {}
-    new_vars, new_adds = [], {}
-    names = {v.code: v.name for v in g.variables}
-    for r in sorted(expand_roots):
-        top += 1
-        shadows[str(r)] = top
-        new_vars.append(Variable(top, f"{names[r]}~recursive", COMPUTED))
-        new_adds[top] = [Addend(top, ad.value, ad.factors) for ad in g.addends if ad.code == r]
-    _rewrite_roots(s, info, g, new_adds, new_vars)
-    _save_state(s, info.graph_id, SHADOW_KEY, shadows)
-    store.save_expressions(s, info.graph_id, a, ph.STARTING_EXPRESSIONS)
-    opaque = sum(1 for v in a.variables.values()
-                 if v.kind != MAIN and v.graph_code is not None
-                 and g.by_code()[v.graph_code].type == COMPUTED)
-    terms = sum(len(e) for e in a.expressions.values())
-    return (f"{len(a.expressions)} expressions, {terms} addends, {opaque} opaque elementary "
-            f"variables (budget {budget})")
+    Each batch of roots (in increasing code) is expanded and its expressions are written in
+    their own committed transaction, together with the checkpoint (how many batches are
+    done); the analytic expressions stay in phase 0 ("no expressions") until the last
+    transaction, which adds the shadows, moves the phase and writes the pass log.  A run that
+    is killed is resumed by running `robosym expand` (or `reduce`) again: finished batches
+    are kept, and since batches are fixed by the roots alone, the result is the same as an
+    uninterrupted run.  Elementary variables are shared between batches by graph code.
+    """
+
+    KEY = "exp_form"
+    BATCH_ROOTS = 16
+
+    def start(self, s: Session, info: ModelInfo, options: Mapping[str, Any],
+              before: OpCount, rows_before: int) -> dict[str, Any]:
+        from robosym.passes.exp_form import DEFAULT_BUDGET
+
+        g = store.load_graph(s, info.graph_id)
+        roots = _roots(s, info.graph_id)
+        # P_i = Σ H_ij q̈_j + ... (or its recursive form) stays over the other top variables
+        # rather than being expanded through them.
+        p_codes = {e.code for e in g.elements if e.quantity == "P"}
+        others = roots - p_codes
+        expand_roots = sorted(others if others else roots)
+        cp = _load_state(s, info.graph_id, self.KEY)
+        if cp is None:
+            eid = s.execute(insert(t.AnalyticExpressions).values(
+                graph_id=info.graph_id, phase=ph.NO_EXPRESSIONS)).inserted_primary_key[0]
+            cp = {"expressions_id": int(eid), "done": 0,
+                  "budget": int(options.get("budget") or DEFAULT_BUDGET),
+                  "before": before.as_dict(), "rows_before": rows_before}
+            _save_state(s, info.graph_id, self.KEY, cp)
+        batches = [expand_roots[i:i + self.BATCH_ROOTS]
+                   for i in range(0, len(expand_roots), self.BATCH_ROOTS)]
+        return {"g": g, "roots": expand_roots, "batches": batches, "cp": cp}
+
+    def remaining(self, ctx: dict[str, Any]) -> range:
+        return range(ctx["cp"]["done"], len(ctx["batches"]))
+
+    def step(self, s: Session, info: ModelInfo, ctx: dict[str, Any], b: int) -> None:
+        from robosym.passes.exp_form import expand as exp_form
+
+        cp = ctx["cp"]
+        eid = cp["expressions_id"]
+        part = exp_form(ctx["g"], set(ctx["batches"][b]), cp["budget"])
+        av = t.AnalyticVariable.__table__
+        existing = {
+            r.graph_code: r.code
+            for r in s.execute(select(av.c.code, av.c.graph_code).where(
+                av.c.expressions_id == eid, av.c.kind != MAIN))
+        }
+        top = s.execute(select(func.max(av.c.code)).where(av.c.expressions_id == eid)).scalar()
+        top = int(top or 0)
+        remap: dict[int, int] = {}
+        fresh = AnalyticExpressions()
+        for code in sorted(part.variables):
+            v = part.variables[code]
+            if v.kind != MAIN and v.graph_code in existing:
+                remap[code] = existing[v.graph_code]
+                continue
+            top += 1
+            remap[code] = top
+            fresh.variables[top] = AnalyticVariable(top, v.kind, v.name, v.graph_code)
+        for code, expr in part.expressions.items():
+            fresh.expressions[remap[code]] = {
+                tuple(sorted((remap[f], d) for f, d in mono)): k for mono, k in expr.items()
+            }
+        store.write_expressions(s, eid, fresh)
+        cp["done"] = b + 1
+        _save_state(s, info.graph_id, self.KEY, cp)
+
+    def finish(self, s: Session, info: ModelInfo, ctx: dict[str, Any]) -> str:
+        g: CalculatingGraph = ctx["g"]
+        cp = ctx["cp"]
+        # Shadows: the recursive form of every root, for the cost gate of extraction.
+        top = max(v.code for v in g.variables)
+        shadows: dict[str, int] = {}
+        new_vars, new_adds = [], {}
+        names = {v.code: v.name for v in g.variables}
+        by_lhs: dict[int, list[Addend]] = {}
+        for ad in g.addends:
+            by_lhs.setdefault(ad.code, []).append(ad)
+        for r in ctx["roots"]:
+            top += 1
+            shadows[str(r)] = top
+            new_vars.append(Variable(top, f"{names[r]}~recursive", COMPUTED))
+            new_adds[top] = [Addend(top, ad.value, ad.factors) for ad in by_lhs.get(r, [])]
+        _rewrite_roots(s, info, g, new_adds, new_vars)
+        _save_state(s, info.graph_id, SHADOW_KEY, shadows)
+        s.execute(delete(t.PassCheckpoint).where(t.PassCheckpoint.graph_id == info.graph_id,
+                                                 t.PassCheckpoint.pass_name == self.KEY))
+        a = store.load_expressions(s, cp["expressions_id"])
+        by = g.by_code()
+        opaque = sum(1 for v in a.variables.values()
+                     if v.kind != MAIN and v.graph_code is not None
+                     and by[v.graph_code].type == COMPUTED)
+        terms = sum(len(e) for e in a.expressions.values())
+        return (f"{len(a.expressions)} expressions, {terms} addends, {opaque} opaque elementary "
+                f"variables (budget {cp['budget']}), {len(ctx['batches'])} batches")
+
+
+BATCHED: dict[str, Any] = {"expand": ExpandInBatches()}
 
 
 def trig(s: Session, info: ModelInfo, options: Mapping[str, Any]) -> str:
@@ -347,7 +418,7 @@ def _register() -> None:
     needs = {
         "redundant": ("robosym.passes.redundant_operations", "reduce_graph", redundant),
         "choose": ("robosym.passes.graph_choice", "select_roots", choose),
-        "expand": ("robosym.passes.exp_form", "expand", expand),
+        "expand": ("robosym.passes.exp_form", "expand", lambda s, i, o: ""),
         "trig": ("robosym.passes.trigonometric_ident", "apply_trig", trig),
         "dedupe": ("robosym.passes.neglect_ident", "find_identical", dedupe),
         "divide": ("robosym.passes.divide_prod", "divide_products", divide),

@@ -157,3 +157,45 @@ def test_sigkill_during_reduce_then_rerun_gives_the_same_model(tmp_path: Path) -
             subprocess.run([*cmd, "reduce", "--db", db, "-q"], check=True, env=env)
         assert _fingerprint(db) == reference
     assert kills >= 1
+
+
+def test_expand_interrupted_between_batches_resumes_where_it_stopped(
+        backend_url: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """exp_form writes checkpointed batches: interrupted after two batches, the rerun does
+    only the remaining ones and the model equals an uninterrupted run's."""
+    from robosym import pipeline
+
+    ref_db = str(tmp_path / "ref.db")
+    api.form(ref_db, str(EXAMPLES / "puma560.yaml"))
+    api.reduce(ref_db)
+    db = backend_url
+    api.form(db, str(EXAMPLES / "puma560.yaml"))
+    api.run_pass(db, "redundant")
+    api.run_pass(db, "choose")
+    real_step = pipeline.ExpandInBatches.step
+    calls: list[int] = []
+
+    def flaky(self, s, info, ctx, b):  # type: ignore[no-untyped-def]
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        calls.append(b)
+        real_step(self, s, info, ctx, b)
+
+    monkeypatch.setattr(pipeline.ExpandInBatches, "step", flaky)
+    with pytest.raises(KeyboardInterrupt):
+        api.run_pass(db, "expand")
+    st = api.status(db)
+    assert st["phase"]["graph"] == "Marked graph" and st["next"] == "robosym expand"
+    monkeypatch.setattr(pipeline.ExpandInBatches, "step", real_step)
+    resumed: list[int] = []
+    monkeypatch.setattr(pipeline.ExpandInBatches, "step",
+                        lambda self, s, i, c, b: (resumed.append(b), real_step(self, s, i, c, b)))
+    api.run_pass(db, "expand")
+    assert resumed and resumed[0] == 2  # the two finished batches were not redone
+    api.reduce(db)
+    info_a, g_a = _graph(ref_db)
+    info_b, g_b = _graph(db)
+    key = lambda g: (sorted((v.code, v.name, v.type, v.level) for v in g.variables),  # noqa: E731
+                     sorted((a.code, a.value, a.factors) for a in g.addends),
+                     sorted((e.quantity, e.i, e.j, e.k, e.code) for e in g.elements))
+    assert key(g_a) == key(g_b)
