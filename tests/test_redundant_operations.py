@@ -34,10 +34,15 @@ def check_no_redundancy(r: CalculatingGraph) -> None:
                 assert by_code[f].type != CONSTANT, "constants are folded"
                 if by_code[f].type == COMPUTED:
                     fa = defs[f]
-                    assert not (len(fa) == 1 and len(fa[0].factors) <= 1), \
-                        "aliases and constants are substituted"
+                    # k·y (|k| != 1) may stay: folding it into several users would cost
+                    # more multiplications than it saves.
+                    shared_scaled = len(fa[0].factors) == 1 and abs(fa[0].value) != 1.0
+                    assert shared_scaled or not (len(fa) == 1 and len(fa[0].factors) <= 1), \
+                        "aliases and constants are substituted (k·y only when used once)"
         if code not in element_codes:
-            assert not (len(adds) == 1 and len(adds[0].factors) <= 1)
+            a0 = adds[0]
+            assert not (len(adds) == 1 and len(a0.factors) <= 1) or (
+                len(a0.factors) == 1 and abs(a0.value) != 1.0)
     # every variable is needed, levels are right
     from robosym.opcount import reachable
     assert reachable(r, element_codes) == set(by_code)

@@ -14,7 +14,9 @@ While an addend is rewritten
 * a type-0 factor c, or a factor whose reduced form is a constant c, is folded into the
   coefficient (k ← k·c), so multiplications by 0 and 1 vanish and an addend with k = 0 is
   dropped (adding 0);
-* a factor that is an alias k'·y is replaced by y and k ← k·k' (aliases collapse);
+* a factor that is an alias k'·y is replaced by y and k ← k·k' (aliases collapse) — for
+  |k'| ≠ 1 only when the alias has a single use, since every user would pay the
+  multiplication otherwise;
 * the factors are sorted, and addends with equal factor multisets are merged by adding their
   coefficients under the cancellation rule |a+b| <= 1e-12·max(|a|,|b|) (DESIGN.md §7).
 
@@ -101,6 +103,13 @@ def reduce_graph(g: CalculatingGraph) -> CalculatingGraph:
     seen_exprs: dict[tuple[tuple[Factors, float], ...], int] = {}
 
     deps = {c: [f for a in adds for f in a.factors] for c, adds in defs.items()}
+    uses: dict[int, int] = {}
+    for adds in defs.values():
+        for a in adds:
+            for f in a.factors:
+                uses[f] = uses.get(f, 0) + 1
+    for e in g.elements:
+        uses[e.code] = uses.get(e.code, 0) + 1
     for code in _topological_order(deps):
         terms: Terms = {}
         scale: dict[Factors, float] = {}  # largest |coefficient| that went into each term
@@ -135,7 +144,12 @@ def reduce_graph(g: CalculatingGraph) -> CalculatingGraph:
         }
         if not terms:
             constants[code] = 0.0
-        elif len(terms) == 1 and len(next(iter(terms))) <= 1:
+        elif len(terms) == 1 and len(next(iter(terms))) <= 1 and (
+            not next(iter(terms)) or abs(next(iter(terms.values()))) == 1.0
+            or uses.get(code, 0) <= 1
+        ):
+            # x = k or x = ±y is folded into its users for free; x = k·y (|k| ≠ 1) only
+            # when it has a single use — with more, every user would pay the multiplication.
             ((factors, k),) = terms.items()
             if not factors:
                 constants[code] = k
