@@ -439,14 +439,23 @@ def print_model(db: str, lang: str, quantities: Sequence[str]) -> str:
 def run(db: str, mechanism_path: str, *, lang: str = "c", output: str | None = None,
         plot: str | None = None) -> list[str]:
     """The main job: form, reduce as far as the built passes go, print; returns the report."""
-    from robosym.errors import NotBuiltError
+    from robosym.errors import InputError, NotBuiltError
 
     r = form(db, mechanism_path, replace=True, numeric=False)
     lines = [f"{r.name}: {len(r.joints)} joints ({', '.join(r.joints)})",
              f"{'step':40} {'mul':>7} {'add':>7} {'fn':>4} {'total':>7}",
              f"{'graph_form':40} {r.cost.mul:7d} {r.cost.add:7d} {r.cost.fn:4d} {r.cost.total:7d}"]
+    steps: list[Any] = [r]
+    if plot:  # fail before the long work if matplotlib is missing
+        import importlib.util
+
+        from robosym.plot import MISSING
+
+        if importlib.util.find_spec("matplotlib") is None:
+            raise InputError(MISSING)
     try:
         for res in reduce(db):
+            steps.append(res)
             a = res.after
             lines.append(f"{res.method:40} {a.mul:7d} {a.add:7d} {a.fn:4d} {a.total:7d}")
     except NotBuiltError as exc:
@@ -464,7 +473,9 @@ def run(db: str, mechanism_path: str, *, lang: str = "c", output: str | None = N
         else:
             lines.append(code)
     if plot:
-        lines.append("(--plot is not built yet)")
+        from robosym.plot import plot_passes
+
+        lines.append(f"wrote the operations per pass to {plot_passes(steps, plot, title=r.name)}")
     lines.append(f"model database: {db} (inspect with 'robosym status --db {db}' or sqlite3)")
     return lines
 

@@ -130,3 +130,24 @@ def test_module_entry_point() -> None:
     out = subprocess.run([sys.executable, "-m", "robosym", "--help"], capture_output=True,
                          text=True, check=True, cwd=ROOT)
     assert "graph_form" in out.stdout
+
+
+def test_run_is_the_main_job(tmp_path: Path) -> None:
+    """form → reduce → print in one command: the report, a C file that compiles, a PNG."""
+    import shutil
+    import subprocess
+
+    pytest.importorskip("matplotlib")
+    db, c_file, png = (str(tmp_path / n) for n in ("m.db", "m.c", "ops.png"))
+    code, out = _run("run", str(EXAMPLES / "planar_2r.yaml"), "--db", db, "-o", c_file,
+                     "--plot", png)
+    assert code == 0, out
+    for step in ("graph_form", "redundant_operations", "exp_form", "extraction_of_monomes"):
+        assert step in out
+    assert Path(png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    if shutil.which("gcc"):
+        subprocess.run(["gcc", "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic",
+                        "-c", c_file, "-o", str(tmp_path / "m.o")], check=True)
+    st = json.loads(_run("status", "--db", db, "--json")[1])
+    assert st["phase"]["graph"] == "Reduced graph"
+    assert f"operations: mul {st['operations']['mul']}" in Path(c_file).read_text()
