@@ -1,13 +1,17 @@
 """Benchmark of the reduction pipeline against the SymPy baseline (DESIGN.md sections 5, 8).
 
     python benchmarks/bench_reduce.py > /tmp/bench_reduce.md
+    python benchmarks/bench_reduce.py puma560.yaml      # only some of examples/
 
 For each mechanism, in a fresh temporary database with ``numeric=True``: robosym form and
 reduce times, the operation counts (mul / add / fn / total, DESIGN.md section 5) of hG, H,
 H + C + hG and P in the recursive graph after form and in the graph after reduce; the SymPy
-baseline (benchmarks/sympy_baseline.py) measured in the same run, in a child process limited
-to 180 s; the ratio of generation times (SymPy NE + extraction + cse of H + hG + C over
-robosym form + reduce); and the PUMA 560 targets table.  Prints Markdown.
+baseline (benchmarks/sympy_baseline.py) measured in the same run, each of its two variants
+in a child process limited to 180 s (*expanded*: every NE quantity expanded, coefficients
+split by monomial, one cse; *recursive*: unexpanded NE, coefficients by differentiation, one
+cse, close to DESIGN.md section 8's 2,777); the ratios of generation times (SymPy NE +
+extraction + cse of H + hG + C over robosym form + reduce); and the PUMA 560 targets table.
+Prints Markdown.
 """
 
 from __future__ import annotations
@@ -67,9 +71,10 @@ def fmt(c) -> str:
     return f"{c.mul}/{c.add}/{c.fn} ({c.total})"
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
+    names = list(sys.argv[1:] if argv is None else argv) or MECHANISMS
     rows = []
-    for m in MECHANISMS:
+    for m in names:
         path = ROOT / "examples" / m
         print(f"  {m}: robosym ...", file=sys.stderr, flush=True)
         r = run_robosym(path)
@@ -86,7 +91,8 @@ def main() -> None:
     p("")
     p(f"Run {datetime.datetime.now().isoformat(timespec='seconds')} on {platform.node()} "
       f"({os.cpu_count()} CPUs, {platform.machine()}), Python {platform.python_version()}, "
-      f"SymPy {sb.sp.__version__}.  Command: `python benchmarks/bench_reduce.py`.  "
+      f"SymPy {sb.sp.__version__}.  Command: `python benchmarks/bench_reduce.py"
+      f"{''.join(' ' + m for m in names) if names != MECHANISMS else ''}`.  "
       "All models numeric (`form --numeric`).  Counts are mul/add/fn (total), DESIGN.md §5.")
     p("")
     p("### robosym after reduce")
@@ -115,35 +121,54 @@ def main() -> None:
     p("|---|---|---|---|---|---|---|---|---:|")
     for m, _, b in rows:
         c = b.counts
-        g = lambda k: fmt(c[k]) if k in c else "—"  # noqa: E731
+        g = lambda k, c=c: fmt(c[k]) if k in c else "—"  # noqa: E731
         gen = f"{b.seconds['generation']:.2f}" if "generation" in b.seconds else "—"
         p(f"| {m} | {g('hG')} | {g('H')} | {g('hG pyth')} | {g('H pyth')} | {g('H+C+hG')} | "
           f"{g('H+Cqq+hG')} | {g('P')} | {gen} |")
+    p("")
+    p("Recursive variant (closer to DESIGN.md §8): the unexpanded recursive NE τ, coefficients "
+      "by differentiation (H_ij = ∂τ_i/∂q̈_j, hG_i = τ_i at q̇ = q̈ = 0, "
+      "C_ijk = ½ ∂²τ_i/∂q̇_j∂q̇_k), then ONE `sympy.cse` over all of H, hG, C; no C²=1−S².")
+    p("")
+    p("| mechanism | hG rec | H rec | H+C+hG rec | generation rec s |")
+    p("|---|---|---|---|---:|")
+    for m, _, b in rows:
+        c = b.counts
+        g = lambda k, c=c: fmt(c[k]) if k in c else "—"  # noqa: E731
+        gen = f"{b.seconds['generation rec']:.2f}" if "generation rec" in b.seconds else "—"
+        p(f"| {m} | {g('hG rec')} | {g('H rec')} | {g('H+C+hG rec')} | {gen} |")
     notes = [(m, b.skipped) for m, _, b in rows if b.skipped]
     if notes:
         p("")
         for m, note in notes:
-            p(f"- {m}: {note} (only P measured)")
+            p(f"- {m}: {note}")
     p("")
-    p("### Side by side (total operations; time ratio = SymPy generation / robosym "
-      "form + reduce)")
+    p("### Side by side (total operations; time ratio = SymPy generation of H + hG + C / "
+      "robosym form + full reduce of H, C, hG and P)")
     p("")
-    p("| mechanism | H+C+hG robosym | H+C+hG SymPy | P robosym | P SymPy | robosym s | "
-      "SymPy s | time ratio |")
-    p("|---|---:|---:|---:|---:|---:|---:|---:|")
+    p("| mechanism | H+C+hG robosym | H+C+hG SymPy expanded | H+C+hG SymPy recursive | "
+      "P robosym | P SymPy | robosym s | SymPy expanded s | ratio | SymPy recursive s | "
+      "ratio |")
+    p("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for m, r, b in rows:
         c, s = r["reduced"], b.counts
         t_r = r["form_s"] + r["reduce_s"]
         hcg = str(s["H+C+hG"].total) if "H+C+hG" in s else "skipped"
+        rec = str(s["H+C+hG rec"].total) if "H+C+hG rec" in s else "skipped"
         ps = str(s["P"].total) if "P" in s else "—"
-        if "generation" in b.seconds:
-            ts, ratio = f"{b.seconds['generation']:.2f}", f"{b.seconds['generation'] / t_r:.2f}×"
-        else:
-            ts, ratio = f"> {SYMPY_TIMEOUT:.0f}", f"> {SYMPY_TIMEOUT / t_r:.1f}×"
-        p(f"| {m} | {c['H+C+hG'].total} | {hcg} | {c['P'].total} | {ps} | {t_r:.2f} | {ts} | "
-          f"{ratio} |")
+        cells = []
+        for key in ("generation", "generation rec"):
+            if key in b.seconds:
+                cells += [f"{b.seconds[key]:.2f}", f"{b.seconds[key] / t_r:.2f}×"]
+            else:
+                cells += [f"> {SYMPY_TIMEOUT:.0f}", f"> {SYMPY_TIMEOUT / t_r:.1f}×"]
+        p(f"| {m} | {c['H+C+hG'].total} | {hcg} | {rec} | {c['P'].total} | {ps} | {t_r:.2f} | "
+          + " | ".join(cells) + " |")
     p("")
-    puma = next(r for m, r, _ in rows if m == "puma560.yaml")
+    puma = next((r for m, r, _ in rows if m == "puma560.yaml"), None)
+    if puma is None:
+        print("\n".join(out))
+        return
     c = puma["reduced"]
     t_red = puma["reduce_s"]
     ok = lambda b: "met" if b else "missed"  # noqa: E731
@@ -165,6 +190,16 @@ def main() -> None:
       f"{ok(c['P'].mul <= 450 and c['P'].add <= 386)} |")
     p(f"| full reduce ≤ 10 s | {t_red:.2f} s (form {puma['form_s']:.2f} s) | "
       f"{ok(t_red <= 10)} |")
+    b = next(b for m, _, b in rows if m == "puma560.yaml")
+    t_r = puma["form_s"] + puma["reduce_s"]
+    for key, what in (("generation rec", "recursive"), ("generation", "expanded")):
+        if key in b.seconds:
+            ratio = b.seconds[key] / t_r
+            p(f"| ≥ 10× faster than SymPy ({what} variant) for H, hG, C | "
+              f"{ratio:.1f}× ({b.seconds[key]:.2f} s vs {t_r:.2f} s) | {ok(ratio >= 10)} |")
+        else:
+            p(f"| ≥ 10× faster than SymPy ({what} variant) for H, hG, C | SymPy > "
+              f"{SYMPY_TIMEOUT:.0f} s | {ok(SYMPY_TIMEOUT / t_r >= 10)} |")
     p("")
     p("### robosym passes (PUMA 560): total ops after each pass")
     p("")

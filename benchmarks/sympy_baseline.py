@@ -17,6 +17,11 @@ From the same :class:`robosym.mechanism.Mechanism` objects robosym forms (made n
 
 Variants: H + hG + C (tensor), H + hG + C q̇q̇ (Coriolis vector Σ_{j<=k} c_ijk q̇_j q̇_k),
 P = τ alone (the recursive, unexpanded Newton–Euler + cse), hG alone, H alone.
+
+The *recursive* variant (closer to DESIGN.md section 8's 2,777 ops): the recursive,
+unexpanded Newton–Euler τ, the coefficients taken by differentiation without expanding
+(H_ij = ∂τ_i/∂q̈_j at q̇ = 0, hG_i = τ_i at q̇ = q̈ = 0, C_ijk = ½ ∂²τ_i/∂q̇_j∂q̇_k at q̈ = 0),
+then ONE ``sympy.cse`` over all of H, hG and C.  Neither variant applies C² = 1 − S² to C.
 """
 
 from __future__ import annotations
@@ -287,6 +292,38 @@ def extract(mech: Mechanism, sy: Symbols, tau: Sequence[sp.Expr]) -> dict:
     return {"H": H, "G": G, "C": C}
 
 
+def extract_recursive(mech: Mechanism, sy: Symbols, tau: Sequence[sp.Expr]) -> dict:
+    """H, hG and C of the *unexpanded* τ by differentiation (τ is linear in q̈ and quadratic
+    in q̇): H_ij = ∂τ_i/∂q̈_j with q̇ = 0 (i <= j), hG_i = τ_i with q̇ = q̈ = 0,
+    C_ijk = ½ ∂²τ_i/∂q̇_j∂q̇_k with q̈ = 0 (j <= k; for j = k that is the coefficient of q̇_j²,
+    for j < k half the coefficient of q̇_j q̇_k, as :func:`extract`).  Zero entries dropped."""
+    no_qd = {s: sp.Integer(0) for s in sy.qd}
+    no_qdd = {s: sp.Integer(0) for s in sy.qdd}
+    H: dict = {}
+    G: dict = {}
+    C: dict = {}
+    n = mech.n
+    for i, t in enumerate(tau):
+        t_h = t.xreplace(no_qd)            # H q̈ + hG
+        t_c = t.xreplace(no_qdd)           # q̇ᵀCq̇ + hG
+        g = t_h.xreplace(no_qdd)
+        if g != 0:
+            G[i] = g
+        for j in range(i, n):
+            h = sp.diff(t_h, sy.qdd[j]).xreplace(no_qdd)
+            if h != 0:
+                H[(i, j)] = h
+        first = [sp.diff(t_c, sy.qd[j]) for j in range(n)]
+        for j in range(n):
+            if first[j] == 0:
+                continue
+            for k in range(j, n):
+                c = sp.diff(first[j], sy.qd[k]).xreplace(no_qd)
+                if c != 0:
+                    C[(i, j, k)] = sp.Rational(1, 2) * c
+    return {"H": H, "G": G, "C": C}
+
+
 def _pyth_one(e: sp.Expr, a: sp.Symbol, b: sp.Symbol) -> sp.Expr:
     """a^k -> a^(k mod 2) (1 - b^2)^(k div 2), expanded."""
     def rep(x):
@@ -323,8 +360,9 @@ def coriolis_vector(sy: Symbols, C: dict) -> dict[int, sp.Expr]:
 class Baseline:
     name: str
     n: int
-    counts: dict[str, Count]          # "H+C+hG", "H+Cqq+hG", "P", "hG", "H"
-    seconds: dict[str, float]          # "generation" (NE + extraction + cse of H + hG + C), ...
+    counts: dict[str, Count]          # "H+C+hG", "H+Cqq+hG", "P", "hG", "H", "... rec"
+    seconds: dict[str, float]          # "generation" (NE + extraction + cse of H + hG + C),
+    #                                    "generation rec" (the recursive variant), ...
     skipped: str = ""
 
 
@@ -335,7 +373,25 @@ def _cse_count(exprs: Sequence[sp.Expr], trig: set) -> tuple[Count, float]:
     return count_cse(repl, red, trig), dt
 
 
-def run_baseline(mech: Mechanism, *, budget: float = 180.0) -> Baseline:
+def run_recursive(mech: Mechanism, sy: Symbols, counts: dict[str, Count],
+                  secs: dict[str, float]) -> None:
+    """The recursive variant: unexpanded NE, coefficients by differentiation, one cse."""
+    trig = sy.trig
+    t0 = time.perf_counter()
+    tau = newton_euler(mech, sy, expand=False)
+    parts = extract_recursive(mech, sy, tau)
+    secs["extract rec"] = time.perf_counter() - t0
+    H = [parts["H"][k] for k in sorted(parts["H"])]
+    G = [parts["G"][k] for k in sorted(parts["G"])]
+    C = [parts["C"][k] for k in sorted(parts["C"])]
+    counts["H+C+hG rec"], secs["cse rec"] = _cse_count(H + G + C, trig)
+    secs["generation rec"] = time.perf_counter() - t0
+    counts["hG rec"], _ = _cse_count(G, trig)
+    counts["H rec"], _ = _cse_count(H, trig)
+
+
+def run_baseline(mech: Mechanism, *, budget: float = 180.0,
+                 variants: Sequence[str] = ("recursive", "expanded")) -> Baseline:
     """All the SymPy figures of one (numeric) mechanism.  The expanded formation is abandoned
     (reported as skipped) when NE + extraction alone passes ``budget`` seconds — checked
     after the fact, so the caller should run this in a subprocess with a hard timeout."""
@@ -350,6 +406,11 @@ def run_baseline(mech: Mechanism, *, budget: float = 180.0) -> Baseline:
     tau_rec = newton_euler(mech, sy, expand=False)
     counts["P"], dt_cse = _cse_count(tau_rec, trig)
     secs["P"] = time.perf_counter() - t0
+
+    if "recursive" in variants:
+        run_recursive(mech, sy, counts, secs)
+    if "expanded" not in variants:
+        return Baseline(mech.name, mech.n, counts, secs)
 
     # H + hG + C: expanded NE, extraction, one cse
     t0 = time.perf_counter()
@@ -393,32 +454,45 @@ def check_against_numbers(mech: Mechanism, q, qd, qdd) -> list[float]:
 
 
 def run_isolated(path: str, timeout: float = 180.0) -> Baseline:
-    """run_baseline in a child process with a hard time limit; on timeout, only the
-    recursive P figure (fast) is measured and the rest is reported as skipped."""
+    """run_baseline in child processes with a hard time limit each: the recursive variant
+    (with P) in one, the expanded variant in another; a variant that times out is reported
+    as skipped (P, the recursive NE + cse, is fast and measured here if need be)."""
     import multiprocessing as mp
 
     from robosym.loaders import load_mechanism
 
     ctx = mp.get_context("fork")
-    with ctx.Pool(1) as pool:
-        job = pool.apply_async(_child, (path,))
-        try:
-            return job.get(timeout)
-        except mp.TimeoutError:
-            pool.terminate()
-    mech = load_mechanism(path).numeric()
-    sy = symbols_for(mech)
-    t0 = time.perf_counter()
-    tau = newton_euler(mech, sy, expand=False)
-    c, _ = _cse_count(tau, sy.trig)
-    return Baseline(mech.name, mech.n, {"P": c}, {"P": time.perf_counter() - t0},
-                    f"SymPy baseline skipped: > {timeout:.0f} s")
+    counts: dict[str, Count] = {}
+    secs: dict[str, float] = {}
+    notes = []
+    name, n = "", 0
+    for variant in ("recursive", "expanded"):
+        with ctx.Pool(1) as pool:
+            job = pool.apply_async(_child, (path, variant))
+            try:
+                b = job.get(timeout)
+            except mp.TimeoutError:
+                pool.terminate()
+                notes.append(f"SymPy {variant} variant skipped: > {timeout:.0f} s")
+                continue
+        name, n = b.name, b.n
+        counts.update(b.counts)
+        secs.update(b.seconds)
+    if "P" not in counts:
+        mech = load_mechanism(path).numeric()
+        sy = symbols_for(mech)
+        t0 = time.perf_counter()
+        tau = newton_euler(mech, sy, expand=False)
+        counts["P"], _ = _cse_count(tau, sy.trig)
+        secs["P"] = time.perf_counter() - t0
+        name, n = mech.name, mech.n
+    return Baseline(name, n, counts, secs, "; ".join(notes))
 
 
-def _child(path: str) -> Baseline:
+def _child(path: str, variant: str) -> Baseline:
     from robosym.loaders import load_mechanism
 
-    return run_baseline(load_mechanism(path), budget=float("inf"))
+    return run_baseline(load_mechanism(path), budget=float("inf"), variants=(variant,))
 
 
 def main(argv: Sequence[str]) -> None:
