@@ -212,3 +212,69 @@ def test_puma_gravity_comes_out_at_its_true_size() -> None:
     for name, x in want.items():
         assert got[name] == pytest.approx(x, rel=1e-5)
     assert np.allclose([got.get(f"G[{i}]", 0.0) for i in (1, 4, 6)], 0.0, atol=1e-9)
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.integers(0, 2**32 - 1))
+def test_sum_saving_is_the_cost_drop_of_the_substitution(seed: int) -> None:
+    """The incremental saving of the sum-angle search equals the cost difference of the
+    substituted expression, for every candidate, with a new target and with an existing one
+    (whose monomials merge with the substituted terms)."""
+    from robosym.passes.trigonometric_ident import (
+        Angle,
+        _cost,
+        _Indexed,
+        _substitute_sum,
+        _sum_saving,
+    )
+
+    rng = random.Random(seed)
+    g = base_graph()
+    e = random_expression(rng, g)
+    for m in list(e):  # coefficients the Accumulator changes: 0 and almost ±1
+        r = rng.random()
+        if r < 0.1:
+            e[m] = 0.0
+        elif r < 0.25:
+            e[m] = rng.choice([1.0, -1.0]) * (1.0 + rng.choice([1e-13, -4e-13]))
+    ix = _Indexed({1: e})
+    angles = [Angle(frozenset([j - 1]), code(g, f"S{j}"), code(g, f"C{j}"))
+              for j in range(1, N_JOINTS + 1)]
+    for x in angles:
+        for y in angles:
+            if x is y:
+                continue
+            for kind in ("sin", "cos"):
+                for target in (-1, code(g, "qd1"), code(g, "a")):
+                    new = _substitute_sum(e, x, y, kind, target)
+                    sv = _sum_saving(e, ix.index(1), ix.mul[1], x, y, kind, target, ix.loose[1])
+                    if new is None:
+                        assert sv is None
+                    else:
+                        assert sv == _cost(e) - _cost(new)
+
+
+def test_same_result_whatever_the_hash_seed() -> None:
+    """apply_trig is deterministic: two interpreters with different PYTHONHASHSEED agree."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parent.parent
+    prog = (
+        "import random, sys; sys.path[:0] = ['tests', '.'];"
+        "from test_trigonometric_ident import base_graph, random_expression, analytic_over;"
+        "from robosym.passes.trigonometric_ident import apply_trig;"
+        "rng = random.Random(5); g = base_graph();"
+        "a = analytic_over(g, [random_expression(rng, g) for _ in range(40)]);"
+        "out, nv, na = apply_trig(a, g);"
+        "print(repr([list(out.expressions[c].items()) for c in sorted(out.expressions)]),"
+        " [v.name for v in nv])"
+    )
+    runs = {
+        subprocess.run([sys.executable, "-c", prog], capture_output=True, text=True, check=True,
+                       cwd=root, env={**os.environ, "PYTHONHASHSEED": seed}).stdout
+        for seed in ("1", "2", "3")
+    }
+    assert len(runs) == 1

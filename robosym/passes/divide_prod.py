@@ -35,7 +35,9 @@ Each step strictly lowers the operation count, so the count never increases.  A 
 sub-expression is only reused if it does not depend on one being divided (no cycles).
 
 Last, common two-term sums across the model (k·m₁ + k·r·m₂ in several expressions) become
-one variable each, greedily by operations saved (the simplest kernel intersection).
+one variable each, greedily by operations saved (the simplest kernel intersection); the
+pair occurrences are indexed once and updated per step (a heap of savings), with the same
+steps and ties as a full rescan per step.
 
 New sub-expressions become new MAIN analytic variables (``graph_code`` None, names "A1",
 "A2", ...) with codes from :meth:`AnalyticExpressions.next_code`; the divided expressions
@@ -45,6 +47,7 @@ refer to them as factors of degree one.  Identical sub-expressions anywhere in t
 
 from __future__ import annotations
 
+import heapq
 import math
 from collections import defaultdict
 
@@ -347,41 +350,98 @@ def _common_sums(d: _Divider, out: dict[int, Expression]) -> None:
     If the terms k·m₁ + k·r·m₂ occur (same ratio r) in several expressions, D = m₁ + r·m₂
     becomes one main variable and every occurrence the single term k·D.  Greedy by
     operations saved; a sum D may grow on later rounds (D + r′·m₃).
+
+    The pair occurrences of the expressions with 2..60 terms are indexed once and kept up to
+    date: a step changes only the expressions it rewrites (and adds one), so only the pairs
+    of those (and the pairs whose shared home may have changed) are evaluated again.  Ties
+    go to the pair met first in the order of ``out`` (then of its sorted monomials).
     """
-    while True:
-        whole: dict[tuple, int] = {}
-        for code, e in out.items():
-            if len(e) == 2:
-                whole.setdefault(_canonical(e)[0], code)
-        occ: dict[tuple[Monomial, Monomial, str], list[int]] = defaultdict(list)
-        for code, e in out.items():
-            if len(e) < 2 or len(e) > 60:
-                continue
+    pos = {c: i for i, c in enumerate(out)}
+    pairs_of: dict[int, list[tuple]] = {}
+    occ: dict[tuple, set[int]] = {}
+    canon2: dict[int, tuple] = {}                  # code -> canonical key, 2-term exprs
+    whole: dict[tuple, set[int]] = {}              # canonical key -> 2-term exprs with it
+    by_key: dict[tuple, set[tuple]] = defaultdict(set)  # canonical key -> pairs using it
+    cache: dict[tuple, tuple] = {}
+    stamp: dict[tuple, int] = {}
+    dirty: set[tuple] = set()
+    heap: list[tuple] = []
+
+    def touch_key(key: tuple) -> None:
+        dirty.update(by_key.get(key, ()))
+
+    def index(code: int) -> None:
+        e = out[code]
+        if len(e) == 2:
+            key = _canonical(e)[0]
+            canon2[code] = key
+            whole.setdefault(key, set()).add(code)
+            touch_key(key)
+        if 2 <= len(e) <= 60:
             ms = sorted(e)
+            lst = []
             for i, m1 in enumerate(ms):
                 k1 = e[m1]
                 for m2 in ms[i + 1 :]:
-                    occ[(m1, m2, _key(e[m2] / k1))].append(code)
-        best: tuple | None = None
-        for pk, codes in occ.items():
-            if len(codes) < 2:
-                continue
-            m1, m2, _ = pk
-            e0 = out[codes[0]]
-            pair = {m1: 1.0, m2: e0[m2] / e0[m1]}
-            key, scale, canon = _canonical(pair)
-            home = whole.get(key)
-            users = [c for c in codes if c != home]
-            saving = -(0 if home is not None else _terms_cost(canon))
-            for c in users:
-                e = out[c]
-                before = addend_cost(e[m1], _degree(m1)) + addend_cost(e[m2], _degree(m2)) + 1
-                saving += before - addend_cost(e[m1] * scale, 1)
-            if saving > 0 and (best is None or saving > best[0]):
-                best = (saving, pk, users, home, scale, canon)
-        if best is None:
+                    pk = (m1, m2, _key(e[m2] / k1))
+                    occ.setdefault(pk, set()).add(code)
+                    lst.append(pk)
+            pairs_of[code] = lst
+            dirty.update(lst)
+
+    def unindex(code: int) -> None:
+        key = canon2.pop(code, None)
+        if key is not None:
+            whole[key].discard(code)
+            touch_key(key)
+        for pk in pairs_of.pop(code, ()):
+            cs = occ[pk]
+            cs.discard(code)
+            if not cs:
+                del occ[pk]
+            dirty.add(pk)
+
+    def evaluate(pk: tuple) -> None:
+        stamp[pk] = stamp.get(pk, 0) + 1
+        cache.pop(pk, None)
+        cs = occ.get(pk)
+        if cs is None or len(cs) < 2:
             return
-        _, (m1, m2, _), users, home, scale, canon = best
+        codes = sorted(cs, key=pos.__getitem__)
+        m1, m2, _ = pk
+        e0 = out[codes[0]]
+        pair = {m1: 1.0, m2: e0[m2] / e0[m1]}
+        key, scale, canon = _canonical(pair)
+        by_key[key].add(pk)
+        homes = whole.get(key)
+        home = min(homes, key=pos.__getitem__) if homes else None
+        users = [c for c in codes if c != home]
+        saving = -(0 if home is not None else _terms_cost(canon))
+        for c in users:
+            e = out[c]
+            before = addend_cost(e[m1], _degree(m1)) + addend_cost(e[m2], _degree(m2)) + 1
+            saving += before - addend_cost(e[m1] * scale, 1)
+        if saving > 0:
+            cache[pk] = (users, home, scale, canon)
+            heapq.heappush(heap, (-saving, pos[codes[0]], m1, m2, stamp[pk], pk))
+
+    for code in list(out):
+        index(code)
+    while True:
+        for pk in dirty:  # independent evaluations: any order
+            evaluate(pk)
+        dirty.clear()
+        while heap:
+            top = heap[0]
+            pk = top[-1]
+            if pk in cache and stamp[pk] == top[-2]:
+                break
+            heapq.heappop(heap)
+        if not heap:
+            return
+        pk = heapq.heappop(heap)[-1]
+        users, home, scale, canon = cache.pop(pk)
+        m1, m2, _ = pk
         if home is not None:
             code, vscale = home, _canonical(out[home])[1]
         else:
@@ -389,11 +449,15 @@ def _common_sums(d: _Divider, out: dict[int, Expression]) -> None:
             d.next_code += 1
             d.variables[code] = AnalyticVariable(code, MAIN, d._new_name(), None)
             out[code] = canon
+            pos[code] = len(pos)
+            index(code)
         for c in users:
+            unindex(c)
             e = out[c]
             k1 = e.pop(m1)
             del e[m2]
             _add_term(e, ((code, 1),), _snap(k1 * scale / vscale))
+            index(c)
 
 
 def divide_products(a: AnalyticExpressions) -> AnalyticExpressions:

@@ -26,6 +26,14 @@ variables: S_i = sin qᵢ and C_i = cos qᵢ of the graph's type-2 variables (``
    an elementary analytic variable pointing at it.  Repeated while a candidate saves;
    longer sums such as S234 = S23·C4 + C23·S4 come from later rounds.
 3. Steps 1 and 2 alternate until neither changes anything (S23² + C23² = 1 is step 1 again).
+
+Speed (the same choices as a full rescan, in the same order): every expression keeps its
+count, its codes, its squared codes and (on demand) code -> monomials; the expressions that
+use a code are indexed.  A candidate (A, B, kind) is evaluated only on the expressions with
+all of S_A, C_A, S_B, C_B, only on their monomials with both factors of the first product,
+and its saving is computed without building the new expression; savings are cached per
+expression version, so a round re-evaluates only the expressions the last step changed.
+Pythagoras looks at an angle only in the expressions where its sine or cosine is squared.
 """
 
 from __future__ import annotations
@@ -126,26 +134,35 @@ def _group_cost(p: SCPoly, rest_degree: int) -> tuple[int, int]:
 
 
 def _pythagoras(expr: Expression, angle: Angle) -> Expression | None:
-    """``expr`` with the cheapest Pythagorean rewriting of each group, or None if unchanged."""
+    """``expr`` with the cheapest Pythagorean rewriting of each group, or None if unchanged.
+
+    A rewriting that cannot apply to a group (no C² for (b), no S² for (c), not both for
+    (d)) would leave it as it is (collected) and is not tried; a group kept as it is keeps
+    its monomials."""
     sa, ca = angle.sin, angle.cos
-    if not any(d >= 2 and c in (sa, ca) for mono in expr for c, d in mono):
-        return None
     groups: dict[Monomial, SCPoly] = {}
+    originals: dict[Monomial, list[Monomial]] = {}
     reducible: set[Monomial] = set()
     for mono, k in expr.items():
         s = c = 0
-        rest: list[tuple[int, int]] = []
         for code, d in mono:
             if code == sa:
                 s = d
             elif code == ca:
                 c = d
-            else:
-                rest.append((code, d))
-        r = tuple(rest)
-        groups.setdefault(r, {})[(s, c)] = k
-        if s >= 2 or c >= 2:
-            reducible.add(r)
+        if s or c:
+            r = tuple(x for x in mono if x[0] != sa and x[0] != ca)
+            if s >= 2 or c >= 2:
+                reducible.add(r)
+        else:
+            r = mono
+        g = groups.get(r)
+        if g is None:
+            groups[r] = {(s, c): k}
+            originals[r] = [mono]
+        else:
+            g[(s, c)] = k
+            originals[r].append(mono)
     if not reducible:
         return None
     changed = False
@@ -153,14 +170,32 @@ def _pythagoras(expr: Expression, angle: Angle) -> Expression | None:
     for r, p in groups.items():
         best = p
         if r in reducible:
+            has_c = has_s = False
+            for (s, c), k in p.items():
+                if c >= 2:
+                    has_c = True
+                if s >= 2:
+                    has_s = True
+                if _loose(k):  # (b), (c) would collect it: try both
+                    has_c = has_s = True
             rdeg = sum(d for _, d in r)
             best_key = _group_cost(p, rdeg)
-            for q in (_reduce_full(p, False), _reduce_full(p, True), _reduce_pairs(p)):
+            tries = []
+            if has_c:
+                tries.append(_reduce_full(p, False))
+            if has_s:
+                tries.append(_reduce_full(p, True))
+            if has_c and has_s:
+                tries.append(_reduce_pairs(p))
+            for q in tries:
                 key = _group_cost(q, rdeg)
                 if key < best_key:
                     best, best_key = q, key
-            if best is not p:
-                changed = True
+        if best is p:
+            for mono in originals[r]:
+                out[mono] = expr[mono]
+            continue
+        changed = True
         for (s, c), k in best.items():
             mono = list(r)
             if s:
@@ -234,6 +269,177 @@ def _codes(expr: Expression) -> set[int]:
     return {c for m in expr for c, _ in m}
 
 
+def _matches(expr: Expression, index: dict[int, set[Monomial]], a: Angle, b: Angle, kind: str
+             ) -> tuple[set[Monomial], list[tuple[Monomial, float]]]:
+    """The pairs :func:`_substitute_sum` would replace: (used monomials, [(r, k)]).
+
+    Exactly the loop of :func:`_substitute_sum`, restricted to the monomials that contain
+    both factors of the first product (``index``: code -> monomials of ``expr`` with it),
+    in the same sorted order."""
+    if kind == "sin":
+        p, q = a.sin, b.cos
+        second, sign = (a.cos, b.sin), 1.0
+    else:
+        p, q = a.cos, b.cos
+        second, sign = (a.sin, b.sin), -1.0
+    sp, sq = index.get(p), index.get(q)  # type: ignore[arg-type]
+    used: set[Monomial] = set()
+    found: list[tuple[Monomial, float]] = []
+    if not sp or not sq:
+        return used, found
+    cands = sp & sq if len(sp) <= len(sq) else sq & sp
+    for mono in sorted(cands):
+        if mono in used:
+            continue
+        r = _divide(mono, p, q)  # type: ignore[arg-type]
+        assert r is not None
+        partner = _times(r, *second)  # type: ignore[arg-type]
+        if partner == mono or partner in used:
+            continue
+        kp = expr.get(partner)
+        if kp is None:
+            continue
+        k = expr[mono]
+        if not _close(kp, sign * k):
+            continue
+        used.add(mono)
+        used.add(partner)
+        found.append((r, k))
+    return used, found
+
+
+def _degree(mono: Monomial) -> int:
+    return sum(d for _, d in mono)
+
+
+def _loose(k: float) -> bool:
+    """A coefficient the Accumulator would change when collecting: 0, or within the
+    tolerance of ±1 but not ±1."""
+    return k == 0.0 or (abs(k) != 1.0 and abs(abs(k) - 1.0) <= CANCEL_TOLERANCE)
+
+
+def _sum_saving(expr: Expression, index: dict[int, set[Monomial]], mul: int,
+                a: Angle, b: Angle, kind: str, target: int,
+                loose: set[Monomial] | None = None) -> int | None:
+    """``_cost(expr) − _cost(_substitute_sum(expr, a, b, kind, target))`` without building
+    the new expression (None where _substitute_sum returns None).  ``mul``: the
+    multiplications of ``expr``; ``loose``: its monomials with a coefficient the
+    Accumulator changes (:func:`_loose`; none in a collected expression)."""
+    used, found = _matches(expr, index, a, b, kind)
+    if not used:
+        return None
+    n = len(expr)
+    new_mul = mul
+    new_n = n
+    for m in used:
+        new_mul -= addend_cost(expr[m], _degree(m))
+    new_n -= len(used)
+    merged: set[Monomial] = set()
+    for r, k in found:
+        mt = _times(r, target)
+        deg = _degree(mt)
+        old = expr.get(mt) if mt not in used else None
+        if old is None:
+            total, scale = k, abs(k)
+        else:
+            merged.add(mt)
+            new_mul -= addend_cost(old, deg)
+            new_n -= 1
+            total = k + old
+            scale = max(abs(k), abs(old))
+        if abs(total) <= CANCEL_TOLERANCE * scale:
+            continue
+        if abs(abs(total) - 1.0) <= CANCEL_TOLERANCE:
+            total = 1.0 if total > 0 else -1.0
+        new_mul += addend_cost(total, deg)
+        new_n += 1
+    for m in loose or ():
+        if m in used or m in merged:
+            continue
+        k = expr[m]
+        deg = _degree(m)
+        new_mul -= addend_cost(k, deg)
+        if k == 0.0:
+            new_n -= 1
+        else:
+            new_mul += addend_cost(1.0, deg)
+    return (mul + max(n - 1, 0)) - (new_mul + max(new_n - 1, 0))
+
+
+class _Indexed:
+    """The expressions of one run with what the searches need, kept up to date per change:
+    the operation count, the codes (and the expressions that use each code), the codes of
+    degree >= 2 and, built on demand, code -> monomials that contain it."""
+
+    def __init__(self, expressions: dict[int, Expression]) -> None:
+        self.expressions = expressions
+        self.version: dict[int, int] = {}
+        self.mul: dict[int, int] = {}
+        self.cost: dict[int, int] = {}
+        self.codes: dict[int, set[int]] = {}
+        self.squared: dict[int, set[int]] = {}
+        self.loose: dict[int, set[Monomial]] = {}
+        self.users: dict[int, set[int]] = {}
+        self._index: dict[int, dict[int, set[Monomial]]] = {}
+        for c in sorted(expressions):
+            self._update(c)
+
+    def _update(self, c: int) -> None:
+        e = self.expressions[c]
+        self.version[c] = self.version.get(c, 0) + 1
+        mul = 0
+        codes: set[int] = set()
+        squared: set[int] = set()
+        loose: set[Monomial] = set()
+        for mono, k in e.items():
+            mul += addend_cost(k, _degree(mono))
+            if _loose(k):
+                loose.add(mono)
+            for v, d in mono:
+                codes.add(v)
+                if d >= 2:
+                    squared.add(v)
+        self.mul[c] = mul
+        self.cost[c] = mul + max(len(e) - 1, 0)
+        for v in self.codes.get(c, set()) - codes:
+            self.users[v].discard(c)
+        for v in codes:
+            self.users.setdefault(v, set()).add(c)
+        self.codes[c] = codes
+        self.squared[c] = squared
+        self.loose[c] = loose
+        self._index.pop(c, None)
+
+    def set(self, c: int, e: Expression) -> None:
+        self.expressions[c] = e
+        self._update(c)
+
+    def index(self, c: int) -> dict[int, set[Monomial]]:
+        idx = self._index.get(c)
+        if idx is None:
+            idx = {}
+            for mono in self.expressions[c]:
+                for v, _ in mono:
+                    s = idx.get(v)
+                    if s is None:
+                        idx[v] = {mono}
+                    else:
+                        s.add(mono)
+            self._index[c] = idx
+        return idx
+
+    def with_all(self, codes: list[int]) -> list[int]:
+        """The expressions that use every code of ``codes``, in increasing main code."""
+        sets = [self.users.get(v, set()) for v in codes]
+        sets.sort(key=len)
+        common = set(sets[0])
+        for s in sets[1:]:
+            common &= s
+            if not common:
+                break
+        return sorted(common)
+
+
 def apply_trig(a: AnalyticExpressions, g: CalculatingGraph
                ) -> tuple[AnalyticExpressions, list[Variable], list[Addend]]:
     """Reduce every expression of ``a`` with the trigonometric identities.
@@ -284,28 +490,52 @@ def apply_trig(a: AnalyticExpressions, g: CalculatingGraph
     next_graph = max((v.code for v in g.variables), default=0) + 1
     level: dict[int, int] = {v.code: v.level for v in g.variables}
 
+    ix = _Indexed(out.expressions)
+
     def pythagoras_all(dirty: set[int]) -> None:
         """Pythagoras over every angle until nothing changes; only the expressions changed
-        since they were last reduced (``dirty``) can change."""
+        since they were last reduced (``dirty``) can change, and only an angle with a
+        squared sine or cosine in the expression."""
         for _ in range(MAX_ROUNDS):
             changed: set[int] = set()
             for ang in list(angles.values()):
                 if ang.sin is None or ang.cos is None:
                     continue
-                for code in dirty:
+                for code in sorted(dirty):
+                    sq = ix.squared[code]
+                    if ang.sin not in sq and ang.cos not in sq:
+                        continue
                     expr = out.expressions[code]
                     new = _pythagoras(expr, ang)
-                    if new is not None and _cost(new) <= _cost(expr) and new != expr:
-                        out.expressions[code] = new
+                    if new is None or new == expr:
+                        continue
+                    if _cost(new) <= ix.cost[code]:
+                        ix.set(code, new)
                         changed.add(code)
             if not changed:
                 break
             dirty = changed
 
+    # Savings of the sum-angle substitutions per expression, valid while the expression's
+    # version is unchanged: (code, A, B, kind, target) -> (version, saving or None).
+    savings: dict[tuple, tuple[int, int | None]] = {}
+
+    def saving_of(c: int, x: Angle, y: Angle, kind: str, target: int) -> int | None:
+        key = (c, x.joints, y.joints, kind, target)
+        hit = savings.get(key)
+        ver = ix.version[c]
+        if hit is not None and hit[0] == ver:
+            return hit[1]
+        sv = _sum_saving(out.expressions[c], ix.index(c), ix.mul[c], x, y, kind, target,
+                         ix.loose[c])
+        savings[key] = (ver, sv)
+        return sv
+
     def sum_angles_once() -> bool:
-        """Take the best sum-angle candidate if it saves operations; True if one was taken."""
-        codes_of = {c: _codes(e) for c, e in out.expressions.items()}
-        costs = {c: _cost(e) for c, e in out.expressions.items()}
+        """Take the best sum-angle candidate if it saves operations; True if one was taken.
+
+        Candidates in the order (A, B by sorted joints, sin before cos); the first with the
+        largest net saving wins.  Only the expressions with all four factors can change."""
         full = [x for x in angles.values() if x.sin is not None and x.cos is not None]
         full.sort(key=lambda x: sorted(x.joints))
         best: tuple[int, tuple] | None = None
@@ -316,29 +546,28 @@ def apply_trig(a: AnalyticExpressions, g: CalculatingGraph
                     continue
                 union = x.joints | y.joints
                 existing = angles.get(union)
+                candidates = None
                 for kind in ("sin", "cos"):
                     target = None if existing is None else \
                         (existing.sin if kind == "sin" else existing.cos)
-                    need = {x.sin, x.cos, y.sin, y.cos}
+                    if candidates is None:
+                        candidates = ix.with_all([x.sin, x.cos, y.sin, y.cos])  # type: ignore[list-item]
+                        if not candidates:
+                            break
+                    t = target if target is not None else placeholder
                     saving = 0
-                    changes: dict[int, Expression] = {}
-                    for c, e in out.expressions.items():
-                        if not need <= codes_of[c]:
-                            continue
-                        new = _substitute_sum(e, x, y, kind,
-                                              target if target is not None else placeholder)
-                        if new is None:
-                            continue
-                        s = costs[c] - _cost(new)
-                        if s > 0:
-                            saving += s
-                            changes[c] = new
+                    changes: list[int] = []
+                    for c in candidates:
+                        sv = saving_of(c, x, y, kind, t)
+                        if sv is not None and sv > 0:
+                            saving += sv
+                            changes.append(c)
                     net = saving - (0 if target is not None else SUM_ANGLE_DEFINITION_COST)
                     if changes and net > 0 and (best is None or net > best[0]):
                         best = (net, (x, y, kind, target, changes))
         if best is None:
             return False
-        x, y, kind, target, changes = best[1]
+        x, y, kind, target, codes = best[1]
         union = x.joints | y.joints
         if target is None:
             nonlocal next_graph
@@ -360,11 +589,11 @@ def apply_trig(a: AnalyticExpressions, g: CalculatingGraph
                 ang.sin, ang.sin_graph = target, gcode
             else:
                 ang.cos, ang.cos_graph = target, gcode
-            # Redo the substitution with the real code (the placeholder stood for it).
-            for c in changes:
-                changes[c] = _substitute_sum(out.expressions[c], x, y, kind, target)  # type: ignore[assignment]
-        out.expressions.update(changes)
-        touched.update(changes)
+        for c in codes:
+            new = _substitute_sum(out.expressions[c], x, y, kind, target)
+            assert new is not None
+            ix.set(c, new)
+        touched.update(codes)
         return True
 
     touched: set[int] = set(out.expressions)  # expressions Pythagoras has to look at
