@@ -151,9 +151,11 @@ class PassResult:
     note: str
 
 
-def run_pass(db: str, command: str, options: Mapping[str, Any] | None = None) -> PassResult:
+def run_pass(db: str, command: str, options: Mapping[str, Any] | None = None,
+             known_cost: OpCount | None = None) -> PassResult:
     """Run one reduction step: check its phase, do its work, log it and move the phase, all
-    in one transaction."""
+    in one transaction.  ``known_cost``: the model's operation count if the caller has just
+    measured it (the previous step's result), which spares recounting it."""
     from robosym import pipeline
 
     options = dict(options or {})
@@ -167,7 +169,7 @@ def run_pass(db: str, command: str, options: Mapping[str, Any] | None = None) ->
             with transaction(engine) as s:
                 info = store.require_model(s)
                 tr = ph.check(command, info.graph_phase, info.expr_phase)
-                ctx = batched.start(s, info, options, current_cost(s, info),
+                ctx = batched.start(s, info, options, known_cost or current_cost(s, info),
                                     store.count_rows(s, info.graph_id, info.expressions_id))
             for b in batched.remaining(ctx):
                 with transaction(engine) as s:
@@ -188,7 +190,7 @@ def run_pass(db: str, command: str, options: Mapping[str, Any] | None = None) ->
                 rows_before = cp["rows_before"]
                 note = batched.finish(s, info, ctx)
             else:
-                before = current_cost(s, info)
+                before = known_cost or current_cost(s, info)
                 rows_before = store.count_rows(s, info.graph_id, info.expressions_id)
                 note = fn(s, info, options)
             info2 = store.require_model(s)
@@ -198,7 +200,12 @@ def run_pass(db: str, command: str, options: Mapping[str, Any] | None = None) ->
                     and info2.expr_phase != tr.expr_to:
                 store.set_expr_phase(s, info2.expressions_id, info2.expr_phase, tr.expr_to)
             info3 = store.require_model(s)
-            after = current_cost(s, info3)
+            if isinstance(note, tuple):
+                note, after = note
+            elif command == "choose":
+                after = before  # marking changes no expression
+            else:
+                after = current_cost(s, info3)
             rows_after = store.count_rows(s, info3.graph_id, info3.expressions_id)
             seconds = time.perf_counter() - t0
             _log(s, info.graph_id, tr.method, started, seconds,
@@ -232,9 +239,9 @@ def reduce(db: str, options: Mapping[str, Any] | None = None,
         raise PhaseError(
             f"nothing to reduce in phase '{ph.describe(info.graph_phase, info.expr_phase)}'"
         )
-    results = []
+    results: list[PassResult] = []
     for tr in todo:
-        r = run_pass(db, tr.command, options)
+        r = run_pass(db, tr.command, options, results[-1].after if results else None)
         results.append(r)
         if progress:
             progress(r)

@@ -41,7 +41,14 @@ def model_cost(s: Session, info: ModelInfo) -> OpCount:
     g = store.load_graph(s, info.graph_id)
     if info.expressions_id is None or info.expr_phase == ph.NO_EXPRESSIONS:
         return graph_cost(g)  # no expressions, or exp_form still writing its batches
-    a = store.load_expressions(s, info.expressions_id)
+    return model_cost_of(g, store.load_expressions(s, info.expressions_id))
+
+
+def model_cost_of(g: CalculatingGraph, a: AnalyticExpressions | None) -> OpCount:
+    """:func:`model_cost` of a graph and its expressions in memory (None: no expressions).
+    The steps below return it for the state they leave, so the runner need not reload it."""
+    if a is None:
+        return graph_cost(g)
     covered = {v.graph_code for v in a.variables.values() if v.kind == MAIN and v.graph_code}
     cost = OpCount()
     for code, expr in a.expressions.items():
@@ -72,14 +79,14 @@ def model_cost(s: Session, info: ModelInfo) -> OpCount:
     return cost + OpCount(mul, add, len(fn_codes))
 
 
-def redundant(s: Session, info: ModelInfo, options: Mapping[str, Any]) -> str:
+def redundant(s: Session, info: ModelInfo, options: Mapping[str, Any]) -> PassOutcome:
     """redundant_operations: ×0, ×1, +0, constants, aliases, unneeded variables."""
     from robosym.passes.redundant_operations import reduce_graph
 
     g = store.load_graph(s, info.graph_id)
     new = reduce_graph(g)
     store.replace_graph(s, info.graph_id, new)
-    return f"{len(g.variables)} -> {len(new.variables)} variables"
+    return f"{len(g.variables)} -> {len(new.variables)} variables", graph_cost(new)
 
 
 QUANTITY_LETTERS = ("H", "C", "G", "B", "P")
@@ -265,7 +272,7 @@ class ExpandInBatches:
         cp["done"] = b + 1
         _save_state(s, info.graph_id, self.KEY, cp)
 
-    def finish(self, s: Session, info: ModelInfo, ctx: dict[str, Any]) -> str:
+    def finish(self, s: Session, info: ModelInfo, ctx: dict[str, Any]) -> PassOutcome:
         g: CalculatingGraph = ctx["g"]
         cp = ctx["cp"]
         # Shadows: the recursive form of every root, for the cost gate of extraction.
@@ -292,13 +299,14 @@ class ExpandInBatches:
                      and by[v.graph_code].type == COMPUTED)
         terms = sum(len(e) for e in a.expressions.values())
         return (f"{len(a.expressions)} expressions, {terms} addends, {opaque} opaque elementary "
-                f"variables (budget {cp['budget']}), {len(ctx['batches'])} batches")
+                f"variables (budget {cp['budget']}), {len(ctx['batches'])} batches",
+                model_cost_of(g, a))
 
 
 BATCHED: dict[str, Any] = {"expand": ExpandInBatches()}
 
 
-def trig(s: Session, info: ModelInfo, options: Mapping[str, Any]) -> str:
+def trig(s: Session, info: ModelInfo, options: Mapping[str, Any]) -> PassOutcome:
     """trigonometric_ident: C² = 1 − S², sum angles as new graph variables."""
     from robosym.passes.trigonometric_ident import apply_trig
 
@@ -313,10 +321,11 @@ def trig(s: Session, info: ModelInfo, options: Mapping[str, Any]) -> str:
     _rewrite_roots(s, info, g, by, new_vars)
     store.replace_expressions(s, info.expressions_id, a2)
     after = sum(len(e) for e in a2.expressions.values())
-    return f"{before} -> {after} addends, {len(new_vars)} sum-angle variables"
+    return (f"{before} -> {after} addends, {len(new_vars)} sum-angle variables",
+            model_cost_of(g, a2))
 
 
-def dedupe(s: Session, info: ModelInfo, options: Mapping[str, Any]) -> str:
+def dedupe(s: Session, info: ModelInfo, options: Mapping[str, Any]) -> PassOutcome:
     """neglect_ident + reconnect_ident: identical expressions kept once; the erased one's
     graph node is disconnected from its factors and connected to the kept one's node."""
     from robosym.passes.neglect_ident import find_identical
@@ -333,7 +342,7 @@ def dedupe(s: Session, info: ModelInfo, options: Mapping[str, Any]) -> str:
         rewired[ge] = [Addend(ge, factor, (gk,))]
     _rewrite_roots(s, info, g, rewired, [])
     store.replace_expressions(s, info.expressions_id, a2)
-    return f"{len(erased)} identical expressions reconnected"
+    return f"{len(erased)} identical expressions reconnected", model_cost_of(g, a2)
 
 
 def _graph_addends(a: AnalyticExpressions, code: int) -> list[Addend]:
@@ -348,7 +357,7 @@ def _graph_addends(a: AnalyticExpressions, code: int) -> list[Addend]:
     return out or [Addend(lhs, 0.0, ())]
 
 
-def divide(s: Session, info: ModelInfo, options: Mapping[str, Any]) -> str:
+def divide(s: Session, info: ModelInfo, options: Mapping[str, Any]) -> PassOutcome:
     """divide_prod + connect_prod: E = Σ A·B + R; every new product expression gets a graph
     node and the divided expressions are connected to them in the graph."""
     from robosym.passes.divide_prod import divide_products
@@ -370,10 +379,10 @@ def divide(s: Session, info: ModelInfo, options: Mapping[str, Any]) -> str:
                  if g_types.get(a2.variables[c].graph_code) == COMPUTED}
     _rewrite_roots(s, info, g, rewritten, new_vars)  # type: ignore[arg-type]
     store.replace_expressions(s, info.expressions_id, a2)
-    return f"{len(new_vars)} product expressions"
+    return f"{len(new_vars)} product expressions", model_cost_of(g, a2)
 
 
-def extract(s: Session, info: ModelInfo, options: Mapping[str, Any]) -> str:
+def extract(s: Session, info: ModelInfo, options: Mapping[str, Any]) -> PassOutcome:
     """extraction_of_monomes (new calculating graph, with levels), the cost gate per quantity,
     exp_destruct, and the clean-up of what no element needs any more."""
     from robosym.passes.cost_gate import gate
@@ -405,10 +414,12 @@ def extract(s: Session, info: ModelInfo, options: Mapping[str, Any]) -> str:
     store.destroy_expressions(s, info.expressions_id)
     s.execute(delete(t.PassCheckpoint).where(t.PassCheckpoint.graph_id == info.graph_id))
     store.replace_graph(s, info.graph_id, final, forms=choice)
-    return "kept " + ", ".join(f"{q}: {f}" for q, f in sorted(choice.items()))
+    return "kept " + ", ".join(f"{q}: {f}" for q, f in sorted(choice.items())), graph_cost(final)
 
 
-PASSES: dict[str, Callable[[Session, ModelInfo, Mapping[str, Any]], str]] = {}
+# A step returns its pass-log note, or (note, the operation count of the state it leaves).
+PassOutcome = str | tuple[str, OpCount]
+PASSES: dict[str, Callable[[Session, ModelInfo, Mapping[str, Any]], PassOutcome]] = {}
 
 
 def _register() -> None:

@@ -42,6 +42,8 @@ def _snapshots(db: str, name: str) -> list[tuple[str, object]]:
     for tr in ph.REDUCTION:
         r = api.run_pass(db, tr.command)
         assert r.phase_to == ph.describe(tr.graph_to, tr.expr_to)
+        # the count a step reports is the count of what it stored
+        assert r.after.as_dict() == api.status(db)["operations"], tr.method
         snaps.append((tr.method, _graph(db)))
     return snaps
 
