@@ -16,6 +16,7 @@ factors.
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -75,30 +76,69 @@ class CalculatingGraph:
         return {v.code: v for v in self.variables}
 
 
-def compute_levels(graph: CalculatingGraph) -> dict[int, int]:
-    """Level of every variable: 0 for types 0–2, 1 + max level of the factors for type 3
-    (an expression without factors, a constant, is level 1).  Iterative, no recursion."""
-    deps: dict[int, set[int]] = {}
-    for a in graph.addends:
-        deps.setdefault(a.code, set()).update(a.factors)
-    level: dict[int, int] = {}
-    for v in graph.variables:
-        if v.type != COMPUTED:
-            level[v.code] = 0
-    for v in graph.variables:
-        if v.code in level:
+def topological_order(deps: Mapping[int, Iterable[int]], roots: Iterable[int] | None = None,
+                      *, leaves: bool = True) -> list[int]:
+    """Codes reachable from ``roots`` (default: every key of ``deps``) through ``deps``
+    (code -> codes it uses), each after every code it uses.  ``leaves=False`` leaves out the
+    codes that are not keys of ``deps`` (the inputs).  Iterative depth-first search: the
+    graphs are hundreds of levels deep."""
+    order: list[int] = []
+    done: set[int] = set()
+    for start in (deps if roots is None else roots):
+        if start in done:
             continue
-        stack: list[tuple[int, bool]] = [(v.code, False)]
+        done.add(start)
+        stack = [(start, iter(deps.get(start, ())))]
+        while stack:
+            code, it = stack[-1]
+            for f in it:
+                if f not in done and (leaves or f in deps):
+                    done.add(f)
+                    stack.append((f, iter(deps.get(f, ()))))
+                    break
+            else:
+                stack.pop()
+                order.append(code)
+    return order
+
+
+def levels_of(deps: Mapping[int, Iterable[int]], known: Mapping[int, int]) -> dict[int, int]:
+    """Level of every key of ``deps``: 1 + the highest level among the codes it uses; codes
+    that are not keys take their level from ``known`` (0 if absent: inputs).  A cycle raises
+    ValueError (a calculating graph never has one)."""
+    level: dict[int, int] = {}
+    open_: set[int] = set()
+    for root in deps:
+        if root in level:
+            continue
+        stack: list[tuple[int, bool]] = [(root, False)]
         while stack:
             c, ready = stack.pop()
             if c in level:
                 continue
-            fs = deps.get(c, set())
             if ready:
-                level[c] = 1 + max((level[f] for f in fs), default=0)
+                open_.discard(c)
+                level[c] = 1 + max(
+                    (level[f] if f in deps else known.get(f, 0) for f in deps[c]), default=0
+                )
                 continue
+            if c in open_:
+                raise ValueError(f"the expressions are cyclic at graph code {c}")
+            open_.add(c)
             stack.append((c, True))
-            stack.extend((f, False) for f in fs if f not in level)
+            stack.extend((f, False) for f in deps[c] if f in deps and f not in level)
+    return level
+
+
+def compute_levels(graph: CalculatingGraph) -> dict[int, int]:
+    """Level of every variable: 0 for types 0–2, 1 + max level of the factors for type 3
+    (an expression without factors, a constant, is level 1)."""
+    deps: dict[int, set[int]] = {v.code: set() for v in graph.variables if v.type == COMPUTED}
+    for a in graph.addends:
+        if a.code in deps:
+            deps[a.code].update(a.factors)
+    level = {v.code: 0 for v in graph.variables if v.type != COMPUTED}
+    level.update(levels_of(deps, level))
     return level
 
 

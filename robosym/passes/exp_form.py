@@ -29,10 +29,10 @@ turned into the ``(code, degree)`` pairs of :mod:`robosym.analytic` at the end.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+from collections.abc import Mapping
 
 from robosym.analytic import ELEMENTARY, MAIN, AnalyticExpressions, AnalyticVariable, Expression
-from robosym.graph import COMPUTED, CONSTANT, CalculatingGraph
+from robosym.graph import COMPUTED, CONSTANT, CalculatingGraph, topological_order
 
 CANCEL_TOLERANCE = 1e-12
 DEFAULT_BUDGET = 2000
@@ -134,28 +134,6 @@ def to_expression(p: Mapping[Flat, float]) -> Expression:
     return out
 
 
-def _topological_order(deps: Mapping[int, list[int]], roots: Iterable[int]) -> list[int]:
-    """Codes reachable from ``roots`` through ``deps``, each after every code it uses."""
-    order: list[int] = []
-    done: set[int] = set()
-    for start in roots:
-        if start in done:
-            continue
-        done.add(start)
-        stack = [(start, iter(deps.get(start, ())))]
-        while stack:
-            code, it = stack[-1]
-            for f in it:
-                if f not in done:
-                    done.add(f)
-                    stack.append((f, iter(deps.get(f, ()))))
-                    break
-            else:
-                stack.pop()
-                order.append(code)
-    return order
-
-
 def element_names(g: CalculatingGraph) -> dict[int, str]:
     """Readable 1-based name of the first Element of each graph code: 'H[1,2]', 'C[1][2][3]'."""
     names: dict[int, str] = {}
@@ -238,7 +216,7 @@ def expand(g: CalculatingGraph, roots: set[int], budget: int = DEFAULT_BUDGET
         return _finish(sums, scale)
 
     over_budget: set[int] = set()
-    for code in _topological_order(deps, sorted_roots):
+    for code in topological_order(deps, sorted_roots):
         v = by_code.get(code)
         if v is None or v.type != COMPUTED:
             memo[code] = leaf(code)

@@ -28,7 +28,7 @@ import math
 from collections import defaultdict
 
 from robosym.analytic import MAIN, AnalyticExpressions
-from robosym.graph import COMPUTED, Addend, CalculatingGraph, Variable
+from robosym.graph import COMPUTED, Addend, CalculatingGraph, Variable, levels_of
 
 Pair = tuple[int, int]
 
@@ -105,35 +105,11 @@ def extract_pairs(
 
 
 def graph_levels(addends: list[Addend], known: dict[int, int]) -> dict[int, int]:
-    """Levels of the left-hand sides of ``addends``: 1 + the highest level among their
-    factors; factors that are not left-hand sides take their level from ``known`` (0 if
-    absent: inputs)."""
+    """Levels of the left-hand sides of ``addends`` (:func:`robosym.graph.levels_of`)."""
     deps: dict[int, set[int]] = defaultdict(set)
     for ad in addends:
         deps[ad.code].update(ad.factors)
-    level: dict[int, int] = {}
-    open_: set[int] = set()
-    for root in deps:
-        if root in level:
-            continue
-        # Iterative depth-first search: the graphs are deep (hundreds of levels).
-        stack: list[tuple[int, bool]] = [(root, False)]
-        while stack:
-            c, done = stack.pop()
-            if c in level:
-                continue
-            if done:
-                open_.discard(c)
-                level[c] = 1 + max(
-                    (level[f] if f in deps else known.get(f, 0) for f in deps[c]), default=0
-                )
-                continue
-            if c in open_:
-                raise ValueError(f"the expressions are cyclic at graph code {c}")
-            open_.add(c)
-            stack.append((c, True))
-            stack.extend((f, False) for f in deps[c] if f in deps and f not in level)
-    return level
+    return levels_of(deps, known)
 
 
 def _unit(k: float) -> bool:

@@ -39,6 +39,7 @@ from robosym.graph import (
     CalculatingGraph,
     Element,
     Variable,
+    topological_order,
 )
 
 CANCEL_TOLERANCE = 1e-12
@@ -53,29 +54,6 @@ def _snap_unit(k: float) -> float:
     if abs(abs(k) - 1.0) <= CANCEL_TOLERANCE:
         return 1.0 if k > 0 else -1.0
     return k
-
-
-def _topological_order(deps: dict[int, list[int]]) -> list[int]:
-    """The codes of ``deps`` (code -> codes it uses), each after every code of ``deps`` it
-    uses (iterative DFS: graphs are deep, and the stored levels may be stale)."""
-    order: list[int] = []
-    done: set[int] = set()
-    for start in deps:
-        if start in done:
-            continue
-        done.add(start)
-        stack = [(start, iter(deps[start]))]
-        while stack:
-            code, it = stack[-1]
-            for f in it:
-                if f in deps and f not in done:
-                    done.add(f)
-                    stack.append((f, iter(deps[f])))
-                    break
-            else:
-                stack.pop()
-                order.append(code)
-    return order
 
 
 def reduce_graph(g: CalculatingGraph) -> CalculatingGraph:
@@ -110,7 +88,7 @@ def reduce_graph(g: CalculatingGraph) -> CalculatingGraph:
                 uses[f] = uses.get(f, 0) + 1
     for e in g.elements:
         uses[e.code] = uses.get(e.code, 0) + 1
-    for code in _topological_order(deps):
+    for code in topological_order(deps, leaves=False):
         terms: Terms = {}
         scale: dict[Factors, float] = {}  # largest |coefficient| that went into each term
         for a in defs[code]:
@@ -201,7 +179,7 @@ def reduce_graph(g: CalculatingGraph) -> CalculatingGraph:
 
     levels: dict[int, int] = {}
     live_deps = {c: [f for m in t for f in m] for c, t in definitions.items() if c in live}
-    for c in _topological_order(live_deps):
+    for c in topological_order(live_deps, leaves=False):
         levels[c] = 1 + max(
             (levels.get(f, 0) for factors in definitions[c] for f in factors), default=0
         )
