@@ -16,10 +16,10 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from sympy_baseline import Count, run_recursive, symbols_for  # noqa: E402
+from sympy_baseline import Count, run_recursive, symbols_for
 
-from robosym import api  # noqa: E402
-from robosym.loaders import load_mechanism  # noqa: E402
+from robosym import api
+from robosym.loaders import load_mechanism
 
 ROOT = Path(__file__).resolve().parent.parent
 

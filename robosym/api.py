@@ -9,9 +9,10 @@ from __future__ import annotations
 
 import json
 import time
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any
 
 from sqlalchemy import func, insert, select
 from sqlalchemy.orm import Session
@@ -68,7 +69,7 @@ class FormResult:
     factors: int
     seconds: float
     warnings: list[str] = field(default_factory=list)
-    cost: OpCount = OpCount()
+    cost: OpCount = field(default_factory=OpCount)
 
 
 def form(db: str, mechanism_path: str, *, replace: bool = False, numeric: bool = False,

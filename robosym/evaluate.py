@@ -18,8 +18,8 @@ Units: SI (rad, m, N·m, N).
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Mapping
 
 import numpy as np
 from sqlalchemy import bindparam, select, update
@@ -88,7 +88,8 @@ def input_values(kind: str | None, index: int | None, st: State) -> np.ndarray:
     return src[:, index]
 
 
-def parameter_values(graph: CalculatingGraph, params: Mapping[str, float] | None) -> dict[int, float]:
+def parameter_values(graph: CalculatingGraph,
+                     params: Mapping[str, float] | None) -> dict[int, float]:
     """Value of every type-1 variable: the given value, else the nominal one."""
     params = dict(params or {})
     out = {}

@@ -25,8 +25,9 @@ Conventions (see ../shared/DESIGN.md section 4):
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Literal, Mapping, Sequence
+from typing import Literal
 
 import numpy as np
 
@@ -66,7 +67,7 @@ class Lin:
     terms: tuple[tuple[str, float], ...] = ()
 
     @staticmethod
-    def of(x: "float | str | Lin") -> "Lin":
+    def of(x: float | str | Lin) -> Lin:
         if isinstance(x, Lin):
             return x
         if isinstance(x, str):
@@ -74,7 +75,7 @@ class Lin:
         return Lin(snap(float(x)))
 
     @staticmethod
-    def combine(pairs: "Sequence[tuple[float, Lin]]") -> "Lin":
+    def combine(pairs: Sequence[tuple[float, Lin]]) -> Lin:
         """Σ c·x over ``(c, x)`` pairs, with exact zero terms dropped."""
         const = 0.0
         acc: dict[str, float] = {}
@@ -85,10 +86,10 @@ class Lin:
         terms = tuple(sorted((n, snap(k)) for n, k in acc.items() if snap(k) != 0.0))
         return Lin(snap(const), terms)
 
-    def __add__(self, other: "Lin") -> "Lin":
+    def __add__(self, other: Lin) -> Lin:
         return Lin.combine([(1.0, self), (1.0, other)])
 
-    def scale(self, c: float) -> "Lin":
+    def scale(self, c: float) -> Lin:
         return Lin.combine([(c, self)])
 
     @property
@@ -104,17 +105,17 @@ class Lin:
         return self.const + sum(k * params[n] for n, k in self.terms)
 
 
-def lin_vector(values: "Sequence[float | str | Lin]") -> tuple[Lin, Lin, Lin]:
+def lin_vector(values: Sequence[float | str | Lin]) -> tuple[Lin, Lin, Lin]:
     a, b, c = (Lin.of(v) for v in values)
     return (a, b, c)
 
 
-def lin_matvec(R: np.ndarray, v: "Sequence[Lin]") -> tuple[Lin, Lin, Lin]:
+def lin_matvec(R: np.ndarray, v: Sequence[Lin]) -> tuple[Lin, Lin, Lin]:
     """R·v for a numeric 3×3 R and a vector of Lin."""
     return tuple(Lin.combine([(float(R[i, j]), v[j]) for j in range(3)]) for i in range(3))  # type: ignore[return-value]
 
 
-def lin_rotate_tensor(R: np.ndarray, I: "Sequence[Sequence[Lin]]") -> tuple[tuple[Lin, ...], ...]:
+def lin_rotate_tensor(R: np.ndarray, I: Sequence[Sequence[Lin]]) -> tuple[tuple[Lin, ...], ...]:
     """R·I·Rᵀ for a numeric rotation R and a 3×3 tensor of Lin."""
     return tuple(
         tuple(
@@ -209,7 +210,7 @@ class Mechanism:
         """Number of columns of B (constrained directions over all closures)."""
         return sum(len(constrained_directions(c.kind)) for c in self.closures)
 
-    def numeric(self) -> "Mechanism":
+    def numeric(self) -> Mechanism:
         """A copy with every parameter replaced by its nominal value (``form --numeric``)."""
         p = self.parameters
 

@@ -15,8 +15,8 @@ Only variables reachable from the given roots (the model's elements) are counted
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
-from typing import Iterable
 
 from robosym.analytic import Expression
 from robosym.graph import COMPUTED, CalculatingGraph
@@ -32,7 +32,7 @@ class OpCount:
     def total(self) -> int:
         return self.mul + self.add + self.fn
 
-    def __add__(self, other: "OpCount") -> "OpCount":
+    def __add__(self, other: OpCount) -> OpCount:
         return OpCount(self.mul + other.mul, self.add + other.add, self.fn + other.fn)
 
     def as_dict(self) -> dict[str, int]:

@@ -117,7 +117,8 @@ def check(command: str, graph_phase: int, expr_phase: int) -> Transition:
         # A reduced graph may be marked and reduced again; any other mismatch is refused.
         raise PhaseError(
             f"'{command}' needs phase '{describe(t.graph_from, t.expr_from)}', but the model is "
-            f"in phase '{describe(graph_phase, expr_phase)}'; run '{next_command(graph_phase, expr_phase)}' next"
+            f"in phase '{describe(graph_phase, expr_phase)}'; "
+            f"run '{next_command(graph_phase, expr_phase)}' next"
         )
     return t
 

@@ -9,14 +9,15 @@ Each function takes (session, model info, options) and returns a note for the pa
 from __future__ import annotations
 
 import json
-from typing import Any, Callable, Mapping
+from collections.abc import Callable, Mapping
+from typing import Any
 
 from sqlalchemy import bindparam, delete, func, insert, select, text, update
 from sqlalchemy.orm import Session
 
+from robosym import phases as ph
 from robosym import schema as t
 from robosym import store
-from robosym import phases as ph
 from robosym.analytic import MAIN, AnalyticExpressions, AnalyticVariable
 from robosym.errors import InputError
 from robosym.graph import (
@@ -51,7 +52,7 @@ def model_cost_of(g: CalculatingGraph, a: AnalyticExpressions | None) -> OpCount
         return graph_cost(g)
     covered = {v.graph_code for v in a.variables.values() if v.kind == MAIN and v.graph_code}
     cost = OpCount()
-    for code, expr in a.expressions.items():
+    for expr in a.expressions.values():
         cost = cost + expression_cost(expr)
     roots = {e.code for e in g.elements if e.code not in covered}
     roots |= {v.graph_code for v in a.variables.values()
@@ -446,4 +447,4 @@ def _register() -> None:
 
 _register()
 
-__all__ = ["COMPUTED", "CalculatingGraph", "PASSES", "model_cost"]
+__all__ = ["COMPUTED", "PASSES", "CalculatingGraph", "model_cost"]

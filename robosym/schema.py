@@ -203,15 +203,15 @@ class AnalyticVariable(Base):
     value: Mapped[float | None] = mapped_column(Float)
     graph_code: Mapped[int | None] = mapped_column(Integer)
 
-    __mapper_args__ = {"polymorphic_on": "kind"}
+    __mapper_args__ = {"polymorphic_on": "kind"}  # noqa: RUF012 (SQLAlchemy's convention)
 
 
 class MainAnalyticVariable(AnalyticVariable):
-    __mapper_args__ = {"polymorphic_identity": "main"}
+    __mapper_args__ = {"polymorphic_identity": "main"}  # noqa: RUF012
 
 
 class ElementaryVariable(AnalyticVariable):
-    __mapper_args__ = {"polymorphic_identity": "elementary"}
+    __mapper_args__ = {"polymorphic_identity": "elementary"}  # noqa: RUF012
 
 
 class AnalyticAddend(Base):

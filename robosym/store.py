@@ -10,9 +10,10 @@ One database holds one model: one mechanism and its calculating graph.
 from __future__ import annotations
 
 import json
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from datetime import datetime, timezone
-from typing import Any, Iterable, Sequence
+from datetime import UTC, datetime
+from typing import Any
 
 from sqlalchemy import delete, func, insert, select, update
 from sqlalchemy.orm import Session
@@ -28,7 +29,7 @@ BATCH = 20_000
 
 
 def now() -> datetime:
-    return datetime.now(timezone.utc).replace(tzinfo=None)
+    return datetime.now(UTC).replace(tzinfo=None)
 
 
 @dataclass
@@ -48,7 +49,8 @@ class ModelInfo:
     options: dict[str, Any]
 
 
-def _chunks(rows: Sequence[dict[str, Any]], size: int = BATCH) -> Iterable[Sequence[dict[str, Any]]]:
+def _chunks(rows: Sequence[dict[str, Any]],
+            size: int = BATCH) -> Iterable[Sequence[dict[str, Any]]]:
     for i in range(0, len(rows), size):
         yield rows[i : i + size]
 
@@ -60,7 +62,8 @@ def bulk_insert(session: Session, table: Any, rows: Sequence[dict[str, Any]]) ->
 
 def model_info(session: Session) -> ModelInfo | None:
     """The stored model, or None if the database holds none."""
-    g = session.execute(select(t.CalculatingGraph).order_by(t.CalculatingGraph.id)).scalars().first()
+    g = session.execute(
+        select(t.CalculatingGraph).order_by(t.CalculatingGraph.id)).scalars().first()
     if g is None:
         return None
     m = session.get(t.Mechanism, g.mechanism_id)
@@ -326,7 +329,8 @@ def load_expressions(session: Session, expressions_id: int) -> AnalyticExpressio
 
 def replace_expressions(session: Session, expressions_id: int, a: AnalyticExpressions) -> None:
     session.execute(delete(t.Factor).where(t.Factor.expressions_id == expressions_id))
-    session.execute(delete(t.AnalyticAddend).where(t.AnalyticAddend.expressions_id == expressions_id))
+    session.execute(
+        delete(t.AnalyticAddend).where(t.AnalyticAddend.expressions_id == expressions_id))
     session.execute(
         delete(t.AnalyticVariable).where(t.AnalyticVariable.expressions_id == expressions_id)
     )
@@ -347,7 +351,8 @@ def set_expr_phase(session: Session, expressions_id: int, phase_from: int, phase
 def destroy_expressions(session: Session, expressions_id: int) -> None:
     """exp_destruct."""
     session.execute(delete(t.Factor).where(t.Factor.expressions_id == expressions_id))
-    session.execute(delete(t.AnalyticAddend).where(t.AnalyticAddend.expressions_id == expressions_id))
+    session.execute(
+        delete(t.AnalyticAddend).where(t.AnalyticAddend.expressions_id == expressions_id))
     session.execute(
         delete(t.AnalyticVariable).where(t.AnalyticVariable.expressions_id == expressions_id)
     )

@@ -174,8 +174,8 @@ def _common_sums_reference(d, out):
     (the indexed version must take the same steps in the same order)."""
     from collections import defaultdict
 
-    from robosym.passes.divide_prod import _add_term, _canonical, _degree, _key, _snap, _terms_cost
     from robosym.opcount import addend_cost
+    from robosym.passes.divide_prod import _add_term, _canonical, _degree, _key, _snap, _terms_cost
 
     while True:
         whole = {}

@@ -3,7 +3,6 @@ with exit status 2 and a message naming the current phase and the next command."
 
 from __future__ import annotations
 
-
 import numpy as np
 import pytest
 from click.testing import CliRunner
@@ -74,7 +73,7 @@ def test_guard_refuses_out_of_order(any_db: str, state: tuple[int, int], command
     msg = res.stderr if hasattr(res, "stderr") else res.output
     assert ph.describe(*state) in msg
     assert ph.next_command(*state) in msg
-    assert "\n" == msg[-1] and msg.count("\n") == 1
+    assert msg[-1] == "\n" and msg.count("\n") == 1
     assert _snapshot(db) == before
 
 
