@@ -229,10 +229,22 @@ def assemble(elements: list[Element], value_of, n: int, k: int, N: int,  # type:
     return out
 
 
-def evaluate_graph(graph: CalculatingGraph, n: int, k: int, st: State,
+def evaluate_graph(graph: CalculatingGraph, n: int, n_constraints: int, q: object,
+                   qd: object = None, qdd: object = None, sigma: object = None,
                    params: Mapping[str, float] | None = None) -> dict[str, np.ndarray]:
-    """Batch evaluation of an in-memory graph (compiles a :class:`Plan`)."""
-    return Plan(graph).evaluate(n, k, st, params)
+    """Batch evaluation of an in-memory graph (compiles a :class:`Plan`): q (N, n) or (n,);
+    q̇, q̈ default to zeros and σ to zeros, so "P" is always in the result.  Parameters the
+    graph does not use (a link length that drops out of the dynamics) are ignored."""
+    qa = np.atleast_2d(np.asarray(q, dtype=float))
+    if params is not None:
+        used = {v.name for v in graph.variables if v.type == PARAMETER}
+        params = {k: v for k, v in params.items() if k in used}
+    zeros = np.zeros_like(qa)
+    st = make_state(n, n_constraints, qa, zeros if qd is None else qd,
+                    zeros if qdd is None else qdd,
+                    (np.zeros((qa.shape[0], n_constraints)) if sigma is None else sigma)
+                    if n_constraints else None)
+    return Plan(graph).evaluate(n, n_constraints, st, params)
 
 
 def batch_values(session: Session, info: ModelInfo, st: State,

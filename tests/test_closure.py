@@ -8,7 +8,7 @@ import pytest
 
 from robosym import closure, samples
 from robosym.errors import InputError
-from robosym.evaluate_memory import evaluate_graph
+from robosym.evaluate import evaluate_graph
 from robosym.mechanism import Mechanism
 from robosym.newton_euler import form_graph
 from tests.pinref import model_from_mechanism

@@ -19,7 +19,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from robosym.analytic import ELEMENTARY, MAIN, AnalyticExpressions
-from robosym.evaluate_memory import evaluate_graph
+from robosym.evaluate import evaluate_graph
 from robosym.graph import COMPUTED, CONSTANT, Addend, CalculatingGraph, Element, Variable
 from robosym.loaders import load_mechanism
 from robosym.newton_euler import form_graph

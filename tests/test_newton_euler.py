@@ -10,7 +10,7 @@ import pinocchio as pin
 import pytest
 
 from robosym import samples
-from robosym.evaluate_memory import evaluate_graph
+from robosym.evaluate import evaluate_graph
 from robosym.graph import COMPUTED, COORDINATE, PARAMETER, CalculatingGraph
 from robosym.newton_euler import form_graph
 from tests.pinref import model_from_mechanism

@@ -10,7 +10,7 @@ from graph_eval_helper import close, element_scales, element_values, random_grap
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from robosym.evaluate_memory import evaluate_graph
+from robosym.evaluate import evaluate_graph
 from robosym.graph import COMPUTED, CONSTANT, Addend, CalculatingGraph, Element, Variable
 from robosym.newton_euler import form_graph
 from robosym.opcount import graph_cost

@@ -11,7 +11,7 @@ import pytest
 
 from robosym import samples
 from robosym.errors import InputError
-from robosym.evaluate_memory import evaluate_graph
+from robosym.evaluate import evaluate_graph
 from robosym.newton_euler import form_graph
 from robosym.opcount import graph_cost
 from tests.pinref import model_from_mechanism
