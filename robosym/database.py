@@ -188,12 +188,80 @@ def _open_engine(db: str, *, write: bool) -> Engine:
     path = _sqlite_path(db)
     if path is not None and not path.exists():
         raise DatabaseError(f"no model database at {path}; run 'robosym init' or 'robosym form'")
+    header = b""
     if path is not None:
-        with open(path, "rb") as fh:
-            header = fh.read(16)
+        try:
+            with open(path, "rb") as fh:
+                header = fh.read(16)
+        except OSError as exc:
+            raise DatabaseError(f"cannot read {path}: {exc.strerror or exc}") from exc
         if header and header != b"SQLite format 3\x00":
             raise DatabaseError(f"{path} is not an SQLite database")
-    return make_engine(db, write=write)
+        if write and not _writable(path):
+            raise DatabaseError(
+                f"{path} is read-only (the file or its directory cannot be written); "
+                "this command writes the database, so nothing was done"
+            )
+    engine = make_engine(db, write=write)
+    if path is not None and header:
+        _check_structure(engine, db)
+    return engine
+
+
+def _writable(path: Path) -> bool:
+    """Whether SQLite can write ``path``: the file, and its directory for -wal/-shm (unless
+    both exist and are writable)."""
+    if not os.access(path, os.W_OK):
+        return False
+    side = [Path(f"{path}-wal"), Path(f"{path}-shm")]
+    if all(p.exists() and os.access(p, os.W_OK) for p in side):
+        return True
+    return os.access(path.parent, os.W_OK | os.X_OK)
+
+
+def _check_structure(engine: Engine, db: str) -> None:
+    """``PRAGMA quick_check`` (milliseconds for tens of MB): a damaged file is refused before a
+    command reads half of it or writes into it.  Driver-level, so no transaction is begun."""
+    try:
+        with engine.connect() as conn:
+            raw = conn.connection.driver_connection
+            assert raw is not None
+            rows = raw.execute("PRAGMA quick_check(1)").fetchall()
+    except SADatabaseError as exc:
+        engine.dispose()
+        raise map_error(exc, db) from exc
+    except sqlite3.Error as exc:
+        engine.dispose()
+        raise map_error(exc, db) from exc
+    if rows and rows[0][0] != "ok":
+        engine.dispose()
+        raise DatabaseError(_damaged(db, str(rows[0][0])))
+
+
+def _damaged(db: str, detail: str) -> str:
+    return (f"{db} is damaged ({' '.join(detail.split())}); it was left as it is: restore a "
+            "copy, or form the model again into a new database")
+
+
+def map_error(exc: BaseException, db: str | None = None) -> DatabaseError:
+    """One readable line for an error of the database driver (SQLAlchemy's or sqlite3's)."""
+    orig = getattr(exc, "orig", None) or exc
+    msg = " ".join(str(orig).split()) or type(orig).__name__
+    name = db or "the database"
+    if "locked" in msg or "busy" in msg or "lock timeout" in msg:
+        return DatabaseError(
+            f"the database is busy (another robosym is writing); waited "
+            f"{busy_timeout_seconds():g} s, try again when it has finished"
+        )
+    if "readonly" in msg or "read-only" in msg:
+        return DatabaseError(f"{name} is read-only ({msg}); nothing was written")
+    if "full" in msg:
+        return DatabaseError(f"cannot write {name}: {msg}; nothing was written")
+    if "malformed" in msg or "not a database" in msg or "corrupt" in msg:
+        return DatabaseError(_damaged(name, msg))
+    if "disk I/O" in msg or "unable to open" in msg:
+        return DatabaseError(f"cannot access {name}: {msg} (disk full, read-only or removed?)")
+    return DatabaseError(f"database error: {msg}")
 
 
 def open_engine(db: str, *, write: bool) -> Engine:
@@ -207,17 +275,15 @@ def open_engine(db: str, *, write: bool) -> Engine:
             rev = _current_revision(conn)
     except SADatabaseError as exc:
         engine.dispose()
-        msg = str(exc.orig)
-        if "locked" in msg or "lock timeout" in msg:
-            raise DatabaseError(
-                f"the database is busy (another robosym is writing); waited "
-                f"{busy_timeout_seconds():g} s, try again when it has finished"
-            ) from exc
-        raise DatabaseError(f"cannot read {db}: {msg.strip().splitlines()[0]}") from exc
+        raise map_error(exc, db) from exc
     except DatabaseError:
         engine.dispose()
         raise
-    _refuse_unknown(db, rev)
+    try:
+        _refuse_unknown(db, rev)
+    except DatabaseError:
+        engine.dispose()
+        raise
     if rev != head_revision():
         engine.dispose()
         raise DatabaseError(
@@ -235,15 +301,5 @@ def transaction(engine: Engine) -> Iterator[Session]:
     try:
         with Session(engine) as session, session.begin():
             yield session
-    except OperationalError as exc:
-        msg = str(exc.orig)
-        if "locked" in msg or "busy" in msg or "lock timeout" in msg:
-            raise DatabaseError(
-                f"the database is busy (another robosym is writing); waited "
-                f"{busy_timeout_seconds():g} s, try again when it has finished"
-            ) from exc
-        if "readonly" in msg or "read-only" in msg:
-            raise DatabaseError(f"the database is read-only: {msg}") from exc
-        if "disk" in msg or "full" in msg:
-            raise DatabaseError(f"cannot write the database: {msg}") from exc
-        raise DatabaseError(f"database error: {msg}") from exc
+    except SADatabaseError as exc:  # OperationalError and the others ("malformed", ...)
+        raise map_error(exc) from exc

@@ -1,0 +1,3 @@
+<?xml version="1.0"?>
+<!DOCTYPE robot [<!ENTITY % remote SYSTEM "http://127.0.0.1:9/evil.dtd"> %remote;]>
+<robot name="r"><link name="base"/></robot>

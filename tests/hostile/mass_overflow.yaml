@@ -1,0 +1,4 @@
+name: overflow
+geometry: dh
+links:
+  - {name: l1, type: revolute, a: 0.5, alpha: 0, d: 0, mass: 1e400}

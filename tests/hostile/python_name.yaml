@@ -1,0 +1,3 @@
+name: pwn
+geometry: dh
+links: !!python/name:os.system

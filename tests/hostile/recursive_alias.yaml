@@ -1,0 +1,3 @@
+name: rec
+geometry: dh
+links: &l [*l]
