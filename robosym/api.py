@@ -39,8 +39,10 @@ def ensure_database(db: str) -> None:
     """Create model.db at head if it does not exist yet (form and run do this)."""
     url = database_url(db)
     if is_sqlite(url):
+        from robosym.database import _sqlite_has_tables
+
         path = Path(url.removeprefix("sqlite:///"))
-        if not path.exists() or path.stat().st_size == 0:
+        if not path.exists() or path.stat().st_size == 0 or not _sqlite_has_tables(path):
             init_database(db)
         return
     from robosym.database import server_is_empty

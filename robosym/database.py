@@ -119,29 +119,56 @@ def _sqlite_path(db: str) -> Path | None:
     return Path(url.removeprefix("sqlite:///"))
 
 
+def _sqlite_has_tables(path: Path) -> bool:
+    raw = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
+    try:
+        return bool(raw.execute("SELECT count(*) FROM sqlite_master").fetchone()[0])
+    except sqlite3.DatabaseError:
+        return True  # not SQLite, or damaged: certainly not ours to overwrite
+    finally:
+        raw.close()
+
+
 def init_database(db: str) -> str:
-    """Create model.db at the head revision (WAL on).  Refuses an existing robosym DB."""
+    """Create model.db at the head revision (WAL on).  Refuses a database that holds tables.
+
+    A SQLite file is built under a temporary name and renamed into place, so a kill at any
+    moment leaves either no file or a complete empty model database; an existing file with
+    no tables at all (nothing to lose) is replaced."""
     path = _sqlite_path(db)
-    if path is not None and path.exists() and path.stat().st_size > 0:
+    if path is not None and path.exists() and path.stat().st_size > 0 \
+            and _sqlite_has_tables(path):
         raise DatabaseError(f"{path} already exists; use it, or remove it to start afresh")
     if path is not None and not path.parent.exists():
         raise DatabaseError(f"directory {path.parent} does not exist")
     if path is None and not server_is_empty(db):
         raise DatabaseError(f"{db} already holds tables; use it, or drop them to start afresh")
-    engine = make_engine(db, write=True)
+    target = db
+    if path is not None:
+        tmp = path.with_name(f".{path.name}.init-{os.getpid()}")
+        for leftover in (tmp, Path(f"{tmp}-wal"), Path(f"{tmp}-shm")):
+            leftover.unlink(missing_ok=True)
+        target = str(tmp)
+    engine = make_engine(target, write=True)
     try:
         if path is not None:
-            raw = sqlite3.connect(path, isolation_level=None)
+            raw = sqlite3.connect(target, isolation_level=None)
             try:
                 raw.execute("PRAGMA journal_mode=WAL")
             finally:
                 raw.close()
         with engine.begin() as conn:
             command.upgrade(alembic_config(conn), "head")
-    except OperationalError as exc:
-        raise DatabaseError(f"cannot create {db}: {exc.orig}") from exc
+    except (OperationalError, OSError, sqlite3.Error) as exc:
+        if path is not None:
+            Path(target).unlink(missing_ok=True)
+        raise DatabaseError(f"cannot create {db}: {getattr(exc, 'orig', exc)}") from exc
     finally:
         engine.dispose()
+    if path is not None:
+        for side in ("-wal", "-shm"):  # the last connection closed: the WAL is checkpointed
+            Path(f"{target}{side}").unlink(missing_ok=True)
+        os.replace(target, path)
     return head_revision()
 
 

@@ -339,9 +339,8 @@ def test_sigkill_at_random_moments_of_every_step_then_rerun(
 
 def test_sigkill_during_form_into_a_new_file_then_rerun(tmp_path: Path) -> None:
     """`form` creates the database when there is none.  A kill at any moment leaves no file,
-    a file the rerun of `form` completes to the uninterrupted model, or — the known gap of
-    init_database, see the xfail test below — a file without tables that every command
-    refuses in one line (never a traceback, never a half model)."""
+    or a file the rerun of `form` completes to the uninterrupted model (init_database builds
+    the file under a temporary name and renames it into place)."""
     ref = str(tmp_path / "ref.db")
     assert rs("form", TORSO, "--db", ref, "-q").returncode == 0
     t0 = time.monotonic()
@@ -360,13 +359,6 @@ def test_sigkill_during_form_into_a_new_file_then_rerun(tmp_path: Path) -> None:
         p = rs("form", TORSO, "--db", db, "-q")
         if p.returncode == 2 and "already holds" in p.stderr:
             outcomes.append("had finished")
-        elif p.returncode == 2 and "not a robosym database" in p.stderr:
-            assert_clean_error(p)
-            con = sqlite3.connect(db)
-            assert con.execute("SELECT count(*) FROM sqlite_master").fetchone()[0] == 0
-            con.close()
-            outcomes.append("init interrupted: file without tables")
-            continue
         else:
             assert p.returncode == 0, p.stderr
             outcomes.append("rerun completed")
@@ -375,12 +367,9 @@ def test_sigkill_during_form_into_a_new_file_then_rerun(tmp_path: Path) -> None:
     print("\nform into a new file, kill outcomes:", outcomes)
 
 
-@pytest.mark.xfail(reason="api.ensure_database treats any non-empty file as initialised: a "
-                   "file left by a kill between 'PRAGMA journal_mode=WAL' and the schema "
-                   "commit in database.init_database (no tables) is refused by every later "
-                   "'form'; fix: initialise a file without tables, or init via a temporary "
-                   "file and os.replace", strict=True)
 def test_form_after_a_kill_inside_init_database(tmp_path: Path) -> None:
+    """A file with no tables (what an interrupted init of an older robosym left) holds
+    nothing to lose: form initialises it."""
     db = tmp_path / "m.db"
     con = sqlite3.connect(db, isolation_level=None)  # what init_database has done by then
     con.execute("PRAGMA journal_mode=WAL")

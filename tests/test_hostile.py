@@ -78,14 +78,7 @@ def _one_line_exit_2(res, db: Path) -> str:  # type: ignore[no-untyped-def]
     return err
 
 
-LONE_SURROGATE = pytest.mark.xfail(strict=True, reason="JSON '\\ud800' loads as a lone surrogate "
-                                   "that SQLite cannot encode: UnicodeEncodeError traceback "
-                                   "after the database was created; fix in the loaders: "
-                                   "refuse strings that are not valid UTF-8 (scan_values)")
-
-
-@pytest.mark.parametrize("name", [pytest.param(n, marks=LONE_SURROGATE)
-                                  if n == "lone_surrogate.json" else n for n in sorted(CORPUS)])
+@pytest.mark.parametrize("name", sorted(CORPUS))
 def test_hostile_file_through_the_cli(name: str, tmp_path: Path,
                                       monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.chdir(tmp_path)  # a python tag that ran would leave its marker here
@@ -317,10 +310,6 @@ def test_a_million_links_under_the_byte_limit_are_refused(fmt: str, text: str, w
     print(f"\n10^6 compact {fmt} links: refused in {seconds:.1f} s, max RSS {rss} MB")
 
 
-@pytest.mark.xfail(strict=True, reason="YAML is parsed whole (pure-Python PyYAML) before any "
-                   "count: 10^6 links of '{}' (3 MB) take ~30 s and ~1 GB before 'more than "
-                   "1000000 values'; fix in loaders/document.py: count parser events and stop "
-                   "at a budget (a few x MAX_LINKS x fields), or use the C loader")
 def test_many_yaml_links_under_the_byte_limit_are_refused_fast(tmp_path: Path) -> None:
     path = tmp_path / "compact.yaml"
     path.write_text("name: c\ngeometry: dh\nlinks: [" + ",".join(["{}"] * 10**5) + "]\n")
@@ -330,10 +319,6 @@ def test_many_yaml_links_under_the_byte_limit_are_refused_fast(tmp_path: Path) -
     assert time.monotonic() - t0 < 1.0
 
 
-@pytest.mark.xfail(strict=True, reason="scan_values copies the whole path for every node: a "
-                   "recursive YAML alias (&l [*l]) makes an infinitely deep document and the "
-                   "scan runs for hours (O(depth^2)); fix in loaders/document.py: a depth limit "
-                   "or a parent pointer instead of the path tuple")
 def test_recursive_alias_is_refused_fast(tmp_path: Path) -> None:
     try:
         p = subprocess.run([*CMD, "form", str(HOSTILE / "recursive_alias.yaml"), "--db",

@@ -66,6 +66,8 @@ SCHEMA_CANDIDATES = (
     Path(__file__).resolve().parents[1] / "schemas" / SCHEMA_NAME,
 )
 MAX_NODES = 1_000_000
+MAX_COLLECTIONS = 50_000  # lists and mappings: a link needs fewer than ten
+MAX_DEPTH = 64  # nesting of a mechanism document is < 10; a recursive alias is infinite
 DEFAULT_GRAVITY = (0.0, 0.0, -9.81)
 _REFERENCE = re.compile(
     r"^\s*(?P<sign>[+-])?\s*(?:(?P<coef>[0-9]+(?:\.[0-9]*)?(?:[eE][+-]?[0-9]+)?)\s*\*\s*)?"
@@ -77,9 +79,11 @@ _REFERENCE = re.compile(
 # Parsing and the value scan
 
 
-class _SafeLoader(yaml.SafeLoader):
-    """``yaml.SafeLoader`` (no object construction) that also reads YAML 1.2 floats such as
-    ``1e5`` and ``2.5E3``, which YAML 1.1 (and so PyYAML) would read as strings."""
+class _SafeLoader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):  # type: ignore[misc]
+    """``yaml.SafeLoader`` (no object construction; libyaml's C parser when PyYAML has it,
+    which parses a large document an order of magnitude faster) that also reads YAML 1.2
+    floats such as ``1e5`` and ``2.5E3``, which YAML 1.1 (and so PyYAML) would read as
+    strings."""
 
 
 _SafeLoader.add_implicit_resolver(
@@ -89,9 +93,34 @@ _SafeLoader.add_implicit_resolver(
 )
 
 
+def _check_yaml_events(text: str) -> None:
+    """Walk the parser's event stream (flat, no recursion) before composing: refuse nesting
+    deeper than MAX_DEPTH — libyaml's composer recurses in C and would overflow the stack —
+    and more than MAX_NODES nodes, before any tree is built."""
+    depth = count = collections = 0
+    starts = (yaml.SequenceStartEvent, yaml.MappingStartEvent)
+    ends = (yaml.SequenceEndEvent, yaml.MappingEndEvent)
+    for event in yaml.parse(text, Loader=_SafeLoader):
+        count += 1
+        if count > 2 * MAX_NODES:
+            raise InputError(f"document has more than {MAX_NODES} values")
+        if isinstance(event, starts):
+            depth += 1
+            collections += 1
+            if collections > MAX_COLLECTIONS:
+                raise InputError(
+                    f"document has more than {MAX_COLLECTIONS} lists and mappings "
+                    f"(a mechanism has at most {MAX_LINKS} links)")
+            if depth > MAX_DEPTH:
+                raise InputError(f"document is nested more than {MAX_DEPTH} levels deep")
+        elif isinstance(event, ends):
+            depth -= 1
+
+
 def parse_yaml(text: str) -> Any:
     """Safe YAML loading with syntax errors turned into one-line :class:`InputError`."""
     try:
+        _check_yaml_events(text)
         return yaml.load(text, Loader=_SafeLoader)
     except yaml.MarkedYAMLError as e:
         mark = e.problem_mark
@@ -124,26 +153,51 @@ def format_path(path: Sequence[Any]) -> str:
 
 
 def scan_values(doc: Any) -> None:
-    """Refuse non-finite or absurd numbers and non-string keys anywhere in the document.
+    """Refuse non-finite or absurd numbers, non-string keys and strings that are not valid
+    Unicode (a JSON lone surrogate) anywhere in the document.
 
-    Iterative, with a node budget: YAML aliases can make a small text a huge tree.
+    Iterative, with a node budget (YAML aliases can make a small text a huge tree) and a depth
+    limit (a recursive alias makes an infinitely deep one); a node's path is kept as a
+    parent link and only spelled out for an error message.
     """
-    stack: list[tuple[Any, tuple[Any, ...]]] = [(doc, ())]
+    Path_ = tuple[Any, Any] | None  # (parent path, key)
+
+    def spelled(p: Path_) -> str:
+        keys: list[Any] = []
+        while p is not None:
+            p, k = p
+            keys.append(k)
+        return format_path(keys[::-1])
+
+    def check_text(x: str, p: Path_) -> None:
+        try:
+            x.encode("utf-8")
+        except UnicodeEncodeError:
+            raise InputError(f"{spelled(p)}: text is not valid Unicode "
+                             "(a lone surrogate such as \\ud800)") from None
+
+    stack: list[tuple[Any, Path_, int]] = [(doc, None, 0)]
     visited = 0
     while stack:
-        node, path = stack.pop()
+        node, path, depth = stack.pop()
         visited += 1
         if visited > MAX_NODES:
             raise InputError(f"document has more than {MAX_NODES} values")
+        if depth > MAX_DEPTH:
+            raise InputError(f"{spelled(path)}: nested more than {MAX_DEPTH} levels deep "
+                             "(a recursive YAML alias?)")
         if isinstance(node, dict):
             for k, v in node.items():
                 if not isinstance(k, str):
-                    raise InputError(f"{format_path(path)}: key {k!r} is not a string")
-                stack.append((v, (*path, k)))
+                    raise InputError(f"{spelled(path)}: key {k!r} is not a string")
+                check_text(k, path)
+                stack.append((v, (path, k), depth + 1))
         elif isinstance(node, list):
-            stack.extend((v, (*path, i)) for i, v in enumerate(node))
+            stack.extend((v, (path, i), depth + 1) for i, v in enumerate(node))
+        elif isinstance(node, str):
+            check_text(node, path)
         elif isinstance(node, (int, float)) and not isinstance(node, bool):
-            check_finite(float(node), format_path(path))
+            check_finite(float(node), spelled(path))
 
 
 @lru_cache(maxsize=1)
