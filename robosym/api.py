@@ -373,6 +373,28 @@ def destroy(db: str) -> str:
         engine.dispose()
 
 
+def write_file(path: str, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file and a rename, so that a killed or
+    failed write never leaves half a program behind."""
+    import os
+    import tempfile
+
+    from robosym.errors import InputError
+
+    target = Path(path)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", dir=target.parent or ".")
+        try:
+            with os.fdopen(fd, "w") as fh:
+                fh.write(text)
+            os.replace(tmp, target)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+    except OSError as exc:
+        raise InputError(f"cannot write {path}: {exc.strerror or exc}") from exc
+
+
 def parse_params(items: Sequence[str]) -> dict[str, float]:
     """NAME=VALUE pairs from the command line."""
     from robosym.errors import InputError
@@ -478,7 +500,7 @@ def run(db: str, mechanism_path: str, *, lang: str = "c", output: str | None = N
         lines.append(f"(no code printed: {exc})")
     else:
         if output:
-            Path(output).write_text(code)
+            write_file(output, code)
             lines.append(f"wrote {lang} code to {output}")
         else:
             lines.append(code)

@@ -12,7 +12,8 @@ import json
 import sys
 import threading
 import time
-from typing import Any, Callable, Iterator
+from collections.abc import Callable, Iterator
+from typing import Any
 
 import click
 import numpy as np
@@ -323,11 +324,7 @@ def print_(db: str, lang: str, quantity: tuple[str, ...], output: str | None) ->
     """model_print: the model as expressions, Python or C."""
     code = api.print_model(db, lang, _split(quantity))
     if output:
-        try:
-            with open(output, "w") as fh:
-                fh.write(code)
-        except OSError as exc:
-            raise InputError(f"cannot write {output}: {exc.strerror}") from exc
+        api.write_file(output, code)
         click.echo(f"wrote {output}")
     else:
         click.echo(code, nl=False)

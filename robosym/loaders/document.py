@@ -97,11 +97,10 @@ def _check_yaml_events(text: str) -> None:
     """Walk the parser's event stream (flat, no recursion) before composing: refuse nesting
     deeper than MAX_DEPTH — libyaml's composer recurses in C and would overflow the stack —
     and more than MAX_NODES nodes, before any tree is built."""
-    depth = count = collections = 0
+    depth = collections = 0
     starts = (yaml.SequenceStartEvent, yaml.MappingStartEvent)
     ends = (yaml.SequenceEndEvent, yaml.MappingEndEvent)
-    for event in yaml.parse(text, Loader=_SafeLoader):
-        count += 1
+    for count, event in enumerate(yaml.parse(text, Loader=_SafeLoader), start=1):
         if count > 2 * MAX_NODES:
             raise InputError(f"document has more than {MAX_NODES} values")
         if isinstance(event, starts):
