@@ -735,6 +735,11 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
     for i in range(n):
         for key, t in sorted((k, v) for k, v in tau[i].items() if k != GRAVITY and k[0] == "v"):  # type: ignore[index]
             _, j, k = key  # type: ignore[misc]
+            if i == j == k:
+                # C[i][i][i] = ½ ∂H_ii/∂q_i = 0 in any tree: H_ii is the composite inertia of
+                # the subtree of i seen along its own axis, which q_i does not move.  The
+                # recursion leaves S·C − C·S round-off here; the element is structurally zero.
+                continue
             code = b.define(t if j == k else P.scale(t, 0.5), f"C{i + 1}_{j + 1}_{k + 1}")
             b.rename(code, f"C{i + 1}_{j + 1}_{k + 1}")
             C_code[(i, j, k)] = code

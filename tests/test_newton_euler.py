@@ -261,3 +261,18 @@ def test_formula_p_form_matches_pinocchio(case: tuple) -> None:
         assert rel_err(a["P"][s], pin.rnea(model, data, q[s], qd[s], qdd[s])) <= TOL
     for k in ("H", "C", "G", "P"):
         assert rel_err(a[k], b[k]) <= TOL
+
+
+@pytest.mark.parametrize("seed,tree", [(3, False), (4, True)])
+def test_c_iii_is_structurally_zero(seed: int, tree: bool) -> None:
+    """C[i][i][i] = ½ ∂H_ii/∂q_i vanishes identically (H_ii does not depend on q_i): no
+    element is stored (the Pinocchio polarisation tests above check the whole tensor,
+    these entries included, against Pinocchio)."""
+    from robosym.samples import random_mechanism
+
+    mech = random_mechanism(seed, 6, tree=tree)
+    g = form_graph(mech)
+    assert not [e for e in g.elements if e.quantity == "C" and e.i == e.j == e.k]
+    q = np.random.default_rng(seed).uniform(-3, 3, (2, mech.n))
+    C = evaluate_graph(g, mech.n, 0, q)["C"]
+    assert all(C[s, i, i, i] == 0.0 for s in range(2) for i in range(mech.n))
