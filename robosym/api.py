@@ -21,9 +21,8 @@ from robosym import phases as ph
 from robosym import schema as t
 from robosym import store
 from robosym.database import (
-    database_url,
+    ensure_database,
     init_database,
-    is_sqlite,
     open_engine,
     transaction,
     upgrade_database,
@@ -33,22 +32,6 @@ from robosym.evaluate import State, batch_values, num_values
 from robosym.opcount import OpCount, graph_cost
 
 # -- opening -------------------------------------------------------------------------------
-
-
-def ensure_database(db: str) -> None:
-    """Create model.db at head if it does not exist yet (form and run do this)."""
-    url = database_url(db)
-    if is_sqlite(url):
-        from robosym.database import _sqlite_has_tables
-
-        path = Path(url.removeprefix("sqlite:///"))
-        if not path.exists() or path.stat().st_size == 0 or not _sqlite_has_tables(path):
-            init_database(db)
-        return
-    from robosym.database import server_is_empty
-
-    if server_is_empty(db):
-        init_database(db)
 
 
 def init(db: str) -> str:
@@ -133,15 +116,6 @@ def _log(s: Session, graph_id: int | None, name: str, started: Any, seconds: flo
 
 # -- the reduction passes ------------------------------------------------------------------
 
-PassFunction = Callable[[Session, store.ModelInfo, Mapping[str, Any]], str]
-
-
-def _pass_functions() -> dict[str, PassFunction]:
-    from robosym import pipeline
-
-    return pipeline.PASSES
-
-
 @dataclass
 class PassResult:
     command: str
@@ -162,12 +136,12 @@ def run_pass(db: str, command: str, options: Mapping[str, Any] | None = None,
     from robosym import pipeline
 
     options = dict(options or {})
-    fn = _pass_functions().get(command)
     batched = pipeline.BATCHED.get(command)
+    fn = None if batched is not None else pipeline.PASSES[command]
     engine = open_engine(db, write=True)
     try:
         t0 = time.perf_counter()
-        if batched is not None and fn is not None:
+        if batched is not None:
             # Checkpointed batches, each its own transaction; the phase moves at the end.
             with transaction(engine) as s:
                 info = store.require_model(s)
@@ -182,10 +156,6 @@ def run_pass(db: str, command: str, options: Mapping[str, Any] | None = None,
         with transaction(engine) as s:
             info = store.require_model(s)
             tr = ph.check(command, info.graph_phase, info.expr_phase)
-            if fn is None:
-                from robosym.errors import NotBuiltError
-
-                raise NotBuiltError(f"'{command}' ({tr.method}) is not built yet")
             started = store.now()
             if batched is not None:
                 cp = ctx["cp"]
@@ -193,6 +163,7 @@ def run_pass(db: str, command: str, options: Mapping[str, Any] | None = None,
                 rows_before = cp["rows_before"]
                 note = batched.finish(s, info, ctx)
             else:
+                assert fn is not None
                 before = known_cost or current_cost(s, info)
                 rows_before = store.count_rows(s, info.graph_id, info.expressions_id)
                 note = fn(s, info, options)
@@ -452,12 +423,8 @@ def complete(db: str, request: Any, params: Mapping[str, float] | None = None) -
 
 def print_model(db: str, lang: str, quantities: Sequence[str]) -> str:
     """model_print: the model as text, Python or C."""
-    try:
-        from robosym.printing import print_model as _print
-    except ImportError:
-        from robosym.errors import NotBuiltError
+    from robosym.printing import print_model as _print
 
-        raise NotBuiltError("'print' (model_print) is not built yet") from None
     engine = open_engine(db, write=False)
     try:
         with transaction(engine) as s:
@@ -470,14 +437,9 @@ def print_model(db: str, lang: str, quantities: Sequence[str]) -> str:
 
 def run(db: str, mechanism_path: str, *, lang: str = "c", output: str | None = None,
         plot: str | None = None) -> list[str]:
-    """The main job: form, reduce as far as the built passes go, print; returns the report."""
-    from robosym.errors import InputError, NotBuiltError
+    """The main job: form, reduce, print; returns the report."""
+    from robosym.errors import InputError
 
-    r = form(db, mechanism_path, replace=True, numeric=False)
-    lines = [f"{r.name}: {len(r.joints)} joints ({', '.join(r.joints)})",
-             f"{'step':40} {'mul':>7} {'add':>7} {'fn':>4} {'total':>7}",
-             f"{'graph_form':40} {r.cost.mul:7d} {r.cost.add:7d} {r.cost.fn:4d} {r.cost.total:7d}"]
-    steps: list[Any] = [r]
     if plot:  # fail before the long work if matplotlib is missing
         import importlib.util
 
@@ -485,25 +447,21 @@ def run(db: str, mechanism_path: str, *, lang: str = "c", output: str | None = N
 
         if importlib.util.find_spec("matplotlib") is None:
             raise InputError(MISSING)
-    try:
-        for res in reduce(db):
-            steps.append(res)
-            a = res.after
-            lines.append(f"{res.method:40} {a.mul:7d} {a.add:7d} {a.fn:4d} {a.total:7d}")
-    except NotBuiltError as exc:
-        lines.append(f"(reduction stopped: {exc})")
-    try:
-        code = print_model(db, lang, [])
-    except NotBuiltError as exc:
-        lines.append(f"(no code printed: {exc})")
-    except PhaseError as exc:
-        lines.append(f"(no code printed: {exc})")
+    r = form(db, mechanism_path, replace=True, numeric=False)
+    lines = [f"{r.name}: {len(r.joints)} joints ({', '.join(r.joints)})",
+             f"{'step':40} {'mul':>7} {'add':>7} {'fn':>4} {'total':>7}",
+             f"{'graph_form':40} {r.cost.mul:7d} {r.cost.add:7d} {r.cost.fn:4d} {r.cost.total:7d}"]
+    steps: list[Any] = [r]
+    for res in reduce(db):
+        steps.append(res)
+        a = res.after
+        lines.append(f"{res.method:40} {a.mul:7d} {a.add:7d} {a.fn:4d} {a.total:7d}")
+    code = print_model(db, lang, [])
+    if output:
+        write_file(output, code)
+        lines.append(f"wrote {lang} code to {output}")
     else:
-        if output:
-            write_file(output, code)
-            lines.append(f"wrote {lang} code to {output}")
-        else:
-            lines.append(code)
+        lines.append(code)
     if plot:
         from robosym.plot import plot_passes
 

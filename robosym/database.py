@@ -119,7 +119,7 @@ def _sqlite_path(db: str) -> Path | None:
     return Path(url.removeprefix("sqlite:///"))
 
 
-def _sqlite_has_tables(path: Path) -> bool:
+def _sqlite_has_tables(path: Path) -> bool:  # a missing or empty file has none
     raw = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
     try:
         return bool(raw.execute("SELECT count(*) FROM sqlite_master").fetchone()[0])
@@ -129,6 +129,21 @@ def _sqlite_has_tables(path: Path) -> bool:
         raw.close()
 
 
+def is_uninitialised(db: str) -> bool:
+    """True if ``db`` holds no tables at all: a missing or empty SQLite file, a table-less
+    one (nothing to lose), or a new server database."""
+    path = _sqlite_path(db)
+    if path is None:
+        return server_is_empty(db)
+    return not path.exists() or path.stat().st_size == 0 or not _sqlite_has_tables(path)
+
+
+def ensure_database(db: str) -> None:
+    """Create the database at head if it holds nothing yet (form and run do this)."""
+    if is_uninitialised(db):
+        init_database(db)
+
+
 def init_database(db: str) -> str:
     """Create model.db at the head revision (WAL on).  Refuses a database that holds tables.
 
@@ -136,12 +151,11 @@ def init_database(db: str) -> str:
     moment leaves either no file or a complete empty model database; an existing file with
     no tables at all (nothing to lose) is replaced."""
     path = _sqlite_path(db)
-    if path is not None and path.exists() and path.stat().st_size > 0 \
-            and _sqlite_has_tables(path):
-        raise DatabaseError(f"{path} already exists; use it, or remove it to start afresh")
     if path is not None and not path.parent.exists():
         raise DatabaseError(f"directory {path.parent} does not exist")
-    if path is None and not server_is_empty(db):
+    if not is_uninitialised(db):
+        if path is not None:
+            raise DatabaseError(f"{path} already exists; use it, or remove it to start afresh")
         raise DatabaseError(f"{db} already holds tables; use it, or drop them to start afresh")
     target = db
     if path is not None:

@@ -21,7 +21,3 @@ class PhaseError(RobosymError):
 
 class DatabaseError(RobosymError):
     """model.db is missing, not a robosym database, at another schema revision, or busy."""
-
-
-class NotBuiltError(RobosymError):
-    """The command's pass is not implemented yet; it says so rather than pretending."""

@@ -28,7 +28,7 @@ from sqlalchemy.orm import Session
 from robosym import schema as t
 from robosym.errors import InputError
 from robosym.graph import COMPUTED, CONSTANT, PARAMETER, CalculatingGraph, Element
-from robosym.store import ModelInfo, load_graph
+from robosym.store import ModelInfo, load_elements, load_graph
 
 
 @dataclass
@@ -319,11 +319,5 @@ def num_values(session: Session, info: ModelInfo, st: State,
         if level_vals:
             session.execute(upd, [{"g": gid, "c": c, "v": v} for c, v in level_vals.items()])
             values.update(level_vals)
-    me = t.ModelElement
-    elements = [
-        Element(r.quantity, r.i, r.j, r.k, r.variable_code)
-        for r in session.execute(
-            select(me.quantity, me.i, me.j, me.k, me.variable_code).where(me.graph_id == gid)
-        )
-    ]
-    return assemble(elements, lambda c: values.get(c, 0.0), info.n, info.n_constraints, 1, st)
+    return assemble(load_elements(session, gid), lambda c: values.get(c, 0.0), info.n,
+                    info.n_constraints, 1, st)

@@ -90,20 +90,14 @@ def redundant(s: Session, info: ModelInfo, options: Mapping[str, Any]) -> PassOu
     return f"{len(g.variables)} -> {len(new.variables)} variables", graph_cost(new)
 
 
-QUANTITY_LETTERS = ("H", "C", "G", "B", "P")
-
-
 def choose(s: Session, info: ModelInfo, options: Mapping[str, Any]) -> str:
     """graph_choice: mark the chosen elements and everything they depend on (recursive CTE)."""
     from robosym.passes.graph_choice import select_roots
 
     quantities = options.get("quantities") or None
     elements = options.get("elements") or None
-    g = store.load_graph(s, info.graph_id)
-    if quantities:
-        bad = [q for q in quantities if q not in QUANTITY_LETTERS]
-        if bad:
-            raise InputError(f"unknown quantity {bad[0]}; choose among H, C, G, B, P")
+    # Only the elements are needed here: the dependencies are marked by the CTE below.
+    g = CalculatingGraph(elements=store.load_elements(s, info.graph_id))
     roots = select_roots(g, set(quantities) if quantities else None, elements, info.n)
     if not roots:
         raise InputError("the chosen quantities have no nonzero element to reduce")
@@ -420,31 +414,15 @@ def extract(s: Session, info: ModelInfo, options: Mapping[str, Any]) -> PassOutc
 
 # A step returns its pass-log note, or (note, the operation count of the state it leaves).
 PassOutcome = str | tuple[str, OpCount]
-PASSES: dict[str, Callable[[Session, ModelInfo, Mapping[str, Any]], PassOutcome]] = {}
 
+# The database half of every step done in one transaction; exp_form is in BATCHED.
+PASSES: dict[str, Callable[[Session, ModelInfo, Mapping[str, Any]], PassOutcome]] = {
+    "redundant": redundant,
+    "choose": choose,
+    "trig": trig,
+    "dedupe": dedupe,
+    "divide": divide,
+    "extract": extract,
+}
 
-def _register() -> None:
-    """Register the steps whose pure core exists; the others report 'not built yet'."""
-    import importlib
-
-    needs = {
-        "redundant": ("robosym.passes.redundant_operations", "reduce_graph", redundant),
-        "choose": ("robosym.passes.graph_choice", "select_roots", choose),
-        "expand": ("robosym.passes.exp_form", "expand", lambda s, i, o: ""),
-        "trig": ("robosym.passes.trigonometric_ident", "apply_trig", trig),
-        "dedupe": ("robosym.passes.neglect_ident", "find_identical", dedupe),
-        "divide": ("robosym.passes.divide_prod", "divide_products", divide),
-        "extract": ("robosym.passes.extraction_of_monomes", "extract_monomials", extract),
-    }
-    for command, (module, attr, fn) in needs.items():
-        try:
-            mod = importlib.import_module(module)
-        except ImportError:
-            continue
-        if hasattr(mod, attr):
-            PASSES[command] = fn
-
-
-_register()
-
-__all__ = ["COMPUTED", "PASSES", "CalculatingGraph", "model_cost"]
+__all__ = ["BATCHED", "PASSES", "model_cost", "model_cost_of"]

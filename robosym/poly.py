@@ -41,8 +41,18 @@ def var(code: int, c: float = 1.0) -> Poly:
     return {(code,): float(c)} if c != 0.0 else {}
 
 
-def add_term_into(acc: Poly, mono: Monomial, c: float) -> None:
-    """acc += c·mono, applying the cancellation rule."""
+def snap_unit(k: float) -> float:
+    """Coefficients within 1e-12 (relative) of ±1 become exactly ±1: a product of folded
+    constants like 1.0000000000000002 must not cost a multiplication."""
+    if abs(abs(k) - 1.0) <= CANCEL_TOLERANCE:
+        return 1.0 if k > 0 else -1.0
+    return k
+
+
+def add_term_into(acc: dict, mono: tuple, c: float, *, unit_snap: bool = False) -> None:  # type: ignore[type-arg]
+    """acc += c·mono, applying the cancellation rule (and :func:`snap_unit` to the sum when
+    ``unit_snap``).  Works for any hashable monomial: the graph's repeated-code tuples and
+    the analytic (code, degree) tuples alike."""
     if c == 0.0:
         return
     old = acc.get(mono)
@@ -53,7 +63,7 @@ def add_term_into(acc: Poly, mono: Monomial, c: float) -> None:
     if abs(s) <= CANCEL_TOLERANCE * max(abs(old), abs(c)):
         del acc[mono]
     else:
-        acc[mono] = s
+        acc[mono] = snap_unit(s) if unit_snap else s
 
 
 def add_into(acc: Poly, p: Mapping[Monomial, float], c: float = 1.0) -> Poly:

@@ -198,8 +198,13 @@ def load_graph(session: Session, graph_id: int) -> CalculatingGraph:
             .order_by(t.GraphAddend.id)
         )
     ]
+    return CalculatingGraph(variables, addends, load_elements(session, graph_id))
+
+
+def load_elements(session: Session, graph_id: int) -> list[Element]:
+    """The model's elements (which variable is H[i,j], C[i][j][k], ...), in a fixed order."""
     me = t.ModelElement
-    elements = [
+    return [
         Element(r.quantity, r.i, r.j, r.k, r.variable_code)
         for r in session.execute(
             select(me.quantity, me.i, me.j, me.k, me.variable_code)
@@ -207,7 +212,6 @@ def load_graph(session: Session, graph_id: int) -> CalculatingGraph:
             .order_by(me.quantity, me.i, me.j, me.k)
         )
     ]
-    return CalculatingGraph(variables, addends, elements)
 
 
 def element_forms(session: Session, graph_id: int) -> dict[str, str]:

@@ -16,27 +16,7 @@ from tests.analytic_eval_helper import (
     random_expressions,
     random_point,
 )
-
-
-def _model(names: str, exprs: dict[str, dict[tuple[str, ...], float]]) -> AnalyticExpressions:
-    """Elementary variables named by the letters of ``names`` (codes 1..), main variables
-    by the keys of ``exprs``; a monomial is a tuple of names (repeat for a power)."""
-    a = AnalyticExpressions()
-    code = {}
-    for i, n in enumerate(names, start=1):
-        a.variables[i] = AnalyticVariable(i, ELEMENTARY, n, 100 + i)
-        code[n] = i
-    for j, (name, e) in enumerate(exprs.items()):
-        c = len(names) + 1 + j
-        a.variables[c] = AnalyticVariable(c, MAIN, name, 1000 + j)
-        expr = {}
-        for mono, k in e.items():
-            d: dict[int, int] = {}
-            for n in mono:
-                d[code[n]] = d.get(code[n], 0) + 1
-            expr[tuple(sorted(d.items()))] = k
-        a.expressions[c] = expr
-    return a
+from tests.analytic_eval_helper import model_from_names as _model
 
 
 def _check_values(a: AnalyticExpressions, b: AnalyticExpressions, seed: int) -> None:

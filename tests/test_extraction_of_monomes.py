@@ -7,7 +7,7 @@ import random
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from robosym.analytic import ELEMENTARY, MAIN, AnalyticExpressions, AnalyticVariable
+from robosym.analytic import ELEMENTARY, AnalyticExpressions
 from robosym.graph import COMPUTED, PARAMETER, Addend, CalculatingGraph, Element, Variable
 from robosym.opcount import graph_cost
 from robosym.passes.divide_prod import divide_products, expressions_cost
@@ -19,6 +19,7 @@ from tests.analytic_eval_helper import (
     random_expressions,
     random_point,
 )
+from tests.analytic_eval_helper import model_from_names as _model
 
 
 def _base_graph(a: AnalyticExpressions) -> CalculatingGraph:
@@ -80,25 +81,6 @@ def _check(a: AnalyticExpressions, b: AnalyticExpressions, seed: int) -> Calcula
     an = expressions_cost(b)
     assert cost.mul <= an.mul and cost.add == an.add
     return h
-
-
-def _model(names: str, exprs: dict[str, dict[tuple[str, ...], float]]) -> AnalyticExpressions:
-    a = AnalyticExpressions()
-    code = {}
-    for i, n in enumerate(names, start=1):
-        a.variables[i] = AnalyticVariable(i, ELEMENTARY, n, 100 + i)
-        code[n] = i
-    for j, (name, e) in enumerate(exprs.items()):
-        c = len(names) + 1 + j
-        a.variables[c] = AnalyticVariable(c, MAIN, name, 1000 + j)
-        expr = {}
-        for mono, k in e.items():
-            d: dict[int, int] = {}
-            for n in mono:
-                d[code[n]] = d.get(code[n], 0) + 1
-            expr[tuple(sorted(d.items()))] = k
-        a.expressions[c] = expr
-    return a
 
 
 def test_shared_pair():

@@ -53,11 +53,7 @@ from collections import defaultdict
 
 from robosym.analytic import MAIN, AnalyticExpressions, AnalyticVariable, Expression, Monomial
 from robosym.opcount import OpCount, addend_cost, expression_cost
-
-# Two coefficients are "equal" (rank-one test, sharing key) to this relative precision.
-_REL = 1e-12
-# A sum of coefficients this small relative to its addends is an exact cancellation.
-_CANCEL = 1e-12
+from robosym.poly import add_term_into, snap_unit
 
 
 def _key(x: float) -> str:
@@ -65,11 +61,7 @@ def _key(x: float) -> str:
     return f"{x:.11e}"
 
 
-def _snap(x: float) -> float:
-    """Snap values within _REL of ±1 to exactly ±1 (so they cost no multiplication)."""
-    if abs(abs(x) - 1.0) <= _REL:
-        return math.copysign(1.0, x)
-    return x
+_snap = snap_unit  # values within 1e-12 of ±1 are exactly ±1 (no multiplication)
 
 
 def _degree(m: Monomial) -> int:
@@ -124,16 +116,8 @@ def _gcd(monos: list[Monomial]) -> Monomial:
 
 
 def _add_term(e: Expression, m: Monomial, k: float) -> None:
-    """e += k·m, dropping exact cancellations."""
-    old = e.get(m)
-    if old is None:
-        e[m] = k
-        return
-    s = old + k
-    if abs(s) <= _CANCEL * max(abs(old), abs(k)):
-        del e[m]
-    else:
-        e[m] = _snap(s)
+    """e += k·m, dropping exact cancellations, snapping ±1."""
+    add_term_into(e, m, k, unit_snap=True)
 
 
 def _canonical(e: Expression) -> tuple[tuple, float, Expression]:

@@ -41,19 +41,10 @@ from robosym.graph import (
     Variable,
     topological_order,
 )
-
-CANCEL_TOLERANCE = 1e-12
+from robosym.poly import CANCEL_TOLERANCE, snap_unit
 
 Factors = tuple[int, ...]
 Terms = dict[Factors, float]
-
-
-def _snap_unit(k: float) -> float:
-    """Coefficients within 1e-12 (relative) of ±1 become exactly ±1: a product of folded
-    constants like 1.0000000000000002 must not cost a multiplication."""
-    if abs(abs(k) - 1.0) <= CANCEL_TOLERANCE:
-        return 1.0 if k > 0 else -1.0
-    return k
 
 
 def reduce_graph(g: CalculatingGraph) -> CalculatingGraph:
@@ -116,7 +107,7 @@ def reduce_graph(g: CalculatingGraph) -> CalculatingGraph:
                 terms[key] = old + k
                 scale[key] = max(scale[key], abs(k))
         terms = {
-            m: _snap_unit(k)
+            m: snap_unit(k)
             for m, k in terms.items()
             if abs(k) > CANCEL_TOLERANCE * scale[m]
         }
