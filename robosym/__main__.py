@@ -1,3 +1,20 @@
-from robosym.cli import main
+"""``python -m robosym`` and the ``robosym`` command.
 
-main()
+The CLI is imported inside the handler, so a Ctrl-C while the libraries load ends with one
+line and exit status 130 as well."""
+
+import sys
+
+
+def main() -> None:
+    try:
+        from robosym.cli import main as cli_main
+
+        cli_main()
+    except KeyboardInterrupt:
+        sys.stderr.write("robosym: interrupted before it started; nothing was written\n")
+        raise SystemExit(130) from None
+
+
+if __name__ == "__main__":
+    main()

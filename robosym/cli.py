@@ -1,56 +1,106 @@
-"""The command-line interface: a thin click layer over :mod:`robosym.api`.
+"""The command-line interface: a thin click layer over :class:`robosym.model.Model`.
 
-Each command opens the database through one library function and formats its answer.  Every
-:class:`~robosym.errors.RobosymError` becomes one line on stderr and exit status 2.
+Each command opens the model database, calls one Model method and formats its answer.  The
+reduction commands are derived from the step registry (:data:`robosym.steps.STEPS`).  Every
+:class:`~robosym.errors.RobosymError` becomes one line on stderr and exit status 2; Ctrl-C
+ends with one true line and exit status 130.
 """
 
 from __future__ import annotations
 
-import contextlib
 import functools
 import json
+import logging
+import os
+import stat
 import sys
+import tempfile
 import threading
 import time
 from collections.abc import Callable, Iterator
+from pathlib import Path
 from typing import Any
 
 import click
 import numpy as np
 
-from robosym import api
+from robosym import steps
 from robosym.errors import InputError, RobosymError
+from robosym.model import FormResult, Model, RunResult, Status, StepResult
 
 DB_HELP = "model database: a path (SQLite) or a SQLAlchemy URL [default: $ROBOSYM_DB or model.db]"
+LANGS = ["text", "python", "c"]
+SUFFIX = {"text": ".txt", "python": ".py", "c": ".c"}
+
+# The model the running command works on, so that Ctrl-C can say where it left it.
+_ACTIVE: list[Model] = []
 
 
-@contextlib.contextmanager
-def progress(label: str, quiet: bool) -> Iterator[None]:
-    """After about two seconds, show on a terminal that ``label`` is still running (elapsed
-    seconds on stderr, rewritten in place); nothing when stderr is not a terminal or quiet."""
-    if quiet or not sys.stderr.isatty():
-        yield
-        return
-    done = threading.Event()
-    t0 = time.monotonic()
+def open_model(db: str) -> Model:
+    m = Model(db)
+    _ACTIVE.append(m)
+    return m
 
-    def tick() -> None:
-        shown = False
-        while not done.wait(0.5):
-            if time.monotonic() - t0 >= 2.0:
-                sys.stderr.write(f"\r{label} … {time.monotonic() - t0:5.1f} s")
+
+# -- progress --------------------------------------------------------------------------------
+
+
+class Progress:
+    """One progress line on a terminal for a whole job: ``label … 12.3 s``, rewritten in place
+    every half second, cleared before anything else is printed and at the end.  Silent when
+    stderr is not a terminal or with --quiet."""
+
+    def __init__(self, quiet: bool) -> None:
+        self.enabled = not quiet and sys.stderr.isatty()
+        self.label = ""
+        self.t0 = time.monotonic()
+        self._shown = 0
+        self._lock = threading.Lock()
+        self._done = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    def __enter__(self) -> Progress:
+        if self.enabled:
+            self._thread = threading.Thread(target=self._tick, daemon=True)
+            self._thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._done.set()
+        if self._thread is not None:
+            self._thread.join()
+        self.clear()
+
+    def set(self, label: str) -> None:
+        with self._lock:
+            self.label = label
+            self.t0 = time.monotonic()
+
+    def clear(self) -> None:
+        with self._lock:
+            if self._shown:
+                sys.stderr.write("\r" + " " * self._shown + "\r")
                 sys.stderr.flush()
-                shown = True
-        if shown:
-            sys.stderr.write("\r" + " " * (len(label) + 12) + "\r")
+                self._shown = 0
 
-    th = threading.Thread(target=tick, daemon=True)
-    th.start()
-    try:
-        yield
-    finally:
-        done.set()
-        th.join()
+    def echo(self, line: str = "", err: bool = False) -> None:
+        """Print a line (stdout, or stderr when ``err``) with the progress line cleared."""
+        self.clear()
+        click.echo(line, err=err)
+
+    def _tick(self) -> None:
+        while not self._done.wait(0.5):
+            with self._lock:
+                if not self.label or time.monotonic() - self.t0 < 1.0:
+                    continue
+                text = f"{self.label} … {time.monotonic() - self.t0:5.1f} s"
+                pad = max(self._shown - len(text), 0)
+                sys.stderr.write("\r" + text + " " * pad)
+                sys.stderr.flush()
+                self._shown = len(text)
+
+
+# -- shared options and the error handler ----------------------------------------------------
 
 
 def db_option(f: Callable[..., Any]) -> Callable[..., Any]:
@@ -62,8 +112,14 @@ def quiet_option(f: Callable[..., Any]) -> Callable[..., Any]:
     return click.option("--quiet", "-q", is_flag=True, help="print nothing but errors")(f)
 
 
+def name_option(f: Callable[..., Any]) -> Callable[..., Any]:
+    return click.option("--name", help="name of the printed function (default: the "
+                        "model's name)")(f)
+
+
 def reports_errors(f: Callable[..., Any]) -> Callable[..., Any]:
-    """Turn a RobosymError into one line on stderr and exit status 2."""
+    """Turn a RobosymError into one line on stderr and exit status 2, Ctrl-C into one true
+    line and exit status 130."""
 
     @functools.wraps(f)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
@@ -73,11 +129,93 @@ def reports_errors(f: Callable[..., Any]) -> Callable[..., Any]:
             click.echo(f"robosym: error: {exc}", err=True)
             sys.exit(2)
         except KeyboardInterrupt:
-            click.echo("robosym: interrupted; nothing of the interrupted step was written — "
-                       "run the same command again to resume", err=True)
+            msg = _ACTIVE[-1].describe_interruption() if _ACTIVE else "robosym: interrupted"
+            click.echo(msg, err=True)
             sys.exit(130)
+        finally:
+            while _ACTIVE:
+                _ACTIVE.pop().close()
 
     return wrapper
+
+
+def write_output(path: str, text: str) -> str:
+    """Write ``text`` to ``path`` and return where it went.  ``-`` is standard output.  A
+    regular file (new or existing) is written through a temporary file and a rename, so a
+    killed write never leaves half a program; it keeps an existing file's mode, and a new
+    file gets the usual mode (0666 less the umask).  Anything else (a device, a FIFO) is
+    opened and written."""
+    if path == "-":
+        click.echo(text, nl=False)
+        return "standard output"
+    target = Path(path)
+    try:
+        st = target.stat() if target.exists() else None
+        if st is not None and not stat.S_ISREG(st.st_mode):
+            if stat.S_ISDIR(st.st_mode):
+                raise InputError(f"cannot write {path}: it is a directory")
+            with open(target, "w") as fh:
+                fh.write(text)
+            return path
+        if st is not None:
+            mode = stat.S_IMODE(st.st_mode)
+        else:
+            umask = os.umask(0)
+            os.umask(umask)
+            mode = 0o666 & ~umask
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", dir=target.parent or ".")
+        try:
+            with os.fdopen(fd, "w") as fh:
+                fh.write(text)
+            os.chmod(tmp, mode)
+            os.replace(tmp, target)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+    except OSError as exc:
+        raise InputError(f"cannot write {path}: {exc.strerror or exc}") from exc
+    return path
+
+
+def parse_params(items: tuple[str, ...]) -> dict[str, float]:
+    """NAME=VALUE pairs from the command line."""
+    out = {}
+    for item in items:
+        name, sep, val = item.partition("=")
+        if not sep or not name.strip():
+            raise InputError(f"--param wants NAME=VALUE, got {item!r}")
+        try:
+            out[name.strip()] = float(val)
+        except ValueError as exc:
+            raise InputError(f"--param {name}: {val!r} is not a number") from exc
+    return out
+
+
+def load_json_arg(text: str, name: str) -> Any:
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{name} is not valid JSON: {exc.msg}") from exc
+
+
+def split_list(values: tuple[str, ...]) -> list[str]:
+    """Comma-separated or repeated values; a comma inside brackets (H[1,2]) does not split."""
+    out: list[str] = []
+    for v in values:
+        depth, cur = 0, ""
+        for ch in v:
+            depth += ch == "["
+            depth -= ch == "]"
+            if ch == "," and depth == 0:
+                out.append(cur)
+                cur = ""
+            else:
+                cur += ch
+        out.append(cur)
+    return [p.strip() for p in out if p.strip()]
+
+
+# -- the commands ----------------------------------------------------------------------------
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
@@ -94,7 +232,7 @@ def cli() -> None:
 @reports_errors
 def init(db: str) -> None:
     """Create an empty model database at the current schema revision."""
-    rev = api.init(db)
+    rev = open_model(db).init()
     click.echo(f"created {db} at schema revision {rev}")
 
 
@@ -103,23 +241,25 @@ def init(db: str) -> None:
 @reports_errors
 def upgrade(db: str) -> None:
     """Migrate an older model database to this robosym's schema revision."""
-    before, after = api.upgrade(db)
+    before, after = open_model(db).upgrade()
     click.echo(f"{db}: schema revision {before} -> {after}")
 
 
-def _print_form(r: api.FormResult) -> None:
-    for w in r.warnings:
-        click.echo(f"warning: {w}", err=True)
-    click.echo(f"formed the model of {r.name}: {len(r.joints)} joints "
-               f"({', '.join(r.joints)})")
-    click.echo(f"  {r.variables} graph variables, {r.addends} addends, {r.factors} factors "
-               f"in {r.seconds:.2f} s")
+def _print_form(r: FormResult, out: Progress) -> None:
+    out.echo(f"formed the model of {r.name}: {len(r.joints)} joints ({', '.join(r.joints)})")
+    out.echo(f"  {r.variables} graph variables, {r.addends} addends, {r.factors} factors "
+             f"in {r.seconds:.2f} s")
     c = r.cost
-    click.echo(f"  operations: {c.mul} mul, {c.add} add, {c.fn} fn = {c.total}")
+    out.echo(f"  operations: {c.mul} mul, {c.add} add, {c.fn} fn = {c.total}")
+
+
+def _print_warnings(r: FormResult, out: Progress) -> None:
+    for w in r.warnings:
+        out.echo(f"warning: {w}", err=True)
 
 
 @cli.command()
-@click.argument("mechanism", type=click.Path(dir_okay=False))
+@click.argument("mechanism")
 @db_option
 @click.option("--replace", is_flag=True, help="overwrite the model the database holds")
 @click.option("--numeric", is_flag=True, help="substitute nominal values for named parameters")
@@ -130,111 +270,130 @@ def _print_form(r: api.FormResult) -> None:
 def form(mechanism: str, db: str, replace: bool, numeric: bool, symbolic_inertia: bool,
          quiet: bool) -> None:
     """graph_form: form the Newton–Euler model of MECHANISM (YAML, JSON or URDF)."""
-    with progress("graph_form", quiet):
-        r = api.form(db, mechanism, replace=replace, numeric=numeric,
-                     symbolic_inertia=symbolic_inertia)
-    if not quiet:
-        _print_form(r)
-
-
-def _print_pass(r: api.PassResult) -> None:
-    b, a = r.before, r.after
-    click.echo(f"{r.method}: {r.phase_from} -> {r.phase_to} in {r.seconds:.2f} s")
-    click.echo(f"  operations {b.total} -> {a.total} (mul {b.mul}->{a.mul}, add {b.add}->{a.add},"
-               f" fn {b.fn}->{a.fn})" + (f"; {r.note}" if r.note else ""))
-
-
-def _pass_command(name: str, method: str, doc: str) -> None:
-    @cli.command(name=name, help=f"{method}: {doc}")
-    @db_option
-    @quiet_option
-    @reports_errors
-    def _cmd(db: str, quiet: bool) -> None:
-        with progress(method, quiet):
-            r = api.run_pass(db, name)
+    with Progress(quiet) as out:
+        out.set("graph_form")
+        r = open_model(db).form(mechanism, replace=replace, numeric=numeric,
+                                symbolic_inertia=symbolic_inertia)
+        _print_warnings(r, out)
         if not quiet:
-            _print_pass(r)
+            _print_form(r, out)
 
 
-_pass_command("redundant", "redundant_operations",
-              "remove ×0, ×1 and +0, fold constants, collapse aliases, drop unneeded variables.")
-_pass_command("expand", "exp_form",
-              "fully developed analytic expressions of the marked quantities.")
-_pass_command("trig", "trigonometric_ident",
-              "C²=1−S² and sum-angle variables in the analytic expressions.")
-_pass_command("dedupe", "neglect_ident + reconnect_ident",
-              "keep identical expressions once and reconnect the graph.")
-_pass_command("divide", "divide_prod + connect_prod",
-              "divide expressions into products and connect them in the graph.")
-_pass_command("extract", "extraction_of_monomes + exp_destruct",
-              "extract common monomials into a new calculating graph.")
+def _print_step(r: StepResult, out: Progress) -> None:
+    b, a = r.before, r.after
+    out.echo(f"{r.method}: {r.phase_from} -> {r.phase_to} in {r.seconds:.2f} s")
+    out.echo(f"  operations {b.total} -> {a.total} (mul {b.mul}->{a.mul}, add {b.add}->{a.add},"
+             f" fn {b.fn}->{a.fn})" + (f"; {r.note}" if r.note else ""))
 
 
-def _split(values: tuple[str, ...]) -> list[str]:
-    return [p.strip() for v in values for p in v.split(",") if p.strip()]
+def _step_command(st: steps.Step) -> None:
+    """One click command per registered step, its options from the registry."""
+
+    def _cmd(db: str, quiet: bool, **opts: Any) -> None:
+        values = {o.key: split_list(opts[o.key]) for o in st.options}
+        with Progress(quiet) as out:
+            out.set(st.method)
+            r = open_model(db).step(st.command, **values)
+            if not quiet:
+                _print_step(r, out)
+
+    _cmd.__doc__ = f"{st.method}: {st.help}"
+    cmd: Callable[..., Any] = reports_errors(_cmd)
+    for o in st.options:
+        cmd = click.option(f"--{o.flag}", o.key, multiple=True, help=o.help)(cmd)
+    cmd = quiet_option(cmd)
+    cmd = db_option(cmd)
+    cli.command(name=st.command, help=_cmd.__doc__)(cmd)
 
 
-@cli.command()
-@db_option
-@click.option("--quantity", multiple=True, help="H, C, G, B, P (comma-separated or repeated)")
-@click.option("--element", multiple=True, help="one element, e.g. 'H[1,2]' or 'C[1][2][3]'")
-@quiet_option
-@reports_errors
-def choose(db: str, quantity: tuple[str, ...], element: tuple[str, ...], quiet: bool) -> None:
-    """graph_choice: mark the whole model or chosen quantities / elements for reduction."""
-    with progress("graph_choice", quiet):
-        r = api.run_pass(db, "choose",
-                         {"quantities": _split(quantity), "elements": list(element)})
-    if not quiet:
-        _print_pass(r)
+for _st in steps.STEPS:
+    _step_command(_st)
 
 
-def _print_reduce_table(results: list[api.PassResult]) -> None:
+def _reduce_table(results: list[StepResult], first_label: str, quantities: list[str],
+                  out: Progress) -> None:
     if not results:
         return
-    click.echo(f"{'pass':40} {'mul':>7} {'add':>7} {'fn':>4} {'total':>7}")
+    out.echo(f"operations of {', '.join(quantities)} (mul, add, sin/cos calls):")
+    out.echo(f"{'step':40} {'mul':>7} {'add':>7} {'fn':>4} {'total':>7}")
     b = results[0].before
-    click.echo(f"{'(before)':40} {b.mul:7d} {b.add:7d} {b.fn:4d} {b.total:7d}")
+    out.echo(f"{first_label:40} {b.mul:7d} {b.add:7d} {b.fn:4d} {b.total:7d}")
     for r in results:
         a = r.after
-        click.echo(f"{r.method:40} {a.mul:7d} {a.add:7d} {a.fn:4d} {a.total:7d}")
+        out.echo(f"{r.method:40} {a.mul:7d} {a.add:7d} {a.fn:4d} {a.total:7d}")
 
 
 @cli.command()
 @db_option
 @click.option("--quantity", multiple=True, help="quantities to mark (default: all)")
-@click.option("--element", multiple=True, help="single elements to mark")
+@click.option("--element", multiple=True, help="single elements to mark, e.g. 'H[1,2]'")
 @quiet_option
 @reports_errors
 def reduce(db: str, quantity: tuple[str, ...], element: tuple[str, ...], quiet: bool) -> None:
     """Run every reduction step from the current phase (redundant ... extract)."""
-    with progress("reduce", quiet):
-        results = api.reduce(db, {"quantities": _split(quantity), "elements": list(element)},
-                             progress=None if quiet else _print_pass)
-    if not quiet:
-        _print_reduce_table(results)
+    m = open_model(db)
+    with Progress(quiet) as out:
+        quantities = sorted(m.status().elements)
+        results = m.reduce(split_list(quantity), split_list(element),
+                           progress=None if quiet else lambda r: _print_step(r, out),
+                           before_step=out.set)
+        if not quiet:
+            _reduce_table(results, "(before)", quantities, out)
+
+
+# -- eval ------------------------------------------------------------------------------------
 
 
 def _fmt_matrix(a: np.ndarray) -> str:
     return "\n".join("  " + " ".join(f"{x:13.6g}" for x in row) for row in np.atleast_2d(a))
 
 
-def _jsonable(info: Any, out: dict[str, np.ndarray], idx: int) -> dict[str, Any]:
-    d: dict[str, Any] = {"joints": info.joint_names}
-    for key in ("H", "C", "G", "B", "P"):
+KEYS = ("H", "C", "G", "B", "V", "P")
+
+
+def _jsonable(joints: list[str], out: dict[str, np.ndarray], idx: int | None) -> dict[str, Any]:
+    d: dict[str, Any] = {"joints": joints}
+    for key in KEYS:
         if key in out:
-            d[key] = out[key][idx].tolist()
+            d[key] = (out[key] if idx is None else out[key][idx]).tolist()
     return d
+
+
+def _print_tables(joints: list[str], out: dict[str, np.ndarray]) -> None:
+    click.echo("joints: " + " ".join(f"{k + 1}:{n}" for k, n in enumerate(joints)))
+    click.echo("H (inertia matrix):\n" + _fmt_matrix(out["H"]))
+    click.echo("G (gravity vector hG):\n" + _fmt_matrix(out["G"]))
+    C = out["C"]
+    for k in range(C.shape[0]):
+        click.echo(f"C[{k + 1}] (Coriolis/centrifugal, joint {k + 1}):\n" + _fmt_matrix(C[k]))
+    if "B" in out:
+        click.echo("B (chain closure):\n" + _fmt_matrix(out["B"]))
+    if "V" in out:
+        click.echo("V (velocity torques q̇ᵀCq̇):\n" + _fmt_matrix(out["V"]))
+    if "P" in out:
+        click.echo("P (joint torques/forces):\n" + _fmt_matrix(out["P"]))
+
+
+def _read_states(path: str) -> list[dict[str, Any]]:
+    try:
+        with open(path) as fh:
+            data = json.load(fh)
+    except (OSError, json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise InputError(f"cannot read {path}: {exc}") from exc
+    if not isinstance(data, list) or not data or not all(isinstance(x, dict) for x in data):
+        raise InputError(f"{path} must hold a non-empty list of {{q, qd, qdd}} objects")
+    return data
 
 
 @cli.command(name="eval")
 @db_option
 @click.option("--q", "q", help="joint positions, JSON list (rad / m)")
-@click.option("--qd", help="joint velocities, JSON list")
-@click.option("--qdd", help="joint accelerations, JSON list")
-@click.option("--sigma", help="closure reactions, JSON list")
-@click.option("--param", multiple=True, help="NAME=VALUE for a symbolic parameter")
-@click.option("--states", type=click.Path(exists=True, dir_okay=False),
+@click.option("--qd", help="joint velocities, JSON list (adds V = q̇ᵀCq̇)")
+@click.option("--qdd", help="joint accelerations, JSON list (with --qd: P)")
+@click.option("--sigma", help="closure reactions, JSON list (closed chains)")
+@click.option("--param", multiple=True, help="NAME=VALUE for a symbolic parameter, for this "
+              "evaluation only")
+@click.option("--states", type=click.Path(dir_okay=False),
               help="JSON file: a list of {q, qd, qdd, sigma} objects (batch path)")
 @click.option("--complete", "complete", help="closed chains: complete q from the independent "
               "joints given as JSON {\"q\": [...], \"independent\": [1-based joint numbers]}")
@@ -243,26 +402,22 @@ def _jsonable(info: Any, out: dict[str, np.ndarray], idx: int) -> dict[str, Any]
 def eval_(db: str, q: str | None, qd: str | None, qdd: str | None, sigma: str | None,
           param: tuple[str, ...], states: str | None, complete: str | None,
           as_json: bool) -> None:
-    """num_values: evaluate H, C, hG (and B, P) at one state or many."""
-    from robosym.evaluate import make_state
-
-    params = api.parse_params(param)
-    info = api.model(db)
+    """num_values: evaluate H, C, hG (and B, V, P) at one state or many."""
+    params = parse_params(param)
+    m = open_model(db)
     if complete is not None:
-        res = api.complete(db, api.load_json_arg(complete, "--complete"), params)
+        req = load_json_arg(complete, "--complete")
+        if not isinstance(req, dict) or set(req) != {"q", "independent"}:
+            raise InputError('--complete wants {"q": [...], "independent": [1-based joints]}')
+        res = m.complete(req["q"], req["independent"], params)
         click.echo(json.dumps(res) if as_json else
                    f"q = {res['q']}\nloop residual = {res['residual']}")
         return
+    joints = m.info().joint_names
     if states is not None:
         if q is not None:
             raise InputError("give either --q or --states, not both")
-        try:
-            with open(states) as fh:
-                data = json.load(fh)
-        except (OSError, json.JSONDecodeError) as exc:
-            raise InputError(f"cannot read {states}: {exc}") from exc
-        if not isinstance(data, list) or not data or not all(isinstance(x, dict) for x in data):
-            raise InputError(f"{states} must hold a non-empty list of {{q, qd, qdd}} objects")
+        data = _read_states(states)
 
         def col(key: str) -> Any:
             have = [key in x for x in data]
@@ -272,60 +427,47 @@ def eval_(db: str, q: str | None, qd: str | None, qdd: str | None, sigma: str | 
                 raise InputError(f"{states}: '{key}' is given for some states but not all")
             return [x[key] for x in data]
 
-        st = make_state(info.n, info.n_constraints, col("q"), col("qd"), col("qdd"),
-                        col("sigma"))
-        _, out = api.evaluate(db, st, params, batch=True)
+        out = m.evaluate(col("q"), col("qd"), col("qdd"), col("sigma"), params, batch=True)
         if as_json:
-            click.echo(json.dumps({"samples": [_jsonable(info, out, i) for i in range(st.count)]}))
+            click.echo(json.dumps({"samples": [_jsonable(joints, out, i)
+                                               for i in range(len(data))]}))
         else:
-            for i in range(st.count):
+            for i in range(len(data)):
                 click.echo(f"# state {i + 1}")
-                _print_tables(info, out, i)
+                _print_tables(joints, {k: v[i] for k, v in out.items()})
         return
     if q is None:
         raise InputError("give --q (or --states FILE)")
-    st = make_state(
-        info.n, info.n_constraints, api.load_json_arg(q, "--q"),
-        None if qd is None else api.load_json_arg(qd, "--qd"),
-        None if qdd is None else api.load_json_arg(qdd, "--qdd"),
-        None if sigma is None else api.load_json_arg(sigma, "--sigma"),
-    )
-    if (st.qd is None) != (st.qdd is None):
-        raise InputError("P needs both --qd and --qdd")
-    if st.sigma is None and info.n_constraints and st.qd is not None:
-        st.sigma = np.zeros((1, info.n_constraints))
-    _, out = api.evaluate(db, st, params, batch=False)
+    qv = load_json_arg(q, "--q")
+    if not isinstance(qv, list) or (qv and isinstance(qv[0], list)):
+        raise InputError("--q must be one list of joint positions (use --states for many)")
+    res = m.evaluate(qv, None if qd is None else load_json_arg(qd, "--qd"),
+                     None if qdd is None else load_json_arg(qdd, "--qdd"),
+                     None if sigma is None else load_json_arg(sigma, "--sigma"), params,
+                     batch=False)
     if as_json:
-        click.echo(json.dumps(_jsonable(info, out, 0)))
+        click.echo(json.dumps(_jsonable(joints, res, None)))
     else:
-        _print_tables(info, out, 0)
+        _print_tables(joints, res)
 
 
-def _print_tables(info: Any, out: dict[str, np.ndarray], i: int) -> None:
-    click.echo("joints: " + " ".join(f"{k + 1}:{n}" for k, n in enumerate(info.joint_names)))
-    click.echo("H (inertia matrix):\n" + _fmt_matrix(out["H"][i]))
-    click.echo("G (gravity vector hG):\n" + _fmt_matrix(out["G"][i]))
-    C = out["C"][i]
-    for k in range(C.shape[0]):
-        click.echo(f"C[{k + 1}] (Coriolis/centrifugal, joint {k + 1}):\n" + _fmt_matrix(C[k]))
-    if "B" in out:
-        click.echo("B (chain closure):\n" + _fmt_matrix(out["B"][i]))
-    if "P" in out:
-        click.echo("P (joint torques/forces):\n" + _fmt_matrix(out["P"][i]))
+# -- print, status, destroy ------------------------------------------------------------------
 
 
 @cli.command(name="print")
 @db_option
-@click.option("--lang", type=click.Choice(["text", "python", "c"]), default="text")
-@click.option("--quantity", multiple=True, help="quantities to print (default: all)")
-@click.option("-o", "--output", type=click.Path(dir_okay=False), help="file to write")
+@click.option("--lang", type=click.Choice(LANGS), default="text")
+@click.option("--quantity", multiple=True, help="quantities or single elements to print "
+              "(H, C, G, B, P, 'H[1,2]'; default: all)")
+@name_option
+@click.option("-o", "--output", help="file to write ('-': standard output)")
 @reports_errors
-def print_(db: str, lang: str, quantity: tuple[str, ...], output: str | None) -> None:
+def print_(db: str, lang: str, quantity: tuple[str, ...], name: str | None,
+           output: str | None) -> None:
     """model_print: the model as expressions, Python or C."""
-    code = api.print_model(db, lang, _split(quantity))
-    if output:
-        api.write_file(output, code)
-        click.echo(f"wrote {output}")
+    code = open_model(db).print(lang, split_list(quantity), name=name)
+    if output and output != "-":
+        click.echo(f"wrote {write_output(output, code)}")
     else:
         click.echo(code, nl=False)
 
@@ -336,35 +478,40 @@ def print_(db: str, lang: str, quantity: tuple[str, ...], output: str | None) ->
 @reports_errors
 def status(db: str, as_json: bool) -> None:
     """Phase, counts per table, levels, operation counts and the pass log."""
-    st = api.status(db)
+    st = open_model(db).status()
     if as_json:
-        click.echo(json.dumps(st, indent=2))
+        click.echo(json.dumps(st.as_dict(), indent=2))
         return
     _print_status(st)
 
 
-def _print_status(st: dict[str, Any]) -> None:
-    ph = st["phase"]
-    if "model" not in st:
-        click.echo(f"{st['database']}: no model; next: {st['next']}")
+def _print_status(st: Status) -> None:
+    from robosym.printing import number
+
+    if st.model is None:
+        click.echo(f"{st.database}: no model; next: {st.next}")
         return
-    click.echo(f"model {st['model']}: {len(st['joints'])} joints "
-               f"({', '.join(st['joints'])}), {st['n_constraints']} closure constraints")
-    click.echo(f"phase: {ph['graph']} / {ph['expressions']}; next: {st['next']}")
-    ops = st["operations"]
+    ph = st.phase
+    click.echo(f"model {st.model}: {len(st.joints)} joints "
+               f"({', '.join(st.joints)}), {st.n_constraints} closure constraints")
+    click.echo(f"phase: {ph['graph']} / {ph['expressions']}; next: {st.next}")
+    ops = st.operations
     click.echo(f"operations: {ops['mul']} mul, {ops['add']} add, {ops['fn']} fn = {ops['total']}")
-    for q, e in st["elements"].items():
-        form = st["forms"].get(q, "")
+    for q, e in st.elements.items():
+        form = st.forms.get(q, "")
         click.echo(f"  {q}: {e['stored']} of {e['distinct']} distinct elements stored, "
                    f"{e['structurally_zero']} structurally zero" + (f" ({form})" if form else ""))
+    if st.parameters:
+        click.echo("parameters (nominal): " + ", ".join(
+            f"{k} = {number(v)}" for k, v in st.parameters.items()))
     click.echo("variables by type and level:")
-    for typ, levels in sorted(st["variables_by_type_level"].items()):
+    for typ, levels in sorted(st.variables_by_type_level.items()):
         items = ", ".join(f"L{lv}:{c}" for lv, c in sorted(levels.items(), key=lambda x: int(x[0])))
         click.echo(f"  type {typ}: {items}")
-    click.echo("tables: " + ", ".join(f"{k} {v}" for k, v in st["tables"].items()))
-    if st["pass_log"]:
+    click.echo("tables: " + ", ".join(f"{k} {v}" for k, v in st.tables.items()))
+    if st.pass_log:
         click.echo("pass log:")
-        for r in st["pass_log"]:
+        for r in st.pass_log:
             click.echo(f"  {r['started']} {r['pass']:38} {r['seconds']:8.3f} s  "
                        f"ops {r['before']['total']} -> {r['after']['total']}  {r['note']}")
 
@@ -374,26 +521,90 @@ def _print_status(st: dict[str, Any]) -> None:
 @reports_errors
 def destroy(db: str) -> None:
     """graph_destruct: remove the model from the database."""
-    name = api.destroy(db)
+    name = open_model(db).destroy()
     click.echo(f"destroyed the model of {name}")
 
 
+# -- the main job ----------------------------------------------------------------------------
+
+
+def _report(r: RunResult, lang: str, out: Progress) -> None:
+    if r.form is not None:
+        f = r.form
+        out.echo(f"{f.name}: {len(f.joints)} joints ({', '.join(f.joints)})")
+    elif r.resumed_from:
+        out.echo(f"resumed the model already in the database (it was in phase "
+                 f"'{r.resumed_from}')")
+    if r.steps:
+        _reduce_table(r.steps, "graph_form" if r.form else "(resumed)", r.quantities, out)
+    elif r.resumed_from:
+        out.echo("the model was already reduced; nothing to do but print it")
+
+
 @cli.command()
-@click.argument("mechanism", type=click.Path(dir_okay=False))
+@click.argument("mechanism")
 @db_option
-@click.option("--lang", type=click.Choice(["text", "python", "c"]), default="c")
-@click.option("-o", "--output", type=click.Path(dir_okay=False), help="file for the code")
+@click.option("--lang", type=click.Choice(LANGS), default="c")
+@click.option("-o", "--output", help="file for the code ('-': standard output; default on a "
+              "terminal: MODEL.c / .py / .txt)")
+@click.option("--replace", is_flag=True, help="overwrite a model of another mechanism in --db")
+@name_option
 @click.option("--plot", type=click.Path(dir_okay=False), help="PNG of operations per pass")
+@quiet_option
 @reports_errors
-def run(mechanism: str, db: str, lang: str, output: str | None, plot: str | None) -> None:
-    """The main job: form, reduce and print the model of MECHANISM."""
-    report = api.run(db, mechanism, lang=lang, output=output, plot=plot)
-    for line in report:
-        click.echo(line)
+def run(mechanism: str, db: str, lang: str, output: str | None, replace: bool,
+        name: str | None, plot: str | None, quiet: bool) -> None:
+    """The main job: form, reduce and print the model of MECHANISM.
+
+    A model of the same MECHANISM already in --db is resumed where it stopped; a model of
+    another mechanism is refused unless --replace."""
+    if plot:  # fail before the long work if matplotlib is missing
+        import importlib.util
+
+        from robosym.plot import MISSING
+
+        if importlib.util.find_spec("matplotlib") is None:
+            raise InputError(MISSING)
+    m = open_model(db)
+    with Progress(quiet) as out:
+        r = m.run(mechanism, lang=lang, replace=replace, name=name, before_step=out.set)
+        out.set("")
+        if r.form is not None:
+            _print_warnings(r.form, out)
+        if not quiet:
+            _report(r, lang, out)
+        if output is None and sys.stdout.isatty():
+            output = (r.form.name if r.form else m.info().name) + SUFFIX[lang]
+        if output is None or output == "-":
+            out.clear()
+            click.echo(r.code, nl=False)
+        else:
+            where = write_output(output, r.code)
+            if not quiet:
+                out.echo(f"wrote the {lang} code to {where}")
+        if plot:
+            from robosym.plot import plot_passes
+
+            drawn = plot_passes([r.form or r.start_cost, *r.steps], plot,
+                                title=m.info().name)
+            if not quiet:
+                out.echo(f"wrote the operations per pass to {drawn}")
+        if not quiet and output not in (None, "-"):
+            out.echo(f"model database: {db} (inspect with 'robosym status --db {db}' or "
+                     "sqlite3)")
 
 
 def main() -> None:
+    # SQLAlchemy logs an exception raised while it closes a connection (a Ctrl-C there) with
+    # a traceback; the handler above says what happened in one line instead.
+    logging.getLogger("sqlalchemy.pool").addHandler(logging.NullHandler())
+    logging.getLogger("sqlalchemy.pool").propagate = False
     cli(prog_name="robosym")
+
+
+def commands() -> Iterator[str]:
+    """Every command's name (for the README test)."""
+    yield from cli.commands
 
 
 if __name__ == "__main__":

@@ -1,6 +1,6 @@
 """The operation count: the paper's "numerical complexity", one definition everywhere.
 
-DESIGN.md section 5.  For a calculating graph (degree-one factors):
+docs/DESIGN.md, "Operation count".  For a calculating graph (degree-one factors):
 
 * an addend with f factors and coefficient k costs f − 1 multiplications, plus one if
   |k| ≠ 1 (an addend with no factor is a constant and costs nothing);
@@ -18,7 +18,7 @@ from __future__ import annotations
 from collections.abc import Iterable
 from dataclasses import dataclass
 
-from robosym.analytic import Expression
+from robosym.analytic import MAIN, AnalyticExpressions, Expression
 from robosym.graph import COMPUTED, CalculatingGraph
 
 
@@ -90,3 +90,40 @@ def expression_cost(expr: Expression) -> OpCount:
         n = sum(d for _, d in mono)
         mul += addend_cost(k, n)
     return OpCount(mul, max(len(expr) - 1, 0), 0)
+
+
+def model_cost(g: CalculatingGraph, a: AnalyticExpressions | None = None) -> OpCount:
+    """Operation count of a model: the calculating graph reachable from its elements, or,
+    while analytic expressions exist (``a``), every main expression's analytic count plus
+    the graph part the expressions do not cover (unmarked elements, opaque elementary
+    variables), where a main variable's graph node counts as computed by its expression."""
+    if a is None:
+        return graph_cost(g)
+    covered = {v.graph_code for v in a.variables.values() if v.kind == MAIN and v.graph_code}
+    cost = OpCount()
+    for expr in a.expressions.values():
+        cost = cost + expression_cost(expr)
+    roots = {e.code for e in g.elements if e.code not in covered}
+    roots |= {v.graph_code for v in a.variables.values()
+              if v.kind != MAIN and v.graph_code is not None and v.graph_code not in covered}
+    deps: dict[int, list[tuple[float, tuple[int, ...]]]] = {}
+    for ad in g.addends:
+        deps.setdefault(ad.code, []).append((ad.value, ad.factors))
+    seen: set[int] = set()
+    stack = list(roots)
+    mul = add = 0
+    while stack:
+        c = stack.pop()
+        if c in seen or c in covered:
+            continue
+        seen.add(c)
+        rows = deps.get(c, [])
+        add += max(len(rows) - 1, 0)
+        for value, factors in rows:
+            mul += addend_cost(value, len(factors))
+            stack.extend(factors)
+    by = g.by_code()
+    fn_codes = {c for c in seen if c in by and by[c].input_kind in ("sin", "cos")}
+    fn_codes |= {v.graph_code for v in a.variables.values()
+                 if v.graph_code in by and by[v.graph_code].input_kind in ("sin", "cos")}
+    return cost + OpCount(mul, add, len(fn_codes))

@@ -38,7 +38,7 @@ def _label(name: str) -> str:
 def plot_passes(results: Sequence[Any], path: str | Path, title: str | None = None) -> Path:
     """Write a PNG of mul / add / fn (bars) and total (line) after each step to ``path``.
 
-    ``results`` is the form count first, then the :class:`robosym.api.PassResult` of each
+    ``results`` is the form count first, then the :class:`robosym.model.StepResult` of each
     pass in order.  The y axis is logarithmic when the counts span more than a factor of 20
     (exp_form's expansion would flatten everything else)."""
     try:

@@ -89,7 +89,9 @@ def test_eval_states_batch_equals_single(tmp_path: Path, backend_url: str) -> No
     (["eval", "--q", "[1,2]"], "6 entries"),
     (["eval", "--q", "not json"], "not valid JSON"),
     (["eval", "--q", "[0,0,0,0,0,0]", "--param", "nope=1"], "unknown parameter"),
-    (["eval", "--q", "[0,0,0,0,0,0]", "--qd", "[0,0,0,0,0,0]"], "both --qd and --qdd"),
+    (["eval", "--q", "[0,0,0,0,0,0]", "--qdd", "[0,0,0,0,0,0]"], "qdd needs qd"),
+    (["eval", "--q", "[0,0,0,0,0,0]", "--sigma", "[0]"], "no closure"),
+    (["eval", "--q", "[[0,0,0,0,0,0]]"], "one list"),
     (["eval"], "--q"),
     (["choose", "--quantity", "X"], "unknown quantity"),
 ])

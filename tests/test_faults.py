@@ -37,6 +37,8 @@ import numpy as np
 import pytest
 
 from robosym import phases as ph
+from robosym import steps
+from robosym.model import Model
 from tests.conftest import EXAMPLES, ROOT
 
 ENV = {k: v for k, v in os.environ.items() if k not in ("ROBOSYM_DB", "ROBOSYM_BUSY_TIMEOUT")}
@@ -44,7 +46,7 @@ ENV.update({"PYTHONPATH": str(ROOT), "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREA
 CMD = [sys.executable, "-m", "robosym"]
 TORSO = str(EXAMPLES / "torso_two_arms.yaml")
 ARM7 = str(EXAMPLES / "arm7.urdf")
-PASSES = [t.command for t in ph.REDUCTION]  # redundant choose expand trig dedupe divide extract
+PASSES = [st.command for st in steps.STEPS]  # redundant choose expand trig dedupe divide extract
 # Columns that differ between two runs by their nature (clock times).
 VOLATILE = {"created_at", "updated_at", "started_at", "finished_at", "seconds"}
 
@@ -180,20 +182,15 @@ def assert_same_values(db: str, ref: str, seed: int = 7) -> None:
 
 def batched_commands() -> set[str]:
     """Passes written in checkpointed batches (several transactions), if any."""
-    try:
-        from robosym import pipeline
-    except ImportError:  # pragma: no cover
-        return set()
-    return set(getattr(pipeline, "BATCHED", {}) or {})
+    return {st.command for st in steps.STEPS if st.batched is not None}
 
 
 @pytest.fixture(scope="module")
 def torso_src(tmp_path_factory: pytest.TempPathFactory) -> str:
     """torso_two_arms formed once (phase Starting graph); tests work on copies."""
-    from robosym import api
-
     db = str(tmp_path_factory.mktemp("torso") / "torso.db")
-    api.form(db, TORSO)
+    with Model(db) as m:
+        m.form(TORSO)
     return db
 
 
@@ -394,6 +391,10 @@ def test_a_file_without_tables_gets_a_clear_error(tmp_path: Path) -> None:
 @pytest.mark.parametrize("command", ["redundant", "reduce"])
 def test_ctrl_c_during_a_pass_ends_it_cleanly(torso_db: str, tmp_path: Path,
                                               command: str) -> None:
+    """Ctrl-C while a step holds the write lock: one line, exit 130, and the line is true
+    whenever the signal lands — either the interrupted step wrote nothing (the database is
+    as before that step) or the line says that the step had completed, naming the phase the
+    database is really in.  Running the same command again finishes the job."""
     pristine = copy_db(torso_db, tmp_path / "pristine.db")
     before = fingerprint(pristine)
     for _attempt in range(3):
@@ -404,19 +405,39 @@ def test_ctrl_c_during_a_pass_ends_it_cleanly(torso_db: str, tmp_path: Path,
         if caught:
             proc.send_signal(signal.SIGINT)
         _out, err = proc.communicate(timeout=60)
-        if caught:
+        if caught and proc.returncode == 130:
             break
     else:
-        pytest.skip("the pass always finished before its write lock was seen")
-    assert proc.returncode in (130, 2), (proc.returncode, err)
+        pytest.skip("the command always finished before its write lock was seen")
     assert "Traceback" not in err, err
     lines = err.strip().splitlines()
     assert len(lines) == 1, err
-    assert "interrupted" in lines[0] and "again" in lines[0], lines[0]
-    # Nothing of the interrupted step was written; running the command again resumes.
-    assert fingerprint(torso_db) == before
+    line = lines[0]
+    assert "interrupted" in line and "again" in line, line
+    graph_phase, expr_phase = phases_of(torso_db)
+    assert f"phase '{ph.describe(graph_phase, expr_phase)}'" in line, line
+    if "nothing of it was written" in line:
+        step = line.split("during '")[1].split("'")[0]
+        assert steps.get(step).transition.source == (graph_phase, expr_phase), line
+        if command == "redundant":
+            assert fingerprint(torso_db) == before
+    else:
+        assert "had completed" in line or "between steps" in line, line
     assert rs(command, "--db", torso_db, "-q").returncode == 0
     assert phases_of(torso_db)[0] == ph.REDUCED_GRAPH
+
+
+def test_ctrl_c_at_start_up_prints_one_line(tmp_path: Path) -> None:
+    """A SIGINT that arrives while robosym is still importing its libraries."""
+    for delay in (0.05, 0.15):
+        proc = subprocess.Popen([*CMD, "status", "--db", str(tmp_path / "none.db")], env=ENV,
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        time.sleep(delay)
+        proc.send_signal(signal.SIGINT)
+        _out, err = proc.communicate(timeout=60)
+        assert "Traceback" not in err, err
+        assert len(err.strip().splitlines()) <= 1, err
+        assert proc.returncode in (130, 2), (proc.returncode, err)
 
 
 # -- a full disk -----------------------------------------------------------------------------

@@ -8,13 +8,13 @@ import pytest
 from click.testing import CliRunner
 
 from robosym import phases as ph
-from robosym import store
+from robosym import steps, store
 from robosym.cli import cli
 from robosym.database import open_engine, transaction
 from robosym.graph import Addend, CalculatingGraph, Element, Variable
 from robosym.mechanism import Body, Lin, Mechanism
 
-PASS_COMMANDS = [t.command for t in ph.REDUCTION]
+PASS_COMMANDS = [st.command for st in steps.STEPS]
 
 
 def _tiny_model(db: str, graph_phase: int, expr_phase: int) -> None:
@@ -55,15 +55,14 @@ def _snapshot(db: str) -> list[tuple]:
 STATES = [(g, e) for g in (ph.STARTING_GRAPH, ph.REDUCED_GRAPH, ph.MARKED_GRAPH,
                            ph.RECONNECTED_GRAPH, ph.CONNECTED_GRAPH)
           for e in range(5)
-          if (g, e) in {(t.graph_from, t.expr_from) for t in ph.REDUCTION}
-          or (g, e) in {(t.graph_to, t.expr_to) for t in ph.REDUCTION}]
+          if (g, e) in {st.transition.source for st in steps.STEPS}
+          or (g, e) in {st.transition.target for st in steps.STEPS}]
 
 
 @pytest.mark.parametrize("state", STATES)
 @pytest.mark.parametrize("command", PASS_COMMANDS)
 def test_guard_refuses_out_of_order(any_db: str, state: tuple[int, int], command: str) -> None:
-    t = ph.TRANSITIONS[command]
-    if (t.graph_from, t.expr_from) == state:
+    if steps.get(command).transition.source == state:
         pytest.skip("in order")
     db = any_db
     _tiny_model(db, *state)
@@ -72,7 +71,7 @@ def test_guard_refuses_out_of_order(any_db: str, state: tuple[int, int], command
     assert res.exit_code == 2
     msg = res.stderr if hasattr(res, "stderr") else res.output
     assert ph.describe(*state) in msg
-    assert ph.next_command(*state) in msg
+    assert steps.next_command(*state) in msg
     assert msg[-1] == "\n" and msg.count("\n") == 1
     assert _snapshot(db) == before
 
@@ -103,9 +102,9 @@ def test_missing_database(tmp_path) -> None:  # type: ignore[no-untyped-def]
 
 def test_transitions_cover_fig3() -> None:
     # The chain of transitions ends where it may start again: Reduced graph.
-    seq = [(t.graph_from, t.expr_from, t.graph_to, t.expr_to) for t in ph.REDUCTION]
+    seq = [st.transition for st in steps.STEPS]
     for a, b in zip(seq, seq[1:]):
-        assert a[2:] == b[:2]
-    assert seq[-1][2:] == (ph.REDUCED_GRAPH, ph.NO_EXPRESSIONS)
-    assert ph.remaining(ph.REDUCED_GRAPH, 0)[0].command == "choose"
-    assert len(ph.remaining(ph.STARTING_GRAPH, 0)) == len(ph.REDUCTION)
+        assert a.target == b.source
+    assert seq[-1].target == (ph.REDUCED_GRAPH, ph.NO_EXPRESSIONS)
+    assert steps.remaining(ph.REDUCED_GRAPH, 0)[0].command == "choose"
+    assert len(steps.remaining(ph.STARTING_GRAPH, 0)) == len(steps.STEPS)

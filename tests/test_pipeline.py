@@ -18,9 +18,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from robosym import api, store
+from robosym import steps, store
 from robosym import phases as ph
-from robosym.database import open_engine, transaction
+from robosym.model import Model
 from robosym.evaluate import Plan, make_state
 from tests.conftest import EXAMPLES, PG_URL, ROOT, new_database_url
 
@@ -28,23 +28,20 @@ MECHANISMS = ["puma560.yaml", "torso_two_arms.yaml", "fourbar.yaml", "planar_2r.
 
 
 def _graph(db: str):  # type: ignore[no-untyped-def]
-    engine = open_engine(db, write=False)
-    with transaction(engine) as s:
-        info = store.require_model(s)
-        g = store.load_graph(s, info.graph_id)
-    engine.dispose()
-    return info, g
+    with Model(db) as m:
+        return m.info(), m.graph()
 
 
 def _snapshots(db: str, name: str) -> list[tuple[str, object]]:
-    api.form(db, str(EXAMPLES / name))
-    snaps = [("graph_form", _graph(db))]
-    for tr in ph.REDUCTION:
-        r = api.run_pass(db, tr.command)
-        assert r.phase_to == ph.describe(tr.graph_to, tr.expr_to)
-        # the count a step reports is the count of what it stored
-        assert r.after.as_dict() == api.status(db)["operations"], tr.method
-        snaps.append((tr.method, _graph(db)))
+    with Model(db) as m:
+        m.form(str(EXAMPLES / name))
+        snaps = [("graph_form", _graph(db))]
+        for st in steps.STEPS:
+            r = m.step(st.command)
+            assert r.phase_to == ph.describe(*st.transition.target)
+            # the count a step reports is the count of what it stored
+            assert r.after.as_dict() == m.status().operations, st.method
+            snaps.append((st.method, _graph(db)))
     return snaps
 
 
@@ -97,17 +94,18 @@ def test_reduce_lowers_the_operation_count(pipeline) -> None:  # type: ignore[no
 
 def test_reduce_again_after_marking_a_subgraph(backend_url: str) -> None:
     db = backend_url
-    api.form(db, str(EXAMPLES / "puma560.yaml"))
-    info0, g0 = _graph(db)
-    api.reduce(db, {"quantities": ["G"]})
-    assert api.status(db)["phase"]["graph"] == "Reduced graph"
-    results = api.reduce(db, {"quantities": ["H"]})
-    assert results[0].command == "choose"
-    info, g = _graph(db)
-    ref, out = _eval(info0, g0, 1), _eval(info, g, 1)
-    for key in ref:
-        assert np.allclose(out[key], ref[key], rtol=1e-9, atol=1e-9)
-    log = api.status(db)["pass_log"]
+    with Model(db) as m:
+        m.form(str(EXAMPLES / "puma560.yaml"))
+        info0, g0 = _graph(db)
+        m.reduce(quantities=["G"])
+        assert m.status().phase["graph"] == "Reduced graph"
+        results = m.reduce(quantities=["H"])
+        assert results[0].command == "choose"
+        info, g = _graph(db)
+        ref, out = _eval(info0, g0, 1), _eval(info, g, 1)
+        for key in ref:
+            assert np.allclose(out[key], ref[key], rtol=1e-9, atol=1e-9)
+        log = m.status().pass_log
     assert [r["pass"] for r in log].count("graph_choice") == 2
 
 
@@ -165,16 +163,16 @@ def test_expand_interrupted_between_batches_resumes_where_it_stopped(
         backend_url: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """exp_form writes checkpointed batches: interrupted after two batches, the rerun does
     only the remaining ones and the model equals an uninterrupted run's."""
-    from robosym import pipeline
-
     ref_db = str(tmp_path / "ref.db")
-    api.form(ref_db, str(EXAMPLES / "puma560.yaml"))
-    api.reduce(ref_db)
+    with Model(ref_db) as ref:
+        ref.form(str(EXAMPLES / "puma560.yaml"))
+        ref.reduce()
     db = backend_url
-    api.form(db, str(EXAMPLES / "puma560.yaml"))
-    api.run_pass(db, "redundant")
-    api.run_pass(db, "choose")
-    real_step = pipeline.ExpandInBatches.step
+    m = Model(db)
+    m.form(str(EXAMPLES / "puma560.yaml"))
+    m.redundant()
+    m.choose()
+    real_step = steps.ExpandInBatches.step
     calls: list[int] = []
 
     def flaky(self, s, info, ctx, b):  # type: ignore[no-untyped-def]
@@ -183,18 +181,19 @@ def test_expand_interrupted_between_batches_resumes_where_it_stopped(
         calls.append(b)
         real_step(self, s, info, ctx, b)
 
-    monkeypatch.setattr(pipeline.ExpandInBatches, "step", flaky)
+    monkeypatch.setattr(steps.ExpandInBatches, "step", flaky)
     with pytest.raises(KeyboardInterrupt):
-        api.run_pass(db, "expand")
-    st = api.status(db)
-    assert st["phase"]["graph"] == "Marked graph" and st["next"] == "robosym expand"
-    monkeypatch.setattr(pipeline.ExpandInBatches, "step", real_step)
+        m.expand()
+    st = m.status()
+    assert st.phase["graph"] == "Marked graph" and st.next == "robosym expand"
+    monkeypatch.setattr(steps.ExpandInBatches, "step", real_step)
     resumed: list[int] = []
-    monkeypatch.setattr(pipeline.ExpandInBatches, "step",
+    monkeypatch.setattr(steps.ExpandInBatches, "step",
                         lambda self, s, i, c, b: (resumed.append(b), real_step(self, s, i, c, b)))
-    api.run_pass(db, "expand")
+    m.expand()
     assert resumed and resumed[0] == 2  # the two finished batches were not redone
-    api.reduce(db)
+    m.reduce()
+    m.close()
     info_a, g_a = _graph(ref_db)
     info_b, g_b = _graph(db)
     key = lambda g: (sorted((v.code, v.name, v.type, v.level) for v in g.variables),  # noqa: E731

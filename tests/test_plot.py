@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from robosym.api import PassResult
+from robosym.model import StepResult as PassResult
 from robosym.errors import InputError
 from robosym.opcount import OpCount
 from robosym.plot import MISSING, plot_passes

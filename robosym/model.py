@@ -1,0 +1,609 @@
+"""The library API: :class:`Model`, one object per model database.
+
+    with robosym.Model("puma.db") as m:
+        m.form("examples/puma560.yaml")
+        m.reduce()
+        H = m.evaluate(q=[0, 0.5, 0, 0, 0, 0])["H"]      # (6, 6) NumPy array
+        code = m.print("c")
+
+A Model owns its engines for its lifetime (close it, or use it as a context manager).  Each
+method runs in its own transaction — a reduction step's writes, its compare-and-set phase
+move and its pass-log row commit together — and returns plain data (dataclasses, NumPy
+arrays, text).  The CLI (:mod:`robosym.cli`) is a thin layer that formats what these methods
+return.  Errors are :class:`robosym.errors.RobosymError` subclasses.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import time
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+from sqlalchemy import func, insert, select
+from sqlalchemy.engine import Engine
+from sqlalchemy.orm import Session
+
+from robosym import phases as ph
+from robosym import schema as t
+from robosym import steps, store
+from robosym.database import (
+    ensure_database,
+    init_database,
+    open_engine,
+    transaction,
+    upgrade_database,
+)
+from robosym.errors import InputError, PhaseError
+from robosym.graph import CalculatingGraph
+from robosym.opcount import OpCount, graph_cost
+
+# -- what the methods return ---------------------------------------------------------------
+
+
+@dataclass
+class FormResult:
+    """graph_form's outcome: the model's name and joints, the graph's size, the time and the
+    operation count of the formed graph, and the loader's warnings."""
+
+    name: str
+    joints: list[str]
+    variables: int
+    addends: int
+    factors: int
+    seconds: float
+    warnings: list[str] = field(default_factory=list)
+    cost: OpCount = field(default_factory=OpCount)
+
+
+@dataclass
+class StepResult:
+    """One reduction step's outcome, as written to the pass log."""
+
+    command: str
+    method: str
+    phase_from: str
+    phase_to: str
+    before: OpCount
+    after: OpCount
+    seconds: float
+    note: str
+
+
+@dataclass
+class Status:
+    """What ``robosym status`` shows: phase, counts per table, variables by type and level,
+    operation count and the model's pass log.  ``model`` is None when the database holds no
+    model (then only ``database``, ``tables``, ``phase`` and ``next`` are meaningful)."""
+
+    database: str
+    tables: dict[str, int]
+    phase: dict[str, Any]
+    next: str
+    pass_log: list[dict[str, Any]] = field(default_factory=list)
+    model: str | None = None
+    joints: list[str] = field(default_factory=list)
+    joint_kinds: list[str] = field(default_factory=list)
+    n_constraints: int = 0
+    reduced: bool = False
+    variables_by_type_level: dict[str, dict[str, int]] = field(default_factory=dict)
+    max_level: int = 0
+    elements: dict[str, dict[str, int]] = field(default_factory=dict)
+    forms: dict[str, str] = field(default_factory=dict)
+    operations: dict[str, int] = field(default_factory=dict)
+    options: dict[str, Any] = field(default_factory=dict)
+    parameters: dict[str, float] = field(default_factory=dict)
+
+    def as_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        if self.model is None:
+            return {k: d[k] for k in ("database", "tables", "pass_log", "phase", "next")}
+        return d
+
+
+@dataclass
+class RunResult:
+    """The main job's outcome: how the model got there (formed anew or resumed), the steps
+    run, the printed code and the quantities the operation counts cover."""
+
+    form: FormResult | None
+    resumed_from: str | None
+    steps: list[StepResult]
+    code: str
+    quantities: list[str]
+    start_cost: OpCount
+
+
+# -- the model -----------------------------------------------------------------------------
+
+
+class Model:
+    """A model database (SQLite path or SQLAlchemy URL) and the model it holds."""
+
+    def __init__(self, db: str = "model.db") -> None:
+        self.db = db
+        self._engines: dict[bool, Engine] = {}
+        # The step in progress (command, the state it leaves), for a true message when the
+        # user interrupts: see describe_interruption().
+        self.activity: tuple[str, tuple[int, int]] | None = None
+
+    # context management ------------------------------------------------------------------
+
+    def __enter__(self) -> Model:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        for e in self._engines.values():
+            e.dispose()
+        self._engines.clear()
+
+    def _engine(self, write: bool) -> Engine:
+        if write not in self._engines:
+            self._engines[write] = open_engine(self.db, write=write)
+        return self._engines[write]
+
+    @contextlib.contextmanager
+    def session(self, write: bool = False) -> Iterator[Session]:
+        """One transaction (BEGIN IMMEDIATE / the writer lock when ``write``); commits on
+        success, rolls back on any error."""
+        with transaction(self._engine(write)) as s:
+            yield s
+
+    # database ------------------------------------------------------------------------------
+
+    def init(self) -> str:
+        """Create an empty model database at the current schema revision; returns it."""
+        self.close()
+        return init_database(self.db)
+
+    def upgrade(self) -> tuple[str | None, str]:
+        """Migrate an older database; returns (revision before, revision after)."""
+        self.close()
+        return upgrade_database(self.db)
+
+    def info(self) -> store.ModelInfo:
+        """The stored model (PhaseError if the database holds none)."""
+        with self.session() as s:
+            return store.require_model(s)
+
+    def graph(self) -> CalculatingGraph:
+        """The stored calculating graph, in memory (it can be evaluated with
+        :func:`robosym.evaluate.evaluate_graph` and printed with
+        :func:`robosym.printing.print_graph` without a database)."""
+        with self.session() as s:
+            return store.load_graph(s, store.require_model(s).graph_id)
+
+    def has_model(self) -> bool:
+        with self.session() as s:
+            return store.model_info(s) is not None
+
+    # graph_form ----------------------------------------------------------------------------
+
+    def form(self, mechanism: str, *, replace: bool = False, numeric: bool = False,
+             symbolic_inertia: bool = False) -> FormResult:
+        """graph_form: load the mechanism (YAML, JSON or URDF), form its model by
+        Newton–Euler into the calculating graph (phase Starting graph).  Refuses to replace
+        a stored model unless ``replace``."""
+        from robosym.loaders import load_mechanism
+        from robosym.newton_euler import form_graph
+
+        t0 = time.perf_counter()
+        mech = load_mechanism(mechanism)  # validate before touching the database
+        if numeric:
+            mech = mech.numeric()
+        if not replace and self._exists():
+            self._refuse_replace()
+        graph = form_graph(mech, symbolic_inertia=symbolic_inertia)
+        ensure_database(self.db)
+        self.activity = ("form", ph.FORM.target)
+        with self.session(write=True) as s:
+            info = store.model_info(s)
+            if info is not None:
+                if not replace:
+                    self._refuse_replace(info)
+                store.delete_model(s)
+            started = store.now()
+            gid = store.save_model(
+                s, mech, graph, ph.STARTING_GRAPH,
+                {"numeric": numeric, "symbolic_inertia": symbolic_inertia,
+                 "source_path": str(mechanism)},
+            )
+            cost = graph_cost(graph)
+            rows = store.count_rows(s, gid)
+            _log(s, gid, "graph_form", started, time.perf_counter() - t0,
+                 ph.describe(ph.NO_GRAPH, 0), ph.describe(ph.STARTING_GRAPH, 0),
+                 0, rows, OpCount(), cost, "; ".join(mech.warnings))
+        self.activity = None
+        return FormResult(
+            mech.name, mech.joint_names, len(graph.variables), len(graph.addends),
+            sum(len(a.factors) for a in graph.addends), time.perf_counter() - t0,
+            list(mech.warnings), cost,
+        )
+
+    def _exists(self) -> bool:
+        from robosym.database import is_uninitialised
+
+        return not is_uninitialised(self.db) and self.has_model()
+
+    def _refuse_replace(self, info: store.ModelInfo | None = None) -> None:
+        info = info or self.info()
+        raise PhaseError(
+            f"the database {self.db} already holds the model of '{info.name}' (phase "
+            f"'{ph.describe(info.graph_phase, info.expr_phase)}'); use --replace to "
+            "overwrite it, or another --db")
+
+    # the reduction steps -------------------------------------------------------------------
+
+    def step(self, command: str, *, expect: tuple[int, int] | None = None,
+             known_cost: OpCount | None = None, **options: Any) -> StepResult:
+        """Run one reduction step: check its phase, do its work, log it and move the phase,
+        all in one transaction (exp_form: in checkpointed batches, the phase moving in the
+        last).  ``expect``: the state the caller saw before (a different state now means
+        another process moved the model); ``known_cost``: the operation count of the
+        stored model if the caller has just measured it."""
+        st = steps.get(command)
+        tr = st.transition
+        self.activity = (command, tr.target)
+        t0 = time.perf_counter()
+        try:
+            if st.batched is not None:
+                b = st.batched
+                with self.session(write=True) as s:
+                    info = self._check(s, st, expect)
+                    ctx = b.start(s, info, options, known_cost or steps.load_cost(s, info),
+                                  store.count_rows(s, info.graph_id, info.expressions_id))
+                for k in b.remaining(ctx):
+                    with self.session(write=True) as s:
+                        info = self._check(s, st, expect)
+                        b.step(s, info, ctx, k)
+            with self.session(write=True) as s:
+                info = self._check(s, st, expect)
+                started = store.now()
+                if st.batched is not None:
+                    cp = ctx["cp"]
+                    before = OpCount(cp["before"]["mul"], cp["before"]["add"],
+                                     cp["before"]["fn"])
+                    rows_before = cp["rows_before"]
+                    outcome = st.batched.finish(s, info, ctx)
+                else:
+                    if st.run is None:
+                        raise RuntimeError(f"step {command!r} has no function")
+                    before = known_cost or steps.load_cost(s, info)
+                    rows_before = store.count_rows(s, info.graph_id, info.expressions_id)
+                    outcome = st.run(steps.StepContext(s, info, options, before))
+                after = outcome.apply(s, info)
+                self._move_phase(s, info, tr)
+                after_info = store.require_model(s)
+                rows_after = store.count_rows(s, after_info.graph_id, after_info.expressions_id)
+                seconds = time.perf_counter() - t0
+                frm, to = ph.describe(*tr.source), ph.describe(*tr.target)
+                _log(s, info.graph_id, st.method, started, seconds, frm, to,
+                     rows_before, rows_after, before, after, outcome.note)
+            return StepResult(command, st.method, frm, to, before, after, seconds,
+                              outcome.note)
+        finally:
+            self.activity = None
+
+    def _check(self, s: Session, st: steps.Step, expect: tuple[int, int] | None
+               ) -> store.ModelInfo:
+        info = store.require_model(s)
+        state = (info.graph_phase, info.expr_phase)
+        if expect is not None and state != expect:
+            last = s.execute(select(t.PassLog.pass_name, t.PassLog.finished_at)
+                             .where(t.PassLog.graph_id == info.graph_id)
+                             .order_by(t.PassLog.id.desc()).limit(1)).first()
+            done = (f"; its last finished step is {last[0]} at "
+                    f"{last[1].isoformat(timespec='seconds')} UTC" if last else "")
+            raise PhaseError(
+                f"another robosym process is working on this model: its phase moved from "
+                f"'{ph.describe(*expect)}' to '{ph.describe(*state)}' while this command "
+                f"waited{done}; run 'robosym status' when it has finished")
+        steps.check(st, *state)
+        return info
+
+    @staticmethod
+    def _move_phase(s: Session, info: store.ModelInfo, tr: ph.Transition) -> None:
+        now = store.require_model(s)
+        if now.graph_phase != tr.graph_to:
+            store.set_graph_phase(s, info.graph_id, now.graph_phase, tr.graph_to)
+        if tr.expr_to != ph.NO_EXPRESSIONS and now.expressions_id is not None \
+                and now.expr_phase != tr.expr_to:
+            store.set_expr_phase(s, now.expressions_id, now.expr_phase, tr.expr_to)
+
+    def redundant(self) -> StepResult:
+        """redundant_operations (see :mod:`robosym.passes.redundant_operations`)."""
+        return self.step("redundant")
+
+    def choose(self, quantities: Sequence[str] = (), elements: Sequence[str] = ()
+               ) -> StepResult:
+        """graph_choice: mark the whole model (default) or quantities / single elements."""
+        return self.step("choose", quantities=list(quantities), elements=list(elements))
+
+    def expand(self, budget: int | None = None) -> StepResult:
+        """exp_form, in checkpointed batches (an interrupted run resumes)."""
+        return self.step("expand", budget=budget)
+
+    def trig(self) -> StepResult:
+        """trigonometric_ident."""
+        return self.step("trig")
+
+    def dedupe(self) -> StepResult:
+        """neglect_ident + reconnect_ident."""
+        return self.step("dedupe")
+
+    def divide(self) -> StepResult:
+        """divide_prod + connect_prod."""
+        return self.step("divide")
+
+    def extract(self) -> StepResult:
+        """extraction_of_monomes + exp_destruct."""
+        return self.step("extract")
+
+    def reduce(self, quantities: Sequence[str] = (), elements: Sequence[str] = (),
+               progress: Callable[[StepResult], None] | None = None,
+               before_step: Callable[[str], None] | None = None) -> list[StepResult]:
+        """Run every reduction step that remains from the current phase.  ``before_step``
+        is called with each step's method name before it starts, ``progress`` with each
+        result after it."""
+        info = self.info()
+        state = (info.graph_phase, info.expr_phase)
+        todo = steps.remaining(*state)
+        if not todo:
+            raise PhaseError(f"nothing to reduce in phase '{ph.describe(*state)}'")
+        results: list[StepResult] = []
+        for st in todo:
+            if before_step:
+                before_step(st.method)
+            r = self.step(st.command, expect=state,
+                          known_cost=results[-1].after if results else None,
+                          quantities=list(quantities), elements=list(elements))
+            state = st.transition.target
+            results.append(r)
+            if progress:
+                progress(r)
+        return results
+
+    # num_values ----------------------------------------------------------------------------
+
+    def evaluate(self, q: Any, qd: Any = None, qdd: Any = None, sigma: Any = None,
+                 params: Mapping[str, float] | None = None,
+                 batch: bool | None = None) -> dict[str, np.ndarray]:
+        """num_values: H (n×n), C (n×n×n), G (n), B (n×k, closed chains), given q̇ the
+        velocity torques V = q̇ᵀCq̇ (n), and given q̇ and q̈ P (n), as NumPy arrays.  One state (q of shape (n,)) is evaluated bottom-up by
+        level-ordered queries (the paper's num_values); many (q of shape (N, n)) by the NumPy
+        plan, with a leading axis of length N.  ``params`` overrides named parameters for
+        this evaluation only."""
+        from robosym.evaluate import batch_values, make_state, num_values
+
+        info = self.info()
+        if sigma is not None and not info.n_constraints:
+            raise InputError("sigma (closure reactions) is for closed chains; this model "
+                             "has no closure")
+        if qdd is not None and qd is None:
+            raise InputError("qdd needs qd too (P = H q̈ + q̇ᵀCq̇ + hG): give both")
+        single = np.ndim(q) == 1
+        st = make_state(info.n, info.n_constraints, q, qd, qdd, sigma)
+        if st.sigma is None and info.n_constraints and st.qdd is not None:
+            st.sigma = np.zeros((st.count, info.n_constraints))
+        use_batch = (not single) if batch is None else batch
+        with self.session(write=not use_batch) as s:
+            info = store.require_model(s)
+            steps.check_read("eval", info.graph_phase)
+            out = (batch_values if use_batch else num_values)(s, info, st, params)
+        if st.qd is not None:  # the velocity torques q̇ᵀCq̇, from the tensor just evaluated
+            out["V"] = np.einsum("nijk,nj,nk->ni", out["C"], st.qd, st.qd)
+        return {k: v[0] for k, v in out.items()} if single else out
+
+    def complete(self, q: Sequence[float], independent: Sequence[int],
+                 params: Mapping[str, float] | None = None) -> dict[str, list[float]]:
+        """Closed chains: complete a configuration from the independent joints (1-based
+        numbers); returns {"q": [...], "residual": [...]} (the loop residual)."""
+        from robosym.closure import complete_configuration, loop_residual
+        from robosym.loaders import load_mechanism_text
+
+        with self.session() as s:
+            info = store.require_model(s)
+            m = s.get(t.Mechanism, info.mechanism_id)
+            if m is None:
+                raise PhaseError("the database holds no mechanism")
+            source = (m.source_document, m.source_format, m.name)
+        if not info.n_constraints:
+            raise InputError("the model has no closure; --complete is for closed chains")
+        if not isinstance(q, list | tuple) or len(q) != info.n or not all(
+                isinstance(x, int | float) and not isinstance(x, bool) for x in q):
+            raise InputError(f"--complete: q must be a list of {info.n} numbers")
+        if not isinstance(independent, list | tuple) or not independent or not all(
+                isinstance(i, int) and not isinstance(i, bool) for i in independent):
+            raise InputError("--complete: independent must be a list of 1-based joint numbers")
+        if any(i < 1 or i > info.n for i in independent):
+            raise InputError(f"--complete: independent joints must be numbers 1..{info.n}")
+        mech = load_mechanism_text(*source)
+        if params:
+            unknown = sorted(set(params) - set(mech.parameters))
+            if unknown:
+                raise InputError(f"unknown parameter {unknown[0]!r}")
+            mech.parameters.update(params)
+        qc = complete_configuration(mech, [float(x) for x in q], [i - 1 for i in independent])
+        return {"q": [float(x) for x in qc],
+                "residual": [float(x) for x in loop_residual(mech, qc)]}
+
+    # model_print ---------------------------------------------------------------------------
+
+    def print(self, lang: str = "text", quantities: Sequence[str] = (),
+              name: str | None = None) -> str:
+        """model_print: the chosen quantities (default: all) as text, Python or C."""
+        from robosym.printing import print_model
+
+        with self.session() as s:
+            info = store.require_model(s)
+            steps.check_read("print", info.graph_phase, ph.PRINT_PHASES)
+            if name is None:
+                return print_model(s, info, lang, list(quantities))
+            return print_model(s, info, lang, list(quantities), name=name)
+
+    # status, destroy -----------------------------------------------------------------------
+
+    def status(self) -> Status:
+        """Phase, counts per table, variables by type and level, operation count, pass log."""
+        with self.session() as s:
+            info = store.model_info(s)
+            counts = {
+                tbl.__tablename__: s.execute(select(func.count()).select_from(tbl)).scalar() or 0
+                for tbl in (t.Mechanism, t.CalculatingGraph, t.GraphVariable, t.GraphAddend,
+                            t.GraphFactor, t.ModelElement, t.AnalyticExpressions,
+                            t.AnalyticVariable, t.AnalyticAddend, t.Factor, t.PassLog)
+            }
+            if info is None:
+                return Status(self.db, counts,
+                              {"graph": ph.GRAPH_PHASE_NAMES[ph.NO_GRAPH],
+                               "expressions": ph.EXPRESSION_PHASE_NAMES[0]},
+                              steps.next_command(0, 0))
+            log = _pass_log(s, info.graph_id)
+            reduced = any(r["pass"].startswith("extraction_of_monomes") for r in log)
+            gv = t.GraphVariable
+            by_type_level: dict[str, dict[str, int]] = {}
+            for typ, lvl, cnt in s.execute(
+                select(gv.type, gv.level, func.count())
+                .where(gv.graph_id == info.graph_id).group_by(gv.type, gv.level)
+            ):
+                by_type_level.setdefault(str(typ), {})[str(lvl)] = cnt
+            me = t.ModelElement
+            stored = {q: c for q, c in s.execute(
+                select(me.quantity, func.count()).where(me.graph_id == info.graph_id)
+                .group_by(me.quantity))}
+            n, k = info.n, info.n_constraints
+            expected = {"H": n * (n + 1) // 2, "C": n * n * (n + 1) // 2, "G": n,
+                        "B": n * k, "P": n}
+            return Status(
+                database=self.db, tables=counts,
+                phase={"graph": ph.GRAPH_PHASE_NAMES[info.graph_phase],
+                       "expressions": ph.EXPRESSION_PHASE_NAMES[info.expr_phase],
+                       "graph_code": info.graph_phase, "expressions_code": info.expr_phase},
+                next=steps.next_command(info.graph_phase, info.expr_phase, reduced),
+                pass_log=log, model=info.name, joints=info.joint_names,
+                joint_kinds=info.joint_kinds, n_constraints=k, reduced=reduced,
+                variables_by_type_level=by_type_level,
+                max_level=max((int(lv) for d in by_type_level.values() for lv in d), default=0),
+                elements={q: {"distinct": expected[q], "stored": stored.get(q, 0),
+                              "structurally_zero": expected[q] - stored.get(q, 0)}
+                          for q in expected if expected[q]},
+                forms=store.element_forms(s, info.graph_id),
+                operations=steps.load_cost(s, info).as_dict(),
+                options={k2: v for k2, v in info.options.items() if k2 != "parameters"},
+                parameters=info.options.get("parameters", {}),
+            )
+
+    def destroy(self) -> str:
+        """graph_destruct: remove the model (and its history) from the database; returns
+        the model's name."""
+        with self.session(write=True) as s:
+            info = store.require_model(s)
+            started = store.now()
+            before = steps.load_cost(s, info)
+            rows = store.count_rows(s, info.graph_id, info.expressions_id)
+            store.delete_model(s)
+            _log(s, None, "graph_destruct", started, 0.0,
+                 ph.describe(info.graph_phase, info.expr_phase), ph.describe(ph.NO_GRAPH, 0),
+                 rows, 0, before, OpCount(), f"model of {info.name}")
+            return info.name
+
+    # the main job --------------------------------------------------------------------------
+
+    def run(self, mechanism: str, *, lang: str = "c", replace: bool = False,
+            name: str | None = None,
+            before_step: Callable[[str], None] | None = None,
+            progress: Callable[[StepResult], None] | None = None) -> RunResult:
+        """form + reduce + print.  A model of the same mechanism already in the database is
+        resumed where it stopped (a reduced one is only printed); a different one is refused
+        unless ``replace``."""
+        from robosym.loaders import load_mechanism
+
+        mech = load_mechanism(mechanism)
+        formed: FormResult | None = None
+        resumed: str | None = None
+        if not replace and self._exists():
+            with self.session() as s:
+                info = store.require_model(s)
+                m = s.get(t.Mechanism, info.mechanism_id)
+                same = m is not None and m.source_document == mech.source_text \
+                    and not info.options.get("numeric") \
+                    and not info.options.get("symbolic_inertia")
+            if not same:
+                self._refuse_replace(info)
+            resumed = ph.describe(info.graph_phase, info.expr_phase)
+        if resumed is None:
+            if before_step:
+                before_step("graph_form")
+            formed = self.form(mechanism, replace=replace)
+        start = self.status()
+        done: list[StepResult] = []
+        if not (resumed and start.reduced and start.phase["graph_code"] == ph.REDUCED_GRAPH):
+            done = self.reduce(progress=progress, before_step=before_step)
+        if before_step:
+            before_step("model_print")
+        code = self.print(lang, name=name)
+        quantities = sorted(start.elements)
+        return RunResult(formed, resumed, done, code, quantities,
+                         formed.cost if formed else OpCount(**{
+                             k: start.operations[k] for k in ("mul", "add", "fn")}))
+
+    # interruption --------------------------------------------------------------------------
+
+    def describe_interruption(self) -> str:
+        """A true one-line account of where an interrupted command left the model."""
+        act = self.activity
+        self.close()
+        try:
+            with self.session() as s:
+                info = store.model_info(s)
+            state = (info.graph_phase, info.expr_phase) if info else (ph.NO_GRAPH, 0)
+        except Exception:  # the database itself is unreadable: say only what is known
+            return "robosym: interrupted; run 'robosym status' to see where the model stands"
+        finally:
+            self.close()
+        where = f"the model is in phase '{ph.describe(*state)}'"
+        if act is None:
+            return f"robosym: interrupted between steps; every finished step was kept and " \
+                   f"{where} — run the same command again to go on"
+        command, target = act
+        if state == target:
+            return f"robosym: interrupted after '{command}' had completed; {where} — run " \
+                   "the same command again to go on"
+        kept = " (its finished batches are kept)" if command == "expand" else ""
+        return f"robosym: interrupted during '{command}'; nothing of it was written{kept} " \
+               f"and {where} — run the same command again to resume"
+
+
+def _log(s: Session, graph_id: int | None, name: str, started: Any, seconds: float,
+         phase_from: str, phase_to: str, rows_before: int, rows_after: int,
+         before: OpCount, after: OpCount, note: str = "") -> None:
+    s.execute(insert(t.PassLog).values(
+        graph_id=graph_id, pass_name=name, started_at=started, finished_at=store.now(),
+        seconds=seconds, phase_from=phase_from, phase_to=phase_to,
+        rows_before=rows_before, rows_after=rows_after,
+        mul_before=before.mul, add_before=before.add, fn_before=before.fn,
+        mul_after=after.mul, add_after=after.add, fn_after=after.fn, note=note,
+    ))
+
+
+def _pass_log(s: Session, graph_id: int) -> list[dict[str, Any]]:
+    return [
+        {
+            "pass": r.pass_name, "started": r.started_at.isoformat(timespec="seconds"),
+            "seconds": round(r.seconds, 3), "from": r.phase_from, "to": r.phase_to,
+            "rows_before": r.rows_before, "rows_after": r.rows_after,
+            "before": OpCount(r.mul_before, r.add_before, r.fn_before).as_dict(),
+            "after": OpCount(r.mul_after, r.add_after, r.fn_after).as_dict(),
+            "note": r.note,
+        }
+        for r in s.execute(select(t.PassLog).where(t.PassLog.graph_id == graph_id)
+                           .order_by(t.PassLog.id)).scalars()
+    ]
+
+
+__all__ = ["FormResult", "Model", "RunResult", "Status", "StepResult"]

@@ -1,0 +1,485 @@
+"""The reduction steps of the paper (Fig. 3), each declared once, and their database halves.
+
+:data:`STEPS` is the one registry: each :class:`Step` names its command, the paper's method,
+the phase transition, its help text, its options and the function that runs it.  The phase
+guard (:mod:`robosym.phases`), the runner (:meth:`robosym.model.Model.step`) and the click
+commands (:mod:`robosym.cli`) are derived from it.
+
+A step's function takes a :class:`StepContext` (session, model info, options, the operation
+count before) and returns a :class:`StepOutcome`: the pass-log note, the operation count of
+the state it leaves, and the :class:`~robosym.store.GraphEdit` that the runner applies with
+:func:`robosym.store.apply_edit`.  The methods themselves are pure modules in
+:mod:`robosym.passes`; this module only loads what a pass needs and hands back its result.
+Only ``exp_form`` writes in checkpointed batches (:class:`ExpandInBatches`).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from sqlalchemy import delete, func, insert, select, text, update
+from sqlalchemy.orm import Session
+
+from robosym import phases as ph
+from robosym import schema as t
+from robosym import store
+from robosym.analytic import MAIN, AnalyticExpressions, AnalyticVariable
+from robosym.errors import InputError, PhaseError
+from robosym.graph import COMPUTED, Addend, CalculatingGraph, Variable, with_levels
+from robosym.opcount import OpCount, graph_cost, model_cost
+from robosym.store import GraphEdit, ModelInfo
+
+
+@dataclass
+class StepContext:
+    """What a step's function gets: the open session (the runner owns the transaction), the
+    stored model, the options the user gave and the operation count before the step."""
+
+    session: Session
+    info: ModelInfo
+    options: Mapping[str, Any]
+    before: OpCount
+
+
+@dataclass
+class StepOutcome:
+    """What every step returns: the note for the pass log, the edit of the calculating graph
+    / analytic expressions (None when the step wrote its rows itself) with ``graph``, the
+    stored graph in memory the edit applies to, and the operation count of the state the
+    step leaves (None: the runner counts the edited graph and expressions)."""
+
+    note: str
+    after: OpCount | None = None
+    edit: GraphEdit | None = None
+    graph: CalculatingGraph | None = None
+
+    def apply(self, s: Session, info: ModelInfo) -> OpCount:
+        """Write the edit and return the operation count of the state it leaves."""
+        if self.edit is not None:
+            store.apply_edit(s, info, self.graph, self.edit)
+        if self.after is not None:
+            return self.after
+        if self.graph is None:
+            raise ValueError("a step that reports no count must hand over its graph")
+        return model_cost(self.graph, None if self.edit is None else self.edit.expressions)
+
+
+@dataclass(frozen=True)
+class Option:
+    """A command-line option of a step: click's ``--flag`` (repeatable, comma-separated
+    values) passed to the step as the list option ``key``."""
+
+    flag: str
+    key: str
+    help: str
+
+
+@dataclass(frozen=True)
+class Step:
+    """One arrow of the paper's state diagram, declared once."""
+
+    command: str
+    method: str
+    transition: ph.Transition
+    help: str
+    run: Callable[[StepContext], StepOutcome] | None = None
+    batched: ExpandInBatches | None = None
+    options: tuple[Option, ...] = field(default_factory=tuple)
+
+
+def load_cost(s: Session, info: ModelInfo) -> OpCount:
+    """Operation count of the model as stored now (see :func:`robosym.opcount.model_cost`)."""
+    g = store.load_graph(s, info.graph_id)
+    if info.expressions_id is None or info.expr_phase == ph.NO_EXPRESSIONS:
+        return graph_cost(g)  # no expressions, or exp_form still writing its batches
+    return model_cost(g, store.load_expressions(s, info.expressions_id))
+
+
+# -- redundant_operations, graph_choice ----------------------------------------------------
+
+
+def redundant(c: StepContext) -> StepOutcome:
+    """redundant_operations: ×0, ×1, +0, constants, aliases, unneeded variables."""
+    from robosym.passes.redundant_operations import reduce_graph
+
+    g = store.load_graph(c.session, c.info.graph_id)
+    new = reduce_graph(g)
+    return StepOutcome(f"{len(g.variables)} -> {len(new.variables)} variables",
+                       graph_cost(new), GraphEdit(graph=new))
+
+
+def choose(c: StepContext) -> StepOutcome:
+    """graph_choice: mark the chosen elements and everything they depend on (a recursive
+    CTE over the factor rows, in the database)."""
+    from robosym.passes.graph_choice import select_roots
+
+    s, info = c.session, c.info
+    quantities = list(c.options.get("quantities") or []) or None
+    elements = list(c.options.get("elements") or []) or None
+    g = CalculatingGraph(elements=store.load_elements(s, info.graph_id))
+    roots = select_roots(g, set(quantities) if quantities else None, elements, info.n)
+    if not roots:
+        raise InputError("the chosen quantities have no nonzero element to reduce")
+    s.execute(update(t.GraphVariable).where(t.GraphVariable.graph_id == info.graph_id)
+              .values(marked=0))
+    s.execute(text("CREATE TEMP TABLE IF NOT EXISTS robosym_roots (code INTEGER PRIMARY KEY)"))
+    s.execute(text("DELETE FROM robosym_roots"))
+    s.execute(text("INSERT INTO robosym_roots (code) VALUES (:c)"), [{"c": r} for r in roots])
+    s.execute(text(
+        """
+        WITH RECURSIVE dep(code) AS (
+            SELECT code FROM robosym_roots
+            UNION
+            SELECT f.variable_code FROM dep
+            JOIN graph_addend a ON a.graph_id = :g AND a.code = dep.code
+            JOIN graph_factor f ON f.addend_id = a.id
+        )
+        UPDATE graph_variable SET marked = CASE WHEN code IN (SELECT code FROM robosym_roots)
+                                                THEN 2 ELSE 1 END
+        WHERE graph_id = :g AND code IN (SELECT code FROM dep)
+        """
+    ), {"g": info.graph_id})
+    s.execute(text("DROP TABLE robosym_roots"))
+    marked = s.execute(text("SELECT count(*) FROM graph_variable WHERE graph_id=:g AND marked>0"),
+                       {"g": info.graph_id}).scalar()
+    opts = dict(info.options)
+    opts["chosen"] = {"quantities": quantities, "elements": elements}
+    s.execute(update(t.Mechanism).where(t.Mechanism.id == info.mechanism_id)
+              .values(options=json.dumps(opts)))
+    return StepOutcome(f"{len(roots)} top variables marked, {marked} variables in the subgraph",
+                       c.before)  # marking changes no expression
+
+
+# -- exp_form ... extraction_of_monomes ---------------------------------------------------
+#
+# While the analytic expressions exist, the marked top variables (roots) keep their recursive
+# form in *shadow* variables: exp_form copies each root's addends to a new variable (named
+# "<root>~recursive"), so reconnect_ident and connect_prod may rewrite the roots, and the
+# cost gate of extraction_of_monomes can still compare both forms.  The shadows are dropped
+# (unreachable) when the graph is reduced again.
+
+SHADOW_KEY = "recursive_forms"
+
+
+def _roots(s: Session, graph_id: int) -> set[int]:
+    return set(s.execute(select(t.GraphVariable.code).where(
+        t.GraphVariable.graph_id == graph_id, t.GraphVariable.marked == 2)).scalars())
+
+
+def _save_state(s: Session, graph_id: int, key: str, state: Any) -> None:
+    s.execute(delete(t.PassCheckpoint).where(t.PassCheckpoint.graph_id == graph_id,
+                                             t.PassCheckpoint.pass_name == key))
+    s.execute(insert(t.PassCheckpoint).values(graph_id=graph_id, pass_name=key,
+                                              state=json.dumps(state)))
+
+
+def _load_state(s: Session, graph_id: int, key: str) -> Any:
+    raw = s.execute(select(t.PassCheckpoint.state).where(
+        t.PassCheckpoint.graph_id == graph_id, t.PassCheckpoint.pass_name == key)).scalar()
+    return json.loads(raw) if raw else None
+
+
+class ExpandInBatches:
+    """exp_form, written in checkpointed batches of top variables.
+
+    Each batch of roots (in increasing code) is expanded and its expressions are written in
+    their own committed transaction, together with the checkpoint (how many batches are
+    done); the analytic expressions stay in phase 0 ("no expressions") until the last
+    transaction, which adds the shadows, moves the phase and writes the pass log.  A run that
+    is killed is resumed by running `robosym expand` (or `reduce`) again: finished batches
+    are kept, and since batches are fixed by the roots alone, the result is the same as an
+    uninterrupted run.  Elementary variables are shared between batches by graph code.
+    """
+
+    KEY = "exp_form"
+    BATCH_ROOTS = 16
+
+    def start(self, s: Session, info: ModelInfo, options: Mapping[str, Any],
+              before: OpCount, rows_before: int) -> dict[str, Any]:
+        from robosym.passes.exp_form import DEFAULT_BUDGET
+
+        g = store.load_graph(s, info.graph_id)
+        roots = _roots(s, info.graph_id)
+        # P_i = Σ H_ij q̈_j + ... (or its recursive form) stays over the other top variables
+        # rather than being expanded through them.
+        p_codes = {e.code for e in g.elements if e.quantity == "P"}
+        others = roots - p_codes
+        expand_roots = sorted(others if others else roots)
+        cp = _load_state(s, info.graph_id, self.KEY)
+        if cp is None:
+            eid = s.execute(insert(t.AnalyticExpressions).values(
+                graph_id=info.graph_id, phase=ph.NO_EXPRESSIONS)).inserted_primary_key[0]
+            cp = {"expressions_id": int(eid), "done": 0,
+                  "budget": int(options.get("budget") or DEFAULT_BUDGET),
+                  "before": before.as_dict(), "rows_before": rows_before}
+            _save_state(s, info.graph_id, self.KEY, cp)
+        batches = [expand_roots[i:i + self.BATCH_ROOTS]
+                   for i in range(0, len(expand_roots), self.BATCH_ROOTS)]
+        return {"g": g, "roots": expand_roots, "batches": batches, "cp": cp}
+
+    def remaining(self, ctx: dict[str, Any]) -> range:
+        return range(ctx["cp"]["done"], len(ctx["batches"]))
+
+    def step(self, s: Session, info: ModelInfo, ctx: dict[str, Any], b: int) -> None:
+        from robosym.passes.exp_form import expand as exp_form
+
+        cp = ctx["cp"]
+        eid = cp["expressions_id"]
+        part = exp_form(ctx["g"], set(ctx["batches"][b]), cp["budget"])
+        av = t.AnalyticVariable.__table__
+        existing = {
+            r.graph_code: r.code
+            for r in s.execute(select(av.c.code, av.c.graph_code).where(
+                av.c.expressions_id == eid, av.c.kind != MAIN))
+        }
+        top = int(s.execute(select(func.max(av.c.code)).where(
+            av.c.expressions_id == eid)).scalar() or 0)
+        remap: dict[int, int] = {}
+        fresh = AnalyticExpressions()
+        for code in sorted(part.variables):
+            v = part.variables[code]
+            if v.kind != MAIN and v.graph_code in existing:
+                remap[code] = existing[v.graph_code]
+                continue
+            top += 1
+            remap[code] = top
+            fresh.variables[top] = AnalyticVariable(top, v.kind, v.name, v.graph_code)
+        for code, expr in part.expressions.items():
+            fresh.expressions[remap[code]] = {
+                tuple(sorted((remap[f], d) for f, d in mono)): k for mono, k in expr.items()
+            }
+        store.write_expressions(s, eid, fresh)
+        cp["done"] = b + 1
+        _save_state(s, info.graph_id, self.KEY, cp)
+
+    def finish(self, s: Session, info: ModelInfo, ctx: dict[str, Any]) -> StepOutcome:
+        g: CalculatingGraph = ctx["g"]
+        cp = ctx["cp"]
+        # Shadows: the recursive form of every root, for the cost gate of extraction.
+        top = max(v.code for v in g.variables)
+        shadows: dict[str, int] = {}
+        new_vars, new_adds = [], {}
+        names = {v.code: v.name for v in g.variables}
+        by_lhs: dict[int, list[Addend]] = {}
+        for ad in g.addends:
+            by_lhs.setdefault(ad.code, []).append(ad)
+        for r in ctx["roots"]:
+            top += 1
+            shadows[str(r)] = top
+            new_vars.append(Variable(top, f"{names[r]}~recursive", COMPUTED))
+            new_adds[top] = [Addend(top, ad.value, ad.factors) for ad in by_lhs.get(r, [])]
+        store.apply_edit(s, info, g, GraphEdit(new_variables=new_vars, rewritten=new_adds))
+        _save_state(s, info.graph_id, SHADOW_KEY, shadows)
+        s.execute(delete(t.PassCheckpoint).where(t.PassCheckpoint.graph_id == info.graph_id,
+                                                 t.PassCheckpoint.pass_name == self.KEY))
+        a = store.load_expressions(s, cp["expressions_id"])
+        by = g.by_code()
+        opaque = sum(1 for v in a.variables.values()
+                     if v.kind != MAIN and v.graph_code is not None
+                     and by[v.graph_code].type == COMPUTED)
+        terms = sum(len(e) for e in a.expressions.values())
+        return StepOutcome(
+            f"{len(a.expressions)} expressions, {terms} addends, {opaque} opaque elementary "
+            f"variables (budget {cp['budget']}), {len(ctx['batches'])} batches",
+            model_cost(g, a))
+
+
+def _graph_and_expressions(c: StepContext) -> tuple[CalculatingGraph, AnalyticExpressions]:
+    if c.info.expressions_id is None:
+        raise InputError("the model has no analytic expressions; run 'robosym expand' first")
+    return (store.load_graph(c.session, c.info.graph_id),
+            store.load_expressions(c.session, c.info.expressions_id))
+
+
+def trig(c: StepContext) -> StepOutcome:
+    """trigonometric_ident: C² = 1 − S², sum angles as new graph variables."""
+    from robosym.passes.trigonometric_ident import apply_trig
+
+    g, a = _graph_and_expressions(c)
+    before = sum(len(e) for e in a.expressions.values())
+    a2, new_vars, new_adds = apply_trig(a, g)
+    by: dict[int, list[Addend]] = {}
+    for ad in new_adds:
+        by.setdefault(ad.code, []).append(ad)
+    after = sum(len(e) for e in a2.expressions.values())
+    edit = GraphEdit(new_variables=list(new_vars), rewritten=by, expressions=a2)
+    return StepOutcome(f"{before} -> {after} addends, {len(new_vars)} sum-angle variables",
+                       edit=edit, graph=g)
+
+
+def dedupe(c: StepContext) -> StepOutcome:
+    """neglect_ident + reconnect_ident: identical expressions kept once; the erased one's
+    graph node is disconnected from its factors and connected to the kept one's node."""
+    from robosym.passes.neglect_ident import find_identical
+    from robosym.passes.reconnect_ident import reconnect
+
+    g, a = _graph_and_expressions(c)
+    a2, erased = find_identical(a)
+    edit = GraphEdit(rewritten=reconnect(a, erased), expressions=a2)
+    return StepOutcome(f"{len(erased)} identical expressions reconnected", edit=edit, graph=g)
+
+
+def divide(c: StepContext) -> StepOutcome:
+    """divide_prod + connect_prod: E = Σ A·B + R; every new product expression gets a graph
+    node and the divided expressions are connected to them in the graph."""
+    from robosym.passes.connect_prod import connect
+    from robosym.passes.divide_prod import divide_products
+
+    g, a = _graph_and_expressions(c)
+    a2 = divide_products(a)
+    new_vars, rewritten = connect(g, a2)
+    edit = GraphEdit(new_variables=new_vars, rewritten=rewritten, expressions=a2)
+    return StepOutcome(f"{len(new_vars)} product expressions", edit=edit, graph=g)
+
+
+def extract(c: StepContext) -> StepOutcome:
+    """extraction_of_monomes (new calculating graph, with levels), the cost gate per quantity,
+    exp_destruct, and the clean-up of what no element needs any more.
+
+    The reduction never raises the operation count: the gate keeps, per quantity, the
+    cheaper of the recursive and the reduced form, and if the whole model came out costlier
+    than its recursive form (sharing across quantities can do that) the recursive form is
+    kept whole."""
+    from robosym.passes.cost_gate import gate
+    from robosym.passes.extraction_of_monomes import extract_monomials
+    from robosym.passes.redundant_operations import reduce_graph
+
+    s, info = c.session, c.info
+    g, a = _graph_and_expressions(c)
+    new_vars, new_adds, _ = extract_monomials(a, g)
+    replaced = {ad.code for ad in new_adds}
+    new = CalculatingGraph(
+        [Variable(v.code, v.name, v.type, v.level, v.value, v.input_kind, v.input_index)
+         for v in [*g.variables, *new_vars]],
+        [ad for ad in g.addends if ad.code not in replaced] + list(new_adds),
+        list(g.elements),
+    )
+    with_levels(new)
+    shadows = {int(k): v for k, v in (_load_state(s, info.graph_id, SHADOW_KEY) or {}).items()}
+    shadow_of = {sh: r for r, sh in shadows.items()}
+    old = CalculatingGraph(list(g.variables), [
+        ad for ad in g.addends if ad.code not in shadows
+    ] + [Addend(shadow_of[ad.code], ad.value, ad.factors) for ad in g.addends
+         if ad.code in shadow_of], list(g.elements))
+    with_levels(old)
+    quantities = sorted({e.quantity for e in g.elements})
+    final, choice = gate(old, new, quantities)
+    final = reduce_graph(final)
+    with_levels(final)
+    recursive = reduce_graph(old)
+    if graph_cost(final).total > graph_cost(recursive).total:
+        with_levels(recursive)
+        final, choice = recursive, {q: "recursive" for q in choice}
+    s.execute(delete(t.PassCheckpoint).where(t.PassCheckpoint.graph_id == info.graph_id))
+    # "recursive" in the gate's choice is the form the quantity had before this reduction.
+    forms = store.element_forms(s, info.graph_id)
+    changed = {q: f for q, f in choice.items() if f != "recursive"}
+    edit = GraphEdit(graph=final, forms=changed, destroy_expressions=True)
+    return StepOutcome("kept " + ", ".join(
+        f"{q}: {changed.get(q, forms.get(q, 'recursive'))}" for q in sorted(choice)),
+        graph_cost(final), edit)
+
+
+# -- the registry --------------------------------------------------------------------------
+
+_QUANTITY = Option("quantity", "quantities", "quantities to mark: H, C, G, B, P (comma-separated or "
+                   "repeated; default: all)")
+_ELEMENT = Option("element", "elements", "one element to mark, e.g. 'H[1,2]' or 'C[1][2][3]' (repeatable)")
+
+STEPS: tuple[Step, ...] = (
+    Step("redundant", "redundant_operations",
+         ph.Transition(ph.STARTING_GRAPH, ph.NO_EXPRESSIONS, ph.REDUCED_GRAPH, ph.NO_EXPRESSIONS),
+         "remove ×0, ×1 and +0, fold constants, collapse aliases, drop unneeded variables.",
+         run=redundant),
+    Step("choose", "graph_choice",
+         ph.Transition(ph.REDUCED_GRAPH, ph.NO_EXPRESSIONS, ph.MARKED_GRAPH, ph.NO_EXPRESSIONS),
+         "mark the whole model or chosen quantities / elements for reduction.",
+         run=choose, options=(_QUANTITY, _ELEMENT)),
+    Step("expand", "exp_form",
+         ph.Transition(ph.MARKED_GRAPH, ph.NO_EXPRESSIONS, ph.MARKED_GRAPH,
+                       ph.STARTING_EXPRESSIONS),
+         "fully developed analytic expressions of the marked quantities.",
+         batched=ExpandInBatches()),
+    Step("trig", "trigonometric_ident",
+         ph.Transition(ph.MARKED_GRAPH, ph.STARTING_EXPRESSIONS, ph.MARKED_GRAPH,
+                       ph.REDUCED_EXPRESSIONS),
+         "C²=1−S² and sum-angle variables in the analytic expressions.", run=trig),
+    Step("dedupe", "neglect_ident + reconnect_ident",
+         ph.Transition(ph.MARKED_GRAPH, ph.REDUCED_EXPRESSIONS, ph.RECONNECTED_GRAPH,
+                       ph.WITHOUT_IDENTITIES),
+         "keep identical expressions once and reconnect the graph.", run=dedupe),
+    Step("divide", "divide_prod + connect_prod",
+         ph.Transition(ph.RECONNECTED_GRAPH, ph.WITHOUT_IDENTITIES, ph.CONNECTED_GRAPH,
+                       ph.DIVIDED_PRODUCTS),
+         "divide expressions into products and connect them in the graph.", run=divide),
+    Step("extract", "extraction_of_monomes + exp_destruct",
+         ph.Transition(ph.CONNECTED_GRAPH, ph.DIVIDED_PRODUCTS, ph.REDUCED_GRAPH,
+                       ph.NO_EXPRESSIONS),
+         "extract common monomials into a new calculating graph.", run=extract),
+)
+
+BY_COMMAND: dict[str, Step] = {s.command: s for s in STEPS}
+
+
+def get(command: str) -> Step:
+    try:
+        return BY_COMMAND[command]
+    except KeyError:
+        raise InputError(f"unknown step {command!r}; the steps are "
+                         + ", ".join(BY_COMMAND)) from None
+
+
+def remaining(graph_phase: int, expr_phase: int) -> list[Step]:
+    """The steps `robosym reduce` still has to run from this state.
+
+    From Starting graph: everything.  From Reduced graph: choose and everything after it
+    (marking another subgraph and reducing again)."""
+    state = (graph_phase, expr_phase)
+    for idx, st in enumerate(STEPS):
+        if st.transition.source == state:
+            return list(STEPS[idx:])
+    return []
+
+
+def next_command(graph_phase: int, expr_phase: int, reduced: bool = False) -> str:
+    """What a person should run next from this state (``reduced``: the model has been
+    through extraction_of_monomes at least once)."""
+    if graph_phase == ph.NO_GRAPH:
+        return "robosym form MECHANISM"
+    if reduced and (graph_phase, expr_phase) == (ph.REDUCED_GRAPH, ph.NO_EXPRESSIONS):
+        return ("the model is reduced: robosym print / robosym eval, or robosym choose "
+                "--quantity ... to mark another subgraph and reduce it again")
+    for st in STEPS:
+        if st.transition.source == (graph_phase, expr_phase):
+            return f"robosym {st.command}"
+    return "robosym eval / robosym print"
+
+
+def check(step: Step, graph_phase: int, expr_phase: int) -> None:
+    """Raise PhaseError naming the current phase and the command to run next unless
+    ``step`` may run in this state."""
+    if step.transition.source != (graph_phase, expr_phase):
+        tr = step.transition
+        raise PhaseError(
+            f"'{step.command}' needs phase '{ph.describe(tr.graph_from, tr.expr_from)}', but "
+            f"the model is in phase '{ph.describe(graph_phase, expr_phase)}'; "
+            f"run '{next_command(graph_phase, expr_phase)}' next"
+        )
+
+
+def check_read(command: str, graph_phase: int,
+               allowed: frozenset[int] = ph.READ_PHASES) -> None:
+    """Raise PhaseError unless a reading command (eval, print) may run in this phase."""
+    if graph_phase not in allowed:
+        names = ", ".join(ph.GRAPH_PHASE_NAMES[p] for p in sorted(allowed))
+        raise PhaseError(
+            f"'{command}' needs one of the phases {names}, but the model is in phase "
+            f"'{ph.describe(graph_phase, 0)}'; run '{next_command(graph_phase, 0)}' next"
+        )
+
+
+__all__ = ["STEPS", "Step", "StepContext", "StepOutcome", "check", "check_read", "get", "load_cost",
+           "next_command", "remaining"]
