@@ -2,10 +2,11 @@
 
 Two paths, one result:
 
-* :func:`num_values` navigates the database bottom-up as the paper does: the inputs (type 2
-  from the state, type 1 from the parameters) are written into ``graph_variable.value``, then
-  for each level one query reads the addends of that level's variables with their factors'
-  values, and one bulk UPDATE writes the level's values.  One state at a time.
+* :func:`num_values` navigates the database bottom-up as the paper does: the type-2 inputs
+  of the state are written into ``graph_variable.value``, then for each level one query reads
+  the addends of that level's variables with their factors' values, and one bulk UPDATE
+  writes the level's values.  One state at a time.  Type-1 parameters (given by ``params``
+  or nominal) are used from memory: their stored value is the nominal and is never changed.
 * :class:`Plan` is compiled once from the level-ordered rows into NumPy index arrays and
   evaluates N states at once (no query per state): for each level and each number of factors
   f, ``value[lhs] += k · x[f₁] ··· x[f_f]`` as array operations over (addends, states).
@@ -18,7 +19,7 @@ Units: SI (rad, m, N·m, N).
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -88,31 +89,46 @@ def input_values(kind: str | None, index: int | None, st: State) -> np.ndarray:
     return src[:, index]
 
 
-def parameter_values(graph: CalculatingGraph,
-                     params: Mapping[str, float] | None) -> dict[int, float]:
-    """Value of every type-1 variable: the given value, else the nominal one."""
-    params = dict(params or {})
-    out = {}
-    known = set()
-    for v in graph.variables:
-        if v.type == PARAMETER:
-            known.add(v.name)
-            val = params.get(v.name, v.value)
-            if val is None:
-                raise InputError(f"parameter {v.name} has no value; give --param {v.name}=VALUE")
-            out[v.code] = float(val)
-    unknown = sorted(set(params) - known)
+def resolve_parameters(rows: Iterable[tuple[int, str, float | None]],
+                       params: Mapping[str, float] | None,
+                       nominal: Mapping[str, float | None] | None = None) -> dict[int, float]:
+    """Value of every type-1 variable ``(code, name, stored value)`` of ``rows``: the given
+    value, else the nominal one (``nominal``, else the stored value).  The one rule of both
+    evaluation paths: a given name that is no parameter of the model, or a parameter with no
+    value, is refused with one line naming it and the known parameters."""
+    rows = list(rows)
+    given = dict(params or {})
+    nominal = dict(nominal or {})
+    known = sorted({name for _, name, _ in rows} | set(nominal))
+    listing = ", ".join(known) or "none"
+    unknown = sorted(set(given) - set(known))
     if unknown:
-        raise InputError(f"unknown parameter {unknown[0]}; the model's parameters are: "
-                         + (", ".join(sorted(known)) or "none"))
+        raise InputError(f"unknown parameter {unknown[0]!r}; the model's parameters are: "
+                         + listing)
+    out = {}
+    for code, name, stored in rows:
+        val = given.get(name, nominal.get(name, stored))
+        if val is None:
+            raise InputError(f"parameter {name!r} has no value; give --param {name}=VALUE "
+                             "(the model's parameters are: " + listing + ")")
+        out[code] = float(val)
     return out
+
+
+def parameter_values(graph: CalculatingGraph, params: Mapping[str, float] | None,
+                     nominal: Mapping[str, float | None] | None = None) -> dict[int, float]:
+    """Value of every type-1 variable: the given value, else the nominal one."""
+    return resolve_parameters(((v.code, v.name, v.value) for v in graph.variables
+                               if v.type == PARAMETER), params, nominal)
 
 
 class Plan:
     """The calculating graph compiled into NumPy index arrays, for batch evaluation."""
 
-    def __init__(self, graph: CalculatingGraph) -> None:
+    def __init__(self, graph: CalculatingGraph,
+                 nominal: Mapping[str, float | None] | None = None) -> None:
         self.graph = graph
+        self.nominal = dict(nominal or {})
         self.codes = [v.code for v in graph.variables]
         self.index = {c: i for i, c in enumerate(self.codes)}
         by_code = graph.by_code()
@@ -164,7 +180,7 @@ class Plan:
             V[idx] = input_values(kind, i, st)
         for idx, val in self.constants:
             V[idx] = val
-        for code, val in parameter_values(self.graph, params).items():
+        for code, val in parameter_values(self.graph, params, self.nominal).items():
             V[self.index[code]] = val
         for n_rows, slots, groups in self.steps:
             terms = np.empty((n_rows, N))
@@ -250,7 +266,8 @@ def evaluate_graph(graph: CalculatingGraph, n: int, n_constraints: int, q: objec
 def batch_values(session: Session, info: ModelInfo, st: State,
                  params: Mapping[str, float] | None = None) -> dict[str, np.ndarray]:
     """The batch path: compile a plan from the level-ordered rows, evaluate every state."""
-    return Plan(load_graph(session, info.graph_id)).evaluate(info.n, info.n_constraints, st, params)
+    return Plan(load_graph(session, info.graph_id), info.options.get("parameters")).evaluate(
+        info.n, info.n_constraints, st, params)
 
 
 def num_values(session: Session, info: ModelInfo, st: State,
@@ -264,22 +281,22 @@ def num_values(session: Session, info: ModelInfo, st: State,
     ga = t.GraphAddend.__table__
     gf = t.GraphFactor.__table__
     values: dict[int, float] = {}
-    # Inputs: parameters (given or nominal) and the state's coordinate quantities.
+    # Inputs: parameters (given or nominal) and the state's coordinate quantities.  The
+    # parameters' values are kept in memory only: a --param acts on this evaluation, the
+    # stored graph_variable.value of a type-1 variable stays its nominal value.
     param_rows = session.execute(
-        select(gv.c.code, gv.c.name).where(gv.c.graph_id == gid, gv.c.type == PARAMETER)
+        select(gv.c.code, gv.c.name, gv.c.value)
+        .where(gv.c.graph_id == gid, gv.c.type == PARAMETER)
     ).all()
-    nominal = info.options.get("parameters", {})
-    given = dict(params or {})
-    unknown = sorted(set(given) - {r.name for r in param_rows})
-    if unknown:
-        raise InputError(f"unknown parameter {unknown[0]}")
-    for code, name in param_rows:
-        values[code] = float(given.get(name, nominal.get(name, 0.0)))
+    values.update(resolve_parameters(param_rows, params, info.options.get("parameters")))
+    param_codes = {r.code for r in param_rows}
+    inputs: dict[int, float] = {}
     for code, kind, idx in session.execute(
         select(gv.c.code, gv.c.input_kind, gv.c.input_index)
         .where(gv.c.graph_id == gid, gv.c.type == 2)
     ):
-        values[code] = float(input_values(kind, idx, st)[0])
+        inputs[code] = float(input_values(kind, idx, st)[0])
+    values.update(inputs)
     for code, val in session.execute(
         select(gv.c.code, gv.c.value).where(gv.c.graph_id == gid, gv.c.type == CONSTANT)
     ):
@@ -289,7 +306,8 @@ def num_values(session: Session, info: ModelInfo, st: State,
         .where(gv.c.graph_id == bindparam("g"), gv.c.code == bindparam("c"))
         .values(value=bindparam("v"))
     )
-    session.execute(upd, [{"g": gid, "c": c, "v": v} for c, v in values.items()])
+    if inputs:
+        session.execute(upd, [{"g": gid, "c": c, "v": v} for c, v in inputs.items()])
     max_level = session.execute(
         select(gv.c.level).where(gv.c.graph_id == gid).order_by(gv.c.level.desc()).limit(1)
     ).scalar() or 0
@@ -297,7 +315,7 @@ def num_values(session: Session, info: ModelInfo, st: State,
     for level in range(1, max_level + 1):
         # One query: this level's addends, each with its factors' values (NULL: no factor).
         rows = session.execute(
-            select(ga.c.code, ga.c.id, ga.c.value, fv.c.value)
+            select(ga.c.code, ga.c.id, ga.c.value, gf.c.variable_code, fv.c.value)
             .select_from(
                 ga.join(gv, (gv.c.graph_id == ga.c.graph_id) & (gv.c.code == ga.c.code))
                 .outerjoin(gf, gf.c.addend_id == ga.c.id)
@@ -308,11 +326,13 @@ def num_values(session: Session, info: ModelInfo, st: State,
         ).all()
         level_vals: dict[int, float] = {}
         prods: dict[int, list[float]] = {}
-        for code, aid, coef, fval in rows:
+        for code, aid, coef, fcode, fval in rows:
             p = prods.get(aid)
             if p is None:
                 p = prods[aid] = [code, coef]
-            if fval is not None:
+            if fcode in param_codes:  # the given or nominal value, not the stored one
+                p[1] *= values[fcode]
+            elif fval is not None:
                 p[1] *= fval
         for code, prod in prods.values():
             level_vals[code] = level_vals.get(code, 0.0) + prod
