@@ -421,8 +421,8 @@ def complete(db: str, request: Any, params: Mapping[str, float] | None = None) -
             "residual": [float(x) for x in loop_residual(mech, q)]}
 
 
-def print_model(db: str, lang: str, quantities: Sequence[str]) -> str:
-    """model_print: the model as text, Python or C."""
+def print_model(db: str, lang: str, quantities: Sequence[str], name: str | None = None) -> str:
+    """model_print: the model as text, Python or C (``name``: the function's name)."""
     from robosym.printing import print_model as _print
 
     engine = open_engine(db, write=False)
@@ -430,7 +430,7 @@ def print_model(db: str, lang: str, quantities: Sequence[str]) -> str:
         with transaction(engine) as s:
             info = store.require_model(s)
             ph.check_read("print", info.graph_phase, ph.PRINT_PHASES)
-            return _print(s, info, lang, list(quantities))
+            return _print(s, info, lang, list(quantities), name)
     finally:
         engine.dispose()
 

@@ -317,12 +317,18 @@ def _print_tables(info: Any, out: dict[str, np.ndarray], i: int) -> None:
 @cli.command(name="print")
 @db_option
 @click.option("--lang", type=click.Choice(["text", "python", "c"]), default="text")
-@click.option("--quantity", multiple=True, help="quantities to print (default: all)")
+@click.option("--quantity", multiple=True,
+              help="quantities or elements to print, e.g. 'G,H[1,2]' (default: all)")
+@click.option("--element", multiple=True, help="one element, e.g. 'H[1,2]' or 'C[1][2][3]'")
+@click.option("--name", help="name of the printed function (default: the model's name)")
 @click.option("-o", "--output", type=click.Path(dir_okay=False), help="file to write")
 @reports_errors
-def print_(db: str, lang: str, quantity: tuple[str, ...], output: str | None) -> None:
+def print_(db: str, lang: str, quantity: tuple[str, ...], element: tuple[str, ...],
+           name: str | None, output: str | None) -> None:
     """model_print: the model as expressions, Python or C."""
-    code = api.print_model(db, lang, _split(quantity))
+    from robosym.printing import split_selection
+
+    code = api.print_model(db, lang, split_selection(quantity) + list(element), name)
     if output:
         api.write_file(output, code)
         click.echo(f"wrote {output}")

@@ -25,9 +25,9 @@ import keyword
 import math
 import re
 import unicodedata
-from collections.abc import Sequence
-from dataclasses import dataclass
-from typing import ClassVar
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
 
 from sqlalchemy.orm import Session
 
@@ -43,6 +43,7 @@ from robosym.graph import (
     compute_levels,
 )
 from robosym.opcount import OpCount, graph_cost, reachable
+from robosym.passes.graph_choice import parse_element
 
 LANGUAGES = ("text", "python", "c")
 
@@ -117,15 +118,27 @@ def comment_safe(text: str, limit: int = 80) -> str:
     return s[:limit]
 
 
-def number(x: float) -> str:
-    """A float literal valid in Python and C that reads back exactly (repr precision)."""
+def format_constant(x: float) -> str:
+    """The shortest decimal literal within 1e-14 relative of ``x`` (0.18 for
+    0.18000000000000002, 0.0001 for 9.999999999997511e-05), valid in Python and C, never
+    longer than ``repr(x)``; exact zeros stay exact.  Raises InputError for NaN or infinity."""
     x = float(x)
-    if x != x or x in (float("inf"), float("-inf")):
+    if not math.isfinite(x):
         raise InputError(f"the graph holds a non-finite number {x!r}; it cannot be printed")
-    s = repr(x)
-    if "e" not in s and "." not in s:
-        s += ".0"
-    return s
+    best = repr(x)
+    for digits in range(1, 18):
+        y = float(f"{x:.{digits}g}")
+        if abs(y - x) <= 1e-14 * abs(x):
+            s = repr(y)
+            if len(s) < len(best):
+                best = s
+            break
+    if "e" not in best and "." not in best and "n" not in best:
+        best += ".0"
+    return best
+
+
+number = format_constant  # the name used before format_constant
 
 
 def _flat(q: str, i: int, j: int, k: int, n: int, nc: int) -> int:
@@ -136,6 +149,15 @@ def _flat(q: str, i: int, j: int, k: int, n: int, nc: int) -> int:
     if q == "B":
         return i * nc + j
     return i
+
+
+def _element_name(q: str, i: int, j: int, k: int) -> str:
+    """1-based name of an element as graph_choice reads it: H[1,2], C[1][2][3], G[1]."""
+    if q in ("H", "B"):
+        return f"{q}[{i + 1},{j + 1}]"
+    if q == "C":
+        return f"C[{i + 1}][{j + 1}][{k + 1}]"
+    return f"{q}[{i + 1}]"
 
 
 def _shape(q: str, n: int, nc: int) -> tuple[int, ...]:
@@ -161,6 +183,48 @@ def _positions(q: str, n: int, nc: int) -> list[tuple[int, int, int]]:
     return [(i, 0, 0) for i in range(n)]
 
 
+@dataclass(frozen=True)
+class PrintHeader:
+    """What printing needs to know of the model besides its graph (no database).
+
+    ``parameters``: nominal values by graph variable name; a parameter not listed takes the
+    value stored in its graph variable."""
+
+    name: str
+    joint_names: Sequence[str]
+    joint_kinds: Sequence[str]
+    n: int
+    n_constraints: int = 0
+    parameters: Mapping[str, float | None] = field(default_factory=dict)
+
+    @classmethod
+    def from_info(cls, info: store.ModelInfo) -> PrintHeader:
+        return cls(info.name, list(info.joint_names), list(info.joint_kinds), info.n,
+                   info.n_constraints, dict(info.options.get("parameters", {})))
+
+    @classmethod
+    def from_mechanism(cls, mech: Any) -> PrintHeader:
+        """The header of a :class:`robosym.mechanism.Mechanism` formed in memory."""
+        return cls(mech.name, list(mech.joint_names), [b.joint_kind for b in mech.bodies],
+                   mech.n, mech.n_constraints, {})
+
+
+_IDENTIFIER = re.compile(r"[A-Za-z][A-Za-z0-9_]*", re.ASCII)
+
+
+def function_name(name: str) -> str:
+    """``name`` checked as the printed function's name: an ASCII identifier of C and Python
+    that is no keyword, library or generated name of the printed code."""
+    s = str(name)
+    if not _IDENTIFIER.fullmatch(s) or len(s) > 60:
+        raise InputError(f"function name {comment_safe(s, 40)!r} is not an identifier: use "
+                         "letters, digits and _ (a letter first, at most 60)")
+    if s in _RESERVED or _GENERATED.fullmatch(s):
+        raise InputError(f"function name {s!r} is reserved (a C or Python keyword, a library "
+                         "name or a name the printed code uses); choose another")
+    return s
+
+
 @dataclass
 class Statement:
     """One line of the computation: ``target = expr`` (``kind``: 'fn', 'temp', 'element',
@@ -169,6 +233,7 @@ class Statement:
     kind: str
     target: str
     expr: str
+    note: str = ""  # the graph variable's database name and code
 
 
 class Printer:
@@ -188,13 +253,19 @@ class Printer:
     print_zeros: ClassVar[bool] = False     # zero elements written explicitly
     print_mirrors: ClassVar[bool] = True    # H[j,i] and C[i][k][j] written too
 
-    def __init__(self, graph: CalculatingGraph, info: store.ModelInfo,
-                 quantities: Sequence[str]) -> None:
+    line_comment: ClassVar[str] = "# {}"
+
+    def __init__(self, graph: CalculatingGraph, info: PrintHeader,
+                 quantities: Sequence[str], name: str | None = None) -> None:
         self.graph, self.info = graph, info
         self.n, self.nc = info.n, info.n_constraints
+        self.chosen_name = None if name is None else function_name(name)
+        self.partial: dict[str, set[tuple[int, int, int]]] = {}
         self.quantities = self._choose(quantities)
         self.elements = sorted(
-            (e for e in graph.elements if e.quantity in self.quantities),
+            (e for e in graph.elements if e.quantity in self.quantities
+             and (e.quantity not in self.partial
+                  or (e.i, e.j, e.k) in self.partial[e.quantity])),
             key=lambda e: (QUANTITIES.index(e.quantity), e.i, e.j, e.k))
         roots = [e.code for e in self.elements]
         self.cost: OpCount = graph_cost(graph, roots)
@@ -214,25 +285,42 @@ class Printer:
     # -- choosing and naming ---------------------------------------------------------------
 
     def _choose(self, quantities: Sequence[str]) -> list[str]:
+        """Whole quantities (``H``) and single elements (``H[1,2]``, as graph_choice reads
+        them); an element's quantity is printed with only its chosen elements."""
         have = [q for q in QUANTITIES if q != "B" or self.nc]
         if not quantities:
             return have
-        out = []
-        for q in quantities:
-            Q = str(q).strip().upper()
-            if Q not in QUANTITIES:
-                raise InputError(f"unknown quantity {comment_safe(q)!r}; choose from "
-                                 + ", ".join(QUANTITIES))
+        full: list[str] = []
+        for item in quantities:
+            text = str(item).strip()
+            if "[" in text:
+                Q, i, j, k = parse_element(text, self.n)
+                if Q == "B" and j >= self.nc:
+                    raise InputError(f"bad element name {comment_safe(text)!r}: B has "
+                                     f"{self.nc} column(s)")
+            else:
+                Q = text.upper()
+                if Q not in QUANTITIES:
+                    raise InputError(f"unknown quantity {comment_safe(text)!r}; choose from "
+                                     + ", ".join(QUANTITIES) + " or an element such as H[1,2]")
             if Q not in have:
                 raise InputError(f"the model of {comment_safe(self.info.name)} has no {Q} "
                                  "(it has no closure)")
-            if Q not in out:
-                out.append(Q)
-        return [q for q in QUANTITIES if q in out]
+            if "[" in text:
+                self.partial.setdefault(Q, set()).add((i, j, k))
+            elif Q not in full:
+                full.append(Q)
+        for Q in full:
+            self.partial.pop(Q, None)
+        return [q for q in QUANTITIES if q in full or q in self.partial]
 
     def _name_things(self) -> None:
         namer = Namer()
-        self.function_name = namer.identifier(self.info.name, "model")
+        if self.chosen_name is not None:
+            namer.used.add(self.chosen_name)
+            self.function_name = self.chosen_name
+        else:
+            self.function_name = namer.identifier(self.info.name, "model")
         self.parameters = [self.by_code[c] for c in sorted(self.live)
                            if c in self.by_code and self.by_code[c].type == PARAMETER]
         self.param_names = {v.code: namer.identifier(v.name, "p") for v in self.parameters}
@@ -271,9 +359,18 @@ class Printer:
             raise InputError(f"graph input of unknown kind {kind!r}; it cannot be printed")
         return f"{prefix[kind]}{index + 1}"
 
+    def nominal(self, v: Any) -> float | None:
+        """The nominal value of parameter variable ``v`` (the header's, else the stored)."""
+        val = self.info.parameters.get(v.name, v.value)
+        return None if val is None else float(val)
+
+    def note(self, code: int) -> str:
+        v = self.by_code[code]
+        return f"{comment_safe(v.name, 40)} (code {code})"
+
     @staticmethod
     def _constant(x: float) -> str:
-        s = number(x)
+        s = format_constant(x)
         return f"({s})" if s.startswith("-") else s
 
     # -- expressions -----------------------------------------------------------------------
@@ -289,16 +386,26 @@ class Printer:
             neg = math.copysign(1.0, k) < 0
             mag = abs(k)
             if not names:
-                body = number(mag)
+                body = format_constant(mag)
             elif mag == 1.0:
                 body = "*".join(names)
             else:
-                body = "*".join([number(mag), *names])
+                body = "*".join([format_constant(mag), *names])
             if pos == 0:
                 out.append(("-" if neg else "") + body)
             else:
                 out.append((" - " if neg else " + ") + body)
         return "".join(out)
+
+    def unused_inputs(self) -> list[str]:
+        """The inputs of the fixed signature this model does not read."""
+        used = set(self.used_kinds)
+        if used & {"sin", "cos"}:
+            used.add("q")
+        out = [a for a in ("q", "qd", "qdd", "sigma") if a not in used]
+        if not self.parameters:
+            out.append("param")
+        return out
 
     # -- language hooks --------------------------------------------------------------------
 
@@ -322,10 +429,10 @@ class Printer:
                 if c in self.element_of:
                     e = self.element_of[c]
                     out.append(Statement("element", self.element_target(e.quantity, e.i, e.j,
-                                                                        e.k), expr))
+                                                                        e.k), expr, self.note(c)))
                     out.extend(self._mirror_statements(e))
                     continue
-                out.append(Statement("temp", self.names[c], expr))
+                out.append(Statement("temp", self.names[c], expr, self.note(c)))
             elif v.input_kind in ("sin", "cos") and v.input_index is not None:
                 fn = self.sin if v.input_kind == "sin" else self.cos
                 arg = self.q_input.format(i=v.input_index, i1=v.input_index + 1)
@@ -342,7 +449,12 @@ class Printer:
         if self.print_zeros:
             written = {(e.quantity, *m) for e in self.elements for m in _mirrors(e)}
             for q in self.quantities:
-                for pos in _positions(q, self.n, self.nc):
+                if q in self.partial:  # only the chosen elements (zero: not in the graph)
+                    positions = sorted({m for i, j, k in self.partial[q]
+                                        for m in _mirrors(Element(q, i, j, k, 0))})
+                else:
+                    positions = _positions(q, self.n, self.nc)
+                for pos in positions:
                     if (q, *pos) not in written:
                         out.append(Statement("zero", self.element_target(q, *pos), "0.0"))
         return out
@@ -359,7 +471,10 @@ class Printer:
         lines = []
         for s in self.statements():
             tmpl = self.temp_statement if s.kind in ("temp", "fn", "input") else self.statement
-            lines.append(self.indent + tmpl.format(target=s.target, expr=s.expr))
+            line = self.indent + tmpl.format(target=s.target, expr=s.expr)
+            if s.note:
+                line += "  " + self.line_comment.format(s.note)
+            lines.append(line)
         return lines
 
     # -- header ----------------------------------------------------------------------------
@@ -375,10 +490,15 @@ class Printer:
         ]
         if self.nc:
             lines.append(f"closure constraints: {self.nc} (columns of B, reactions sigma)")
+        lines += ["quantities: " + ", ".join(self.quantities)]
+        for q in self.partial:
+            lines.append(f"{q}: only " + ", ".join(_element_name(q, *key) for key in
+                                                    sorted(self.partial[q]))
+                         + " (and mirrors) are computed; the other entries are not written")
         lines += [
-            "quantities: " + ", ".join(self.quantities),
             f"operations: mul {c.mul}, add {c.add}, fn {c.fn}, total {c.total}",
             "(S1 = sin q1, C1 = cos q1, qd1 = dq1/dt, qdd1 = d2q1/dt2, sigma1 = reaction 1)",
+            "each computed line names its database variable: graph_variable.name (code)",
         ]
         return lines
 
@@ -396,18 +516,15 @@ class TextPrinter(Printer):
     print_mirrors = False
 
     def element_target(self, q: str, i: int, j: int, k: int) -> str:
-        if q == "H" or q == "B":
-            return f"{q}[{i + 1},{j + 1}]"
-        if q == "C":
-            return f"C[{i + 1}][{j + 1}][{k + 1}]"
-        return f"{q}[{i + 1}]"
+        return _element_name(q, i, j, k)
 
     def header_lines(self) -> list[str]:
         lines = super().header_lines()
         if self.parameters:
             lines.append("parameters: " + ", ".join(
                 f"{self.param_names[v.code]} = "
-                + ("(no value)" if v.value is None else number(v.value))
+                + ("(no value)" if self.nominal(v) is None
+                   else format_constant(self.nominal(v)))  # type: ignore[arg-type]
                 for v in self.parameters))
         lines.append("H[i,j] = H[j,i] and C[i][j][k] = C[i][k][j]; elements not listed are 0")
         return lines
@@ -435,34 +552,44 @@ class PythonPrinter(Printer):
 
     def frame(self, header: list[str], body: list[str]) -> str:
         f, n, nc = self.function_name, self.n, self.nc
-        args = ["q"] + [a for a in ("qd", "qdd", "sigma") if a in self.used_kinds]
-        if self.parameters:
-            args.append("params")
-        sig = ", ".join(["q"] + [f"{a}=None" for a in args[1:]])
+        unused = self.unused_inputs()
         out = [*self.commented(header), "", "import numpy as np", ""]
         out.append(f"N_JOINTS = {n}")
         out.append(f"N_CONSTRAINTS = {nc}")
-        if self.parameters:
-            out.append("PARAMETERS = {")
-            for v in self.parameters:
-                val = "None" if v.value is None else number(v.value)
-                out.append(f"    {v.name!r}: {val},")
-            out.append("}")
-        out += ["", "", f"def {f}({sig}):"]
-        doc = ("Quantities " + ", ".join(self.quantities) + " of the model; q has shape "
-               "(..., N_JOINTS); returns a dict of arrays with the same leading shape.")
-        out.append(f"    {doc!r}")
-        out.append("    q = np.asarray(q, dtype=float)")
+        out.append("PARAMETERS = {")
+        for v in self.parameters:
+            nom = self.nominal(v)
+            out.append(f"    {v.name!r}: {'None' if nom is None else format_constant(nom)},")
+        out.append("}")
+        out += ["", "", f"def {f}(q, qd=None, qdd=None, sigma=None, params=None):"]
+        example = (f"{f}(q, qd=qd, qdd=qdd" + (", sigma=sigma" if nc else "")
+                   + (", params={name: value}" if self.parameters else "") + ")")
+        ignored = [a if a != "param" else "params" for a in unused]
+        out += [
+            f'    """Quantities {", ".join(self.quantities)} of the model; call as',
+            "",
+            f"        out = {example}",
+            "",
+            "    q, qd, qdd have shape (..., N_JOINTS), sigma (..., N_CONSTRAINTS); qd, qdd and",
+            "    sigma default to zeros; params (keys as in PARAMETERS) overrides the nominal",
+            "    PARAMETERS.  The signature is the same for every model"
+            + (f"; this one ignores {', '.join(ignored)}." if ignored else "."),
+            "    Returns a dict of arrays with the leading shape of q.",
+            '    """',
+            "    q = np.asarray(q, dtype=float)",
+        ]
         for a, width in (("qd", "N_JOINTS"), ("qdd", "N_JOINTS"), ("sigma", "N_CONSTRAINTS")):
-            if a in args:
+            if a not in unused:
                 out.append(f"    {a} = np.zeros(q.shape[:-1] + ({width},)) if {a} is None "
                            f"else np.asarray({a}, dtype=float)")
+        out += [
+            "    given = dict(params or {})",
+            "    unknown = sorted(set(given) - set(PARAMETERS))",
+            "    if unknown:",
+            "        raise ValueError('unknown parameter ' + repr(unknown[0]))",
+        ]
         if self.parameters:
             out += [
-                "    given = dict(params or {})",
-                "    unknown = sorted(set(given) - set(PARAMETERS))",
-                "    if unknown:",
-                "        raise ValueError('unknown parameter ' + repr(unknown[0]))",
                 "    value = {**PARAMETERS, **given}",
                 "    missing = sorted(k for k, v in value.items() if v is None)",
                 "    if missing:",
@@ -484,6 +611,7 @@ class CPrinter(Printer):
 
     lang = "c"
     comment = " * {}"
+    line_comment = "/* {} */"
     statement = "{target} = {expr};"
     temp_statement = "const double {target} = {expr};"
     indent = "    "
@@ -496,10 +624,8 @@ class CPrinter(Printer):
         return f"{q}[{_flat(q, i, j, k, self.n, self.nc)}]"
 
     def _arguments(self) -> list[tuple[str, str]]:
-        args = [("const double *", "q")]
-        args += [("const double *", a) for a in ("qd", "qdd", "sigma") if a in self.used_kinds]
-        if self.parameters:
-            args.append(("const double *", "param"))
+        """The one signature of every printed model: all inputs, then the chosen outputs."""
+        args = [("const double *", a) for a in ("q", "qd", "qdd", "sigma", "param")]
         args += [("double *", q) for q in self.quantities]
         return args
 
@@ -514,10 +640,14 @@ class CPrinter(Printer):
         lines = [*super().header_lines(), "", self.signature() + ";", ""]
         lines.append("array lengths: " + ", ".join(
             f"{a}[{sizes[a]}]" for _, a in self._arguments()))
+        unused = self.unused_inputs()
+        if unused:
+            lines.append("not read by this model (may be NULL): " + ", ".join(unused))
         lines.append("row-major: H[i*n+j], C[(i*n+j)*n+k], B[i*k+j] (0-based, n = "
                      f"{n}{f', k = {nc}' if nc else ''}); H symmetric, C[i][j][k] = C[i][k][j]")
         for pos, v in enumerate(self.parameters):
-            nominal = "no nominal value" if v.value is None else f"nominal {number(v.value)}"
+            nom = self.nominal(v)
+            nominal = "no nominal value" if nom is None else f"nominal {format_constant(nom)}"
             ident = self.param_names[v.code]
             if comment_safe(v.name, 40) != ident:
                 nominal += f"; named {comment_safe(v.name, 40)} in the model"
@@ -527,8 +657,8 @@ class CPrinter(Printer):
     def frame(self, header: list[str], body: list[str]) -> str:
         out = ["/*", *self.commented(header), " */", "", "#include <math.h>", ""]
         out += [self.signature(), "{"]
-        if "q" not in self.used_kinds and not ({"sin", "cos"} & self.used_kinds):
-            out.append("    (void)q;")
+        for a in self.unused_inputs():
+            out.append(f"    (void){a};")
         for pos, v in enumerate(self.parameters):
             out.append(f"    const double {self.param_names[v.code]} = param[{pos}];")
         out += ["    /* begin computation */", *body, "    /* end computation */", "}", ""]
@@ -539,16 +669,31 @@ PRINTERS: dict[str, type[Printer]] = {"text": TextPrinter, "python": PythonPrint
                                       "c": CPrinter}
 
 
-def print_graph(graph: CalculatingGraph, info: store.ModelInfo, lang: str,
-                quantities: Sequence[str] = ()) -> str:
-    """The in-memory graph printed in ``lang`` (text, python or c)."""
+def print_graph(graph: CalculatingGraph, header: PrintHeader | store.ModelInfo, lang: str,
+                quantities: Sequence[str] = (), name: str | None = None) -> str:
+    """The in-memory graph printed in ``lang`` (text, python or c); no database.
+
+    ``quantities``: H, C, G, B, P and/or single elements such as ``H[1,2]`` (empty: all the
+    model has); ``name``: the printed function's name (default: the model's name)."""
     if lang not in PRINTERS:
         raise InputError(f"unknown language {comment_safe(lang)!r}; choose from "
                          + ", ".join(LANGUAGES))
-    return PRINTERS[lang](graph, info, quantities).print()
+    if not isinstance(header, PrintHeader):
+        header = PrintHeader.from_info(header)
+    return PRINTERS[lang](graph, header, quantities, name).print()
 
 
 def print_model(session: Session, info: store.ModelInfo, lang: str,
-                quantities: list[str]) -> str:
+                quantities: Sequence[str], name: str | None = None) -> str:
     """model_print: the stored model's chosen quantities (empty: all it has) in ``lang``."""
-    return print_graph(store.load_graph(session, info.graph_id), info, lang, quantities)
+    return print_graph(store.load_graph(session, info.graph_id), PrintHeader.from_info(info),
+                       lang, quantities, name)
+
+
+def split_selection(values: Sequence[str]) -> list[str]:
+    """Command-line values split on the commas outside brackets: ``'G,H[1,2]'`` ->
+    ``['G', 'H[1,2]']``."""
+    out = []
+    for v in values:
+        out += [p.strip() for p in re.split(r",(?![^\[]*\])", v) if p.strip()]
+    return out

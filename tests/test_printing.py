@@ -40,6 +40,7 @@ TOL = 1e-9
 GCC = shutil.which("gcc")
 STRICT = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic"]
 ORDER = ["q", "qd", "qdd", "sigma", "param", "H", "C", "G", "B", "P"]
+PY_SIGNATURE = ["q", "qd", "qdd", "sigma", "params"]
 needs_gcc = pytest.mark.skipif(GCC is None, reason="gcc not on PATH")
 
 
@@ -157,15 +158,18 @@ def run_c(code: str, lib: ctypes.CDLL, n: int, k: int, st: State,
         inputs = {"q": st.q[s], "qd": st.qd[s] if st.qd is not None else None,
                   "qdd": st.qdd[s] if st.qdd is not None else None,
                   "sigma": st.sigma[s] if st.sigma is not None else None, "param": param}
-        arrays = []
+        arrays: list[np.ndarray | None] = []
         for a in args:
             if a in shapes:
                 arr = np.full(shapes[a], np.nan)  # every entry must be written
                 outs[a].append(arr)
+            elif inputs[a] is None or inputs[a].size == 0:
+                arr = None  # an input the model does not read may be NULL
             else:
                 arr = np.ascontiguousarray(inputs[a], dtype=float)
             arrays.append(arr)
-        fn(*[arr.ctypes.data_as(ctypes.POINTER(ctypes.c_double)) for arr in arrays])
+        fn(*[None if arr is None else arr.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
+             for arr in arrays])
     return {a: np.array(v) for a, v in outs.items()}
 
 
@@ -224,6 +228,7 @@ def count_operators(code: str) -> OpCount:
     end = next(i for i, line in enumerate(lines) if "end computation" in line)
     mul = add = fn = 0
     for line in lines[start + 1 : end]:
+        line = re.sub(r"/\*.*?\*/", "", line).split("#")[0]  # the database-name notes
         toks = _TOKEN.findall(line)
         for pos, tok in enumerate(toks):
             prev = toks[pos - 1] if pos else ""
@@ -296,9 +301,9 @@ def test_chosen_quantities_only(models: dict[str, str], quantities: list[str],
     assert name == "fourbar"
     assert [a for a in args if a in "HCGBP"] == [q for q in "HCGBP" if q in quantities]
     if quantities == ["G"]:
-        assert args == ["q", "G"]
+        assert args == ["q", "qd", "qdd", "sigma", "param", "G"]
         fn = python_function(printed["python"])
-        assert list(inspect.signature(fn).parameters) == ["q"]
+        assert list(inspect.signature(fn).parameters) == PY_SIGNATURE
     if "P" in quantities:
         assert args[:4] == ["q", "qd", "qdd", "sigma"]
 
@@ -345,7 +350,7 @@ def test_python_is_vectorised_and_takes_parameters(models: dict[str, str],
     _info, graph = _load(db)
     code = api.print_model(db, "python", [])
     fn = python_function(code)
-    assert list(inspect.signature(fn).parameters) == ["q", "qd", "qdd", "params"]
+    assert list(inspect.signature(fn).parameters) == PY_SIGNATURE
     rng = np.random.default_rng(4)
     q, qd, qdd = (rng.normal(size=(2, 3, 2)) for _ in range(3))
     params = {"m1": 3.5, "lc2": 0.25}
@@ -374,7 +379,7 @@ def test_python_is_vectorised_and_takes_parameters(models: dict[str, str],
 def test_c_layout(models: dict[str, str]) -> None:
     code = api.print_model(models["puma560"], "c", [])
     name, args = c_signature(code)
-    assert name == "puma560" and args == ["q", "qd", "qdd", "H", "C", "G", "P"]
+    assert name == "puma560" and args == ["q", "qd", "qdd", "sigma", "param", "H", "C", "G", "P"]
     assert "const double t1 = " in code
     for i in range(1, 7):
         assert code.count(f"const double S{i} = sin(q[{i - 1}]);") <= 1
