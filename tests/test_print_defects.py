@@ -223,12 +223,17 @@ def test_format_constant_property(x: float) -> None:
     assert re.fullmatch(r"-?\d+(\.\d*)?(e[+-]\d+)?", s) and ("." in s or "e" in s)
 
 
-def test_printed_constants_have_no_round_off_noise(p2r: str) -> None:
-    for lang in ("text", "python", "c"):
-        code = _ok("print", "--db", p2r, "--lang", lang)
-        for lit in re.findall(r"(?<![\w.])\d+\.\d+(?:e[+-]?\d+)?", code):
-            assert format_constant(float(lit)) == lit, (lang, lit)
-            assert not re.search(r"0000000000|9999999999", lit), (lang, lit)
+def test_printed_constants_have_no_round_off_noise(p2r: str, tmp_path: Path) -> None:
+    puma = str(tmp_path / "puma.db")  # formed only: 4.000000000000001e-05, 0.0028799999999999997
+    _ok("form", str(EXAMPLES / "puma560.yaml"), "--db", puma, "-q")
+    for db in (p2r, puma):
+        for lang in ("text", "python", "c"):
+            code = _ok("print", "--db", db, "--lang", lang)
+            lits = re.findall(r"(?<![\w.])\d+\.\d+(?:e[+-]?\d+)?", code)
+            assert lits
+            for lit in lits:
+                assert format_constant(float(lit)) == lit, (lang, lit)
+                assert not re.search(r"0000000000|9999999999", lit), (lang, lit)
 
 
 # -- 9.14: database names on the printed lines ---------------------------------------------
