@@ -3,7 +3,12 @@
 Only the variables reachable from the chosen elements are printed, in level order, each
 computed once.  A computed variable that is one element's value and no other variable's
 factor is written straight into that element; every other computed variable is a temporary
-``t1, t2, ...``.  The inputs are S1 = sin q1, C1 = cos q1, qᵢ of a prismatic joint, q̇ᵢ
+``t1, t2, ...``; every computed line ends with a comment naming its database variable
+(``graph_variable.name`` and ``code``).  Every printed function has one signature per
+language whatever the model reads: C ``NAME(q, qd, qdd, sigma, param, outputs...)`` (inputs
+not read are ``(void)``-ed and may be NULL), Python ``NAME(q, qd=None, qdd=None, sigma=None,
+params=None)``.  Constants are printed by :func:`format_constant`.
+The inputs are S1 = sin q1, C1 = cos q1, qᵢ of a prismatic joint, q̇ᵢ
 (``qd1``), q̈ᵢ (``qdd1``), σₗ (``sigma1``) and the parameters.
 
 Every expression is printed as the graph stores it, Y = Σ kᵢ · Π xⱼ, so that the printed
