@@ -27,6 +27,7 @@ import numpy as np
 from robosym import steps
 from robosym.errors import InputError, RobosymError
 from robosym.model import FormResult, Model, RunResult, Status, StepResult
+from robosym.printing import split_selection
 
 DB_HELP = "model database: a path (SQLite) or a SQLAlchemy URL [default: $ROBOSYM_DB or model.db]"
 LANGS = ["text", "python", "c"]
@@ -198,23 +199,6 @@ def load_json_arg(text: str, name: str) -> Any:
         raise InputError(f"{name} is not valid JSON: {exc.msg}") from exc
 
 
-def split_list(values: tuple[str, ...]) -> list[str]:
-    """Comma-separated or repeated values; a comma inside brackets (H[1,2]) does not split."""
-    out: list[str] = []
-    for v in values:
-        depth, cur = 0, ""
-        for ch in v:
-            depth += ch == "["
-            depth -= ch == "]"
-            if ch == "," and depth == 0:
-                out.append(cur)
-                cur = ""
-            else:
-                cur += ch
-        out.append(cur)
-    return [p.strip() for p in out if p.strip()]
-
-
 # -- the commands ----------------------------------------------------------------------------
 
 
@@ -290,7 +274,7 @@ def _step_command(st: steps.Step) -> None:
     """One click command per registered step, its options from the registry."""
 
     def _cmd(db: str, quiet: bool, **opts: Any) -> None:
-        values = {o.key: split_list(opts[o.key]) for o in st.options}
+        values = {o.key: split_selection(opts[o.key]) for o in st.options}
         with Progress(quiet) as out:
             out.set(st.method)
             r = open_model(db).step(st.command, **values)
@@ -334,7 +318,7 @@ def reduce(db: str, quantity: tuple[str, ...], element: tuple[str, ...], quiet: 
     m = open_model(db)
     with Progress(quiet) as out:
         quantities = sorted(m.status().elements)
-        results = m.reduce(split_list(quantity), split_list(element),
+        results = m.reduce(split_selection(quantity), split_selection(element),
                            progress=None if quiet else lambda r: _print_step(r, out),
                            before_step=out.set)
         if not quiet:
@@ -459,13 +443,15 @@ def eval_(db: str, q: str | None, qd: str | None, qdd: str | None, sigma: str | 
 @click.option("--lang", type=click.Choice(LANGS), default="text")
 @click.option("--quantity", multiple=True, help="quantities or single elements to print "
               "(H, C, G, B, P, 'H[1,2]'; default: all)")
+@click.option("--element", multiple=True, help="one element to print, e.g. 'H[1,2]' "
+              "(repeatable)")
 @name_option
 @click.option("-o", "--output", help="file to write ('-': standard output)")
 @reports_errors
-def print_(db: str, lang: str, quantity: tuple[str, ...], name: str | None,
-           output: str | None) -> None:
+def print_(db: str, lang: str, quantity: tuple[str, ...], element: tuple[str, ...],
+           name: str | None, output: str | None) -> None:
     """model_print: the model as expressions, Python or C."""
-    code = open_model(db).print(lang, split_list(quantity), name=name)
+    code = open_model(db).print(lang, split_selection(quantity) + list(element), name=name)
     if output and output != "-":
         click.echo(f"wrote {write_output(output, code)}")
     else:
@@ -486,7 +472,7 @@ def status(db: str, as_json: bool) -> None:
 
 
 def _print_status(st: Status) -> None:
-    from robosym.printing import number
+    from robosym.printing import format_constant
 
     if st.model is None:
         click.echo(f"{st.database}: no model; next: {st.next}")
@@ -503,7 +489,7 @@ def _print_status(st: Status) -> None:
                    f"{e['structurally_zero']} structurally zero" + (f" ({form})" if form else ""))
     if st.parameters:
         click.echo("parameters (nominal): " + ", ".join(
-            f"{k} = {number(v)}" for k, v in st.parameters.items()))
+            f"{k} = {format_constant(v)}" for k, v in st.parameters.items()))
     click.echo("variables by type and level:")
     for typ, levels in sorted(st.variables_by_type_level.items()):
         items = ", ".join(f"L{lv}:{c}" for lv, c in sorted(levels.items(), key=lambda x: int(x[0])))

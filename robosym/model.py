@@ -442,8 +442,6 @@ class Model:
         with self.session() as s:
             info = store.require_model(s)
             steps.check_read("print", info.graph_phase, ph.PRINT_PHASES)
-            if name is None:
-                return print_model(s, info, lang, list(quantities))
             return print_model(s, info, lang, list(quantities), name=name)
 
     # status, destroy -----------------------------------------------------------------------

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-
 # Phases of the calculating graph (the paper's integer attribute *phase*).
 NO_GRAPH = 0
 STARTING_GRAPH = 1

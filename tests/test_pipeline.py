@@ -18,10 +18,10 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from robosym import steps, store
 from robosym import phases as ph
-from robosym.model import Model
+from robosym import steps
 from robosym.evaluate import Plan, make_state
+from robosym.model import Model
 from tests.conftest import EXAMPLES, PG_URL, ROOT, new_database_url
 
 MECHANISMS = ["puma560.yaml", "torso_two_arms.yaml", "fourbar.yaml", "planar_2r.yaml"]

@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from robosym.model import StepResult as PassResult
 from robosym.errors import InputError
+from robosym.model import StepResult as PassResult
 from robosym.opcount import OpCount
 from robosym.plot import MISSING, plot_passes
 

@@ -21,8 +21,8 @@ import pinocchio as pin
 import pytest
 from click.testing import CliRunner
 
-from robosym import api, samples, store
 from robosym import phases as ph
+from robosym import samples, store
 from robosym.cli import cli
 from robosym.database import init_database, open_engine, transaction
 from robosym.errors import InputError
@@ -30,6 +30,7 @@ from robosym.evaluate import Plan, State
 from robosym.graph import CalculatingGraph
 from robosym.loaders import load_mechanism
 from robosym.mechanism import Body, Lin, Mechanism, lin_vector
+from robosym.model import Model
 from robosym.newton_euler import form_graph
 from robosym.opcount import OpCount, graph_cost
 from robosym.printing import Namer, comment_safe, print_graph
@@ -40,7 +41,28 @@ TOL = 1e-9
 GCC = shutil.which("gcc")
 STRICT = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic"]
 ORDER = ["q", "qd", "qdd", "sigma", "param", "H", "C", "G", "B", "P"]
+PY_SIGNATURE = ["q", "qd", "qdd", "sigma", "params"]
 needs_gcc = pytest.mark.skipif(GCC is None, reason="gcc not on PATH")
+
+
+def print_db(db: str, lang: str, quantities, name=None) -> str:  # type: ignore[no-untyped-def]
+    with Model(db) as m:
+        return m.print(lang, quantities, name=name)
+
+
+def form_db(db: str, path: str):  # type: ignore[no-untyped-def]
+    with Model(db) as m:
+        return m.form(path)
+
+
+def status_db(db: str):  # type: ignore[no-untyped-def]
+    with Model(db) as m:
+        return m.status()
+
+
+def step_db(db: str, command: str):  # type: ignore[no-untyped-def]
+    with Model(db) as m:
+        return m.step(command)
 
 
 def rel_err(a: Any, b: Any) -> float:
@@ -78,7 +100,7 @@ def _form(tmp: Path, which: str) -> str:
     if which == "random_tree":
         _save(db, samples.random_mechanism(11, 5, tree=True, prismatic_fraction=0.4))
     else:
-        api.form(db, str(EXAMPLES / f"{which}.yaml"))
+        form_db(db, str(EXAMPLES / f"{which}.yaml"))
     return db
 
 
@@ -157,15 +179,18 @@ def run_c(code: str, lib: ctypes.CDLL, n: int, k: int, st: State,
         inputs = {"q": st.q[s], "qd": st.qd[s] if st.qd is not None else None,
                   "qdd": st.qdd[s] if st.qdd is not None else None,
                   "sigma": st.sigma[s] if st.sigma is not None else None, "param": param}
-        arrays = []
+        arrays: list[np.ndarray | None] = []
         for a in args:
             if a in shapes:
                 arr = np.full(shapes[a], np.nan)  # every entry must be written
                 outs[a].append(arr)
+            elif inputs[a] is None or inputs[a].size == 0:
+                arr = None  # an input the model does not read may be NULL
             else:
                 arr = np.ascontiguousarray(inputs[a], dtype=float)
             arrays.append(arr)
-        fn(*[arr.ctypes.data_as(ctypes.POINTER(ctypes.c_double)) for arr in arrays])
+        fn(*[None if arr is None else arr.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
+             for arr in arrays])
     return {a: np.array(v) for a, v in outs.items()}
 
 
@@ -224,6 +249,7 @@ def count_operators(code: str) -> OpCount:
     end = next(i for i, line in enumerate(lines) if "end computation" in line)
     mul = add = fn = 0
     for line in lines[start + 1 : end]:
+        line = re.sub(r"/\*.*?\*/", "", line).split("#")[0]  # the database-name notes
         toks = _TOKEN.findall(line)
         for pos, tok in enumerate(toks):
             prev = toks[pos - 1] if pos else ""
@@ -262,7 +288,7 @@ def _check_all_languages(db: str, tmp: Path, quantities: list[str], seed: int,
     ref = Plan(reference_graph or graph).evaluate(n, k, st)
     printed = {}
     for lang in ("text", "python", "c"):
-        code = api.print_model(db, lang, quantities)
+        code = print_db(db, lang, quantities)
         printed[lang] = code
         assert header_count(code) == graph_cost(graph, _roots(graph, quantities))
         assert count_operators(code) == header_count(code), lang
@@ -296,18 +322,18 @@ def test_chosen_quantities_only(models: dict[str, str], quantities: list[str],
     assert name == "fourbar"
     assert [a for a in args if a in "HCGBP"] == [q for q in "HCGBP" if q in quantities]
     if quantities == ["G"]:
-        assert args == ["q", "G"]
+        assert args == ["q", "qd", "qdd", "sigma", "param", "G"]
         fn = python_function(printed["python"])
-        assert list(inspect.signature(fn).parameters) == ["q"]
+        assert list(inspect.signature(fn).parameters) == PY_SIGNATURE
     if "P" in quantities:
         assert args[:4] == ["q", "qd", "qdd", "sigma"]
 
 
 def test_header_count_is_the_status_count(models: dict[str, str]) -> None:
     db = models["puma560"]
-    ops = api.status(db)["operations"]
+    ops = status_db(db).operations
     for lang in ("text", "python", "c"):
-        c = header_count(api.print_model(db, lang, []))
+        c = header_count(print_db(db, lang, []))
         assert c.as_dict() == ops
 
 
@@ -320,10 +346,10 @@ def test_printed_code_matches_pinocchio(models: dict[str, str], which: str,
     n = mech.n
     st = _states(n, 0, 3, 3)
     db = models[which]
-    py = run_python(api.print_model(db, "python", []), st)
+    py = run_python(print_db(db, "python", []), st)
     outs = [py]
     if GCC is not None:
-        code = api.print_model(db, "c", [])
+        code = print_db(db, "c", [])
         outs.append(run_c(code, compile_c(code, tmp_path, which), n, 0, st))
     for out in outs:
         for s in range(st.count):
@@ -343,9 +369,9 @@ def test_python_is_vectorised_and_takes_parameters(models: dict[str, str],
                                                    tmp_path: Path) -> None:
     db = models["planar_2r"]
     _info, graph = _load(db)
-    code = api.print_model(db, "python", [])
+    code = print_db(db, "python", [])
     fn = python_function(code)
-    assert list(inspect.signature(fn).parameters) == ["q", "qd", "qdd", "params"]
+    assert list(inspect.signature(fn).parameters) == PY_SIGNATURE
     rng = np.random.default_rng(4)
     q, qd, qdd = (rng.normal(size=(2, 3, 2)) for _ in range(3))
     params = {"m1": 3.5, "lc2": 0.25}
@@ -363,7 +389,7 @@ def test_python_is_vectorised_and_takes_parameters(models: dict[str, str],
     with pytest.raises(ValueError, match="unknown parameter"):
         fn(q, params={"nope": 1.0})
     if GCC is not None:
-        c = api.print_model(db, "c", [])
+        c = print_db(db, "c", [])
         assert [p for p, _ in c_parameters(c)] == [v.name for v in graph.variables
                                                     if v.type == 1]
         got = run_c(c, compile_c(c, tmp_path, "p2r"), 2, 0, st, params)
@@ -372,15 +398,15 @@ def test_python_is_vectorised_and_takes_parameters(models: dict[str, str],
 
 
 def test_c_layout(models: dict[str, str]) -> None:
-    code = api.print_model(models["puma560"], "c", [])
+    code = print_db(models["puma560"], "c", [])
     name, args = c_signature(code)
-    assert name == "puma560" and args == ["q", "qd", "qdd", "H", "C", "G", "P"]
+    assert name == "puma560" and args == ["q", "qd", "qdd", "sigma", "param", "H", "C", "G", "P"]
     assert "const double t1 = " in code
     for i in range(1, 7):
         assert code.count(f"const double S{i} = sin(q[{i - 1}]);") <= 1
     assert re.search(r"^ \* operations: mul \d+, add \d+, fn \d+, total \d+$", code, re.M)
     assert re.search(r"^ \* void puma560\(.*\);$", code, re.M)
-    text = api.print_model(models["puma560"], "text", [])
+    text = print_db(models["puma560"], "text", [])
     assert "H[1,1] = " in text and re.search(r"^C\[\d\]\[\d\]\[\d\] = ", text, re.M)
     assert re.search(r"^# joints \(6\): 1 q1 \(revolute\)", text, re.M)
 
@@ -389,7 +415,7 @@ def test_printing_after_redundant_operations(tmp_path: Path) -> None:
     for which in ("puma560", "fourbar", "planar_2r"):
         db = _form(tmp_path, which)
         _, before = _load(db)
-        api.run_pass(db, "redundant")
+        step_db(db, "redundant")
         _check_all_languages(db, tmp_path, [], 5, reference_graph=before)
         _check_all_languages(db, tmp_path, [], 6)
 
@@ -400,7 +426,7 @@ def test_cli_print_writes_the_file(models: dict[str, str], tmp_path: Path) -> No
     res = CliRunner().invoke(cli, ["print", "--db", db, "--lang", "c", "-o", str(out)],
                              catch_exceptions=False)
     assert res.exit_code == 0, res.output
-    assert out.read_text() == api.print_model(db, "c", [])
+    assert out.read_text() == print_db(db, "c", [])
     if GCC is not None:
         compile_c(out.read_text(), tmp_path, "cli")
     res = CliRunner().invoke(cli, ["print", "--db", db, "--quantity", "G,H"],
@@ -455,7 +481,7 @@ def test_hostile_names(tmp_path: Path) -> None:
     ref = Plan(graph).evaluate(4, 0, st, params)
     ref0 = Plan(graph).evaluate(4, 0, st)
     for lang in ("text", "python", "c"):
-        code = api.print_model(db, lang, [])
+        code = print_db(db, lang, [])
         assert count_operators(code) == header_count(code) == graph_cost(graph)
         for line in code.splitlines():  # what the names say stays inside comments
             if "os.system" in line or "exit(1)" in line:
