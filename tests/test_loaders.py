@@ -28,16 +28,16 @@ DOCUMENT_EXAMPLES = sorted(EXAMPLES.glob("*.yaml"))
 # Every file in tests/bad_inputs and a fragment its one-line message must contain.
 BAD_EXPECTED = {
     "alias_bomb.yaml": "more than",
-    "angle_parameter.json": "links[0].gamma: angles",
-    "angle_parameter.yaml": "links[0].alpha: angles",
+    "angle_parameter.json": "link 1 ('a'): gamma: angles",
+    "angle_parameter.yaml": "link 1 ('a'): alpha: angles",
     "asymmetric_inertia.yaml": "not symmetric",
     "bad_gravity.json": "gravity:",
-    "bad_joint_type.yaml": "links[0].type",
+    "bad_joint_type.yaml": "link 1 ('a'): type",
     "bad_number.urdf": "not a list of numbers",
-    "bool_mass.json": "links[0].mass",
-    "closure_bad_type.yaml": "closures[0].type",
+    "bool_mass.json": "link 1 ('a'): mass",
+    "closure_bad_type.yaml": "closure 1: type",
     "closure_same_body.yaml": "same body",
-    "closure_unknown_body.yaml": "closures[0].b.body: unknown link 'ghost'",
+    "closure_unknown_body.yaml": "closure 1: b.body: unknown link 'ghost'",
     "cycle.json": "cycle",
     "cycle.urdf": "cycle",
     "cycle.yaml": "cycle",
@@ -51,35 +51,35 @@ BAD_EXPECTED = {
     "external_entity.urdf": "DTD",
     "floating.urdf": "floating joints are not supported",
     "frame_missing_axis.yaml": "'axis' is a required property",
-    "huge_number.json": "links[0].com[0]",
-    "huge_number.yaml": "links[0].mass",
+    "huge_number.json": "link 1 ('a'): com.x",
+    "huge_number.yaml": "link 1 ('a'): mass",
     "huge_origin.urdf": "exceeds",
     "indefinite_inertia.json": "not positive semi-definite",
     "indefinite_inertia.urdf": "not positive semi-definite",
     "indefinite_inertia.yaml": "not positive semi-definite",
-    "inf_com.yaml": "links[0].com[1]: -inf is not a finite number",
+    "inf_com.yaml": "link 1 ('a'): com.y: -inf is not a finite number",
     "inf_mass.urdf": "not a finite number",
-    "infinity.json": "links[0].com[1]: inf is not a finite number",
+    "infinity.json": "link 1 ('a'): com.y: inf is not a finite number",
     "link_named_base.yaml": "reserved",
     "mimic.urdf": "mimic joints are not supported",
     "missing_child.urdf": "child link",
     "missing_name.urdf": "missing attribute 'name'",
-    "nan.json": "links[0].mass: nan is not a finite number",
-    "nan_gravity.yaml": "gravity[2]: nan",
-    "nan_mass.yaml": "links[0].mass: nan",
+    "nan.json": "link 1 ('a'): mass: nan is not a finite number",
+    "nan_gravity.yaml": "gravity.z: nan",
+    "nan_mass.yaml": "link 1 ('a'): mass: nan",
     "nan_origin.urdf": "nan is not a finite number",
-    "negative_mass.json": "links[1].mass: -0.5 is less than the minimum of 0",
+    "negative_mass.json": "link 2 ('b'): mass: -0.5 is less than the minimum of 0",
     "negative_mass.urdf": "negative",
-    "negative_mass.yaml": "links[2].mass: -1 is less than the minimum of 0",
-    "negative_mass_parameter.yaml": "links[0].mass: mass -2 is negative",
+    "negative_mass.yaml": "link 3 ('l3'): mass: -1 is less than the minimum of 0",
+    "negative_mass_parameter.yaml": "link 1 ('l1'): mass: mass -2 is negative",
     "non_string_key.yaml": "not a string",
     "not_a_mapping.yaml": "document:",
     "not_robot.urdf": "<robot>",
     "parent_after_child.yaml": "before its parent",
     "planar.urdf": "planar joints are not supported",
     "python_tag.yaml": "YAML",
-    "revolute_offset_parameter.yaml": "links[0].offset",
-    "rpy_parameter.yaml": "links[0].rpy[0]: angles",
+    "revolute_offset_parameter.yaml": "link 1 ('a'): offset",
+    "rpy_parameter.yaml": "link 1 ('a'): rpy.roll: angles",
     "self_parent.yaml": "cycle",
     "short_vector.urdf": "expected 3 numbers",
     "syntax_error.json": "JSON syntax error at line 1",
@@ -90,13 +90,13 @@ BAD_EXPECTED = {
     "unknown_field.yaml": "lenght",
     "unknown_link.urdf": "unknown child link 'ghost'",
     "unknown_parameter.json": "unknown parameter 'm_missing'",
-    "unknown_parameter.yaml": "links[0].a: unknown parameter 'l2'",
-    "unknown_parent.json": "links[0].parent: unknown link 'torso'",
-    "unknown_parent.yaml": "links[1].parent: unknown link 'nowhere'",
+    "unknown_parameter.yaml": "link 1 ('a'): a: unknown parameter 'l2'",
+    "unknown_parent.json": "link 1 ('a'): parent: unknown link 'torso'",
+    "unknown_parent.yaml": "link 2 ('l2'): parent: unknown link 'nowhere'",
     "unknown_type.urdf": "unknown joint type 'ball'",
     "wrong_geometry.yaml": "geometry:",
     "zero_axis.urdf": "zero length",
-    "zero_axis.yaml": "links[0].axis",
+    "zero_axis.yaml": "link 1 ('a'): axis",
 }
 
 
@@ -148,8 +148,8 @@ def test_puma_is_numeric_snapped_and_warns_about_triangle_inequality() -> None:
         assert set(np.unique(b.origin_rotation)) <= {-1.0, 0.0, 1.0}
         assert b.mass.is_numeric
     # link 1 (m = 0, diag(0, 0.35, 0)) and link 3 break the triangle inequality: warnings only
-    assert any(w.startswith("links[0].inertia") for w in mech.warnings)
-    assert any(w.startswith("links[2].inertia") for w in mech.warnings)
+    assert any(w.startswith("link 1 ('link1'): inertia") for w in mech.warnings)
+    assert any(w.startswith("link 3 ('link3'): inertia") for w in mech.warnings)
     # body 2's origin: F_1 = Tx(0) Rx(pi/2), then Tz(0) Rz(0)
     assert np.array_equal(mech.bodies[1].origin_rotation, [[1, 0, 0], [0, 0, -1], [0, 1, 0]])
 
@@ -299,25 +299,25 @@ INVALID = [
     # (yaml text, fragment of the message); each also checked as JSON
     (
         GOOD.replace("{name: c, mass: 1}", "{name: c, mass: -1}"),
-        "links[2].mass: -1 is less than the minimum of 0",
+        "link 3 ('c'): mass: -1 is less than the minimum of 0",
     ),
     (
         GOOD.replace("mass: 1}\n  - {name: c", "mass: 1, parent: zz}\n  - {name: c"),
-        "links[1].parent: unknown link 'zz'",
+        "link 2 ('b'): parent: unknown link 'zz'",
     ),
-    (GOOD.replace("{name: c, mass: 1}", "{name: a, mass: 1}"), "links[2]: duplicate link name 'a'"),
+    (GOOD.replace("{name: c, mass: 1}", "{name: a, mass: 1}"), "link 3 ('a'): duplicate link name 'a'"),
     (
         GOOD.replace("{name: a, mass: 1}", "{name: a, joint: j, mass: 1}").replace(
             "{name: b, mass: 1}", "{name: b, joint: j, mass: 1}"
         ),
-        "links[1]: duplicate joint name 'j'",
+        "link 2 ('b'): duplicate joint name 'j'",
     ),
     (GOOD.replace("{name: a, mass: 1}", "{name: a, mass: 1, parent: c}"), "cycle"),
     (
         GOOD.replace(
             "{name: a, mass: 1}", "{name: a, mass: 1, inertia: [[1, 0, 0], [0.5, 1, 0], [0, 0, 1]]}"
         ),
-        "links[0].inertia: inertia tensor",
+        "link 1 ('a'): inertia: inertia tensor",
     ),
     (
         GOOD.replace(
@@ -327,16 +327,16 @@ INVALID = [
     ),
     (
         GOOD.replace("{name: b, mass: 1}", "{name: b, mass: 1, alpha: al}"),
-        "links[1].alpha: angles and axes must be numbers",
+        "link 2 ('b'): alpha: angles and axes must be numbers",
     ),
-    (GOOD.replace("{name: b, mass: 1}", "{name: b, mass: 1, theta: th}"), "links[1].theta: angles"),
+    (GOOD.replace("{name: b, mass: 1}", "{name: b, mass: 1, theta: th}"), "link 2 ('b'): theta: angles"),
     (
         GOOD.replace("{name: b, mass: 1}", "{name: b, mass: 1, a: l9}"),
-        "links[1].a: unknown parameter 'l9'",
+        "link 2 ('b'): a: unknown parameter 'l9'",
     ),
     (
         GOOD.replace("{name: b, mass: 1}", "{name: b, mass: 1, a: 2e13}"),
-        "links[1].a: |2e+13| exceeds the limit 1e+12",
+        "link 2 ('b'): a: |2e+13| exceeds the limit 1e+12",
     ),
     (
         GOOD.replace("{name: b, mass: 1}", "{name: b, mass: 1, a: '3 4'}"),
@@ -344,11 +344,11 @@ INVALID = [
     ),
     (
         GOOD.replace("{name: b, mass: 1}", "{name: b, mass: 1, com: [0, 0]}"),
-        "links[1].com: [0, 0] is too short",
+        "link 2 ('b'): com: [0, 0] is too short",
     ),
     (
         GOOD.replace("{name: b, mass: 1}", "{name: b, mass: 1, inertia: {xx: 1}}"),
-        "links[1].inertia",
+        "link 2 ('b'): inertia",
     ),
     (
         GOOD.replace("geometry: dh", "geometry: dh\ngravity: [0, 0, 1, 2]"),
@@ -357,15 +357,15 @@ INVALID = [
     (GOOD.replace("geometry: dh\n", ""), "'geometry' is a required property"),
     (
         GOOD + "closures:\n  - {type: revolute, a: {body: c}, b: {body: nowhere}}\n",
-        "closures[0].b.body: unknown link",
+        "closure 1: b.body: unknown link",
     ),
     (
         GOOD + "closures:\n  - {type: revolute, a: {body: c, rpy: [p, 0, 0]}, b: {body: base}}\n",
-        "closures[0].a.rpy[0]: angles",
+        "closure 1: a.rpy.roll: angles",
     ),
     (
         GOOD + "closures:\n  - {type: revolute, a: {body: c, xyz: [p, 0, 0]}, b: {body: base}}\n",
-        "closures[0].a.xyz[0]: unknown parameter 'p'",
+        "closure 1: a.xyz.x: unknown parameter 'p'",
     ),
 ]
 
@@ -379,26 +379,26 @@ def test_invalid_documents_raise_one_line(text: str, fragment: str, fmt: str) ->
 @pytest.mark.parametrize(
     ("fmt", "text", "fragment"),
     [
-        ("yaml", GOOD.replace("{name: b, mass: 1}", "{name: b, mass: .nan}"), "links[1].mass: nan"),
+        ("yaml", GOOD.replace("{name: b, mass: 1}", "{name: b, mass: .nan}"), "link 2 ('b'): mass: nan"),
         (
             "yaml",
             GOOD.replace("{name: b, mass: 1}", "{name: b, mass: 1, d: .inf}"),
-            "links[1].d: inf",
+            "link 2 ('b'): d: inf",
         ),
         (
             "yaml",
             GOOD.replace("{name: b, mass: 1}", "{name: b, mass: 1, alpha: -.Inf}"),
-            "links[1].alpha: -inf",
+            "link 2 ('b'): alpha: -inf",
         ),
         (
             "json",
             '{"name": "t", "geometry": "dh", "links": [{"name": "a", "mass": NaN}]}',
-            "links[0].mass: nan",
+            "link 1 ('a'): mass: nan",
         ),
         (
             "json",
             '{"name": "t", "geometry": "dh", "gravity": [0, 0, -Infinity], "links": []}',
-            "gravity[2]: -inf",
+            "gravity.z: -inf",
         ),
     ],
 )
@@ -412,7 +412,7 @@ def test_negative_mass_through_a_parameter() -> None:
             "{name: c, mass: 1}", "{name: c, mass: m}"
         ),
         "yaml",
-        "links[2].mass: mass -3 is negative",
+        "link 3 ('c'): mass: mass -3 is negative",
     )
 
 
@@ -437,9 +437,10 @@ def test_file_too_large(tmp_path: Path) -> None:
 
 
 def test_unreadable_and_unknown_files(tmp_path: Path) -> None:
+    (tmp_path / "robot.txt").write_text(GOOD)
     with pytest.raises(InputError, match=r"unknown mechanism format '\.txt'"):
         load_mechanism(tmp_path / "robot.txt")
-    with pytest.raises(InputError, match=r"missing\.yaml: cannot read"):
+    with pytest.raises(InputError, match=r"missing\.yaml: no such file"):
         load_mechanism(tmp_path / "missing.yaml")
     (tmp_path / "latin.yaml").write_bytes(b"name: \xe9\n")
     with pytest.raises(InputError, match="not UTF-8"):

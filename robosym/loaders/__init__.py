@@ -3,7 +3,9 @@
 ``load_mechanism(path)`` picks the format by extension (``.yaml``/``.yml``, ``.json``,
 ``.urdf``); ``load_mechanism_text(text, fmt, name)`` does the same for text already read.
 Every failure is a :class:`robosym.errors.InputError` whose message is one line starting
-with the source name, e.g. ``puma.yaml: links[2].mass: -1 is less than the minimum of 0``.
+with the source name, e.g. ``puma.yaml: link 3 ('l3'): mass: -1 is less than the minimum of
+0`` (links, joints and closures are counted from 1 in every message).  Warnings (nothing is
+printed) are collected in :attr:`Mechanism.warnings`.
 Conventions of each format are in :mod:`robosym.loaders.document` and
 :mod:`robosym.loaders.urdf`.
 """
@@ -44,6 +46,10 @@ def format_of(path: str | Path) -> str:
 def load_mechanism(path: str | Path) -> Mechanism:
     """Read and convert a mechanism file (format chosen by extension)."""
     p = Path(path)
+    if p.is_dir():
+        raise InputError(f"{p} is a directory, not a mechanism file")
+    if not p.exists():
+        raise InputError(f"{p}: no such file")
     fmt = format_of(p)
     try:
         size = p.stat().st_size

@@ -9,9 +9,13 @@ Elementary rotations follow the right-hand rule: ``Rz(t) = [[c, -s, 0], [s, c, 0
 URDF's roll-pitch-yaw is ``R = Rz(yaw) Ry(pitch) Rx(roll)``.
 
 Checks on inertial data (applied to nominal values when a quantity is symbolic): mass ≥ 0;
-inertia tensor symmetric and positive semi-definite (refused otherwise); triangle
-inequalities of the principal moments (Ixx + Iyy ≥ Izz, ...) only warned about, because the
-published PUMA 560 data break them.
+inertia tensor symmetric and positive semi-definite.  A tensor that is positive semi-definite
+only up to round-off (smallest eigenvalue λmin < 0 but λmin ≥ −1e-6 λmax or λmin ≥ −1e-9
+kg m², as in published URDFs) is loaded as given with a warning, as Pinocchio loads it; a
+clearly indefinite one is refused.  Triangle inequalities of the principal moments
+(Ixx + Iyy ≥ Izz, ...) are only warned about, because the published PUMA 560 data break them.
+A joint whose subtree carries structurally no mass (prismatic) or no mass and no inertia
+(revolute) gives a structurally zero row of H: warned about by :func:`structural_warnings`.
 """
 
 from __future__ import annotations
@@ -22,13 +26,18 @@ from collections.abc import Sequence
 import numpy as np
 
 from robosym.errors import InputError
-from robosym.mechanism import Lin, lin_matvec, snap_array
+from robosym.mechanism import Lin, Mechanism, lin_matvec, snap_array
 
 MAX_LINKS = 1000
 MAX_BYTES = 10 * 1024 * 1024
 MAX_ABS = 1e12
-# Relative tolerance for symmetry, positive semi-definiteness and triangle inequalities.
+# Relative tolerance for symmetry and triangle inequalities.
 INERTIA_TOLERANCE = 1e-9
+# A negative smallest eigenvalue within this fraction of the largest is float noise: silent.
+EIGEN_NOISE = 1e-12
+# Positive semi-definite up to round-off (loaded with a warning): relative and absolute bounds.
+EIGEN_ROUNDOFF_RELATIVE = 1e-6
+EIGEN_ROUNDOFF_ABSOLUTE = 1e-9
 
 LinVec = tuple[Lin, Lin, Lin]
 LinTensor = tuple[tuple[Lin, Lin, Lin], tuple[Lin, Lin, Lin], tuple[Lin, Lin, Lin]]
@@ -122,16 +131,48 @@ def check_inertia(I: np.ndarray, where: str) -> list[str]:
     if float(np.max(np.abs(I - I.T))) > tol:
         raise InputError(f"{where}: inertia tensor {I.tolist()} is not symmetric")
     eig = np.linalg.eigvalsh(0.5 * (I + I.T))
-    if float(eig[0]) < -tol:
-        raise InputError(
-            f"{where}: inertia tensor is not positive semi-definite "
-            f"(smallest eigenvalue {float(eig[0]):.6g})"
-        )
+    low, high = float(eig[0]), float(eig[-1])
     warnings = []
+    if low < -EIGEN_NOISE * max(high, 0.0):
+        if low >= -EIGEN_ROUNDOFF_RELATIVE * max(high, 0.0) or low >= -EIGEN_ROUNDOFF_ABSOLUTE:
+            warnings.append(
+                f"{where}: inertia tensor is positive semi-definite only up to round-off "
+                f"(smallest eigenvalue {low:.6g}, largest {high:.6g}); loaded as given"
+            )
+        else:
+            raise InputError(
+                f"{where}: inertia tensor is not positive semi-definite "
+                f"(smallest eigenvalue {low:.6g}, largest {high:.6g})"
+            )
     a, b, c = (float(e) for e in eig)
     if a + b < c - tol:
         warnings.append(
             f"{where}: principal moments {a:.6g}, {b:.6g}, {c:.6g} violate the triangle "
             "inequality (not physically consistent)"
         )
+    return warnings
+
+
+def _subtree_masses(mech: Mechanism) -> list[tuple[bool, bool]]:
+    """Per body: (subtree has structurally nonzero mass, ... nonzero inertia tensor)."""
+    out = [(not b.mass.is_zero, any(not x.is_zero for row in b.inertia for x in row))
+           for b in mech.bodies]
+    for i in range(mech.n - 1, -1, -1):  # parents come before children
+        p = mech.bodies[i].parent
+        if p >= 0:
+            out[p] = (out[p][0] or out[i][0], out[p][1] or out[i][1])
+    return out
+
+
+def structural_warnings(mech: Mechanism) -> list[str]:
+    """Joints whose row of H is structurally zero: a prismatic joint whose subtree has no mass,
+    a revolute joint whose subtree has no mass and no inertia (joints numbered from 1)."""
+    warnings = []
+    for i, (b, (mass, inertia)) in enumerate(zip(mech.bodies, _subtree_masses(mech), strict=True)):
+        if not mass and (b.joint_kind == "prismatic" or not inertia):
+            what = "zero mass" if b.joint_kind == "prismatic" else "zero mass and zero inertia"
+            warnings.append(
+                f"H is structurally singular: joint {i + 1} ({b.joint_name!r}) moves no mass "
+                f"(its subtree has {what})"
+            )
     return warnings

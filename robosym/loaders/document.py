@@ -18,8 +18,10 @@ parent is ``T(origin)·J(q_i)`` (see :mod:`robosym.mechanism`).  Per geometry:
 Quantities (lengths, masses, centres of mass, inertias) are numbers or parameter references
 ``[sign] [factor '*'] name``; angles must be numbers.  Validation happens in three layers:
 a scan of every value (finite, ``|x| ≤ 1e12``, string keys), the JSON Schema (draft 2020-12;
-messages name the field path, e.g. ``links[2].mass``), then semantic checks (names, parents,
-cycles, order, parameters, inertia).  Every failure is an :class:`InputError` with one line.
+messages name the field, e.g. ``link 3 ('l3'): mass``), then semantic checks (names, parents,
+cycles, order, parameters, inertia).  Every failure is an :class:`InputError` with one line;
+links and closures are counted from 1 and vector components named (``com.y``,
+``rpy.roll``, ``inertia row 1 column 2``), see :func:`human_path`.
 """
 
 from __future__ import annotations
@@ -52,6 +54,7 @@ from robosym.loaders.common import (
     rot_z,
     rotation,
     rpy_matrix,
+    structural_warnings,
     translation,
     unit_axis,
     vec_add,
@@ -141,7 +144,8 @@ def parse_json(text: str) -> Any:
 
 
 def format_path(path: Sequence[Any]) -> str:
-    """``['links', 2, 'mass']`` → ``links[2].mass`` (``document`` for the root)."""
+    """``['links', 2, 'mass']`` → ``links[2].mass`` (``document`` for the root): the internal,
+    0-based spelling; every message shows :func:`human_path` of it."""
     out = ""
     for part in path:
         if isinstance(part, int):
@@ -149,6 +153,70 @@ def format_path(path: Sequence[Any]) -> str:
         else:
             out += f".{part}" if out else str(part)
     return out or "document"
+
+
+_PATH = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(?:\[\d+\]|\.[A-Za-z_][A-Za-z0-9_]*)*$")
+_TOKEN = re.compile(r"\.?([A-Za-z_][A-Za-z0-9_]*)|\[(\d+)\]")
+_COMPONENTS = {
+    "com": ("x", "y", "z"),
+    "xyz": ("x", "y", "z"),
+    "axis": ("x", "y", "z"),
+    "gravity": ("x", "y", "z"),
+    "rpy": ("roll", "pitch", "yaw"),
+}
+
+
+def _entry_name(doc: Any, key: str, i: int) -> str | None:
+    items = doc.get(key) if isinstance(doc, dict) else None
+    if isinstance(items, list) and i < len(items) and isinstance(items[i], dict):
+        name = items[i].get("name")
+        if isinstance(name, str) and name.strip() and len(name) <= 100:
+            return name
+    return None
+
+
+def human_path(raw: str, doc: Any = None) -> str:
+    """The internal path ``links[1].com[2]`` as a person reads it, everything counted from 1:
+    ``link 2 ('b'): com.z``; ``closures[0].a.rpy[0]`` → ``closure 1: a.rpy.roll``; inertia
+    entries ``inertia[0][1]`` → ``inertia row 1 column 2``.  Anything else is unchanged."""
+    if not _PATH.match(raw):
+        return raw
+    tokens = [(k, None if i is None or i == "" else int(i)) for k, i in _TOKEN.findall(raw)]
+    head = ""
+    if len(tokens) >= 2 and tokens[0][0] in ("links", "closures") and tokens[1][1] is not None:
+        key, i = tokens[0][0], tokens[1][1]
+        name = _entry_name(doc, key, i)
+        head = f"{'link' if key == 'links' else 'closure'} {i + 1}"
+        head += f" ({name!r})" if name is not None else ""
+        tokens = tokens[2:]
+    parts: list[str] = []
+    last = ""
+    for key, i in tokens:
+        if i is None:
+            parts.append(key)
+            last = key
+        elif last in _COMPONENTS and i < 3:
+            parts[-1] += "." + _COMPONENTS[last][i]
+            last = ""
+        elif last == "inertia":
+            parts[-1] += f" row {i + 1}"
+            last = "inertia row"
+        elif last == "inertia row":
+            parts[-1] += f" column {i + 1}"
+            last = ""
+        else:
+            parts[-1 if parts else 0:] = [(parts[-1] if parts else "") + f" item {i + 1}"]
+            last = ""
+    body = ".".join(parts)
+    if head:
+        return f"{head}: {body}" if body else head
+    return body or raw
+
+
+def humanize(message: str, doc: Any = None) -> str:
+    """A message whose leading field path (before the first ': ') is made 1-based."""
+    head, sep, rest = message.partition(": ")
+    return f"{human_path(head, doc)}{sep}{rest}" if sep else human_path(message, doc)
 
 
 def scan_values(doc: Any) -> None:
@@ -212,6 +280,75 @@ def _short(x: Any, limit: int = 80) -> str:
     return s if len(s) <= limit else s[: limit - 3] + "..."
 
 
+def _allowed_keys(schema: Any) -> list[str]:
+    """The property names a schema (and the definition it ``$ref``s) allows."""
+    keys: list[str] = []
+    while isinstance(schema, dict):
+        keys += [k for k in schema.get("properties", {}) if k not in keys]
+        ref = schema.get("$ref", "")
+        schema = _validator().schema.get("$defs", {}).get(ref.rpartition("/")[2]) if ref else None
+    return keys
+
+
+def _branch_errors(error: jsonschema.ValidationError) -> list[list[jsonschema.ValidationError]]:
+    """The errors of each oneOf/anyOf branch whose type fits the instance."""
+    branches: dict[Any, list[jsonschema.ValidationError]] = {}
+    for e in error.context or []:
+        branches.setdefault(e.schema_path[0] if e.schema_path else None, []).append(e)
+    return [
+        errs for errs in branches.values()
+        if not any(e.validator == "type" and not e.relative_path for e in errs)
+    ]
+
+
+def _deepest(error: jsonschema.ValidationError) -> jsonschema.ValidationError:
+    """Descend through oneOf/anyOf into the one branch that fits the instance's type."""
+    while error.validator in ("oneOf", "anyOf") and error.context:
+        fitting = _branch_errors(error)
+        if len(fitting) != 1:
+            break
+        errs = fitting[0]
+        unknown = [
+            e for e in errs if e.validator in ("additionalProperties", "unevaluatedProperties")
+        ]
+        error = unknown[0] if unknown else jsonschema.exceptions.best_match(errs)
+    return error
+
+
+def _message(error: jsonschema.ValidationError) -> str:
+    """What is wrong, in words, for the error kinds a person makes most."""
+    schema = error.schema if isinstance(error.schema, dict) else {}
+    instance = error.instance
+    if error.validator in ("oneOf", "anyOf") and schema.get("$comment") == "inertia":
+        return (
+            f"{_short(instance)} is neither a 3×3 matrix (a list of 3 rows of 3 numbers) nor "
+            "a mapping {xx, yy, zz, xy, xz, yz}"
+        )
+    if error.validator in ("additionalProperties", "unevaluatedProperties") and isinstance(
+        instance, dict
+    ):
+        allowed = _allowed_keys(schema)
+        unknown = [k for k in instance if k not in allowed]
+        if unknown:
+            keys = ", ".join(map(repr, unknown))
+            return (
+                f"unknown key{'s' if len(unknown) > 1 else ''} {keys}; "
+                f"the keys allowed here are {', '.join(allowed)}"
+            )
+    if error.validator in ("minItems", "maxItems") and isinstance(instance, list):
+        n = schema.get("minItems") if schema.get("minItems") == schema.get("maxItems") else None
+        if n is not None:
+            return f"{error.message} ({len(instance)} items, expected {n})"
+    if error.validator == "type" and schema.get("$comment") == "quantity":
+        return f"{_short(instance)} is not a number (nor a parameter reference)"
+    if error.validator == "pattern" and schema.get("$comment") == "quantity":
+        return (
+            f"{_short(instance)} is neither a number nor a parameter reference "
+            "('name', '-name' or 'k*name')"
+        )
+    return error.message
+
+
 def validate_schema(doc: Any) -> None:
     """JSON Schema validation; the most relevant error, prefixed by its field path."""
     links = doc.get("links") if isinstance(doc, dict) else None
@@ -220,6 +357,7 @@ def validate_schema(doc: Any) -> None:
     error = jsonschema.exceptions.best_match(_validator().iter_errors(doc))
     if error is None:
         return
+    error = _deepest(error)
     path = format_path(list(error.absolute_path))
     if (
         error.validator == "type"
@@ -231,16 +369,7 @@ def validate_schema(doc: Any) -> None:
             f"{path}: angles and axes must be numbers, got {_short(error.instance)} "
             "(rotations are numeric; a parameter cannot be used here)"
         )
-    message = error.message
-    if (
-        error.validator == "pattern"
-        and isinstance(error.schema, dict)
-        and error.schema.get("$comment") == "quantity"
-    ):
-        message = (
-            f"{_short(error.instance)} is neither a number nor a parameter reference "
-            "('name', '-name' or 'k*name')"
-        )
+    message = _message(error)
     if len(message) > 240:
         message = message[:237] + "..."
     raise InputError(f"{path}: {message}")
@@ -329,7 +458,7 @@ def _check_unique(names: Sequence[str], what: str, path: str, reserve_base: bool
             raise InputError(f"{path}[{i}]: the {what} name 'base' is reserved for the fixed base")
         if name in seen:
             raise InputError(
-                f"{path}[{i}]: duplicate {what} name {name!r} (also {path}[{seen[name]}])"
+                f"{path}[{i}]: duplicate {what} name {name!r} (also that of link {seen[name] + 1})"
             )
         seen[name] = i
 
@@ -563,7 +692,17 @@ def _used_parameters(bodies: Sequence[Body], closures: Sequence[Closure]) -> set
 
 
 def mechanism_from_document(doc: Any, source_format: str, source_text: str) -> Mechanism:
-    """Validate a parsed document and convert it (see the module docstring)."""
+    """Validate a parsed document and convert it (see the module docstring).  Messages and
+    warnings count links and closures from 1 (:func:`human_path`)."""
+    try:
+        mech = _mechanism_from_document(doc, source_format, source_text)
+    except InputError as e:
+        raise InputError(humanize(str(e), doc)) from None
+    mech.warnings[:] = [humanize(w, doc) for w in mech.warnings]
+    return mech
+
+
+def _mechanism_from_document(doc: Any, source_format: str, source_text: str) -> Mechanism:
     scan_values(doc)
     validate_schema(doc)
     parameters = {str(k): float(v) for k, v in doc.get("parameters", {}).items()}
@@ -576,7 +715,7 @@ def mechanism_from_document(doc: Any, source_format: str, source_text: str) -> M
     unused = sorted(set(parameters) - _used_parameters(bodies, closures))
     if unused:
         warnings.append(f"parameters: {', '.join(unused)} not used")
-    return Mechanism(
+    mech = Mechanism(
         name=str(doc["name"]),
         bodies=bodies,
         gravity=np.array([float(g) for g in doc.get("gravity", DEFAULT_GRAVITY)]),
@@ -586,6 +725,8 @@ def mechanism_from_document(doc: Any, source_format: str, source_text: str) -> M
         source_text=source_text,
         warnings=warnings,
     )
+    warnings.extend(structural_warnings(mech))
+    return mech
 
 
 def load_yaml_text(text: str) -> Mechanism:

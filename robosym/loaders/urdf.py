@@ -15,8 +15,19 @@ after the motion.
 * Body order is Pinocchio's (``pin.buildModelFromUrdf(path).names[1:]``): depth first from the
   root link, the child joints of each link visited in increasing byte order of the joint name
   (urdfdom keeps joints in a ``std::map``), fixed joints traversed in place.
-* Links without ``<inertial>`` have zero mass.  URDF has no symbolic parameters; gravity is
-  the default (0, 0, -9.81).
+* Links without ``<inertial>`` have zero mass; a warning names each such link that moves
+  (the root link and links fixed to it belong to the base, whose mass does not matter).
+  A joint whose subtree then carries no mass gets a warning that H is structurally singular.
+* The inertia checks (positive semi-definite, up to round-off with a warning; triangle
+  inequality) are made on each body's inertia *after* the fixed links are merged into it, the
+  data Pinocchio uses; links merged into the base are not checked (their inertia is dropped).
+  A negative mass is refused on any link.
+* ``<dynamics damping= friction=>`` of a moving joint is not modelled yet: nonzero values are
+  ignored with a warning (zero values change nothing).
+* URDF has no symbolic parameters; gravity is the default (0, 0, -9.81).
+* Messages name links and joints by their URDF names (an element without a name is counted
+  from 1 in document order, ``link #3``); where a joint number appears it is the number of the
+  generalized coordinate, counted from 1.
 """
 
 from __future__ import annotations
@@ -40,6 +51,7 @@ from robosym.loaders.common import (
     numeric_tensor,
     rotation,
     rpy_matrix,
+    structural_warnings,
     translation,
     unit_axis,
 )
@@ -59,6 +71,7 @@ class _Inertial:
     mass: float = 0.0
     com: np.ndarray = field(default_factory=lambda: np.zeros(3))
     inertia: np.ndarray = field(default_factory=lambda: np.zeros((3, 3)))
+    declared: bool = True  # False: the link has no <inertial> element
 
 
 @dataclass(frozen=True)
@@ -70,6 +83,7 @@ class _Joint:
     rotation: np.ndarray
     xyz: np.ndarray
     axis: np.ndarray
+    dynamics: str | None = None  # "<dynamics damping=... friction=...>" when nonzero
 
 
 # ---------------------------------------------------------------------------------------------
@@ -117,11 +131,11 @@ def _origin(el: Element, where: str) -> tuple[np.ndarray, np.ndarray]:
     return rpy_matrix(rpy), snap_array(xyz)
 
 
-def _link_inertial(link: Element, where: str, warnings: list[str]) -> _Inertial:
-    """The inertial data of a link in the link frame."""
+def _link_inertial(link: Element, where: str) -> _Inertial:
+    """The inertial data of a link in the link frame (checked once merged, see _finish)."""
     el = link.find("inertial")
     if el is None:
-        return _Inertial()
+        return _Inertial(declared=False)
     R, xyz = _origin(el, f"{where} inertial")
     m_el = el.find("mass")
     mass = (
@@ -144,7 +158,6 @@ def _link_inertial(link: Element, where: str, warnings: list[str]) -> _Inertial:
                 [v["ixz"], v["iyz"], v["izz"]],
             ]
         )
-    warnings.extend(check_inertia(I, f"{where} inertia"))
     return _Inertial(mass, xyz, R @ I @ R.T)
 
 
@@ -170,8 +183,22 @@ def _joint(el: Element, where: str) -> _Joint:
     )
     axis = unit_axis(raw_axis, where) if kind in MOVING else np.array([1.0, 0.0, 0.0])
     return _Joint(
-        name, kind, _attr(parent, "link", where), _attr(child, "link", where), R, xyz, axis
+        name, kind, _attr(parent, "link", where), _attr(child, "link", where), R, xyz, axis,
+        _dynamics(el, where) if kind in MOVING else None,
     )
+
+
+def _dynamics(el: Element, where: str) -> str | None:
+    """``<dynamics damping=.. friction=..>`` as written, when a value is nonzero."""
+    d = el.find("dynamics")
+    if d is None:
+        return None
+    attrs = [(k, d.get(k)) for k in ("damping", "friction")]
+    present = [(k, v.strip()) for k, v in attrs if v is not None]
+    values = [float(_floats(v, 1, (), f"{where} dynamics {k}")[0]) for k, v in present]
+    if not any(values):
+        return None
+    return "<dynamics " + " ".join(f"{k}={v}" for k, v in present) + ">"
 
 
 # ---------------------------------------------------------------------------------------------
@@ -266,7 +293,7 @@ def mechanism_from_urdf(root_el: Element, text: str) -> Mechanism:
         if lname in inertials:
             raise InputError(f"duplicate link name {lname!r}")
         links.append(lname)
-        inertials[lname] = _link_inertial(el, f"link {lname!r}", warnings)
+        inertials[lname] = _link_inertial(el, f"link {lname!r}")
     joints = [_joint(el, f"joint #{k + 1}") for k, el in enumerate(root_el.findall("joint"))]
     seen: set[str] = set()
     for j in joints:
@@ -275,13 +302,28 @@ def mechanism_from_urdf(root_el: Element, text: str) -> Mechanism:
         seen.add(j.name)
     root = _root(links, joints)
     bodies, parts = _walk(root, _children(joints), inertials)
-    return Mechanism(
+    for b in bodies:
+        if b.joint.dynamics:
+            warnings.append(
+                f"joint {b.joint.name!r}: {b.joint.dynamics} is not modelled yet and is ignored"
+            )
+    for b in bodies:
+        for link in b.links:
+            if not inertials[link].declared:
+                warnings.append(
+                    f"link {link!r} has no <inertial>: it is massless "
+                    f"(part of the body moved by joint {b.joint.name!r})"
+                )
+    finished = [_finish(b, _combine(p), warnings) for b, p in zip(bodies, parts, strict=True)]
+    mech = Mechanism(
         name=name,
-        bodies=[_finish(b, _combine(p)) for b, p in zip(bodies, parts, strict=True)],
+        bodies=finished,
         source_format="urdf",
         source_text=text,
         warnings=warnings,
     )
+    warnings.extend(structural_warnings(mech))
+    return mech
 
 
 @dataclass
@@ -292,6 +334,7 @@ class _Draft:
     joint: _Joint
     parent: int
     origin: Pose
+    links: list[str] = field(default_factory=list)  # its link, then the links fixed to it
 
 
 def _walk(
@@ -317,6 +360,7 @@ def _walk(
             bodies.append(_Draft(j.child, j, body, jpose))
             parts.append([])
         if child_body >= 0:
+            bodies[child_body].links.append(j.child)
             R, p = _numeric_pose(child_pose)
             parts[child_body].append(_move(inertials[j.child], R, p))
         stack.extend((c, child_body, child_pose) for c in reversed(children.get(j.child, [])))
@@ -325,7 +369,11 @@ def _walk(
     return bodies, parts
 
 
-def _finish(draft: _Draft, inertial: _Inertial) -> Body:
+def _finish(draft: _Draft, inertial: _Inertial, warnings: list[str]) -> Body:
+    where = f"link {draft.name!r}"
+    if len(draft.links) > 1:
+        where += " (with the fixed links " + ", ".join(map(repr, draft.links[1:])) + " merged)"
+    warnings.extend(check_inertia(inertial.inertia, f"{where} inertia"))
     R, p = draft.origin
     return Body(
         name=draft.name,
