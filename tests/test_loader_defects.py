@@ -335,3 +335,14 @@ def test_tiago_no_hand_loads_and_matches_pinocchio(capsys: pytest.CaptureFixture
         G_ref = pin.computeGeneralizedGravity(reference, data, qp)
         assert np.max(np.abs(H - H_ref)) <= 1e-9 * max(1.0, np.max(np.abs(H_ref)))
         assert np.max(np.abs(G - G_ref)) <= 1e-9 * max(1.0, np.max(np.abs(G_ref)))
+
+
+def test_an_empty_robot_is_not_called_a_cycle() -> None:
+    # example-robot-data's ur_description/urdf/ur3.urdf is an empty <robot>
+    m = message('<?xml version="1.0"?><robot xmlns:xacro="http://wiki.ros.org/xacro"></robot>',
+                "urdf")
+    assert m == "t.urdf: the <robot> has no <link> (is it an unexpanded xacro file?)"
+    m = message('<robot name="r"><link name="a"/><link name="b"/><joint name="f" type="fixed">'
+                '<parent link="a"/><child link="b"/></joint></robot>', "urdf")
+    assert m == ("t.urdf: no moving joint (revolute, continuous or prismatic) below the root "
+                 "link 'a': nothing to model")

@@ -284,6 +284,8 @@ def mechanism_from_urdf(root_el: Element, text: str) -> Mechanism:
     name = root_el.get("name") or "robot"
     warnings: list[str] = []
     link_els = root_el.findall("link")
+    if not link_els:
+        raise InputError("the <robot> has no <link> (is it an unexpanded xacro file?)")
     if len(link_els) > MAX_LINKS:
         raise InputError(f"too many links ({len(link_els)} > {MAX_LINKS})")
     links: list[str] = []
@@ -302,6 +304,11 @@ def mechanism_from_urdf(root_el: Element, text: str) -> Mechanism:
         seen.add(j.name)
     root = _root(links, joints)
     bodies, parts = _walk(root, _children(joints), inertials)
+    if not bodies:
+        raise InputError(
+            "no moving joint (revolute, continuous or prismatic) below the root link "
+            f"{root!r}: nothing to model"
+        )
     for b in bodies:
         if b.joint.dynamics:
             warnings.append(
