@@ -250,7 +250,7 @@ def test_inertia_indefinite_by_round_off_loads_with_a_warning() -> None:
     assert w.startswith("link 'b' inertia: inertia tensor is positive semi-definite only up to "
                         "round-off (smallest eigenvalue -3.5e-08, largest 0.1"), w
     # Absolute bound: -5e-10 on a tiny tensor (relative 0.5) is also round-off.
-    mech = urdf(chain(inertial(ixx=5e-10, iyy=5e-10, izz=1e-9, ixy=1e-9), inertial()))
+    mech = urdf(chain(inertial(ixx=5e-10, iyy=5e-10, izz=2e-9, ixy=1e-9), inertial()))
     assert "positive semi-definite only up to round-off" in mech.warnings[0]
 
 
@@ -263,6 +263,12 @@ def test_tiagos_antenna_inertia_is_refused_on_a_moving_link() -> None:
     m = message(chain(antenna, inertial()), "urdf")
     assert "link 'b' inertia: inertia tensor is not positive semi-definite (smallest " \
         "eigenvalue -3.53486e-08" in m, m
+
+
+def test_float_noise_in_a_tiny_inertia_is_silent() -> None:
+    # icub's r_upper_leg: smallest eigenvalue -1.8e-22 of a largest 4e-18 kg m²
+    mech = urdf(chain(inertial(ixx=2e-18, iyy=2e-18, izz=1e-18, ixy=2.0000001e-18), inertial()))
+    assert mech.warnings == []
 
 
 def test_clearly_indefinite_inertia_is_still_refused() -> None:

@@ -33,7 +33,8 @@ MAX_BYTES = 10 * 1024 * 1024
 MAX_ABS = 1e12
 # Relative tolerance for symmetry and triangle inequalities.
 INERTIA_TOLERANCE = 1e-9
-# A negative smallest eigenvalue within this fraction of the largest is float noise: silent.
+# A negative smallest eigenvalue within this fraction of max(largest, 1 kg m²) is float noise
+# (icub's 1e-18 kg m² tensors): silent.
 EIGEN_NOISE = 1e-12
 # Positive semi-definite up to round-off (loaded with a warning): relative and absolute bounds.
 EIGEN_ROUNDOFF_RELATIVE = 1e-6
@@ -133,7 +134,7 @@ def check_inertia(I: np.ndarray, where: str) -> list[str]:
     eig = np.linalg.eigvalsh(0.5 * (I + I.T))
     low, high = float(eig[0]), float(eig[-1])
     warnings = []
-    if low < -EIGEN_NOISE * max(high, 0.0):
+    if low < -EIGEN_NOISE * max(high, 1.0):
         if low >= -EIGEN_ROUNDOFF_RELATIVE * max(high, 0.0) or low >= -EIGEN_ROUNDOFF_ABSOLUTE:
             warnings.append(
                 f"{where}: inertia tensor is positive semi-definite only up to round-off "
