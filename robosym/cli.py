@@ -47,8 +47,9 @@ def open_model(db: str) -> Model:
 
 
 class Progress:
-    """One progress line on a terminal for a whole job: ``label … 12.3 s``, rewritten in place
-    every half second, cleared before anything else is printed and at the end.  Silent when
+    """One progress line on a terminal for a whole job: ``step … 12.3 s`` (the step running
+    and the seconds since the job started), rewritten in place every half second, cleared
+    before anything else is printed and at the end.  Silent when
     stderr is not a terminal or with --quiet."""
 
     def __init__(self, quiet: bool) -> None:
@@ -73,9 +74,9 @@ class Progress:
         self.clear()
 
     def set(self, label: str) -> None:
+        """Show ``label`` (the step now running) with the time since the job started."""
         with self._lock:
             self.label = label
-            self.t0 = time.monotonic()
 
     def clear(self) -> None:
         with self._lock:
@@ -92,7 +93,7 @@ class Progress:
     def _tick(self) -> None:
         while not self._done.wait(0.5):
             with self._lock:
-                if not self.label or time.monotonic() - self.t0 < 1.0:
+                if not self.label or time.monotonic() - self.t0 < 0.5:
                     continue
                 text = f"{self.label} … {time.monotonic() - self.t0:5.1f} s"
                 pad = max(self._shown - len(text), 0)

@@ -36,8 +36,9 @@ from robosym.database import (
     transaction,
     upgrade_database,
 )
-from robosym.errors import InputError, PhaseError
+from robosym.errors import DatabaseError, InputError, PhaseError
 from robosym.graph import CalculatingGraph
+from robosym.mechanism import Mechanism
 from robosym.opcount import OpCount, graph_cost
 
 # -- what the methods return ---------------------------------------------------------------
@@ -150,9 +151,33 @@ class Model:
     @contextlib.contextmanager
     def session(self, write: bool = False) -> Iterator[Session]:
         """One transaction (BEGIN IMMEDIATE / the writer lock when ``write``); commits on
-        success, rolls back on any error."""
-        with transaction(self._engine(write)) as s:
-            yield s
+        success, rolls back on any error.  A writer that waited in vain for the lock is told
+        what the other process last finished."""
+        try:
+            with transaction(self._engine(write)) as s:
+                yield s
+        except DatabaseError as exc:
+            if not write or "busy" not in str(exc):
+                raise
+            raise DatabaseError(f"{exc}; {self._last_step()}") from exc
+
+    def _last_step(self) -> str:
+        try:
+            with transaction(self._engine(False)) as s:
+                info = store.model_info(s)
+                if info is None:
+                    return "the database holds no model yet"
+                last = s.execute(select(t.PassLog.pass_name, t.PassLog.finished_at)
+                                 .where(t.PassLog.graph_id == info.graph_id)
+                                 .order_by(t.PassLog.id.desc()).limit(1)).first()
+        except DatabaseError:
+            return "the model could not be read either"
+        where = f"the model of '{info.name}' is in phase " \
+                f"'{ph.describe(info.graph_phase, info.expr_phase)}'"
+        if last is None:
+            return where
+        return (f"another robosym process is working on this model: {where}, its last "
+                f"finished step is {last[0]} at {last[1].isoformat(timespec='seconds')} UTC")
 
     # database ------------------------------------------------------------------------------
 
@@ -184,16 +209,18 @@ class Model:
 
     # graph_form ----------------------------------------------------------------------------
 
-    def form(self, mechanism: str, *, replace: bool = False, numeric: bool = False,
-             symbolic_inertia: bool = False) -> FormResult:
-        """graph_form: load the mechanism (YAML, JSON or URDF), form its model by
-        Newton–Euler into the calculating graph (phase Starting graph).  Refuses to replace
-        a stored model unless ``replace``."""
+    def form(self, mechanism: str | Mechanism, *, replace: bool = False,
+             numeric: bool = False, symbolic_inertia: bool = False) -> FormResult:
+        """graph_form: load the mechanism (a YAML, JSON or URDF path, or a
+        :class:`~robosym.mechanism.Mechanism`), form its model by Newton–Euler into the
+        calculating graph (phase Starting graph).  Refuses to replace a stored model unless
+        ``replace``."""
         from robosym.loaders import load_mechanism
         from robosym.newton_euler import form_graph
 
         t0 = time.perf_counter()
-        mech = load_mechanism(mechanism)  # validate before touching the database
+        # validate before touching the database
+        mech = mechanism if isinstance(mechanism, Mechanism) else load_mechanism(mechanism)
         if numeric:
             mech = mech.numeric()
         if not replace and self._exists():
@@ -211,7 +238,7 @@ class Model:
             gid = store.save_model(
                 s, mech, graph, ph.STARTING_GRAPH,
                 {"numeric": numeric, "symbolic_inertia": symbolic_inertia,
-                 "source_path": str(mechanism)},
+                 "source_path": mechanism if isinstance(mechanism, str) else None},
             )
             cost = graph_cost(graph)
             rows = store.count_rows(s, gid)
