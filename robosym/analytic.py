@@ -19,8 +19,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-Monomial = tuple[tuple[int, int], ...]
-Expression = dict[Monomial, float]
+AnalyticMonomial = tuple[tuple[int, int], ...]
+Expression = dict[AnalyticMonomial, float]
 
 MAIN, ELEMENTARY = "main", "elementary"
 

@@ -76,6 +76,37 @@ class CalculatingGraph:
         return {v.code: v for v in self.variables}
 
 
+def reachable_order(deps: Mapping[int, Iterable[int]] | CalculatingGraph, roots: Iterable[int]
+                    ) -> list[int]:
+    """Every code reachable from ``roots`` (the roots included) through ``deps`` (code ->
+    codes it uses; codes that are not keys are leaves), or through the factors of a
+    :class:`CalculatingGraph`'s addends, each once, in the order a depth-first walk with an
+    explicit stack first meets them (iterative: the graphs are hundreds of levels deep)."""
+    if isinstance(deps, CalculatingGraph):
+        uses: dict[int, list[int]] = {}
+        for a in deps.addends:
+            if a.factors:
+                uses.setdefault(a.code, []).extend(a.factors)
+        deps = uses
+    order: list[int] = []
+    seen: set[int] = set()
+    stack = list(roots)
+    while stack:
+        c = stack.pop()
+        if c in seen:
+            continue
+        seen.add(c)
+        order.append(c)
+        stack.extend(f for f in deps.get(c, ()) if f not in seen)
+    return order
+
+
+def reachable(deps: Mapping[int, Iterable[int]] | CalculatingGraph, roots: Iterable[int]
+              ) -> set[int]:
+    """The set of :func:`reachable_order`: ``roots`` and everything they use, transitively."""
+    return set(reachable_order(deps, roots))
+
+
 def topological_order(deps: Mapping[int, Iterable[int]], roots: Iterable[int] | None = None,
                       *, leaves: bool = True) -> list[int]:
     """Codes reachable from ``roots`` (default: every key of ``deps``) through ``deps``

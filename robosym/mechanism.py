@@ -31,10 +31,12 @@ from typing import Literal
 
 import numpy as np
 
+from .numeric import ZERO_TOL
+
 JointKind = Literal["revolute", "prismatic"]
 CutKind = Literal["revolute", "prismatic", "spherical", "rigid"]
 
-SNAP_TOLERANCE = 1e-12
+SNAP_TOLERANCE = ZERO_TOL  # the package's one tolerance (robosym.numeric)
 
 
 def snap(x: float) -> float:
@@ -250,6 +252,16 @@ class Mechanism:
     def children(self, i: int) -> list[int]:
         """0-based indices of the bodies whose parent is body ``i`` (-1: the base)."""
         return [k for k, b in enumerate(self.bodies) if b.parent == i]
+
+    def closure_paths(self, cl: Closure) -> tuple[int, list[int], list[int]]:
+        """(closest common ancestor of the cut's two bodies or -1, body a's path below it,
+        body b's path below it), root first."""
+        anc_a = self.ancestors(cl.body_a) if cl.body_a >= 0 else []
+        anc_b = self.ancestors(cl.body_b) if cl.body_b >= 0 else []
+        L = 0
+        while min(len(anc_a), len(anc_b)) > L and anc_a[L] == anc_b[L]:
+            L += 1
+        return (anc_a[L - 1] if L else -1), anc_a[L:], anc_b[L:]
 
     def ancestors(self, i: int) -> list[int]:
         """0-based indices of body ``i`` and every body between it and the base, root first."""

@@ -19,10 +19,12 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
 
+from .numeric import ZERO_TOL
+
 Monomial = tuple[int, ...]
 Poly = dict[Monomial, float]
 
-CANCEL_TOLERANCE = 1e-12
+CANCEL_TOLERANCE = ZERO_TOL  # the package's one tolerance (robosym.numeric)
 
 
 def cancels(a: float, b: float) -> bool:

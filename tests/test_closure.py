@@ -6,7 +6,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from robosym import closure, samples
+from robosym import loop_closure, samples
 from robosym.errors import InputError
 from robosym.evaluate import evaluate_graph
 from robosym.mechanism import Mechanism
@@ -39,21 +39,21 @@ CASES = {
 @pytest.fixture(scope="module", params=sorted(CASES))
 def case(request: pytest.FixtureRequest) -> tuple:
     mech, independent, q0 = CASES[request.param]()
-    q = closure.complete_configuration(mech, q0, independent)
-    qd = closure.consistent_velocity(mech, q, np.linspace(0.5, 1.5, len(independent)), independent)
+    q = loop_closure.complete_configuration(mech, q0, independent)
+    qd = loop_closure.consistent_velocity(mech, q, np.linspace(0.5, 1.5, len(independent)), independent)
     return mech, independent, q, qd, form_graph(mech)
 
 
 def test_consistent_states(case: tuple) -> None:
     mech, independent, q, qd, graph = case
-    assert np.abs(closure.loop_residual(mech, q)).max() <= 1e-10
+    assert np.abs(loop_closure.loop_residual(mech, q)).max() <= 1e-10
     B = evaluate_graph(graph, mech.n, mech.n_constraints, q[None])["B"][0]
     assert B.shape == (mech.n, mech.n_constraints)
     assert np.linalg.norm(B.T @ qd) <= 1e-10 * max(1.0, np.linalg.norm(B) * np.linalg.norm(qd))
     # The graph's B equals the numeric Jacobian's transpose.
-    assert rel_err(B, closure.constraint_jacobian(mech, q).T) <= 1e-12
-    qdd = closure.consistent_acceleration(mech, q, qd, np.ones(len(independent)), independent)
-    acc = closure.constraint_jacobian(mech, q) @ qdd + closure.bias_acceleration(mech, q, qd)
+    assert rel_err(B, loop_closure.constraint_jacobian(mech, q).T) <= 1e-12
+    qdd = loop_closure.consistent_acceleration(mech, q, qd, np.ones(len(independent)), independent)
+    acc = loop_closure.constraint_jacobian(mech, q) @ qdd + loop_closure.bias_acceleration(mech, q, qd)
     assert np.linalg.norm(acc) <= 1e-8 * max(1.0, np.linalg.norm(qdd))
 
 
@@ -66,7 +66,7 @@ def test_graph_jacobian_is_velocity_of_residual(case: tuple) -> None:
     rng = np.random.default_rng(0)
     u = rng.normal(size=mech.n)
     h = 1e-6
-    d = (closure.loop_residual(mech, q + h * u) - closure.loop_residual(mech, q - h * u)) / (2 * h)
+    d = (loop_closure.loop_residual(mech, q + h * u) - loop_closure.loop_residual(mech, q - h * u)) / (2 * h)
     B = evaluate_graph(graph, mech.n, mech.n_constraints, q[None])["B"][0]
     assert rel_err(B.T @ u, d) <= 1e-7
 
@@ -126,7 +126,7 @@ def test_complete_configuration_reports_failure() -> None:
     mech = samples.four_bar()
     with pytest.raises(InputError):
         # one dependent coordinate cannot close a planar loop (two conditions)
-        closure.complete_configuration(samples.five_bar(), np.array([0.0, 3.1, 3.1, 0.0]),
+        loop_closure.complete_configuration(samples.five_bar(), np.array([0.0, 3.1, 3.1, 0.0]),
                                        [0, 1, 2])
     with pytest.raises(InputError):
-        closure.consistent_velocity(mech, np.zeros(3), np.ones(1), [5])
+        loop_closure.consistent_velocity(mech, np.zeros(3), np.ones(1), [5])

@@ -19,8 +19,8 @@ def _run(*args: str) -> tuple[int, str]:
 
 
 def test_complete_closes_the_fourbar(backend_url: str) -> None:
-    from robosym.closure import loop_residual
     from robosym.loaders import load_mechanism
+    from robosym.loop_closure import loop_residual
 
     db = backend_url
     assert _run("form", str(EXAMPLES / "fourbar.yaml"), "--db", db, "-q")[0] == 0

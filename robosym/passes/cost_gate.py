@@ -22,7 +22,7 @@ from __future__ import annotations
 
 from collections import defaultdict
 
-from robosym.graph import COMPUTED, Addend, CalculatingGraph, Element, Variable
+from robosym.graph import COMPUTED, Addend, CalculatingGraph, Element, Variable, reachable_order
 from robosym.opcount import graph_cost
 from robosym.passes.extraction_of_monomes import graph_levels
 
@@ -100,17 +100,11 @@ def final_graph(
         return new_add[code] if code in new_add else old_add.get(code, [])
 
     # Walk from the elements, taking each variable's chosen definition.
-    addends: list[Addend] = []
-    seen: set[int] = set()
-    stack = [e.code for e in elements]
-    while stack:
-        c = stack.pop()
-        if c in seen:
-            continue
-        seen.add(c)
-        for ad in definition(c):
-            addends.append(Addend(ad.code, ad.value, tuple(ad.factors)))
-            stack.extend(ad.factors)
+    codes = set(by_code) | set(old_add) | set(new_add)
+    deps = {c: [f for ad in definition(c) for f in ad.factors] for c in codes}
+    order = reachable_order(deps, [e.code for e in elements])
+    addends = [Addend(ad.code, ad.value, tuple(ad.factors)) for c in order for ad in definition(c)]
+    seen = set(order)
 
     defined = {ad.code for ad in addends}
     levels = graph_levels(addends, {})

@@ -51,7 +51,14 @@ import heapq
 import math
 from collections import defaultdict
 
-from robosym.analytic import MAIN, AnalyticExpressions, AnalyticVariable, Expression, Monomial
+from robosym.analytic import (
+    MAIN,
+    AnalyticExpressions,
+    AnalyticMonomial,
+    AnalyticVariable,
+    Expression,
+)
+from robosym.graph import reachable
 from robosym.opcount import OpCount, addend_cost, expression_cost
 from robosym.poly import add_term_into, snap_unit
 
@@ -64,11 +71,11 @@ def _key(x: float) -> str:
 _snap = snap_unit  # values within 1e-12 of ±1 are exactly ±1 (no multiplication)
 
 
-def _degree(m: Monomial) -> int:
+def _degree(m: AnalyticMonomial) -> int:
     return sum(d for _, d in m)
 
 
-def _mul(a: Monomial, b: Monomial) -> Monomial:
+def _mul(a: AnalyticMonomial, b: AnalyticMonomial) -> AnalyticMonomial:
     """Product of two monomials."""
     if not a:
         return b
@@ -80,7 +87,7 @@ def _mul(a: Monomial, b: Monomial) -> Monomial:
     return tuple(sorted(out.items()))
 
 
-def _div(t: Monomial, c: Monomial) -> Monomial:
+def _div(t: AnalyticMonomial, c: AnalyticMonomial) -> AnalyticMonomial:
     """Quotient t / c of monomials (c divides t)."""
     if not c:
         return t
@@ -94,12 +101,12 @@ def _div(t: Monomial, c: Monomial) -> Monomial:
     return tuple(sorted(out.items()))
 
 
-def _div_var(t: Monomial, x: int) -> Monomial:
+def _div_var(t: AnalyticMonomial, x: int) -> AnalyticMonomial:
     """t / x for a variable x of t."""
     return tuple((v, d - 1) if v == x else (v, d) for v, d in t if v != x or d > 1)
 
 
-def _gcd(monos: list[Monomial]) -> Monomial:
+def _gcd(monos: list[AnalyticMonomial]) -> AnalyticMonomial:
     """Greatest common cube of the monomials."""
     common = dict(monos[0])
     for m in monos[1:]:
@@ -115,7 +122,7 @@ def _gcd(monos: list[Monomial]) -> Monomial:
     return tuple(sorted(common.items()))
 
 
-def _add_term(e: Expression, m: Monomial, k: float) -> None:
+def _add_term(e: Expression, m: AnalyticMonomial, k: float) -> None:
     """e += k·m, dropping exact cancellations, snapping ±1."""
     add_term_into(e, m, k, unit_snap=True)
 
@@ -235,7 +242,7 @@ class _Divider:
 
     def _best(self, e: Expression) -> tuple | None:
         """The best rectangle of e: (saving, covered terms, A, B) or None."""
-        by_var: dict[int, list[Monomial]] = defaultdict(list)
+        by_var: dict[int, list[AnalyticMonomial]] = defaultdict(list)
         for m in e:
             for v, _ in m:
                 by_var[v].append(m)
@@ -258,11 +265,11 @@ class _Divider:
                 best = (terms, {g: 1.0}, kernel)
 
         # Two-row rectangles: rows x, y (and more), columns v with K_yv / K_xv constant.
-        rows_of: dict[Monomial, dict[int, float]] = defaultdict(dict)
+        rows_of: dict[AnalyticMonomial, dict[int, float]] = defaultdict(dict)
         for m, k in e.items():
             for x, _ in m:
                 rows_of[_div_var(m, x)][x] = k
-        groups: dict[tuple[int, int, str], list[Monomial]] = defaultdict(list)
+        groups: dict[tuple[int, int, str], list[AnalyticMonomial]] = defaultdict(list)
         for v, rows in rows_of.items():
             if len(rows) < 2:
                 continue
@@ -312,7 +319,7 @@ class _Divider:
             covered, a_expr, b_expr = step
             for t in covered:
                 del e[t]
-            mono: Monomial = ()
+            mono: AnalyticMonomial = ()
             coef = 1.0
             for part in (a_expr, b_expr):
                 if len(part) == 1:
@@ -474,16 +481,10 @@ def expressions_cost(a: AnalyticExpressions, roots: list[int] | None = None) -> 
         roots = [c for c in a.expressions if a.variables[c].graph_code is not None]
         if not roots:
             roots = list(a.expressions)
-    seen: set[int] = set()
-    stack = list(roots)
+    deps = {c: [v for m in e for v, _ in m if v in a.expressions]
+            for c, e in a.expressions.items()}
     total = OpCount()
-    while stack:
-        c = stack.pop()
-        if c in seen or c not in a.expressions:
-            continue
-        seen.add(c)
-        e = a.expressions[c]
-        total = total + expression_cost(e)
-        for m in e:
-            stack.extend(v for v, _ in m if v in a.expressions)
+    for c in reachable(deps, roots):
+        if c in a.expressions:
+            total = total + expression_cost(a.expressions[c])
     return total

@@ -19,14 +19,14 @@ The zero expression is identical to every other zero expression (factor 1).
 
 from __future__ import annotations
 
-from robosym.analytic import AnalyticExpressions, AnalyticVariable, Expression, Monomial
+from robosym.analytic import AnalyticExpressions, AnalyticMonomial, AnalyticVariable, Expression
 from robosym.opcount import expression_cost
 
 TOLERANCE = 1e-12
 HASH_DIGITS = 10
 
 
-def _normalised(expr: Expression) -> tuple[float, list[tuple[Monomial, float]]]:
+def _normalised(expr: Expression) -> tuple[float, list[tuple[AnalyticMonomial, float]]]:
     """(leading coefficient, sorted terms divided by it)."""
     terms = sorted(expr.items())
     if not terms:
@@ -35,11 +35,11 @@ def _normalised(expr: Expression) -> tuple[float, list[tuple[Monomial, float]]]:
     return lead, [(m, k / lead) for m, k in terms]
 
 
-def _hash_key(terms: list[tuple[Monomial, float]]) -> tuple:
+def _hash_key(terms: list[tuple[AnalyticMonomial, float]]) -> tuple:
     return tuple((m, float(f"{k:.{HASH_DIGITS}g}")) for m, k in terms)
 
 
-def _same(a: list[tuple[Monomial, float]], b: list[tuple[Monomial, float]]) -> bool:
+def _same(a: list[tuple[AnalyticMonomial, float]], b: list[tuple[AnalyticMonomial, float]]) -> bool:
     if len(a) != len(b):
         return False
     for (ma, ka), (mb, kb) in zip(a, b, strict=True):
@@ -53,7 +53,7 @@ def find_identical(a: AnalyticExpressions
     """Expressions of ``a`` without the duplicates, and {erased main code: (kept, factor)}
     with erased = factor · kept.  ``a`` is not modified; the erased main variables are left
     out of the returned variables (their graph codes are in ``a``)."""
-    classes: dict[tuple, list[tuple[int, float, list[tuple[Monomial, float]]]]] = {}
+    classes: dict[tuple, list[tuple[int, float, list[tuple[AnalyticMonomial, float]]]]] = {}
     erased: dict[int, tuple[int, float]] = {}
     for code in sorted(a.expressions):
         expr = a.expressions[code]

@@ -39,6 +39,7 @@ from robosym.graph import (
     CalculatingGraph,
     Element,
     Variable,
+    reachable,
     topological_order,
 )
 from robosym.poly import CANCEL_TOLERANCE, snap_unit
@@ -158,15 +159,8 @@ def reduce_graph(g: CalculatingGraph) -> CalculatingGraph:
     definitions.update(extra)
 
     # Keep what the Elements need.
-    live: set[int] = set()
-    stack = [e.code for e in elements]
-    while stack:
-        c = stack.pop()
-        if c in live:
-            continue
-        live.add(c)
-        for factors in definitions.get(c, ()):
-            stack.extend(factors)
+    live = reachable({c: [f for m in t for f in m] for c, t in definitions.items()},
+                     [e.code for e in elements])
 
     levels: dict[int, int] = {}
     live_deps = {c: [f for m in t for f in m] for c, t in definitions.items() if c in live}

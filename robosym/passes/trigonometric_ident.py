@@ -40,12 +40,17 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from robosym.analytic import ELEMENTARY, AnalyticExpressions, AnalyticVariable, Expression
+from robosym.analytic import (
+    ELEMENTARY,
+    AnalyticExpressions,
+    AnalyticMonomial,
+    AnalyticVariable,
+    Expression,
+)
 from robosym.graph import COMPUTED, Addend, CalculatingGraph, Variable
 from robosym.opcount import addend_cost, expression_cost
 from robosym.passes.exp_form import CANCEL_TOLERANCE, Accumulator
 
-Monomial = tuple[tuple[int, int], ...]
 # A small polynomial in (S, C) of one group: {(sin degree, cos degree): coefficient}.
 SCPoly = dict[tuple[int, int], float]
 
@@ -140,9 +145,9 @@ def _pythagoras(expr: Expression, angle: Angle) -> Expression | None:
     (d)) would leave it as it is (collected) and is not tried; a group kept as it is keeps
     its monomials."""
     sa, ca = angle.sin, angle.cos
-    groups: dict[Monomial, SCPoly] = {}
-    originals: dict[Monomial, list[Monomial]] = {}
-    reducible: set[Monomial] = set()
+    groups: dict[AnalyticMonomial, SCPoly] = {}
+    originals: dict[AnalyticMonomial, list[AnalyticMonomial]] = {}
+    reducible: set[AnalyticMonomial] = set()
     for mono, k in expr.items():
         s = c = 0
         for code, d in mono:
@@ -209,7 +214,7 @@ def _pythagoras(expr: Expression, angle: Angle) -> Expression | None:
 # --- step 2: sum angles -------------------------------------------------------------------
 
 
-def _divide(mono: Monomial, x: int, y: int) -> Monomial | None:
+def _divide(mono: AnalyticMonomial, x: int, y: int) -> AnalyticMonomial | None:
     """mono / (x·y), or None if x·y does not divide mono."""
     d = dict(mono)
     for v in (x, y):
@@ -223,7 +228,7 @@ def _divide(mono: Monomial, x: int, y: int) -> Monomial | None:
     return tuple(sorted(d.items()))
 
 
-def _times(mono: Monomial, *codes: int) -> Monomial:
+def _times(mono: AnalyticMonomial, *codes: int) -> AnalyticMonomial:
     d = dict(mono)
     for v in codes:
         d[v] = d.get(v, 0) + 1
@@ -240,7 +245,7 @@ def _substitute_sum(expr: Expression, a: Angle, b: Angle, kind: str, target: int
         # k·r·C_A·C_B − k·r·S_A·S_B → k·r·C_AB
         first, second, sign = (a.cos, b.cos), (a.sin, b.sin), -1.0
     assert None not in first and None not in second
-    used: set[Monomial] = set()
+    used: set[AnalyticMonomial] = set()
     acc = Accumulator()
     for mono in sorted(expr):
         if mono in used:
@@ -269,8 +274,8 @@ def _codes(expr: Expression) -> set[int]:
     return {c for m in expr for c, _ in m}
 
 
-def _matches(expr: Expression, index: dict[int, set[Monomial]], a: Angle, b: Angle, kind: str
-             ) -> tuple[set[Monomial], list[tuple[Monomial, float]]]:
+def _matches(expr: Expression, index: dict[int, set[AnalyticMonomial]], a: Angle, b: Angle,
+             kind: str) -> tuple[set[AnalyticMonomial], list[tuple[AnalyticMonomial, float]]]:
     """The pairs :func:`_substitute_sum` would replace: (used monomials, [(r, k)]).
 
     Exactly the loop of :func:`_substitute_sum`, restricted to the monomials that contain
@@ -283,8 +288,8 @@ def _matches(expr: Expression, index: dict[int, set[Monomial]], a: Angle, b: Ang
         p, q = a.cos, b.cos
         second, sign = (a.sin, b.sin), -1.0
     sp, sq = index.get(p), index.get(q)  # type: ignore[arg-type]
-    used: set[Monomial] = set()
-    found: list[tuple[Monomial, float]] = []
+    used: set[AnalyticMonomial] = set()
+    found: list[tuple[AnalyticMonomial, float]] = []
     if not sp or not sq:
         return used, found
     cands = sp & sq if len(sp) <= len(sq) else sq & sp
@@ -308,7 +313,7 @@ def _matches(expr: Expression, index: dict[int, set[Monomial]], a: Angle, b: Ang
     return used, found
 
 
-def _degree(mono: Monomial) -> int:
+def _degree(mono: AnalyticMonomial) -> int:
     return sum(d for _, d in mono)
 
 
@@ -318,9 +323,9 @@ def _loose(k: float) -> bool:
     return k == 0.0 or (abs(k) != 1.0 and abs(abs(k) - 1.0) <= CANCEL_TOLERANCE)
 
 
-def _sum_saving(expr: Expression, index: dict[int, set[Monomial]], mul: int,
+def _sum_saving(expr: Expression, index: dict[int, set[AnalyticMonomial]], mul: int,
                 a: Angle, b: Angle, kind: str, target: int,
-                loose: set[Monomial] | None = None) -> int | None:
+                loose: set[AnalyticMonomial] | None = None) -> int | None:
     """``_cost(expr) − _cost(_substitute_sum(expr, a, b, kind, target))`` without building
     the new expression (None where _substitute_sum returns None).  ``mul``: the
     multiplications of ``expr``; ``loose``: its monomials with a coefficient the
@@ -334,7 +339,7 @@ def _sum_saving(expr: Expression, index: dict[int, set[Monomial]], mul: int,
     for m in used:
         new_mul -= addend_cost(expr[m], _degree(m))
     new_n -= len(used)
-    merged: set[Monomial] = set()
+    merged: set[AnalyticMonomial] = set()
     for r, k in found:
         mt = _times(r, target)
         deg = _degree(mt)
@@ -378,9 +383,9 @@ class _Indexed:
         self.cost: dict[int, int] = {}
         self.codes: dict[int, set[int]] = {}
         self.squared: dict[int, set[int]] = {}
-        self.loose: dict[int, set[Monomial]] = {}
+        self.loose: dict[int, set[AnalyticMonomial]] = {}
         self.users: dict[int, set[int]] = {}
-        self._index: dict[int, dict[int, set[Monomial]]] = {}
+        self._index: dict[int, dict[int, set[AnalyticMonomial]]] = {}
         for c in sorted(expressions):
             self._update(c)
 
@@ -390,7 +395,7 @@ class _Indexed:
         mul = 0
         codes: set[int] = set()
         squared: set[int] = set()
-        loose: set[Monomial] = set()
+        loose: set[AnalyticMonomial] = set()
         for mono, k in e.items():
             mul += addend_cost(k, _degree(mono))
             if _loose(k):
@@ -414,7 +419,7 @@ class _Indexed:
         self.expressions[c] = e
         self._update(c)
 
-    def index(self, c: int) -> dict[int, set[Monomial]]:
+    def index(self, c: int) -> dict[int, set[AnalyticMonomial]]:
         idx = self._index.get(c)
         if idx is None:
             idx = {}

@@ -1,0 +1,132 @@
+"""Pᵢ by the plain recursive Newton–Euler algorithm, with q̇ᵢ and q̈ᵢ as graph variables.
+
+Pure module.  :func:`recursive_tau` is the second recursion of formation: where
+:mod:`robosym.newton_euler` carries every quantity as coefficients over the basis {q̈ⱼ},
+{q̇ⱼq̇ₖ}, "g" (to read off H, C, G), this one carries plain vectors whose components are
+polynomials in q̇, q̈ — far fewer operations for P = H q̈ + q̇ᵀC q̇ + hG (form_graph's
+``p_form="recursive"``).  Same frames, inertia and equations as the closed form.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import poly as P
+from .graph_builder import (
+    GraphBuilder,
+    Poly,
+    Vec3,
+    cross_into,
+    cvec,
+    matvec_into,
+    nonzero,
+    scaled,
+    vadd_into,
+    vnode,
+)
+from .kinematics import Kinematics, body_inertia
+from .mechanism import Mechanism
+
+
+def recursive_tau(b: GraphBuilder, mech: Mechanism, kin: Kinematics, qd: list[int],
+                   qdd: list[int], grav: np.ndarray, symbolic_inertia: bool) -> list[Poly]:
+    """τᵢ of the plain recursive Newton–Euler algorithm in body frames, over q̇ᵢ, q̈ᵢ.
+
+    Forward (body axes, v̇₀ = −gravity):
+        ωᵢ = Qᵀωₚ [+ a q̇ᵢ],  ω̇ᵢ = Qᵀω̇ₚ [+ a q̈ᵢ + (Qᵀωₚ) × a q̇ᵢ],
+        v̇ᵢ = Qᵀ(v̇ₚ + ω̇ₚ × r + ωₚ × (ωₚ × r)) [+ a q̈ᵢ + 2 ωᵢ × a q̇ᵢ  (prismatic)].
+    Wrenches about the body origin: Fᵢ = m v̇ᵢ + ω̇ᵢ × h + ωᵢ × (ωᵢ × h),
+    Nᵢ = I_O ω̇ᵢ + ωᵢ × (I_O ωᵢ) + h × v̇ᵢ; backward fᵢ = Fᵢ + Σ Q_c f_c,
+    nᵢ = Nᵢ + Σ (Q_c n_c + r_c × Q_c f_c); τᵢ = a·nᵢ or a·fᵢ.  Exact zeros vanish (axis = z
+    leaves one component), every sum of products of atoms becomes one variable, and the
+    builder shares identical terms.
+    """
+    n = mech.n
+    W: list[Vec3] = []
+    WD: list[Vec3] = []
+    VD: list[Vec3] = []
+    Z: Vec3 = ({}, {}, {})
+    for i, body in enumerate(mech.bodies):
+        Q, r, ax = kin.Q[i], kin.r[i], kin.axis[i]
+        parent = body.parent
+        nm = str(i + 1)
+        if parent < 0:
+            w_p, wd_p, vd_p = Z, Z, cvec(grav)
+        else:
+            w_p, wd_p, vd_p = W[parent], WD[parent], VD[parent]
+        # X = v̇ₚ + ω̇ₚ × r + ωₚ × (ωₚ × r) in the parent's axes.
+        X: list[Poly] = [dict(vd_p[c]) for c in range(3)]
+        if nonzero(r):
+            cross_into(X, wd_p, r)
+            if nonzero(w_p):
+                u: list[Poly] = [{}, {}, {}]
+                cross_into(u, w_p, r)
+                cross_into(X, w_p, vnode(b, u, f"wr{nm}"))
+        Xn = vnode(b, X, f"X{nm}")
+        wq: list[Poly] = [{}, {}, {}]
+        matvec_into(wq, Q, w_p, True)
+        wd: list[Poly] = [{}, {}, {}]
+        matvec_into(wd, Q, wd_p, True)
+        vd: list[Poly] = [{}, {}, {}]
+        matvec_into(vd, Q, Xn, True)
+        aqd = scaled(P.var(qd[i]), ax)
+        aqdd = scaled(P.var(qdd[i]), ax)
+        if kin.kind[i] == "revolute":
+            wqn = vnode(b, wq, f"wq{nm}")
+            vadd_into(wd, aqdd)
+            cross_into(wd, wqn, aqd)
+            w = [dict(wqn[c]) for c in range(3)]
+            vadd_into(w, aqd)
+            w_i = vnode(b, w, f"w{nm}")
+        else:
+            w_i = vnode(b, wq, f"w{nm}")
+            vadd_into(vd, aqdd)
+            cross_into(vd, w_i, aqd, 2.0)
+        W.append(w_i)
+        WD.append(vnode(b, wd, f"wd{nm}"))
+        VD.append(vnode(b, vd, f"vd{nm}"))
+
+    f_tot: list[Vec3 | None] = [None] * n
+    n_tot: list[Vec3 | None] = [None] * n
+    tau: list[Poly] = [{} for _ in range(n)]
+    for i in reversed(range(n)):
+        nm = str(i + 1)
+        m, h, I = body_inertia(b, mech, i, symbolic_inertia)
+        w_i, wd_i, vd_i = W[i], WD[i], VD[i]
+        F: list[Poly] = [{}, {}, {}]
+        N: list[Poly] = [{}, {}, {}]
+        if m:
+            for c in range(3):
+                if vd_i[c]:
+                    P.mul_into(F[c], m, vd_i[c])
+        cross_into(F, wd_i, h)
+        if nonzero(h) and nonzero(w_i):
+            u = [{}, {}, {}]
+            cross_into(u, w_i, h)
+            cross_into(F, w_i, vnode(b, u, f"wh{nm}"))
+        cross_into(N, h, vd_i)
+        matvec_into(N, I, wd_i, False)
+        if nonzero(w_i):
+            Iw: list[Poly] = [{}, {}, {}]
+            matvec_into(Iw, I, w_i, False)
+            if nonzero(Iw):
+                cross_into(N, w_i, vnode(b, Iw, f"Iw{nm}"))
+        for c in mech.children(i):
+            fc = [{}, {}, {}]  # type: list[Poly]
+            matvec_into(fc, kin.Q[c], f_tot[c], False)  # type: ignore[arg-type]
+            fcn = vnode(b, fc, f"Qf{c + 1}")
+            vadd_into(F, fcn)
+            cross_into(N, kin.r[c], fcn)
+            matvec_into(N, kin.Q[c], n_tot[c], False)  # type: ignore[arg-type]
+            f_tot[c] = n_tot[c] = None
+        f_i = vnode(b, F, f"f{nm}")
+        n_i = vnode(b, N, f"n{nm}")
+        f_tot[i], n_tot[i] = f_i, n_i
+        src = n_i if kin.kind[i] == "revolute" else f_i
+        ax = kin.axis[i]
+        t: Poly = {}
+        for c in range(3):
+            if ax[c] != 0.0 and src[c]:
+                P.add_into(t, src[c], float(ax[c]))
+        tau[i] = t
+    return tau
