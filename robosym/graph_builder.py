@@ -62,6 +62,7 @@ class GraphBuilder:
         self._names: set[str] = set()
         self._renamed: set[int] = set()
         self._refs: set[int] | None = None
+        self._kept: set[int] = set()  # parameters kept even when unreached
         self._next = 1
 
     # -- leaves -------------------------------------------------------------------------
@@ -78,14 +79,18 @@ class GraphBuilder:
         """A type-2 variable fed from the state."""
         return self._new(name, COORDINATE, 0, input_kind=kind, input_index=index)
 
-    def parameter(self, name: str, value: float) -> int:
-        """The type-1 variable of parameter ``name`` (created on first use)."""
+    def parameter(self, name: str, value: float, *, keep: bool = False) -> int:
+        """The type-1 variable of parameter ``name`` (created on first use).  ``keep``: it
+        stays in the graph even when no element reaches it (the symbolic inertial
+        parameters: all ten of every link are part of the model)."""
         code = self._params.get(name)
         if code is None:
             code = self._new(name, PARAMETER, 0, value=float(value))
             self._params[name] = code
         elif self.variables[code].value != float(value):
             raise InputError(f"parameter name {name!r} is used for two different quantities")
+        if keep:
+            self._kept.add(code)
         return code
 
     def constant(self, value: float) -> int:
@@ -148,10 +153,12 @@ class GraphBuilder:
 
     # -- output -------------------------------------------------------------------------
     def graph(self, elements: list[Element]) -> CalculatingGraph:
-        """The pruned, renumbered graph reaching ``elements`` (type-2 inputs are kept)."""
+        """The pruned, renumbered graph reaching ``elements`` (type-2 inputs and the
+        parameters created with ``keep`` are kept)."""
         deps = {c: [x for mono in e for x in mono] for c, e in self.expr.items()}
         keep = reachable(deps, [e.code for e in elements])
         keep.update(c for c, v in self.variables.items() if v.type == COORDINATE)
+        keep.update(self._kept)
         order = sorted(keep)
         renum = {old: new for new, old in enumerate(order, start=1)}
         variables, addends = [], []

@@ -130,8 +130,9 @@ TENSOR_NAMES = {(0, 0): "XX", (0, 1): "XY", (0, 2): "XZ", (1, 1): "YY", (1, 2): 
 
 def body_inertia(b: GraphBuilder, mech: Mechanism, i: int, symbolic: bool
                   ) -> tuple[Poly, Vec3, Mat3]:
-    """(m, h, I_O) of body i as atoms.  Symbolic: the type-1 parameters m{i}, MX{i}…ZZ{i}
-    with nominal values; those identically zero are dropped (they are zero atoms)."""
+    """(m, h, I_O) of body i as atoms.  Symbolic: the ten type-1 parameters m{i}, MX{i},
+    MY{i}, MZ{i}, XX{i}, XY{i}, XZ{i}, YY{i}, YZ{i}, ZZ{i} with their nominal values, every
+    one of them even when its nominal value is 0, so the model is linear in all ten."""
     body, params = mech.bodies[i], mech.parameters
     if symbolic:
         # Nominal values from a scratch code space (negative codes): the mechanism's own
@@ -146,7 +147,7 @@ def body_inertia(b: GraphBuilder, mech: Mechanism, i: int, symbolic: bool
             return out
 
         def atom(p: Poly, name: str) -> Poly:
-            return {} if not p else P.var(b.parameter(f"{name}{i + 1}", P.evaluate(p, values)))
+            return P.var(b.parameter(f"{name}{i + 1}", P.evaluate(p, values), keep=True))
 
         m, h, I = inertial_polys(body, lin)
     else:

@@ -12,6 +12,7 @@ import pytest
 from robosym import samples
 from robosym.evaluate import evaluate_graph
 from robosym.graph import COMPUTED, COORDINATE, PARAMETER, CalculatingGraph
+from robosym.mechanism import Body, Lin, Mechanism, lin_vector
 from robosym.newton_euler import form_graph
 from tests.pinref import model_from_mechanism
 
@@ -161,7 +162,7 @@ def test_symbolic_inertia(mech_factory: object) -> None:
     numeric = form_graph(mech)
     symbolic = form_graph(mech, symbolic_inertia=True)
     params = {v.name: v.value for v in symbolic.variables if v.type == PARAMETER}
-    assert params and all(v is not None and v != 0.0 for v in params.values())
+    assert len(params) == 10 * mech.n and all(v is not None for v in params.values())
     assert all(name[:1] in "mMXYZ" for name in params)
     n = mech.n
     q, qd, qdd = states(n, 3, 5)
@@ -276,3 +277,43 @@ def test_c_iii_is_structurally_zero(seed: int, tree: bool) -> None:
     q = np.random.default_rng(seed).uniform(-3, 3, (2, mech.n))
     C = evaluate_graph(g, mech.n, 0, q)["C"]
     assert all(C[s, i, i, i] == 0.0 for s in range(2) for i in range(mech.n))
+
+
+def _planar_3r() -> Mechanism:
+    """A numeric planar 3R arm whose links have centres of mass on their x axes and only
+    Izz: most of the 30 inertial parameters have nominal value 0."""
+    z = np.array([0.0, 0.0, 1.0])
+    bodies = [
+        Body(name=f"link{i + 1}", joint_name=f"j{i + 1}", joint_kind="revolute", parent=i - 1,
+             origin_rotation=np.eye(3), origin_translation=lin_vector([x, 0.0, 0.0]), axis=z,
+             mass=Lin.of(m), com=lin_vector([c, 0.0, 0.0]),
+             inertia=(lin_vector([0.0, 0.0, 0.0]), lin_vector([0.0, 0.0, 0.0]),
+                      lin_vector([0.0, 0.0, izz])))
+        for i, (x, m, c, izz) in enumerate([(0.0, 3.0, 0.35, 0.2), (0.8, 2.0, 0.25, 0.1),
+                                            (0.6, 1.0, 0.2, 0.05)])
+    ]
+    return Mechanism("planar_3r", bodies, gravity=np.array([0.0, -9.81, 0.0]))
+
+
+@pytest.mark.parametrize("p_form", ["recursive", "formula"])
+def test_symbolic_inertia_keeps_all_ten_parameters_per_link(p_form: str) -> None:
+    """Issue 9 item 19: --symbolic-inertia makes every link's m, MX..MZ, XX..ZZ a type-1
+    variable, also those whose nominal value is 0, so the model is linear in all 10·n."""
+    mech = _planar_3r()
+    graph = form_graph(mech, symbolic_inertia=True, p_form=p_form)
+    params = {v.name: v.value for v in graph.variables if v.type == PARAMETER}
+    expected = {f"{k}{i}" for i in (1, 2, 3)
+                for k in ("m", "MX", "MY", "MZ", "XX", "XY", "XZ", "YY", "YZ", "ZZ")}
+    assert set(params) == expected and len(params) == 30
+    assert params["MY2"] == 0.0 and params["m2"] == 2.0 and params["MX2"] == pytest.approx(0.5)
+    model = model_from_mechanism(mech)
+    data = model.createData()
+    q, qd, qdd = states(3, 4, 11)
+    out = evaluate_graph(graph, 3, 0, q, qd, qdd)
+    for s in range(len(q)):
+        assert rel_err(out["P"][s], pin.rnea(model, data, q[s], qd[s], qdd[s])) <= TOL
+    # Linear in every parameter: P(2θ) = 2 P(θ), also with the zeros made nonzero.
+    shifted = {k: v + 0.1 for k, v in params.items()}
+    one = evaluate_graph(graph, 3, 0, q, qd, qdd, params=shifted)
+    two = evaluate_graph(graph, 3, 0, q, qd, qdd, params={k: 2 * v for k, v in shifted.items()})
+    assert rel_err(two["P"], 2 * one["P"]) <= TOL
