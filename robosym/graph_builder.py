@@ -37,7 +37,6 @@ from .mechanism import Lin
 Poly = P.Poly
 Vec3 = tuple[Poly, Poly, Poly]
 Mat3 = tuple[Vec3, Vec3, Vec3]
-ZERO: Poly = {}
 
 
 def is_atom(p: Poly) -> bool:
