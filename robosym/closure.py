@@ -31,8 +31,6 @@ from . import poly as P
 from .graph_builder import GraphBuilder
 from .kinematics import Kinematics
 from .loop_closure import DIR_INDEX
-from .loop_closure import complete_configuration as complete_configuration  # robosym.api
-from .loop_closure import loop_residual as loop_residual  # robosym.api
 from .mechanism import Mechanism, constrained_directions
 
 

@@ -401,8 +401,8 @@ class Model:
                  params: Mapping[str, float] | None = None,
                  batch: bool | None = None) -> dict[str, np.ndarray]:
         """num_values: H (n×n), C (n×n×n), G (n), B (n×k, closed chains), given q̇ the
-        velocity torques V = q̇ᵀCq̇ (n), and given q̇ and q̈ P (n), as NumPy arrays.  One state (q of shape (n,)) is evaluated bottom-up by
-        level-ordered queries (the paper's num_values); many (q of shape (N, n)) by the NumPy
+        velocity torques V = q̇ᵀCq̇ (n), and given q̇ and q̈ P (n), as NumPy arrays.  One
+        state (q of shape (n,)) is evaluated bottom-up by level-ordered queries (the paper's num_values); many (q of shape (N, n)) by the NumPy
         plan, with a leading axis of length N.  ``params`` overrides named parameters for
         this evaluation only."""
         from robosym.evaluate import batch_values, make_state, num_values
@@ -430,8 +430,8 @@ class Model:
                  params: Mapping[str, float] | None = None) -> dict[str, list[float]]:
         """Closed chains: complete a configuration from the independent joints (1-based
         numbers); returns {"q": [...], "residual": [...]} (the loop residual)."""
-        from robosym.closure import complete_configuration, loop_residual
         from robosym.loaders import load_mechanism_text
+        from robosym.loop_closure import complete_configuration, loop_residual
 
         with self.session() as s:
             info = store.require_model(s)

@@ -19,7 +19,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 
 from robosym.analytic import MAIN, AnalyticExpressions, Expression
-from robosym.graph import COMPUTED, CalculatingGraph
+from robosym.graph import COMPUTED, CalculatingGraph, reachable
 
 
 @dataclass(frozen=True)
@@ -44,22 +44,6 @@ def addend_cost(value: float, n_factors: int) -> int:
     if n_factors == 0:
         return 0
     return n_factors - 1 + (1 if abs(value) != 1.0 else 0)
-
-
-def reachable(graph: CalculatingGraph, roots: Iterable[int]) -> set[int]:
-    """Codes of every variable the roots depend on, the roots included."""
-    deps: dict[int, set[int]] = {}
-    for a in graph.addends:
-        deps.setdefault(a.code, set()).update(a.factors)
-    seen: set[int] = set()
-    stack = list(roots)
-    while stack:
-        c = stack.pop()
-        if c in seen:
-            continue
-        seen.add(c)
-        stack.extend(deps.get(c, ()))
-    return seen
 
 
 def graph_cost(graph: CalculatingGraph, roots: Iterable[int] | None = None) -> OpCount:

@@ -46,8 +46,9 @@ from robosym.graph import (
     CalculatingGraph,
     Element,
     compute_levels,
+    reachable,
 )
-from robosym.opcount import OpCount, graph_cost, reachable
+from robosym.opcount import OpCount, graph_cost
 from robosym.passes.graph_choice import parse_element
 
 LANGUAGES = ("text", "python", "c")

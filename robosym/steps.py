@@ -385,9 +385,10 @@ def extract(c: StepContext) -> StepOutcome:
 
 # -- the registry --------------------------------------------------------------------------
 
-_QUANTITY = Option("quantity", "quantities", "quantities to mark: H, C, G, B, P (comma-separated or "
-                   "repeated; default: all)")
-_ELEMENT = Option("element", "elements", "one element to mark, e.g. 'H[1,2]' or 'C[1][2][3]' (repeatable)")
+_QUANTITY = Option("quantity", "quantities", "quantities to mark: H, C, G, B, P "
+                   "(comma-separated or repeated; default: all)")
+_ELEMENT = Option("element", "elements", "one element to mark, e.g. 'H[1,2]' or "
+                  "'C[1][2][3]' (repeatable)")
 
 STEPS: tuple[Step, ...] = (
     Step("redundant", "redundant_operations",

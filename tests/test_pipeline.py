@@ -36,12 +36,12 @@ def _snapshots(db: str, name: str) -> list[tuple[str, object]]:
     with Model(db) as m:
         m.form(str(EXAMPLES / name))
         snaps = [("graph_form", _graph(db))]
-        for st in steps.STEPS:
-            r = m.step(st.command)
-            assert r.phase_to == ph.describe(*st.transition.target)
+        for step in steps.STEPS:
+            r = m.step(step.command)
+            assert r.phase_to == ph.describe(*step.transition.target)
             # the count a step reports is the count of what it stored
-            assert r.after.as_dict() == m.status().operations, st.method
-            snaps.append((st.method, _graph(db)))
+            assert r.after.as_dict() == m.status().operations, step.method
+            snaps.append((step.method, _graph(db)))
     return snaps
 
 

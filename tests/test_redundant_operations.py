@@ -44,7 +44,7 @@ def check_no_redundancy(r: CalculatingGraph) -> None:
             assert not (len(adds) == 1 and len(a0.factors) <= 1) or (
                 len(a0.factors) == 1 and abs(a0.value) != 1.0)
     # every variable is needed, levels are right
-    from robosym.opcount import reachable
+    from robosym.graph import reachable
     assert reachable(r, element_codes) == set(by_code)
     for v in r.variables:
         if v.type != COMPUTED:

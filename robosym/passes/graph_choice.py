@@ -21,8 +21,7 @@ import re
 from collections.abc import Iterable
 
 from robosym.errors import InputError
-from robosym.graph import QUANTITIES, CalculatingGraph
-from robosym.opcount import reachable
+from robosym.graph import QUANTITIES, CalculatingGraph, reachable
 
 ARITY = {"H": 2, "C": 3, "G": 1, "B": 2, "P": 1}
 
