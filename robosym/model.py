@@ -402,8 +402,9 @@ class Model:
                  batch: bool | None = None) -> dict[str, np.ndarray]:
         """num_values: H (n×n), C (n×n×n), G (n), B (n×k, closed chains), given q̇ the
         velocity torques V = q̇ᵀCq̇ (n), and given q̇ and q̈ P (n), as NumPy arrays.  One
-        state (q of shape (n,)) is evaluated bottom-up by level-ordered queries (the paper's num_values); many (q of shape (N, n)) by the NumPy
-        plan, with a leading axis of length N.  ``params`` overrides named parameters for
+        state (q of shape (n,)) is evaluated bottom-up by level-ordered queries (the paper's
+        num_values); many (q of shape (N, n)) by the NumPy plan, with a leading axis of
+        length N.  ``params`` overrides named parameters for
         this evaluation only."""
         from robosym.evaluate import batch_values, make_state, num_values
 
