@@ -259,8 +259,8 @@ def form(mechanism: str, db: str, replace: bool, numeric: bool, symbolic_inertia
         out.set("graph_form")
         r = open_model(db).form(mechanism, replace=replace, numeric=numeric,
                                 symbolic_inertia=symbolic_inertia)
-        _print_warnings(r, out)
         if not quiet:
+            _print_warnings(r, out)
             _print_form(r, out)
 
 
@@ -556,9 +556,9 @@ def run(mechanism: str, db: str, lang: str, output: str | None, replace: bool,
     with Progress(quiet) as out:
         r = m.run(mechanism, lang=lang, replace=replace, name=name, before_step=out.set)
         out.set("")
-        if r.form is not None:
-            _print_warnings(r.form, out)
         if not quiet:
+            if r.form is not None:
+                _print_warnings(r.form, out)
             _report(r, lang, out)
         if output is None and sys.stdout.isatty():
             output = (r.form.name if r.form else m.info().name) + SUFFIX[lang]

@@ -144,6 +144,13 @@ class Model:
         self._engines.clear()
 
     def _engine(self, write: bool) -> Engine:
+        # One engine at a time.  Measured on SQLite (WAL): with the read engine's pooled
+        # connection still open, another process's BEGIN IMMEDIATE succeeded while this
+        # process's write transaction was open, so writers did not exclude each other.
+        # Switching between reading and writing therefore disposes the other engine.
+        other = self._engines.pop(not write, None)
+        if other is not None:
+            other.dispose()
         if write not in self._engines:
             self._engines[write] = open_engine(self.db, write=write)
         return self._engines[write]

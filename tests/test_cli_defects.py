@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from robosym import samples
@@ -133,6 +133,8 @@ def test_reduce_never_raises_the_count(tmp_path_factory: pytest.TempPathFactory,
         m.reduce()
         once = _total(db)
         assert once <= formed
+        nonzero = {e.quantity for e in m.graph().elements}
+        assume(not quantity or set(quantity) & nonzero)  # C of a 2-branch tree is zero
         m.reduce(quantities=quantity)
         twice = _total(db)
         assert twice <= once
