@@ -17,18 +17,19 @@ from pathlib import Path
 
 import sqlalchemy as sa
 
-from robosym import api
+import robosym
 
 ROOT = Path(__file__).resolve().parent.parent
 PUMA = str(ROOT / "examples" / "puma560.yaml")
 
 
 def once(db: str) -> tuple[float, float, int]:
-    t0 = time.perf_counter()
-    api.form(db, PUMA, replace=True)
-    t1 = time.perf_counter()
-    res = api.reduce(db)
-    t2 = time.perf_counter()
+    with robosym.Model(db) as m:
+        t0 = time.perf_counter()
+        m.form(PUMA, replace=True)
+        t1 = time.perf_counter()
+        res = m.reduce()
+        t2 = time.perf_counter()
     return t1 - t0, t2 - t1, res[-1].after.total
 
 

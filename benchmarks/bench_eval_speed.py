@@ -16,7 +16,7 @@ For the PUMA 560 (default ``examples/puma560.yaml``), in one run:
   in the driver with those flags; linked against cmeel.prefix/lib for the rest);
 * the cross-check at state 0: H vs ``crba``, q̇ᵀCq̇ + G vs ``nonLinearEffects``, G vs
   ``computeGeneralizedGravity``, P vs ``rnea`` (max abs error);
-* in Python: the batch NumPy plan (``api.evaluate(db, make_state(...), batch=True)``, and a
+* in Python: the batch NumPy plan (``Model.evaluate(q, qd, qdd, batch=True)``, and a
   :class:`robosym.evaluate.Plan` compiled once), the printed Python modules called on (N, n)
   arrays, and Pinocchio's Python API (``pin.crba``, ``pin.nonLinearEffects``, ``pin.rnea``)
   in a Python loop — all per state.
@@ -48,7 +48,7 @@ ROOT = Path(__file__).resolve().parent.parent
 CPP = ROOT / "benchmarks" / "cpp"
 sys.path.insert(0, str(ROOT))
 
-from robosym import api  # noqa: E402
+import robosym  # noqa: E402
 from robosym.evaluate import Plan, make_state  # noqa: E402
 from robosym.loaders import load_mechanism  # noqa: E402
 from robosym.mechanism import Mechanism  # noqa: E402
@@ -202,25 +202,19 @@ def best_of(fn, repeats: int) -> float:  # type: ignore[no-untyped-def]
     return best
 
 
-def python_side(db: str, mech: Mechanism, q, qd, qdd, repeats: int, n_loop: int) -> dict:  # type: ignore[no-untyped-def]
+def python_side(m: robosym.Model, mech: Mechanism, q, qd, qdd, repeats: int, n_loop: int) -> dict:  # type: ignore[no-untyped-def]
     import pinocchio as pin
-
-    from robosym import store
-    from robosym.database import open_engine, transaction
 
     N, n = q.shape
     out: dict = {"N": N, "n_loop": n_loop}
     st = make_state(n, 0, q, qd, qdd)
-    engine = open_engine(db, write=False)
-    with transaction(engine) as s:
-        graph = store.load_graph(s, store.require_model(s).graph_id)
-    engine.dispose()
+    graph = m.graph()
     plan = Plan(graph)
     res = plan.evaluate(n, 0, st)
 
     mods = {}
     for key, qs in (("hcg", ["H", "C", "G"]), ("p", ["P"])):
-        code = api.print_model(db, "python", qs)
+        code = m.print("python", qs)
         ns: dict = {}
         exec(compile(code, f"<printed {key}>", "exec"), ns)  # our own generated module
         name = re.search(r"^def (\w+)\(", code, re.M).group(1)  # type: ignore[union-attr]
@@ -241,7 +235,7 @@ def python_side(db: str, mech: Mechanism, q, qd, qdd, repeats: int, n_loop: int)
             pin.rnea(model, data, a, b, c)
 
     # interleaved (the machine is shared): each round times every candidate once
-    jobs = {"api_evaluate": (lambda: api.evaluate(db, st, batch=True), N),
+    jobs = {"api_evaluate": (lambda: m.evaluate(q, qd, qdd, batch=True), N),
             "plan": (lambda: plan.evaluate(n, 0, st), N),
             "py_hcg": (lambda: mods["hcg"](q), N),
             "py_p": (lambda: mods["p"](q, qd, qdd), N),
@@ -293,17 +287,17 @@ def main(argv: list[str] | None = None) -> None:
 
     with tempfile.TemporaryDirectory() as d:
         work = Path(d)
-        db = str(work / "model.db")
+        model = robosym.Model(str(work / "model.db"))
         log("  form + reduce ...")
         t0 = time.perf_counter()
-        fr = api.form(db, args.mechanism)
+        fr = model.form(args.mechanism)
         t_form = time.perf_counter() - t0
         t0 = time.perf_counter()
-        api.reduce(db)
+        model.reduce()
         t_reduce = time.perf_counter() - t0
         t0 = time.perf_counter()
-        hcg = api.print_model(db, "c", ["H", "C", "G"])
-        p = api.print_model(db, "c", ["P"])
+        hcg = model.print("c", ["H", "C", "G"])
+        p = model.print("c", ["P"])
         t_print = time.perf_counter() - t0
         ops = {k: re.search(r"operations: (.*)", c).group(1)  # type: ignore[union-attr]
                for k, c in (("hcg", hcg), ("p", p))}
@@ -338,7 +332,8 @@ def main(argv: list[str] | None = None) -> None:
         scale = max(np.abs(np.array(pin["H"])).max(), np.abs(np.array(pin["P"])).max())
 
         log("  Python side ...")
-        py = python_side(db, mech, q, qd, qdd, args.py_repeats, min(N, 10_000))
+        py = python_side(model, mech, q, qd, qdd, args.py_repeats, min(N, 10_000))
+        model.close()
 
     rel = Path(args.mechanism).resolve()
     with contextlib.suppress(ValueError):
@@ -386,7 +381,7 @@ def main(argv: list[str] | None = None) -> None:
       f"{py['n_loop']:,} states | Pinocchio / robosym |")
     w("|---|---:|---:|---:|")
     pin_all = py["pin_crba_nle"] + py["pin_rnea"]
-    w(f"| batch NumPy plan, whole model H, C, G, P (`api.evaluate(..., batch=True)`, "
+    w(f"| batch NumPy plan, whole model H, C, G, P and q̇ᵀCq̇ (`Model.evaluate(q, qd, qdd, batch=True)`, "
       f"includes loading the graph) vs `crba` + `nonLinearEffects` + `rnea` | "
       f"{py['api_evaluate'] * us:.2f} | {pin_all * us:.2f} | {pin_all / py['api_evaluate']:.2f}× |")
     w(f"| batch NumPy plan, whole model, `Plan` compiled once | {py['plan'] * us:.2f} | "

@@ -18,7 +18,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from sympy_baseline import Count, run_recursive, symbols_for
 
-from robosym import api
+import robosym
 from robosym.loaders import load_mechanism
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -27,8 +27,9 @@ ROOT = Path(__file__).resolve().parent.parent
 def robosym_time(path: str, tmp: Path) -> tuple[float, object]:
     db = str(tmp / f"g{time.perf_counter_ns()}.db")
     t0 = time.perf_counter()
-    api.form(db, path, numeric=True)
-    res = api.reduce(db, {"quantities": ["H", "C", "G"]})
+    with robosym.Model(db) as m:
+        m.form(path, numeric=True)
+        res = m.reduce(quantities=["H", "C", "G"])
     return time.perf_counter() - t0, res[-1].after
 
 

@@ -30,8 +30,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 
 import sympy_baseline as sb  # noqa: E402
 
-from robosym import api, store  # noqa: E402
-from robosym.database import open_engine, transaction  # noqa: E402
+import robosym  # noqa: E402
 from robosym.opcount import OpCount, graph_cost  # noqa: E402
 
 MECHANISMS = ["planar_2r.yaml", "scara.yaml", "puma560.yaml", "stanford_arm.yaml",
@@ -40,14 +39,8 @@ QUANTITIES = {"hG": "G", "H": "H", "H+C+hG": "HCG", "P": "P"}
 SYMPY_TIMEOUT = 180.0
 
 
-def costs(db: str) -> dict[str, OpCount]:
-    e = open_engine(db, write=False)
-    try:
-        with transaction(e) as s:
-            info = store.require_model(s)
-            g = store.load_graph(s, info.graph_id)
-    finally:
-        e.dispose()
+def costs(m: robosym.Model) -> dict[str, OpCount]:
+    g = m.graph()
     return {k: graph_cost(g, [x.code for x in g.elements if x.quantity in qs])
             for k, qs in QUANTITIES.items()}
 
@@ -55,14 +48,15 @@ def costs(db: str) -> dict[str, OpCount]:
 def run_robosym(path: Path) -> dict:
     with tempfile.TemporaryDirectory() as d:
         db = os.path.join(d, "model.db")
-        t0 = time.perf_counter()
-        fr = api.form(db, str(path), numeric=True)
-        t_form = time.perf_counter() - t0
-        formed = costs(db)
-        t1 = time.perf_counter()
-        passes = api.reduce(db)
-        t_reduce = time.perf_counter() - t1
-        reduced = costs(db)
+        with robosym.Model(db) as model:
+            t0 = time.perf_counter()
+            fr = model.form(str(path), numeric=True)
+            t_form = time.perf_counter() - t0
+            formed = costs(model)
+            t1 = time.perf_counter()
+            passes = model.reduce()
+            t_reduce = time.perf_counter() - t1
+            reduced = costs(model)
     return {"name": fr.name, "n": len(fr.joints), "form_s": t_form, "reduce_s": t_reduce,
             "formed": formed, "reduced": reduced, "passes": passes}
 

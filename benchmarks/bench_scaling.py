@@ -8,7 +8,7 @@ tree=False)``), random trees n = 4..32 (``tree=True``) and the 32-DOF Talos
 benchmarks/bench_form_eval.py).  For each, in fresh subprocesses (so peak memory is that
 step's ``ru_maxrss``): form time (form_graph + save_model into a new database), rows
 (graph_variable + graph_addend + graph_factor + model_element), operation count (DESIGN.md §5)
-after form; then ``api.reduce`` with a per-model time cap (the child is killed at the cap and
+after form; then ``Model.reduce`` with a per-model time cap (the child is killed at the cap and
 the row says so; once a model of a family hits the cap, the larger ones of that family are not
 reduced), reduce time, rows and operation count after reduce.
 
@@ -36,7 +36,8 @@ SEED = 1
 
 FORM_CHILD = r"""
 import json, resource, sys, time
-from robosym import store, phases, api
+import robosym
+from robosym import store, phases
 from robosym.database import init_database, open_engine, transaction
 from robosym.newton_euler import form_graph
 from robosym.opcount import graph_cost
@@ -58,8 +59,9 @@ with transaction(engine) as s:
 engine.dispose()
 dt = time.perf_counter() - t0
 cost = graph_cost(graph)
-st = api.status(db)
-rows = sum(st["tables"][k]
+with robosym.Model(db) as m:
+    st = m.status()
+rows = sum(st.tables[k]
            for k in ("graph_variable", "graph_addend", "graph_factor", "model_element"))
 print(json.dumps({"name": mech.name, "n": mech.n, "seconds": dt, "load_seconds": t_load,
     "rows": rows, "ops": cost.as_dict(),
@@ -68,14 +70,14 @@ print(json.dumps({"name": mech.name, "n": mech.n, "seconds": dt, "load_seconds":
 
 REDUCE_CHILD = r"""
 import json, resource, sys, time
-from robosym import api
+import robosym
 db, quantities = sys.argv[1], sys.argv[2]
-opts = {"quantities": quantities.split(","), "elements": []} if quantities else None
-t0 = time.perf_counter()
-res = api.reduce(db, opts)
-dt = time.perf_counter() - t0
-st = api.status(db)
-rows = sum(st["tables"][k]
+with robosym.Model(db) as m:
+    t0 = time.perf_counter()
+    res = m.reduce(quantities=quantities.split(",") if quantities else [])
+    dt = time.perf_counter() - t0
+    st = m.status()
+rows = sum(st.tables[k]
            for k in ("graph_variable", "graph_addend", "graph_factor", "model_element"))
 print(json.dumps({"seconds": dt, "rows": rows, "ops": res[-1].after.as_dict(),
     "passes": [[r.method, round(r.seconds, 3)] for r in res],
@@ -219,7 +221,7 @@ def main(argv: list[str] | None = None) -> None:
          f"Command: `python benchmarks/bench_scaling.py{' ' + argstr if argstr else ''}`.  "
          f"Random mechanisms: `random_mechanism({SEED}, n, tree=...)` (about 30 % prismatic "
          "joints, random axes and placements, symbolic-free numbers).  Each step in a fresh "
-         "subprocess (peak MB = its ru_maxrss); reduce = `api.reduce` of "
+         "subprocess (peak MB = its ru_maxrss); reduce = `Model.reduce` of "
          f"{args.quantity or 'the whole model (H, C tensor, G, P)'}, capped at {args.cap:.0f} s "
          "per model.  Ops = DESIGN.md §5 count of the whole model (`graph_cost` after form, the "
          f"last pass's count after reduce).  Plot: `{Path(args.png).name}`.",
