@@ -13,8 +13,10 @@ For each mechanism:
 * ``ca_p(q, qd, qdd) -> tau``: the textbook recursive Newton–Euler (Featherstone; Pinocchio's
   conventions: spatial vectors (linear, angular), joint frame = placement · joint motion),
   written with scalar SX operations (products by constant 0 / ±1 dropped, as any hand-written
-  SX code would); ``ca_hg(q) -> (H, G)``: the composite-rigid-body algorithm for H (6×6
-  spatial inertias, only the upper triangle of each congruence computed) and the RNEA at
+  SX code would); ``ca_hg(q) -> (H, G)``: the composite-rigid-body algorithm for H
+  (composite inertias as mass, first moment and rotational inertia about the frame origin,
+  carried to the parent by the rigid-body formulas, symmetric parts computed once; the
+  columns Ic S carried up as forces) and the RNEA at
   q̇ = q̈ = 0 for G; both verified against ``pin.rnea`` / ``pin.crba`` /
   ``pin.computeGeneralizedGravity`` at random states (1e-9, relative to the largest entry)
   before anything is counted;
@@ -44,7 +46,6 @@ import json
 import os
 import platform
 import re
-import subprocess
 import sys
 import tempfile
 import time
@@ -82,6 +83,7 @@ TOKEN = re.compile(r"""
   | (?P<ws>\s+)
   | (?P<other>.)
 """, re.X)
+C_KEYWORDS = {"if", "while", "for", "switch", "return", "sizeof"}
 COMMENTS = re.compile(r"/\*.*?\*/|//[^\n]*", re.S)
 
 
@@ -119,9 +121,7 @@ def count_ops(code: str, name: str) -> dict[str, int]:
                 c["mul"] += 1
             elif text in ("/", "/="):
                 c["div"] += 1
-            elif text in ("+=", "-="):
-                c["add"] += 1
-            elif text in ("+", "-") and operand_before:
+            elif text in ("+=", "-=") or (text in ("+", "-") and operand_before):
                 c["add"] += 1
             elif text in ("++", "--"):
                 raise ValueError(f"loop counter in {name}: not a straight-line body")
@@ -130,7 +130,7 @@ def count_ops(code: str, name: str) -> dict[str, int]:
                 c["fn"] += 1
             elif text == "casadi_sq":
                 c["mul"] += 1
-            elif not text.startswith("casadi_f"):
+            elif text not in C_KEYWORDS and not text.startswith("casadi_f"):
                 c["other_calls"] += 1
         prev = (kind, text)
     c["total"] = c["mul"] + c["div"] + c["add"] + c["fn"]
@@ -319,44 +319,6 @@ class Joint:
         f = scale(self.m, vsub(v, cross(self.c, w)))
         return f, vadd(matvec(self.Ic, w), cross(self.c, f))
 
-    def inertia6(self) -> list[list[Any]]:
-        m, c = self.m, self.c
-        cx = [[0.0, -c[2], c[1]], [c[2], 0.0, -c[0]], [-c[1], c[0], 0.0]]
-        cxcx = matmul(cx, cx)
-        Y = [[0.0] * 6 for _ in range(6)]
-        for r in range(3):
-            for s in range(3):
-                Y[r][s] = m if r == s else 0.0
-                Y[r][3 + s] = -m * cx[r][s]
-                Y[3 + r][s] = m * cx[r][s]
-                Y[3 + r][3 + s] = self.Ic[r][s] - m * cxcx[r][s]
-        return Y
-
-    def xf_stages(self, q: Any) -> list[list[list[Any]]]:
-        """Force transforms child -> parent, joint stage first: [[R, 0], [t× R, R]]."""
-        out = []
-        for R, t in ((self.rot(q), self.trans(q)), (self.R, self.p)):
-            tx = [[0.0, neg(t[2]), t[1]], [t[2], 0.0, neg(t[0])], [neg(t[1]), t[0], 0.0]]
-            txR = matmul(tx, R)
-            X: list[list[Any]] = [[0.0] * 6 for _ in range(6)]
-            for r in range(3):
-                for s in range(3):
-                    X[r][s] = R[r][s]
-                    X[3 + r][s] = txR[r][s]
-                    X[3 + r][3 + s] = R[r][s]
-            out.append(X)
-        return out
-
-
-def congruence(X: list[list[Any]], Y: list[list[Any]]) -> list[list[Any]]:
-    """X Y Xᵀ for symmetric Y, only the upper triangle computed (mirrored)."""
-    A = matmul(X, Y)
-    Z: list[list[Any]] = [[0.0] * 6 for _ in range(6)]
-    for i in range(6):
-        for j in range(i, 6):
-            Z[i][j] = Z[j][i] = dot(A[i], X[j])
-    return Z
-
 
 def rnea(joints: list[Joint], g: list[float], q: Any, qd: Any, qdd: Any) -> list[Any]:
     n = len(joints)
@@ -388,32 +350,80 @@ def rnea(joints: list[Joint], g: list[float], q: Any, qd: Any, qdd: Any) -> list
     return tau
 
 
+def skew(v: Sequence[Any]) -> list[list[Any]]:
+    return [[0.0, neg(v[2]), v[1]], [v[2], 0.0, neg(v[0])], [neg(v[1]), v[0], 0.0]]
+
+
+def rot_sym(R: Sequence[Sequence[Any]], I: Sequence[Sequence[Any]]) -> list[list[Any]]:
+    """R I Rᵀ for symmetric I, the upper triangle computed (mirrored)."""
+    A = matmul(R, I)
+    Z: list[list[Any]] = [[0.0] * 3 for _ in range(3)]
+    for i in range(3):
+        for j in range(i, 3):
+            Z[i][j] = Z[j][i] = dot(A[i], R[j])
+    return Z
+
+
+Body = tuple[Any, list[Any], list[list[Any]]]  # (m, h = m c, I about the frame origin)
+
+
+def body_to_parent(R: Sequence[Sequence[Any]], p: Sequence[Any], Y: Body) -> Body:
+    """A rigid body's inertia (m, h, I_o) in the frame (R, p) of its parent:
+    h' = R h + m p, I_o' = R I_o Rᵀ − ([h_r]×[p]× + [p]×[h_r]×) − m [p]×² with h_r = R h."""
+    m, h, I = Y
+    hr = matvec(R, h)
+    I2 = rot_sym(R, I)
+    if all(is_num(x) and x == 0.0 for x in p):
+        return m, hr, I2
+    hx, px = skew(hr), skew(p)
+    hp, pp = matmul(hx, px), matmul(px, px)
+    Z: list[list[Any]] = [[0.0] * 3 for _ in range(3)]
+    for i in range(3):
+        for j in range(i, 3):
+            Z[i][j] = Z[j][i] = add(I2[i][j], neg(add(add(hp[i][j], hp[j][i]),
+                                                      mul(m, pp[i][j]))))
+    return m, vadd(hr, scale(m, p)), Z
+
+
 def crba(joints: list[Joint], q: Any) -> list[list[Any]]:
+    """Composite-rigid-body algorithm: composite inertias as (m, h, I_o) carried to the
+    parent through the joint motion then the placement; F = Ic S carried up as a force."""
     n = len(joints)
-    Ic = {i: J.inertia6() for i, J in enumerate(joints, start=1)}
-    X = {i: J.xf_stages(q[J.iq]) for i, J in enumerate(joints, start=1)}
+    Ic: dict[int, Body] = {}
+    for i, J in enumerate(joints, start=1):
+        cx = skew(J.c)
+        cxcx = matmul(cx, cx)
+        Ic[i] = (J.m, scale(J.m, J.c),
+                 [[J.Ic[r][c] - J.m * cxcx[r][c] for c in range(3)] for r in range(3)])
     for i in range(n, 0, -1):
-        p = joints[i - 1].parent
-        if p > 0:
-            Y = Ic[i]
-            for Xs in X[i]:
-                Y = congruence(Xs, Y)
-            Ic[p] = [[add(a, b) for a, b in zip(r1, r2, strict=True)]
-                     for r1, r2 in zip(Ic[p], Y, strict=True)]
+        J = joints[i - 1]
+        if J.parent > 0:
+            qi = q[J.iq]
+            Y = body_to_parent(J.rot(qi), J.trans(qi), Ic[i])
+            Y = body_to_parent(J.R, J.p, Y)
+            m0, h0, I0 = Ic[J.parent]
+            Ic[J.parent] = (add(m0, Y[0]), vadd(h0, Y[1]),
+                            [[add(a, b) for a, b in zip(r1, r2, strict=True)]
+                             for r1, r2 in zip(I0, Y[2], strict=True)])
     H: list[list[Any]] = [[0.0] * n for _ in range(n)]
     for i in range(1, n + 1):
         Ji = joints[i - 1]
-        S = [*Ji.S()[0], *Ji.S()[1]]
-        Fv = [dot(row, S) for row in Ic[i]]
-        H[Ji.iq][Ji.iq] = dot(S, Fv)
+        m, h, I = Ic[i]
+        a = Ji.axis
+        if Ji.kind == "R":   # Ic (0, a) = (a × h, I_o a)
+            f, nn = cross(a, h), matvec(I, a)
+        else:                # Ic (a, 0) = (m a, h × a)
+            f, nn = scale(m, a), cross(h, a)
+        sv, sw = Ji.S()
+        H[Ji.iq][Ji.iq] = add(dot(sv, f), dot(sw, nn))
         j = i
         while joints[j - 1].parent > 0:
-            for Xs in X[j]:
-                Fv = matvec(Xs, Fv)
-            j = joints[j - 1].parent
+            Jc = joints[j - 1]
+            f, nn = Jc.force_out(q[Jc.iq], f, nn)
+            j = Jc.parent
             Jj = joints[j - 1]
-            Sj = [*Jj.S()[0], *Jj.S()[1]]
-            H[Ji.iq][Jj.iq] = H[Jj.iq][Ji.iq] = dot(Sj, Fv)
+            sv, sw = Jj.S()
+            H[Ji.iq][Jj.iq] = H[Jj.iq][Ji.iq] = add(dot(sv, f), dot(sw, nn))
     return H
 
 
