@@ -30,8 +30,9 @@ from robosym.model import FormResult, Model, RunResult, Status, StepResult
 from robosym.printing import split_selection
 
 DB_HELP = "model database: a path (SQLite) or a SQLAlchemy URL [default: $ROBOSYM_DB or model.db]"
-LANGS = ["text", "python", "c"]
-SUFFIX = {"text": ".txt", "python": ".py", "c": ".c"}
+LANGS = ["text", "python", "c", "sympy", "matlab", "cpp"]
+SUFFIX = {"text": ".txt", "python": ".py", "c": ".c", "sympy": ".py", "matlab": ".m",
+          "cpp": ".hpp"}
 
 # The model the running command works on, so that Ctrl-C can say where it left it.
 _ACTIVE: list[Model] = []

@@ -436,13 +436,28 @@ class Model:
 
     def print(self, lang: str = "text", quantities: Sequence[str] = (),
               name: str | None = None) -> str:
-        """model_print: the chosen quantities (default: all) as text, Python or C."""
+        """model_print: the chosen quantities (default: all) as text, Python, C, a SymPy
+        module, MATLAB/Octave or C++/Eigen (``lang``: text, python, c, sympy, matlab, cpp)."""
         from robosym.printing import print_model
 
         with self.session() as s:
             info = store.require_model(s)
             steps.check_read("print", info.graph_phase, ph.PRINT_PHASES)
             return print_model(s, info, lang, list(quantities), name=name)
+
+    def to_sympy(self, quantities: Sequence[str] = ()) -> dict[str, Any]:
+        """The chosen quantities (default: all) as SymPy matrices of the symbols q1..qn,
+        qd1.., qdd1.., sigma1.. and the parameters (see :mod:`robosym.sympy_export`); needs
+        the optional sympy (InputError if it is missing)."""
+        from robosym.printing import PrintHeader
+        from robosym.sympy_export import graph_to_sympy, require_sympy
+
+        require_sympy()
+        with self.session() as s:
+            info = store.require_model(s)
+            steps.check_read("print", info.graph_phase, ph.PRINT_PHASES)
+            graph = store.load_graph(s, info.graph_id)
+        return graph_to_sympy(graph, PrintHeader.from_info(info), list(quantities))
 
     # status, destroy -----------------------------------------------------------------------
 

@@ -1,4 +1,5 @@
-"""model_print: the calculating graph printed as text, Python (NumPy) or C99.
+"""model_print: the calculating graph printed as text, Python (NumPy), C99, a SymPy module,
+a MATLAB/Octave function file or a C++/Eigen header.
 
 Only the variables reachable from the chosen elements are printed, in level order, each
 computed once.  A computed variable that is one element's value and no other variable's
@@ -50,7 +51,7 @@ from robosym.graph import (
 from robosym.opcount import OpCount, graph_cost, reachable
 from robosym.passes.graph_choice import parse_element
 
-LANGUAGES = ("text", "python", "c")
+LANGUAGES = ("text", "python", "c", "sympy", "matlab", "cpp")
 
 
 def _words(text: str) -> list[str]:
@@ -77,12 +78,25 @@ fmod remainder remquo copysign nan nextafter nexttoward fdim fmax fmin fma gamma
 yn sincos exp10 pow10 significand drem"""):
     _C_LIBRARY.update((_f, _f + "f", _f + "l"))
 
+_CPP_KEYWORDS = _words("""alignas alignof and and_eq bitand bitor catch char8_t char16_t
+char32_t class compl concept consteval constexpr constinit const_cast co_await co_return
+co_yield decltype delete dynamic_cast explicit export final friend import module mutable
+namespace new noexcept not not_eq nullptr operator or or_eq override private protected public
+reinterpret_cast requires static_assert static_cast template this thread_local throw try
+typeid typename using virtual wchar_t xor xor_eq std Eigen array""")
+# MATLAB / Octave keywords and the functions the printed .m file calls.
+_MATLAB_NAMES = _words("""function end endfunction if elseif else endif for endfor parfor
+while endwhile do until switch case otherwise endswitch try catch end_try_catch
+unwind_protect unwind_protect_cleanup end_unwind_protect break continue return global
+persistent spmd classdef methods properties events enumeration zeros nargin nargout isempty
+numel error pi eps Inf NaN ans size reshape varargin varargout""")
 # Names the printed code itself uses (inputs, outputs, module constants, helpers).
 _INTERNAL = {"q", "qd", "qdd", "sigma", "param", "params", "H", "C", "G", "B", "P", "np",
              "numpy", "PARAMETERS", "N_JOINTS", "N_CONSTRAINTS", "value", "given", "missing",
-             "unknown", "shape", "out", "sin", "cos"}
+             "unknown", "shape", "out", "sin", "cos", "sympy", "Symbol", "Matrix", "Ci",
+             "key"}
 _RESERVED = (set(_C_KEYWORDS) | _C_LIBRARY | set(keyword.kwlist) | set(keyword.softkwlist)
-             | set(dir(builtins)) | _INTERNAL)
+             | set(dir(builtins)) | set(_CPP_KEYWORDS) | set(_MATLAB_NAMES) | _INTERNAL)
 _GENERATED = re.compile(r"(S|C|q|qd|qdd|sigma|t)[0-9]+|(FP|M|E)_.*|_.*|.*__.*", re.ASCII)
 
 
@@ -670,13 +684,210 @@ class CPrinter(Printer):
         return "\n".join(out)
 
 
+class SympyPrinter(Printer):
+    """A Python module that builds the quantities as SymPy matrices of the symbols q1..qn
+    (sin/cos of them), qd1.., qdd1.., sigma1.. and the parameters (by their names)."""
+
+    lang = "sympy"
+    indent = "    "
+    sin, cos = "sympy.sin", "sympy.cos"
+
+    def element_target(self, q: str, i: int, j: int, k: int) -> str:
+        if q == "C":
+            return f"C[{i}][{j}, {k}]"
+        return f"{q}[{i}, {j if q in ('H', 'B') else 0}]"
+
+    def symbol_names(self) -> list[str]:
+        """The inputs the chosen quantities read, as symbol names (q1, qd2, sigma1, ...)."""
+        kinds = {"sin": "q", "cos": "q", "q": "q", "qd": "qd", "qdd": "qdd", "sigma": "sigma"}
+        used = {(kinds[self.by_code[c].input_kind], self.by_code[c].input_index)
+                for c in self.live if self.by_code[c].type not in (CONSTANT, PARAMETER,
+                                                                   COMPUTED)}
+        order = ("q", "qd", "qdd", "sigma")
+        return [f"{kind}{i + 1}" for kind, i in sorted(used, key=lambda u: (order.index(u[0]),
+                                                                             u[1]))]
+
+    def frame(self, header: list[str], body: list[str]) -> str:
+        f, n, nc = self.function_name, self.n, self.nc
+        out = [*self.commented(header), "", "import sympy", ""]
+        out += [f"N_JOINTS = {n}", f"N_CONSTRAINTS = {nc}", "PARAMETERS = {"]
+        for v in self.parameters:
+            nom = self.nominal(v)
+            out.append(f"    {v.name!r}: {'None' if nom is None else format_constant(nom)},")
+        out += ["}", "", "", f"def {f}():"]
+        out += [
+            f'    """Quantities {", ".join(self.quantities)} of the model as SymPy matrices:',
+            "    {'H': n x n, 'C': list of n n x n (C[i][j, k]), 'G': n x 1, 'B': n x k,",
+            "    'P': n x 1} (the chosen ones), of the real symbols q1..qn, qd1.., qdd1..,",
+            "    sigma1.. and the parameters (symbols named as the keys of PARAMETERS, whose",
+            "    values are the nominal ones).  Nothing is expanded; use sympy.diff, .subs,",
+            "    sympy.simplify or sympy.lambdify on the result.",
+            '    """',
+        ]
+        for s in self.symbol_names():
+            out.append(f"    {s} = sympy.Symbol({s!r}, real=True)")
+        for v in self.parameters:
+            out.append(f"    {self.param_names[v.code]} = sympy.Symbol({v.name!r}, real=True)")
+        for q in self.quantities:
+            if q == "C":
+                out.append(f"    C = [sympy.zeros({n}, {n}) for _ in range({n})]")
+            else:
+                rows, cols = (*_shape(q, n, nc), 1)[:2]
+                out.append(f"    {q} = sympy.zeros({rows}, {cols})")
+        out += ["    # begin computation", *body, "    # end computation"]
+        out.append("    return {" + ", ".join(f"{q!r}: {q}" for q in self.quantities) + "}")
+        out += ["", "", 'if __name__ == "__main__":', f"    for key, value in {f}().items():",
+                "        print(key, '=', value)"]
+        return "\n".join(out) + "\n"
+
+
+class MatlabPrinter(Printer):
+    """One MATLAB / Octave function file NAME.m: vectors in, matrices out, 1-based; C is an
+    n x n x n array."""
+
+    lang = "matlab"
+    comment = "% {}"
+    line_comment = "% {}"
+    statement = "{target} = {expr};"
+    temp_statement = "{target} = {expr};"
+    indent = "  "
+    q_input = "q({i1})"
+    inputs: ClassVar[dict[str, str]] = {
+        "q": "q({i1})", "qd": "qd({i1})", "qdd": "qdd({i1})", "sigma": "sigma({i1})"}
+
+    def element_target(self, q: str, i: int, j: int, k: int) -> str:
+        idx = {"H": (i, j), "B": (i, j), "C": (i, j, k)}.get(q, (i,))
+        return f"{q}({', '.join(str(x + 1) for x in idx)})"
+
+    def signature(self) -> str:
+        return (f"function [{', '.join(self.quantities)}] = {self.function_name}"
+                "(q, qd, qdd, sigma, param)")
+
+    def header_lines(self) -> list[str]:
+        n, nc = self.n, self.nc
+        sizes = {"q": n, "qd": n, "qdd": n, "sigma": nc, "param": len(self.parameters)}
+        shapes = {"H": f"{n} x {n}", "C": f"{n} x {n} x {n}, C(i, j, k) = C(i, k, j)",
+                  "G": f"{n} x 1", "B": f"{n} x {nc}", "P": f"{n} x 1"}
+        lines = [*super().header_lines(), "",
+                 "inputs (row or column vectors): " + ", ".join(
+                     f"{a} ({sizes[a]})" for a in ("q", "qd", "qdd", "sigma", "param")),
+                 "outputs: " + "; ".join(f"{q} {shapes[q]}" for q in self.quantities)]
+        unused = self.unused_inputs()
+        if unused:
+            lines.append("not read by this model (may be [] or left out): " + ", ".join(unused))
+        for pos, v in enumerate(self.parameters):
+            nom = self.nominal(v)
+            nominal = "no nominal value" if nom is None else f"nominal {format_constant(nom)}"
+            ident = self.param_names[v.code]
+            if comment_safe(v.name, 40) != ident:
+                nominal += f"; named {comment_safe(v.name, 40)} in the model"
+            lines.append(f"param({pos + 1}) = {ident} ({nominal})")
+        if self.parameters and self._nominals() is not None:
+            lines.append("param may be left out or []: the nominal values are used")
+        return lines
+
+    def _nominals(self) -> list[float] | None:
+        values = [self.nominal(v) for v in self.parameters]
+        return None if any(x is None for x in values) else values  # type: ignore[return-value]
+
+    def frame(self, header: list[str], body: list[str]) -> str:
+        n, nc = self.n, self.nc
+        out = [self.signature(), *self.commented(header), ""]
+        nominals = self._nominals()
+        if self.parameters and nominals is not None:
+            out.append("  if nargin < 5 || isempty(param)")
+            out.append("    param = [" + ", ".join(format_constant(x) for x in nominals) + "];")
+            out.append("  end")
+        for pos, v in enumerate(self.parameters):
+            out.append(f"  {self.param_names[v.code]} = param({pos + 1});")
+        for q in self.quantities:
+            dims = _shape(q, n, nc)
+            dims = (*dims, 1) if len(dims) == 1 else dims
+            out.append(f"  {q} = zeros({', '.join(str(d) for d in dims)});")
+        out += ["  % begin computation", *body, "  % end computation", "end", ""]
+        return "\n".join(out)
+
+
+class CppPrinter(CPrinter):
+    """A C++ header with one inline function over fixed-size Eigen matrices; C is a
+    std::array of n matrices (C[i](j, k))."""
+
+    lang = "cpp"
+    comment = "// {}"
+    line_comment = "// {}"
+    sin, cos = "std::sin", "std::cos"
+    q_input = "q({i})"
+    inputs: ClassVar[dict[str, str]] = {
+        "q": "q({i})", "qd": "qd({i})", "qdd": "qdd({i})", "sigma": "sigma({i})"}
+    print_zeros = False  # the outputs are set to zero first
+
+    def element_target(self, q: str, i: int, j: int, k: int) -> str:
+        if q == "C":
+            return f"C[{i}]({j}, {k})"
+        return f"{q}({i}, {j if q in ('H', 'B') else 0})"
+
+    def _arguments(self) -> list[tuple[str, str]]:
+        n, nc, m = self.n, self.nc, len(self.parameters)
+        vec = "Eigen::Matrix<double, {}, 1>"
+        mat = f"Eigen::Matrix<double, {n}, {n}>"
+        types = {"q": vec.format(n), "qd": vec.format(n), "qdd": vec.format(n),
+                 "sigma": vec.format(nc), "param": vec.format(m), "H": mat,
+                 "C": f"std::array<{mat}, {n}>", "G": vec.format(n),
+                 "B": f"Eigen::Matrix<double, {n}, {nc}>", "P": vec.format(n)}
+        args = [(f"const {types[a]}& ", a) for a in ("q", "qd", "qdd", "sigma", "param")]
+        args += [(f"{types[q]}& ", q) for q in self.quantities]
+        return args
+
+    def signature(self) -> str:
+        return (f"inline void {self.function_name}("
+                + ", ".join(f"{t}{a}" for t, a in self._arguments()) + ")")
+
+    def header_lines(self) -> list[str]:
+        n, nc = self.n, self.nc
+        lines = [*Printer.header_lines(self), "", self.signature() + ";", ""]
+        unused = self.unused_inputs()
+        if unused:
+            lines.append("not read by this model (pass any value): " + ", ".join(unused))
+        lines.append(f"0-based, n = {n}{f', k = {nc}' if nc else ''}: H(i, j), C[i](j, k), "
+                     "G(i), B(i, j), P(i); H symmetric, C[i](j, k) = C[i](k, j); every "
+                     "output is overwritten")
+        for pos, v in enumerate(self.parameters):
+            nom = self.nominal(v)
+            nominal = "no nominal value" if nom is None else f"nominal {format_constant(nom)}"
+            ident = self.param_names[v.code]
+            if comment_safe(v.name, 40) != ident:
+                nominal += f"; named {comment_safe(v.name, 40)} in the model"
+            lines.append(f"param({pos}) = {ident} ({nominal})")
+        return lines
+
+    def frame(self, header: list[str], body: list[str]) -> str:
+        guard = f"ROBOSYM_{self.function_name.upper()}_HPP"
+        out = [*self.commented(header), "", f"#ifndef {guard}", f"#define {guard}", "",
+               "#include <array>", "#include <cmath>", "", "#include <Eigen/Core>", ""]
+        out += [self.signature(), "{"]
+        for a in self.unused_inputs():
+            out.append(f"    (void){a};")
+        for pos, v in enumerate(self.parameters):
+            out.append(f"    const double {self.param_names[v.code]} = param({pos});")
+        for q in self.quantities:
+            if q == "C":
+                out.append("    for (auto& Ci : C) Ci.setZero();")
+            else:
+                out.append(f"    {q}.setZero();")
+        out += ["    // begin computation", *body, "    // end computation", "}", "",
+                f"#endif  // {guard}", ""]
+        return "\n".join(out)
+
+
 PRINTERS: dict[str, type[Printer]] = {"text": TextPrinter, "python": PythonPrinter,
-                                      "c": CPrinter}
+                                      "c": CPrinter, "sympy": SympyPrinter,
+                                      "matlab": MatlabPrinter, "cpp": CppPrinter}
 
 
 def print_graph(graph: CalculatingGraph, header: PrintHeader | store.ModelInfo, lang: str,
                 quantities: Sequence[str] = (), name: str | None = None) -> str:
-    """The in-memory graph printed in ``lang`` (text, python or c); no database.
+    """The in-memory graph printed in ``lang`` (text, python, c, sympy, matlab or cpp); no
+    database.
 
     ``quantities``: H, C, G, B, P and/or single elements such as ``H[1,2]`` (empty: all the
     model has); ``name``: the printed function's name (default: the model's name)."""
