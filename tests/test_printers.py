@@ -1,0 +1,388 @@
+"""Issue 16 items 2-3: the model as SymPy matrices (Model.to_sympy, print --lang sympy), as a
+MATLAB/Octave function file (--lang matlab) and as a C++/Eigen header (--lang cpp), each
+run and compared with Pinocchio (crba, computeGeneralizedGravity, rnea) on planar_2r and
+puma560."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+import sysconfig
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from click.testing import CliRunner
+
+from robosym.cli import cli
+from robosym.errors import InputError
+from robosym.loaders import load_mechanism
+from robosym.model import Model
+from robosym.newton_euler import form_graph
+from robosym.printing import PrintHeader, print_graph
+from tests.conftest import EXAMPLES
+from tests.pinref import model_from_mechanism, pin_configuration
+from tests.test_printing import count_operators, header_count, rel_err
+
+TOL = 1e-9
+WHICH = ["planar_2r", "puma560"]
+OCTAVE = shutil.which("octave-cli")
+GXX = shutil.which("g++")
+
+
+def _eigen_include() -> Path | None:
+    """The Eigen headers that the cmeel-eigen pip package ships."""
+    roots = {sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"], *sys.path}
+    for root in roots:
+        inc = Path(root) / "cmeel.prefix" / "include" / "eigen3"
+        if (inc / "Eigen" / "Core").is_file():
+            return inc
+    return None
+
+
+EIGEN = _eigen_include()
+
+
+def _ok(*args: str) -> str:
+    res = CliRunner().invoke(cli, list(args))
+    assert res.exit_code == 0, res.output
+    return res.output
+
+
+@pytest.fixture(scope="module")
+def formed(tmp_path_factory: pytest.TempPathFactory) -> dict[str, str]:
+    """planar_2r and puma560 formed (graph_form only) into their databases."""
+    tmp = tmp_path_factory.mktemp("printers")
+    out = {}
+    for which in WHICH:
+        db = str(tmp / f"{which}.db")
+        _ok("form", str(EXAMPLES / f"{which}.yaml"), "--db", db, "-q")
+        out[which] = db
+    return out
+
+
+def _states(n: int, count: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    return (rng.uniform(-np.pi, np.pi, (count, n)), rng.normal(size=(count, n)),
+            rng.normal(size=(count, n)))
+
+
+def _pinocchio(which: str, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray
+               ) -> dict[str, np.ndarray]:
+    """H = crba, G = computeGeneralizedGravity, qd' C qd = rnea(q, qd, 0) - G,
+    P = rnea(q, qd, qdd), for every state."""
+    model = model_from_mechanism(load_mechanism(EXAMPLES / f"{which}.yaml"))
+    data = model.createData()
+    out: dict[str, list[np.ndarray]] = {"H": [], "G": [], "Cqd": [], "P": []}
+    for s in range(len(q)):
+        qp = pin_configuration(model, q[s])
+        M = pin.crba(model, data, qp).copy()
+        out["H"].append(np.triu(M) + np.triu(M, 1).T)
+        g = pin.computeGeneralizedGravity(model, data, qp).copy()
+        out["G"].append(g)
+        out["Cqd"].append(pin.rnea(model, data, qp, qd[s], np.zeros_like(qd[s])).copy() - g)
+        out["P"].append(pin.rnea(model, data, qp, qd[s], qdd[s]).copy())
+    return {k: np.array(v) for k, v in out.items()}
+
+
+def _compare(got: dict[str, np.ndarray], ref: dict[str, np.ndarray], qd: np.ndarray,
+             what: str) -> None:
+    """got: H (N, n, n), C (N, n, n, n), G (N, n), P (N, n)."""
+    for s in range(len(qd)):
+        assert rel_err(got["H"][s], ref["H"][s]) <= TOL, (what, "H", s)
+        assert rel_err(got["G"][s], ref["G"][s]) <= TOL, (what, "G", s)
+        assert rel_err(got["P"][s], ref["P"][s]) <= TOL, (what, "P", s)
+        cqd = np.einsum("ijk,j,k->i", got["C"][s], qd[s], qd[s])
+        assert rel_err(cqd, ref["Cqd"][s]) <= TOL, (what, "C", s)
+
+
+# -- SymPy ---------------------------------------------------------------------------------
+
+
+def _lambdified(mats: dict[str, Any], n: int, params: dict[Any, float | None]) -> Any:
+    """One NumPy function (q, qd, qdd) -> dict of arrays from the SymPy matrices."""
+    import sympy
+
+    syms = [sympy.Symbol(f"{p}{i + 1}", real=True) for p in ("q", "qd", "qdd")
+            for i in range(n)]
+    exprs = [mats["H"], *mats["C"], mats["G"], mats["P"]]
+    sub = {k: v for k, v in params.items() if v is not None}
+    exprs = [e.subs(sub) for e in exprs]
+    fn = sympy.lambdify(syms, exprs, modules="numpy", cse=True)
+
+    def call(q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> dict[str, np.ndarray]:
+        outs: dict[str, list[np.ndarray]] = {"H": [], "C": [], "G": [], "P": []}
+        for s in range(len(q)):
+            r = [np.asarray(x, dtype=float) for x in fn(*q[s], *qd[s], *qdd[s])]
+            outs["H"].append(r[0])
+            outs["C"].append(np.array(r[1:1 + n]))
+            outs["G"].append(r[1 + n].ravel())
+            outs["P"].append(r[2 + n].ravel())
+        return {k: np.array(v) for k, v in outs.items()}
+
+    return call
+
+
+def _nominal(db: str) -> dict[Any, float | None]:
+    import sympy
+
+    with Model(db) as m:
+        return {sympy.Symbol(k, real=True): v
+                for k, v in m.info().options.get("parameters", {}).items()}
+
+
+@pytest.mark.parametrize("which", WHICH)
+def test_to_sympy_matches_pinocchio(formed: dict[str, str], which: str) -> None:
+    import sympy
+
+    with Model(formed[which]) as m:
+        mats = m.to_sympy()
+        n = m.info().n
+    assert sorted(mats) == ["C", "G", "H", "P"]
+    assert isinstance(mats["H"], sympy.Matrix) and mats["H"].shape == (n, n)
+    assert len(mats["C"]) == n and all(c.shape == (n, n) for c in mats["C"])
+    assert mats["G"].shape == (n, 1) and mats["P"].shape == (n, 1)
+    assert mats["H"] == mats["H"].T
+    free = set().union(*(e.free_symbols for e in [mats["H"], *mats["C"], mats["G"],
+                                                  mats["P"]]))
+    inputs = {f"{p}{i + 1}" for p in ("q", "qd", "qdd") for i in range(n)}
+    params = _nominal(formed[which])
+    assert {s.name for s in free} <= inputs | {s.name for s in params}
+    q, qd, qdd = _states(n, 4, 11)
+    got = _lambdified(mats, n, params)(q, qd, qdd)
+    _compare(got, _pinocchio(which, q, qd, qdd), qd, f"sympy {which}")
+
+
+@pytest.mark.parametrize("which", WHICH)
+def test_sympy_diff_of_h_is_the_finite_difference_of_crba(formed: dict[str, str],
+                                                          which: str) -> None:
+    """d/dq_j of H by sympy.diff (a real symbolic object) against central differences of
+    pin.crba."""
+    import sympy
+
+    with Model(formed[which]) as m:
+        H = m.to_sympy(["H"])["H"]
+        n = m.info().n
+    params = {k: v for k, v in _nominal(formed[which]).items() if v is not None}
+    qs = [sympy.Symbol(f"q{i + 1}", real=True) for i in range(n)]
+    model = model_from_mechanism(load_mechanism(EXAMPLES / f"{which}.yaml"))
+    data = model.createData()
+
+    def crba(q: np.ndarray) -> np.ndarray:
+        M = pin.crba(model, data, pin_configuration(model, q)).copy()
+        return np.triu(M) + np.triu(M, 1).T
+
+    q0 = _states(n, 1, 5)[0][0]
+    h = 1e-6
+    for j in range(n):
+        dH = sympy.lambdify(qs, H.diff(qs[j]).subs(params), modules="numpy", cse=True)
+        got = np.asarray(dH(*q0), dtype=float)
+        e = np.zeros(n)
+        e[j] = h
+        fd = (crba(q0 + e) - crba(q0 - e)) / (2 * h)
+        assert rel_err(got, fd) <= 1e-6, (which, j)
+
+
+def test_to_sympy_needs_no_database_and_chosen_elements() -> None:
+    import sympy
+
+    from robosym.sympy_export import graph_to_sympy, parameter_values
+
+    mech = load_mechanism(EXAMPLES / "planar_2r.yaml")
+    graph, header = form_graph(mech), PrintHeader.from_mechanism(mech)
+    full = graph_to_sympy(graph, header)
+    part = graph_to_sympy(graph, header, ["H[1,2]", "G"])
+    assert sorted(part) == ["G", "H"]
+    assert part["H"][0, 1] == part["H"][1, 0] == full["H"][0, 1]
+    assert part["H"][0, 0] == 0 and part["G"] == full["G"]
+    values = parameter_values(graph, header)
+    assert values[sympy.Symbol("l1", real=True)] == 1.0
+
+
+def test_missing_sympy_is_one_clear_input_error(formed: dict[str, str],
+                                                monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setitem(sys.modules, "sympy", None)  # import sympy raises ImportError
+    with Model(formed["planar_2r"]) as m, pytest.raises(InputError) as err:
+        m.to_sympy()
+    assert str(err.value) == "sympy is not installed: pip install 'robosym[sympy]'"
+    # printing the SymPy module is only text: it does not need sympy
+    assert "import sympy" in _ok("print", "--db", formed["planar_2r"], "--lang", "sympy")
+
+
+@pytest.mark.parametrize("which", WHICH)
+def test_printed_sympy_module_runs_standalone(formed: dict[str, str], which: str,
+                                              tmp_path: Path) -> None:
+    path = tmp_path / f"{which}_sym.py"
+    _ok("print", "--db", formed[which], "--lang", "sympy", "-o", str(path))
+    code = path.read_text()
+    assert header_count(code) == count_operators(code)
+    run = subprocess.run([sys.executable, str(path)], capture_output=True, text=True,
+                         cwd=tmp_path, timeout=120)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.startswith("H = Matrix(")
+    ns: dict[str, Any] = {}
+    exec(compile(code, str(path), "exec"), ns)
+    mats = ns[which]()
+    import sympy
+
+    params = {sympy.Symbol(k, real=True): v for k, v in ns["PARAMETERS"].items()}
+    n = ns["N_JOINTS"]
+    q, qd, qdd = _states(n, 3, 12)
+    _compare(_lambdified(mats, n, params)(q, qd, qdd), _pinocchio(which, q, qd, qdd), qd,
+             f"printed sympy {which}")
+
+
+# -- MATLAB / Octave -----------------------------------------------------------------------
+
+
+def _m_vector(x: np.ndarray) -> str:
+    return "[" + ", ".join(repr(float(v)) for v in x) + "]"
+
+
+def _run_octave(tmp: Path, name: str, calls: list[str]) -> list[list[float]]:
+    """Run each call (which sets H, C, G, P) and read every output back, column-major."""
+    lines = []
+    for call in calls:
+        lines.append(call)
+        for out in ("H", "C", "G", "P"):
+            lines.append(f"printf('%.17g ', {out}(:)); printf('\\n');")
+    script = tmp / "drive_model.m"
+    script.write_text("\n".join(lines) + "\n")
+    assert OCTAVE is not None
+    res = subprocess.run([OCTAVE, "--no-gui", "--quiet", "--no-init-file", "--eval",
+                          f"addpath('{tmp}'); drive_model"], capture_output=True, text=True,
+                         cwd=tmp, timeout=300)
+    assert res.returncode == 0, res.stdout + res.stderr
+    rows = [[float(x) for x in line.split()] for line in res.stdout.splitlines() if line]
+    assert len(rows) == 4 * len(calls), res.stdout
+    return rows
+
+
+@pytest.mark.skipif(OCTAVE is None, reason="octave-cli not on PATH (.ci/run installs it)")
+@pytest.mark.parametrize("which", WHICH)
+def test_matlab_function_in_octave_matches_pinocchio(formed: dict[str, str], which: str,
+                                                     tmp_path: Path) -> None:
+    path = tmp_path / f"{which}.m"
+    _ok("print", "--db", formed[which], "--lang", "matlab", "-o", str(path))
+    code = path.read_text()
+    assert code.startswith(f"function [H, C, G, P] = {which}(q, qd, qdd, sigma, param)\n")
+    assert header_count(code) == count_operators(code.replace("%", "#"))
+    with Model(formed[which]) as m:
+        n = m.info().n
+    q, qd, qdd = _states(n, 3, 13)
+    calls = [f"[H, C, G, P] = {which}({_m_vector(q[s])}, {_m_vector(qd[s])}', "
+             f"{_m_vector(qdd[s])});" for s in range(len(q))]  # qd a column, sigma left out
+    if "param(1)" in code:  # the nominal parameters passed explicitly give the same
+        nominal = code.split("param = [", 1)[1].split("]", 1)[0]
+        calls.append(f"[H, C, G, P] = {which}({_m_vector(q[0])}, {_m_vector(qd[0])}, "
+                     f"{_m_vector(qdd[0])}, [], [{nominal}]);")
+    rows = _run_octave(tmp_path, which, calls)
+    got: dict[str, list[np.ndarray]] = {"H": [], "C": [], "G": [], "P": []}
+    for c in range(len(calls)):
+        H, C, G, P = rows[4 * c: 4 * c + 4]
+        got["H"].append(np.reshape(H, (n, n), order="F"))
+        got["C"].append(np.reshape(C, (n, n, n), order="F"))
+        got["G"].append(np.array(G))
+        got["P"].append(np.array(P))
+    arr = {k: np.array(v) for k, v in got.items()}
+    idx = list(range(len(q))) + ([0] if len(calls) > len(q) else [])
+    ref = _pinocchio(which, q[idx], qd[idx], qdd[idx])
+    _compare(arr, ref, qd[idx], f"octave {which}")
+
+
+# -- C++ / Eigen ---------------------------------------------------------------------------
+
+
+def _cpp_vector(x: np.ndarray) -> str:
+    return ", ".join(repr(float(v)) for v in x)
+
+
+@pytest.mark.skipif(GXX is None or EIGEN is None,
+                    reason="g++ or the cmeel-eigen headers missing (.ci/run installs g++; "
+                           "pip install cmeel-eigen)")
+@pytest.mark.parametrize("which", WHICH)
+def test_cpp_header_with_eigen_matches_pinocchio(formed: dict[str, str], which: str,
+                                                 tmp_path: Path) -> None:
+    header = tmp_path / f"{which}.hpp"
+    _ok("print", "--db", formed[which], "--lang", "cpp", "-o", str(header))
+    code = header.read_text()
+    assert header_count(code) == count_operators(code.replace("//", "#"))
+    with Model(formed[which]) as m:
+        n = m.info().n
+    assert f"inline void {which}(const Eigen::Matrix<double, {n}, 1>& q" in code
+    q, qd, qdd = _states(n, 3, 14)
+    nominal = [float(x.split("nominal ")[1].rstrip(")")) for x in code.splitlines()
+               if x.startswith("// param(")]
+    m_par = len(nominal)
+    body = []
+    for s in range(len(q)):
+        body.append("    {\n"
+                    f"        V q; q << {_cpp_vector(q[s])};\n"
+                    f"        V qd; qd << {_cpp_vector(qd[s])};\n"
+                    f"        V qdd; qdd << {_cpp_vector(qdd[s])};\n"
+                    f"        {which}(q, qd, qdd, sigma, param, H, C, G, P);\n"
+                    "        show(H, C, G, P);\n    }")
+    main = f"""#include "{which}.hpp"
+#include "{which}.hpp"  // the include guard
+#include <cstdio>
+
+typedef Eigen::Matrix<double, {n}, 1> V;
+typedef Eigen::Matrix<double, {n}, {n}> M;
+
+static void show(const M& H, const std::array<M, {n}>& C, const V& G, const V& P)
+{{
+    for (int i = 0; i < {n}; ++i) for (int j = 0; j < {n}; ++j) std::printf("%.17g ", H(i, j));
+    std::printf("\\n");
+    for (int i = 0; i < {n}; ++i) for (int j = 0; j < {n}; ++j) for (int k = 0; k < {n}; ++k)
+        std::printf("%.17g ", C[i](j, k));
+    std::printf("\\n");
+    for (int i = 0; i < {n}; ++i) std::printf("%.17g ", G(i));
+    std::printf("\\n");
+    for (int i = 0; i < {n}; ++i) std::printf("%.17g ", P(i));
+    std::printf("\\n");
+}}
+
+int main()
+{{
+    Eigen::Matrix<double, 0, 1> sigma;
+    Eigen::Matrix<double, {m_par}, 1> param;
+    {"param << " + _cpp_vector(np.array(nominal)) + ";" if m_par else ""}
+    M H; std::array<M, {n}> C; V G; V P;
+    H.setConstant(1e300); G.setConstant(1e300); P.setConstant(1e300);
+    for (auto& c : C) c.setConstant(1e300);  // every entry must be overwritten
+{chr(10).join(body)}
+    return 0;
+}}
+"""
+    (tmp_path / "main.cpp").write_text(main)
+    exe = tmp_path / "main"
+    assert GXX is not None
+    res = subprocess.run([GXX, "-std=c++17", "-O1", "-Wall", "-Wextra", "-Werror", "-pedantic",
+                          "-isystem", str(EIGEN), "-I", str(tmp_path), str(tmp_path / "main.cpp"),
+                          "-o", str(exe)], capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    run = subprocess.run([str(exe)], capture_output=True, text=True, timeout=60)
+    assert run.returncode == 0, run.stderr
+    rows = [[float(x) for x in line.split()] for line in run.stdout.splitlines()]
+    got = {"H": np.array([np.reshape(rows[4 * s], (n, n)) for s in range(len(q))]),
+           "C": np.array([np.reshape(rows[4 * s + 1], (n, n, n)) for s in range(len(q))]),
+           "G": np.array([rows[4 * s + 2] for s in range(len(q))]),
+           "P": np.array([rows[4 * s + 3] for s in range(len(q))])}
+    _compare(got, _pinocchio(which, q, qd, qdd), qd, f"c++ {which}")
+
+
+def test_new_languages_print_without_a_database_and_chosen_quantities() -> None:
+    mech = load_mechanism(EXAMPLES / "planar_2r.yaml")
+    graph, header = form_graph(mech), PrintHeader.from_mechanism(mech)
+    m = print_graph(graph, header, "matlab", ["G"], name="grav")
+    assert m.startswith("function [G] = grav(q, qd, qdd, sigma, param)\n")
+    assert "not read by this model (may be [] or left out): qd, qdd, sigma" in m
+    cpp = print_graph(graph, header, "cpp", ["G", "H"])
+    assert "#ifndef ROBOSYM_PLANAR_2R_HPP" in cpp and cpp.rstrip().endswith(
+        "#endif  // ROBOSYM_PLANAR_2R_HPP")
+    assert "Eigen::Matrix<double, 2, 2>& H, Eigen::Matrix<double, 2, 1>& G)" in cpp
+    s = print_graph(graph, header, "sympy", ["H"])
+    assert "return {'H': H}" in s
