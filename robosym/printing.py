@@ -707,13 +707,25 @@ class SympyPrinter(Printer):
         return [f"{kind}{i + 1}" for kind, i in sorted(used, key=lambda u: (order.index(u[0]),
                                                                              u[1]))]
 
+    def parameter_symbols(self) -> dict[int, str]:
+        """The symbol name of each parameter: its name in the model, unless that is the name
+        of an input symbol (q1, qd2, ...) or two names would clash; then the identifiers."""
+        raw = {v.code: str(v.name) for v in self.parameters}
+        inputs = re.compile(r"(q|qd|qdd|sigma)[0-9]+", re.ASCII)
+        if (len(set(raw.values())) == len(raw)
+                and not any(inputs.fullmatch(x) for x in raw.values())):
+            return raw
+        return dict(self.param_names)
+
     def frame(self, header: list[str], body: list[str]) -> str:
         f, n, nc = self.function_name, self.n, self.nc
         out = [*self.commented(header), "", "import sympy", ""]
         out += [f"N_JOINTS = {n}", f"N_CONSTRAINTS = {nc}", "PARAMETERS = {"]
+        symbols = self.parameter_symbols()
         for v in self.parameters:
             nom = self.nominal(v)
-            out.append(f"    {v.name!r}: {'None' if nom is None else format_constant(nom)},")
+            out.append(f"    {symbols[v.code]!r}: "
+                       f"{'None' if nom is None else format_constant(nom)},")
         out += ["}", "", "", f"def {f}():"]
         out += [
             f'    """Quantities {", ".join(self.quantities)} of the model as SymPy matrices:',
@@ -727,7 +739,8 @@ class SympyPrinter(Printer):
         for s in self.symbol_names():
             out.append(f"    {s} = sympy.Symbol({s!r}, real=True)")
         for v in self.parameters:
-            out.append(f"    {self.param_names[v.code]} = sympy.Symbol({v.name!r}, real=True)")
+            out.append(f"    {self.param_names[v.code]} = sympy.Symbol({symbols[v.code]!r}, "
+                       "real=True)")
         for q in self.quantities:
             if q == "C":
                 out.append(f"    C = [sympy.zeros({n}, {n}) for _ in range({n})]")

@@ -4,9 +4,10 @@ and a :class:`robosym.printing.PrintHeader`; no database.
 The inputs are the real symbols ``q1..qn`` (a revolute joint's S_i/C_i are ``sympy.sin(q_i)``
 / ``sympy.cos(q_i)``, a prismatic joint's q_i is the symbol itself), ``qd1..qdn``,
 ``qdd1..qddn``, ``sigma1..sigmak`` and the parameters (type-1 graph variables, symbols named
-as the variables).  Each graph variable becomes one SymPy expression, built once in level
-order from the expressions of its factors (Σ k·Π x, nothing expanded), so shared
-subexpressions stay shared.  SymPy is optional and imported only here, lazily.
+as the variables; should a name be an input's, q1 say, or two clash, every parameter symbol
+takes its printed identifier instead).  Each graph variable becomes one SymPy expression,
+built once in level order from the expressions of its factors (Σ k·Π x, nothing expanded),
+so shared subexpressions stay shared.  SymPy is optional and imported only here, lazily.
 """
 
 from __future__ import annotations
@@ -44,6 +45,7 @@ def graph_to_sympy(graph: CalculatingGraph, header: PrintHeader,
     sp = require_sympy()
     pr = SympyPrinter(graph, header, quantities)
     n, nc = pr.n, pr.nc
+    names = pr.parameter_symbols()
     expr: dict[int, Any] = {}
     for c in pr.order:
         v = pr.by_code[c]
@@ -57,7 +59,7 @@ def graph_to_sympy(graph: CalculatingGraph, header: PrintHeader,
                     terms.append(sp.Float(k) * prod)
             expr[c] = sp.Add(*terms)
         elif v.type == PARAMETER:
-            expr[c] = sp.Symbol(v.name, real=True)
+            expr[c] = sp.Symbol(names[c], real=True)
         elif v.type == CONSTANT:
             expr[c] = sp.Float(v.value or 0.0)
         else:
@@ -86,12 +88,9 @@ def graph_to_sympy(graph: CalculatingGraph, header: PrintHeader,
 
 
 def parameter_values(graph: CalculatingGraph, header: PrintHeader) -> dict[Any, float | None]:
-    """The parameter symbols of the graph with their nominal values (the header's, else the
-    stored; None if neither), ready for ``.subs``."""
+    """The parameter symbols the model reads with their nominal values (the header's, else
+    the stored; None if neither), ready for ``.subs``."""
     sp = require_sympy()
-    out: dict[Any, float | None] = {}
-    for v in graph.variables:
-        if v.type == PARAMETER:
-            val = header.parameters.get(v.name, v.value)
-            out[sp.Symbol(v.name, real=True)] = None if val is None else float(val)
-    return out
+    pr = SympyPrinter(graph, header, ())
+    names = pr.parameter_symbols()
+    return {sp.Symbol(names[v.code], real=True): pr.nominal(v) for v in pr.parameters}

@@ -386,3 +386,28 @@ def test_new_languages_print_without_a_database_and_chosen_quantities() -> None:
     assert "Eigen::Matrix<double, 2, 2>& H, Eigen::Matrix<double, 2, 1>& G)" in cpp
     s = print_graph(graph, header, "sympy", ["H"])
     assert "return {'H': H}" in s
+
+
+def test_parameter_named_like_an_input_gets_its_own_symbol(tmp_path: Path) -> None:
+    """A parameter named q2 must not become the joint coordinate q2."""
+    import sympy
+
+    from robosym.sympy_export import graph_to_sympy, parameter_values
+
+    text = (EXAMPLES / "planar_2r.yaml").read_text()
+    path = tmp_path / "clash.yaml"
+    path.write_text(text.replace("l1", "q2"))
+    mech = load_mechanism(path)
+    graph, header = form_graph(mech), PrintHeader.from_mechanism(mech)
+    H = graph_to_sympy(graph, header, ["H"])["H"]
+    values = parameter_values(graph, header)
+    assert sympy.Symbol("q2", real=True) not in values
+    q2 = sympy.Symbol("q2", real=True)
+    at = H.subs({k: v for k, v in values.items()}).subs(q2, 0.7)
+    ref = _pinocchio("planar_2r", np.array([[0.0, 0.7]]), np.zeros((1, 2)),
+                     np.zeros((1, 2)))["H"][0]
+    assert rel_err(np.array(at, dtype=float), ref) <= TOL
+    code = print_graph(graph, header, "sympy", ["H"])
+    ns: dict[str, Any] = {}
+    exec(compile(code, "<clash>", "exec"), ns)
+    assert set(ns["PARAMETERS"]) == {s.name for s in values}
