@@ -44,10 +44,11 @@ def form_closure_matrix(b: GraphBuilder, kin: Kinematics, mech: Mechanism
         dirs = constrained_directions(cl.kind)
         c, path_a, path_b = mech.closure_paths(cl)
         nm = f"L{ci + 1}"
-        one, zero = P.const(1.0), {}
+        one = P.const(1.0)
+        zero: P.Poly = {}
         ident = tuple(tuple(one if r == k else zero for k in range(3)) for r in range(3))
-        R: dict[int, tuple] = {c: ident}
-        p: dict[int, tuple] = {c: (zero, zero, zero)}
+        R: dict[int, tuple[tuple[P.Poly, ...], ...]] = {c: ident}
+        p: dict[int, tuple[P.Poly, ...]] = {c: (zero, zero, zero)}
         for k in path_a + path_b:
             if k in R:
                 continue

@@ -122,12 +122,20 @@ def _gcd(monos: list[AnalyticMonomial]) -> AnalyticMonomial:
     return tuple(sorted(common.items()))
 
 
+# Canonical key of an expression up to a constant: its sorted (monomial, rounded coefficient).
+CanonKey = tuple[tuple[AnalyticMonomial, str], ...]
+# A two-term sum m1 + r·m2 of the kernel intersection: (m1, m2, rounded r).
+PairKey = tuple[AnalyticMonomial, AnalyticMonomial, str]
+# A rectangle of :meth:`_Divider._best`: (covered terms, A, B) with the terms = A · B.
+Rectangle = tuple[list[AnalyticMonomial], Expression, Expression]
+
+
 def _add_term(e: Expression, m: AnalyticMonomial, k: float) -> None:
     """e += k·m, dropping exact cancellations, snapping ±1."""
     add_term_into(e, m, k, unit_snap=True)
 
 
-def _canonical(e: Expression) -> tuple[tuple, float, Expression]:
+def _canonical(e: Expression) -> tuple[CanonKey, float, Expression]:
     """(key, scale, canon) with e = scale · canon; equal keys for expressions equal up to a
     constant.  The scale is the most frequent |coefficient| (so most canonical coefficients
     are ±1 and cost nothing), signed so that the first monomial's coefficient is positive."""
@@ -155,7 +163,7 @@ class _Divider:
     def __init__(self, a: AnalyticExpressions) -> None:
         self.variables = dict(a.variables)
         self.expressions: dict[int, Expression] = {}
-        self.shared: dict[tuple, tuple[int, float]] = {}  # key -> (main code, its scale)
+        self.shared: dict[CanonKey, tuple[int, float]] = {}  # key -> (main code, its scale)
         self.next_code = a.next_code()
         self.n_new = 0
         self.in_progress: set[int] = set()
@@ -210,7 +218,7 @@ class _Divider:
         self.in_progress.discard(code)
         self.usable.clear()
 
-    def lookup(self, e: Expression) -> tuple[tuple, float, Expression, int | None, float]:
+    def lookup(self, e: Expression) -> tuple[CanonKey, float, Expression, int | None, float]:
         key, scale, canon = _canonical(e)
         hit = self.shared.get(key)
         if hit is None or not self._usable(hit[0]):
@@ -240,13 +248,13 @@ class _Divider:
         _, _, canon, code, _ = self.lookup(e)
         return 0 if code is not None else _terms_cost(canon)
 
-    def _best(self, e: Expression) -> tuple | None:
+    def _best(self, e: Expression) -> Rectangle | None:
         """The best rectangle of e: (saving, covered terms, A, B) or None."""
         by_var: dict[int, list[AnalyticMonomial]] = defaultdict(list)
         for m in e:
-            for v, _ in m:
-                by_var[v].append(m)
-        best: tuple | None = None
+            for var, _ in m:
+                by_var[var].append(m)
+        best: Rectangle | None = None
         best_rank: tuple[int, int] = (0, 0)
 
         # Horner rectangles: one co-kernel cube, the whole quotient as kernel.
@@ -296,8 +304,8 @@ class _Divider:
             if len(set(covered)) != len(covered):
                 continue  # x·v = y·v′: the rectangle would use a term twice
             removed = sum(addend_cost(e[t], _degree(t)) for t in covered) + len(covered) - 1
-            a_expr = {((u, 1),): ku for u, ku in a_row.items()}
-            b_expr = {v: rows_of[v][x] for v in cols}
+            a_expr: Expression = {((u, 1),): ku for u, ku in a_row.items()}
+            b_expr: Expression = {v: rows_of[v][x] for v in cols}
             _, sa, _ = _canonical(a_expr)
             _, sb, _ = _canonical(b_expr)
             saving = (
@@ -348,17 +356,18 @@ def _common_sums(d: _Divider, out: dict[int, Expression]) -> None:
     go to the pair met first in the order of ``out`` (then of its sorted monomials).
     """
     pos = {c: i for i, c in enumerate(out)}
-    pairs_of: dict[int, list[tuple]] = {}
-    occ: dict[tuple, set[int]] = {}
-    canon2: dict[int, tuple] = {}                  # code -> canonical key, 2-term exprs
-    whole: dict[tuple, set[int]] = {}              # canonical key -> 2-term exprs with it
-    by_key: dict[tuple, set[tuple]] = defaultdict(set)  # canonical key -> pairs using it
-    cache: dict[tuple, tuple] = {}
-    stamp: dict[tuple, int] = {}
-    dirty: set[tuple] = set()
-    heap: list[tuple] = []
+    pairs_of: dict[int, list[PairKey]] = {}
+    occ: dict[PairKey, set[int]] = {}
+    canon2: dict[int, CanonKey] = {}               # code -> canonical key, 2-term exprs
+    whole: dict[CanonKey, set[int]] = {}           # canonical key -> 2-term exprs with it
+    by_key: dict[CanonKey, set[PairKey]] = defaultdict(set)  # canonical key -> pairs using it
+    # pair -> (users, home, scale, canonical sum)
+    cache: dict[PairKey, tuple[list[int], int | None, float, Expression]] = {}
+    stamp: dict[PairKey, int] = {}
+    dirty: set[PairKey] = set()
+    heap: list[tuple[int, int, AnalyticMonomial, AnalyticMonomial, int, PairKey]] = []
 
-    def touch_key(key: tuple) -> None:
+    def touch_key(key: CanonKey) -> None:
         dirty.update(by_key.get(key, ()))
 
     def index(code: int) -> None:
@@ -370,7 +379,7 @@ def _common_sums(d: _Divider, out: dict[int, Expression]) -> None:
             touch_key(key)
         if 2 <= len(e) <= 60:
             ms = sorted(e)
-            lst = []
+            lst: list[PairKey] = []
             for i, m1 in enumerate(ms):
                 k1 = e[m1]
                 for m2 in ms[i + 1 :]:
@@ -392,7 +401,7 @@ def _common_sums(d: _Divider, out: dict[int, Expression]) -> None:
                 del occ[pk]
             dirty.add(pk)
 
-    def evaluate(pk: tuple) -> None:
+    def evaluate(pk: PairKey) -> None:
         stamp[pk] = stamp.get(pk, 0) + 1
         cache.pop(pk, None)
         cs = occ.get(pk)

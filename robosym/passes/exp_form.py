@@ -29,7 +29,8 @@ turned into the ``(code, degree)`` pairs of :mod:`robosym.analytic` at the end.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Hashable, Mapping
+from typing import Any, TypeVar
 
 from robosym.analytic import ELEMENTARY, MAIN, AnalyticExpressions, AnalyticVariable, Expression
 from robosym.graph import COMPUTED, CONSTANT, CalculatingGraph, topological_order
@@ -39,6 +40,7 @@ DEFAULT_BUDGET = 2000
 
 Flat = tuple[int, ...]          # monomial with repeated codes
 FlatPoly = dict[Flat, float]
+K = TypeVar("K", bound=Hashable)
 
 
 class BudgetExceeded(Exception):
@@ -56,11 +58,11 @@ class Accumulator:
     __slots__ = ("limit", "scale", "sums")
 
     def __init__(self, limit: int | None = None) -> None:
-        self.sums: dict = {}
-        self.scale: dict = {}
+        self.sums: dict[Any, float] = {}
+        self.scale: dict[Any, float] = {}
         self.limit = limit
 
-    def add(self, mono: object, k: float) -> None:
+    def add(self, mono: Hashable, k: float) -> None:
         if k == 0.0:
             return
         sums = self.sums
@@ -76,13 +78,13 @@ class Accumulator:
             if a > self.scale[mono]:
                 self.scale[mono] = a
 
-    def result(self) -> dict:
+    def result(self) -> dict[Any, float]:
         return _finish(self.sums, self.scale)
 
 
-def _finish(sums: dict, scale: dict) -> dict:
+def _finish(sums: dict[K, float], scale: dict[K, float]) -> dict[K, float]:
     """The sums without round-off zeros (against the largest contribution), ±1 snapped."""
-    out = {}
+    out: dict[K, float] = {}
     for m, k in sums.items():
         a = abs(k)
         if a <= CANCEL_TOLERANCE * scale[m]:
@@ -100,8 +102,8 @@ def _mul(a: FlatPoly, b: FlatPoly, limit: int | None) -> FlatPoly:
     if len(a) < len(b):
         a, b = b, a
     cap = limit if limit is not None else -1
-    sums: dict = {}
-    scale: dict = {}
+    sums: FlatPoly = {}
+    scale: FlatPoly = {}
     get = sums.get
     for mb, kb in b.items():
         for ma, ka in a.items():
@@ -193,8 +195,8 @@ def expand(g: CalculatingGraph, roots: set[int], budget: int = DEFAULT_BUDGET
         return elementary_poly(code)
 
     def develop(code: int, limit: int) -> FlatPoly:
-        sums: dict = {}
-        scale: dict = {}
+        sums: FlatPoly = {}
+        scale: FlatPoly = {}
         get = sums.get
         for k, factors in defs.get(code, ()):
             term: FlatPoly = {(): float(k)}

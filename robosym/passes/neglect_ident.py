@@ -35,7 +35,10 @@ def _normalised(expr: Expression) -> tuple[float, list[tuple[AnalyticMonomial, f
     return lead, [(m, k / lead) for m, k in terms]
 
 
-def _hash_key(terms: list[tuple[AnalyticMonomial, float]]) -> tuple:
+HashKey = tuple[tuple[AnalyticMonomial, float], ...]
+
+
+def _hash_key(terms: list[tuple[AnalyticMonomial, float]]) -> HashKey:
     return tuple((m, float(f"{k:.{HASH_DIGITS}g}")) for m, k in terms)
 
 
@@ -53,7 +56,7 @@ def find_identical(a: AnalyticExpressions
     """Expressions of ``a`` without the duplicates, and {erased main code: (kept, factor)}
     with erased = factor · kept.  ``a`` is not modified; the erased main variables are left
     out of the returned variables (their graph codes are in ``a``)."""
-    classes: dict[tuple, list[tuple[int, float, list[tuple[AnalyticMonomial, float]]]]] = {}
+    classes: dict[HashKey, list[tuple[int, float, list[tuple[AnalyticMonomial, float]]]]] = {}
     erased: dict[int, tuple[int, float]] = {}
     for code in sorted(a.expressions):
         expr = a.expressions[code]
