@@ -38,7 +38,8 @@ def _vec(v: Sequence[Lin], params: Mapping[str, float]) -> np.ndarray:
 
 def _axis_rotation(a: np.ndarray, angle: float) -> np.ndarray:
     K = skew(a)
-    return np.eye(3) + np.sin(angle) * K + (1.0 - np.cos(angle)) * (K @ K)
+    R: np.ndarray = np.eye(3) + np.sin(angle) * K + (1.0 - np.cos(angle)) * (K @ K)
+    return R
 
 
 def forward_kinematics(mech: Mechanism, q: np.ndarray, params: Mapping[str, float] | None = None
@@ -172,7 +173,7 @@ def consistent_velocity(mech: Mechanism, q: np.ndarray, qd_independent: np.ndarr
     qd[ind] = qd_independent
     if dep:
         qd[dep] = np.linalg.lstsq(J[:, dep], -J[:, ind] @ qd[ind], rcond=1e-10)[0]
-    if np.linalg.norm(J @ qd) > 1e-9 * max(1.0, np.linalg.norm(J) * np.linalg.norm(qd)):
+    if np.linalg.norm(J @ qd) > 1e-9 * max(1.0, float(np.linalg.norm(J) * np.linalg.norm(qd))):
         raise InputError("no loop-consistent velocity: the independent coordinates do not "
                          "parametrise the motion here (singular configuration?)")
     return qd
@@ -184,11 +185,13 @@ def bias_acceleration(mech: Mechanism, q: np.ndarray, qd: np.ndarray,
     q, qd = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
 
     def D(h: float) -> np.ndarray:
-        return (constraint_jacobian(mech, q + h * qd, params)
-                - constraint_jacobian(mech, q - h * qd, params)) @ qd / (2 * h)
+        d: np.ndarray = (constraint_jacobian(mech, q + h * qd, params)
+                         - constraint_jacobian(mech, q - h * qd, params)) @ qd / (2 * h)
+        return d
 
     h = 1e-3 / max(1.0, float(np.linalg.norm(qd)))
-    return (4.0 * D(h / 2) - D(h)) / 3.0
+    bias: np.ndarray = (4.0 * D(h / 2) - D(h)) / 3.0
+    return bias
 
 
 def consistent_acceleration(mech: Mechanism, q: np.ndarray, qd: np.ndarray,

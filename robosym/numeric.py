@@ -18,7 +18,10 @@ import numpy as np
 
 ZERO_TOL = 1e-12
 
+# A vector of floats: a sequence or a NumPy array.
+FloatVector = Sequence[float] | np.ndarray
 
-def skew(a: Sequence[float]) -> np.ndarray:
+
+def skew(a: FloatVector) -> np.ndarray:
     """[a]× = [[0, −a₃, a₂], [a₃, 0, −a₁], [−a₂, a₁, 0]], so that [a]× u = a × u."""
     return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])

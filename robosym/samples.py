@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .mechanism import Body, Closure, CutKind, Lin, Mechanism, lin_vector, snap_array
+from .mechanism import Body, Closure, CutKind, JointKind, Lin, Mechanism, lin_vector, snap_array
 
 _Z = np.array([0.0, 0.0, 1.0])
 
@@ -38,7 +38,8 @@ def _random_inertia(rng: np.random.Generator, mass: float) -> np.ndarray:
     a, b, c = rng.uniform(0.05, 0.5, size=3)
     principal = mass / 12.0 * np.array([b * b + c * c, a * a + c * c, a * a + b * b])
     R = _random_rotation(rng)
-    return R @ np.diag(principal) @ R.T
+    inertia: np.ndarray = R @ np.diag(principal) @ R.T
+    return inertia
 
 
 def _depth_first(parents: list[int]) -> list[int]:
@@ -69,7 +70,7 @@ def random_mechanism(seed: int, n: int, *, tree: bool,
         axis = rng.normal(size=3)
         axis /= np.linalg.norm(axis)
         mass = float(rng.uniform(0.5, 5.0))
-        kind = "prismatic" if rng.random() < prismatic_fraction else "revolute"
+        kind: JointKind = "prismatic" if rng.random() < prismatic_fraction else "revolute"
         bodies.append(Body(
             name=f"link{i + 1}", joint_name=f"j{i + 1}", joint_kind=kind, parent=parent,
             origin_rotation=_random_rotation(rng),

@@ -220,13 +220,8 @@ def test_sum_saving_is_the_cost_drop_of_the_substitution(seed: int) -> None:
     """The incremental saving of the sum-angle search equals the cost difference of the
     substituted expression, for every candidate, with a new target and with an existing one
     (whose monomials merge with the substituted terms)."""
-    from robosym.passes.trigonometric_ident import (
-        Angle,
-        _cost,
-        _Indexed,
-        _substitute_sum,
-        _sum_saving,
-    )
+    from robosym.passes.trig_identities import Angle, _cost, _substitute_sum, _sum_saving
+    from robosym.passes.trigonometric_ident import _Indexed
 
     rng = random.Random(seed)
     g = base_graph()

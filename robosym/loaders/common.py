@@ -27,6 +27,7 @@ import numpy as np
 
 from robosym.errors import InputError
 from robosym.mechanism import Lin, Mechanism, lin_matvec, snap_array
+from robosym.numeric import FloatVector
 
 MAX_LINKS = 1000
 MAX_BYTES = 10 * 1024 * 1024
@@ -62,7 +63,7 @@ def rot_z(t: float) -> np.ndarray:
     return snap_array(np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]))
 
 
-def rpy_matrix(rpy: Sequence[float]) -> np.ndarray:
+def rpy_matrix(rpy: FloatVector) -> np.ndarray:
     """URDF roll-pitch-yaw: Rz(yaw)·Ry(pitch)·Rx(roll)."""
     r, p, y = (float(v) for v in rpy)
     return snap_array(rot_z(y) @ rot_y(p) @ rot_x(r))
@@ -75,7 +76,7 @@ def axis_angle_matrix(axis: np.ndarray, t: float) -> np.ndarray:
     return snap_array(np.eye(3) + math.sin(t) * K + (1.0 - math.cos(t)) * (K @ K))
 
 
-def unit_axis(values: Sequence[float], where: str) -> np.ndarray:
+def unit_axis(values: FloatVector, where: str) -> np.ndarray:
     """Normalize a joint axis; a zero axis is refused."""
     v = np.asarray(values, dtype=float)
     norm = float(np.linalg.norm(v))
