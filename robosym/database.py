@@ -104,7 +104,8 @@ def alembic_config(connection: Connection | None = None) -> Config:
 
 def head_revision() -> str:
     head = ScriptDirectory.from_config(alembic_config()).get_current_head()
-    assert head is not None
+    if head is None:
+        raise RuntimeError("the installed migrations have no head revision")
     return head
 
 
@@ -266,7 +267,8 @@ def _check_structure(engine: Engine, db: str) -> None:
     try:
         with engine.connect() as conn:
             raw = conn.connection.driver_connection
-            assert raw is not None
+            if raw is None:
+                raise RuntimeError("the SQLite connection has no driver connection")
             rows = raw.execute("PRAGMA quick_check(1)").fetchall()
     except SADatabaseError as exc:
         engine.dispose()

@@ -17,9 +17,12 @@ accumulate into their first argument (the fast path of formation and of the pass
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+from collections.abc import Hashable, Iterable, Mapping
+from typing import TypeVar
 
 from .numeric import ZERO_TOL
+
+K = TypeVar("K", bound=Hashable)
 
 Monomial = tuple[int, ...]
 Poly = dict[Monomial, float]
@@ -51,7 +54,7 @@ def snap_unit(k: float) -> float:
     return k
 
 
-def add_term_into(acc: dict, mono: tuple, c: float, *, unit_snap: bool = False) -> None:  # type: ignore[type-arg]
+def add_term_into(acc: dict[K, float], mono: K, c: float, *, unit_snap: bool = False) -> None:
     """acc += c·mono, applying the cancellation rule (and :func:`snap_unit` to the sum when
     ``unit_snap``).  Works for any hashable monomial: the graph's repeated-code tuples and
     the analytic (code, degree) tuples alike."""

@@ -20,8 +20,10 @@ def _lin3(v: np.ndarray) -> tuple[Lin, Lin, Lin]:
     return lin_vector([float(x) for x in v])
 
 
-def _lin33(M: np.ndarray) -> tuple[tuple[Lin, Lin, Lin], ...]:
-    return tuple(_lin3(row) for row in M)
+def _lin33(M: np.ndarray) -> tuple[tuple[Lin, Lin, Lin], tuple[Lin, Lin, Lin],
+                                   tuple[Lin, Lin, Lin]]:
+    r0, r1, r2 = (_lin3(row) for row in M)
+    return (r0, r1, r2)
 
 
 def _random_rotation(rng: np.random.Generator) -> np.ndarray:
@@ -76,7 +78,7 @@ def random_mechanism(seed: int, n: int, *, tree: bool,
             origin_rotation=_random_rotation(rng),
             origin_translation=_lin3(rng.uniform(-0.5, 0.5, size=3)),
             axis=axis, mass=Lin(mass), com=_lin3(rng.uniform(-0.2, 0.2, size=3)),
-            inertia=_lin33(_random_inertia(rng, mass)),  # type: ignore[arg-type]
+            inertia=_lin33(_random_inertia(rng, mass)),
         ))
     g = np.array([0.0, 0.0, -9.81])
     return Mechanism(name=f"random{seed}_{n}{'t' if tree else 's'}", bodies=bodies, gravity=g)
@@ -187,6 +189,6 @@ def puma560() -> Mechanism:
             name=f"link{i + 1}", joint_name=f"j{i + 1}", joint_kind="revolute",
             parent=i - 1, origin_rotation=Rp, origin_translation=_lin3(snap_array(origin)),
             axis=_Z.copy(), mass=Lin(m[i]), com=_lin3(snap_array(com)),
-            inertia=_lin33(snap_array(Ic)),  # type: ignore[arg-type]
+            inertia=_lin33(snap_array(Ic)),
         ))
     return Mechanism("puma560", bodies, gravity=np.array([0.0, 0.0, -9.81]))

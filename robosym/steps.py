@@ -210,8 +210,8 @@ class ExpandInBatches:
         expand_roots = sorted(others if others else roots)
         cp = _load_state(s, info.graph_id, self.KEY)
         if cp is None:
-            eid = s.execute(insert(t.AnalyticExpressions).values(
-                graph_id=info.graph_id, phase=ph.NO_EXPRESSIONS)).inserted_primary_key[0]
+            eid = store.insert_id(s, insert(t.AnalyticExpressions).values(
+                graph_id=info.graph_id, phase=ph.NO_EXPRESSIONS))
             cp = {"expressions_id": int(eid), "done": 0,
                   "budget": int(options.get("budget") or DEFAULT_BUDGET),
                   "before": before.as_dict(), "rows_before": rows_before}

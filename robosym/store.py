@@ -13,14 +13,24 @@ import json
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
-from typing import Any
+from typing import Any, cast
 
-from sqlalchemy import bindparam, delete, func, insert, select, update
+from sqlalchemy import (
+    CursorResult,
+    Executable,
+    Table,
+    bindparam,
+    delete,
+    func,
+    insert,
+    select,
+    update,
+)
 from sqlalchemy.orm import Session
 
 from robosym import schema as t
 from robosym.analytic import AnalyticExpressions, AnalyticVariable
-from robosym.errors import PhaseError
+from robosym.errors import DatabaseError, PhaseError
 from robosym.graph import Addend, CalculatingGraph, Element, Variable, compute_levels
 from robosym.mechanism import Mechanism
 from robosym.phases import NO_EXPRESSIONS, NO_GRAPH
@@ -60,6 +70,22 @@ def bulk_insert(session: Session, table: Any, rows: Sequence[dict[str, Any]]) ->
         session.execute(insert(table), list(chunk))
 
 
+def insert_id(session: Session, stmt: Executable) -> int:
+    """Execute the one-row INSERT ``stmt``; the primary key of the new row."""
+    res = session.execute(stmt)
+    if not isinstance(res, CursorResult) or res.inserted_primary_key is None:
+        raise RuntimeError("an INSERT of one row returned no primary key")
+    return int(res.inserted_primary_key[0])
+
+
+def rows_changed(session: Session, stmt: Executable) -> int:
+    """Execute the UPDATE or DELETE ``stmt``; the number of rows it matched."""
+    res = session.execute(stmt)
+    if not isinstance(res, CursorResult):
+        raise RuntimeError("an UPDATE or DELETE returned no row count")
+    return res.rowcount
+
+
 def model_info(session: Session) -> ModelInfo | None:
     """The stored model, or None if the database holds none."""
     g = session.execute(
@@ -67,7 +93,9 @@ def model_info(session: Session) -> ModelInfo | None:
     if g is None:
         return None
     m = session.get(t.Mechanism, g.mechanism_id)
-    assert m is not None
+    if m is None:
+        raise DatabaseError(f"the calculating graph {g.id} refers to mechanism "
+                            f"{g.mechanism_id}, which the database does not hold")
     e = session.execute(
         select(t.AnalyticExpressions).where(t.AnalyticExpressions.graph_id == g.id)
     ).scalars().first()
@@ -121,8 +149,7 @@ def save_model(
     opts["parameters"] = {
         v.name: v.value for v in graph.variables if v.type == 1 and v.value is not None
     }
-    mech_id = session.execute(
-        insert(t.Mechanism).values(
+    mech_id = insert_id(session, insert(t.Mechanism).values(
             name=mech.name,
             source_format=mech.source_format,
             source_document=mech.source_text,
@@ -132,11 +159,9 @@ def save_model(
             n_constraints=mech.n_constraints,
             options=json.dumps(opts),
             created_at=now(),
-        )
-    ).inserted_primary_key[0]
-    graph_id = session.execute(
-        insert(t.CalculatingGraph).values(mechanism_id=mech_id, phase=phase, updated_at=now())
-    ).inserted_primary_key[0]
+    ))
+    graph_id = insert_id(session, insert(t.CalculatingGraph).values(
+        mechanism_id=mech_id, phase=phase, updated_at=now()))
     write_graph(session, graph_id, graph)
     return int(graph_id)
 
@@ -250,12 +275,12 @@ def replace_graph(session: Session, graph_id: int, graph: CalculatingGraph,
 
 def set_graph_phase(session: Session, graph_id: int, phase_from: int, phase_to: int) -> None:
     """Compare-and-set of the graph's phase: exactly one row must move."""
-    res = session.execute(
+    moved = rows_changed(session,
         update(t.CalculatingGraph)
         .where(t.CalculatingGraph.id == graph_id, t.CalculatingGraph.phase == phase_from)
         .values(phase=phase_to, updated_at=now())
     )
-    if res.rowcount != 1:  # type: ignore[attr-defined]
+    if moved != 1:
         raise PhaseError("the model's phase changed while this command ran; run it again")
 
 
@@ -278,11 +303,9 @@ def count_rows(session: Session, graph_id: int, expressions_id: int | None = Non
 # -- analytic expressions ------------------------------------------------------------------
 
 def save_expressions(session: Session, graph_id: int, a: AnalyticExpressions, phase: int) -> int:
-    eid = session.execute(
-        insert(t.AnalyticExpressions).values(graph_id=graph_id, phase=phase)
-    ).inserted_primary_key[0]
-    write_expressions(session, int(eid), a)
-    return int(eid)
+    eid = insert_id(session, insert(t.AnalyticExpressions).values(graph_id=graph_id, phase=phase))
+    write_expressions(session, eid, a)
+    return eid
 
 
 def write_expressions(session: Session, expressions_id: int, a: AnalyticExpressions) -> None:
@@ -345,13 +368,13 @@ def replace_expressions(session: Session, expressions_id: int, a: AnalyticExpres
 
 
 def set_expr_phase(session: Session, expressions_id: int, phase_from: int, phase_to: int) -> None:
-    res = session.execute(
+    moved = rows_changed(session,
         update(t.AnalyticExpressions)
         .where(t.AnalyticExpressions.id == expressions_id,
                t.AnalyticExpressions.phase == phase_from)
         .values(phase=phase_to)
     )
-    if res.rowcount != 1:  # type: ignore[attr-defined]
+    if moved != 1:
         raise PhaseError("the expressions' phase changed while this command ran; run it again")
 
 
@@ -432,7 +455,7 @@ def _rewrite(session: Session, graph_id: int, g: CalculatingGraph,
     changed = [{"g": graph_id, "c": c, "lv": lv} for c, lv in levels.items()
                if c in old_levels and old_levels[c] != lv]
     if changed:
-        gv = t.GraphVariable.__table__
+        gv = cast(Table, t.GraphVariable.__table__)
         session.execute(update(gv).where(gv.c.graph_id == bindparam("g"),
                                          gv.c.code == bindparam("c"))
                         .values(level=bindparam("lv")), changed)

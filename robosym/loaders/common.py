@@ -107,9 +107,14 @@ def compose(*poses: Pose) -> Pose:
     return (R, p)
 
 
+def tensor3(rows: Sequence[Sequence[Lin]]) -> LinTensor:
+    """A 3×3 nested sequence of Lin as a :data:`LinTensor` (ValueError if not 3×3)."""
+    (a, b, c), (d, e, f), (g, h, i) = rows
+    return ((a, b, c), (d, e, f), (g, h, i))
+
+
 def numeric_tensor(I: np.ndarray) -> LinTensor:
-    rows = [tuple(Lin.of(float(I[i, j])) for j in range(3)) for i in range(3)]
-    return (rows[0], rows[1], rows[2])  # type: ignore[return-value]
+    return tensor3([[Lin.of(float(I[i, j])) for j in range(3)] for i in range(3)])
 
 
 def check_finite(x: float, where: str) -> float:

@@ -55,6 +55,7 @@ from robosym.loaders.common import (
     rotation,
     rpy_matrix,
     structural_warnings,
+    tensor3,
     translation,
     unit_axis,
     vec_add,
@@ -184,9 +185,9 @@ def human_path(raw: str, doc: Any = None) -> str:
     tokens = [(k, None if i is None or i == "" else int(i)) for k, i in _TOKEN.findall(raw)]
     head = ""
     if len(tokens) >= 2 and tokens[0][0] in ("links", "closures") and tokens[1][1] is not None:
-        key, i = tokens[0][0], tokens[1][1]
-        name = _entry_name(doc, key, i)
-        head = f"{'link' if key == 'links' else 'closure'} {i + 1}"
+        key, entry = tokens[0][0], tokens[1][1]
+        name = _entry_name(doc, key, entry)
+        head = f"{'link' if key == 'links' else 'closure'} {entry + 1}"
         head += f" ({name!r})" if name is not None else ""
         tokens = tokens[2:]
     parts: list[str] = []
@@ -346,7 +347,7 @@ def _message(error: jsonschema.ValidationError) -> str:
             f"{_short(instance)} is neither a number nor a parameter reference "
             "('name', '-name' or 'k*name')"
         )
-    return error.message
+    return str(error.message)
 
 
 def validate_schema(doc: Any) -> None:
@@ -430,7 +431,7 @@ class _Context:
                             f"{where}: inertia tensor is not symmetric "
                             f"([{i}][{j}] and [{j}][{i}] differ)"
                         )
-        return tuple(tuple(r) for r in rows)  # type: ignore[return-value]
+        return tensor3(rows)
 
     def numeric_tensor(self, I: LinTensor) -> np.ndarray:
         return np.array([[self.nominal(x) for x in row] for row in I])
@@ -582,7 +583,7 @@ def _placement_frame(link: _Link, ctx: _Context) -> _Placement:
         motion = rotation(axis_angle_matrix(axis, float(offset)))
     else:
         o = ctx.quantity(offset, f"{w}.offset")
-        motion = translation(tuple(o.scale(float(c)) for c in axis))  # type: ignore[arg-type]
+        motion = translation(tuple(o.scale(float(c)) for c in axis))
     origin = compose(
         translation(ctx.vector(d.get("xyz"), f"{w}.xyz")),
         rotation(rpy_matrix(d.get("rpy", (0.0, 0.0, 0.0)))),

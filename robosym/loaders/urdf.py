@@ -92,7 +92,8 @@ class _Joint:
 
 def parse_xml(text: str) -> Element:
     try:
-        return DET.fromstring(text, forbid_dtd=True)
+        root: Element = DET.fromstring(text, forbid_dtd=True)
+        return root
     except defusedxml.DefusedXmlException as e:
         raise InputError(
             f"URDF refused: {type(e).__name__} (DTDs and entities are not allowed)"
@@ -260,7 +261,7 @@ def _combine(parts: list[_Inertial]) -> _Inertial:
     mass = sum(p.mass for p in parts)
     if mass <= 0.0:
         return _Inertial(0.0, np.zeros(3), sum((p.inertia for p in parts), np.zeros((3, 3))))
-    com = sum(p.mass * p.com for p in parts) / mass
+    com = sum((p.mass * p.com for p in parts), np.zeros(3)) / mass
     inertia = np.zeros((3, 3))
     for p in parts:
         d = p.com - com
