@@ -18,9 +18,24 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
+from enum import IntEnum
 from typing import Literal
 
-CONSTANT, PARAMETER, COORDINATE, COMPUTED = 0, 1, 2, 3
+
+class VariableType(IntEnum):
+    """The paper's attribute *type* of a graph variable (stored as its integer)."""
+
+    CONSTANT = 0     # a number
+    PARAMETER = 1    # a mechanism parameter (nominal value in ``value``)
+    COORDINATE = 2   # a generalized-coordinate quantity fed from the state (``input_kind``)
+    COMPUTED = 3     # computed by an expression
+
+
+# The module-level names of the variable types (equal to the stored integers 0..3).
+CONSTANT = VariableType.CONSTANT
+PARAMETER = VariableType.PARAMETER
+COORDINATE = VariableType.COORDINATE
+COMPUTED = VariableType.COMPUTED
 
 # What feeds a type-2 variable from the state: (input_kind, 0-based index).
 InputKind = Literal["sin", "cos", "q", "qd", "qdd", "sigma"]
@@ -28,7 +43,7 @@ InputKind = Literal["sin", "cos", "q", "qd", "qdd", "sigma"]
 # The model's quantities: H (n×n, symmetric), C (n×n×n, C[i][j][k] = C[i][k][j]),
 # G = hG (n), B (n×k), P (n).
 Quantity = Literal["H", "C", "G", "B", "P"]
-QUANTITIES: tuple[str, ...] = ("H", "C", "G", "B", "P")
+QUANTITIES: tuple[Quantity, ...] = ("H", "C", "G", "B", "P")
 
 
 @dataclass
@@ -37,10 +52,10 @@ class Variable:
 
     code: int
     name: str
-    type: int
+    type: VariableType
     level: int = 0
     value: float | None = None
-    input_kind: str | None = None
+    input_kind: InputKind | None = None
     input_index: int | None = None
 
 
@@ -59,7 +74,7 @@ class Element:
     variable ``code``.  H is stored for i <= j only; C for j <= k only.  Elements that are
     identically zero are absent."""
 
-    quantity: str
+    quantity: Quantity
     i: int
     j: int
     k: int

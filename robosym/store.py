@@ -31,7 +31,15 @@ from sqlalchemy.orm import Session
 from robosym import schema as t
 from robosym.analytic import AnalyticExpressions, AnalyticVariable
 from robosym.errors import DatabaseError, PhaseError
-from robosym.graph import Addend, CalculatingGraph, Element, Variable, compute_levels
+from robosym.graph import (
+    PARAMETER,
+    Addend,
+    CalculatingGraph,
+    Element,
+    Variable,
+    VariableType,
+    compute_levels,
+)
 from robosym.mechanism import Mechanism
 from robosym.phases import NO_EXPRESSIONS, NO_GRAPH
 
@@ -147,7 +155,7 @@ def save_model(
     """Insert the mechanism and its calculating graph; returns the graph id."""
     opts = dict(options)
     opts["parameters"] = {
-        v.name: v.value for v in graph.variables if v.type == 1 and v.value is not None
+        v.name: v.value for v in graph.variables if v.type == PARAMETER and v.value is not None
     }
     mech_id = insert_id(session, insert(t.Mechanism).values(
             name=mech.name,
@@ -200,11 +208,16 @@ def insert_addends(session: Session, graph_id: int, addends: Sequence[Addend]) -
     bulk_insert(session, t.GraphFactor.__table__, frows)
 
 
+# Stored integer -> VariableType (a tuple index: the graph has up to ~10⁵ variables).
+_VARIABLE_TYPES: tuple[VariableType, ...] = tuple(VariableType)
+
+
 def load_graph(session: Session, graph_id: int) -> CalculatingGraph:
     """Read the whole calculating graph back into memory (addends in level order)."""
     gv = t.GraphVariable
     variables = [
-        Variable(r.code, r.name, r.type, r.level, r.value, r.input_kind, r.input_index)
+        Variable(r.code, r.name, _VARIABLE_TYPES[r.type], r.level, r.value, r.input_kind,
+                 r.input_index)
         for r in session.execute(
             select(gv.code, gv.name, gv.type, gv.level, gv.value, gv.input_kind, gv.input_index)
             .where(gv.graph_id == graph_id)

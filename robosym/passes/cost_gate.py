@@ -21,6 +21,7 @@ the graph that defines it (the new one first).
 from __future__ import annotations
 
 from collections import defaultdict
+from collections.abc import Sequence
 
 from robosym.graph import COMPUTED, Addend, CalculatingGraph, Element, Variable, reachable_order
 from robosym.opcount import graph_cost
@@ -34,7 +35,7 @@ def _roots(g: CalculatingGraph, quantity: str) -> list[int]:
 
 
 def choose_forms(
-    old: CalculatingGraph, new: CalculatingGraph, quantities: list[str] | tuple[str, ...]
+    old: CalculatingGraph, new: CalculatingGraph, quantities: Sequence[str]
 ) -> dict[str, str]:
     """{quantity: "expanded" | "recursive"} for every quantity with elements in either graph;
     the form whose reachable operation count (total) is strictly lower wins, ties keep the
@@ -121,7 +122,7 @@ def final_graph(
 
 
 def gate(
-    old: CalculatingGraph, new: CalculatingGraph, quantities: list[str] | tuple[str, ...]
+    old: CalculatingGraph, new: CalculatingGraph, quantities: Sequence[str]
 ) -> tuple[CalculatingGraph, dict[str, str]]:
     """:func:`choose_forms` then :func:`final_graph`."""
     choice = choose_forms(old, new, quantities)
