@@ -16,16 +16,45 @@ before any write and the move is a compare-and-set in the same transaction.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from enum import IntEnum
 
-# Phases of the calculating graph (the paper's integer attribute *phase*).
-NO_GRAPH = 0
-STARTING_GRAPH = 1
-REDUCED_GRAPH = 2
-MARKED_GRAPH = 3
-RECONNECTED_GRAPH = 4
-CONNECTED_GRAPH = 5
 
-GRAPH_PHASE_NAMES = {
+class GraphPhase(IntEnum):
+    """Phases of the calculating graph (the paper's integer attribute *phase*)."""
+
+    NO_GRAPH = 0
+    STARTING_GRAPH = 1
+    REDUCED_GRAPH = 2
+    MARKED_GRAPH = 3
+    RECONNECTED_GRAPH = 4
+    CONNECTED_GRAPH = 5
+
+
+class ExpressionPhase(IntEnum):
+    """Phases of the analytic expressions."""
+
+    NO_EXPRESSIONS = 0
+    STARTING_EXPRESSIONS = 1
+    REDUCED_EXPRESSIONS = 2
+    WITHOUT_IDENTITIES = 3
+    DIVIDED_PRODUCTS = 4
+
+
+# The module-level names of the phases (equal to the stored integers).
+NO_GRAPH = GraphPhase.NO_GRAPH
+STARTING_GRAPH = GraphPhase.STARTING_GRAPH
+REDUCED_GRAPH = GraphPhase.REDUCED_GRAPH
+MARKED_GRAPH = GraphPhase.MARKED_GRAPH
+RECONNECTED_GRAPH = GraphPhase.RECONNECTED_GRAPH
+CONNECTED_GRAPH = GraphPhase.CONNECTED_GRAPH
+
+NO_EXPRESSIONS = ExpressionPhase.NO_EXPRESSIONS
+STARTING_EXPRESSIONS = ExpressionPhase.STARTING_EXPRESSIONS
+REDUCED_EXPRESSIONS = ExpressionPhase.REDUCED_EXPRESSIONS
+WITHOUT_IDENTITIES = ExpressionPhase.WITHOUT_IDENTITIES
+DIVIDED_PRODUCTS = ExpressionPhase.DIVIDED_PRODUCTS
+
+GRAPH_PHASE_NAMES: dict[int, str] = {
     NO_GRAPH: "no graph",
     STARTING_GRAPH: "Starting graph",
     REDUCED_GRAPH: "Reduced graph",
@@ -34,14 +63,7 @@ GRAPH_PHASE_NAMES = {
     CONNECTED_GRAPH: "Connected graph",
 }
 
-# Phases of the analytic expressions.
-NO_EXPRESSIONS = 0
-STARTING_EXPRESSIONS = 1
-REDUCED_EXPRESSIONS = 2
-WITHOUT_IDENTITIES = 3
-DIVIDED_PRODUCTS = 4
-
-EXPRESSION_PHASE_NAMES = {
+EXPRESSION_PHASE_NAMES: dict[int, str] = {
     NO_EXPRESSIONS: "no expressions",
     STARTING_EXPRESSIONS: "Starting expressions",
     REDUCED_EXPRESSIONS: "Reduced expressions",
@@ -55,10 +77,10 @@ class Transition:
     """One arrow of the state diagram: from (graph phase, expressions phase) to the phases
     it leaves.  The steps that follow these arrows are declared in :mod:`robosym.steps`."""
 
-    graph_from: int
-    expr_from: int
-    graph_to: int
-    expr_to: int
+    graph_from: GraphPhase
+    expr_from: ExpressionPhase
+    graph_to: GraphPhase
+    expr_to: ExpressionPhase
 
     @property
     def source(self) -> tuple[int, int]:
