@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .mechanism import Body, Closure, CutKind, Lin, Mechanism, lin_vector, snap_array
+from .mechanism import Body, Closure, CutKind, JointKind, Lin, Mechanism, lin_vector, snap_array
 
 _Z = np.array([0.0, 0.0, 1.0])
 
@@ -20,8 +20,10 @@ def _lin3(v: np.ndarray) -> tuple[Lin, Lin, Lin]:
     return lin_vector([float(x) for x in v])
 
 
-def _lin33(M: np.ndarray) -> tuple[tuple[Lin, Lin, Lin], ...]:
-    return tuple(_lin3(row) for row in M)
+def _lin33(M: np.ndarray) -> tuple[tuple[Lin, Lin, Lin], tuple[Lin, Lin, Lin],
+                                   tuple[Lin, Lin, Lin]]:
+    r0, r1, r2 = (_lin3(row) for row in M)
+    return (r0, r1, r2)
 
 
 def _random_rotation(rng: np.random.Generator) -> np.ndarray:
@@ -38,7 +40,8 @@ def _random_inertia(rng: np.random.Generator, mass: float) -> np.ndarray:
     a, b, c = rng.uniform(0.05, 0.5, size=3)
     principal = mass / 12.0 * np.array([b * b + c * c, a * a + c * c, a * a + b * b])
     R = _random_rotation(rng)
-    return R @ np.diag(principal) @ R.T
+    inertia: np.ndarray = R @ np.diag(principal) @ R.T
+    return inertia
 
 
 def _depth_first(parents: list[int]) -> list[int]:
@@ -69,13 +72,13 @@ def random_mechanism(seed: int, n: int, *, tree: bool,
         axis = rng.normal(size=3)
         axis /= np.linalg.norm(axis)
         mass = float(rng.uniform(0.5, 5.0))
-        kind = "prismatic" if rng.random() < prismatic_fraction else "revolute"
+        kind: JointKind = "prismatic" if rng.random() < prismatic_fraction else "revolute"
         bodies.append(Body(
             name=f"link{i + 1}", joint_name=f"j{i + 1}", joint_kind=kind, parent=parent,
             origin_rotation=_random_rotation(rng),
             origin_translation=_lin3(rng.uniform(-0.5, 0.5, size=3)),
             axis=axis, mass=Lin(mass), com=_lin3(rng.uniform(-0.2, 0.2, size=3)),
-            inertia=_lin33(_random_inertia(rng, mass)),  # type: ignore[arg-type]
+            inertia=_lin33(_random_inertia(rng, mass)),
         ))
     g = np.array([0.0, 0.0, -9.81])
     return Mechanism(name=f"random{seed}_{n}{'t' if tree else 's'}", bodies=bodies, gravity=g)
@@ -186,6 +189,6 @@ def puma560() -> Mechanism:
             name=f"link{i + 1}", joint_name=f"j{i + 1}", joint_kind="revolute",
             parent=i - 1, origin_rotation=Rp, origin_translation=_lin3(snap_array(origin)),
             axis=_Z.copy(), mass=Lin(m[i]), com=_lin3(snap_array(com)),
-            inertia=_lin33(snap_array(Ic)),  # type: ignore[arg-type]
+            inertia=_lin33(snap_array(Ic)),
         ))
     return Mechanism("puma560", bodies, gravity=np.array([0.0, 0.0, -9.81]))
