@@ -64,6 +64,8 @@ def graph_to_sympy(graph: CalculatingGraph, header: PrintHeader,
             expr[c] = sp.Float(v.value or 0.0)
         else:
             kind, i = v.input_kind, v.input_index
+            if i is None:
+                raise InputError(f"graph input {v.name!r} has no index; it cannot be exported")
             if kind in ("sin", "cos"):
                 qi = sp.Symbol(f"q{i + 1}", real=True)
                 expr[c] = sp.sin(qi) if kind == "sin" else sp.cos(qi)
