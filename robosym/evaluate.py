@@ -74,9 +74,17 @@ def make_state(n: int, k: int, q: object, qd: object = None, qdd: object = None,
     return st
 
 
-def input_values(kind: str | None, index: int | None, st: State) -> np.ndarray:
-    """Values (N,) of one type-2 input for every state."""
+def input_values(kind: str | None, index: int | None, st: State,
+                 value: float | None = None) -> np.ndarray:
+    """Values (N,) of one type-2 input for every state: sin qᵢ, cos qᵢ, qᵢ, q̇ᵢ, q̈ᵢ, σₗ, or
+    for a mimic joint (:mod:`robosym.mimic`) sin(k·qᵢ) ("msin"), cos(k·qᵢ) ("mcos") with
+    the multiplier k = ``value`` (the variable's stored value)."""
     assert index is not None
+    if kind in ("msin", "mcos"):
+        if value is None:
+            raise InputError(f"graph input {kind}[{index}] has no multiplier")
+        arg = float(value) * st.q[:, index]
+        return np.sin(arg) if kind == "msin" else np.cos(arg)
     if kind == "sin":
         return np.sin(st.q[:, index])
     if kind == "cos":
@@ -133,7 +141,7 @@ class Plan:
         self.index = {c: i for i, c in enumerate(self.codes)}
         by_code = graph.by_code()
         self.inputs = [
-            (self.index[v.code], v.input_kind, v.input_index)
+            (self.index[v.code], v.input_kind, v.input_index, v.value)
             for v in graph.variables if v.type not in (PARAMETER, CONSTANT, COMPUTED)
         ]
         self.constants = [(self.index[v.code], v.value or 0.0)
@@ -176,8 +184,8 @@ class Plan:
         """All variable values, shape (n_variables, N)."""
         N = st.count
         V = np.zeros((len(self.codes), N))
-        for idx, kind, i in self.inputs:
-            V[idx] = input_values(kind, i, st)
+        for idx, kind, i, k in self.inputs:
+            V[idx] = input_values(kind, i, st, k)
         for idx, val in self.constants:
             V[idx] = val
         for code, val in parameter_values(self.graph, params, self.nominal).items():
@@ -291,12 +299,15 @@ def num_values(session: Session, info: ModelInfo, st: State,
     values.update(resolve_parameters(param_rows, params, info.options.get("parameters")))
     param_codes = {r.code for r in param_rows}
     inputs: dict[int, float] = {}
-    for code, kind, idx in session.execute(
-        select(gv.c.code, gv.c.input_kind, gv.c.input_index)
+    mimic_inputs: dict[int, float] = {}  # their stored value is the multiplier: kept
+    for code, kind, idx, stored in session.execute(
+        select(gv.c.code, gv.c.input_kind, gv.c.input_index, gv.c.value)
         .where(gv.c.graph_id == gid, gv.c.type == 2)
     ):
-        inputs[code] = float(input_values(kind, idx, st)[0])
+        target = mimic_inputs if kind in ("msin", "mcos") else inputs
+        target[code] = float(input_values(kind, idx, st, stored)[0])
     values.update(inputs)
+    values.update(mimic_inputs)
     for code, val in session.execute(
         select(gv.c.code, gv.c.value).where(gv.c.graph_id == gid, gv.c.type == CONSTANT)
     ):
@@ -330,7 +341,8 @@ def num_values(session: Session, info: ModelInfo, st: State,
             p = prods.get(aid)
             if p is None:
                 p = prods[aid] = [code, coef]
-            if fcode in param_codes:  # the given or nominal value, not the stored one
+            if fcode in param_codes or fcode in mimic_inputs:
+                # the given or nominal value, or the mimic input's: not the stored one
                 p[1] *= values[fcode]
             elif fval is not None:
                 p[1] *= fval

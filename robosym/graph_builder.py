@@ -74,9 +74,10 @@ class GraphBuilder:
         self.variables[code] = Variable(code, name, type_, level, **kw)  # type: ignore[arg-type]
         return code
 
-    def input(self, kind: str, index: int, name: str) -> int:
-        """A type-2 variable fed from the state."""
-        return self._new(name, COORDINATE, 0, input_kind=kind, input_index=index)
+    def input(self, kind: str, index: int, name: str, value: float | None = None) -> int:
+        """A type-2 variable fed from the state (``value``: the multiplier k of a mimic
+        input, kinds msin/mcos = sin/cos(k·q[index]), see :mod:`robosym.mimic`)."""
+        return self._new(name, COORDINATE, 0, input_kind=kind, input_index=index, value=value)
 
     def parameter(self, name: str, value: float, *, keep: bool = False) -> int:
         """The type-1 variable of parameter ``name`` (created on first use).  ``keep``: it

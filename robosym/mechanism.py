@@ -181,12 +181,26 @@ def constrained_directions(kind: CutKind) -> tuple[str, ...]:
     }[kind]
 
 
+@dataclass(frozen=True)
+class Mimic:
+    """Joint ``joint`` (0-based body index) follows joint ``source``:
+    q_joint = multiplier·q_source + offset (URDF ``<mimic>``, chains already resolved, so the
+    source is never itself a mimic joint)."""
+
+    joint: int
+    source: int
+    multiplier: float
+    offset: float
+
+
 @dataclass
 class Mechanism:
     """A serial chain, tree or closed chain ready for formation.
 
     ``parameters`` maps every symbolic parameter name used in any :class:`Lin` to its nominal
     value.  ``source_format`` is 'yaml', 'json' or 'urdf'; ``source_text`` the document as read.
+    ``mimics``: the joints that follow another (see :mod:`robosym.mimic`); the model is then
+    in the independent coordinates, the joints that are no mimic in body order.
     """
 
     name: str
@@ -197,11 +211,32 @@ class Mechanism:
     source_format: str = "yaml"
     source_text: str = ""
     warnings: list[str] = field(default_factory=list)
+    mimics: list[Mimic] = field(default_factory=list)
 
     @property
     def n(self) -> int:
-        """Number of joints (generalized coordinates)."""
+        """Number of joints (bodies); the generalized coordinates when no joint is a mimic."""
         return len(self.bodies)
+
+    @property
+    def coordinates(self) -> list[int]:
+        """0-based body indices of the independent joints (not mimic), in body order: the
+        generalized coordinates of the model (Pinocchio's order with ``mimic=True``)."""
+        mimic = {m.joint for m in self.mimics}
+        return [i for i in range(self.n) if i not in mimic]
+
+    @property
+    def n_coordinates(self) -> int:
+        """Number of generalized coordinates of the model (joints less mimic joints)."""
+        return self.n - len(self.mimics)
+
+    @property
+    def coordinate_names(self) -> list[str]:
+        return [self.bodies[i].joint_name for i in self.coordinates]
+
+    @property
+    def coordinate_kinds(self) -> list[str]:
+        return [self.bodies[i].joint_kind for i in self.coordinates]
 
     @property
     def joint_names(self) -> list[str]:
@@ -246,7 +281,7 @@ class Mechanism:
         ]
         return Mechanism(
             self.name, bodies, self.gravity.copy(), {}, closures,
-            self.source_format, self.source_text, list(self.warnings),
+            self.source_format, self.source_text, list(self.warnings), list(self.mimics),
         )
 
     def children(self, i: int) -> list[int]:

@@ -73,6 +73,7 @@ from .graph_builder import (
 )
 from .kinematics import JointInputs, Kinematics, body_inertia, joint_inputs, joint_kinematics
 from .mechanism import Mechanism, snap_array
+from .mimic import MIMIC_MODES, couple_elements, independent, mimic_inputs
 from .rnea_form import recursive_tau
 
 Key = Hashable  # basis key: ("a", j) for q̈ⱼ, ("v", j, k) for q̇ⱼq̇ₖ (j <= k), "g"
@@ -393,7 +394,7 @@ P_FORMS = ("recursive", "formula")
 
 
 def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
-               p_form: str = "recursive") -> CalculatingGraph:
+               p_form: str = "recursive", mimic: str = "coupled") -> CalculatingGraph:
     """Form P = H q̈ + q̇ᵀC q̇ + hG + Bσ of ``mech`` into a calculating graph.
 
     Type-2 inputs: S{i}, C{i} (revolute) or q{i} (prismatic), qd{i}, qdd{i}, sigma{l}.
@@ -406,11 +407,20 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
     q̇ᵢ, q̈ᵢ as variables, plus Σₗ Bᵢₗσₗ (far fewer operations); "formula" forms
     Pᵢ = Σⱼ Hᵢⱼq̈ⱼ + Σ Cᵢⱼₖq̇ⱼq̇ₖ + Gᵢ + Σₗ Bᵢₗσₗ over the element variables.
     H, C, G and B do not depend on it.
+
+    ``mimic`` (mechanisms with mimic joints, :mod:`robosym.mimic`): "coupled" (default) forms
+    the model in the independent coordinates (the stages :func:`~robosym.mimic.mimic_inputs`
+    instead of ``joint_inputs`` and :func:`~robosym.mimic.couple_elements` last: H' = JᵀHJ,
+    C', G' = JᵀG, B' = JᵀB, P' = JᵀP); "independent" keeps every mimic joint a coordinate.
     """
     if p_form not in P_FORMS:
         raise InputError(f"p_form must be one of {P_FORMS}, not {p_form!r}")
+    if mimic not in MIMIC_MODES:
+        raise InputError(f"mimic must be one of {MIMIC_MODES}, not {mimic!r}")
+    if mimic == "independent":
+        mech = independent(mech)
     b = GraphBuilder()
-    inputs = joint_inputs(b, mech)
+    inputs = mimic_inputs(b, mech) if mech.mimics else joint_inputs(b, mech)
     kin = joint_kinematics(b, mech, inputs.sc)
     grav = snap_array(-np.asarray(mech.gravity, dtype=float))
     W, WD, VD = forward_recursion(b, mech, kin, grav)
@@ -419,4 +429,6 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
     codes = (form_H(b, tau, elements), form_C(b, tau, elements), form_G(b, tau, elements),
              form_B(b, kin, mech, elements))
     form_P(b, mech, kin, inputs, grav, codes, symbolic_inertia, p_form, elements)
+    if mech.mimics:
+        elements = couple_elements(b, mech, elements)
     return b.graph(elements)

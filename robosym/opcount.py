@@ -21,6 +21,8 @@ from dataclasses import dataclass
 from robosym.analytic import MAIN, AnalyticExpressions, Expression
 from robosym.graph import COMPUTED, CalculatingGraph, reachable
 
+TRIG_KINDS = ("sin", "cos", "msin", "mcos")  # inputs that cost one function evaluation
+
 
 @dataclass(frozen=True)
 class OpCount:
@@ -62,7 +64,7 @@ def graph_cost(graph: CalculatingGraph, roots: Iterable[int] | None = None) -> O
     fn = sum(
         1
         for c in live
-        if c in by_code and by_code[c].type != COMPUTED and by_code[c].input_kind in ("sin", "cos")
+        if c in by_code and by_code[c].type != COMPUTED and by_code[c].input_kind in TRIG_KINDS
     )
     return OpCount(mul, add, fn)
 
@@ -107,7 +109,7 @@ def model_cost(g: CalculatingGraph, a: AnalyticExpressions | None = None) -> OpC
             mul += addend_cost(value, len(factors))
             stack.extend(factors)
     by = g.by_code()
-    fn_codes = {c for c in seen if c in by and by[c].input_kind in ("sin", "cos")}
+    fn_codes = {c for c in seen if c in by and by[c].input_kind in TRIG_KINDS}
     fn_codes |= {v.graph_code for v in a.variables.values()
-                 if v.graph_code in by and by[v.graph_code].input_kind in ("sin", "cos")}
+                 if v.graph_code in by and by[v.graph_code].input_kind in TRIG_KINDS}
     return cost + OpCount(mul, add, len(fn_codes))

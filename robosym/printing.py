@@ -84,7 +84,7 @@ _INTERNAL = {"q", "qd", "qdd", "sigma", "param", "params", "H", "C", "G", "B", "
              "unknown", "shape", "out", "sin", "cos"}
 _RESERVED = (set(_C_KEYWORDS) | _C_LIBRARY | set(keyword.kwlist) | set(keyword.softkwlist)
              | set(dir(builtins)) | _INTERNAL)
-_GENERATED = re.compile(r"(S|C|q|qd|qdd|sigma|t)[0-9]+|(FP|M|E)_.*|_.*|.*__.*", re.ASCII)
+_GENERATED = re.compile(r"(S|C|SM|CM|q|qd|qdd|sigma|t)[0-9]+|(FP|M|E)_.*|_.*|.*__.*", re.ASCII)
 
 
 def _ascii_word(name: str) -> str:
@@ -346,12 +346,16 @@ class Printer:
         self.per_code = per_code
         self.names: dict[int, str] = {}
         t = 0
+        mimic = 0  # mimic inputs SM1 = sin(k*q[i]), CM1 = cos(k*q[i]) (robosym.mimic)
         for c in self.order:
             v = self.by_code[c]
             if v.type == PARAMETER:
                 self.names[c] = self.param_names[c]
             elif v.type == CONSTANT:
                 self.names[c] = self._constant(v.value or 0.0)
+            elif v.input_kind in ("msin", "mcos"):
+                mimic += 1
+                self.names[c] = f"{'SM' if v.input_kind == 'msin' else 'CM'}{mimic}"
             elif v.type != COMPUTED:
                 self.names[c] = self._input_name(v.input_kind, v.input_index)
             elif c not in self.element_of:
@@ -406,7 +410,7 @@ class Printer:
     def unused_inputs(self) -> list[str]:
         """The inputs of the fixed signature this model does not read."""
         used = set(self.used_kinds)
-        if used & {"sin", "cos"}:
+        if used & {"sin", "cos", "msin", "mcos"}:
             used.add("q")
         out = [a for a in ("q", "qd", "qdd", "sigma") if a not in used]
         if not self.parameters:
@@ -443,6 +447,11 @@ class Printer:
                 fn = self.sin if v.input_kind == "sin" else self.cos
                 arg = self.q_input.format(i=v.input_index, i1=v.input_index + 1)
                 out.append(Statement("fn", self.names[c], f"{fn}({arg})"))
+            elif v.input_kind in ("msin", "mcos") and v.input_index is not None:
+                fn = self.sin if v.input_kind == "msin" else self.cos
+                arg = self.q_input.format(i=v.input_index, i1=v.input_index + 1)
+                k = self._constant(float(v.value if v.value is not None else 1.0))
+                out.append(Statement("fn", self.names[c], f"{fn}({k}*{arg})"))
             elif v.type not in (CONSTANT, PARAMETER) and self.inputs:
                 assert v.input_kind is not None and v.input_index is not None
                 out.append(Statement("input", self.names[c],

@@ -11,7 +11,13 @@ after the motion.
   ``I = Σ Iₖ + mₖ(|dₖ|² E − dₖdₖᵀ)``, ``dₖ`` = COM of k − combined COM), and the joints below
   it hang from that body with composed origins.  Links fixed to the root link belong to the
   base and their inertia is dropped, as Pinocchio does.
-* ``floating``, ``planar`` and ``<mimic>`` joints are refused.
+* ``floating`` and ``planar`` joints are refused.
+* ``<mimic joint= multiplier= offset=>`` on a moving joint makes it follow its source joint,
+  q = multiplier·q_source + offset (defaults 1 and 0; :class:`~robosym.mechanism.Mimic`,
+  formed by :mod:`robosym.mimic`).  A chain (a mimic of a mimic) is resolved into one
+  coupling with the first independent joint, k = k₂k₁, offset = k₂o₁ + o₂; a cycle of mimics,
+  an unknown source or a fixed source is refused.  A mimic tag on a fixed joint is ignored
+  with a warning.
 * Body order is Pinocchio's (``pin.buildModelFromUrdf(path).names[1:]``): depth first from the
   root link, the child joints of each link visited in increasing byte order of the joint name
   (urdfdom keeps joints in a ``std::map``), fixed joints traversed in place.
@@ -55,7 +61,7 @@ from robosym.loaders.common import (
     translation,
     unit_axis,
 )
-from robosym.mechanism import Body, Lin, Mechanism, snap_array
+from robosym.mechanism import Body, Lin, Mechanism, Mimic, snap_array
 
 MOVING = {"revolute": "revolute", "continuous": "revolute", "prismatic": "prismatic"}
 REFUSED = {
@@ -84,6 +90,7 @@ class _Joint:
     xyz: np.ndarray
     axis: np.ndarray
     dynamics: str | None = None  # "<dynamics damping=... friction=...>" when nonzero
+    mimic: tuple[str, float, float] | None = None  # (source joint, multiplier, offset)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -169,10 +176,16 @@ def _joint(el: Element, where: str) -> _Joint:
         raise InputError(f"{where}: {REFUSED[kind]}")
     if kind not in MOVING and kind != "fixed":
         raise InputError(f"{where}: unknown joint type {kind!r}")
-    if el.find("mimic") is not None:
-        raise InputError(
-            f"{where}: mimic joints are not supported (each joint must be independent)"
-        )
+    mimic = None
+    mimic_el = el.find("mimic")
+    if mimic_el is not None:
+        source = _attr(mimic_el, "joint", f"{where} mimic")
+        k = float(_floats(mimic_el.get("multiplier"), 1, (1.0,), f"{where} mimic multiplier")[0])
+        o = float(_floats(mimic_el.get("offset"), 1, (0.0,), f"{where} mimic offset")[0])
+        if k == 0.0 and kind in MOVING:
+            raise InputError(f"{where}: mimic multiplier 0 makes the joint fixed; declare it "
+                             "fixed")
+        mimic = (source, k, o)
     parent, child = el.find("parent"), el.find("child")
     if parent is None or child is None:
         raise InputError(f"{where}: needs <parent link=...> and <child link=...>")
@@ -184,7 +197,7 @@ def _joint(el: Element, where: str) -> _Joint:
     axis = unit_axis(raw_axis, where) if kind in MOVING else np.array([1.0, 0.0, 0.0])
     return _Joint(
         name, kind, _attr(parent, "link", where), _attr(child, "link", where), R, xyz, axis,
-        _dynamics(el, where) if kind in MOVING else None,
+        _dynamics(el, where) if kind in MOVING else None, mimic,
     )
 
 
@@ -328,9 +341,42 @@ def mechanism_from_urdf(root_el: Element, text: str) -> Mechanism:
         source_format="urdf",
         source_text=text,
         warnings=warnings,
+        mimics=_mimics(joints, [b.joint.name for b in bodies], warnings),
     )
     warnings.extend(structural_warnings(mech))
     return mech
+
+
+def _mimics(joints: list[_Joint], moving: list[str], warnings: list[str]) -> list[Mimic]:
+    """The mimic couplings of the moving joints (``moving``: joint names in body order).
+
+    A chain m → s → t (m mimics s, s mimics t) is resolved:
+    q_m = k_m(k_s q_t + o_s) + o_m = (k_m k_s) q_t + (k_m o_s + o_m)."""
+    by_name = {j.name: j for j in joints}
+    body_of = {name: i for i, name in enumerate(moving)}
+    out: list[Mimic] = []
+    for j in joints:
+        if j.mimic is not None and j.kind == "fixed":
+            warnings.append(f"joint {j.name!r}: <mimic> on a fixed joint is ignored")
+    for i, name in enumerate(moving):
+        j = by_name[name]
+        if j.mimic is None:
+            continue
+        k, o, seen, src = 1.0, 0.0, [name], j
+        while src.mimic is not None:
+            sname, ks, os_ = src.mimic
+            if sname not in by_name:
+                raise InputError(f"joint {name!r}: mimic of unknown joint {sname!r}")
+            if sname in seen:
+                raise InputError(f"joint {name!r}: the mimic joints "
+                                 f"{' -> '.join(map(repr, [*seen, sname]))} form a cycle")
+            if by_name[sname].kind == "fixed":
+                raise InputError(f"joint {name!r}: mimic of the fixed joint {sname!r}")
+            k, o = k * ks, k * os_ + o
+            seen.append(sname)
+            src = by_name[sname]
+        out.append(Mimic(i, body_of[src.name], k, o))
+    return out
 
 
 @dataclass
