@@ -26,6 +26,7 @@ import numpy as np
 
 from robosym import steps
 from robosym.errors import InputError, RobosymError
+from robosym.mimic import MIMIC_MODES
 from robosym.model import FormResult, Model, RunResult, Status, StepResult
 from robosym.printing import split_selection
 
@@ -250,15 +251,18 @@ def _print_warnings(r: FormResult, out: Progress) -> None:
 @click.option("--numeric", is_flag=True, help="substitute nominal values for named parameters")
 @click.option("--symbolic-inertia", is_flag=True,
               help="make every link's m, MX.., XX.. symbolic (model linear in them)")
+@click.option("--mimic", type=click.Choice(MIMIC_MODES), default="coupled", show_default=True,
+              help="URDF mimic joints: follow their source (model in the independent "
+              "coordinates) or each its own coordinate")
 @quiet_option
 @reports_errors
 def form(mechanism: str, db: str, replace: bool, numeric: bool, symbolic_inertia: bool,
-         quiet: bool) -> None:
+         mimic: str, quiet: bool) -> None:
     """graph_form: form the Newton–Euler model of MECHANISM (YAML, JSON or URDF)."""
     with Progress(quiet) as out:
         out.set("graph_form")
         r = open_model(db).form(mechanism, replace=replace, numeric=numeric,
-                                symbolic_inertia=symbolic_inertia)
+                                symbolic_inertia=symbolic_inertia, mimic=mimic)
         _print_warnings(r, out)
         if not quiet:
             _print_form(r, out)
@@ -537,10 +541,13 @@ def _report(r: RunResult, lang: str, out: Progress) -> None:
 @click.option("--replace", is_flag=True, help="overwrite a model of another mechanism in --db")
 @name_option
 @click.option("--plot", type=click.Path(dir_okay=False), help="PNG of operations per pass")
+@click.option("--mimic", type=click.Choice(MIMIC_MODES), default="coupled", show_default=True,
+              help="URDF mimic joints: follow their source (model in the independent "
+              "coordinates) or each its own coordinate")
 @quiet_option
 @reports_errors
 def run(mechanism: str, db: str, lang: str, output: str | None, replace: bool,
-        name: str | None, plot: str | None, quiet: bool) -> None:
+        name: str | None, plot: str | None, mimic: str, quiet: bool) -> None:
     """The main job: form, reduce and print the model of MECHANISM.
 
     A model of the same MECHANISM already in --db is resumed where it stopped; a model of
@@ -554,7 +561,8 @@ def run(mechanism: str, db: str, lang: str, output: str | None, replace: bool,
             raise InputError(MISSING)
     m = open_model(db)
     with Progress(quiet) as out:
-        r = m.run(mechanism, lang=lang, replace=replace, name=name, before_step=out.set)
+        r = m.run(mechanism, lang=lang, replace=replace, name=name, before_step=out.set,
+                  mimic=mimic)
         out.set("")
         if r.form is not None:
             _print_warnings(r.form, out)

@@ -22,8 +22,9 @@ from typing import Literal
 
 CONSTANT, PARAMETER, COORDINATE, COMPUTED = 0, 1, 2, 3
 
-# What feeds a type-2 variable from the state: (input_kind, 0-based index).
-InputKind = Literal["sin", "cos", "q", "qd", "qdd", "sigma"]
+# What feeds a type-2 variable from the state: (input_kind, 0-based index).  "msin"/"mcos"
+# (mimic joints, robosym.mimic) are sin(k·q[index]), cos(k·q[index]) with k = ``value``.
+InputKind = Literal["sin", "cos", "q", "qd", "qdd", "sigma", "msin", "mcos"]
 
 # The model's quantities: H (n×n, symmetric), C (n×n×n, C[i][j][k] = C[i][k][j]),
 # G = hG (n), B (n×k), P (n).
@@ -33,7 +34,8 @@ QUANTITIES: tuple[str, ...] = ("H", "C", "G", "B", "P")
 
 @dataclass
 class Variable:
-    """One graph variable.  ``value``: the constant (type 0) or nominal value (type 1)."""
+    """One graph variable.  ``value``: the constant (type 0), the nominal value (type 1), or
+    the multiplier k of a mimic input (type 2, kinds msin/mcos)."""
 
     code: int
     name: str

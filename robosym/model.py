@@ -210,12 +210,16 @@ class Model:
     # graph_form ----------------------------------------------------------------------------
 
     def form(self, mechanism: str | Mechanism, *, replace: bool = False,
-             numeric: bool = False, symbolic_inertia: bool = False) -> FormResult:
+             numeric: bool = False, symbolic_inertia: bool = False,
+             mimic: str = "coupled") -> FormResult:
         """graph_form: load the mechanism (a YAML, JSON or URDF path, or a
         :class:`~robosym.mechanism.Mechanism`), form its model by Newton–Euler into the
         calculating graph (phase Starting graph).  Refuses to replace a stored model unless
-        ``replace``."""
+        ``replace``.  ``mimic``: "coupled" (mimic joints follow their source, the model is in
+        the independent coordinates) or "independent" (each mimic joint is a coordinate);
+        see :mod:`robosym.mimic`."""
         from robosym.loaders import load_mechanism
+        from robosym.mimic import MIMIC_MODES, independent
         from robosym.newton_euler import form_graph
 
         t0 = time.perf_counter()
@@ -223,6 +227,10 @@ class Model:
         mech = mechanism if isinstance(mechanism, Mechanism) else load_mechanism(mechanism)
         if numeric:
             mech = mech.numeric()
+        if mimic not in MIMIC_MODES:
+            raise InputError(f"--mimic must be one of {', '.join(MIMIC_MODES)}, not {mimic!r}")
+        if mimic == "independent":
+            mech = independent(mech)
         if not replace and self._exists():
             self._refuse_replace()
         graph = form_graph(mech, symbolic_inertia=symbolic_inertia)
@@ -237,7 +245,7 @@ class Model:
             started = store.now()
             gid = store.save_model(
                 s, mech, graph, ph.STARTING_GRAPH,
-                {"numeric": numeric, "symbolic_inertia": symbolic_inertia,
+                {"numeric": numeric, "symbolic_inertia": symbolic_inertia, "mimic": mimic,
                  "source_path": mechanism if isinstance(mechanism, str) else None},
             )
             cost = graph_cost(graph)
@@ -247,7 +255,7 @@ class Model:
                  0, rows, OpCount(), cost, "; ".join(mech.warnings))
         self.activity = None
         return FormResult(
-            mech.name, mech.joint_names, len(graph.variables), len(graph.addends),
+            mech.name, mech.coordinate_names, len(graph.variables), len(graph.addends),
             sum(len(a.factors) for a in graph.addends), time.perf_counter() - t0,
             list(mech.warnings), cost,
         )
@@ -543,10 +551,12 @@ class Model:
     def run(self, mechanism: str, *, lang: str = "c", replace: bool = False,
             name: str | None = None,
             before_step: Callable[[str], None] | None = None,
-            progress: Callable[[StepResult], None] | None = None) -> RunResult:
+            progress: Callable[[StepResult], None] | None = None,
+            mimic: str = "coupled") -> RunResult:
         """form + reduce + print.  A model of the same mechanism already in the database is
         resumed where it stopped (a reduced one is only printed); a different one is refused
-        unless ``replace``."""
+        unless ``replace``.  ``mimic``: as for :meth:`form` (a model formed with the other
+        choice is another model)."""
         from robosym.loaders import load_mechanism
 
         mech = load_mechanism(mechanism)
@@ -558,14 +568,15 @@ class Model:
                 m = s.get(t.Mechanism, info.mechanism_id)
                 same = m is not None and m.source_document == mech.source_text \
                     and not info.options.get("numeric") \
-                    and not info.options.get("symbolic_inertia")
+                    and not info.options.get("symbolic_inertia") \
+                    and info.options.get("mimic", "coupled") == mimic
             if not same:
                 self._refuse_replace(info)
             resumed = ph.describe(info.graph_phase, info.expr_phase)
         if resumed is None:
             if before_step:
                 before_step("graph_form")
-            formed = self.form(mechanism, replace=replace)
+            formed = self.form(mechanism, replace=replace, mimic=mimic)
         start = self.status()
         done: list[StepResult] = []
         if not (resumed and start.reduced and start.phase["graph_code"] == ph.REDUCED_GRAPH):

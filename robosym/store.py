@@ -126,9 +126,10 @@ def save_model(
             name=mech.name,
             source_format=mech.source_format,
             source_document=mech.source_text,
-            joint_names=json.dumps(mech.joint_names),
-            joint_kinds=json.dumps([b.joint_kind for b in mech.bodies]),
-            n_joints=mech.n,
+            # the model's coordinates: the joints less the mimic joints (robosym.mimic)
+            joint_names=json.dumps(mech.coordinate_names),
+            joint_kinds=json.dumps(mech.coordinate_kinds),
+            n_joints=mech.n_coordinates,
             n_constraints=mech.n_constraints,
             options=json.dumps(opts),
             created_at=now(),
