@@ -210,9 +210,10 @@ class PrintHeader:
 
     @classmethod
     def from_mechanism(cls, mech: Any) -> PrintHeader:
-        """The header of a :class:`robosym.mechanism.Mechanism` formed in memory."""
-        return cls(mech.name, list(mech.joint_names), [b.joint_kind for b in mech.bodies],
-                   mech.n, mech.n_constraints, {})
+        """The header of a :class:`robosym.mechanism.Mechanism` formed in memory (its
+        coordinates: the joints less the mimic joints, :mod:`robosym.mimic`)."""
+        return cls(mech.name, list(mech.coordinate_names), list(mech.coordinate_kinds),
+                   mech.n_coordinates, mech.n_constraints, {})
 
 
 _IDENTIFIER = re.compile(r"[A-Za-z][A-Za-z0-9_]*", re.ASCII)
