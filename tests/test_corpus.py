@@ -1,0 +1,138 @@
+"""Every URDF shipped with example-robot-data: it loads, forms (form_graph) and evaluates
+(evaluate_graph), and H, G and P at 2 random states equal Pinocchio's model of the same file
+(relative 1e-9), or robosym refuses it for the reason listed in REFUSED.  No file is skipped:
+the test fails on a URDF that is in neither list (a new file of a new example-robot-data).
+
+The reference is ``pin.buildModelFromUrdf(path, mimic=True)`` for files with mimic joints
+(robosym's default, the independent coordinates); where Pinocchio 4.1 refuses that (a mimic
+whose source joint comes later in its order, PIN_MIMIC_REFUSES) it is Jᵀ H J, Jᵀ G, Jᵀ P of
+Pinocchio's model without mimic at q_f = J q + offsets.  The largest files (forming > 1 s
+here) are marked slow; the rest keep the default run well under a minute."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from robosym.errors import InputError
+from robosym.evaluate import evaluate_graph
+from robosym.loaders import load_mechanism
+from robosym.mimic import jacobian
+from robosym.newton_euler import form_graph
+
+ROBOTS = (Path(pin.__file__).resolve().parents[4] / "share" / "example-robot-data"
+          / "robots")
+TOL = 1e-9
+
+# robot (path under robots/) -> the message robosym refuses it with
+REFUSED = {
+    "hector_description/robots/quadrotor_base.urdf":
+        r"no moving joint \(revolute, continuous or prismatic\) below the root link",
+    "iris_description/robots/iris_simple.urdf":
+        r"no moving joint \(revolute, continuous or prismatic\) below the root link",
+    # an empty <robot name="ur3"/> (xacro output); Pinocchio refuses it too
+    "ur_description/urdf/ur3.urdf": "the <robot> has no <link>",
+    # the merged inertia of LHipPitch_link has eigenvalue -0.0027: really indefinite
+    "romeo_description/urdf/romeo_laas_small.urdf":
+        "'LHipPitch_link' .*inertia tensor is not positive semi-definite",
+    # Left_index_q2 mimics 'index_q1', a joint the file does not have
+    "alex_description/urdf/alex_psyonic_hands.urdf":
+        "joint 'Left_index_q2': mimic of unknown joint 'index_q1'",
+}
+# files with mimic joints that buildModelFromUrdf(mimic=True) refuses ("The parent joint of
+# the mimic joint is not in the kinematic tree"): compared through J and the plain model
+PIN_MIMIC_REFUSES = {
+    "romeo_description/urdf/romeo.urdf",
+    "talos_data/robots/talos_full_v2.urdf",
+    "talos_data/robots/talos_full_v2_box.urdf",
+}
+SLOW = {
+    "g1_description/urdf/g1_29dof_with_hand_rev_1_0.urdf",
+    "talos_data/robots/talos_full_v2.urdf",
+    "talos_data/robots/talos_full_v2_box.urdf",
+    "tiago_description/robots/tiago.urdf",
+    "tiago_description/robots/tiago_dual.urdf",
+}
+
+ALL = sorted(str(p.relative_to(ROBOTS)) for p in ROBOTS.rglob("*.urdf")) \
+    if ROBOTS.is_dir() else []
+needs_erd = pytest.mark.skipif(not ALL, reason="example-robot-data not installed")
+
+
+def configuration(model: pin.Model, q: np.ndarray) -> np.ndarray:
+    """Pinocchio's configuration for one coordinate per velocity: a continuous joint is
+    (cos q, sin q), a mimic joint (nq = 0) has no entry of its own."""
+    out: list[float] = []
+    for joint in model.joints[1:]:
+        if joint.nq == 0:
+            continue
+        qi = float(q[joint.idx_v])
+        if joint.nq == 2 and joint.nv == 1:
+            out.extend((np.cos(qi), np.sin(qi)))
+        else:
+            assert joint.nq == 1, joint.shortname()
+            out.append(qi)
+    return np.array(out)
+
+
+def reference(model: pin.Model, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray
+              ) -> dict[str, np.ndarray]:
+    """H (crba on a fresh Data: Pinocchio 4.1's crba with mimic joints leaves stale
+    entries in a reused one), G = rnea(q, 0, 0), P = rnea(q, q̇, q̈)."""
+    x = configuration(model, q)
+    H = pin.crba(model, model.createData(), x)
+    data = model.createData()
+    z = np.zeros(model.nv)
+    return {"H": np.triu(H) + np.triu(H, 1).T, "G": pin.rnea(model, data, x, z, z).copy(),
+            "P": pin.rnea(model, data, x, qd, qdd).copy()}
+
+
+@needs_erd
+def test_the_lists_name_shipped_files() -> None:
+    for name in [*REFUSED, *PIN_MIMIC_REFUSES, *SLOW]:
+        assert name in ALL, name
+
+
+@needs_erd
+@pytest.mark.parametrize("robot", [r for r in ALL if r in REFUSED])
+def test_refused_for_the_stated_reason(robot: str) -> None:
+    with pytest.raises(InputError, match=REFUSED[robot]):
+        load_mechanism(str(ROBOTS / robot))
+
+
+@needs_erd
+@pytest.mark.parametrize("robot", [
+    pytest.param(r, marks=pytest.mark.slow) if r in SLOW else r
+    for r in ALL if r not in REFUSED])
+def test_matches_pinocchio(robot: str) -> None:
+    path = str(ROBOTS / robot)
+    mech = load_mechanism(path)
+    graph = form_graph(mech)
+    n = mech.n_coordinates
+    via_jacobian = robot in PIN_MIMIC_REFUSES
+    assert via_jacobian == (bool(mech.mimics) and robot in PIN_MIMIC_REFUSES)
+    model = pin.buildModelFromUrdf(path, mimic=bool(mech.mimics) and not via_jacobian)
+    J = np.eye(n)
+    offsets = np.zeros(model.nv)
+    if via_jacobian:
+        assert list(model.names[1:]) == mech.joint_names
+        J = np.zeros((mech.n, n))
+        for i, row in enumerate(jacobian(mech)):
+            for a, k in row:
+                J[i, a] = k
+        for m in mech.mimics:
+            offsets[m.joint] = m.offset
+    assert model.nv == J.shape[0]
+    rng = np.random.default_rng(0)
+    for _ in range(2):
+        q, qd, qdd = (rng.uniform(-1.0, 1.0, n) for _ in range(3))
+        ours = evaluate_graph(graph, n, 0, q, qd, qdd)
+        ref = reference(model, J @ q + offsets, J @ qd, J @ qdd)
+        expect = {"H": J.T @ ref["H"] @ J, "G": J.T @ ref["G"], "P": J.T @ ref["P"]}
+        for key, want in expect.items():
+            scale = max(1.0, float(np.abs(want).max()))
+            err = float(np.abs(ours[key][0] - want).max())
+            assert err <= TOL * scale, (key, err, scale)
