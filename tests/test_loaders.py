@@ -61,7 +61,7 @@ BAD_EXPECTED = {
     "inf_mass.urdf": "not a finite number",
     "infinity.json": "link 1 ('a'): com.y: inf is not a finite number",
     "link_named_base.yaml": "reserved",
-    "mimic.urdf": "mimic joints are not supported",
+    "mimic.urdf": "mimic of unknown joint 'j9'",
     "missing_child.urdf": "child link",
     "missing_name.urdf": "missing attribute 'name'",
     "nan.json": "link 1 ('a'): mass: nan is not a finite number",

@@ -122,7 +122,7 @@ J = (
         (minimal(J.format(t="planar", extra="")), "planar joints are not supported"),
         (
             minimal(J.format(t="revolute", extra='<mimic joint="k"/>')),
-            "mimic joints are not supported",
+            "mimic of unknown joint 'k'",
         ),
         (minimal(J.format(t="screw", extra="")), "unknown joint type 'screw'"),
         (
