@@ -26,6 +26,7 @@ import numpy as np
 
 from robosym import steps
 from robosym.errors import InputError, RobosymError
+from robosym.mimic import MIMIC_MODES
 from robosym.model import FormResult, Model, RunResult, Status, StepResult
 from robosym.printing import split_selection
 
@@ -251,15 +252,18 @@ def _print_warnings(r: FormResult, out: Progress) -> None:
 @click.option("--numeric", is_flag=True, help="substitute nominal values for named parameters")
 @click.option("--symbolic-inertia", is_flag=True,
               help="make every link's m, MX.., XX.. symbolic (model linear in them)")
+@click.option("--mimic", type=click.Choice(MIMIC_MODES), default="coupled", show_default=True,
+              help="URDF mimic joints: follow their source (model in the independent "
+              "coordinates) or each its own coordinate")
 @quiet_option
 @reports_errors
 def form(mechanism: str, db: str, replace: bool, numeric: bool, symbolic_inertia: bool,
-         quiet: bool) -> None:
+         mimic: str, quiet: bool) -> None:
     """graph_form: form the Newton–Euler model of MECHANISM (YAML, JSON or URDF)."""
     with Progress(quiet) as out:
         out.set("graph_form")
         r = open_model(db).form(mechanism, replace=replace, numeric=numeric,
-                                symbolic_inertia=symbolic_inertia)
+                                symbolic_inertia=symbolic_inertia, mimic=mimic)
         if not quiet:
             _print_warnings(r, out)
             _print_form(r, out)
@@ -276,7 +280,7 @@ def _step_command(st: steps.Step) -> None:
     """One click command per registered step, its options from the registry."""
 
     def _cmd(db: str, quiet: bool, **opts: Any) -> None:
-        values = {o.key: split_selection(opts[o.key]) for o in st.options}
+        values: dict[str, Any] = {o.key: split_selection(opts[o.key]) for o in st.options}
         with Progress(quiet) as out:
             out.set(st.method)
             r = open_model(db).step(st.command, **values)
@@ -395,9 +399,9 @@ def eval_(db: str, q: str | None, qd: str | None, qdd: str | None, sigma: str | 
         req = load_json_arg(complete, "--complete")
         if not isinstance(req, dict) or set(req) != {"q", "independent"}:
             raise InputError('--complete wants {"q": [...], "independent": [1-based joints]}')
-        res = m.complete(req["q"], req["independent"], params)
-        click.echo(json.dumps(res) if as_json else
-                   f"q = {res['q']}\nloop residual = {res['residual']}")
+        done = m.complete(req["q"], req["independent"], params)
+        click.echo(json.dumps(done) if as_json else
+                   f"q = {done['q']}\nloop residual = {done['residual']}")
         return
     joints = m.info().joint_names
     if states is not None:
@@ -427,14 +431,14 @@ def eval_(db: str, q: str | None, qd: str | None, qdd: str | None, sigma: str | 
     qv = load_json_arg(q, "--q")
     if not isinstance(qv, list) or (qv and isinstance(qv[0], list)):
         raise InputError("--q must be one list of joint positions (use --states for many)")
-    res = m.evaluate(qv, None if qd is None else load_json_arg(qd, "--qd"),
+    one = m.evaluate(qv, None if qd is None else load_json_arg(qd, "--qd"),
                      None if qdd is None else load_json_arg(qdd, "--qdd"),
                      None if sigma is None else load_json_arg(sigma, "--sigma"), params,
                      batch=False)
     if as_json:
-        click.echo(json.dumps(_jsonable(joints, res, None)))
+        click.echo(json.dumps(_jsonable(joints, one, None)))
     else:
-        _print_tables(joints, res)
+        _print_tables(joints, one)
 
 
 # -- print, status, destroy ------------------------------------------------------------------
@@ -538,10 +542,13 @@ def _report(r: RunResult, lang: str, out: Progress) -> None:
 @click.option("--replace", is_flag=True, help="overwrite a model of another mechanism in --db")
 @name_option
 @click.option("--plot", type=click.Path(dir_okay=False), help="PNG of operations per pass")
+@click.option("--mimic", type=click.Choice(MIMIC_MODES), default="coupled", show_default=True,
+              help="URDF mimic joints: follow their source (model in the independent "
+              "coordinates) or each its own coordinate")
 @quiet_option
 @reports_errors
 def run(mechanism: str, db: str, lang: str, output: str | None, replace: bool,
-        name: str | None, plot: str | None, quiet: bool) -> None:
+        name: str | None, plot: str | None, mimic: str, quiet: bool) -> None:
     """The main job: form, reduce and print the model of MECHANISM.
 
     A model of the same MECHANISM already in --db is resumed where it stopped; a model of
@@ -555,7 +562,8 @@ def run(mechanism: str, db: str, lang: str, output: str | None, replace: bool,
             raise InputError(MISSING)
     m = open_model(db)
     with Progress(quiet) as out:
-        r = m.run(mechanism, lang=lang, replace=replace, name=name, before_step=out.set)
+        r = m.run(mechanism, lang=lang, replace=replace, name=name, before_step=out.set,
+                  mimic=mimic)
         out.set("")
         if not quiet:
             if r.form is not None:

@@ -69,6 +69,10 @@ def graph_to_sympy(graph: CalculatingGraph, header: PrintHeader,
             if kind in ("sin", "cos"):
                 qi = sp.Symbol(f"q{i + 1}", real=True)
                 expr[c] = sp.sin(qi) if kind == "sin" else sp.cos(qi)
+            elif kind in ("msin", "mcos"):  # a mimic joint: sin/cos(k·q_source), k in value
+                arg = sp.Float(v.value if v.value is not None else 1.0) * sp.Symbol(
+                    f"q{i + 1}", real=True)
+                expr[c] = sp.sin(arg) if kind == "msin" else sp.cos(arg)
             elif kind in ("q", "qd", "qdd", "sigma"):
                 expr[c] = sp.Symbol(f"{kind}{i + 1}", real=True)
             else:
