@@ -1,5 +1,5 @@
 """Generation time of H, hG and the C tensor: robosym (form + reduce of H, C, G) against the
-SymPy baseline of DESIGN.md §8 (recursive Newton–Euler, coefficients by differentiation, one
+SymPy baseline of docs/DESIGN.md §8 (recursive Newton–Euler, coefficients by differentiation, one
 `cse`), side by side in one run (issue 5).
 
     python benchmarks/bench_generation.py [MECHANISM ...]   # default: examples/puma560.yaml

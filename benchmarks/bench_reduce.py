@@ -1,15 +1,15 @@
-"""Benchmark of the reduction pipeline against the SymPy baseline (DESIGN.md sections 5, 8).
+"""Benchmark of the reduction pipeline against the SymPy baseline (docs/DESIGN.md sections 5, 8).
 
     python benchmarks/bench_reduce.py > /tmp/bench_reduce.md
     python benchmarks/bench_reduce.py puma560.yaml      # only some of examples/
 
 For each mechanism, in a fresh temporary database with ``numeric=True``: robosym form and
-reduce times, the operation counts (mul / add / fn / total, DESIGN.md section 5) of hG, H,
+reduce times, the operation counts (mul / add / fn / total, docs/DESIGN.md section 5) of hG, H,
 H + C + hG and P in the recursive graph after form and in the graph after reduce; the SymPy
 baseline (benchmarks/sympy_baseline.py) measured in the same run, each of its two variants
 in a child process limited to 180 s (*expanded*: every NE quantity expanded, coefficients
 split by monomial, one cse; *recursive*: unexpanded NE, coefficients by differentiation, one
-cse, close to DESIGN.md section 8's 2,777); the ratios of generation times (SymPy NE +
+cse, close to docs/DESIGN.md section 8's 2,777); the ratios of generation times (SymPy NE +
 extraction + cse of H + hG + C over robosym form + reduce); and the PUMA 560 targets table.
 Prints Markdown.
 """
@@ -87,7 +87,7 @@ def main(argv: list[str] | None = None) -> None:
       f"({os.cpu_count()} CPUs, {platform.machine()}), Python {platform.python_version()}, "
       f"SymPy {sb.sp.__version__}.  Command: `python benchmarks/bench_reduce.py"
       f"{''.join(' ' + m for m in names) if names != MECHANISMS else ''}`.  "
-      "All models numeric (`form --numeric`).  Counts are mul/add/fn (total), DESIGN.md §5.")
+      "All models numeric (`form --numeric`).  Counts are mul/add/fn (total), docs/DESIGN.md §5.")
     p("")
     p("### robosym after reduce")
     p("")
@@ -120,7 +120,7 @@ def main(argv: list[str] | None = None) -> None:
         p(f"| {m} | {g('hG')} | {g('H')} | {g('hG pyth')} | {g('H pyth')} | {g('H+C+hG')} | "
           f"{g('H+Cqq+hG')} | {g('P')} | {gen} |")
     p("")
-    p("Recursive variant (closer to DESIGN.md §8): the unexpanded recursive NE τ, coefficients "
+    p("Recursive variant (closer to docs/DESIGN.md §8): the unexpanded recursive NE τ, coefficients "
       "by differentiation (H_ij = ∂τ_i/∂q̈_j, hG_i = τ_i at q̇ = q̈ = 0, "
       "C_ijk = ½ ∂²τ_i/∂q̇_j∂q̇_k), then ONE `sympy.cse` over all of H, hG, C; no C²=1−S².")
     p("")
@@ -166,7 +166,7 @@ def main(argv: list[str] | None = None) -> None:
     c = puma["reduced"]
     t_red = puma["reduce_s"]
     ok = lambda b: "met" if b else "missed"  # noqa: E731
-    p("### PUMA 560 targets (DESIGN.md §8)")
+    p("### PUMA 560 targets (docs/DESIGN.md §8)")
     p("")
     p("| target | robosym | result |")
     p("|---|---|---|")

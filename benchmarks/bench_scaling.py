@@ -7,7 +7,7 @@ tree=False)``), random trees n = 4..32 (``tree=True``) and the 32-DOF Talos
 (talos_reduced.urdf from example-robot-data, mimic joints made fixed as in
 benchmarks/bench_form_eval.py).  For each, in fresh subprocesses (so peak memory is that
 step's ``ru_maxrss``): form time (form_graph + save_model into a new database), rows
-(graph_variable + graph_addend + graph_factor + model_element), operation count (DESIGN.md §5)
+(graph_variable + graph_addend + graph_factor + model_element), operation count (docs/DESIGN.md §5)
 after form; then ``Model.reduce`` with a per-model time cap (the child is killed at the cap and
 the row says so; once a model of a family hits the cap, the larger ones of that family are not
 reduced), reduce time, rows and operation count after reduce.
@@ -178,7 +178,7 @@ def plot(rows: list[dict], path: Path, quantities: str) -> None:
             ax_o.plot(*zip(*red_o, strict=True), mk + "-", color=col, ms=ms,
                       label=f"{label}: after reduce")
     for ax, ylabel, title in ((ax_t, "seconds", "form and reduce time"),
-                              (ax_o, "operations (DESIGN.md §5)",
+                              (ax_o, "operations (docs/DESIGN.md §5)",
                                f"operation count ({quantities or 'H, C, G, P'})")):
         ax.set_xscale("log")
         ax.set_yscale("log")
@@ -223,7 +223,7 @@ def main(argv: list[str] | None = None) -> None:
          "joints, random axes and placements, symbolic-free numbers).  Each step in a fresh "
          "subprocess (peak MB = its ru_maxrss); reduce = `Model.reduce` of "
          f"{args.quantity or 'the whole model (H, C tensor, G, P)'}, capped at {args.cap:.0f} s "
-         "per model.  Ops = DESIGN.md §5 count of the whole model (`graph_cost` after form, the "
+         "per model.  Ops = docs/DESIGN.md §5 count of the whole model (`graph_cost` after form, the "
          f"last pass's count after reduce).  Plot: `{Path(args.png).name}`.",
          "", *table(rows, args.cap, args.quantity)]
     print("\n".join(o))

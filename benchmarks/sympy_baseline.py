@@ -1,4 +1,4 @@
-"""The SymPy baseline of DESIGN.md section 8, measured on this machine.
+"""The SymPy baseline of docs/DESIGN.md section 8, measured on this machine.
 
     python benchmarks/sympy_baseline.py examples/puma560.yaml      # one mechanism, plain text
 
@@ -10,7 +10,7 @@ From the same :class:`robosym.mechanism.Mechanism` objects robosym forms (made n
   residues below 1e-12 dropped), then the terms of τ_i split by their q̇/q̈ monomial:
   H_ij = coefficient of q̈_j (i <= j), hG_i = the q̇/q̈-free part, C_ijj = coefficient of q̇_j²,
   C_ijk = half the coefficient of q̇_j q̇_k (j < k);
-* one ``sympy.cse`` over all requested expressions, and the DESIGN.md section 5 count of the
+* one ``sympy.cse`` over all requested expressions, and the docs/DESIGN.md section 5 count of the
   result (replacements and reduced expressions): a product of f factors with coefficient k costs
   f − 1 multiplications plus one if |k| ≠ 1, a sum of N terms N − 1 additions, a power x^e
   e − 1 multiplications, and each S_i / C_i symbol used one function call.
@@ -18,7 +18,7 @@ From the same :class:`robosym.mechanism.Mechanism` objects robosym forms (made n
 Variants: H + hG + C (tensor), H + hG + C q̇q̇ (Coriolis vector Σ_{j<=k} c_ijk q̇_j q̇_k),
 P = τ alone (the recursive, unexpanded Newton–Euler + cse), hG alone, H alone.
 
-The *recursive* variant (closer to DESIGN.md section 8's 2,777 ops): the recursive,
+The *recursive* variant (closer to docs/DESIGN.md section 8's 2,777 ops): the recursive,
 unexpanded Newton–Euler τ, the coefficients taken by differentiation without expanding
 (H_ij = ∂τ_i/∂q̈_j at q̇ = 0, hG_i = τ_i at q̇ = q̈ = 0, C_ijk = ½ ∂²τ_i/∂q̇_j∂q̇_k at q̈ = 0),
 then ONE ``sympy.cse`` over all of H, hG and C.  Neither variant applies C² = 1 − S² to C.
@@ -39,7 +39,7 @@ from robosym.mechanism import Mechanism
 CHOP = 1e-12
 
 
-# -- operation count (DESIGN.md section 5) -------------------------------------------------
+# -- operation count (docs/DESIGN.md section 5) -------------------------------------------------
 
 
 @dataclass

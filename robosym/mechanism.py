@@ -4,7 +4,7 @@ Pure module: no database, no file formats.  The loaders in :mod:`robosym.loaders
 modified DH, general-frame (YAML/JSON) and URDF documents into one :class:`Mechanism`; the
 Newton–Euler formation reads only this.
 
-Conventions (see ../shared/DESIGN.md section 4):
+Conventions (see docs/DESIGN.md section 4):
 
 * Bodies are numbered 1..n in everything a person reads; ``Mechanism.bodies[i-1]`` is moved
   by joint ``i``.  Every body has exactly one joint (fixed joints are merged on input), and a

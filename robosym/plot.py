@@ -76,7 +76,7 @@ def plot_passes(results: Sequence[Any], path: str | Path, title: str | None = No
     else:
         ax.set_ylim(0, max([*total, 1]) * 1.15)
     ax.set_xticks(x, labels, rotation=30, ha="right", fontsize=8)
-    ax.set_ylabel("operations (DESIGN.md §5 count)")
+    ax.set_ylabel("operations (docs/DESIGN.md §5 count)")
     ax.set_title(title or "Operations after each step")
     ax.grid(axis="y", alpha=0.3)
     ax.legend(fontsize=8, loc="upper right")

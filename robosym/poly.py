@@ -6,7 +6,7 @@ sorted tuple of variable codes, a code repeated once per degree (x²y is ``(x, x
 
     Y = Σᵢ kᵢ · Πⱼ xⱼ          ↔      {(x₁, x₂, …): k, …}
 
-Coefficients are floats.  The cancellation rule (DESIGN.md section 7): when two coefficients
+Coefficients are floats.  The cancellation rule (docs/DESIGN.md section 7): when two coefficients
 are added, a sum with |a + b| <= 1e-12 · max(|a|, |b|) is exactly zero and the monomial is
 removed, so float residues such as 1e-17 never survive as terms.  No polynomial ever holds a
 zero coefficient.

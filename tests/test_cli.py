@@ -50,7 +50,7 @@ def test_form_status_eval_roundtrip(backend_url: str) -> None:
     code, out = _run("eval", "--db", db, "--q", "[0,0,0,0,0,0]", "--json")
     assert code == 0
     res = json.loads(out)
-    # DESIGN.md test vector (Pinocchio): hG(0) = (0, 37.4837, 0.248929, 0, 0, 0)
+    # docs/DESIGN.md test vector (Pinocchio): hG(0) = (0, 37.4837, 0.248929, 0, 0, 0)
     assert np.allclose(res["G"], [0, 37.4837, 0.248929, 0, 0, 0], atol=1e-4)
     # num_values wrote the values into the database
     from sqlalchemy import text
@@ -153,3 +153,25 @@ def test_run_is_the_main_job(tmp_path: Path) -> None:
     st = json.loads(_run("status", "--db", db, "--json")[1])
     assert st["phase"]["graph"] == "Reduced graph"
     assert f"operations: mul {st['operations']['mul']}" in Path(c_file).read_text()
+
+
+def test_readme_library_example_runs(tmp_path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    """The README's library example, run as written (in a directory with examples/), and
+    its H checked against Pinocchio's crba."""
+    import numpy as np
+    import pinocchio as pin
+
+    from robosym.loaders import load_mechanism
+    from tests.pinref import model_from_mechanism
+
+    block = README.split("## Library use")[1].split("```python")[1].split("```")[0]
+    (tmp_path / "examples").symlink_to(ROOT / "examples")
+    monkeypatch.chdir(tmp_path)
+    env: dict[str, object] = {}
+    exec(compile(block, "README.md", "exec"), env)
+    model = model_from_mechanism(load_mechanism(str(ROOT / "examples" / "puma560.yaml")))
+    ref = pin.crba(model, model.createData(), np.array([0, 0.5, 0, 0, 0, 0.0]))
+    ref = np.triu(ref) + np.triu(ref, 1).T
+    assert np.allclose(env["H"], ref, atol=1e-9)
+    assert env["many"]["H"].shape == (2, 6, 6)
+    assert "void puma_dynamics" in env["code"]

@@ -178,7 +178,7 @@ def test_puma_reduced_model_targets():
     def cost(q: str):
         return graph_cost(fin, [e.code for e in fin.elements if e.quantity == q])
 
-    # DESIGN.md section 8.
+    # docs/DESIGN.md section 8.
     assert cost("G").mul <= 35 and cost("G").add <= 13
     assert cost("H").mul <= 246 and cost("H").add <= 147
     roots = [e.code for e in fin.elements if e.quantity in ("H", "C", "G")]

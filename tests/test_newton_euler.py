@@ -90,7 +90,7 @@ def test_puma560_test_vectors() -> None:
     out = evaluate_graph(graph, 6, 0, np.array([np.zeros(6), qn]))
     assert np.allclose(out["G"][0], [0, 37.4837, 0.248929, 0, 0, 0], atol=5e-5)
     assert np.allclose(out["G"][1], [0, 31.6399, 6.03514, 0, 0.0282528, 0], atol=5e-5)
-    # DESIGN.md's "H(qn)[1,1] = 2.87535" is 1-based: joint 1's diagonal entry.
+    # docs/DESIGN.md's "H(qn)[1,1] = 2.87535" is 1-based: joint 1's diagonal entry.
     assert out["H"][1, 0, 0] == pytest.approx(2.87535, abs=5e-6)
 
 

@@ -39,7 +39,7 @@ def test_puma_gravity_vectors() -> None:
 
 
 def test_puma_inertia_matrix() -> None:
-    # DESIGN.md's "H(qn)[1,1] = 2.87535" is 1-based (joint 1), i.e. H[0, 0] here.
+    # docs/DESIGN.md's "H(qn)[1,1] = 2.87535" is 1-based (joint 1), i.e. H[0, 0] here.
     H, _, _ = rnea_gravity_inertia(puma(), QN, np.zeros(6), np.zeros(6))
     assert H[0, 0] == pytest.approx(2.87535, abs=1e-5)
 

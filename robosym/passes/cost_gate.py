@@ -1,6 +1,6 @@
 """cost_gate: per quantity, keep the cheaper of the recursive and the expanded form.
 
-Pure module.  DESIGN.md section 6: expansion pays for H and hG, while for the velocity terms
+Pure module.  docs/DESIGN.md section 6: expansion pays for H and hG, while for the velocity terms
 the recursive Newton–Euler graph is often cheaper.  For every quantity q (H, C, G, B, P: the
 ``quantity`` of the graph's elements) the operation count (:func:`robosym.opcount.graph_cost`
 with the elements of q as roots, multiplications + additions + function calls) of

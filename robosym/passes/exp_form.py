@@ -20,7 +20,7 @@ with every computed factor opaque.
 
 Coefficients: terms of one monomial are summed while the largest |coefficient| that went
 into it is remembered; a sum with |Σ| <= 1e-12 · max |contribution| is exactly zero and the
-term vanishes (DESIGN.md §7; the pairwise rule |a+b| <= 1e-12·max(|a|,|b|) is the case of
+term vanishes (docs/DESIGN.md §7; the pairwise rule |a+b| <= 1e-12·max(|a|,|b|) is the case of
 two contributions).  Sums within 1e-12 of ±1 become ±1 exactly.
 
 Internally a monomial is a sorted tuple of analytic codes, repeated once per degree; it is

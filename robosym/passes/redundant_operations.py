@@ -18,7 +18,7 @@ While an addend is rewritten
   |k'| ≠ 1 only when the alias has a single use, since every user would pay the
   multiplication otherwise;
 * the factors are sorted, and addends with equal factor multisets are merged by adding their
-  coefficients under the cancellation rule |a+b| <= 1e-12·max(|a|,|b|) (DESIGN.md §7).
+  coefficients under the cancellation rule |a+b| <= 1e-12·max(|a|,|b|) (docs/DESIGN.md §7).
 
 Two reduced expressions that are identical (same addends) are hash-consed: the later one
 becomes an alias of the first (the same value is never computed twice).
