@@ -13,7 +13,9 @@ Two paths, one result:
 
 Both return a dict of arrays with leading batch shape (N,):
 "H" (N, n, n) full symmetric, "C" (N, n, n, n) with C[i][j][k] = C[i][k][j], "G" (N, n),
-"B" (N, n, k) for closed chains, "P" (N, n) when q̇ and q̈ are given (σ defaults to 0).
+"B" (N, n, k) for closed chains, "P" (N, n) when q̇ and q̈ are given (σ defaults to 0),
+"Cm" (N, n, n) when q̇ is given, "T:<link>" (N, 3, 4) and "J:<link>" (N, 6, n) when formed
+(:mod:`robosym.quantities`).
 Units: SI (rad, m, N·m, N).
 """
 
@@ -26,6 +28,7 @@ import numpy as np
 from sqlalchemy import bindparam, select, update
 from sqlalchemy.orm import Session
 
+from robosym import quantities
 from robosym import schema as t
 from robosym.errors import InputError
 from robosym.graph import COMPUTED, CONSTANT, PARAMETER, CalculatingGraph, Element
@@ -217,31 +220,26 @@ class Plan:
 
 def assemble(elements: list[Element], value_of, n: int, k: int, N: int,  # type: ignore[no-untyped-def]
              st: State) -> dict[str, np.ndarray]:
-    """Fill full arrays from the stored elements (H symmetric, C symmetric in j, k)."""
-    H = np.zeros((N, n, n))
-    C = np.zeros((N, n, n, n))
-    G = np.zeros((N, n))
-    B = np.zeros((N, n, k))
-    P = np.zeros((N, n))
+    """Fill full arrays from the stored elements, every stored element into each position
+    it stands for (:func:`robosym.quantities.mirrors`: H symmetric, C symmetric in j, k).
+    H, C, G always; B for closed chains; P given q̇ and q̈; Cm given q̇; T:/J:<link> when
+    formed."""
+    arrays = {q: np.zeros((N, *quantities.shape(q, n, k))) for q in quantities.BASE}
     for e in elements:
+        a = arrays.get(e.quantity)
+        if a is None:
+            a = arrays[e.quantity] = np.zeros((N, *quantities.shape(e.quantity, n, k)))
         v = value_of(e.code)
-        if e.quantity == "H":
-            H[:, e.i, e.j] = v
-            H[:, e.j, e.i] = v
-        elif e.quantity == "C":
-            C[:, e.i, e.j, e.k] = v
-            C[:, e.i, e.k, e.j] = v
-        elif e.quantity == "G":
-            G[:, e.i] = v
-        elif e.quantity == "B":
-            B[:, e.i, e.j] = v
-        elif e.quantity == "P":
-            P[:, e.i] = v
-    out = {"H": H, "C": C, "G": G}
+        for pos in quantities.mirrors(e.quantity, e.i, e.j, e.k):
+            a[(slice(None), *quantities.index(e.quantity, *pos))] = v
+    out = {q: arrays[q] for q in ("H", "C", "G")}
     if k:
-        out["B"] = B
+        out["B"] = arrays["B"]
     if st.qd is not None and st.qdd is not None:
-        out["P"] = P
+        out["P"] = arrays["P"]
+    for q in sorted(set(arrays) - set(quantities.BASE), key=quantities.order_key):
+        if q != "Cm" or st.qd is not None:
+            out[q] = arrays[q]
     return out
 
 

@@ -41,7 +41,9 @@ Stages (each a function below, with its equations): :func:`~robosym.kinematics.j
 and :func:`~robosym.kinematics.joint_kinematics`, :func:`forward_recursion`,
 :func:`backward_recursion` (τ over the basis), then the elements :func:`form_H`,
 :func:`form_C`, :func:`form_G`, :func:`form_B` and :func:`form_P` (P by
-:mod:`robosym.rnea_form` or by the formula).  The builder is :mod:`robosym.graph_builder`.
+:mod:`robosym.rnea_form` or by the formula), :func:`form_Cm` (the Coriolis matrix) and the
+frames' poses and Jacobians (:func:`robosym.frame_kinematics.form_frames`).  The builder
+is :mod:`robosym.graph_builder`.
 
 Graph hygiene: identical expressions are hash-consed into one variable; nothing identically
 zero is stored; atoms are never materialised during formation; levels are set on creation;
@@ -59,6 +61,7 @@ from . import poly as P
 from .closure import form_closure_matrix
 from .errors import InputError
 from .graph import CalculatingGraph, Element
+from .frame_kinematics import form_frames
 from .graph_builder import (
     GraphBuilder,
     Mat3,
@@ -354,6 +357,24 @@ def form_B(b: GraphBuilder, kin: Kinematics, mech: Mechanism, elements: list[Ele
     return B_code
 
 
+def form_Cm(b: GraphBuilder, inputs: JointInputs, C_code: dict[tuple[int, int, int], int],
+            elements: list[Element]) -> None:
+    """The Coriolis matrix Cmᵢⱼ = Σₖ Cᵢⱼₖ q̇ₖ over the C element variables (C stored for
+    j <= k, so Cᵢⱼₖ is the element at (i, min(j, k), max(j, k))).  With C the Christoffel
+    symbols, q̇ᵀCq̇ = Cm q̇ and Ḣ − 2Cm is skew-symmetric (Pinocchio's computeCoriolisMatrix)."""
+    n = len(inputs.qd)
+    for i in range(n):
+        for j in range(n):
+            p: Poly = {}
+            for k in range(n):
+                c = C_code.get((i, min(j, k), max(j, k)))
+                if c is not None:
+                    P.add_term_into(p, tuple(sorted((c, inputs.qd[k]))), 1.0)
+            if p:
+                name = f"Cm{i + 1}_{j + 1}"
+                _element(b, elements, "Cm", (i, j, 0), p, name, name)
+
+
 def form_P(b: GraphBuilder, mech: Mechanism, kin: Kinematics, inputs: JointInputs,
            grav: np.ndarray, codes: tuple[dict, dict, dict, dict], symbolic_inertia: bool,
            p_form: str, elements: list[Element]) -> None:
@@ -393,7 +414,8 @@ P_FORMS = ("recursive", "formula")
 
 
 def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
-               p_form: str = "recursive") -> CalculatingGraph:
+               p_form: str = "recursive", frames: Sequence[str | int] = ()
+               ) -> CalculatingGraph:
     """Form P = H q̈ + q̇ᵀC q̇ + hG + Bσ of ``mech`` into a calculating graph.
 
     Type-2 inputs: S{i}, C{i} (revolute) or q{i} (prismatic), qd{i}, qdd{i}, sigma{l}.
@@ -406,6 +428,10 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
     q̇ᵢ, q̈ᵢ as variables, plus Σₗ Bᵢₗσₗ (far fewer operations); "formula" forms
     Pᵢ = Σⱼ Hᵢⱼq̈ⱼ + Σ Cᵢⱼₖq̇ⱼq̇ₖ + Gᵢ + Σₗ Bᵢₗσₗ over the element variables.
     H, C, G and B do not depend on it.
+
+    Also formed: the Coriolis matrix Cm (:func:`form_Cm`) and, for the links ``frames``
+    (body names or 1-based numbers), their pose T:<link> and Jacobian J:<link>
+    (:func:`robosym.frame_kinematics.form_frames`; see :mod:`robosym.quantities`).
     """
     if p_form not in P_FORMS:
         raise InputError(f"p_form must be one of {P_FORMS}, not {p_form!r}")
@@ -419,4 +445,6 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
     codes = (form_H(b, tau, elements), form_C(b, tau, elements), form_G(b, tau, elements),
              form_B(b, kin, mech, elements))
     form_P(b, mech, kin, inputs, grav, codes, symbolic_inertia, p_form, elements)
+    form_Cm(b, inputs, codes[1], elements)
+    form_frames(b, mech, kin, frames, elements)
     return b.graph(elements)

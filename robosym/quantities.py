@@ -1,0 +1,232 @@
+"""The model's quantities, declared once: names, shapes, storage rules, how people write them.
+
+Pure module.  Every quantity of a model is a set of :class:`~robosym.graph.Element` rows
+``(quantity, i, j, k, code)`` (0-based).  This table says, per *kind* of quantity, its shape
+as a function of n (joints) and k (closure constraints), which stored element stands for
+which full-array positions (the symmetric storage rule), and how a person reads an element
+(1-based).  :mod:`robosym.evaluate`, :mod:`robosym.printing`,
+:mod:`robosym.passes.graph_choice` and :class:`robosym.model.Model` read it.
+
+=========  ============  ==========================================  =====================
+kind       shape         stored                                      read as (1-based)
+=========  ============  ==========================================  =====================
+H          n × n         i <= j;  H[j,i] = H[i,j]                    H[i,j]
+C          n × n × n     j <= k;  C[i][k][j] = C[i][j][k]            C[i][j][k], C[i,j,k]
+G          n             every i (hG = G)                            G[i], hG[i]
+B          n × k         every (i, l)                                B[i,l]
+P          n             every i                                     P[i]
+Cm         n × n         every (i, j): Cmᵢⱼ = Σₖ Cᵢⱼₖ q̇ₖ              Cm[i,j]
+T:<link>   3 × 4         (r, c, b): [R₀ᵦ | p₀ᵦ], b the body index     T:<link>[r,c]
+J:<link>   6 × n         (r, j, b): rows v (1–3) then ω (4–6)         J:<link>[r,j]
+=========  ============  ==========================================  =====================
+
+Frame quantities.  ``T:<link>`` is the pose of body (link) ``<link>`` in the base frame,
+``[R | p]`` with R = ⁰R_b and p the body-frame origin in base axes; ``J:<link>`` is its
+Jacobian in Pinocchio's LOCAL_WORLD_ALIGNED convention: [v; ω] = J q̇ with v the velocity of
+the body-frame origin and ω the angular velocity, both in base axes.  ``<link>`` is the body's
+name as the mechanism names it; ``T:3`` / ``J:3`` (the 1-based body number) are aliases.
+Their elements carry the 0-based body index in ``k`` (it is not an array index), so the
+elements of one frame can be found without knowing its name.
+
+Empty (structurally zero) elements are never stored.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass
+
+from robosym.errors import InputError
+
+
+@dataclass(frozen=True)
+class QuantitySpec:
+    """One kind of quantity.
+
+    ``shape(n, k)``: the full array's shape; ``symmetric``: the pair of array axes whose
+    swap gives the same element ("ij" for H, "jk" for C, "" else); ``reads``: how a person
+    writes an element; ``what``: one line for people; ``default``: printed when no quantity
+    is chosen; ``expand``: exp_form develops it (False: it stays a combination of the
+    other elements, as P does); ``per_frame``: named ``KIND:<link>``."""
+
+    kind: str
+    shape: Callable[[int, int], tuple[int, ...]]
+    symmetric: str
+    reads: str
+    what: str
+    default: bool = True
+    expand: bool = True
+    per_frame: bool = False
+
+    @property
+    def ndim(self) -> int:
+        return len(self.shape(1, 1))
+
+
+SPECS: dict[str, QuantitySpec] = {s.kind: s for s in (
+    QuantitySpec("H", lambda n, k: (n, n), "ij", "H[i,j]", "inertia matrix"),
+    QuantitySpec("C", lambda n, k: (n, n, n), "jk", "C[i][j][k]",
+                 "Coriolis/centrifugal tensor (Christoffel symbols)"),
+    QuantitySpec("G", lambda n, k: (n,), "", "G[i]", "gravity vector hG"),
+    QuantitySpec("B", lambda n, k: (n, k), "", "B[i,l]", "chain closure matrix"),
+    QuantitySpec("P", lambda n, k: (n,), "", "P[i]", "joint torques/forces", expand=False),
+    QuantitySpec("Cm", lambda n, k: (n, n), "", "Cm[i,j]",
+                 "Coriolis matrix Cm = sum_k C[:, :, k] qd_k", default=False, expand=False),
+    QuantitySpec("T", lambda n, k: (3, 4), "", "T:<link>[r,c]",
+                 "pose [R | p] of the link in the base frame", per_frame=True),
+    QuantitySpec("J", lambda n, k: (6, n), "", "J:<link>[r,j]",
+                 "Jacobian [v; w] of the link, LOCAL_WORLD_ALIGNED", per_frame=True),
+)}
+
+BASE: tuple[str, ...] = ("H", "C", "G", "B", "P")  # the dynamic model (graph.QUANTITIES)
+ORDER: tuple[str, ...] = ("H", "C", "G", "B", "P", "Cm", "T", "J")
+
+
+def kind_of(name: str) -> str:
+    """'T:link3' -> 'T'; 'H' -> 'H'."""
+    return name.split(":", 1)[0] if ":" in name else name
+
+
+def link_of(name: str) -> str | None:
+    """'T:link3' -> 'link3'; None for a quantity that is no frame's."""
+    return name.split(":", 1)[1] if ":" in name else None
+
+
+def spec(name: str) -> QuantitySpec:
+    """The spec of a quantity name (InputError for an unknown one)."""
+    s = SPECS.get(kind_of(name))
+    if s is None or (s.per_frame != (":" in name)):
+        raise InputError(f"unknown quantity {name!r}")
+    return s
+
+
+def is_quantity(name: str) -> bool:
+    try:
+        spec(name)
+    except InputError:
+        return False
+    return True
+
+
+def frame_names(link: str) -> tuple[str, str]:
+    """The two quantities of one frame: ('T:<link>', 'J:<link>')."""
+    return f"T:{link}", f"J:{link}"
+
+
+def order_key(name: str) -> tuple[int, str]:
+    """Sort key: H, C, G, B, P, Cm, then the frames' T and J in name order."""
+    return ORDER.index(kind_of(name)), link_of(name) or ""
+
+
+def shape(name: str, n: int, k: int) -> tuple[int, ...]:
+    return spec(name).shape(n, k)
+
+
+def size(name: str, n: int, k: int) -> int:
+    out = 1
+    for d in shape(name, n, k):
+        out *= d
+    return out
+
+
+def index(name: str, i: int, j: int, k: int) -> tuple[int, ...]:
+    """The array index of element position (i, j, k) (frames: (i, j); k is the body)."""
+    return (i, j, k)[:spec(name).ndim]
+
+
+def mirrors(name: str, i: int, j: int, k: int) -> list[tuple[int, int, int]]:
+    """Every position (i, j, k) the stored element stands for (H: (i,j), (j,i); C:
+    (i,j,k), (i,k,j); else itself)."""
+    sym = spec(name).symmetric
+    if sym == "ij":
+        return sorted({(i, j, 0), (j, i, 0)})
+    if sym == "jk":
+        return sorted({(i, j, k), (i, k, j)})
+    return [(i, j, k)]
+
+
+def canonical(name: str, i: int, j: int, k: int) -> tuple[int, int, int]:
+    """The stored position of (i, j, k): H with i <= j, C with j <= k."""
+    sym = spec(name).symmetric
+    if sym == "ij" and i > j:
+        i, j = j, i
+    if sym == "jk" and j > k:
+        j, k = k, j
+    return i, j, k
+
+
+def positions(name: str, n: int, k: int, body: int = 0) -> list[tuple[int, int, int]]:
+    """Every full-array position of the quantity as (i, j, k) (frames: k = ``body``)."""
+    shp = shape(name, n, k)
+    out: list[tuple[int, int, int]] = [()]  # type: ignore[list-item]
+    for d in shp:
+        out = [(*p, x) for p in out for x in range(d)]  # type: ignore[misc]
+    fill = (body,) if spec(name).per_frame else (0, 0, 0)
+    return [(*p, *fill)[:3] for p in out]  # type: ignore[misc]
+
+
+def flat(name: str, i: int, j: int, k: int, n: int, nk: int) -> int:
+    """Row-major offset of position (i, j, k) in the quantity's array."""
+    idx = index(name, i, j, k)
+    shp = shape(name, n, nk)
+    off = 0
+    for x, d in zip(idx, shp, strict=True):
+        off = off * d + x
+    return off
+
+
+def expected_count(name: str, n: int, k: int) -> int:
+    """Number of distinct elements (stored ones plus structurally zero ones)."""
+    sym = spec(name).symmetric
+    if sym == "ij":
+        return n * (n + 1) // 2
+    if sym == "jk":
+        return n * n * (n + 1) // 2
+    return size(name, n, k)
+
+
+def element_name(name: str, i: int, j: int, k: int) -> str:
+    """1-based name as people write it: H[1,2], C[1][2][3], G[1], Cm[1,2], T:link3[1,4]."""
+    s = spec(name)
+    if s.kind == "C":
+        return f"C[{i + 1}][{j + 1}][{k + 1}]"
+    idx = index(name, i, j, k)
+    return f"{name}[{','.join(str(x + 1) for x in idx)}]"
+
+
+def frames_of(names_and_bodies: Iterable[tuple[str, int]]) -> dict[str, int]:
+    """{link name: 0-based body index} of the frame quantities among (quantity, k) pairs
+    (the elements' quantity and k)."""
+    out: dict[str, int] = {}
+    for q, body in names_and_bodies:
+        link = link_of(q)
+        if link is not None:
+            out.setdefault(link, body)
+    return out
+
+
+def resolve(text: str, frames: Mapping[str, int]) -> str:
+    """The quantity a person named: 'h' -> 'H', 'cm' -> 'Cm', 'J:link3' or 'J:3' (the
+    1-based body number) -> 'J:link3' (``frames``: link name -> 0-based body index of the
+    model's frames).  InputError for anything else."""
+    t = str(text).strip()
+    if ":" not in t:
+        for kind in ORDER:
+            if not SPECS[kind].per_frame and t.upper() == kind.upper():
+                return kind
+        if t == "hG":
+            return "G"
+        raise InputError(f"unknown quantity {t!r}")
+    kind, link = t.split(":", 1)
+    kind = kind.strip().upper()
+    link = link.strip()
+    if kind not in SPECS or not SPECS[kind].per_frame:
+        raise InputError(f"unknown quantity {t!r}")
+    if link in frames:
+        return f"{kind}:{link}"
+    if link.isdigit():
+        for name, body in frames.items():
+            if body == int(link) - 1:
+                return f"{kind}:{name}"
+    have = ", ".join(sorted(frames)) or "none (form with --frame LINK)"
+    raise InputError(f"the model has no frame {link!r}; its frames are: {have}")
