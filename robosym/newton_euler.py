@@ -60,8 +60,8 @@ import numpy as np
 from . import poly as P
 from .closure import form_closure_matrix
 from .errors import InputError
-from .graph import CalculatingGraph, Element
 from .frame_kinematics import form_frames
+from .graph import CalculatingGraph, Element
 from .graph_builder import (
     GraphBuilder,
     Mat3,

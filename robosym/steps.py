@@ -24,6 +24,7 @@ from sqlalchemy import delete, func, insert, select, text, update
 from sqlalchemy.orm import Session
 
 from robosym import phases as ph
+from robosym import quantities as qty
 from robosym import schema as t
 from robosym import store
 from robosym.analytic import MAIN, AnalyticExpressions, AnalyticVariable
@@ -203,9 +204,9 @@ class ExpandInBatches:
 
         g = store.load_graph(s, info.graph_id)
         roots = _roots(s, info.graph_id)
-        # P_i = Σ H_ij q̈_j + ... (or its recursive form) stays over the other top variables
-        # rather than being expanded through them.
-        p_codes = {e.code for e in g.elements if e.quantity == "P"}
+        # P_i = Σ H_ij q̈_j + ... (or its recursive form) and Cm_ij = Σ_k C_ijk q̇_k stay over
+        # the other top variables rather than being expanded through them.
+        p_codes = {e.code for e in g.elements if not qty.spec(e.quantity).expand}
         others = roots - p_codes
         expand_roots = sorted(others if others else roots)
         cp = _load_state(s, info.graph_id, self.KEY)
@@ -385,7 +386,8 @@ def extract(c: StepContext) -> StepOutcome:
 
 # -- the registry --------------------------------------------------------------------------
 
-_QUANTITY = Option("quantity", "quantities", "quantities to mark: H, C, G, B, P "
+_QUANTITY = Option("quantity", "quantities", "quantities to mark: H, C, G, B, P, Cm, "
+                   "T:<link>, J:<link> "
                    "(comma-separated or repeated; default: all)")
 _ELEMENT = Option("element", "elements", "one element to mark, e.g. 'H[1,2]' or "
                   "'C[1][2][3]' (repeatable)")

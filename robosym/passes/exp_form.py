@@ -33,6 +33,7 @@ from collections.abc import Mapping
 
 from robosym.analytic import ELEMENTARY, MAIN, AnalyticExpressions, AnalyticVariable, Expression
 from robosym.graph import COMPUTED, CONSTANT, CalculatingGraph, topological_order
+from robosym.quantities import element_name
 
 CANCEL_TOLERANCE = 1e-12
 DEFAULT_BUDGET = 2000
@@ -135,17 +136,13 @@ def to_expression(p: Mapping[Flat, float]) -> Expression:
 
 
 def element_names(g: CalculatingGraph) -> dict[int, str]:
-    """Readable 1-based name of the first Element of each graph code: 'H[1,2]', 'C[1][2][3]'."""
+    """Readable 1-based name of the first Element of each graph code: 'H[1,2]', 'C[1][2][3]'
+    (:func:`robosym.quantities.element_name`)."""
     names: dict[int, str] = {}
     for e in g.elements:
         if e.code in names:
             continue
-        if e.quantity == "C":
-            names[e.code] = f"C[{e.i + 1}][{e.j + 1}][{e.k + 1}]"
-        elif e.quantity in ("H", "B"):
-            names[e.code] = f"{e.quantity}[{e.i + 1},{e.j + 1}]"
-        else:
-            names[e.code] = f"{e.quantity}[{e.i + 1}]"
+        names[e.code] = element_name(e.quantity, e.i, e.j, e.k)
     return names
 
 
