@@ -36,13 +36,13 @@ from typing import Any, ClassVar
 
 from sqlalchemy.orm import Session
 
+from robosym import quantities as qty
 from robosym import store
 from robosym.errors import InputError
 from robosym.graph import (
     COMPUTED,
     CONSTANT,
     PARAMETER,
-    QUANTITIES,
     CalculatingGraph,
     Element,
     compute_levels,
@@ -79,7 +79,7 @@ yn sincos exp10 pow10 significand drem"""):
     _C_LIBRARY.update((_f, _f + "f", _f + "l"))
 
 # Names the printed code itself uses (inputs, outputs, module constants, helpers).
-_INTERNAL = {"q", "qd", "qdd", "sigma", "param", "params", "H", "C", "G", "B", "P", "np",
+_INTERNAL = {"q", "qd", "qdd", "sigma", "param", "params", "H", "C", "G", "B", "P", "Cm", "np",
              "numpy", "PARAMETERS", "N_JOINTS", "N_CONSTRAINTS", "value", "given", "missing",
              "unknown", "shape", "out", "sin", "cos"}
 _RESERVED = (set(_C_KEYWORDS) | _C_LIBRARY | set(keyword.kwlist) | set(keyword.softkwlist)
@@ -148,45 +148,25 @@ number = format_constant  # the name used before format_constant
 
 
 def _flat(q: str, i: int, j: int, k: int, n: int, nc: int) -> int:
-    if q == "H":
-        return i * n + j
-    if q == "C":
-        return (i * n + j) * n + k
-    if q == "B":
-        return i * nc + j
-    return i
+    return qty.flat(q, i, j, k, n, nc)
 
 
 def _element_name(q: str, i: int, j: int, k: int) -> str:
     """1-based name of an element as graph_choice reads it: H[1,2], C[1][2][3], G[1]."""
-    if q in ("H", "B"):
-        return f"{q}[{i + 1},{j + 1}]"
-    if q == "C":
-        return f"C[{i + 1}][{j + 1}][{k + 1}]"
-    return f"{q}[{i + 1}]"
+    return qty.element_name(q, i, j, k)
 
 
 def _shape(q: str, n: int, nc: int) -> tuple[int, ...]:
-    return {"H": (n, n), "C": (n, n, n), "G": (n,), "B": (n, nc), "P": (n,)}[q]
+    return qty.shape(q, n, nc)
 
 
 def _mirrors(e: Element) -> list[tuple[int, int, int]]:
     """Every full-array position (i, j, k) the stored element stands for."""
-    if e.quantity == "H":
-        return sorted({(e.i, e.j, 0), (e.j, e.i, 0)})
-    if e.quantity == "C":
-        return sorted({(e.i, e.j, e.k), (e.i, e.k, e.j)})
-    return [(e.i, e.j, e.k)]
+    return qty.mirrors(e.quantity, e.i, e.j, e.k)
 
 
-def _positions(q: str, n: int, nc: int) -> list[tuple[int, int, int]]:
-    if q == "H":
-        return [(i, j, 0) for i in range(n) for j in range(n)]
-    if q == "C":
-        return [(i, j, k) for i in range(n) for j in range(n) for k in range(n)]
-    if q == "B":
-        return [(i, j, 0) for i in range(n) for j in range(nc)]
-    return [(i, 0, 0) for i in range(n)]
+def _positions(q: str, n: int, nc: int, body: int = 0) -> list[tuple[int, int, int]]:
+    return qty.positions(q, n, nc, body)
 
 
 @dataclass(frozen=True)
@@ -267,12 +247,13 @@ class Printer:
         self.n, self.nc = info.n, info.n_constraints
         self.chosen_name = None if name is None else function_name(name)
         self.partial: dict[str, set[tuple[int, int, int]]] = {}
+        self.frames = qty.frames_of((e.quantity, e.k) for e in graph.elements)
         self.quantities = self._choose(quantities)
         self.elements = sorted(
             (e for e in graph.elements if e.quantity in self.quantities
              and (e.quantity not in self.partial
                   or (e.i, e.j, e.k) in self.partial[e.quantity])),
-            key=lambda e: (QUANTITIES.index(e.quantity), e.i, e.j, e.k))
+            key=lambda e: (qty.order_key(e.quantity), e.i, e.j, e.k))
         roots = [e.code for e in self.elements]
         self.cost: OpCount = graph_cost(graph, roots)
         self.live = reachable(graph, roots)
@@ -290,35 +271,41 @@ class Printer:
 
     # -- choosing and naming ---------------------------------------------------------------
 
-    def _choose(self, quantities: Sequence[str]) -> list[str]:
+    def _choose(self, chosen: Sequence[str]) -> list[str]:
         """Whole quantities (``H``) and single elements (``H[1,2]``, as graph_choice reads
         them); an element's quantity is printed with only its chosen elements."""
-        have = [q for q in QUANTITIES if q != "B" or self.nc]
-        if not quantities:
-            return have
+        have = [q for q in qty.BASE if q != "B" or self.nc]
+        have += sorted({e.quantity for e in self.graph.elements} - set(have),
+                       key=qty.order_key)
+        if not chosen:  # the dynamic model and the frames; Cm only when asked
+            return [q for q in have if qty.spec(q).default]
         full: list[str] = []
-        for item in quantities:
+        for item in chosen:
             text = str(item).strip()
             if "[" in text:
-                Q, i, j, k = parse_element(text, self.n)
+                Q, i, j, k = parse_element(text, self.n, self.frames)
                 if Q == "B" and j >= self.nc:
                     raise InputError(f"bad element name {comment_safe(text)!r}: B has "
                                      f"{self.nc} column(s)")
             else:
-                Q = text.upper()
-                if Q not in QUANTITIES:
-                    raise InputError(f"unknown quantity {comment_safe(text)!r}; choose from "
-                                     + ", ".join(QUANTITIES) + " or an element such as H[1,2]")
+                try:
+                    Q = qty.resolve(text, self.frames)
+                except InputError as exc:
+                    raise InputError(f"{comment_safe(str(exc), 200)}; choose from "
+                                     + ", ".join(comment_safe(q, 40) for q in have)
+                                     + " or an element such as H[1,2]") from None
             if Q not in have:
-                raise InputError(f"the model of {comment_safe(self.info.name)} has no {Q} "
-                                 "(it has no closure)")
+                why = "it has no closure" if Q == "B" else "formed before it existed"
+                raise InputError(f"the model of {comment_safe(self.info.name)} has no "
+                                 f"{comment_safe(Q)} ({why})")
             if "[" in text:
                 self.partial.setdefault(Q, set()).add((i, j, k))
             elif Q not in full:
                 full.append(Q)
         for Q in full:
             self.partial.pop(Q, None)
-        return [q for q in QUANTITIES if q in full or q in self.partial]
+        return sorted((q for q in have if q in full or q in self.partial),
+                      key=qty.order_key)
 
     def _name_things(self) -> None:
         namer = Namer()
@@ -327,6 +314,9 @@ class Printer:
             self.function_name = self.chosen_name
         else:
             self.function_name = namer.identifier(self.info.name, "model")
+        # The arrays of the quantities: H, C, ... as they are; a frame's T_<link>, J_<link>.
+        self.ident = {q: q if q in _INTERNAL else namer.identifier(q.replace(":", "_"), "F")
+                      for q in self.quantities}
         self.parameters = [self.by_code[c] for c in sorted(self.live)
                            if c in self.by_code and self.by_code[c].type == PARAMETER]
         self.param_names = {v.code: namer.identifier(v.name, "p") for v in self.parameters}
@@ -459,7 +449,8 @@ class Printer:
                     positions = sorted({m for i, j, k in self.partial[q]
                                         for m in _mirrors(Element(q, i, j, k, 0))})
                 else:
-                    positions = _positions(q, self.n, self.nc)
+                    positions = _positions(q, self.n, self.nc, self.frames.get(
+                        qty.link_of(q) or "", 0))
                 for pos in positions:
                     if (q, *pos) not in written:
                         out.append(Statement("zero", self.element_target(q, *pos), "0.0"))
@@ -496,9 +487,10 @@ class Printer:
         ]
         if self.nc:
             lines.append(f"closure constraints: {self.nc} (columns of B, reactions sigma)")
-        lines += ["quantities: " + ", ".join(self.quantities)]
+        lines += ["quantities: " + ", ".join(comment_safe(q, 60) for q in self.quantities)]
         for q in self.partial:
-            lines.append(f"{q}: only " + ", ".join(_element_name(q, *key) for key in
+            lines.append(f"{comment_safe(q, 60)}: only " + ", ".join(
+                comment_safe(_element_name(q, *key), 80) for key in
                                                     sorted(self.partial[q]))
                          + " (and mirrors) are computed; the other entries are not written")
         lines += [
@@ -522,7 +514,8 @@ class TextPrinter(Printer):
     print_mirrors = False
 
     def element_target(self, q: str, i: int, j: int, k: int) -> str:
-        return _element_name(q, i, j, k)
+        return _element_name(q, i, j, k) if ":" not in q else comment_safe(
+            _element_name(q, i, j, k), 260)
 
     def header_lines(self) -> list[str]:
         lines = super().header_lines()
@@ -553,8 +546,8 @@ class PythonPrinter(Printer):
         "sigma": "sigma[..., {i}]"}
 
     def element_target(self, q: str, i: int, j: int, k: int) -> str:
-        idx = {"H": (i, j), "B": (i, j), "C": (i, j, k)}.get(q, (i,))
-        return f"{q}[..., {', '.join(str(x) for x in idx)}]"
+        idx = qty.index(q, i, j, k)
+        return f"{self.ident[q]}[..., {', '.join(str(x) for x in idx)}]"
 
     def frame(self, header: list[str], body: list[str]) -> str:
         f, n, nc = self.function_name, self.n, self.nc
@@ -572,7 +565,8 @@ class PythonPrinter(Printer):
                    + (", params={name: value}" if self.parameters else "") + ")")
         ignored = [a if a != "param" else "params" for a in unused]
         out += [
-            f'    """Quantities {", ".join(self.quantities)} of the model; call as',
+            f'    """Quantities {", ".join(comment_safe(q, 60) for q in self.quantities)} of the '
+            "model; call as",
             "",
             f"        out = {example}",
             "",
@@ -606,9 +600,10 @@ class PythonPrinter(Printer):
                            "dtype=float)")
         for q in self.quantities:
             shape = "".join(f"{d}, " for d in _shape(q, n, nc))
-            out.append(f"    {q} = np.zeros(q.shape[:-1] + ({shape.rstrip()}))")
+            out.append(f"    {self.ident[q]} = np.zeros(q.shape[:-1] + ({shape.rstrip()}))")
         out += ["    # begin computation", *body, "    # end computation"]
-        out.append("    return {" + ", ".join(f"{q!r}: {q}" for q in self.quantities) + "}")
+        out.append("    return {" + ", ".join(f"{q!r}: {self.ident[q]}"
+                                          for q in self.quantities) + "}")
         return "\n".join(out) + "\n"
 
 
@@ -627,12 +622,12 @@ class CPrinter(Printer):
     print_zeros = True
 
     def element_target(self, q: str, i: int, j: int, k: int) -> str:
-        return f"{q}[{_flat(q, i, j, k, self.n, self.nc)}]"
+        return f"{self.ident[q]}[{_flat(q, i, j, k, self.n, self.nc)}]"
 
     def _arguments(self) -> list[tuple[str, str]]:
         """The one signature of every printed model: all inputs, then the chosen outputs."""
         args = [("const double *", a) for a in ("q", "qd", "qdd", "sigma", "param")]
-        args += [("double *", q) for q in self.quantities]
+        args += [("double *", self.ident[q]) for q in self.quantities]
         return args
 
     def signature(self) -> str:
@@ -641,8 +636,8 @@ class CPrinter(Printer):
 
     def header_lines(self) -> list[str]:
         n, nc = self.n, self.nc
-        sizes = {"q": n, "qd": n, "qdd": n, "sigma": nc, "param": len(self.parameters),
-                 "H": n * n, "C": n * n * n, "G": n, "B": n * nc, "P": n}
+        sizes = {"q": n, "qd": n, "qdd": n, "sigma": nc, "param": len(self.parameters)}
+        sizes.update({self.ident[q]: qty.size(q, n, nc) for q in self.quantities})
         lines = [*super().header_lines(), "", self.signature() + ";", ""]
         lines.append("array lengths: " + ", ".join(
             f"{a}[{sizes[a]}]" for _, a in self._arguments()))
