@@ -250,15 +250,17 @@ def _print_warnings(r: FormResult, out: Progress) -> None:
 @click.option("--numeric", is_flag=True, help="substitute nominal values for named parameters")
 @click.option("--symbolic-inertia", is_flag=True,
               help="make every link's m, MX.., XX.. symbolic (model linear in them)")
+@click.option("--frame", "frames", multiple=True, help="also form the pose T:LINK and "
+              "Jacobian J:LINK of this link (body name or 1-based number; repeatable)")
 @quiet_option
 @reports_errors
 def form(mechanism: str, db: str, replace: bool, numeric: bool, symbolic_inertia: bool,
-         quiet: bool) -> None:
+         frames: tuple[str, ...], quiet: bool) -> None:
     """graph_form: form the Newton–Euler model of MECHANISM (YAML, JSON or URDF)."""
     with Progress(quiet) as out:
         out.set("graph_form")
         r = open_model(db).form(mechanism, replace=replace, numeric=numeric,
-                                symbolic_inertia=symbolic_inertia)
+                                symbolic_inertia=symbolic_inertia, frames=frames)
         _print_warnings(r, out)
         if not quiet:
             _print_form(r, out)
@@ -333,12 +335,16 @@ def _fmt_matrix(a: np.ndarray) -> str:
     return "\n".join("  " + " ".join(f"{x:13.6g}" for x in row) for row in np.atleast_2d(a))
 
 
-KEYS = ("H", "C", "G", "B", "V", "P")
+KEYS = ("H", "C", "G", "B", "V", "P", "Cm")  # then the frames' T:<link>, J:<link>
+
+
+def _keys(out: dict[str, np.ndarray]) -> list[str]:
+    return [*KEYS, *(k for k in out if k not in KEYS)]
 
 
 def _jsonable(joints: list[str], out: dict[str, np.ndarray], idx: int | None) -> dict[str, Any]:
     d: dict[str, Any] = {"joints": joints}
-    for key in KEYS:
+    for key in _keys(out):
         if key in out:
             d[key] = (out[key] if idx is None else out[key][idx]).tolist()
     return d
@@ -357,6 +363,12 @@ def _print_tables(joints: list[str], out: dict[str, np.ndarray]) -> None:
         click.echo("V (velocity torques q̇ᵀCq̇):\n" + _fmt_matrix(out["V"]))
     if "P" in out:
         click.echo("P (joint torques/forces):\n" + _fmt_matrix(out["P"]))
+    if "Cm" in out:
+        click.echo("Cm (Coriolis matrix, Cm q̇ = q̇ᵀCq̇):\n" + _fmt_matrix(out["Cm"]))
+    for key in _keys(out)[len(KEYS):]:
+        what = "pose [R | p] in the base frame" if key.startswith("T:") else \
+            "Jacobian [v; ω], LOCAL_WORLD_ALIGNED"
+        click.echo(f"{key} ({what}):\n" + _fmt_matrix(out[key]))
 
 
 def _read_states(path: str) -> list[dict[str, Any]]:
@@ -373,7 +385,7 @@ def _read_states(path: str) -> list[dict[str, Any]]:
 @cli.command(name="eval")
 @db_option
 @click.option("--q", "q", help="joint positions, JSON list (rad / m)")
-@click.option("--qd", help="joint velocities, JSON list (adds V = q̇ᵀCq̇)")
+@click.option("--qd", help="joint velocities, JSON list (adds V = q̇ᵀCq̇ and Cm)")
 @click.option("--qdd", help="joint accelerations, JSON list (with --qd: P)")
 @click.option("--sigma", help="closure reactions, JSON list (closed chains)")
 @click.option("--param", multiple=True, help="NAME=VALUE for a symbolic parameter, for this "
@@ -443,7 +455,7 @@ def eval_(db: str, q: str | None, qd: str | None, qdd: str | None, sigma: str | 
 @db_option
 @click.option("--lang", type=click.Choice(LANGS), default="text")
 @click.option("--quantity", multiple=True, help="quantities or single elements to print "
-              "(H, C, G, B, P, 'H[1,2]'; default: all)")
+              "(H, C, G, B, P, Cm, 'T:LINK', 'J:LINK', 'H[1,2]'; default: all but Cm)")
 @click.option("--element", multiple=True, help="one element to print, e.g. 'H[1,2]' "
               "(repeatable)")
 @name_option
@@ -537,10 +549,12 @@ def _report(r: RunResult, lang: str, out: Progress) -> None:
 @click.option("--replace", is_flag=True, help="overwrite a model of another mechanism in --db")
 @name_option
 @click.option("--plot", type=click.Path(dir_okay=False), help="PNG of operations per pass")
+@click.option("--frame", "frames", multiple=True, help="also form the pose T:LINK and "
+              "Jacobian J:LINK of this link (body name or 1-based number; repeatable)")
 @quiet_option
 @reports_errors
 def run(mechanism: str, db: str, lang: str, output: str | None, replace: bool,
-        name: str | None, plot: str | None, quiet: bool) -> None:
+        name: str | None, plot: str | None, frames: tuple[str, ...], quiet: bool) -> None:
     """The main job: form, reduce and print the model of MECHANISM.
 
     A model of the same MECHANISM already in --db is resumed where it stopped; a model of
@@ -554,7 +568,8 @@ def run(mechanism: str, db: str, lang: str, output: str | None, replace: bool,
             raise InputError(MISSING)
     m = open_model(db)
     with Progress(quiet) as out:
-        r = m.run(mechanism, lang=lang, replace=replace, name=name, before_step=out.set)
+        r = m.run(mechanism, lang=lang, replace=replace, name=name, frames=frames,
+                  before_step=out.set)
         out.set("")
         if r.form is not None:
             _print_warnings(r.form, out)

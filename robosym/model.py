@@ -27,6 +27,7 @@ from sqlalchemy.engine import Engine
 from sqlalchemy.orm import Session
 
 from robosym import phases as ph
+from robosym import quantities as qty
 from robosym import schema as t
 from robosym import steps, store
 from robosym.database import (
@@ -210,11 +211,13 @@ class Model:
     # graph_form ----------------------------------------------------------------------------
 
     def form(self, mechanism: str | Mechanism, *, replace: bool = False,
-             numeric: bool = False, symbolic_inertia: bool = False) -> FormResult:
+             numeric: bool = False, symbolic_inertia: bool = False,
+             frames: Sequence[str] = ()) -> FormResult:
         """graph_form: load the mechanism (a YAML, JSON or URDF path, or a
         :class:`~robosym.mechanism.Mechanism`), form its model by Newton–Euler into the
-        calculating graph (phase Starting graph).  Refuses to replace a stored model unless
-        ``replace``."""
+        calculating graph (phase Starting graph).  ``frames``: links (body names or 1-based
+        numbers) whose pose T:<link> and Jacobian J:<link> are formed too.  Refuses to
+        replace a stored model unless ``replace``."""
         from robosym.loaders import load_mechanism
         from robosym.newton_euler import form_graph
 
@@ -225,7 +228,7 @@ class Model:
             mech = mech.numeric()
         if not replace and self._exists():
             self._refuse_replace()
-        graph = form_graph(mech, symbolic_inertia=symbolic_inertia)
+        graph = form_graph(mech, symbolic_inertia=symbolic_inertia, frames=frames)
         ensure_database(self.db)
         self.activity = ("form", ph.FORM.target)
         with self.session(write=True) as s:
@@ -238,7 +241,8 @@ class Model:
             gid = store.save_model(
                 s, mech, graph, ph.STARTING_GRAPH,
                 {"numeric": numeric, "symbolic_inertia": symbolic_inertia,
-                 "source_path": mechanism if isinstance(mechanism, str) else None},
+                 "source_path": mechanism if isinstance(mechanism, str) else None,
+                 **({"frames": [str(f) for f in frames]} if frames else {})},
             )
             cost = graph_cost(graph)
             rows = store.count_rows(s, gid)
@@ -401,7 +405,8 @@ class Model:
                  params: Mapping[str, float] | None = None,
                  batch: bool | None = None) -> dict[str, np.ndarray]:
         """num_values: H (n×n), C (n×n×n), G (n), B (n×k, closed chains), given q̇ the
-        velocity torques V = q̇ᵀCq̇ (n), and given q̇ and q̈ P (n), as NumPy arrays.  One
+        velocity torques V = q̇ᵀCq̇ (n) and the Coriolis matrix Cm (n×n), given q̇ and q̈
+        P (n), and the formed frames' T:<link> (3×4) and J:<link> (6×n), as NumPy arrays.  One
         state (q of shape (n,)) is evaluated bottom-up by level-ordered queries (the paper's
         num_values); many (q of shape (N, n)) by the NumPy plan, with a leading axis of
         length N.  ``params`` overrides named parameters for
@@ -425,6 +430,8 @@ class Model:
             out = (batch_values if use_batch else num_values)(s, info, st, params)
         if st.qd is not None:  # the velocity torques q̇ᵀCq̇, from the tensor just evaluated
             out["V"] = np.einsum("nijk,nj,nk->ni", out["C"], st.qd, st.qd)
+            if "Cm" not in out:  # a model formed before Cm existed: Cmᵢⱼ = Σₖ Cᵢⱼₖ q̇ₖ
+                out["Cm"] = np.einsum("nijk,nk->nij", out["C"], st.qd)
         return {k: v[0] for k, v in out.items()} if single else out
 
     def complete(self, q: Sequence[float], independent: Sequence[int],
@@ -503,8 +510,8 @@ class Model:
                 select(me.quantity, func.count()).where(me.graph_id == info.graph_id)
                 .group_by(me.quantity))}
             n, k = info.n, info.n_constraints
-            expected = {"H": n * (n + 1) // 2, "C": n * n * (n + 1) // 2, "G": n,
-                        "B": n * k, "P": n}
+            expected = {q: qty.expected_count(q, n, k) for q in sorted(
+                set(qty.BASE) | set(stored), key=qty.order_key)}
             return Status(
                 database=self.db, tables=counts,
                 phase={"graph": ph.GRAPH_PHASE_NAMES[info.graph_phase],
@@ -541,7 +548,7 @@ class Model:
     # the main job --------------------------------------------------------------------------
 
     def run(self, mechanism: str, *, lang: str = "c", replace: bool = False,
-            name: str | None = None,
+            name: str | None = None, frames: Sequence[str] = (),
             before_step: Callable[[str], None] | None = None,
             progress: Callable[[StepResult], None] | None = None) -> RunResult:
         """form + reduce + print.  A model of the same mechanism already in the database is
@@ -558,14 +565,15 @@ class Model:
                 m = s.get(t.Mechanism, info.mechanism_id)
                 same = m is not None and m.source_document == mech.source_text \
                     and not info.options.get("numeric") \
-                    and not info.options.get("symbolic_inertia")
+                    and not info.options.get("symbolic_inertia") \
+                    and info.options.get("frames", []) == [str(f) for f in frames]
             if not same:
                 self._refuse_replace(info)
             resumed = ph.describe(info.graph_phase, info.expr_phase)
         if resumed is None:
             if before_step:
                 before_step("graph_form")
-            formed = self.form(mechanism, replace=replace)
+            formed = self.form(mechanism, replace=replace, frames=frames)
         start = self.status()
         done: list[StepResult] = []
         if not (resumed and start.reduced and start.phase["graph_code"] == ph.REDUCED_GRAPH):

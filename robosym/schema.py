@@ -149,13 +149,21 @@ class GraphFactor(Base):
     variable_code: Mapped[int] = mapped_column(Integer)
 
 
+# model_element.quantity: H, C, G, B, P, Cm, or a frame's "T:<link>" / "J:<link>" (a link
+# name has at most 200 characters; see robosym.quantities).  Revision 0002.
+QUANTITY_WIDTH = 210
+QUANTITY_CHECK = ("quantity IN ('H','C','G','B','P','Cm') OR quantity LIKE 'T:_%' "
+                  "OR quantity LIKE 'J:_%'")
+
+
 class ModelElement(Base):
-    """Which graph variable holds element (i, j, k) of quantity H, C, G, B or P (0-based;
-    H stored for i <= j, C for j <= k).  Identically zero elements have no row."""
+    """Which graph variable holds element (i, j, k) of quantity H, C, G, B, P, Cm, T:<link>
+    or J:<link> (0-based; H stored for i <= j, C for j <= k; a frame's k is its body index;
+    :mod:`robosym.quantities`).  Identically zero elements have no row."""
 
     __tablename__ = "model_element"
     __table_args__ = (
-        CheckConstraint("quantity IN ('H','C','G','B','P')", name="quantity_name"),
+        CheckConstraint(QUANTITY_CHECK, name="quantity_name"),
         ForeignKeyConstraint(
             ["graph_id", "variable_code"],
             ["graph_variable.graph_id", "graph_variable.code"],
@@ -166,7 +174,7 @@ class ModelElement(Base):
     graph_id: Mapped[int] = mapped_column(
         ForeignKey("calculating_graph.id", ondelete="CASCADE"), primary_key=True
     )
-    quantity: Mapped[str] = mapped_column(String(1), primary_key=True)
+    quantity: Mapped[str] = mapped_column(String(QUANTITY_WIDTH), primary_key=True)
     i: Mapped[int] = mapped_column(Integer, primary_key=True)
     j: Mapped[int] = mapped_column(Integer, primary_key=True)
     k: Mapped[int] = mapped_column(Integer, primary_key=True)
