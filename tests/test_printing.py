@@ -332,8 +332,8 @@ def test_chosen_quantities_only(models: dict[str, str], quantities: list[str],
 def test_header_count_is_the_status_count(models: dict[str, str]) -> None:
     db = models["puma560"]
     ops = status_db(db).operations
-    for lang in ("text", "python", "c"):
-        c = header_count(print_db(db, lang, []))
+    for lang in ("text", "python", "c"):  # the whole model: Cm is printed only when asked
+        c = header_count(print_db(db, lang, ["H", "C", "G", "P", "Cm"]))
         assert c.as_dict() == ops
 
 
