@@ -481,8 +481,9 @@ def test_hostile_names(tmp_path: Path) -> None:
     ref = Plan(graph).evaluate(4, 0, st, params)
     ref0 = Plan(graph).evaluate(4, 0, st)
     for lang in ("text", "python", "c"):
-        code = print_db(db, lang, [])
-        assert count_operators(code) == header_count(code) == graph_cost(graph)
+        code = print_db(db, lang, [])  # the default: everything but Cm
+        assert count_operators(code) == header_count(code) == graph_cost(graph, [
+            e.code for e in graph.elements if e.quantity != "Cm"])
         for line in code.splitlines():  # what the names say stays inside comments
             if "os.system" in line or "exit(1)" in line:
                 assert line.startswith(("# ", " * ")), line
