@@ -252,15 +252,18 @@ def _print_warnings(r: FormResult, out: Progress) -> None:
               help="make every link's m, MX.., XX.. symbolic (model linear in them)")
 @click.option("--frame", "frames", multiple=True, help="also form the pose T:LINK and "
               "Jacobian J:LINK of this link (body name or 1-based number; repeatable)")
+@click.option("--coriolis-matrix", is_flag=True, help="also form the Coriolis matrix Cm "
+              "(Cm q̇ = q̇ᵀCq̇); eval gives Cm from C without it")
 @quiet_option
 @reports_errors
 def form(mechanism: str, db: str, replace: bool, numeric: bool, symbolic_inertia: bool,
-         frames: tuple[str, ...], quiet: bool) -> None:
+         frames: tuple[str, ...], coriolis_matrix: bool, quiet: bool) -> None:
     """graph_form: form the Newton–Euler model of MECHANISM (YAML, JSON or URDF)."""
     with Progress(quiet) as out:
         out.set("graph_form")
         r = open_model(db).form(mechanism, replace=replace, numeric=numeric,
-                                symbolic_inertia=symbolic_inertia, frames=frames)
+                                symbolic_inertia=symbolic_inertia, frames=frames,
+                                coriolis_matrix=coriolis_matrix)
         _print_warnings(r, out)
         if not quiet:
             _print_form(r, out)
@@ -455,7 +458,7 @@ def eval_(db: str, q: str | None, qd: str | None, qdd: str | None, sigma: str | 
 @db_option
 @click.option("--lang", type=click.Choice(LANGS), default="text")
 @click.option("--quantity", multiple=True, help="quantities or single elements to print "
-              "(H, C, G, B, P, Cm, 'T:LINK', 'J:LINK', 'H[1,2]'; default: all but Cm)")
+              "(H, C, G, B, P, Cm, 'T:LINK', 'J:LINK', 'H[1,2]'; default: all)")
 @click.option("--element", multiple=True, help="one element to print, e.g. 'H[1,2]' "
               "(repeatable)")
 @name_option
@@ -551,10 +554,12 @@ def _report(r: RunResult, lang: str, out: Progress) -> None:
 @click.option("--plot", type=click.Path(dir_okay=False), help="PNG of operations per pass")
 @click.option("--frame", "frames", multiple=True, help="also form the pose T:LINK and "
               "Jacobian J:LINK of this link (body name or 1-based number; repeatable)")
+@click.option("--coriolis-matrix", is_flag=True, help="also form the Coriolis matrix Cm")
 @quiet_option
 @reports_errors
 def run(mechanism: str, db: str, lang: str, output: str | None, replace: bool,
-        name: str | None, plot: str | None, frames: tuple[str, ...], quiet: bool) -> None:
+        name: str | None, plot: str | None, frames: tuple[str, ...], coriolis_matrix: bool,
+        quiet: bool) -> None:
     """The main job: form, reduce and print the model of MECHANISM.
 
     A model of the same MECHANISM already in --db is resumed where it stopped; a model of
@@ -569,7 +574,7 @@ def run(mechanism: str, db: str, lang: str, output: str | None, replace: bool,
     m = open_model(db)
     with Progress(quiet) as out:
         r = m.run(mechanism, lang=lang, replace=replace, name=name, frames=frames,
-                  before_step=out.set)
+                  coriolis_matrix=coriolis_matrix, before_step=out.set)
         out.set("")
         if r.form is not None:
             _print_warnings(r.form, out)

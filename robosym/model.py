@@ -212,11 +212,12 @@ class Model:
 
     def form(self, mechanism: str | Mechanism, *, replace: bool = False,
              numeric: bool = False, symbolic_inertia: bool = False,
-             frames: Sequence[str] = ()) -> FormResult:
+             frames: Sequence[str] = (), coriolis_matrix: bool = False) -> FormResult:
         """graph_form: load the mechanism (a YAML, JSON or URDF path, or a
         :class:`~robosym.mechanism.Mechanism`), form its model by Newton–Euler into the
         calculating graph (phase Starting graph).  ``frames``: links (body names or 1-based
-        numbers) whose pose T:<link> and Jacobian J:<link> are formed too.  Refuses to
+        numbers) whose pose T:<link> and Jacobian J:<link> are formed too;
+        ``coriolis_matrix``: the Coriolis matrix Cm is formed too.  Refuses to
         replace a stored model unless ``replace``."""
         from robosym.loaders import load_mechanism
         from robosym.newton_euler import form_graph
@@ -228,7 +229,8 @@ class Model:
             mech = mech.numeric()
         if not replace and self._exists():
             self._refuse_replace()
-        graph = form_graph(mech, symbolic_inertia=symbolic_inertia, frames=frames)
+        graph = form_graph(mech, symbolic_inertia=symbolic_inertia, frames=frames,
+                           coriolis_matrix=coriolis_matrix)
         ensure_database(self.db)
         self.activity = ("form", ph.FORM.target)
         with self.session(write=True) as s:
@@ -242,7 +244,8 @@ class Model:
                 s, mech, graph, ph.STARTING_GRAPH,
                 {"numeric": numeric, "symbolic_inertia": symbolic_inertia,
                  "source_path": mechanism if isinstance(mechanism, str) else None,
-                 **({"frames": [str(f) for f in frames]} if frames else {})},
+                 **({"frames": [str(f) for f in frames]} if frames else {}),
+                 **({"coriolis_matrix": True} if coriolis_matrix else {})},
             )
             cost = graph_cost(graph)
             rows = store.count_rows(s, gid)
@@ -549,6 +552,7 @@ class Model:
 
     def run(self, mechanism: str, *, lang: str = "c", replace: bool = False,
             name: str | None = None, frames: Sequence[str] = (),
+            coriolis_matrix: bool = False,
             before_step: Callable[[str], None] | None = None,
             progress: Callable[[StepResult], None] | None = None) -> RunResult:
         """form + reduce + print.  A model of the same mechanism already in the database is
@@ -566,14 +570,16 @@ class Model:
                 same = m is not None and m.source_document == mech.source_text \
                     and not info.options.get("numeric") \
                     and not info.options.get("symbolic_inertia") \
-                    and info.options.get("frames", []) == [str(f) for f in frames]
+                    and info.options.get("frames", []) == [str(f) for f in frames] \
+                    and bool(info.options.get("coriolis_matrix")) == coriolis_matrix
             if not same:
                 self._refuse_replace(info)
             resumed = ph.describe(info.graph_phase, info.expr_phase)
         if resumed is None:
             if before_step:
                 before_step("graph_form")
-            formed = self.form(mechanism, replace=replace, frames=frames)
+            formed = self.form(mechanism, replace=replace, frames=frames,
+                               coriolis_matrix=coriolis_matrix)
         start = self.status()
         done: list[StepResult] = []
         if not (resumed and start.reduced and start.phase["graph_code"] == ph.REDUCED_GRAPH):

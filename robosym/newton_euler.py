@@ -414,8 +414,8 @@ P_FORMS = ("recursive", "formula")
 
 
 def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
-               p_form: str = "recursive", frames: Sequence[str | int] = ()
-               ) -> CalculatingGraph:
+               p_form: str = "recursive", frames: Sequence[str | int] = (),
+               coriolis_matrix: bool = False) -> CalculatingGraph:
     """Form P = H q̈ + q̇ᵀC q̇ + hG + Bσ of ``mech`` into a calculating graph.
 
     Type-2 inputs: S{i}, C{i} (revolute) or q{i} (prismatic), qd{i}, qdd{i}, sigma{l}.
@@ -429,7 +429,9 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
     Pᵢ = Σⱼ Hᵢⱼq̈ⱼ + Σ Cᵢⱼₖq̇ⱼq̇ₖ + Gᵢ + Σₗ Bᵢₗσₗ over the element variables.
     H, C, G and B do not depend on it.
 
-    Also formed: the Coriolis matrix Cm (:func:`form_Cm`) and, for the links ``frames``
+    Formed on request: the Coriolis matrix Cm (:func:`form_Cm`, with ``coriolis_matrix``;
+    off by default so that the printed model, its signature and its operation count stay
+    those of P = H q̈ + q̇ᵀC q̇ + hG + Bσ) and, for the links ``frames``
     (body names or 1-based numbers), their pose T:<link> and Jacobian J:<link>
     (:func:`robosym.frame_kinematics.form_frames`; see :mod:`robosym.quantities`).
     """
@@ -445,6 +447,7 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
     codes = (form_H(b, tau, elements), form_C(b, tau, elements), form_G(b, tau, elements),
              form_B(b, kin, mech, elements))
     form_P(b, mech, kin, inputs, grav, codes, symbolic_inertia, p_form, elements)
-    form_Cm(b, inputs, codes[1], elements)
+    if coriolis_matrix:
+        form_Cm(b, inputs, codes[1], elements)
     form_frames(b, mech, kin, frames, elements)
     return b.graph(elements)

@@ -277,7 +277,7 @@ class Printer:
         have = [q for q in qty.BASE if q != "B" or self.nc]
         have += sorted({e.quantity for e in self.graph.elements} - set(have),
                        key=qty.order_key)
-        if not chosen:  # the dynamic model and the frames; Cm only when asked
+        if not chosen:  # all the model has
             return [q for q in have if qty.spec(q).default]
         full: list[str] = []
         for item in chosen:

@@ -15,7 +15,7 @@ C          n × n × n     j <= k;  C[i][k][j] = C[i][j][k]            C[i][j][k
 G          n             every i (hG = G)                            G[i], hG[i]
 B          n × k         every (i, l)                                B[i,l]
 P          n             every i                                     P[i]
-Cm         n × n         every (i, j): Cmᵢⱼ = Σₖ Cᵢⱼₖ q̇ₖ              Cm[i,j]
+Cm         n × n         every (i, j): Cmᵢⱼ = Σₖ Cᵢⱼₖ q̇ₖ              Cm[i,j]   (on request)
 T:<link>   3 × 4         (r, c, b): [R₀ᵦ | p₀ᵦ], b the body index     T:<link>[r,c]
 J:<link>   6 × n         (r, j, b): rows v (1–3) then ω (4–6)         J:<link>[r,j]
 =========  ============  ==========================================  =====================
@@ -71,7 +71,7 @@ SPECS: dict[str, QuantitySpec] = {s.kind: s for s in (
     QuantitySpec("B", lambda n, k: (n, k), "", "B[i,l]", "chain closure matrix"),
     QuantitySpec("P", lambda n, k: (n,), "", "P[i]", "joint torques/forces", expand=False),
     QuantitySpec("Cm", lambda n, k: (n, n), "", "Cm[i,j]",
-                 "Coriolis matrix Cm = sum_k C[:, :, k] qd_k", default=False, expand=False),
+                 "Coriolis matrix Cm = sum_k C[:, :, k] qd_k", expand=False),
     QuantitySpec("T", lambda n, k: (3, 4), "", "T:<link>[r,c]",
                  "pose [R | p] of the link in the base frame", per_frame=True),
     QuantitySpec("J", lambda n, k: (6, n), "", "J:<link>[r,j]",

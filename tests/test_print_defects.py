@@ -251,8 +251,7 @@ def test_each_computed_line_names_its_database_variable(p2r: str) -> None:
         for _target, name, c in notes:
             assert by_code[int(c)].name == name
         assert {int(c) for *_, c in notes} >= {e.code for e in graph.elements
-                                              if by_code[e.code].type == 3
-                                              and e.quantity != "Cm"}  # Cm: when asked
+                                              if by_code[e.code].type == 3}
 
 
 # -- 9.10: single elements ------------------------------------------------------------------

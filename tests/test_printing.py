@@ -332,8 +332,8 @@ def test_chosen_quantities_only(models: dict[str, str], quantities: list[str],
 def test_header_count_is_the_status_count(models: dict[str, str]) -> None:
     db = models["puma560"]
     ops = status_db(db).operations
-    for lang in ("text", "python", "c"):  # the whole model: Cm is printed only when asked
-        c = header_count(print_db(db, lang, ["H", "C", "G", "P", "Cm"]))
+    for lang in ("text", "python", "c"):
+        c = header_count(print_db(db, lang, []))
         assert c.as_dict() == ops
 
 
@@ -481,9 +481,8 @@ def test_hostile_names(tmp_path: Path) -> None:
     ref = Plan(graph).evaluate(4, 0, st, params)
     ref0 = Plan(graph).evaluate(4, 0, st)
     for lang in ("text", "python", "c"):
-        code = print_db(db, lang, [])  # the default: everything but Cm
-        assert count_operators(code) == header_count(code) == graph_cost(graph, [
-            e.code for e in graph.elements if e.quantity != "Cm"])
+        code = print_db(db, lang, [])
+        assert count_operators(code) == header_count(code) == graph_cost(graph)
         for line in code.splitlines():  # what the names say stays inside comments
             if "os.system" in line or "exit(1)" in line:
                 assert line.startswith(("# ", " * ")), line

@@ -68,7 +68,7 @@ def test_table_shapes_names_and_storage() -> None:
 def test_coriolis_matrix_matches_pinocchio(which: str) -> None:
     mech = MECHS[which]()
     n = mech.n
-    graph = form_graph(mech)
+    graph = form_graph(mech, coriolis_matrix=True)
     model = model_from_mechanism(mech)
     data = model.createData()
     q, qd = _states(n, 3, 2)
@@ -88,7 +88,7 @@ def test_hdot_minus_2cm_is_skew(which: str) -> None:
     n = mech.n
     model = model_from_mechanism(mech)
     data = model.createData()
-    graph = form_graph(mech)
+    graph = form_graph(mech, coriolis_matrix=True)
     q, qd = _states(n, 2, 3)
     out = evaluate_graph(graph, n, 0, q, qd, params=mech.parameters)
     h = 1e-6
@@ -130,7 +130,7 @@ def test_poses_and_jacobians_match_pinocchio(which: str) -> None:
 def test_frames_only_when_asked_and_by_number() -> None:
     mech = samples.puma560()
     plain = {e.quantity for e in form_graph(mech).elements}
-    assert plain == {"H", "C", "G", "P", "Cm"}
+    assert plain == {"H", "C", "G", "P"}  # Cm and the frames only when asked
     both = {e.quantity for e in form_graph(mech, frames=["3", "link5", "link5"]).elements}
     assert both == plain | {"T:link3", "J:link3", "T:link5", "J:link5"}
     with pytest.raises(InputError, match="unknown link 'hand'"):
@@ -147,14 +147,14 @@ def test_printed_python_and_c_of_t_and_j(which: str, tmp_path: Path) -> None:
     mech = MECHS[which]()
     n = mech.n
     links = [mech.bodies[-1].name, mech.bodies[n // 2].name]
-    graph = form_graph(mech, frames=links)
+    graph = form_graph(mech, frames=links, coriolis_matrix=True)
     header = PrintHeader.from_mechanism(mech)
     chosen = [*(f"T:{x}" for x in links), *(f"J:{x}" for x in links), "Cm"]
     q, qd = _states(n, 3, 5)
     ref = evaluate_graph(graph, n, 0, q, qd)
     code = print_graph(graph, header, "python", chosen)
     ns: dict = {}
-    exec(compile(code, "<printed>", "exec"), ns)  # noqa: S102
+    exec(compile(code, "<printed>", "exec"), ns)
     got = ns[header.name](q, qd)
     assert sorted(got) == sorted(chosen)
     for key in chosen:
@@ -180,7 +180,7 @@ def test_printed_python_and_c_of_t_and_j(which: str, tmp_path: Path) -> None:
 
 def test_text_names_the_elements_one_based() -> None:
     mech = samples.puma560()
-    graph = form_graph(mech, frames=["link3"])
+    graph = form_graph(mech, frames=["link3"], coriolis_matrix=True)
     text = print_graph(graph, PrintHeader.from_mechanism(mech), "text",
                        ["J:3[6,1]", "Cm[1,2]"])
     assert "J:link3[6,1] = 1.0" in text and "Cm[1,2] = " in text
@@ -193,7 +193,7 @@ def test_run_with_a_frame_reduces_and_matches_pinocchio(tmp_path: Path) -> None:
     db = str(tmp_path / "m.db")
     r = CliRunner()
     res = r.invoke(cli, ["run", str(ROOT / "examples" / "puma560.yaml"), "--db", db,
-                         "--frame", "link6", "--lang", "python", "-o", str(tmp_path / "p.py"),
+                         "--frame", "link6", "--coriolis-matrix", "--lang", "python", "-o", str(tmp_path / "p.py"),
                          "--quiet"])
     assert res.exit_code == 0, res.output
     from robosym.loaders import load_mechanism
@@ -225,3 +225,17 @@ def test_run_with_a_frame_reduces_and_matches_pinocchio(tmp_path: Path) -> None:
     st = r.invoke(cli, ["status", "--db", db, "--json"])
     elements = json.loads(st.output)["elements"]
     assert elements["Cm"]["distinct"] == 36 and elements[f"J:{link}"]["distinct"] == 36
+
+
+def test_eval_gives_cm_from_c_without_the_formed_cm(tmp_path: Path) -> None:
+    from robosym.model import Model
+
+    mech = samples.puma560()
+    model = model_from_mechanism(mech)
+    data = model.createData()
+    q, qd = _states(6, 1, 8)
+    with Model(str(tmp_path / "m.db")) as m:
+        m.form(mech)
+        out = m.evaluate(q[0], qd[0])
+        assert "Cm" not in m.status().elements
+    assert rel(out["Cm"], pin.computeCoriolisMatrix(model, data, q[0], qd[0])) <= 1e-9
