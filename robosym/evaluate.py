@@ -23,9 +23,10 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
+from typing import Any, cast
 
 import numpy as np
-from sqlalchemy import bindparam, select, update
+from sqlalchemy import Table, bindparam, select, update
 from sqlalchemy.orm import Session
 
 from robosym import quantities
@@ -46,7 +47,7 @@ class State:
 
     @property
     def count(self) -> int:
-        return self.q.shape[0]
+        return int(self.q.shape[0])
 
 
 def make_state(n: int, k: int, q: object, qd: object = None, qdd: object = None,
@@ -87,11 +88,11 @@ def input_values(kind: str | None, index: int | None, st: State,
         if value is None:
             raise InputError(f"graph input {kind}[{index}] has no multiplier")
         arg = float(value) * st.q[:, index]
-        return np.sin(arg) if kind == "msin" else np.cos(arg)
-    if kind == "sin":
-        return np.sin(st.q[:, index])
-    if kind == "cos":
-        return np.cos(st.q[:, index])
+        out: np.ndarray = np.sin(arg) if kind == "msin" else np.cos(arg)
+        return out
+    if kind in ("sin", "cos"):
+        trig: np.ndarray = (np.sin if kind == "sin" else np.cos)(st.q[:, index])
+        return trig
     if kind == "q":
         return st.q[:, index]
     src = {"qd": st.qd, "qdd": st.qdd, "sigma": st.sigma}[kind or ""]
@@ -239,7 +240,8 @@ def assemble(elements: list[Element], value_of, n: int, k: int, N: int,  # type:
             a = arrays[e.quantity] = np.zeros((N, *quantities.shape(e.quantity, n, k)))
         v = value_of(e.code)
         for pos in quantities.mirrors(e.quantity, e.i, e.j, e.k):
-            a[(slice(None), *quantities.index(e.quantity, *pos))] = v
+            where: tuple[Any, ...] = (slice(None), *quantities.index(e.quantity, *pos))
+            a[where] = v
     out = {q: arrays[q] for q in ("H", "C", "G")}
     if k:
         out["B"] = arrays["B"]
@@ -283,7 +285,7 @@ def num_values(session: Session, info: ModelInfo, st: State,
     if st.count != 1:
         raise InputError("num_values evaluates one state; use the batch path for many")
     gid = info.graph_id
-    gv = t.GraphVariable.__table__
+    gv = cast(Table, t.GraphVariable.__table__)
     ga = t.GraphAddend.__table__
     gf = t.GraphFactor.__table__
     values: dict[int, float] = {}
@@ -345,7 +347,7 @@ def num_values(session: Session, info: ModelInfo, st: State,
             elif fval is not None:
                 p[1] *= fval
         for code, prod in prods.values():
-            level_vals[code] = level_vals.get(code, 0.0) + prod
+            level_vals[int(code)] = level_vals.get(int(code), 0.0) + prod
         if level_vals:
             session.execute(upd, [{"g": gid, "c": c, "v": v} for c, v in level_vals.items()])
             values.update(level_vals)

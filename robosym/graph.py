@@ -41,10 +41,9 @@ COMPUTED = VariableType.COMPUTED
 # (mimic joints, robosym.mimic) are sin(k·q[index]), cos(k·q[index]) with k = ``value``.
 InputKind = Literal["sin", "cos", "q", "qd", "qdd", "sigma", "msin", "mcos"]
 
-# The model's quantities: H (n×n, symmetric), C (n×n×n, C[i][j][k] = C[i][k][j]),
-# G = hG (n), B (n×k), P (n).
-Quantity = Literal["H", "C", "G", "B", "P"]
-QUANTITIES: tuple[Quantity, ...] = ("H", "C", "G", "B", "P")
+# A quantity's name as the one table robosym.quantities declares them: H, C, G, B, P, Cm,
+# T:<link>, J:<link> (the frame names are the mechanism's, so the type is open).
+Quantity = str
 
 
 @dataclass

@@ -33,6 +33,7 @@ from .graph import (
     reachable,
 )
 from .mechanism import Lin
+from .numeric import FloatVector
 
 Poly = P.Poly
 Vec3 = tuple[Poly, Poly, Poly]
@@ -55,7 +56,7 @@ class GraphBuilder:
     def __init__(self) -> None:
         self.variables: dict[int, Variable] = {}
         self.expr: dict[int, Poly] = {}
-        self._cons: dict[tuple, int] = {}
+        self._cons: dict[tuple[object, ...], int] = {}
         self._constants: dict[float, int] = {}
         self._params: dict[str, int] = {}
         self._names: set[str] = set()
@@ -182,7 +183,7 @@ class GraphBuilder:
 
 
 # ---- vector helpers over atoms -----------------------------------------------------------
-def cvec(v: Sequence[float]) -> Vec3:
+def cvec(v: FloatVector) -> Vec3:
     """A constant 3-vector."""
     return (P.const(v[0]), P.const(v[1]), P.const(v[2]))
 
@@ -239,7 +240,7 @@ def vnode(b: GraphBuilder, raw: Sequence[Poly], name: str) -> Vec3:
                  for c in range(3))
 
 
-def scaled(s: Poly, v: Sequence[float]) -> Vec3:
+def scaled(s: Poly, v: FloatVector) -> Vec3:
     """The atoms s·v for a variable atom s and a constant vector v."""
     return tuple(P.scale(s, float(v[c])) if v[c] != 0.0 else {}  # type: ignore[return-value]
                  for c in range(3))

@@ -95,12 +95,14 @@ def joint_kinematics(b: GraphBuilder, mech: Mechanism, sc: list[tuple[int, int] 
             rs.append(tuple(b.node(t[r], f"r{i + 1}{'xyz'[r]}") for r in range(3)))  # type: ignore[arg-type]
         else:
             qv = sc[i]
+            if not isinstance(qv, int):
+                raise RuntimeError(f"joint {i + 1}: a prismatic joint has one input, q")
             Ra = snap_array(Ro @ a)
             Qs.append(tuple(tuple(P.const(Ro[r, c]) for c in range(3)) for r in range(3)))  # type: ignore[arg-type]
             comps = []
             for r in range(3):
                 e = dict(t[r])
-                P.add_term_into(e, (qv,), float(Ra[r]))  # type: ignore[arg-type]
+                P.add_term_into(e, (qv,), float(Ra[r]))
                 comps.append(b.node(e, f"r{i + 1}{'xyz'[r]}"))
             rs.append(tuple(comps))  # type: ignore[arg-type]
     return Kinematics(Qs, rs, [np.asarray(x.axis, dtype=float) for x in mech.bodies],

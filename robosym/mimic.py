@@ -35,10 +35,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import cast
 
 from . import poly as P
-from .graph import Element, Quantity
+from .graph import Element
 from .graph_builder import GraphBuilder, Poly
 from .kinematics import JointInputs
 from .mechanism import Mechanism, snap
@@ -167,5 +166,5 @@ def couple_elements(b: GraphBuilder, mech: Mechanism, elements: list[Element]
                  "B": f"B{i + 1}_{j + 1}"}.get(qty, f"{qty}{i + 1}")
         code = b.define(p, label)
         b.rename(code, label)
-        out.append(Element(cast(Quantity, qty), i, j, k, code))
+        out.append(Element(qty, i, j, k, code))
     return out

@@ -1,0 +1,389 @@
+"""The printer base: what every language shares — the header object a printer needs
+(:class:`PrintHeader`), the element positions of each quantity, and :class:`Printer`, which
+chooses the reachable variables, names them and walks them in level order; a language is a
+subclass that sets its syntax as class attributes (:mod:`robosym.printing.languages`)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+from robosym import quantities as qty
+from robosym import store
+from robosym.errors import InputError
+from robosym.graph import (
+    COMPUTED,
+    CONSTANT,
+    PARAMETER,
+    CalculatingGraph,
+    Element,
+    compute_levels,
+    reachable,
+)
+from robosym.opcount import OpCount, graph_cost
+from robosym.passes.graph_choice import parse_element
+from robosym.printing.names import (
+    _INTERNAL,
+    Namer,
+    comment_safe,
+    format_constant,
+    function_name,
+)
+
+
+def _flat(q: str, i: int, j: int, k: int, n: int, nc: int) -> int:
+    return qty.flat(q, i, j, k, n, nc)
+
+
+def _element_name(q: str, i: int, j: int, k: int) -> str:
+    """1-based name of an element as graph_choice reads it: H[1,2], C[1][2][3], G[1]."""
+    return qty.element_name(q, i, j, k)
+
+
+def _shape(q: str, n: int, nc: int) -> tuple[int, ...]:
+    return qty.shape(q, n, nc)
+
+
+def _mirrors(e: Element) -> list[tuple[int, int, int]]:
+    """Every full-array position (i, j, k) the stored element stands for."""
+    return qty.mirrors(e.quantity, e.i, e.j, e.k)
+
+
+def _positions(q: str, n: int, nc: int, body: int = 0) -> list[tuple[int, int, int]]:
+    return qty.positions(q, n, nc, body)
+
+
+@dataclass(frozen=True)
+class PrintHeader:
+    """What printing needs to know of the model besides its graph (no database).
+
+    ``parameters``: nominal values by graph variable name; a parameter not listed takes the
+    value stored in its graph variable."""
+
+    name: str
+    joint_names: Sequence[str]
+    joint_kinds: Sequence[str]
+    n: int
+    n_constraints: int = 0
+    parameters: Mapping[str, float | None] = field(default_factory=dict)
+
+    @classmethod
+    def from_info(cls, info: store.ModelInfo) -> PrintHeader:
+        return cls(info.name, list(info.joint_names), list(info.joint_kinds), info.n,
+                   info.n_constraints, dict(info.options.get("parameters", {})))
+
+    @classmethod
+    def from_mechanism(cls, mech: Any) -> PrintHeader:
+        """The header of a :class:`robosym.mechanism.Mechanism` formed in memory (its
+        coordinates: the joints less the mimic joints, :mod:`robosym.mimic`)."""
+        return cls(mech.name, list(mech.coordinate_names), list(mech.coordinate_kinds),
+                   mech.n_coordinates, mech.n_constraints, {})
+
+
+@dataclass
+class Statement:
+    """One line of the computation: ``target = expr`` (``kind``: 'fn', 'temp', 'element',
+    'copy', 'zero', 'input')."""
+
+    kind: str
+    target: str
+    expr: str
+    note: str = ""  # the graph variable's database name and code
+
+
+class Printer:
+    """The language-independent part: which variables, in which order, under which names,
+    and every expression with exactly the operators of the operation count.  Subclasses set
+    the language's details as class attributes and write the frame around the body."""
+
+    lang: ClassVar[str] = ""
+    comment: ClassVar[str] = "# {}"
+    statement: ClassVar[str] = "{target} = {expr}"
+    temp_statement: ClassVar[str] = "{target} = {expr}"
+    indent: ClassVar[str] = ""
+    sin: ClassVar[str] = "sin"
+    cos: ClassVar[str] = "cos"
+    q_input: ClassVar[str] = "q{i1}"      # how joint i's q appears inside sin()/cos()
+    inputs: ClassVar[dict[str, str]] = {}  # kind -> read of the input (empty: a bare name)
+    print_zeros: ClassVar[bool] = False     # zero elements written explicitly
+    print_mirrors: ClassVar[bool] = True    # H[j,i] and C[i][k][j] written too
+
+    line_comment: ClassVar[str] = "# {}"
+
+    def __init__(self, graph: CalculatingGraph, info: PrintHeader,
+                 quantities: Sequence[str], name: str | None = None) -> None:
+        self.graph, self.info = graph, info
+        self.n, self.nc = info.n, info.n_constraints
+        self.chosen_name = None if name is None else function_name(name)
+        self.partial: dict[str, set[tuple[int, int, int]]] = {}
+        self.frames = qty.frames_of((e.quantity, e.k) for e in graph.elements)
+        self.quantities = self._choose(quantities)
+        self.elements = sorted(
+            (e for e in graph.elements if e.quantity in self.quantities
+             and (e.quantity not in self.partial
+                  or (e.i, e.j, e.k) in self.partial[e.quantity])),
+            key=lambda e: (qty.order_key(e.quantity), e.i, e.j, e.k))
+        roots = [e.code for e in self.elements]
+        self.cost: OpCount = graph_cost(graph, roots)
+        self.live = reachable(graph, roots)
+        self.by_code = graph.by_code()
+        self.addends: dict[int, list[tuple[float, tuple[int, ...]]]] = {}
+        for a in graph.addends:
+            if a.code in self.live:
+                self.addends.setdefault(a.code, []).append((a.value, a.factors))
+        levels = compute_levels(graph)
+        self.order = sorted(self.live, key=lambda c: (levels.get(c, 0), c))
+        self.used_kinds = {self.by_code[c].input_kind for c in self.live
+                           if c in self.by_code and self.by_code[c].type not in
+                           (CONSTANT, PARAMETER, COMPUTED)}
+        self._name_things()
+
+    # -- choosing and naming ---------------------------------------------------------------
+
+    def _choose(self, chosen: Sequence[str]) -> list[str]:
+        """Whole quantities (``H``) and single elements (``H[1,2]``, as graph_choice reads
+        them); an element's quantity is printed with only its chosen elements."""
+        have = [q for q in qty.BASE if q != "B" or self.nc]
+        have += sorted({e.quantity for e in self.graph.elements} - set(have),
+                       key=qty.order_key)
+        if not chosen:  # all the model has
+            return [q for q in have if qty.spec(q).default]
+        full: list[str] = []
+        for item in chosen:
+            text = str(item).strip()
+            if "[" in text:
+                Q, i, j, k = parse_element(text, self.n, self.frames)
+                if Q == "B" and j >= self.nc:
+                    raise InputError(f"bad element name {comment_safe(text)!r}: B has "
+                                     f"{self.nc} column(s)")
+            else:
+                try:
+                    Q = qty.resolve(text, self.frames)
+                except InputError as exc:
+                    raise InputError(f"{comment_safe(str(exc), 200)}; choose from "
+                                     + ", ".join(comment_safe(q, 40) for q in have)
+                                     + " or an element such as H[1,2]") from None
+            if Q not in have:
+                why = "it has no closure" if Q == "B" else "formed before it existed"
+                raise InputError(f"the model of {comment_safe(self.info.name)} has no "
+                                 f"{comment_safe(Q)} ({why})")
+            if "[" in text:
+                self.partial.setdefault(Q, set()).add((i, j, k))
+            elif Q not in full:
+                full.append(Q)
+        for Q in full:
+            self.partial.pop(Q, None)
+        return sorted((q for q in have if q in full or q in self.partial),
+                      key=qty.order_key)
+
+    def _name_things(self) -> None:
+        namer = Namer()
+        if self.chosen_name is not None:
+            namer.used.add(self.chosen_name)
+            self.function_name = self.chosen_name
+        else:
+            self.function_name = namer.identifier(self.info.name, "model")
+        # The arrays of the quantities: H, C, ... as they are; a frame's T_<link>, J_<link>.
+        self.ident = {q: q if q in _INTERNAL else namer.identifier(q.replace(":", "_"), "F")
+                      for q in self.quantities}
+        self.parameters = [self.by_code[c] for c in sorted(self.live)
+                           if c in self.by_code and self.by_code[c].type == PARAMETER]
+        self.param_names = {v.code: namer.identifier(v.name, "p") for v in self.parameters}
+        self.joint_names = [comment_safe(j, 40) for j in self.info.joint_names]
+        # Element variables written straight into their element: one element, no other use.
+        uses: dict[int, int] = {}
+        for c in self.live:
+            for _, fs in self.addends.get(c, ()):
+                for f in set(fs):
+                    uses[f] = uses.get(f, 0) + 1
+        per_code: dict[int, list[Element]] = {}
+        for e in self.elements:
+            per_code.setdefault(e.code, []).append(e)
+        self.element_of: dict[int, Element] = {
+            c: es[0] for c, es in per_code.items()
+            if len(es) == 1 and not uses.get(c) and self.by_code[c].type == COMPUTED}
+        self.per_code = per_code
+        self.names: dict[int, str] = {}
+        t = 0
+        mimic = 0  # mimic inputs SM1 = sin(k*q[i]), CM1 = cos(k*q[i]) (robosym.mimic)
+        for c in self.order:
+            v = self.by_code[c]
+            if v.type == PARAMETER:
+                self.names[c] = self.param_names[c]
+            elif v.type == CONSTANT:
+                self.names[c] = self._constant(v.value or 0.0)
+            elif v.input_kind in ("msin", "mcos"):
+                mimic += 1
+                self.names[c] = f"{'SM' if v.input_kind == 'msin' else 'CM'}{mimic}"
+            elif v.type != COMPUTED:
+                self.names[c] = self._input_name(v.input_kind, v.input_index)
+            elif c not in self.element_of:
+                t += 1
+                self.names[c] = f"t{t}"
+
+    @staticmethod
+    def _input_name(kind: str | None, index: int | None) -> str:
+        prefix = {"sin": "S", "cos": "C", "q": "q", "qd": "qd", "qdd": "qdd", "sigma": "sigma"}
+        if kind not in prefix or index is None:
+            raise InputError(f"graph input of unknown kind {kind!r}; it cannot be printed")
+        return f"{prefix[kind]}{index + 1}"
+
+    def nominal(self, v: Any) -> float | None:
+        """The nominal value of parameter variable ``v`` (the header's, else the stored)."""
+        val = self.info.parameters.get(v.name, v.value)
+        return None if val is None else float(val)
+
+    def note(self, code: int) -> str:
+        v = self.by_code[code]
+        return f"{comment_safe(v.name, 40)} (code {code})"
+
+    @staticmethod
+    def _constant(x: float) -> str:
+        s = format_constant(x)
+        return f"({s})" if s.startswith("-") else s
+
+    # -- expressions -----------------------------------------------------------------------
+
+    def expression(self, code: int) -> str:
+        """Σ k·Πx of a computed variable with exactly its counted operators."""
+        terms = self.addends.get(code, [])
+        if not terms:
+            return "0.0"
+        out = []
+        for pos, (k, fs) in enumerate(terms):
+            names = [self.names[f] for f in fs]
+            neg = math.copysign(1.0, k) < 0
+            mag = abs(k)
+            if not names:
+                body = format_constant(mag)
+            elif mag == 1.0:
+                body = "*".join(names)
+            else:
+                body = "*".join([format_constant(mag), *names])
+            if pos == 0:
+                out.append(("-" if neg else "") + body)
+            else:
+                out.append((" - " if neg else " + ") + body)
+        return "".join(out)
+
+    def unused_inputs(self) -> list[str]:
+        """The inputs of the fixed signature this model does not read."""
+        used = set(self.used_kinds)
+        if used & {"sin", "cos", "msin", "mcos"}:
+            used.add("q")
+        out = [a for a in ("q", "qd", "qdd", "sigma") if a not in used]
+        if not self.parameters:
+            out.append("param")
+        return out
+
+    # -- language hooks --------------------------------------------------------------------
+
+    def element_target(self, q: str, i: int, j: int, k: int) -> str:
+        raise NotImplementedError
+
+    def input_read(self, kind: str, index: int) -> str:
+        return self.inputs[kind].format(i=index, i1=index + 1)
+
+    def frame(self, header: list[str], body: list[str]) -> str:
+        raise NotImplementedError
+
+    # -- the body --------------------------------------------------------------------------
+
+    def statements(self) -> list[Statement]:
+        out: list[Statement] = []
+        for c in self.order:
+            v = self.by_code[c]
+            if v.type == COMPUTED:
+                expr = self.expression(c)
+                if c in self.element_of:
+                    e = self.element_of[c]
+                    out.append(Statement("element", self.element_target(e.quantity, e.i, e.j,
+                                                                        e.k), expr, self.note(c)))
+                    out.extend(self._mirror_statements(e))
+                    continue
+                out.append(Statement("temp", self.names[c], expr, self.note(c)))
+            elif v.input_kind in ("sin", "cos") and v.input_index is not None:
+                fn = self.sin if v.input_kind == "sin" else self.cos
+                arg = self.q_input.format(i=v.input_index, i1=v.input_index + 1)
+                out.append(Statement("fn", self.names[c], f"{fn}({arg})"))
+            elif v.input_kind in ("msin", "mcos") and v.input_index is not None:
+                fn = self.sin if v.input_kind == "msin" else self.cos
+                arg = self.q_input.format(i=v.input_index, i1=v.input_index + 1)
+                k = self._constant(float(v.value if v.value is not None else 1.0))
+                out.append(Statement("fn", self.names[c], f"{fn}({k}*{arg})"))
+            elif v.type not in (CONSTANT, PARAMETER) and self.inputs:
+                assert v.input_kind is not None and v.input_index is not None
+                out.append(Statement("input", self.names[c],
+                                     self.input_read(v.input_kind, v.input_index)))
+            if c in self.per_code and c not in self.element_of:
+                for e in self.per_code[c]:
+                    out.append(Statement("element", self.element_target(
+                        e.quantity, e.i, e.j, e.k), self.names[c]))
+                    out.extend(self._mirror_statements(e))
+        if self.print_zeros:
+            written = {(e.quantity, *m) for e in self.elements for m in _mirrors(e)}
+            for q in self.quantities:
+                if q in self.partial:  # only the chosen elements (zero: not in the graph)
+                    positions = sorted({m for i, j, k in self.partial[q]
+                                        for m in _mirrors(Element(q, i, j, k, 0))})
+                else:
+                    positions = _positions(q, self.n, self.nc, self.frames.get(
+                        qty.link_of(q) or "", 0))
+                for pos in positions:
+                    if (q, *pos) not in written:
+                        out.append(Statement("zero", self.element_target(q, *pos), "0.0"))
+        return out
+
+    def _mirror_statements(self, e: Element) -> list[Statement]:
+        if not self.print_mirrors:
+            return []
+        first = (e.i, e.j, e.k)
+        src = self.element_target(e.quantity, *first)
+        return [Statement("copy", self.element_target(e.quantity, *m), src)
+                for m in _mirrors(e) if m != first]
+
+    def body_lines(self) -> list[str]:
+        lines = []
+        for s in self.statements():
+            tmpl = self.temp_statement if s.kind in ("temp", "fn", "input") else self.statement
+            line = self.indent + tmpl.format(target=s.target, expr=s.expr)
+            if s.note:
+                line += "  " + self.line_comment.format(s.note)
+            lines.append(line)
+        return lines
+
+    # -- header ----------------------------------------------------------------------------
+
+    def header_lines(self) -> list[str]:
+        c = self.cost
+        joints = ", ".join(f"{i + 1} {name} ({comment_safe(kind, 12)})" for i, (name, kind)
+                           in enumerate(zip(self.joint_names, self.info.joint_kinds, strict=False)))
+        lines = [
+            f"model {comment_safe(self.info.name)}: dynamic model "
+            "P = H(q) qdd + qd' C(q) qd + G(q) + B(q) sigma, printed by robosym",
+            f"joints ({self.n}): {joints}",
+        ]
+        if self.nc:
+            lines.append(f"closure constraints: {self.nc} (columns of B, reactions sigma)")
+        lines += ["quantities: " + ", ".join(comment_safe(q, 60) for q in self.quantities)]
+        for q in self.partial:
+            lines.append(f"{comment_safe(q, 60)}: only " + ", ".join(
+                comment_safe(_element_name(q, *key), 80) for key in
+                                                    sorted(self.partial[q]))
+                         + " (and mirrors) are computed; the other entries are not written")
+        lines += [
+            f"operations: mul {c.mul}, add {c.add}, fn {c.fn}, total {c.total}",
+            "(S1 = sin q1, C1 = cos q1, qd1 = dq1/dt, qdd1 = d2q1/dt2, sigma1 = reaction 1)",
+            "each computed line names its database variable: graph_variable.name (code)",
+        ]
+        return lines
+
+    def print(self) -> str:
+        return self.frame(self.header_lines(), self.body_lines())
+
+    def commented(self, lines: Sequence[str]) -> list[str]:
+        return [self.comment.format(line) for line in lines]
+
+

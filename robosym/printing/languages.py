@@ -1,0 +1,390 @@
+"""The printed languages, each a thin :class:`~robosym.printing.base.Printer` subclass:
+text, Python (NumPy), C99, a SymPy module, a MATLAB/Octave function file, a C++/Eigen
+header."""
+
+from __future__ import annotations
+
+import re
+from typing import ClassVar
+
+from robosym import quantities as qty
+from robosym.graph import (
+    COMPUTED,
+    CONSTANT,
+    PARAMETER,
+)
+from robosym.printing.base import Printer, _element_name, _flat, _shape
+from robosym.printing.names import comment_safe, format_constant
+
+
+class TextPrinter(Printer):
+    """The model as the paper prints it: assignments in level order, 1-based elements."""
+
+    lang = "text"
+    print_mirrors = False
+
+    def element_target(self, q: str, i: int, j: int, k: int) -> str:
+        return _element_name(q, i, j, k) if ":" not in q else comment_safe(
+            _element_name(q, i, j, k), 260)
+
+    def header_lines(self) -> list[str]:
+        lines = super().header_lines()
+        if self.parameters:
+            lines.append("parameters: " + ", ".join(
+                f"{self.param_names[v.code]} = "
+                + ("(no value)" if self.nominal(v) is None
+                   else format_constant(self.nominal(v)))  # type: ignore[arg-type]
+                for v in self.parameters))
+        lines.append("H[i,j] = H[j,i] and C[i][j][k] = C[i][k][j]; elements not listed are 0")
+        return lines
+
+    def frame(self, header: list[str], body: list[str]) -> str:
+        out = [*self.commented(header), "", "# begin computation", *body]
+        out += ["# end computation", ""]
+        return "\n".join(out)
+
+
+class PythonPrinter(Printer):
+    """A module that needs only NumPy; the function is vectorised over leading batch axes."""
+
+    lang = "python"
+    indent = "    "
+    sin, cos = "np.sin", "np.cos"
+    q_input = "q[..., {i}]"
+    inputs: ClassVar[dict[str, str]] = {
+        "q": "q[..., {i}]", "qd": "qd[..., {i}]", "qdd": "qdd[..., {i}]",
+        "sigma": "sigma[..., {i}]"}
+
+    def element_target(self, q: str, i: int, j: int, k: int) -> str:
+        idx = qty.index(q, i, j, k)
+        return f"{self.ident[q]}[..., {', '.join(str(x) for x in idx)}]"
+
+    def frame(self, header: list[str], body: list[str]) -> str:
+        f, n, nc = self.function_name, self.n, self.nc
+        unused = self.unused_inputs()
+        out = [*self.commented(header), "", "import numpy as np", ""]
+        out.append(f"N_JOINTS = {n}")
+        out.append(f"N_CONSTRAINTS = {nc}")
+        out.append("PARAMETERS = {")
+        for v in self.parameters:
+            nom = self.nominal(v)
+            out.append(f"    {v.name!r}: {'None' if nom is None else format_constant(nom)},")
+        out.append("}")
+        out += ["", "", f"def {f}(q, qd=None, qdd=None, sigma=None, params=None):"]
+        example = (f"{f}(q, qd=qd, qdd=qdd" + (", sigma=sigma" if nc else "")
+                   + (", params={name: value}" if self.parameters else "") + ")")
+        ignored = [a if a != "param" else "params" for a in unused]
+        out += [
+            f'    """Quantities {", ".join(comment_safe(q, 60) for q in self.quantities)} of the '
+            "model; call as",
+            "",
+            f"        out = {example}",
+            "",
+            "    q, qd, qdd have shape (..., N_JOINTS), sigma (..., N_CONSTRAINTS); qd, qdd and",
+            "    sigma default to zeros; params (keys as in PARAMETERS) overrides the nominal",
+            "    PARAMETERS.  The signature is the same for every model"
+            + (f"; this one ignores {', '.join(ignored)}." if ignored else "."),
+            "    Returns a dict of arrays with the leading shape of q.",
+            '    """',
+            "    q = np.asarray(q, dtype=float)",
+        ]
+        for a, width in (("qd", "N_JOINTS"), ("qdd", "N_JOINTS"), ("sigma", "N_CONSTRAINTS")):
+            if a not in unused:
+                out.append(f"    {a} = np.zeros(q.shape[:-1] + ({width},)) if {a} is None "
+                           f"else np.asarray({a}, dtype=float)")
+        out += [
+            "    given = dict(params or {})",
+            "    unknown = sorted(set(given) - set(PARAMETERS))",
+            "    if unknown:",
+            "        raise ValueError('unknown parameter ' + repr(unknown[0]))",
+        ]
+        if self.parameters:
+            out += [
+                "    value = {**PARAMETERS, **given}",
+                "    missing = sorted(k for k, v in value.items() if v is None)",
+                "    if missing:",
+                "        raise ValueError('parameter ' + repr(missing[0]) + ' has no value')",
+            ]
+            for v in self.parameters:
+                out.append(f"    {self.param_names[v.code]} = np.asarray(value[{v.name!r}], "
+                           "dtype=float)")
+        for q in self.quantities:
+            shape = "".join(f"{d}, " for d in _shape(q, n, nc))
+            out.append(f"    {self.ident[q]} = np.zeros(q.shape[:-1] + ({shape.rstrip()}))")
+        out += ["    # begin computation", *body, "    # end computation"]
+        out.append("    return {" + ", ".join(f"{q!r}: {self.ident[q]}"
+                                          for q in self.quantities) + "}")
+        return "\n".join(out) + "\n"
+
+
+class CPrinter(Printer):
+    """One self-contained C99 function; arrays row-major, outputs filled entirely."""
+
+    lang = "c"
+    comment = " * {}"
+    line_comment = "/* {} */"
+    statement = "{target} = {expr};"
+    temp_statement = "const double {target} = {expr};"
+    indent = "    "
+    q_input = "q[{i}]"
+    inputs: ClassVar[dict[str, str]] = {
+        "q": "q[{i}]", "qd": "qd[{i}]", "qdd": "qdd[{i}]", "sigma": "sigma[{i}]"}
+    print_zeros = True
+    param_read = "param[{pos}]"
+
+    def element_target(self, q: str, i: int, j: int, k: int) -> str:
+        return f"{self.ident[q]}[{_flat(q, i, j, k, self.n, self.nc)}]"
+
+    def _arguments(self) -> list[tuple[str, str]]:
+        """The one signature of every printed model: all inputs, then the chosen outputs."""
+        args = [("const double *", a) for a in ("q", "qd", "qdd", "sigma", "param")]
+        args += [("double *", self.ident[q]) for q in self.quantities]
+        return args
+
+    def signature(self) -> str:
+        return (f"void {self.function_name}("
+                + ", ".join(f"{t}{a}" for t, a in self._arguments()) + ")")
+
+    def header_lines(self) -> list[str]:
+        n, nc = self.n, self.nc
+        sizes = {"q": n, "qd": n, "qdd": n, "sigma": nc, "param": len(self.parameters)}
+        sizes.update({self.ident[q]: qty.size(q, n, nc) for q in self.quantities})
+        lines = [*super().header_lines(), "", self.signature() + ";", ""]
+        lines.append("array lengths: " + ", ".join(
+            f"{a}[{sizes[a]}]" for _, a in self._arguments()))
+        unused = self.unused_inputs()
+        if unused:
+            lines.append("not read by this model (may be NULL): " + ", ".join(unused))
+        lines.append("row-major: H[i*n+j], C[(i*n+j)*n+k], B[i*k+j] (0-based, n = "
+                     f"{n}{f', k = {nc}' if nc else ''}); H symmetric, C[i][j][k] = C[i][k][j]")
+        return lines + self.parameter_notes()
+
+    def parameter_notes(self) -> list[str]:
+        """One header line per parameter: its position in ``param``, name and nominal."""
+        out = []
+        for pos, v in enumerate(self.parameters):
+            nom = self.nominal(v)
+            nominal = "no nominal value" if nom is None else f"nominal {format_constant(nom)}"
+            ident = self.param_names[v.code]
+            if comment_safe(v.name, 40) != ident:
+                nominal += f"; named {comment_safe(v.name, 40)} in the model"
+            out.append(f"{self.param_read.format(pos=pos)} = {ident} ({nominal})")
+        return out
+
+    def prologue(self) -> list[str]:
+        """The first lines of the function body: unread inputs (void)-ed, parameters read."""
+        out = [f"    (void){a};" for a in self.unused_inputs()]
+        out += [f"    const double {self.param_names[v.code]} = "
+                f"{self.param_read.format(pos=pos)};" for pos, v in enumerate(self.parameters)]
+        return out
+
+    def frame(self, header: list[str], body: list[str]) -> str:
+        out = ["/*", *self.commented(header), " */", "", "#include <math.h>", ""]
+        out += [self.signature(), "{", *self.prologue()]
+        out += ["    /* begin computation */", *body, "    /* end computation */", "}", ""]
+        return "\n".join(out)
+
+
+class SympyPrinter(Printer):
+    """A Python module that builds the quantities as SymPy matrices of the symbols q1..qn
+    (sin/cos of them), qd1.., qdd1.., sigma1.. and the parameters (by their names)."""
+
+    lang = "sympy"
+    indent = "    "
+    sin, cos = "sympy.sin", "sympy.cos"
+
+    def element_target(self, q: str, i: int, j: int, k: int) -> str:
+        if q == "C":
+            return f"C[{i}][{j}, {k}]"
+        return f"{q}[{i}, {j if q in ('H', 'B') else 0}]"
+
+    def symbol_names(self) -> list[str]:
+        """The inputs the chosen quantities read, as symbol names (q1, qd2, sigma1, ...)."""
+        kinds = {"sin": "q", "cos": "q", "msin": "q", "mcos": "q", "q": "q", "qd": "qd",
+                 "qdd": "qdd", "sigma": "sigma"}
+        used: set[tuple[str, int]] = set()
+        for c in self.live:
+            v = self.by_code[c]
+            if v.type in (CONSTANT, PARAMETER, COMPUTED) or v.input_kind is None \
+                    or v.input_index is None:
+                continue
+            used.add((kinds[v.input_kind], v.input_index))
+        order = ("q", "qd", "qdd", "sigma")
+        return [f"{kind}{i + 1}" for kind, i in sorted(used, key=lambda u: (order.index(u[0]),
+                                                                             u[1]))]
+
+    def parameter_symbols(self) -> dict[int, str]:
+        """The symbol name of each parameter: its name in the model, unless that is the name
+        of an input symbol (q1, qd2, ...) or two names would clash; then the identifiers."""
+        raw = {v.code: str(v.name) for v in self.parameters}
+        inputs = re.compile(r"(q|qd|qdd|sigma)[0-9]+", re.ASCII)
+        if (len(set(raw.values())) == len(raw)
+                and not any(inputs.fullmatch(x) for x in raw.values())):
+            return raw
+        return dict(self.param_names)
+
+    def frame(self, header: list[str], body: list[str]) -> str:
+        f, n, nc = self.function_name, self.n, self.nc
+        out = [*self.commented(header), "", "import sympy", ""]
+        out += [f"N_JOINTS = {n}", f"N_CONSTRAINTS = {nc}", "PARAMETERS = {"]
+        symbols = self.parameter_symbols()
+        for v in self.parameters:
+            nom = self.nominal(v)
+            out.append(f"    {symbols[v.code]!r}: "
+                       f"{'None' if nom is None else format_constant(nom)},")
+        out += ["}", "", "", f"def {f}():"]
+        out += [
+            f'    """Quantities {", ".join(self.quantities)} of the model as SymPy matrices:',
+            "    {'H': n x n, 'C': list of n n x n (C[i][j, k]), 'G': n x 1, 'B': n x k,",
+            "    'P': n x 1} (the chosen ones), of the real symbols q1..qn, qd1.., qdd1..,",
+            "    sigma1.. and the parameters (symbols named as the keys of PARAMETERS, whose",
+            "    values are the nominal ones).  Nothing is expanded; use sympy.diff, .subs,",
+            "    sympy.simplify or sympy.lambdify on the result.",
+            '    """',
+        ]
+        for s in self.symbol_names():
+            out.append(f"    {s} = sympy.Symbol({s!r}, real=True)")
+        for v in self.parameters:
+            out.append(f"    {self.param_names[v.code]} = sympy.Symbol({symbols[v.code]!r}, "
+                       "real=True)")
+        for q in self.quantities:
+            if q == "C":
+                out.append(f"    C = [sympy.zeros({n}, {n}) for _ in range({n})]")
+            else:
+                rows, cols = (*_shape(q, n, nc), 1)[:2]
+                out.append(f"    {q} = sympy.zeros({rows}, {cols})")
+        out += ["    # begin computation", *body, "    # end computation"]
+        out.append("    return {" + ", ".join(f"{q!r}: {q}" for q in self.quantities) + "}")
+        out += ["", "", 'if __name__ == "__main__":', f"    for key, value in {f}().items():",
+                "        print(key, '=', value)"]
+        return "\n".join(out) + "\n"
+
+
+class MatlabPrinter(Printer):
+    """One MATLAB / Octave function file NAME.m: vectors in, matrices out, 1-based; C is an
+    n x n x n array."""
+
+    lang = "matlab"
+    comment = "% {}"
+    line_comment = "% {}"
+    statement = "{target} = {expr};"
+    temp_statement = "{target} = {expr};"
+    indent = "  "
+    q_input = "q({i1})"
+    inputs: ClassVar[dict[str, str]] = {
+        "q": "q({i1})", "qd": "qd({i1})", "qdd": "qdd({i1})", "sigma": "sigma({i1})"}
+
+    def element_target(self, q: str, i: int, j: int, k: int) -> str:
+        idx = {"H": (i, j), "B": (i, j), "C": (i, j, k)}.get(q, (i,))
+        return f"{q}({', '.join(str(x + 1) for x in idx)})"
+
+    def signature(self) -> str:
+        return (f"function [{', '.join(self.quantities)}] = {self.function_name}"
+                "(q, qd, qdd, sigma, param)")
+
+    def header_lines(self) -> list[str]:
+        n, nc = self.n, self.nc
+        sizes = {"q": n, "qd": n, "qdd": n, "sigma": nc, "param": len(self.parameters)}
+        shapes = {"H": f"{n} x {n}", "C": f"{n} x {n} x {n}, C(i, j, k) = C(i, k, j)",
+                  "G": f"{n} x 1", "B": f"{n} x {nc}", "P": f"{n} x 1"}
+        lines = [*super().header_lines(), "",
+                 "inputs (row or column vectors): " + ", ".join(
+                     f"{a} ({sizes[a]})" for a in ("q", "qd", "qdd", "sigma", "param")),
+                 "outputs: " + "; ".join(f"{q} {shapes[q]}" for q in self.quantities)]
+        unused = self.unused_inputs()
+        if unused:
+            lines.append("not read by this model (may be [] or left out): " + ", ".join(unused))
+        for pos, v in enumerate(self.parameters):
+            nom = self.nominal(v)
+            nominal = "no nominal value" if nom is None else f"nominal {format_constant(nom)}"
+            ident = self.param_names[v.code]
+            if comment_safe(v.name, 40) != ident:
+                nominal += f"; named {comment_safe(v.name, 40)} in the model"
+            lines.append(f"param({pos + 1}) = {ident} ({nominal})")
+        if self.parameters and self._nominals() is not None:
+            lines.append("param may be left out or []: the nominal values are used")
+        return lines
+
+    def _nominals(self) -> list[float] | None:
+        values = [self.nominal(v) for v in self.parameters]
+        return None if any(x is None for x in values) else values  # type: ignore[return-value]
+
+    def frame(self, header: list[str], body: list[str]) -> str:
+        n, nc = self.n, self.nc
+        out = [self.signature(), *self.commented(header), ""]
+        nominals = self._nominals()
+        if self.parameters and nominals is not None:
+            out.append("  if nargin < 5 || isempty(param)")
+            out.append("    param = [" + ", ".join(format_constant(x) for x in nominals) + "];")
+            out.append("  end")
+        for pos, v in enumerate(self.parameters):
+            out.append(f"  {self.param_names[v.code]} = param({pos + 1});")
+        for q in self.quantities:
+            dims = _shape(q, n, nc)
+            dims = (*dims, 1) if len(dims) == 1 else dims
+            out.append(f"  {q} = zeros({', '.join(str(d) for d in dims)});")
+        out += ["  % begin computation", *body, "  % end computation", "end", ""]
+        return "\n".join(out)
+
+
+class CppPrinter(CPrinter):
+    """A C++ header with one inline function over fixed-size Eigen matrices; C is a
+    std::array of n matrices (C[i](j, k))."""
+
+    lang = "cpp"
+    comment = "// {}"
+    line_comment = "// {}"
+    sin, cos = "std::sin", "std::cos"
+    q_input = "q({i})"
+    inputs: ClassVar[dict[str, str]] = {
+        "q": "q({i})", "qd": "qd({i})", "qdd": "qdd({i})", "sigma": "sigma({i})"}
+    print_zeros = False  # the outputs are set to zero first
+    param_read = "param({pos})"
+
+    def element_target(self, q: str, i: int, j: int, k: int) -> str:
+        if q == "C":
+            return f"C[{i}]({j}, {k})"
+        return f"{q}({i}, {j if q in ('H', 'B') else 0})"
+
+    def _arguments(self) -> list[tuple[str, str]]:
+        n, nc, m = self.n, self.nc, len(self.parameters)
+        vec = "Eigen::Matrix<double, {}, 1>"
+        mat = f"Eigen::Matrix<double, {n}, {n}>"
+        types = {"q": vec.format(n), "qd": vec.format(n), "qdd": vec.format(n),
+                 "sigma": vec.format(nc), "param": vec.format(m), "H": mat,
+                 "C": f"std::array<{mat}, {n}>", "G": vec.format(n),
+                 "B": f"Eigen::Matrix<double, {n}, {nc}>", "P": vec.format(n)}
+        args = [(f"const {types[a]}& ", a) for a in ("q", "qd", "qdd", "sigma", "param")]
+        args += [(f"{types[q]}& ", q) for q in self.quantities]
+        return args
+
+    def signature(self) -> str:
+        return (f"inline void {self.function_name}("
+                + ", ".join(f"{t}{a}" for t, a in self._arguments()) + ")")
+
+    def header_lines(self) -> list[str]:
+        n, nc = self.n, self.nc
+        lines = [*Printer.header_lines(self), "", self.signature() + ";", ""]
+        unused = self.unused_inputs()
+        if unused:
+            lines.append("not read by this model (pass any value): " + ", ".join(unused))
+        lines.append(f"0-based, n = {n}{f', k = {nc}' if nc else ''}: H(i, j), C[i](j, k), "
+                     "G(i), B(i, j), P(i); H symmetric, C[i](j, k) = C[i](k, j); every "
+                     "output is overwritten")
+        return lines + self.parameter_notes()
+
+    def frame(self, header: list[str], body: list[str]) -> str:
+        guard = f"ROBOSYM_{self.function_name.upper()}_HPP"
+        out = [*self.commented(header), "", f"#ifndef {guard}", f"#define {guard}", "",
+               "#include <array>", "#include <cmath>", "", "#include <Eigen/Core>", ""]
+        out += [self.signature(), "{", *self.prologue()]
+        for q in self.quantities:
+            if q == "C":
+                out.append("    for (auto& Ci : C) Ci.setZero();")
+            else:
+                out.append(f"    {q}.setZero();")
+        out += ["    // begin computation", *body, "    // end computation", "}", "",
+                f"#endif  // {guard}", ""]
+        return "\n".join(out)
+
+
