@@ -17,7 +17,8 @@ __version__ = "0.1.0"
 
 if TYPE_CHECKING:
     from robosym.errors import DatabaseError, InputError, PhaseError, RobosymError
-    from robosym.model import Model, Status, StepResult
+    from robosym.model import Model
+    from robosym.results import Status, StepResult
 
 __all__ = ["DatabaseError", "InputError", "Model", "PhaseError", "RobosymError", "Status",
            "StepResult"]
@@ -25,10 +26,14 @@ __all__ = ["DatabaseError", "InputError", "Model", "PhaseError", "RobosymError",
 
 def __getattr__(name: str) -> Any:
     # Imported on first use: `robosym --help` and Ctrl-C handling stay fast.
-    if name in ("Model", "Status", "StepResult", "FormResult", "RunResult"):
-        from robosym import model
+    if name == "Model":
+        from robosym.model import Model
 
-        return getattr(model, name)
+        return Model
+    if name in ("Status", "StepResult", "FormResult", "RunResult"):
+        from robosym import results
+
+        return getattr(results, name)
     if name in ("DatabaseError", "InputError", "PhaseError", "RobosymError"):
         from robosym import errors
 

@@ -18,16 +18,13 @@ from __future__ import annotations
 import contextlib
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
-from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import numpy as np
-from sqlalchemy import func, insert, select
 from sqlalchemy.engine import Engine
 from sqlalchemy.orm import Session
 
 from robosym import phases as ph
-from robosym import quantities as qty
 from robosym import schema as t
 from robosym import steps, store
 from robosym.database import (
@@ -41,82 +38,7 @@ from robosym.errors import DatabaseError, InputError, PhaseError
 from robosym.graph import CalculatingGraph
 from robosym.mechanism import Mechanism
 from robosym.opcount import OpCount, graph_cost
-
-# -- what the methods return ---------------------------------------------------------------
-
-
-@dataclass
-class FormResult:
-    """graph_form's outcome: the model's name and joints, the graph's size, the time and the
-    operation count of the formed graph, and the loader's warnings."""
-
-    name: str
-    joints: list[str]
-    variables: int
-    addends: int
-    factors: int
-    seconds: float
-    warnings: list[str] = field(default_factory=list)
-    cost: OpCount = field(default_factory=OpCount)
-
-
-@dataclass
-class StepResult:
-    """One reduction step's outcome, as written to the pass log."""
-
-    command: str
-    method: str
-    phase_from: str
-    phase_to: str
-    before: OpCount
-    after: OpCount
-    seconds: float
-    note: str
-
-
-@dataclass
-class Status:
-    """What ``robosym status`` shows: phase, counts per table, variables by type and level,
-    operation count and the model's pass log.  ``model`` is None when the database holds no
-    model (then only ``database``, ``tables``, ``phase`` and ``next`` are meaningful)."""
-
-    database: str
-    tables: dict[str, int]
-    phase: dict[str, Any]
-    next: str
-    pass_log: list[dict[str, Any]] = field(default_factory=list)
-    model: str | None = None
-    joints: list[str] = field(default_factory=list)
-    joint_kinds: list[str] = field(default_factory=list)
-    n_constraints: int = 0
-    reduced: bool = False
-    variables_by_type_level: dict[str, dict[str, int]] = field(default_factory=dict)
-    max_level: int = 0
-    elements: dict[str, dict[str, int]] = field(default_factory=dict)
-    forms: dict[str, str] = field(default_factory=dict)
-    operations: dict[str, int] = field(default_factory=dict)
-    options: dict[str, Any] = field(default_factory=dict)
-    parameters: dict[str, float] = field(default_factory=dict)
-
-    def as_dict(self) -> dict[str, Any]:
-        d = asdict(self)
-        if self.model is None:
-            return {k: d[k] for k in ("database", "tables", "pass_log", "phase", "next")}
-        return d
-
-
-@dataclass
-class RunResult:
-    """The main job's outcome: how the model got there (formed anew or resumed), the steps
-    run, the printed code and the quantities the operation counts cover."""
-
-    form: FormResult | None
-    resumed_from: str | None
-    steps: list[StepResult]
-    code: str
-    quantities: list[str]
-    start_cost: OpCount
-
+from robosym.results import FormResult, RunResult, Status, StepResult
 
 # -- the model -----------------------------------------------------------------------------
 
@@ -175,17 +97,14 @@ class Model:
                 info = store.model_info(s)
                 if info is None:
                     return "the database holds no model yet"
-                last = s.execute(select(t.PassLog.pass_name, t.PassLog.finished_at)
-                                 .where(t.PassLog.graph_id == info.graph_id)
-                                 .order_by(t.PassLog.id.desc()).limit(1)).first()
+                last = store.last_finished_step(s, info.graph_id)
         except DatabaseError:
             return "the model could not be read either"
         where = f"the model of '{info.name}' is in phase " \
                 f"'{ph.describe(info.graph_phase, info.expr_phase)}'"
-        if last is None:
+        if not last:
             return where
-        return (f"another robosym process is working on this model: {where}, its last "
-                f"finished step is {last[0]} at {last[1].isoformat(timespec='seconds')} UTC")
+        return f"another robosym process is working on this model: {where}, {last}"
 
     # database ------------------------------------------------------------------------------
 
@@ -264,9 +183,9 @@ class Model:
             )
             cost = graph_cost(graph)
             rows = store.count_rows(s, gid)
-            _log(s, gid, "graph_form", started, time.perf_counter() - t0,
-                 ph.describe(ph.NO_GRAPH, 0), ph.describe(ph.STARTING_GRAPH, 0),
-                 0, rows, OpCount(), cost, "; ".join(mech.warnings))
+            store.log_pass(s, gid, "graph_form", started, time.perf_counter() - t0,
+                           ph.describe(ph.NO_GRAPH, 0), ph.describe(ph.STARTING_GRAPH, 0),
+                           0, rows, OpCount(), cost, "; ".join(mech.warnings))
         self.activity = None
         return FormResult(
             mech.name, mech.coordinate_names, len(graph.variables), len(graph.addends),
@@ -331,8 +250,8 @@ class Model:
                 rows_after = store.count_rows(s, after_info.graph_id, after_info.expressions_id)
                 seconds = time.perf_counter() - t0
                 frm, to = ph.describe(*tr.source), ph.describe(*tr.target)
-                _log(s, info.graph_id, st.method, started, seconds, frm, to,
-                     rows_before, rows_after, before, after, outcome.note)
+                store.log_pass(s, info.graph_id, st.method, started, seconds, frm, to,
+                               rows_before, rows_after, before, after, outcome.note)
             return StepResult(command, st.method, frm, to, before, after, seconds,
                               outcome.note)
         finally:
@@ -343,11 +262,8 @@ class Model:
         info = store.require_model(s)
         state = (info.graph_phase, info.expr_phase)
         if expect is not None and state != expect:
-            last = s.execute(select(t.PassLog.pass_name, t.PassLog.finished_at)
-                             .where(t.PassLog.graph_id == info.graph_id)
-                             .order_by(t.PassLog.id.desc()).limit(1)).first()
-            done = (f"; its last finished step is {last[0]} at "
-                    f"{last[1].isoformat(timespec='seconds')} UTC" if last else "")
+            last = store.last_finished_step(s, info.graph_id)
+            done = f"; {last}" if last else ""
             raise PhaseError(
                 f"another robosym process is working on this model: its phase moved from "
                 f"'{ph.describe(*expect)}' to '{ph.describe(*state)}' while this command "
@@ -515,54 +431,12 @@ class Model:
     # status, destroy -----------------------------------------------------------------------
 
     def status(self) -> Status:
-        """Phase, counts per table, variables by type and level, operation count, pass log."""
+        """Phase, counts per table, variables by type and level, operation count, pass log
+        (see :func:`robosym.status.read_status`)."""
+        from robosym.status import read_status
+
         with self.session() as s:
-            info = store.model_info(s)
-            counts = {
-                tbl.__tablename__: s.execute(select(func.count()).select_from(tbl)).scalar() or 0
-                for tbl in (t.Mechanism, t.CalculatingGraph, t.GraphVariable, t.GraphAddend,
-                            t.GraphFactor, t.ModelElement, t.AnalyticExpressions,
-                            t.AnalyticVariable, t.AnalyticAddend, t.Factor, t.PassLog)
-            }
-            if info is None:
-                return Status(self.db, counts,
-                              {"graph": ph.GRAPH_PHASE_NAMES[ph.NO_GRAPH],
-                               "expressions": ph.EXPRESSION_PHASE_NAMES[0]},
-                              steps.next_command(0, 0))
-            log = _pass_log(s, info.graph_id)
-            reduced = any(r["pass"].startswith("extraction_of_monomes") for r in log)
-            gv = t.GraphVariable
-            by_type_level: dict[str, dict[str, int]] = {}
-            for typ, lvl, cnt in s.execute(
-                select(gv.type, gv.level, func.count())
-                .where(gv.graph_id == info.graph_id).group_by(gv.type, gv.level)
-            ):
-                by_type_level.setdefault(str(typ), {})[str(lvl)] = cnt
-            me = t.ModelElement
-            stored = {q: c for q, c in s.execute(
-                select(me.quantity, func.count()).where(me.graph_id == info.graph_id)
-                .group_by(me.quantity))}
-            n, k = info.n, info.n_constraints
-            expected = {q: qty.expected_count(q, n, k) for q in sorted(
-                set(qty.BASE) | set(stored), key=qty.order_key)}
-            return Status(
-                database=self.db, tables=counts,
-                phase={"graph": ph.GRAPH_PHASE_NAMES[info.graph_phase],
-                       "expressions": ph.EXPRESSION_PHASE_NAMES[info.expr_phase],
-                       "graph_code": info.graph_phase, "expressions_code": info.expr_phase},
-                next=steps.next_command(info.graph_phase, info.expr_phase, reduced),
-                pass_log=log, model=info.name, joints=info.joint_names,
-                joint_kinds=info.joint_kinds, n_constraints=k, reduced=reduced,
-                variables_by_type_level=by_type_level,
-                max_level=max((int(lv) for d in by_type_level.values() for lv in d), default=0),
-                elements={q: {"distinct": expected[q], "stored": stored.get(q, 0),
-                              "structurally_zero": expected[q] - stored.get(q, 0)}
-                          for q in expected if expected[q]},
-                forms=store.element_forms(s, info.graph_id),
-                operations=steps.load_cost(s, info).as_dict(),
-                options={k2: v for k2, v in info.options.items() if k2 != "parameters"},
-                parameters=info.options.get("parameters", {}),
-            )
+            return read_status(s, self.db)
 
     def destroy(self) -> str:
         """graph_destruct: remove the model (and its history) from the database; returns
@@ -573,9 +447,10 @@ class Model:
             before = steps.load_cost(s, info)
             rows = store.count_rows(s, info.graph_id, info.expressions_id)
             store.delete_model(s)
-            _log(s, None, "graph_destruct", started, 0.0,
-                 ph.describe(info.graph_phase, info.expr_phase), ph.describe(ph.NO_GRAPH, 0),
-                 rows, 0, before, OpCount(), f"model of {info.name}")
+            store.log_pass(s, None, "graph_destruct", started, 0.0,
+                           ph.describe(info.graph_phase, info.expr_phase),
+                           ph.describe(ph.NO_GRAPH, 0), rows, 0, before, OpCount(),
+                           f"model of {info.name}")
             return info.name
 
     # the main job --------------------------------------------------------------------------
@@ -652,31 +527,4 @@ class Model:
                f"and {where} — run the same command again to resume"
 
 
-def _log(s: Session, graph_id: int | None, name: str, started: Any, seconds: float,
-         phase_from: str, phase_to: str, rows_before: int, rows_after: int,
-         before: OpCount, after: OpCount, note: str = "") -> None:
-    s.execute(insert(t.PassLog).values(
-        graph_id=graph_id, pass_name=name, started_at=started, finished_at=store.now(),
-        seconds=seconds, phase_from=phase_from, phase_to=phase_to,
-        rows_before=rows_before, rows_after=rows_after,
-        mul_before=before.mul, add_before=before.add, fn_before=before.fn,
-        mul_after=after.mul, add_after=after.add, fn_after=after.fn, note=note,
-    ))
-
-
-def _pass_log(s: Session, graph_id: int) -> list[dict[str, Any]]:
-    return [
-        {
-            "pass": r.pass_name, "started": r.started_at.isoformat(timespec="seconds"),
-            "seconds": round(r.seconds, 3), "from": r.phase_from, "to": r.phase_to,
-            "rows_before": r.rows_before, "rows_after": r.rows_after,
-            "before": OpCount(r.mul_before, r.add_before, r.fn_before).as_dict(),
-            "after": OpCount(r.mul_after, r.add_after, r.fn_after).as_dict(),
-            "note": r.note,
-        }
-        for r in s.execute(select(t.PassLog).where(t.PassLog.graph_id == graph_id)
-                           .order_by(t.PassLog.id)).scalars()
-    ]
-
-
-__all__ = ["FormResult", "Model", "RunResult", "Status", "StepResult"]
+__all__ = ["Model"]

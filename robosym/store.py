@@ -41,6 +41,7 @@ from robosym.graph import (
     compute_levels,
 )
 from robosym.mechanism import Mechanism
+from robosym.opcount import OpCount
 from robosym.phases import NO_EXPRESSIONS, NO_GRAPH
 
 BATCH = 20_000
@@ -473,3 +474,45 @@ def _rewrite(session: Session, graph_id: int, g: CalculatingGraph,
         session.execute(update(gv).where(gv.c.graph_id == bindparam("g"),
                                          gv.c.code == bindparam("c"))
                         .values(level=bindparam("lv")), changed)
+
+
+# -- the pass log --------------------------------------------------------------------------
+
+
+def log_pass(s: Session, graph_id: int | None, name: str, started: Any, seconds: float,
+             phase_from: str, phase_to: str, rows_before: int, rows_after: int,
+             before: OpCount, after: OpCount, note: str = "") -> None:
+    """One pass_log row: what ran, when, how long, rows and operation counts around it."""
+    s.execute(insert(t.PassLog).values(
+        graph_id=graph_id, pass_name=name, started_at=started, finished_at=now(),
+        seconds=seconds, phase_from=phase_from, phase_to=phase_to,
+        rows_before=rows_before, rows_after=rows_after,
+        mul_before=before.mul, add_before=before.add, fn_before=before.fn,
+        mul_after=after.mul, add_after=after.add, fn_after=after.fn, note=note,
+    ))
+
+
+def pass_log(s: Session, graph_id: int) -> list[dict[str, Any]]:
+    """The model's pass log, oldest first, as plain dictionaries (status, JSON)."""
+    return [
+        {
+            "pass": r.pass_name, "started": r.started_at.isoformat(timespec="seconds"),
+            "seconds": round(r.seconds, 3), "from": r.phase_from, "to": r.phase_to,
+            "rows_before": r.rows_before, "rows_after": r.rows_after,
+            "before": OpCount(r.mul_before, r.add_before, r.fn_before).as_dict(),
+            "after": OpCount(r.mul_after, r.add_after, r.fn_after).as_dict(),
+            "note": r.note,
+        }
+        for r in s.execute(select(t.PassLog).where(t.PassLog.graph_id == graph_id)
+                           .order_by(t.PassLog.id)).scalars()
+    ]
+
+
+def last_finished_step(s: Session, graph_id: int) -> str:
+    """"its last finished step is METHOD at TIME UTC" from the model's pass log ("" if none)."""
+    last = s.execute(select(t.PassLog.pass_name, t.PassLog.finished_at)
+                     .where(t.PassLog.graph_id == graph_id)
+                     .order_by(t.PassLog.id.desc()).limit(1)).first()
+    if last is None:
+        return ""
+    return f"its last finished step is {last[0]} at {last[1].isoformat(timespec='seconds')} UTC"

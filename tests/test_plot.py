@@ -9,9 +9,9 @@ from pathlib import Path
 import pytest
 
 from robosym.errors import InputError
-from robosym.model import StepResult as PassResult
 from robosym.opcount import OpCount
 from robosym.plot import MISSING, plot_passes
+from robosym.results import StepResult as PassResult
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 

@@ -1,0 +1,85 @@
+"""What the library's methods return (:class:`robosym.model.Model`): plain dataclasses that
+the CLI formats and a notebook reads."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+from robosym.opcount import OpCount
+
+
+@dataclass
+class FormResult:
+    """graph_form's outcome: the model's name and joints, the graph's size, the time and the
+    operation count of the formed graph, and the loader's warnings."""
+
+    name: str
+    joints: list[str]
+    variables: int
+    addends: int
+    factors: int
+    seconds: float
+    warnings: list[str] = field(default_factory=list)
+    cost: OpCount = field(default_factory=OpCount)
+
+
+@dataclass
+class StepResult:
+    """One reduction step's outcome, as written to the pass log."""
+
+    command: str
+    method: str
+    phase_from: str
+    phase_to: str
+    before: OpCount
+    after: OpCount
+    seconds: float
+    note: str
+
+
+@dataclass
+class Status:
+    """What ``robosym status`` shows: phase, counts per table, variables by type and level,
+    operation count and the model's pass log.  ``model`` is None when the database holds no
+    model (then only ``database``, ``tables``, ``phase`` and ``next`` are meaningful)."""
+
+    database: str
+    tables: dict[str, int]
+    phase: dict[str, Any]
+    next: str
+    pass_log: list[dict[str, Any]] = field(default_factory=list)
+    model: str | None = None
+    joints: list[str] = field(default_factory=list)
+    joint_kinds: list[str] = field(default_factory=list)
+    n_constraints: int = 0
+    reduced: bool = False
+    variables_by_type_level: dict[str, dict[str, int]] = field(default_factory=dict)
+    max_level: int = 0
+    elements: dict[str, dict[str, int]] = field(default_factory=dict)
+    forms: dict[str, str] = field(default_factory=dict)
+    operations: dict[str, int] = field(default_factory=dict)
+    options: dict[str, Any] = field(default_factory=dict)
+    parameters: dict[str, float] = field(default_factory=dict)
+
+    def as_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        if self.model is None:
+            return {k: d[k] for k in ("database", "tables", "pass_log", "phase", "next")}
+        return d
+
+
+@dataclass
+class RunResult:
+    """The main job's outcome: how the model got there (formed anew or resumed), the steps
+    run, the printed code and the quantities the operation counts cover."""
+
+    form: FormResult | None
+    resumed_from: str | None
+    steps: list[StepResult]
+    code: str
+    quantities: list[str]
+    start_cost: OpCount
+
+
+__all__ = ["FormResult", "RunResult", "Status", "StepResult"]

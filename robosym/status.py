@@ -1,0 +1,67 @@
+"""``robosym status``: what a person (or a script, as JSON) wants to know of the stored
+model — phase and next command, rows per table, variables by type and level, elements per
+quantity, operation count and the model's pass log.  Read-only queries."""
+
+from __future__ import annotations
+
+from sqlalchemy import func, select
+from sqlalchemy.orm import Session
+
+from robosym import phases as ph
+from robosym import quantities as qty
+from robosym import schema as t
+from robosym import steps, store
+from robosym.results import Status
+
+TABLES = (t.Mechanism, t.CalculatingGraph, t.GraphVariable, t.GraphAddend, t.GraphFactor,
+          t.ModelElement, t.AnalyticExpressions, t.AnalyticVariable, t.AnalyticAddend,
+          t.Factor, t.PassLog)
+
+
+def read_status(s: Session, db: str) -> Status:
+    """The :class:`~robosym.results.Status` of the model in ``db`` (None fields when the
+    database holds no model)."""
+    info = store.model_info(s)
+    counts = {
+        tbl.__tablename__: s.execute(select(func.count()).select_from(tbl)).scalar() or 0
+        for tbl in TABLES
+    }
+    if info is None:
+        return Status(db, counts,
+                      {"graph": ph.GRAPH_PHASE_NAMES[ph.NO_GRAPH],
+                       "expressions": ph.EXPRESSION_PHASE_NAMES[0]},
+                      steps.next_command(0, 0))
+    log = store.pass_log(s, info.graph_id)
+    reduced = any(r["pass"].startswith("extraction_of_monomes") for r in log)
+    gv = t.GraphVariable
+    by_type_level: dict[str, dict[str, int]] = {}
+    for typ, lvl, cnt in s.execute(
+        select(gv.type, gv.level, func.count())
+        .where(gv.graph_id == info.graph_id).group_by(gv.type, gv.level)
+    ):
+        by_type_level.setdefault(str(typ), {})[str(lvl)] = cnt
+    me = t.ModelElement
+    stored = {q: c for q, c in s.execute(
+        select(me.quantity, func.count()).where(me.graph_id == info.graph_id)
+        .group_by(me.quantity))}
+    n, k = info.n, info.n_constraints
+    expected = {q: qty.expected_count(q, n, k) for q in sorted(
+        set(qty.BASE) | set(stored), key=qty.order_key)}
+    return Status(
+        database=db, tables=counts,
+        phase={"graph": ph.GRAPH_PHASE_NAMES[info.graph_phase],
+               "expressions": ph.EXPRESSION_PHASE_NAMES[info.expr_phase],
+               "graph_code": info.graph_phase, "expressions_code": info.expr_phase},
+        next=steps.next_command(info.graph_phase, info.expr_phase, reduced),
+        pass_log=log, model=info.name, joints=info.joint_names,
+        joint_kinds=info.joint_kinds, n_constraints=k, reduced=reduced,
+        variables_by_type_level=by_type_level,
+        max_level=max((int(lv) for d in by_type_level.values() for lv in d), default=0),
+        elements={q: {"distinct": expected[q], "stored": stored.get(q, 0),
+                      "structurally_zero": expected[q] - stored.get(q, 0)}
+                  for q in expected if expected[q]},
+        forms=store.element_forms(s, info.graph_id),
+        operations=steps.load_cost(s, info).as_dict(),
+        options={k2: v for k2, v in info.options.items() if k2 != "parameters"},
+        parameters=info.options.get("parameters", {}),
+    )
