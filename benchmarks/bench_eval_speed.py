@@ -127,27 +127,34 @@ SIGNATURE = re.compile(r"^ \* void (\w+)\((.*)\);$", re.M)
 PARAM_LINE = re.compile(r"^ \* param\[(\d+)\] = \w+ \(nominal ([^;)]+)", re.M)
 
 
-def glue_source(hcg: str, p: str) -> str:
-    """The two printed functions renamed, and wrappers with the driver's fixed signature.
-    Parameters (if any) are passed at their nominal values."""
-    out = ["/* written by benchmarks/bench_eval_speed.py */"]
-    for code, impl, wrapper, outs in ((hcg, "rs_hcg_impl", "rs_hcg", ("H", "C", "G")),
-                                      (p, "rs_p_impl", "rs_p", ("P",))):
-        m = SIGNATURE.search(code)
-        assert m, "no signature in the printed header"
-        name, params = m.group(1), m.group(2)
-        args = [a.split("*")[-1].strip() for a in params.split(",")]
-        nominal = [float(v) for _, v in sorted(PARAM_LINE.findall(code), key=lambda t: int(t[0]))]
-        out.append(code.replace(f"void {name}(", f"static void {impl}("))
-        if "param" in args:
-            out.append(f"static const double {impl}_param[{max(1, len(nominal))}] = "
-                       "{" + ", ".join(repr(v) for v in nominal or [0.0]) + "};")
-        call = ", ".join(f"{impl}_param" if a == "param" else a for a in args)
-        out.append(f"void {wrapper}(const double *q, const double *qd, const double *qdd, "
-                   + ", ".join(f"double *{o}" for o in outs) + ")\n{\n"
-                   "    (void)q; (void)qd; (void)qdd;\n"
-                   f"    {impl}({call});\n}}\n")
+def glue(code: str, impl: str, wrapper: str, outs: tuple[str, ...] | list[str]) -> str:
+    """The printed function renamed ``impl`` (static) and a wrapper ``wrapper(q, qd, qdd,
+    outs...)`` with the drivers' fixed signature: parameters at their nominal values, no
+    closure reactions (sigma = NULL: the benchmarked robots are open chains)."""
+    m = SIGNATURE.search(code)
+    if not m:
+        raise SystemExit("no signature in the printed header")
+    name, params = m.group(1), m.group(2)
+    args = [a.split("*")[-1].strip() for a in params.split(",")]
+    nominal = [float(v) for _, v in sorted(PARAM_LINE.findall(code), key=lambda t: int(t[0]))]
+    out = [code.replace(f"void {name}(", f"static void {impl}(")]
+    if "param" in args:
+        out.append(f"static const double {impl}_param[{max(1, len(nominal))}] = "
+                   "{" + ", ".join(repr(v) for v in nominal or [0.0]) + "};")
+    call = ", ".join(f"{impl}_param" if a == "param" else "0" if a == "sigma" else a
+                     for a in args)
+    out.append(f"void {wrapper}(const double *q, const double *qd, const double *qdd, "
+               + ", ".join(f"double *{o}" for o in outs) + ")\n{\n"
+               "    (void)q; (void)qd; (void)qdd;\n"
+               f"    {impl}({call});\n}}\n")
     return "\n".join(out)
+
+
+def glue_source(hcg: str, p: str) -> str:
+    """The two printed functions renamed, and wrappers with the driver's fixed signature."""
+    return "\n".join(["/* written by benchmarks/bench_eval_speed.py */",
+                      glue(hcg, "rs_hcg_impl", "rs_hcg", ("H", "C", "G")),
+                      glue(p, "rs_p_impl", "rs_p", ("P",))])
 
 
 def build_generated(work: Path, hcg: str, p: str) -> Path:

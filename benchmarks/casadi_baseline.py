@@ -477,25 +477,7 @@ def verify(model: pin.Model, f_p: ca.Function, f_hg: ca.Function, rng: np.random
 # -- robosym's printed C ---------------------------------------------------------------------
 
 
-def glue(code: str, impl: str, wrapper: str, outs: Sequence[str]) -> str:
-    """The printed function renamed ``impl`` (static) and a wrapper ``wrapper(q, qd, qdd,
-    outs...)``; parameters, if any, at their nominal values."""
-    m = bes.SIGNATURE.search(code)
-    assert m, "no signature in the printed header"
-    name, params = m.group(1), m.group(2)
-    args = [a.split("*")[-1].strip() for a in params.split(",")]
-    nominal = [float(v) for _, v in
-               sorted(bes.PARAM_LINE.findall(code), key=lambda t: int(t[0]))]
-    out = [code.replace(f"void {name}(", f"static void {impl}(")]
-    if "param" in args:
-        out.append(f"static const double {impl}_param[{max(1, len(nominal))}] = "
-                   "{" + ", ".join(repr(v) for v in nominal or [0.0]) + "};")
-    call = ", ".join(f"{impl}_param" if a == "param" else a for a in args)
-    out.append(f"void {wrapper}(const double *q, const double *qd, const double *qdd, "
-               + ", ".join(f"double *{o}" for o in outs) + ")\n{\n"
-               "    (void)q; (void)qd; (void)qdd;\n"
-               f"    {impl}({call});\n}}\n")
-    return "\n".join(out)
+glue = bes.glue  # one glue for both drivers (benchmarks/bench_eval_speed.py)
 
 
 def header_ops(code: str) -> str:

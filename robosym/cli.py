@@ -206,7 +206,7 @@ def reduce(db: str, quantity: tuple[str, ...], element: tuple[str, ...], quiet: 
     """Run every reduction step from the current phase (redundant ... extract)."""
     m = open_model(db)
     with Progress(quiet) as out:
-        quantities = sorted(m.status().elements)
+        quantities = m.quantities()
         results = m.reduce(split_selection(quantity), split_selection(element),
                            progress=None if quiet else lambda r: _print_step(r, out),
                            before_step=out.set)

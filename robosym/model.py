@@ -130,6 +130,12 @@ class Model:
         with self.session() as s:
             return store.load_graph(s, store.require_model(s).graph_id)
 
+    def quantities(self) -> list[str]:
+        """The quantities the stored model has elements of (H, C, G, B, P, Cm, T:…, J:…)."""
+        with self.session() as s:
+            info = store.require_model(s)
+            return sorted({e.quantity for e in store.load_elements(s, info.graph_id)})
+
     def has_model(self) -> bool:
         with self.session() as s:
             return store.model_info(s) is not None
@@ -495,7 +501,7 @@ class Model:
         if before_step:
             before_step("model_print")
         code = self.print(lang, name=name)
-        quantities = sorted(start.elements)
+        quantities = self.quantities()
         return RunResult(formed, resumed, done, code, quantities,
                          formed.cost if formed else OpCount(**{
                              k: start.operations[k] for k in ("mul", "add", "fn")}))
