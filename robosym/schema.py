@@ -149,11 +149,12 @@ class GraphFactor(Base):
     variable_code: Mapped[int] = mapped_column(Integer)
 
 
-# model_element.quantity: H, C, G, B, P, Cm, or a frame's "T:<link>" / "J:<link>" (a link
-# name has at most 200 characters; see robosym.quantities).  Revision 0002.
+# model_element.quantity: H, C, G, B, P, Cm, F, Y, Yb, FD, FDsigma, gamma, or a frame's
+# "T:<link>" / "J:<link>" (a link name has at most 200 characters; see robosym.quantities).
+# Revisions 0002 and 0003.
 QUANTITY_WIDTH = 210
-QUANTITY_CHECK = ("quantity IN ('H','C','G','B','P','Cm') OR quantity LIKE 'T:_%' "
-                  "OR quantity LIKE 'J:_%'")
+QUANTITY_CHECK = ("quantity IN ('H','C','G','B','P','Cm','F','Y','Yb','FD','FDsigma','gamma') "
+                  "OR quantity LIKE 'T:_%' OR quantity LIKE 'J:_%'")
 
 
 class ModelElement(Base):

@@ -89,13 +89,13 @@ def test_newer_revision_refused(db: str) -> None:
 def test_older_revision_names_upgrade(db: str, monkeypatch: pytest.MonkeyPatch) -> None:
     import robosym.database as database
 
-    monkeypatch.setattr(database, "head_revision", lambda: "0003")
+    monkeypatch.setattr(database, "head_revision", lambda: "9999")
     with pytest.raises(DatabaseError, match="robosym upgrade"):
         database.open_engine(db, write=False)
 
 
 def test_head_revision() -> None:
-    assert head_revision() == "0002"
+    assert head_revision() == "0003"
 
 
 def test_migrations_agree_with_models_on_every_backend(any_db: str) -> None:
