@@ -70,7 +70,8 @@ def make_state(n: int, k: int, q: object, qd: object = None, qdd: object = None,
         return a
 
     qa = arr(q, n, "q")
-    assert qa is not None
+    if qa is None:
+        raise InputError("q is required")
     st = State(qa, arr(qd, n, "qd"), arr(qdd, n, "qdd"), arr(sigma, k, "sigma") if k else None)
     for other, name in ((st.qd, "qd"), (st.qdd, "qdd"), (st.sigma, "sigma")):
         if other is not None and other.shape[0] != st.count:
@@ -83,7 +84,8 @@ def input_values(kind: str | None, index: int | None, st: State,
     """Values (N,) of one type-2 input for every state: sin qᵢ, cos qᵢ, qᵢ, q̇ᵢ, q̈ᵢ, σₗ, or
     for a mimic joint (:mod:`robosym.mimic`) sin(k·qᵢ) ("msin"), cos(k·qᵢ) ("mcos") with
     the multiplier k = ``value`` (the variable's stored value)."""
-    assert index is not None
+    if index is None:
+        raise InputError(f"graph input of kind {kind!r} has no index")
     if kind in ("msin", "mcos"):
         if value is None:
             raise InputError(f"graph input {kind}[{index}] has no multiplier")

@@ -53,7 +53,8 @@ variables that no element reaches are pruned and codes renumbered 1…N in creat
 
 from __future__ import annotations
 
-from collections.abc import Hashable, Sequence
+from collections.abc import Sequence
+from typing import Literal, TypeVar
 
 import numpy as np
 
@@ -79,23 +80,36 @@ from .mechanism import Mechanism, snap_array
 from .mimic import MIMIC_MODES, couple_elements, independent, mimic_inputs
 from .rnea_form import recursive_tau
 
-Key = Hashable  # basis key: ("a", j) for q̈ⱼ, ("v", j, k) for q̇ⱼq̇ₖ (j <= k), "g"
+AccelKey = tuple[Literal["a"], int]          # coefficient of q̈ⱼ
+VelKey = tuple[Literal["v"], int, int]       # coefficient of q̇ⱼq̇ₖ, j <= k
+Key = AccelKey | VelKey | Literal["g"]       # the basis; "g": gravity (coefficient 1)
 BasisVec = dict[Key, Vec3]
-GRAVITY: Key = "g"
+OmegaVec = dict[int, Vec3]                   # ω = Σⱼ wⱼ q̇ⱼ, keyed by j
+GRAVITY: Literal["g"] = "g"
 Tau = list[dict[Key, Poly]]  # τᵢ over the basis
+K = TypeVar("K", Key, int)
+# the codes of the H (i, j), C (i, j, k), G (i) and B (i, l) element variables
+ElementCodes = tuple[dict[tuple[int, int], int], dict[tuple[int, int, int], int],
+                     dict[int, int], dict[tuple[int, int], int]]
 
 
-def _key_name(key: Key) -> str:
-    if key == GRAVITY:
-        return "g"
-    if isinstance(key, int):  # angular velocity coefficient of q̇ⱼ
-        return f"q{key + 1}"
-    if key[0] == "a":  # type: ignore[index]
-        return f"dd{key[1] + 1}"  # type: ignore[index]
-    return f"d{key[1] + 1}d{key[2] + 1}"  # type: ignore[index]
+def _key_name(key: Key | int) -> str:
+    match key:
+        case int():  # angular velocity coefficient of q̇ⱼ
+            return f"q{key + 1}"
+        case ("a", j):
+            return f"dd{j + 1}"
+        case ("v", j, k):
+            return f"d{j + 1}d{k + 1}"
+    return "g"
 
 
 # ---- basis vectors ------------------------------------------------------------------------
+def _nodes(b: GraphBuilder, v: Sequence[Poly], name: str) -> Vec3:
+    """The three components of v as nodes ``{name}x``, ``{name}y``, ``{name}z``."""
+    return (b.node(v[0], f"{name}x"), b.node(v[1], f"{name}y"), b.node(v[2], f"{name}z"))
+
+
 class _Acc:
     """Raw accumulation of a basis vector before its components become variables."""
 
@@ -128,28 +142,27 @@ class _Acc:
         for key, v in self.d.items():
             if nonzero(v):
                 kn = _key_name(key)
-                out[key] = tuple(b.node(v[r], f"{name}_{kn}{'xyz'[r]}")  # type: ignore[assignment]
-                                 for r in range(3))
+                out[key] = _nodes(b, v, f"{name}_{kn}")
         return out
 
 
-def _rotate(b: GraphBuilder, Q: Mat3, X: BasisVec, transpose: bool, name: str) -> BasisVec:
-    out: BasisVec = {}
+def _rotate(b: GraphBuilder, Q: Mat3, X: dict[K, Vec3], transpose: bool, name: str
+            ) -> dict[K, Vec3]:
+    out: dict[K, Vec3] = {}
     for key, v in X.items():
         raw = matvec(Q, v, transpose)
         if nonzero(raw):
             kn = _key_name(key)
-            out[key] = tuple(b.node(raw[r], f"{name}_{kn}{'xyz'[r]}")  # type: ignore[assignment]
-                             for r in range(3))
+            out[key] = _nodes(b, raw, f"{name}_{kn}")
     return out
 
 
-def _pairs(w: BasisVec) -> list[tuple[int, int]]:
-    js = sorted(w)  # type: ignore[type-var]
+def _pairs(w: OmegaVec) -> list[tuple[int, int]]:
+    js = sorted(w)
     return [(j, k) for a, j in enumerate(js) for k in js[a:]]
 
 
-def _add_omega_omega_cross(b: GraphBuilder, acc: _Acc, w: BasisVec, r: Vec3, name: str) -> None:
+def _add_omega_omega_cross(b: GraphBuilder, acc: _Acc, w: OmegaVec, r: Vec3, name: str) -> None:
     """acc += ω × (ω × r) over the q̇ⱼq̇ₖ basis, ω = Σⱼ wⱼ q̇ⱼ (w keyed by j):
     wⱼ × (wₖ × r) + wₖ × (wⱼ × r) = wₖ(wⱼ·r) + wⱼ(wₖ·r) − 2r(wⱼ·wₖ) for j < k."""
     if not w or not nonzero(r):
@@ -157,7 +170,7 @@ def _add_omega_omega_cross(b: GraphBuilder, acc: _Acc, w: BasisVec, r: Vec3, nam
     d = {j: b.node(dot(wj, r), f"{name}_dot{j + 1}") for j, wj in w.items()}
     for j, k in _pairs(w):
         e = b.node(dot(w[j], w[k]), f"{name}_ww{j + 1}_{k + 1}")
-        key = ("v", j, k)
+        key: VelKey = ("v", j, k)
         if j == k:
             acc.add_scaled(key, d[j], w[j])
             acc.add_scaled(key, e, r, -1.0)
@@ -167,7 +180,7 @@ def _add_omega_omega_cross(b: GraphBuilder, acc: _Acc, w: BasisVec, r: Vec3, nam
             acc.add_scaled(key, e, r, -2.0)
 
 
-def _joint_term(b: GraphBuilder, w_i: BasisVec, a: Vec3, i: int, c: float, name: str
+def _joint_term(b: GraphBuilder, w_i: OmegaVec, a: Vec3, i: int, c: float, name: str
                 ) -> BasisVec:
     """Σⱼ c·wⱼ × a over the keys ("v", j, i): the q̇ⱼq̇ᵢ terms of c·(Qᵀωₚ) × a q̇ᵢ."""
     out: BasisVec = {}
@@ -175,14 +188,13 @@ def _joint_term(b: GraphBuilder, w_i: BasisVec, a: Vec3, i: int, c: float, name:
         acc: list[Poly] = [{}, {}, {}]
         cross_into(acc, wj, a, c)
         if nonzero(acc):
-            out[("v", j, i)] = tuple(b.node(acc[x], f"{name}_d{j + 1}d{i + 1}{'xyz'[x]}")  # type: ignore[assignment]
-                                     for x in range(3))
+            out[("v", j, i)] = _nodes(b, acc, f"{name}_d{j + 1}d{i + 1}")
     return out
 
 
 # ---- the two recursions -------------------------------------------------------------------
 def forward_recursion(b: GraphBuilder, mech: Mechanism, kin: Kinematics, grav: np.ndarray
-                      ) -> tuple[list[BasisVec], list[BasisVec], list[BasisVec]]:
+                      ) -> tuple[list[OmegaVec], list[BasisVec], list[BasisVec]]:
     """(ω, ω̇, v̇) of every body, body axes, over the basis (ω keyed by j: coefficient of q̇ⱼ).
 
     The base has ω = ω̇ = 0 and v̇₀ = −gravity·"g" (``grav`` = −gravity); with p the parent,
@@ -194,14 +206,14 @@ def forward_recursion(b: GraphBuilder, mech: Mechanism, kin: Kinematics, grav: n
 
     The joint terms have keys of their own (i is no ancestor of p), so they are new entries.
     """
-    W: list[BasisVec] = []   # ωᵢ keyed by joint j (coefficient of q̇ⱼ)
+    W: list[OmegaVec] = []   # ωᵢ keyed by joint j (coefficient of q̇ⱼ)
     WD: list[BasisVec] = []  # ω̇ᵢ over the basis
     VD: list[BasisVec] = []  # v̇ᵢ (body origin) over the basis
     for i, body in enumerate(mech.bodies):
         Q, r, a = kin.Q[i], kin.r[i], cvec(kin.axis[i])
         parent = body.parent
         if parent < 0:
-            w_p: BasisVec = {}
+            w_p: OmegaVec = {}
             wd_p: BasisVec = {}
             vd_p: BasisVec = {GRAVITY: cvec(grav)} if np.any(grav) else {}
         else:
@@ -230,7 +242,7 @@ def forward_recursion(b: GraphBuilder, mech: Mechanism, kin: Kinematics, grav: n
     return W, WD, VD
 
 
-def backward_recursion(b: GraphBuilder, mech: Mechanism, kin: Kinematics, W: list[BasisVec],
+def backward_recursion(b: GraphBuilder, mech: Mechanism, kin: Kinematics, W: list[OmegaVec],
                        WD: list[BasisVec], VD: list[BasisVec], symbolic_inertia: bool) -> Tau:
     """τᵢ over the basis, from the body wrenches about the body origins (leaves first).
 
@@ -269,11 +281,14 @@ def backward_recursion(b: GraphBuilder, mech: Mechanism, kin: Kinematics, W: lis
                     N.add_cross(("v", j, k), w_i[k], Iw[j])
         children = mech.children(i)
         for c in children:
-            fc = _rotate(b, kin.Q[c], f_tot[c], False, f"Qf{c + 1}")  # type: ignore[arg-type]
+            f_c, n_c = f_tot[c], n_tot[c]
+            if f_c is None or n_c is None:  # children come after their parent
+                raise RuntimeError(f"body {c + 1} is not after its parent {i + 1}")
+            fc = _rotate(b, kin.Q[c], f_c, False, f"Qf{c + 1}")
             for key, v in fc.items():
                 F.add_vec(key, v)
                 N.add_cross(key, kin.r[c], v)
-            for key, v in n_tot[c].items():  # type: ignore[union-attr]
+            for key, v in n_c.items():
                 N.add_vec(key, matvec(kin.Q[c], v, False))
         f_i = F.finish(b, f"f{nm}")
         n_i = N.finish(b, f"n{nm}")
@@ -328,8 +343,9 @@ def form_C(b: GraphBuilder, tau: Tau, elements: list[Element]
     there, so the element is structurally zero and not stored."""
     C_code: dict[tuple[int, int, int], int] = {}
     for i in range(len(tau)):
-        for key, t in sorted((k, v) for k, v in tau[i].items() if k != GRAVITY and k[0] == "v"):  # type: ignore[index]
-            _, j, k = key  # type: ignore[misc]
+        vel = sorted((key[1], key[2], t) for key, t in tau[i].items()
+                     if key != GRAVITY and key[0] == "v" and len(key) == 3)
+        for j, k, t in vel:
             if i == j == k:
                 continue
             name = f"C{i + 1}_{j + 1}_{k + 1}"
@@ -377,7 +393,7 @@ def form_Cm(b: GraphBuilder, inputs: JointInputs, C_code: dict[tuple[int, int, i
 
 
 def form_P(b: GraphBuilder, mech: Mechanism, kin: Kinematics, inputs: JointInputs,
-           grav: np.ndarray, codes: tuple[dict, dict, dict, dict], symbolic_inertia: bool,
+           grav: np.ndarray, codes: ElementCodes, symbolic_inertia: bool,
            p_form: str, elements: list[Element]) -> None:
     """Pᵢ = τᵢ + Σₗ Bᵢₗσₗ, one variable per i.
 
@@ -457,8 +473,8 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
     W, WD, VD = forward_recursion(b, mech, kin, grav)
     tau = backward_recursion(b, mech, kin, W, WD, VD, symbolic_inertia)
     elements: list[Element] = []
-    codes = (form_H(b, tau, elements), form_C(b, tau, elements), form_G(b, tau, elements),
-             form_B(b, kin, mech, elements))
+    codes: ElementCodes = (form_H(b, tau, elements), form_C(b, tau, elements),
+                           form_G(b, tau, elements), form_B(b, kin, mech, elements))
     form_P(b, mech, kin, inputs, grav, codes, symbolic_inertia, p_form, elements)
     if mech.mimics and (coriolis_matrix or frames):
         raise InputError("the Coriolis matrix and frame poses/Jacobians are not formed for "

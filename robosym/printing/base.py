@@ -12,7 +12,7 @@ from typing import Any, ClassVar
 
 from robosym import quantities as qty
 from robosym import store
-from robosym.errors import InputError
+from robosym.errors import DatabaseError, InputError
 from robosym.graph import (
     COMPUTED,
     CONSTANT,
@@ -314,7 +314,8 @@ class Printer:
                 k = self._constant(float(v.value if v.value is not None else 1.0))
                 out.append(Statement("fn", self.names[c], f"{fn}({k}*{arg})"))
             elif v.type not in (CONSTANT, PARAMETER) and self.inputs:
-                assert v.input_kind is not None and v.input_index is not None
+                if v.input_kind is None or v.input_index is None:
+                    raise DatabaseError(f"graph input {self.names[c]} has no kind or index")
                 out.append(Statement("input", self.names[c],
                                      self.input_read(v.input_kind, v.input_index)))
             if c in self.per_code and c not in self.element_of:
