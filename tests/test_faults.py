@@ -428,16 +428,31 @@ def test_ctrl_c_during_a_pass_ends_it_cleanly(torso_db: str, tmp_path: Path,
 
 
 def test_ctrl_c_at_start_up_prints_one_line(tmp_path: Path) -> None:
-    """A SIGINT that arrives while robosym is still importing its libraries."""
-    for delay in (0.05, 0.15):
+    """A SIGINT that arrives while robosym is still importing its libraries.
+
+    A signal that lands before the interpreter has reached robosym's entry point (Python's
+    own start-up: site, .pth files) is Python's to report, not robosym's: such a try is
+    recognised by a traceback without a frame in the robosym package and made again later,
+    so the test does not depend on how loaded the machine is."""
+    landed = 0
+    delay = 0.05
+    for _ in range(12):
         proc = subprocess.Popen([*CMD, "status", "--db", str(tmp_path / "none.db")], env=ENV,
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         time.sleep(delay)
         proc.send_signal(signal.SIGINT)
         _out, err = proc.communicate(timeout=60)
+        if "Traceback" in err and "/robosym/" not in err:
+            delay *= 1.5  # before robosym started: try later
+            continue
         assert "Traceback" not in err, err
         assert len(err.strip().splitlines()) <= 1, err
         assert proc.returncode in (130, 2), (proc.returncode, err)
+        landed += 1
+        if landed == 2:
+            break
+        delay *= 2
+    assert landed >= 1, "every SIGINT landed before robosym's entry point"
 
 
 # -- a full disk -----------------------------------------------------------------------------
