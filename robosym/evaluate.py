@@ -15,7 +15,9 @@ Both return a dict of arrays with leading batch shape (N,):
 "H" (N, n, n) full symmetric, "C" (N, n, n, n) with C[i][j][k] = C[i][k][j], "G" (N, n),
 "B" (N, n, k) for closed chains, "P" (N, n) when q̇ and q̈ are given (σ defaults to 0),
 "Cm" (N, n, n) when q̇ is given, "T:<link>" (N, 3, 4) and "J:<link>" (N, 6, n) when formed
-(:mod:`robosym.quantities`).
+(:mod:`robosym.quantities`), "F" (N, n) when formed and q̇ is given, "Y" (N, n, 14n) and
+"Yb" (N, n, b) when formed and q̇, q̈ are given.  The input sign(q̇ᵢ) of the Coulomb friction
+(kind "sgn") is NumPy's sign: sign(0) = 0.
 Units: SI (rad, m, N·m, N).
 """
 
@@ -95,6 +97,11 @@ def input_values(kind: str | None, index: int | None, st: State,
         return trig
     if kind == "q":
         return st.q[:, index]
+    if kind == "sgn":  # sign(q̇ᵢ) of the Coulomb friction; sign(0) = 0 (robosym.friction)
+        if st.qd is None:
+            return np.zeros(st.count)
+        sign: np.ndarray = np.sign(st.qd[:, index])
+        return sign
     src = {"qd": st.qd, "qdd": st.qdd, "sigma": st.sigma}[kind or ""]
     if src is None:  # a velocity term asked without velocities: zero (P needs qd, qdd)
         return np.zeros(st.count)
@@ -237,7 +244,7 @@ def assemble(elements: list[Element], value_of, n: int, k: int, N: int,  # type:
     for e in elements:
         a = arrays.get(e.quantity)
         if a is None:
-            a = arrays[e.quantity] = np.zeros((N, *quantities.shape(e.quantity, n, k)))
+            a = arrays[e.quantity] = np.zeros((N, *quantities.shape(e.quantity, n, k, e.k)))
         v = value_of(e.code)
         for pos in quantities.mirrors(e.quantity, e.i, e.j, e.k):
             where: tuple[Any, ...] = (slice(None), *quantities.index(e.quantity, *pos))
@@ -248,7 +255,10 @@ def assemble(elements: list[Element], value_of, n: int, k: int, N: int,  # type:
     if st.qd is not None and st.qdd is not None:
         out["P"] = arrays["P"]
     for q in sorted(set(arrays) - set(quantities.BASE), key=quantities.order_key):
-        if q != "Cm" or st.qd is not None:
+        if q in ("Y", "Yb"):
+            if st.qd is not None and st.qdd is not None:
+                out[q] = arrays[q]
+        elif q not in ("Cm", "F") or st.qd is not None:
             out[q] = arrays[q]
     return out
 

@@ -38,8 +38,9 @@ COORDINATE = VariableType.COORDINATE
 COMPUTED = VariableType.COMPUTED
 
 # What feeds a type-2 variable from the state: (input_kind, 0-based index).  "msin"/"mcos"
-# (mimic joints, robosym.mimic) are sin(k·q[index]), cos(k·q[index]) with k = ``value``.
-InputKind = Literal["sin", "cos", "q", "qd", "qdd", "sigma", "msin", "mcos"]
+# (mimic joints, robosym.mimic) are sin(k·q[index]), cos(k·q[index]) with k = ``value``;
+# "sgn" is sign(q̇[index]) of the Coulomb friction (robosym.friction), sign(0) = 0.
+InputKind = Literal["sin", "cos", "q", "qd", "qdd", "sigma", "msin", "mcos", "sgn"]
 
 # A quantity's name as the one table robosym.quantities declares them: H, C, G, B, P, Cm,
 # T:<link>, J:<link> (the frame names are the mechanism's, so the type is open).

@@ -132,7 +132,7 @@ TENSOR_NAMES = {(0, 0): "XX", (0, 1): "XY", (0, 2): "XZ", (1, 1): "YY", (1, 2): 
 
 def body_inertia(b: GraphBuilder, mech: Mechanism, i: int, symbolic: bool
                   ) -> tuple[Poly, Vec3, Mat3]:
-    """(m, h, I_O) of body i as atoms.  Symbolic: the ten type-1 parameters m{i}, MX{i},
+    """(m, h, I_O) of body i as atoms.  Symbolic: the ten type-1 parameters M{i}, MX{i},
     MY{i}, MZ{i}, XX{i}, XY{i}, XZ{i}, YY{i}, YZ{i}, ZZ{i} with their nominal values, every
     one of them even when its nominal value is 0, so the model is linear in all ten."""
     body, params = mech.bodies[i], mech.parameters
@@ -162,5 +162,5 @@ def body_inertia(b: GraphBuilder, mech: Mechanism, i: int, symbolic: bool
     for (a, c), name in TENSOR_NAMES.items():
         II[a][c] = II[c][a] = atom(I[a][c], name)
     hh = (atom(h[0], "MX"), atom(h[1], "MY"), atom(h[2], "MZ"))
-    return atom(m, "m"), hh, (tuple(II[0]), tuple(II[1]), tuple(II[2]))  # type: ignore[return-value]
+    return atom(m, "M"), hh, (tuple(II[0]), tuple(II[1]), tuple(II[2]))  # type: ignore[return-value]
 

@@ -26,7 +26,7 @@ Conventions (see docs/DESIGN.md section 4):
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Literal
 
 import numpy as np
@@ -146,6 +146,17 @@ class Body:
     mass: Lin
     com: tuple[Lin, Lin, Lin]
     inertia: tuple[tuple[Lin, Lin, Lin], tuple[Lin, Lin, Lin], tuple[Lin, Lin, Lin]]
+    # Joint friction and rotor inertia (docs/DESIGN.md §4, robosym.friction): the joint
+    # torque gains F = Fv·q̇ + Fc·sign(q̇) + Fo, and Ia is added to H[i,i].
+    viscous: Lin = Lin()
+    coulomb: Lin = Lin()
+    friction_offset: Lin = Lin()
+    armature: Lin = Lin()
+
+    @property
+    def joint_terms(self) -> tuple[Lin, Lin, Lin, Lin]:
+        """(Ia, Fv, Fc, Fo): armature, viscous, Coulomb and offset friction of the joint."""
+        return (self.armature, self.viscous, self.coulomb, self.friction_offset)
 
 
 @dataclass(frozen=True)
@@ -258,17 +269,16 @@ class Mechanism:
             return (num(v[0]), num(v[1]), num(v[2]))
 
         bodies = [
-            Body(
-                name=b.name,
-                joint_name=b.joint_name,
-                joint_kind=b.joint_kind,
-                parent=b.parent,
-                origin_rotation=b.origin_rotation,
+            replace(
+                b,
                 origin_translation=vec(b.origin_translation),
-                axis=b.axis,
                 mass=num(b.mass),
                 com=vec(b.com),
                 inertia=(vec(b.inertia[0]), vec(b.inertia[1]), vec(b.inertia[2])),
+                viscous=num(b.viscous),
+                coulomb=num(b.coulomb),
+                friction_offset=num(b.friction_offset),
+                armature=num(b.armature),
             )
             for b in self.bodies
         ]

@@ -151,14 +151,14 @@ def couple_elements(b: GraphBuilder, mech: Mechanism, elements: list[Element]
                         for cc, kc in J[k]:
                             if bb <= cc:
                                 add(("C", a, bb, cc), e.code, ka * kb * kc)
-        elif q in ("G", "P"):
+        elif q in ("G", "P", "F"):
             for a, ka in J[e.i]:
                 add((q, a, 0, 0), e.code, ka)
         elif q == "B":
             for a, ka in J[e.i]:
                 add(("B", a, e.j, 0), e.code, ka)
     out: list[Element] = []
-    order = {name: n for n, name in enumerate("HCGBP")}
+    order = {name: n for n, name in enumerate("HCGBPF")}
     for (qty, i, j, k), p in sorted(acc.items(), key=lambda kv: (order[kv[0][0]], kv[0][1:])):
         if not p:
             continue

@@ -57,6 +57,7 @@ from collections.abc import Hashable, Sequence
 
 import numpy as np
 
+from . import friction
 from . import poly as P
 from .closure import form_closure_matrix
 from .errors import InputError
@@ -77,6 +78,7 @@ from .graph_builder import (
 from .kinematics import JointInputs, Kinematics, body_inertia, joint_inputs, joint_kinematics
 from .mechanism import Mechanism, snap_array
 from .mimic import MIMIC_MODES, couple_elements, independent, mimic_inputs
+from .regressor import check_identifiable, form_Y
 from .rnea_form import recursive_tau
 
 Key = Hashable  # basis key: ("a", j) for q̈ⱼ, ("v", j, k) for q̇ⱼq̇ₖ (j <= k), "g"
@@ -378,8 +380,9 @@ def form_Cm(b: GraphBuilder, inputs: JointInputs, C_code: dict[tuple[int, int, i
 
 def form_P(b: GraphBuilder, mech: Mechanism, kin: Kinematics, inputs: JointInputs,
            grav: np.ndarray, codes: tuple[dict, dict, dict, dict], symbolic_inertia: bool,
-           p_form: str, elements: list[Element]) -> None:
-    """Pᵢ = τᵢ + Σₗ Bᵢₗσₗ, one variable per i.
+           p_form: str, elements: list[Element], extra: list[Poly] | None = None) -> None:
+    """Pᵢ = τᵢ + Σₗ Bᵢₗσₗ (+ ``extra[i]``: F and the armature, :mod:`robosym.friction`),
+    one variable per i.
 
     "recursive": τᵢ by :func:`robosym.rnea_form.recursive_tau` (q̇, q̈ as variables);
     "formula":   τᵢ = Σⱼ Hᵢⱼq̈ⱼ + Σⱼ Cᵢⱼⱼq̇ⱼ² + Σ_{j<k} 2Cᵢⱼₖq̇ⱼq̇ₖ + Gᵢ over the element
@@ -406,6 +409,8 @@ def form_P(b: GraphBuilder, mech: Mechanism, kin: Kinematics, inputs: JointInput
         for (ii, l), c in B_code.items():
             if ii == i:
                 P.add_term_into(p, tuple(sorted((c, sigma[l]))), 1.0)
+        if extra is not None and extra[i]:
+            P.add_into(p, extra[i])
         if p:
             _element(b, elements, "P", (i, 0, 0), p, f"P{i + 1}", f"P{i + 1}")
 
@@ -417,12 +422,12 @@ P_FORMS = ("recursive", "formula")
 def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
                p_form: str = "recursive", mimic: str = "coupled",
                frames: Sequence[str | int] = (),
-               coriolis_matrix: bool = False) -> CalculatingGraph:
+               coriolis_matrix: bool = False, identification: bool = False) -> CalculatingGraph:
     """Form P = H q̈ + q̇ᵀC q̇ + hG + Bσ of ``mech`` into a calculating graph.
 
     Type-2 inputs: S{i}, C{i} (revolute) or q{i} (prismatic), qd{i}, qdd{i}, sigma{l}.
     Type-1: the mechanism's parameters (nominal values); with ``symbolic_inertia`` the
-    inertial data of body i are the parameters m{i}, MX{i}..MZ{i} (m·c) and XX{i}..ZZ{i}
+    inertial data of body i are the parameters M{i}, MX{i}..MZ{i} (m·c) and XX{i}..ZZ{i}
     (about the body origin), which makes the model linear in them.  Elements (0-based):
     H (i <= j), C (j <= k), G, B (n × n_constraints), P.
 
@@ -441,6 +446,11 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
     those of P = H q̈ + q̇ᵀC q̇ + hG + Bσ) and, for the links ``frames``
     (body names or 1-based numbers), their pose T:<link> and Jacobian J:<link>
     (:func:`robosym.frame_kinematics.form_frames`; see :mod:`robosym.quantities`).
+
+    Joint friction and armature (:mod:`robosym.friction`): the quantity F and Iaᵢ on Hᵢᵢ,
+    whenever the mechanism has them.  ``identification`` (:mod:`robosym.regressor`): the ten
+    standard inertial parameters of every link and Ia, Fv, Fc, Fo of every joint are type-1
+    parameters (``symbolic_inertia`` is its inertial half), and the regressor Y is formed.
     The on-request quantities are not formed for a mechanism with coupled mimic joints
     (their coupling to the independent coordinates is not written yet): refused.
     """
@@ -450,16 +460,25 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
         raise InputError(f"mimic must be one of {MIMIC_MODES}, not {mimic!r}")
     if mimic == "independent":
         mech = independent(mech)
+    if identification:
+        check_identifiable(mech)
+        symbolic_inertia = True
     b = GraphBuilder()
     inputs = mimic_inputs(b, mech) if mech.mimics else joint_inputs(b, mech)
     kin = joint_kinematics(b, mech, inputs.sc)
     grav = snap_array(-np.asarray(mech.gravity, dtype=float))
     W, WD, VD = forward_recursion(b, mech, kin, grav)
     tau = backward_recursion(b, mech, kin, W, WD, VD, symbolic_inertia)
+    joint = friction.joint_terms(b, mech, identification)
+    friction.add_armature(tau, joint)
     elements: list[Element] = []
     codes = (form_H(b, tau, elements), form_C(b, tau, elements), form_G(b, tau, elements),
              form_B(b, kin, mech, elements))
-    form_P(b, mech, kin, inputs, grav, codes, symbolic_inertia, p_form, elements)
+    F_code = friction.form_F(b, mech, inputs, joint, elements)
+    form_P(b, mech, kin, inputs, grav, codes, symbolic_inertia, p_form, elements,
+           friction.p_terms(inputs, joint, F_code, p_form == "recursive"))
+    if identification:
+        form_Y(b, mech, elements)
     if mech.mimics and (coriolis_matrix or frames):
         raise InputError("the Coriolis matrix and frame poses/Jacobians are not formed for "
                          "a mechanism with coupled mimic joints yet; use --mimic independent")

@@ -18,7 +18,14 @@ P          n             every i                                     P[i]
 Cm         n × n         every (i, j): Cmᵢⱼ = Σₖ Cᵢⱼₖ q̇ₖ              Cm[i,j]   (on request)
 T:<link>   3 × 4         (r, c, b): [R₀ᵦ | p₀ᵦ], b the body index     T:<link>[r,c]
 J:<link>   6 × n         (r, j, b): rows v (1–3) then ω (4–6)         J:<link>[r,j]
+F          n             every i: Fv q̇ + Fc sign(q̇) + Fo              F[i]  (friction)
+Y          n × 14n       every (i, c): ∂Pᵢ/∂π_c                      Y[i,c]  (identification)
+Yb         n × b         (i, a, b): the base regressor, b its width  Yb[i,a]  (robosym base)
 =========  ============  ==========================================  =====================
+
+π is the standard parameter vector of :mod:`robosym.regressor` (14 per joint), b the number
+of base parameters (:mod:`robosym.base_parameters`).  Yb's elements carry b in ``k`` (it is
+not an array index), as the frames' carry their body: its shape is known from its elements.
 
 Frame quantities.  ``T:<link>`` is the pose of body (link) ``<link>`` in the base frame,
 ``[R | p]`` with R = ⁰R_b and p the body-frame origin in base axes; ``J:<link>`` is its
@@ -43,43 +50,52 @@ from robosym.errors import InputError
 class QuantitySpec:
     """One kind of quantity.
 
-    ``shape(n, k)``: the full array's shape; ``symmetric``: the pair of array axes whose
+    ``shape(n, k, w)``: the full array's shape (w: the number its elements carry); ``symmetric``: the pair of array axes whose
     swap gives the same element ("ij" for H, "jk" for C, "" else); ``reads``: how a person
     writes an element; ``what``: one line for people; ``default``: printed when no quantity
     is chosen; ``expand``: exp_form develops it (False: it stays a combination of the
     other elements, as P does); ``per_frame``: named ``KIND:<link>``."""
 
     kind: str
-    shape: Callable[[int, int], tuple[int, ...]]
+    shape: Callable[[int, int, int], tuple[int, ...]]
     symmetric: str
     reads: str
     what: str
     default: bool = True
     expand: bool = True
     per_frame: bool = False
+    carries: bool = False  # ``k`` of its elements is a number carried along, not an index
 
     @property
     def ndim(self) -> int:
-        return len(self.shape(1, 1))
+        return len(self.shape(1, 1, 1))
 
 
 SPECS: dict[str, QuantitySpec] = {s.kind: s for s in (
-    QuantitySpec("H", lambda n, k: (n, n), "ij", "H[i,j]", "inertia matrix"),
-    QuantitySpec("C", lambda n, k: (n, n, n), "jk", "C[i][j][k]",
+    QuantitySpec("H", lambda n, k, w: (n, n), "ij", "H[i,j]", "inertia matrix"),
+    QuantitySpec("C", lambda n, k, w: (n, n, n), "jk", "C[i][j][k]",
                  "Coriolis/centrifugal tensor (Christoffel symbols)"),
-    QuantitySpec("G", lambda n, k: (n,), "", "G[i]", "gravity vector hG"),
-    QuantitySpec("B", lambda n, k: (n, k), "", "B[i,l]", "chain closure matrix"),
-    QuantitySpec("P", lambda n, k: (n,), "", "P[i]", "joint torques/forces", expand=False),
-    QuantitySpec("Cm", lambda n, k: (n, n), "", "Cm[i,j]",
+    QuantitySpec("G", lambda n, k, w: (n,), "", "G[i]", "gravity vector hG"),
+    QuantitySpec("B", lambda n, k, w: (n, k), "", "B[i,l]", "chain closure matrix"),
+    QuantitySpec("P", lambda n, k, w: (n,), "", "P[i]", "joint torques/forces", expand=False),
+    QuantitySpec("Cm", lambda n, k, w: (n, n), "", "Cm[i,j]",
                  "Coriolis matrix Cm = sum_k C[:, :, k] qd_k", expand=False),
-    QuantitySpec("T", lambda n, k: (3, 4), "", "T:<link>[r,c]",
-                 "pose [R | p] of the link in the base frame", per_frame=True),
-    QuantitySpec("J", lambda n, k: (6, n), "", "J:<link>[r,j]",
-                 "Jacobian [v; w] of the link, LOCAL_WORLD_ALIGNED", per_frame=True),
+    QuantitySpec("T", lambda n, k, w: (3, 4), "", "T:<link>[r,c]",
+                 "pose [R | p] of the link in the base frame", per_frame=True, carries=True),
+    QuantitySpec("J", lambda n, k, w: (6, n), "", "J:<link>[r,j]",
+                 "Jacobian [v; w] of the link, LOCAL_WORLD_ALIGNED", per_frame=True,
+                 carries=True),
+    QuantitySpec("F", lambda n, k, w: (n,), "", "F[i]",
+                 "joint friction torques Fv qd + Fc sign(qd) + Fo"),
+    QuantitySpec("Y", lambda n, k, w: (n, 14 * n), "", "Y[i,c]",
+                 "regressor: P = Y pi (standard parameters)", default=False),
+    QuantitySpec("Yb", lambda n, k, w: (n, w), "", "Yb[i,a]",
+                 "base regressor: P = Yb beta (base parameters)", default=False,
+                 carries=True),
 )}
 
 BASE: tuple[str, ...] = ("H", "C", "G", "B", "P")  # the dynamic model (graph.QUANTITIES)
-ORDER: tuple[str, ...] = ("H", "C", "G", "B", "P", "Cm", "T", "J")
+ORDER: tuple[str, ...] = ("H", "C", "G", "B", "P", "Cm", "F", "Y", "Yb", "T", "J")
 
 
 def kind_of(name: str) -> str:
@@ -118,13 +134,24 @@ def order_key(name: str) -> tuple[int, str]:
     return ORDER.index(kind_of(name)), link_of(name) or ""
 
 
-def shape(name: str, n: int, k: int) -> tuple[int, ...]:
-    return spec(name).shape(n, k)
+def shape(name: str, n: int, k: int, carried: int = 0) -> tuple[int, ...]:
+    """The full array's shape (``carried``: the number the elements carry, Yb's width)."""
+    return spec(name).shape(n, k, carried)
 
 
-def size(name: str, n: int, k: int) -> int:
+def carried(elements: Iterable[tuple[str, int]]) -> dict[str, int]:
+    """{quantity: the number its elements carry in k} over (quantity, k) pairs, for the
+    quantities that carry one (frames: the body; Yb: its width)."""
+    out: dict[str, int] = {}
+    for q, k in elements:
+        if is_quantity(q) and spec(q).carries:
+            out.setdefault(q, k)
+    return out
+
+
+def size(name: str, n: int, k: int, carried: int = 0) -> int:
     out = 1
-    for d in shape(name, n, k):
+    for d in shape(name, n, k, carried):
         out *= d
     return out
 
@@ -156,33 +183,34 @@ def canonical(name: str, i: int, j: int, k: int) -> tuple[int, int, int]:
 
 
 def positions(name: str, n: int, k: int, body: int = 0) -> list[tuple[int, int, int]]:
-    """Every full-array position of the quantity as (i, j, k) (frames: k = ``body``)."""
-    shp = shape(name, n, k)
+    """Every full-array position of the quantity as (i, j, k) (frames: k = ``body``; Yb:
+    k = ``body`` = its width)."""
+    shp = shape(name, n, k, body)
     out: list[tuple[int, int, int]] = [()]  # type: ignore[list-item]
     for d in shp:
         out = [(*p, x) for p in out for x in range(d)]  # type: ignore[misc]
-    fill = (body,) if spec(name).per_frame else (0, 0, 0)
+    fill = (body,) if spec(name).carries else (0, 0, 0)
     return [(*p, *fill)[:3] for p in out]
 
 
 def flat(name: str, i: int, j: int, k: int, n: int, nk: int) -> int:
     """Row-major offset of position (i, j, k) in the quantity's array."""
     idx = index(name, i, j, k)
-    shp = shape(name, n, nk)
+    shp = shape(name, n, nk, k)
     off = 0
     for x, d in zip(idx, shp, strict=True):
         off = off * d + x
     return off
 
 
-def expected_count(name: str, n: int, k: int) -> int:
+def expected_count(name: str, n: int, k: int, carried: int = 0) -> int:
     """Number of distinct elements (stored ones plus structurally zero ones)."""
     sym = spec(name).symmetric
     if sym == "ij":
         return n * (n + 1) // 2
     if sym == "jk":
         return n * n * (n + 1) // 2
-    return size(name, n, k)
+    return size(name, n, k, carried)
 
 
 def element_name(name: str, i: int, j: int, k: int) -> str:

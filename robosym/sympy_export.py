@@ -16,6 +16,7 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
+from robosym import quantities as qty
 from robosym.errors import InputError
 from robosym.graph import COMPUTED, CONSTANT, PARAMETER, CalculatingGraph
 from robosym.printing import PrintHeader, SympyPrinter, _mirrors
@@ -73,6 +74,8 @@ def graph_to_sympy(graph: CalculatingGraph, header: PrintHeader,
                 arg = sp.Float(v.value if v.value is not None else 1.0) * sp.Symbol(
                     f"q{i + 1}", real=True)
                 expr[c] = sp.sin(arg) if kind == "msin" else sp.cos(arg)
+            elif kind == "sgn":  # Coulomb friction's sign(qd_i), sign(0) = 0
+                expr[c] = sp.sign(sp.Symbol(f"qd{i + 1}", real=True))
             elif kind in ("q", "qd", "qdd", "sigma"):
                 expr[c] = sp.Symbol(f"{kind}{i + 1}", real=True)
             else:
@@ -82,14 +85,16 @@ def graph_to_sympy(graph: CalculatingGraph, header: PrintHeader,
         if q == "C":
             out[q] = [sp.zeros(n, n) for _ in range(n)]
         else:
-            shape = {"H": (n, n), "G": (n, 1), "B": (n, nc), "P": (n, 1)}[q]
+            shape = (*qty.shape(q, n, nc, pr.carried.get(q, 0)), 1)[:2]
             out[q] = sp.zeros(*shape)
     for e in pr.elements:
         for i, j, k in _mirrors(e):
             if e.quantity == "C":
                 out["C"][i][j, k] = expr[e.code]
-            else:
+            elif qty.spec(e.quantity).ndim == 2:
                 out[e.quantity][i, j] = expr[e.code]
+            else:
+                out[e.quantity][i, 0] = expr[e.code]
     return out
 
 

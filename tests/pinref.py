@@ -66,3 +66,20 @@ def pin_configuration(model: pin.Model, q: np.ndarray) -> np.ndarray:
             assert joint.nq == 1, f"joint {k + 1} has nq={joint.nq}"
             out.append(qi)
     return np.array(out)
+
+
+def urdf_friction(path: str, mech: Mechanism, qd: np.ndarray) -> np.ndarray:
+    """Jᵀ(damping·q̇_f + friction·sign(q̇_f)) in the model's coordinates, q̇_f = J q̇ (J of
+    :func:`robosym.mimic.jacobian`, identity without mimic joints), with damping and
+    friction as Pinocchio's URDF parser reads them (the model without mimic, by joint name)."""
+    from robosym.mimic import jacobian
+
+    full = pin.buildModelFromUrdf(path)
+    J = np.zeros((mech.n, mech.n_coordinates))
+    for i, row in enumerate(jacobian(mech)):
+        for a, k in row:
+            J[i, a] = k
+    idx = [full.joints[full.getJointId(name)].idx_v for name in mech.joint_names]
+    damping, friction = np.asarray(full.damping)[idx], np.asarray(full.friction)[idx]
+    qdf = J @ qd
+    return J.T @ (damping * qdf + friction * np.sign(qdf))

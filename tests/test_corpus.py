@@ -22,6 +22,7 @@ from robosym.evaluate import evaluate_graph
 from robosym.loaders import load_mechanism
 from robosym.mimic import jacobian
 from robosym.newton_euler import form_graph
+from tests.pinref import urdf_friction
 
 ROBOTS = (Path(pin.__file__).resolve().parents[4] / "share" / "example-robot-data"
           / "robots")
@@ -131,7 +132,9 @@ def test_matches_pinocchio(robot: str) -> None:
         q, qd, qdd = (rng.uniform(-1.0, 1.0, n) for _ in range(3))
         ours = evaluate_graph(graph, n, 0, q, qd, qdd)
         ref = reference(model, J @ q + offsets, J @ qd, J @ qdd)
-        expect = {"H": J.T @ ref["H"] @ J, "G": J.T @ ref["G"], "P": J.T @ ref["P"]}
+        # joint friction (URDF <dynamics>) is in P (robosym.friction), not in Pinocchio's rnea
+        expect = {"H": J.T @ ref["H"] @ J, "G": J.T @ ref["G"],
+                  "P": J.T @ ref["P"] + urdf_friction(path, mech, qd)}
         for key, want in expect.items():
             scale = max(1.0, float(np.abs(want).max()))
             err = float(np.abs(ours[key][0] - want).max())

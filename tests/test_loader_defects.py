@@ -104,11 +104,17 @@ def test_massless_document_link_is_structurally_singular() -> None:
 # 9.18: <dynamics>
 
 
-def test_dynamics_is_warned_about_with_its_values() -> None:
+def test_dynamics_is_the_joint_friction_and_not_warned_about() -> None:
+    """Issue 12: damping -> viscous Fv, friction -> Coulomb Fc of the joint (quantity F)."""
     mech = urdf(chain(inertial(), inertial(), '<dynamics damping="0.1" friction="0.2"/>'))
-    assert mech.warnings == [
-        "joint 'j2': <dynamics damping=0.1 friction=0.2> is not modelled yet and is ignored"
-    ]
+    assert mech.warnings == []
+    b = mech.bodies[-1]
+    assert (b.viscous.const, b.coulomb.const, b.armature.const) == (0.1, 0.2, 0.0)
+
+
+def test_negative_dynamics_is_refused() -> None:
+    m = message(chain(inertial(), inertial(), '<dynamics damping="-1"/>'), "urdf")
+    assert "dynamics damping=-1> is negative" in m
 
 
 def test_zero_dynamics_changes_nothing_and_is_silent() -> None:

@@ -20,6 +20,7 @@ from robosym.errors import InputError
 from robosym.evaluate import State, evaluate_graph
 from robosym.loaders import load_mechanism
 from robosym.mimic import independent, jacobian
+from tests.pinref import urdf_friction
 from robosym.model import Model
 from robosym.newton_euler import form_graph
 from robosym.printing import PrintHeader, print_graph
@@ -104,6 +105,11 @@ def compare(path: str, mimic: str, states: int = 3, seed: int = 0) -> None:
         q, qd, qdd = (rng.uniform(-1.5, 1.5, n) for _ in range(3))
         ours = evaluate_graph(graph, n, 0, q, qd, qdd)
         ref = pin_reference(model, q, qd, qdd)
+        # joint friction (URDF <dynamics>) is in P (robosym.friction), not in Pinocchio's rnea
+        if mimic == "coupled":
+            ref["P"] = ref["P"] + urdf_friction(path, mech, qd)
+        else:
+            ref["P"] = ref["P"] + model.damping * qd + model.friction * np.sign(qd)
         for key in "HCGP":
             err = np.abs(ours[key][0] - ref[key]).max()
             assert err < TOL * max(1.0, np.abs(ref[key]).max()), (key, err)

@@ -303,9 +303,9 @@ def test_symbolic_inertia_keeps_all_ten_parameters_per_link(p_form: str) -> None
     graph = form_graph(mech, symbolic_inertia=True, p_form=p_form)
     params = {v.name: v.value for v in graph.variables if v.type == PARAMETER}
     expected = {f"{k}{i}" for i in (1, 2, 3)
-                for k in ("m", "MX", "MY", "MZ", "XX", "XY", "XZ", "YY", "YZ", "ZZ")}
+                for k in ("M", "MX", "MY", "MZ", "XX", "XY", "XZ", "YY", "YZ", "ZZ")}
     assert set(params) == expected and len(params) == 30
-    assert params["MY2"] == 0.0 and params["m2"] == 2.0 and params["MX2"] == pytest.approx(0.5)
+    assert params["MY2"] == 0.0 and params["M2"] == 2.0 and params["MX2"] == pytest.approx(0.5)
     model = model_from_mechanism(mech)
     data = model.createData()
     q, qd, qdd = states(3, 4, 11)

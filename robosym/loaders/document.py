@@ -328,6 +328,14 @@ def _body(link: _Link, place: _Placement, ctx: _Context, warnings: list[str]) ->
     warnings.extend(check_inertia(ctx.numeric_tensor(inertia), f"{w}.inertia"))
     R_F, p_F = place.link_frame
     R0, p0 = place.origin
+    fr = d.get("friction") or {}
+    armature = ctx.quantity(d.get("armature", 0.0), f"{w}.armature")
+    viscous = ctx.quantity(fr.get("viscous", 0.0), f"{w}.friction.viscous")
+    coulomb = ctx.quantity(fr.get("coulomb", 0.0), f"{w}.friction.coulomb")
+    for x, what in ((armature, "armature"), (viscous, "friction.viscous"),
+                    (coulomb, "friction.coulomb")):
+        if ctx.nominal(x) < 0:
+            raise InputError(f"{w}.{what}: {ctx.nominal(x):g} is negative")
     return Body(
         name=link.name,
         joint_name=link.joint,
@@ -339,6 +347,10 @@ def _body(link: _Link, place: _Placement, ctx: _Context, warnings: list[str]) ->
         mass=mass,
         com=vec_add(lin_matvec(R_F, com), p_F),
         inertia=lin_rotate_tensor(R_F, inertia),  # type: ignore[arg-type]
+        viscous=viscous,
+        coulomb=coulomb,
+        friction_offset=ctx.quantity(fr.get("offset", 0.0), f"{w}.friction.offset"),
+        armature=armature,
     )
 
 
@@ -394,6 +406,7 @@ def _used_parameters(bodies: Sequence[Body], closures: Sequence[Closure]) -> set
             yield from b.com
             for row in b.inertia:
                 yield from row
+            yield from b.joint_terms
         for c in closures:
             yield from c.translation_a
             yield from c.translation_b

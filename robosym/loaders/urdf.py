@@ -28,8 +28,9 @@ after the motion.
   inequality) are made on each body's inertia *after* the fixed links are merged into it, the
   data Pinocchio uses; links merged into the base are not checked (their inertia is dropped).
   A negative mass is refused on any link.
-* ``<dynamics damping= friction=>`` of a moving joint is not modelled yet: nonzero values are
-  ignored with a warning (zero values change nothing).
+* ``<dynamics damping= friction=>`` of a moving joint: damping is the viscous friction Fv and
+  friction the Coulomb friction Fc of the joint (:mod:`robosym.friction`; the quantity F);
+  negative values are refused.  URDF has no armature (rotor inertia); give it in YAML.
 * URDF has no symbolic parameters; gravity is the default (0, 0, -9.81).
 * Messages name links and joints by their URDF names (an element without a name is counted
   from 1 in document order, ``link #3``); where a joint number appears it is the number of the
@@ -89,7 +90,7 @@ class _Joint:
     rotation: np.ndarray
     xyz: np.ndarray
     axis: np.ndarray
-    dynamics: str | None = None  # "<dynamics damping=... friction=...>" when nonzero
+    dynamics: tuple[float, float] = (0.0, 0.0)  # <dynamics damping= friction=>: Fv, Fc
     mimic: tuple[str, float, float] | None = None  # (source joint, multiplier, offset)
 
 
@@ -198,21 +199,23 @@ def _joint(el: Element, where: str) -> _Joint:
     axis = unit_axis(raw_axis, where) if kind in MOVING else np.array([1.0, 0.0, 0.0])
     return _Joint(
         name, kind, _attr(parent, "link", where), _attr(child, "link", where), R, xyz, axis,
-        _dynamics(el, where) if kind in MOVING else None, mimic,
+        _dynamics(el, where) if kind in MOVING else (0.0, 0.0), mimic,
     )
 
 
-def _dynamics(el: Element, where: str) -> str | None:
-    """``<dynamics damping=.. friction=..>`` as written, when a value is nonzero."""
+def _dynamics(el: Element, where: str) -> tuple[float, float]:
+    """``<dynamics damping=.. friction=..>``: (viscous Fv, Coulomb Fc), absent values 0."""
     d = el.find("dynamics")
     if d is None:
-        return None
-    attrs = [(k, d.get(k)) for k in ("damping", "friction")]
-    present = [(k, v.strip()) for k, v in attrs if v is not None]
-    values = [float(_floats(v, 1, (), f"{where} dynamics {k}")[0]) for k, v in present]
-    if not any(values):
-        return None
-    return "<dynamics " + " ".join(f"{k}={v}" for k, v in present) + ">"
+        return (0.0, 0.0)
+    out = []
+    for k in ("damping", "friction"):
+        v = d.get(k)
+        x = 0.0 if v is None else float(_floats(v.strip(), 1, (), f"{where} dynamics {k}")[0])
+        if x < 0:
+            raise InputError(f"{where}: <dynamics {k}={v}> is negative")
+        out.append(x)
+    return (out[0], out[1])
 
 
 # ---------------------------------------------------------------------------------------------
@@ -323,11 +326,6 @@ def mechanism_from_urdf(root_el: Element, text: str) -> Mechanism:
             "no moving joint (revolute, continuous or prismatic) below the root link "
             f"{root!r}: nothing to model"
         )
-    for b in bodies:
-        if b.joint.dynamics:
-            warnings.append(
-                f"joint {b.joint.name!r}: {b.joint.dynamics} is not modelled yet and is ignored"
-            )
     for b in bodies:
         for link in b.links:
             if not inertials[link].declared:
@@ -444,6 +442,8 @@ def _finish(draft: _Draft, inertial: _Inertial, warnings: list[str]) -> Body:
             Lin.of(float(inertial.com[2])),
         ),
         inertia=numeric_tensor(snap_array(inertial.inertia)),
+        viscous=Lin.of(draft.joint.dynamics[0]),
+        coulomb=Lin.of(draft.joint.dynamics[1]),
     )
 
 

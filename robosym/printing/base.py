@@ -42,8 +42,8 @@ def _element_name(q: str, i: int, j: int, k: int) -> str:
     return qty.element_name(q, i, j, k)
 
 
-def _shape(q: str, n: int, nc: int) -> tuple[int, ...]:
-    return qty.shape(q, n, nc)
+def _shape(q: str, n: int, nc: int, carried: int = 0) -> tuple[int, ...]:
+    return qty.shape(q, n, nc, carried)
 
 
 def _mirrors(e: Element) -> list[tuple[int, int, int]]:
@@ -119,6 +119,7 @@ class Printer:
         self.chosen_name = None if name is None else function_name(name)
         self.partial: dict[str, set[tuple[int, int, int]]] = {}
         self.frames = qty.frames_of((e.quantity, e.k) for e in graph.elements)
+        self.carried = qty.carried((e.quantity, e.k) for e in graph.elements)
         self.quantities = self._choose(quantities)
         self.elements = sorted(
             (e for e in graph.elements if e.quantity in self.quantities
@@ -225,7 +226,8 @@ class Printer:
 
     @staticmethod
     def _input_name(kind: str | None, index: int | None) -> str:
-        prefix = {"sin": "S", "cos": "C", "q": "q", "qd": "qd", "qdd": "qdd", "sigma": "sigma"}
+        prefix = {"sin": "S", "cos": "C", "q": "q", "qd": "qd", "qdd": "qdd", "sigma": "sigma",
+                  "sgn": "sgn"}
         if kind not in prefix or index is None:
             raise InputError(f"graph input of unknown kind {kind!r}; it cannot be printed")
         return f"{prefix[kind]}{index + 1}"
@@ -273,6 +275,8 @@ class Printer:
         used = set(self.used_kinds)
         if used & {"sin", "cos", "msin", "mcos"}:
             used.add("q")
+        if "sgn" in used:
+            used.add("qd")
         out = [a for a in ("q", "qd", "qdd", "sigma") if a not in used]
         if not self.parameters:
             out.append("param")
@@ -329,8 +333,7 @@ class Printer:
                     positions = sorted({m for i, j, k in self.partial[q]
                                         for m in _mirrors(Element(q, i, j, k, 0))})
                 else:
-                    positions = _positions(q, self.n, self.nc, self.frames.get(
-                        qty.link_of(q) or "", 0))
+                    positions = _positions(q, self.n, self.nc, self.carried.get(q, 0))
                 for pos in positions:
                     if (q, *pos) not in written:
                         out.append(Statement("zero", self.element_target(q, *pos), "0.0"))
@@ -375,7 +378,8 @@ class Printer:
                          + " (and mirrors) are computed; the other entries are not written")
         lines += [
             f"operations: mul {c.mul}, add {c.add}, fn {c.fn}, total {c.total}",
-            "(S1 = sin q1, C1 = cos q1, qd1 = dq1/dt, qdd1 = d2q1/dt2, sigma1 = reaction 1)",
+            "(S1 = sin q1, C1 = cos q1, qd1 = dq1/dt, qdd1 = d2q1/dt2, sigma1 = reaction 1"
+            + (", sgn1 = sign(qd1) with sign(0) = 0)" if "sgn" in self.used_kinds else ")"),
             "each computed line names its database variable: graph_variable.name (code)",
         ]
         return lines

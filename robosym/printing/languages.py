@@ -53,7 +53,7 @@ class PythonPrinter(Printer):
     q_input = "q[..., {i}]"
     inputs: ClassVar[dict[str, str]] = {
         "q": "q[..., {i}]", "qd": "qd[..., {i}]", "qdd": "qdd[..., {i}]",
-        "sigma": "sigma[..., {i}]"}
+        "sigma": "sigma[..., {i}]", "sgn": "np.sign(qd[..., {i}])"}
 
     def element_target(self, q: str, i: int, j: int, k: int) -> str:
         idx = qty.index(q, i, j, k)
@@ -109,7 +109,7 @@ class PythonPrinter(Printer):
                 out.append(f"    {self.param_names[v.code]} = np.asarray(value[{v.name!r}], "
                            "dtype=float)")
         for q in self.quantities:
-            shape = "".join(f"{d}, " for d in _shape(q, n, nc))
+            shape = "".join(f"{d}, " for d in _shape(q, n, nc, self.carried.get(q, 0)))
             out.append(f"    {self.ident[q]} = np.zeros(q.shape[:-1] + ({shape.rstrip()}))")
         out += ["    # begin computation", *body, "    # end computation"]
         out.append("    return {" + ", ".join(f"{q!r}: {self.ident[q]}"
@@ -128,7 +128,8 @@ class CPrinter(Printer):
     indent = "    "
     q_input = "q[{i}]"
     inputs: ClassVar[dict[str, str]] = {
-        "q": "q[{i}]", "qd": "qd[{i}]", "qdd": "qdd[{i}]", "sigma": "sigma[{i}]"}
+        "q": "q[{i}]", "qd": "qd[{i}]", "qdd": "qdd[{i}]", "sigma": "sigma[{i}]",
+        "sgn": "(double)((qd[{i}] > 0.0) - (qd[{i}] < 0.0))"}
     print_zeros = True
     param_read = "param[{pos}]"
 
@@ -148,7 +149,8 @@ class CPrinter(Printer):
     def header_lines(self) -> list[str]:
         n, nc = self.n, self.nc
         sizes = {"q": n, "qd": n, "qdd": n, "sigma": nc, "param": len(self.parameters)}
-        sizes.update({self.ident[q]: qty.size(q, n, nc) for q in self.quantities})
+        sizes.update({self.ident[q]: qty.size(q, n, nc, self.carried.get(q, 0))
+                      for q in self.quantities})
         lines = [*super().header_lines(), "", self.signature() + ";", ""]
         lines.append("array lengths: " + ", ".join(
             f"{a}[{sizes[a]}]" for _, a in self._arguments()))
@@ -196,12 +198,12 @@ class SympyPrinter(Printer):
     def element_target(self, q: str, i: int, j: int, k: int) -> str:
         if q == "C":
             return f"C[{i}][{j}, {k}]"
-        return f"{q}[{i}, {j if q in ('H', 'B') else 0}]"
+        return f"{q}[{i}, {j if qty.spec(q).ndim == 2 else 0}]"
 
     def symbol_names(self) -> list[str]:
         """The inputs the chosen quantities read, as symbol names (q1, qd2, sigma1, ...)."""
         kinds = {"sin": "q", "cos": "q", "msin": "q", "mcos": "q", "q": "q", "qd": "qd",
-                 "qdd": "qdd", "sigma": "sigma"}
+                 "qdd": "qdd", "sigma": "sigma", "sgn": "qd"}
         used: set[tuple[str, int]] = set()
         for c in self.live:
             v = self.by_code[c]
@@ -244,6 +246,10 @@ class SympyPrinter(Printer):
         ]
         for s in self.symbol_names():
             out.append(f"    {s} = sympy.Symbol({s!r}, real=True)")
+        for c in sorted(self.live):  # sign(qd_i) of the Coulomb friction, sign(0) = 0
+            v = self.by_code[c]
+            if v.input_kind == "sgn" and v.input_index is not None:
+                out.append(f"    {self.names[c]} = sympy.sign(qd{v.input_index + 1})")
         for v in self.parameters:
             out.append(f"    {self.param_names[v.code]} = sympy.Symbol({symbols[v.code]!r}, "
                        "real=True)")
@@ -251,7 +257,7 @@ class SympyPrinter(Printer):
             if q == "C":
                 out.append(f"    C = [sympy.zeros({n}, {n}) for _ in range({n})]")
             else:
-                rows, cols = (*_shape(q, n, nc), 1)[:2]
+                rows, cols = (*_shape(q, n, nc, self.carried.get(q, 0)), 1)[:2]
                 out.append(f"    {q} = sympy.zeros({rows}, {cols})")
         out += ["    # begin computation", *body, "    # end computation"]
         out.append("    return {" + ", ".join(f"{q!r}: {q}" for q in self.quantities) + "}")
@@ -272,10 +278,11 @@ class MatlabPrinter(Printer):
     indent = "  "
     q_input = "q({i1})"
     inputs: ClassVar[dict[str, str]] = {
-        "q": "q({i1})", "qd": "qd({i1})", "qdd": "qdd({i1})", "sigma": "sigma({i1})"}
+        "q": "q({i1})", "qd": "qd({i1})", "qdd": "qdd({i1})", "sigma": "sigma({i1})",
+        "sgn": "sign(qd({i1}))"}
 
     def element_target(self, q: str, i: int, j: int, k: int) -> str:
-        idx = {"H": (i, j), "B": (i, j), "C": (i, j, k)}.get(q, (i,))
+        idx = qty.index(q, i, j, k)
         return f"{q}({', '.join(str(x + 1) for x in idx)})"
 
     def signature(self) -> str:
@@ -285,8 +292,10 @@ class MatlabPrinter(Printer):
     def header_lines(self) -> list[str]:
         n, nc = self.n, self.nc
         sizes = {"q": n, "qd": n, "qdd": n, "sigma": nc, "param": len(self.parameters)}
-        shapes = {"H": f"{n} x {n}", "C": f"{n} x {n} x {n}, C(i, j, k) = C(i, k, j)",
-                  "G": f"{n} x 1", "B": f"{n} x {nc}", "P": f"{n} x 1"}
+        shapes = {q: " x ".join(str(d) for d in (*_shape(q, n, nc, self.carried.get(q, 0)),
+                                                   1)[:max(2, qty.spec(q).ndim)])
+                  for q in self.quantities}
+        shapes["C"] = f"{n} x {n} x {n}, C(i, j, k) = C(i, k, j)"
         lines = [*super().header_lines(), "",
                  "inputs (row or column vectors): " + ", ".join(
                      f"{a} ({sizes[a]})" for a in ("q", "qd", "qdd", "sigma", "param")),
@@ -320,7 +329,7 @@ class MatlabPrinter(Printer):
         for pos, v in enumerate(self.parameters):
             out.append(f"  {self.param_names[v.code]} = param({pos + 1});")
         for q in self.quantities:
-            dims = _shape(q, n, nc)
+            dims = _shape(q, n, nc, self.carried.get(q, 0))
             dims = (*dims, 1) if len(dims) == 1 else dims
             out.append(f"  {q} = zeros({', '.join(str(d) for d in dims)});")
         out += ["  % begin computation", *body, "  % end computation", "end", ""]
@@ -337,14 +346,15 @@ class CppPrinter(CPrinter):
     sin, cos = "std::sin", "std::cos"
     q_input = "q({i})"
     inputs: ClassVar[dict[str, str]] = {
-        "q": "q({i})", "qd": "qd({i})", "qdd": "qdd({i})", "sigma": "sigma({i})"}
+        "q": "q({i})", "qd": "qd({i})", "qdd": "qdd({i})", "sigma": "sigma({i})",
+        "sgn": "double((qd({i}) > 0.0) - (qd({i}) < 0.0))"}
     print_zeros = False  # the outputs are set to zero first
     param_read = "param({pos})"
 
     def element_target(self, q: str, i: int, j: int, k: int) -> str:
         if q == "C":
             return f"C[{i}]({j}, {k})"
-        return f"{q}({i}, {j if q in ('H', 'B') else 0})"
+        return f"{q}({i}, {j if qty.spec(q).ndim == 2 else 0})"
 
     def _arguments(self) -> list[tuple[str, str]]:
         n, nc, m = self.n, self.nc, len(self.parameters)
@@ -355,6 +365,10 @@ class CppPrinter(CPrinter):
                  "C": f"std::array<{mat}, {n}>", "G": vec.format(n),
                  "B": f"Eigen::Matrix<double, {n}, {nc}>", "P": vec.format(n)}
         args = [(f"const {types[a]}& ", a) for a in ("q", "qd", "qdd", "sigma", "param")]
+        for q in self.quantities:
+            if q not in types:
+                r, c = (*_shape(q, n, nc, self.carried.get(q, 0)), 1)[:2]
+                types[q] = f"Eigen::Matrix<double, {r}, {c}>"
         args += [(f"{types[q]}& ", q) for q in self.quantities]
         return args
 
