@@ -129,7 +129,10 @@ def _print_warnings(r: FormResult, out: Progress) -> None:
 @click.option("--replace", is_flag=True, help="overwrite the model the database holds")
 @click.option("--numeric", is_flag=True, help="substitute nominal values for named parameters")
 @click.option("--symbolic-inertia", is_flag=True,
-              help="make every link's m, MX.., XX.. symbolic (model linear in them)")
+              help="make every link's M, MX.., XX.. symbolic (model linear in them)")
+@click.option("--identification", is_flag=True,
+              help="the ten inertial parameters of every link and Ia, Fv, Fc, Fo of every "
+              "joint symbolic, and the regressor Y (P = Y pi); then 'robosym base'")
 @click.option("--mimic", type=click.Choice(MIMIC_MODES), default="coupled", show_default=True,
               help="URDF mimic joints: follow their source (model in the independent "
               "coordinates) or each its own coordinate")
@@ -140,13 +143,15 @@ def _print_warnings(r: FormResult, out: Progress) -> None:
 @quiet_option
 @reports_errors
 def form(mechanism: str, db: str, replace: bool, numeric: bool, symbolic_inertia: bool,
-         mimic: str, frames: tuple[str, ...], coriolis_matrix: bool, quiet: bool) -> None:
+         identification: bool, mimic: str, frames: tuple[str, ...], coriolis_matrix: bool,
+         quiet: bool) -> None:
     """graph_form: form the Newton–Euler model of MECHANISM (YAML, JSON or URDF)."""
     with Progress(quiet) as out:
         out.set("graph_form")
         r = open_model(db).form(mechanism, replace=replace, numeric=numeric,
                                 symbolic_inertia=symbolic_inertia, mimic=mimic,
-                                frames=frames, coriolis_matrix=coriolis_matrix)
+                                frames=frames, coriolis_matrix=coriolis_matrix,
+                                identification=identification)
         if not quiet:
             _print_warnings(r, out)
             _print_form(r, out)
@@ -389,6 +394,8 @@ def _print_status(st: Status) -> None:
     if st.parameters:
         click.echo("parameters (nominal): " + ", ".join(
             f"{k} = {format_constant(v)}" for k, v in st.parameters.items()))
+    if st.identification is not None:
+        _print_identification(st.identification)
     click.echo("variables by type and level:")
     for typ, levels in sorted(st.variables_by_type_level.items()):
         items = ", ".join(f"L{lv}:{c}" for lv, c in sorted(levels.items(), key=lambda x: int(x[0])))
@@ -399,6 +406,42 @@ def _print_status(st: Status) -> None:
         for r in st.pass_log:
             click.echo(f"  {r['started']} {r['pass']:38} {r['seconds']:8.3f} s  "
                        f"ops {r['before']['total']} -> {r['after']['total']}  {r['note']}")
+
+
+def _print_identification(ident: dict[str, Any]) -> None:
+    from robosym.base_parameters import relation_text
+
+    names = ident["standard_parameters"]
+    click.echo(f"identification: {len(names)} standard parameters, the columns of Y in "
+               "this order: " + " ".join(names))
+    if ident["b"] is None:
+        click.echo("base parameters: not computed; next: robosym base")
+        return
+    click.echo(f"base parameters: b = {ident['b']} (the columns of Yb), beta = pi_b + K pi_d:")
+    for bp in ident["base_parameters"]:
+        terms = [(t["parameter"], t["coefficient"]) for t in bp["terms"]]
+        click.echo(f"  {bp['name']} = {relation_text(terms)}")
+
+
+@cli.command()
+@db_option
+@click.option("--states", type=int, default=None,
+              help="random states stacked (default 40)")
+@click.option("--seed", type=int, default=0, show_default=True,
+              help="seed of the random states")
+@click.option("--json", "as_json", is_flag=True, help="the result as JSON")
+@reports_errors
+def base(db: str, states: int | None, seed: int, as_json: bool) -> None:
+    """Base parameters: QR with column pivoting of Y stacked over random states; stores
+    beta = pi_b + K pi_d (tables base_parameter, base_relation) and the base regressor Yb."""
+    r = open_model(db).base(states=states, seed=seed)
+    if as_json:
+        click.echo(json.dumps(r.as_dict(), indent=2))
+        return
+    click.echo(f"base parameters: b = {r.b} of {len(r.standard)} standard parameters "
+               f"({r.states} random states, {r.seconds:.2f} s); beta = pi_b + K pi_d:")
+    for line in r.lines():
+        click.echo(f"  {line}")
 
 
 @cli.command()

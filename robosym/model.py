@@ -38,7 +38,7 @@ from robosym.errors import DatabaseError, InputError, PhaseError
 from robosym.graph import CalculatingGraph
 from robosym.mechanism import Mechanism
 from robosym.opcount import OpCount, graph_cost
-from robosym.results import FormResult, RunResult, Status, StepResult
+from robosym.results import BaseResult, FormResult, RunResult, Status, StepResult
 
 # -- the model -----------------------------------------------------------------------------
 
@@ -145,7 +145,7 @@ class Model:
     def form(self, mechanism: str | Mechanism, *, replace: bool = False,
              numeric: bool = False, symbolic_inertia: bool = False,
              mimic: str = "coupled", frames: Sequence[str] = (),
-             coriolis_matrix: bool = False) -> FormResult:
+             coriolis_matrix: bool = False, identification: bool = False) -> FormResult:
         """graph_form: load the mechanism (a YAML, JSON or URDF path, or a
         :class:`~robosym.mechanism.Mechanism`), form its model by Newton–Euler into the
         calculating graph (phase Starting graph).  Refuses to replace a stored model unless
@@ -153,7 +153,10 @@ class Model:
         the independent coordinates) or "independent" (each mimic joint is a coordinate);
         see :mod:`robosym.mimic`.  ``frames``: links (body names or 1-based numbers) whose
         pose T:<link> and Jacobian J:<link> are formed too; ``coriolis_matrix``: the
-        Coriolis matrix Cm is formed too."""
+        Coriolis matrix Cm is formed too.  ``identification``: the ten standard inertial
+        parameters of every link and Ia, Fv, Fc, Fo of every joint are symbolic (their order:
+        :func:`robosym.regressor.parameter_names`) and the regressor Y is formed
+        (``symbolic_inertia`` is its inertial half alone); then :meth:`base`."""
         from robosym.loaders import load_mechanism
         from robosym.mimic import MIMIC_MODES, independent
         from robosym.newton_euler import form_graph
@@ -170,7 +173,7 @@ class Model:
         if not replace and self._exists():
             self._refuse_replace()
         graph = form_graph(mech, symbolic_inertia=symbolic_inertia, frames=frames,
-                           coriolis_matrix=coriolis_matrix)
+                           coriolis_matrix=coriolis_matrix, identification=identification)
         ensure_database(self.db)
         self.activity = ("form", ph.FORM.target)
         with self.session(write=True) as s:
@@ -182,7 +185,8 @@ class Model:
             started = store.now()
             gid = store.save_model(
                 s, mech, graph, ph.STARTING_GRAPH,
-                {"numeric": numeric, "symbolic_inertia": symbolic_inertia, "mimic": mimic,
+                {"numeric": numeric, "symbolic_inertia": symbolic_inertia or identification,
+                 "mimic": mimic, **({"identification": True} if identification else {}),
                  "source_path": mechanism if isinstance(mechanism, str) else None,
                  **({"frames": [str(f) for f in frames]} if frames else {}),
                  **({"coriolis_matrix": True} if coriolis_matrix else {})},
@@ -338,6 +342,49 @@ class Model:
             if progress:
                 progress(r)
         return results
+
+    # base parameters -----------------------------------------------------------------------
+
+    def base(self, states: int | None = None, seed: int = 0) -> BaseResult:
+        """The base parameters (:mod:`robosym.base_parameters`): Y evaluated at ``states``
+        random states (nominal parameters), stacked, its rank by QR with column pivoting,
+        β = π_b + K π_d stored in base_parameter / base_relation and the base regressor Yb
+        (the columns of Y of π_b) as elements of the model.  Needs a model formed with
+        ``identification``; run again, it replaces what it stored."""
+        from robosym.base_parameters import DEFAULT_STATES, base_parameters, stacked
+        from robosym.evaluate import Plan, make_state
+        from robosym.regressor import parameter_names
+
+        t0 = time.perf_counter()
+        count = DEFAULT_STATES if states is None else int(states)
+        if count < 1:
+            raise InputError(f"--states must be at least 1, not {count}")
+        with self.session(write=True) as s:
+            info = store.require_model(s)
+            steps.check_read("base", info.graph_phase)
+            graph = store.load_graph(s, info.graph_id)
+            if not any(e.quantity == "Y" for e in graph.elements):
+                raise InputError("the model has no regressor Y: form it with --identification")
+            started = store.now()
+            plan = Plan(graph, info.options.get("parameters"))
+            n = info.n
+
+            def regressor(q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+                return plan.evaluate(n, 0, make_state(n, 0, q, qd, qdd))["Y"]
+
+            names = parameter_names(n)
+            bp = base_parameters(stacked(regressor, n, count, seed), names, count, seed)
+            relations = bp.relations()
+            store.save_base_parameters(s, info.graph_id, bp.base_names,
+                                       [names[c] for c in bp.base], relations, bp.base)
+            cost = steps.load_cost(s, info)
+            store.log_pass(s, info.graph_id, "base_parameters", started,
+                           time.perf_counter() - t0,
+                           ph.describe(info.graph_phase, info.expr_phase),
+                           ph.describe(info.graph_phase, info.expr_phase), 0, 0, cost, cost,
+                           f"b = {bp.b} of {len(names)} standard parameters, "
+                           f"{count} states")
+        return BaseResult(names, bp.base_names, relations, count, time.perf_counter() - t0)
 
     # num_values ----------------------------------------------------------------------------
 

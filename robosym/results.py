@@ -61,6 +61,7 @@ class Status:
     operations: dict[str, int] = field(default_factory=dict)
     options: dict[str, Any] = field(default_factory=dict)
     parameters: dict[str, float] = field(default_factory=dict)
+    identification: dict[str, Any] | None = None  # standard parameters, b, relations
 
     def as_dict(self) -> dict[str, Any]:
         d = asdict(self)
@@ -82,4 +83,33 @@ class RunResult:
     start_cost: OpCount
 
 
-__all__ = ["FormResult", "RunResult", "Status", "StepResult"]
+@dataclass
+class BaseResult:
+    """``robosym base``: the standard parameters π (order of Y's columns), the base
+    parameters' names, their relations β = π_b + K π_d as [(standard, coefficient)] (the own
+    standard parameter first, coefficient 1), the states stacked and the time."""
+
+    standard: list[str]
+    names: list[str]
+    relations: list[list[tuple[str, float]]]
+    states: int
+    seconds: float
+
+    @property
+    def b(self) -> int:
+        return len(self.names)
+
+    def lines(self) -> list[str]:
+        from robosym.base_parameters import relation_text
+
+        return [f"{n} = {relation_text(r)}"
+                for n, r in zip(self.names, self.relations, strict=True)]
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"standard_parameters": self.standard, "b": self.b, "states": self.states,
+                "base_parameters": [
+                    {"name": n, "terms": [{"parameter": p, "coefficient": k} for p, k in r]}
+                    for n, r in zip(self.names, self.relations, strict=True)]}
+
+
+__all__ = ["BaseResult", "FormResult", "RunResult", "Status", "StepResult"]

@@ -301,3 +301,40 @@ class PassCheckpoint(Base):
     )
     pass_name: Mapped[str] = mapped_column(String(40), primary_key=True)
     state: Mapped[str] = mapped_column(Text)
+
+
+class BaseParameter(Base):
+    """A base parameter β_position of the model's identification (``robosym base``,
+    :mod:`robosym.base_parameters`): its name (ZZ1R, XY2, …) and the standard parameter it
+    is built on; the model's b is the number of its rows."""
+
+    __tablename__ = "base_parameter"
+
+    graph_id: Mapped[int] = mapped_column(
+        ForeignKey("calculating_graph.id", ondelete="CASCADE"), primary_key=True
+    )
+    position: Mapped[int] = mapped_column(Integer, primary_key=True)  # 0-based, order of β
+    name: Mapped[str] = mapped_column(String(40))
+    standard: Mapped[str] = mapped_column(String(40))
+
+
+class BaseRelation(Base):
+    """β_position = Σ coefficient · π_standard: the standard parameters one base parameter
+    regroups (its own with coefficient 1, then K's nonzero entries)."""
+
+    __tablename__ = "base_relation"
+    __table_args__ = (
+        ForeignKeyConstraint(
+            ["graph_id", "position"],
+            ["base_parameter.graph_id", "base_parameter.position"],
+            ondelete="CASCADE",
+            name="fk_base_relation_parameter",
+        ),
+    )
+
+    graph_id: Mapped[int] = mapped_column(
+        ForeignKey("calculating_graph.id", ondelete="CASCADE"), primary_key=True
+    )
+    position: Mapped[int] = mapped_column(Integer, primary_key=True)
+    standard: Mapped[str] = mapped_column(String(40), primary_key=True)
+    coefficient: Mapped[float] = mapped_column(Float)

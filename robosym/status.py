@@ -15,7 +15,7 @@ from robosym.results import Status
 
 TABLES = (t.Mechanism, t.CalculatingGraph, t.GraphVariable, t.GraphAddend, t.GraphFactor,
           t.ModelElement, t.AnalyticExpressions, t.AnalyticVariable, t.AnalyticAddend,
-          t.Factor, t.PassLog)
+          t.Factor, t.PassLog, t.BaseParameter, t.BaseRelation)
 
 
 def read_status(s: Session, db: str) -> Status:
@@ -45,8 +45,9 @@ def read_status(s: Session, db: str) -> Status:
         select(me.quantity, func.count()).where(me.graph_id == info.graph_id)
         .group_by(me.quantity))}
     n, k = info.n, info.n_constraints
-    expected = {q: qty.expected_count(q, n, k) for q in sorted(
-        set(qty.BASE) | set(stored), key=qty.order_key)}
+    base = store.load_base_parameters(s, info.graph_id)
+    expected = {q: qty.expected_count(q, n, k, len(base) if q == "Yb" else 0)
+                for q in sorted(set(qty.BASE) | set(stored), key=qty.order_key)}
     return Status(
         database=db, tables=counts,
         phase={"graph": ph.GRAPH_PHASE_NAMES[info.graph_phase],
@@ -64,4 +65,19 @@ def read_status(s: Session, db: str) -> Status:
         operations=steps.load_cost(s, info).as_dict(),
         options={k2: v for k2, v in info.options.items() if k2 != "parameters"},
         parameters=info.options.get("parameters", {}),
+        identification=_identification(info.n, base) if info.options.get("identification")
+        else None,
     )
+
+
+def _identification(n: int, base: list[tuple[str, str, list[tuple[str, float]]]]
+                    ) -> dict[str, object]:
+    """The standard parameters in Y's column order and, after ``robosym base``, b and the
+    relations β = π_b + K π_d."""
+    from robosym.regressor import parameter_names
+
+    return {"standard_parameters": parameter_names(n),
+            "b": len(base) if base else None,
+            "base_parameters": [
+                {"name": name, "terms": [{"parameter": p, "coefficient": c} for p, c in terms]}
+                for name, _, terms in base]}

@@ -144,7 +144,7 @@ def delete_model(session: Session) -> None:
         session.execute(delete(t.PassLog).where(t.PassLog.graph_id == g))
     for table in (
         t.Factor, t.AnalyticAddend, t.AnalyticVariable, t.AnalyticExpressions,
-        t.ModelElement, t.GraphFactor, t.GraphAddend, t.GraphVariable,
+        t.BaseRelation, t.BaseParameter, t.ModelElement, t.GraphFactor, t.GraphAddend, t.GraphVariable,
         t.PassCheckpoint, t.CalculatingGraph, t.Mechanism,
     ):
         session.execute(delete(table))
@@ -516,3 +516,57 @@ def last_finished_step(s: Session, graph_id: int) -> str:
     if last is None:
         return ""
     return f"its last finished step is {last[0]} at {last[1].isoformat(timespec='seconds')} UTC"
+
+
+# ---- base parameters (robosym base; robosym.base_parameters) -------------------------------
+def save_base_parameters(session: Session, graph_id: int, names: Sequence[str],
+                         standards: Sequence[str],
+                         relations: Sequence[Sequence[tuple[str, float]]],
+                         base_columns: Sequence[int]) -> int:
+    """Replace the model's base parameters (rows of base_parameter and base_relation) and
+    its base regressor Yb: Yb[i, a] is the variable of Y[i, base_columns[a]], with its form;
+    the elements carry b in k.  Returns the number of Yb elements."""
+    me = t.ModelElement
+    session.execute(delete(t.BaseRelation).where(t.BaseRelation.graph_id == graph_id))
+    session.execute(delete(t.BaseParameter).where(t.BaseParameter.graph_id == graph_id))
+    session.execute(delete(me).where(me.graph_id == graph_id, me.quantity == "Yb"))
+    bulk_insert(session, t.BaseParameter.__table__, [
+        {"graph_id": graph_id, "position": a, "name": name, "standard": std}
+        for a, (name, std) in enumerate(zip(names, standards, strict=True))])
+    bulk_insert(session, t.BaseRelation.__table__, [
+        {"graph_id": graph_id, "position": a, "standard": std, "coefficient": k}
+        for a, terms in enumerate(relations) for std, k in terms])
+    b = len(base_columns)
+    where = {c: a for a, c in enumerate(base_columns)}
+    rows = [
+        {"graph_id": graph_id, "quantity": "Yb", "i": r.i, "j": where[r.j], "k": b,
+         "variable_code": r.variable_code, "form": r.form}
+        for r in session.execute(
+            select(me.i, me.j, me.variable_code, me.form)
+            .where(me.graph_id == graph_id, me.quantity == "Y"))
+        if r.j in where
+    ]
+    bulk_insert(session, me.__table__, rows)
+    return len(rows)
+
+
+def load_base_parameters(session: Session, graph_id: int
+                         ) -> list[tuple[str, str, list[tuple[str, float]]]]:
+    """(name, standard, [(standard, coefficient)]) of each base parameter, in β's order
+    (empty when ``robosym base`` has not run)."""
+    rel: dict[int, list[tuple[str, float]]] = {}
+    br = t.BaseRelation
+    for pos, std, k in session.execute(
+        select(br.position, br.standard, br.coefficient).where(br.graph_id == graph_id)
+    ):
+        rel.setdefault(pos, []).append((std, float(k)))
+    bp = t.BaseParameter
+    out = []
+    for pos, name, std in session.execute(
+        select(bp.position, bp.name, bp.standard).where(bp.graph_id == graph_id)
+        .order_by(bp.position)
+    ):
+        terms = rel.get(pos, [])
+        terms.sort(key=lambda x: (x[0] != std,))  # its own standard parameter first
+        out.append((name, std, terms))
+    return out

@@ -19,7 +19,9 @@ import yaml
 from tests.pin_document import build_model
 from tests.pinref import model_from_mechanism
 from robosym import samples
+from robosym.base_parameters import base_parameters, stacked
 from robosym.evaluate import State, evaluate_graph
+from robosym.errors import InputError
 from robosym.graph import PARAMETER
 from robosym.loaders import load_mechanism, load_mechanism_text
 from robosym.newton_euler import form_graph
@@ -189,3 +191,140 @@ def test_printed_python_and_c_compute_sign_and_friction(tmp_path: Path) -> None:
     assert "(double)((qd[0] > 0.0) - (qd[0] < 0.0))" in c
     out = run_printed_c(c, tmp_path, {"F": (n,), "P": (n,)}, st)
     assert rel_err(out["F"], friction) <= TOL and rel_err(out["P"], ref_p) <= TOL
+
+
+# ---- the regressor Y ------------------------------------------------------------------------
+# Pinocchio's per-body order (about the joint frame origin) and ours (regressor.py)
+PIN_ORDER = {"M": 0, "MX": 1, "MY": 2, "MZ": 3, "XX": 4, "XY": 5, "YY": 6, "XZ": 7, "YZ": 8,
+             "ZZ": 9}
+REGRESSOR_CASES = {
+    "puma560": lambda: load_mechanism(str(EXAMPLES / "puma560.yaml")),       # serial
+    "stanford_arm": lambda: load_mechanism(str(EXAMPLES / "stanford_arm.yaml")),  # prismatic
+    "scara": lambda: load_mechanism(str(EXAMPLES / "scara.yaml")),           # prismatic
+    "torso_two_arms": lambda: load_mechanism(str(EXAMPLES / "torso_two_arms.yaml")),  # tree
+    "random_tree": lambda: samples.random_mechanism(4, 5, tree=True),
+}
+
+
+def random_pi(model: pin.Model, rng: np.random.Generator, n: int) -> tuple[np.ndarray, dict]:
+    """Random physically consistent inertias put into ``model``, and the matching standard
+    parameters (our names) with random Ia, Fv, Fc, Fo."""
+    params: dict[str, float] = {}
+    for j in range(n):
+        A = rng.normal(size=(3, 3))
+        inertia = pin.Inertia(float(rng.uniform(0.5, 3.0)), rng.normal(scale=0.2, size=3),
+                              A @ A.T + 0.1 * np.eye(3))
+        model.inertias[j + 1] = inertia
+        dyn = inertia.toDynamicParameters()  # m, mc, I about the joint origin (pin order)
+        for name, k in PIN_ORDER.items():
+            params[f"{name}{j + 1}"] = float(dyn[k])
+        for name in ("Ia", "Fv", "Fc", "Fo"):
+            params[f"{name}{j + 1}"] = float(rng.uniform(0.0, 1.0))
+    model.armature = np.array([params[f"Ia{j + 1}"] for j in range(n)])
+    return np.array([params[x] for x in parameter_names(n)]), params
+
+
+@pytest.mark.parametrize("case", sorted(REGRESSOR_CASES))
+def test_regressor_matches_pinocchio(case: str) -> None:
+    mech = REGRESSOR_CASES[case]()
+    n = mech.n
+    graph = form_graph(mech, identification=True)
+    names = parameter_names(n)
+    formed = {v.name for v in graph.variables if v.type == PARAMETER}
+    assert set(names) <= formed  # all 14 per joint, zero nominal values included
+    model = model_from_mechanism(mech)
+    data = model.createData()
+    rng = np.random.default_rng(11)
+    pi, params = random_pi(model, rng, n)
+    q, qd, qdd = states(n, 3, 12)
+    out = evaluate_graph(graph, n, 0, q, qd, qdd, params=params)
+    nominal = evaluate_graph(graph, n, 0, q, qd, qdd)
+    assert out["Y"].shape == (3, n, 14 * n)
+    assert rel_err(out["Y"], nominal["Y"]) <= 1e-12  # Y does not depend on π
+    for s in range(len(q)):
+        Y = out["Y"][s]
+        Yp = pin.computeJointTorqueRegressor(model, data, q[s], qd[s], qdd[s])
+        for j in range(n):
+            for name, k in PIN_ORDER.items():
+                assert rel_err(Y[:, names.index(f"{name}{j + 1}")], Yp[:, 10 * j + k]) <= TOL
+            cols = [names.index(f"{x}{j + 1}") for x in ("Ia", "Fv", "Fc", "Fo")]
+            e = np.eye(n)[:, j]
+            for col, want in zip(cols, (qdd[s, j], qd[s, j], np.sign(qd[s, j]), 1.0),
+                                 strict=True):
+                assert rel_err(Y[:, col], want * e) <= TOL
+        fv, fc, fo = (np.array([params[f"{x}{j + 1}"] for j in range(n)])
+                      for x in ("Fv", "Fc", "Fo"))
+        ref = (pin.rnea(model, data, q[s], qd[s], qdd[s])
+               + fv * qd[s] + fc * np.sign(qd[s]) + fo)
+        assert rel_err(Y @ pi, ref) <= TOL
+        assert rel_err(out["P"][s], ref) <= TOL
+
+
+def test_identification_refuses_a_closed_chain() -> None:
+    with pytest.raises(InputError, match="closed chain"):
+        form_graph(load_mechanism(str(EXAMPLES / "fourbar.yaml")), identification=True)
+
+
+# ---- base parameters ------------------------------------------------------------------------
+BASE_CASES = {
+    "puma560": lambda: load_mechanism(str(EXAMPLES / "puma560.yaml")),
+    "stanford_arm": lambda: load_mechanism(str(EXAMPLES / "stanford_arm.yaml")),
+    "scara": lambda: load_mechanism(str(EXAMPLES / "scara.yaml")),
+    "planar_2r": lambda: load_mechanism(str(EXAMPLES / "planar_2r.yaml")),
+    "ur5": lambda: load_mechanism(str(ROBOTS / "ur_description" / "urdf" / "ur5_robot.urdf")),
+    "torso_two_arms": lambda: load_mechanism(str(EXAMPLES / "torso_two_arms.yaml")),
+    "random_serial": lambda: samples.random_mechanism(21, 4, tree=False),
+    "random_tree": lambda: samples.random_mechanism(22, 5, tree=True),
+}
+
+
+def pinocchio_rank(model: pin.Model, n: int, count: int, seed: int) -> int:
+    """Rank (SVD, NumPy's default tolerance) of Pinocchio's regressor stacked over random
+    states, with the columns of Ia, Fv, Fc, Fo per joint (q̈ⱼ, q̇ⱼ, sign q̇ⱼ, 1 in row j)."""
+    data = model.createData()
+    q, qd, qdd = states(n, count, seed)
+    rows = []
+    for s in range(count):
+        Yp = pin.computeJointTorqueRegressor(model, data, q[s], qd[s], qdd[s])
+        extra = np.hstack([np.diag(x) for x in (qdd[s], qd[s], np.sign(qd[s]), np.ones(n))])
+        rows.append(np.hstack([Yp, extra]))
+    return int(np.linalg.matrix_rank(np.vstack(rows)))
+
+
+def base_of(mech: object) -> tuple[object, object]:
+    graph = form_graph(mech, identification=True)  # type: ignore[arg-type]
+    n = mech.n  # type: ignore[attr-defined]
+    W = stacked(lambda q, qd, qdd: evaluate_graph(graph, n, 0, q, qd, qdd)["Y"], n, 40, 0)
+    return graph, base_parameters(W, parameter_names(n), 40, 0)
+
+
+@pytest.mark.parametrize("case", sorted(BASE_CASES))
+def test_base_parameters_rank_and_yb_beta(case: str) -> None:
+    if case == "ur5" and not ROBOTS.is_dir():
+        pytest.skip("example-robot-data not installed")
+    mech = BASE_CASES[case]()
+    n = mech.n
+    graph, bp = base_of(mech)
+    assert bp.b == pinocchio_rank(model_from_mechanism(mech), n, 30, 99)
+    # Yb β = Y π at fresh random states, for a random π (not the one of the fit)
+    rng = np.random.default_rng(5)
+    pi = rng.normal(size=14 * n)
+    q, qd, qdd = states(n, 5, 6)
+    Y = evaluate_graph(graph, n, 0, q, qd, qdd)["Y"]
+    Yb = Y[:, :, bp.base]
+    assert rel_err(np.einsum("sia,a->si", Yb, bp.beta(pi)), Y @ pi) <= TOL
+
+
+def test_regrouped_names_follow_khalil_bennis_on_the_puma() -> None:
+    """Khalil–Bennis for a revolute chain: XXjR = XXj − YYj (+ the next link's terms),
+    MX2R = MX2 + a2·(M3 + … + M6), ZZ1R = ZZ1 + Ia1 + YY2 + …; every relation numeric at
+    the nominal geometry (a2 = 0.4318)."""
+    _, bp = base_of(load_mechanism(str(EXAMPLES / "puma560.yaml")))
+    rel = {name: dict(terms) for name, terms in zip(bp.base_names, bp.relations(),
+                                                     strict=True)}
+    for j in (2, 3, 4, 5, 6):
+        assert rel[f"XX{j}R"][f"YY{j}"] == pytest.approx(-1.0)
+    assert all(rel["MX2R"][f"M{j}"] == pytest.approx(0.4318) for j in (3, 4, 5, 6))
+    assert rel["ZZ1R"]["Ia1"] == pytest.approx(1.0) and rel["ZZ1R"]["YY2"] == pytest.approx(1.0)
+    assert all(f"YY{j}" not in bp.base_names and f"M{j}" not in bp.base_names
+               for j in range(1, 7))
