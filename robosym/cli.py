@@ -18,6 +18,7 @@ from typing import Any
 import click
 import numpy as np
 
+from robosym import quantities as qty
 from robosym import steps
 from robosym.errors import InputError, RobosymError
 from robosym.mimic import MIMIC_MODES
@@ -257,8 +258,7 @@ def _print_tables(joints: list[str], out: dict[str, np.ndarray]) -> None:
     if "Cm" in out:
         click.echo("Cm (Coriolis matrix, Cm q̇ = q̇ᵀCq̇):\n" + _fmt_matrix(out["Cm"]))
     for key in _keys(out)[len(KEYS):]:
-        what = "pose [R | p] in the base frame" if key.startswith("T:") else \
-            "Jacobian [v; ω], LOCAL_WORLD_ALIGNED"
+        what = qty.spec(key).what if qty.is_quantity(key) else key
         click.echo(f"{key} ({what}):\n" + _fmt_matrix(out[key]))
 
 

@@ -9,21 +9,26 @@ from __future__ import annotations
 
 import copy
 import ctypes
+import json
+import sqlite3
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 import pytest
 import yaml
+from click.testing import CliRunner
 
 from tests.pin_document import build_model
 from tests.pinref import model_from_mechanism
 from robosym import samples
 from robosym.base_parameters import base_parameters, stacked
+from robosym.cli import cli
 from robosym.evaluate import State, evaluate_graph
 from robosym.errors import InputError
 from robosym.graph import PARAMETER
 from robosym.loaders import load_mechanism, load_mechanism_text
+from robosym.model import Model
 from robosym.newton_euler import form_graph
 from robosym.printing import PrintHeader, print_graph
 from robosym.regressor import parameter_names
@@ -328,3 +333,77 @@ def test_regrouped_names_follow_khalil_bennis_on_the_puma() -> None:
     assert rel["ZZ1R"]["Ia1"] == pytest.approx(1.0) and rel["ZZ1R"]["YY2"] == pytest.approx(1.0)
     assert all(f"YY{j}" not in bp.base_names and f"M{j}" not in bp.base_names
                for j in range(1, 7))
+
+
+# ---- the database and the CLI ---------------------------------------------------------------
+def cli_ok(*args: str) -> str:
+    res = CliRunner().invoke(cli, list(args), catch_exceptions=False)
+    assert res.exit_code == 0, res.output
+    return res.output
+
+
+def test_cli_form_base_reduce_print_eval_status(tmp_path: Path) -> None:
+    """form --identification, base, reduce; the printed Yb (Python, C) and eval's Y, Yb
+    against Pinocchio's regressor; status shows π's order, b and the relations; the rows go
+    with the model."""
+    db = str(tmp_path / "ident.db")
+    path = str(EXAMPLES / "planar_2r.yaml")
+    cli_ok("form", path, "--identification", "--db", db)
+    out = cli_ok("base", "--db", db)
+    assert "b = 13 of 28 standard parameters" in out and "ZZ1R = ZZ1 + Ia1 + M2" in out
+    cli_ok("reduce", "--db", db, "-q")
+    st = json.loads(cli_ok("status", "--db", db, "--json"))
+    ident = st["identification"]
+    assert ident["standard_parameters"] == parameter_names(2) and ident["b"] == 13
+    assert st["elements"]["Yb"]["distinct"] == 2 * 13
+    con = sqlite3.connect(db)
+    rows = con.execute("SELECT name, standard FROM base_parameter ORDER BY position").fetchall()
+    rel = con.execute("SELECT standard, coefficient FROM base_relation WHERE position = 0 "
+                      "ORDER BY standard").fetchall()
+    con.close()
+    assert len(rows) == 13 and rows[0] == ("ZZ1R", "ZZ1")
+    assert dict(rel) == pytest.approx({"ZZ1": 1.0, "Ia1": 1.0, "M2": 1.0})  # l1 = 1
+    base = [parameter_names(2).index(std) for _, std in rows]
+    mech = load_mechanism(path)
+    model = model_from_mechanism(mech)
+    data = model.createData()
+    q, qd, qdd = states(2, 3, 21)
+    ref = []
+    for s in range(3):
+        Yp = pin.computeJointTorqueRegressor(model, data, q[s], qd[s], qdd[s])
+        Y = np.zeros((2, 28))
+        for j in range(2):
+            for name, k in PIN_ORDER.items():
+                Y[:, parameter_names(2).index(f"{name}{j + 1}")] = Yp[:, 10 * j + k]
+            for x, v in zip(("Ia", "Fv", "Fc", "Fo"),
+                            (qdd[s, j], qd[s, j], np.sign(qd[s, j]), 1.0), strict=True):
+                Y[j, parameter_names(2).index(f"{x}{j + 1}")] = v
+        ref.append(Y)
+    ref_Y = np.array(ref)
+    with Model(db) as m:
+        got = m.evaluate(q, qd, qdd)
+        one = m.evaluate(q[0], qd[0], qdd[0])  # num_values, level by level
+        code = m.print("python", ["Yb"])
+        c = m.print("c", ["Yb"])
+    assert rel_err(got["Y"], ref_Y) <= TOL and rel_err(got["Yb"], ref_Y[:, :, base]) <= TOL
+    assert rel_err(one["Yb"], ref_Y[0][:, base]) <= TOL
+    assert rel_err(run_python(code, State(q, qd, qdd))["Yb"], ref_Y[:, :, base]) <= TOL
+    if GCC is not None:
+        out_c = run_printed_c(c, tmp_path, {"Yb": (2, 13)}, State(q, qd, qdd))
+        assert rel_err(out_c["Yb"], ref_Y[:, :, base]) <= TOL
+    cli_ok("destroy", "--db", db)
+    con = sqlite3.connect(db)
+    assert con.execute("SELECT count(*) FROM base_parameter").fetchone() == (0,)
+    assert con.execute("SELECT count(*) FROM base_relation").fetchone() == (0,)
+    con.close()
+
+
+def test_cli_refusals_are_one_line(tmp_path: Path) -> None:
+    db = str(tmp_path / "r.db")
+    res = CliRunner().invoke(cli, ["form", str(EXAMPLES / "fourbar.yaml"), "--identification",
+                                   "--db", db])
+    assert res.exit_code == 2 and "not formed for a closed chain" in res.output
+    cli_ok("form", str(EXAMPLES / "planar_2r.yaml"), "--db", db)
+    res = CliRunner().invoke(cli, ["base", "--db", db])
+    assert res.exit_code == 2 and "form it with --identification" in res.output
+    assert len(res.output.strip().splitlines()) == 1
