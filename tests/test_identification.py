@@ -11,6 +11,7 @@ import copy
 import ctypes
 import json
 import sqlite3
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -407,3 +408,32 @@ def test_cli_refusals_are_one_line(tmp_path: Path) -> None:
     res = CliRunner().invoke(cli, ["base", "--db", db])
     assert res.exit_code == 2 and "form it with --identification" in res.output
     assert len(res.output.strip().splitlines()) == 1
+
+
+# ---- examples/identify.py -------------------------------------------------------------------
+def _identify_module():  # type: ignore[no-untyped-def]
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("identify_example", EXAMPLES / "identify.py")
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod  # its dataclass looks its module up
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_identify_example_exact_without_noise_and_within_error_bars(tmp_path: Path) -> None:
+    mod = _identify_module()
+    exact = mod.identify(noise=0.0, samples=300, seed=3, db=str(tmp_path / "a.db"))
+    assert np.max(np.abs(exact.estimate - exact.true)) <= 1e-6
+    assert exact.names[0] == "ZZ1R" and len(exact.names) == 13
+    noisy = mod.identify(noise=0.05, samples=300, seed=3, db=str(tmp_path / "b.db"))
+    err = np.abs(noisy.estimate - noisy.true)
+    assert np.all(err <= 5 * noisy.std) and np.all(noisy.std > 0)
+    png = tmp_path / "torques.png"
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        assert not mod.plot(noisy, str(png))
+    else:
+        assert mod.plot(noisy, str(png)) and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
