@@ -50,11 +50,13 @@ from robosym.errors import InputError
 class QuantitySpec:
     """One kind of quantity.
 
-    ``shape(n, k, w)``: the full array's shape (w: the number its elements carry); ``symmetric``: the pair of array axes whose
-    swap gives the same element ("ij" for H, "jk" for C, "" else); ``reads``: how a person
-    writes an element; ``what``: one line for people; ``default``: printed when no quantity
-    is chosen; ``expand``: exp_form develops it (False: it stays a combination of the
-    other elements, as P does); ``per_frame``: named ``KIND:<link>``."""
+    ``shape(n, k, w)``: the full array's shape (w: the number its elements carry, Yb's
+    width); ``symmetric``: the pair of array axes whose swap gives the same element ("ij"
+    for H, "jk" for C, "" else); ``reads``: how a person writes an element; ``what``: one
+    line for people; ``default``: printed when no quantity is chosen; ``expand``: exp_form
+    develops it (False: it stays a combination of the other elements, as P does);
+    ``per_frame``: named ``KIND:<link>``; ``carries``: the k of its elements is a number
+    carried along (frames: the body; Yb: its width), not an array index."""
 
     kind: str
     shape: Callable[[int, int, int], tuple[int, ...]]

@@ -144,7 +144,8 @@ def delete_model(session: Session) -> None:
         session.execute(delete(t.PassLog).where(t.PassLog.graph_id == g))
     for table in (
         t.Factor, t.AnalyticAddend, t.AnalyticVariable, t.AnalyticExpressions,
-        t.BaseRelation, t.BaseParameter, t.ModelElement, t.GraphFactor, t.GraphAddend, t.GraphVariable,
+        t.BaseRelation, t.BaseParameter, t.ModelElement, t.GraphFactor, t.GraphAddend,
+        t.GraphVariable,
         t.PassCheckpoint, t.CalculatingGraph, t.Mechanism,
     ):
         session.execute(delete(table))

@@ -20,10 +20,10 @@ from robosym.errors import InputError
 from robosym.evaluate import State, evaluate_graph
 from robosym.loaders import load_mechanism
 from robosym.mimic import independent, jacobian
-from tests.pinref import urdf_friction
 from robosym.model import Model
 from robosym.newton_euler import form_graph
 from robosym.printing import PrintHeader, print_graph
+from tests.pinref import urdf_friction
 from tests.test_printing import GCC, compile_c, run_c, run_python
 
 TOL = 1e-9

@@ -52,7 +52,8 @@ unwind_protect unwind_protect_cleanup end_unwind_protect break continue return g
 persistent spmd classdef methods properties events enumeration zeros nargin nargout isempty
 numel error pi eps Inf NaN ans size reshape varargin varargout""")
 # Names the printed code itself uses (inputs, outputs, module constants, helpers).
-_INTERNAL = {"q", "qd", "qdd", "sigma", "param", "params", "H", "C", "G", "B", "P", "Cm", "F", "Y", "Yb", "np",
+_INTERNAL = {"q", "qd", "qdd", "sigma", "param", "params", "H", "C", "G", "B", "P", "Cm",
+             "F", "Y", "Yb", "np",
              "numpy", "PARAMETERS", "N_JOINTS", "N_CONSTRAINTS", "value", "given", "missing",
              "unknown", "shape", "out", "sin", "cos", "sympy", "Symbol", "Matrix", "Ci",
              "key"}
