@@ -19,6 +19,8 @@ import pinocchio as pin
 import pytest
 import yaml
 from click.testing import CliRunner
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from robosym import samples
 from robosym.base_parameters import base_parameters, stacked
@@ -437,3 +439,18 @@ def test_identify_example_exact_without_noise_and_within_error_bars(tmp_path: Pa
         assert not mod.plot(noisy, str(png))
     else:
         assert mod.plot(noisy, str(png)) and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@settings(max_examples=4, deadline=None, derandomize=True)
+@given(seed=st.integers(0, 10_000), n=st.integers(2, 4), tree=st.booleans())
+def test_random_robots_base_rank_and_regressor(seed: int, n: int, tree: bool) -> None:
+    """Random serial chains and trees (revolute and prismatic, general axes): b equals the
+    rank of Pinocchio's stacked regressor and Yb β = Y π."""
+    mech = samples.random_mechanism(seed, n, tree=tree)
+    graph, bp = base_of(mech)
+    assert bp.b == pinocchio_rank(model_from_mechanism(mech), n, 30, seed + 1)
+    rng = np.random.default_rng(seed)
+    pi = rng.normal(size=14 * n)
+    q, qd, qdd = states(n, 3, seed + 2)
+    Y = evaluate_graph(graph, n, 0, q, qd, qdd)["Y"]
+    assert rel_err(np.einsum("sia,a->si", Y[:, :, bp.base], bp.beta(pi)), Y @ pi) <= TOL
