@@ -76,6 +76,27 @@ def printed_ops(code: str) -> int:
     return int(m.group(4))
 
 
+def driver_object(be) -> Path:  # type: ignore[no-untyped-def]
+    """bench_regressor.cpp compiled once (minutes), cached by the hash of sources and flags."""
+    import hashlib
+
+    src = be.CPP / "bench_regressor.cpp"
+    cmd = ["g++", *be.CFLAGS, "-std=c++17", *be.PIN_DEFINES, f"-I{be.CPP}",
+           f"-I{be.PREFIX / 'include'}", f"-I{be.PREFIX / 'include' / 'eigen3'}", "-c",
+           str(src), "-o", "OUT"]
+    text = "".join((be.CPP / f).read_text() for f in ("bench_regressor.cpp",
+                                                       "bench_pinocchio.cpp", "states.h"))
+    key = hashlib.sha256((text + " ".join(cmd)).encode()).hexdigest()[:16]
+    obj = be.CACHE / f"bench_regressor-{key}.o"
+    if not obj.exists():
+        be.CACHE.mkdir(parents=True, exist_ok=True)
+        be.log("  compiling the regressor driver (minutes) ...")
+        tmp = obj.with_suffix(".tmp.o")
+        be.run([str(tmp) if c == "OUT" else c for c in cmd])
+        tmp.replace(obj)
+    return Path(obj)
+
+
 def cpp_timing(path: str, c_yb: str, base: list[int], work: Path, repeats: int = 20,
                states: int = 1000) -> dict[str, float]:
     """ns per state of the printed C Yb and of Pinocchio's regressor (one program)."""
@@ -95,10 +116,8 @@ def cpp_timing(path: str, c_yb: str, base: list[int], work: Path, repeats: int =
     be.run(["gcc", *be.CFLAGS, "-std=c99", "-c", str(work / "glue.c"), "-o",
             str(work / "glue.o")])
     exe = work / "bench_regressor"
-    be.log(f"  compiling the regressor driver for {mech.name} (minutes) ...")
-    be.run(["g++", *be.CFLAGS, "-std=c++17", *be.PIN_DEFINES, f"-I{be.CPP}",
-            f"-I{be.PREFIX / 'include'}", f"-I{be.PREFIX / 'include' / 'eigen3'}",
-            str(be.CPP / "bench_regressor.cpp"), str(work / "glue.o"), "-o", str(exe),
+    obj = driver_object(be)
+    be.run(["g++", str(obj), str(work / "glue.o"), "-o", str(exe),
             f"-L{be.PREFIX / 'lib'}", f"-Wl,-rpath,{be.PREFIX / 'lib'}",
             "-lpinocchio_default", "-lm"])
     out = json.loads(be.run([str(exe), str(work / "model.txt"), str(work / "states.bin"),
