@@ -135,7 +135,7 @@ def cpp_timing(path: str, c_yb: str, base: list[int], work: Path, repeats: int =
     return {"ns_yb": out["ns_yb"], "ns_pin": out["ns_pinocchio_regressor"], "err": err}
 
 
-def measure(name: str, path: str, cpp: bool = False) -> dict[str, object]:
+def measure(name: str, path: str, cpp: bool = False, reduce: bool = True) -> dict[str, object]:
     with tempfile.TemporaryDirectory() as tmp, Model(str(Path(tmp) / "m.db")) as m:
         t0 = time.perf_counter()
         m.form(path, identification=True)
@@ -145,7 +145,8 @@ def measure(name: str, path: str, cpp: bool = False) -> dict[str, object]:
         formed_yb = printed_ops(m.print("c", ["Yb"]))
         formed_p = printed_ops(m.print("c", ["P"]))
         t3 = time.perf_counter()
-        m.reduce()
+        if reduce:
+            m.reduce()
         t4 = time.perf_counter()
         c_yb = m.print("c", ["Yb"])
         yb = printed_ops(c_yb)
@@ -165,6 +166,8 @@ def main() -> None:
     ap.add_argument("robots", nargs="*", help="names among puma560 stanford_arm ur5 arm7")
     ap.add_argument("--cpp", action="store_true",
                     help="also time the printed C Yb against Pinocchio's C++ regressor")
+    ap.add_argument("--no-reduce", action="store_true",
+                    help="skip reduce (the 'reduced' columns are then the formed model's)")
     args = ap.parse_args()
     table = robots()
     chosen = args.robots or list(table)
@@ -173,9 +176,10 @@ def main() -> None:
           + (" ns Yb (C) | ns Pinocchio regressor | ratio | max err |" if args.cpp else ""))
     print("|---|---|---|---|---|---|---|---|---|---|---|---|" + ("---|" * 4 if args.cpp else ""))
     for name in chosen:
-        r = measure(name, table[name], args.cpp)
+        r = measure(name, table[name], args.cpp, not args.no_reduce)
+        red = "-" if args.no_reduce else f"{r['reduce']:.2f}"
         line = (f"| {r['robot']} | {r['n']} | {r['p']} | {r['b']} | {r['rank']} "
-                f"| {r['form']:.2f} | {r['reduce']:.2f} | {r['base']:.2f} "
+                f"| {r['form']:.2f} | {red} | {r['base']:.2f} "
                 f"| {r['ops_yb_formed']} | {r['ops_yb']} | {r['ops_y']} | {r['ops_p_formed']} |")
         if args.cpp:
             ratio = float(r["ns_yb"]) / float(r["ns_pin"])  # type: ignore[arg-type]
