@@ -454,3 +454,12 @@ def test_random_robots_base_rank_and_regressor(seed: int, n: int, tree: bool) ->
     q, qd, qdd = states(n, 3, seed + 2)
     Y = evaluate_graph(graph, n, 0, q, qd, qdd)["Y"]
     assert rel_err(np.einsum("sia,a->si", Y[:, :, bp.base], bp.beta(pi)), Y @ pi) <= TOL
+
+
+def test_single_elements_of_F_and_Y_print_and_Yb_is_refused_in_one_line() -> None:
+    mech = load_mechanism(str(EXAMPLES / "planar_2r.yaml"))
+    graph, header = form_graph(mech, identification=True), PrintHeader.from_mechanism(mech)
+    text = print_graph(graph, header, "text", ["Y[1,6]", "F[2]"])
+    assert "Y[1,6] = qdd1" in text and "F[2] = " in text  # ∂P1/∂ZZ1 = q̈1
+    with pytest.raises(InputError, match="bad element name 'Yb"):
+        print_graph(graph, header, "text", ["Yb[1,2]"])

@@ -28,7 +28,7 @@ from robosym.graph import CalculatingGraph, reachable
 
 ARITY = {kind: s.ndim for kind, s in Q.SPECS.items()}
 
-_NAME = re.compile(r"^\s*(hG|Cm|[HCGBP]|[TJ]:[^\[\]]+?)\s*((?:\[[^\[\]]*\]\s*)+)$")
+_NAME = re.compile(r"^\s*(hG|Cm|[HCGBPFY]|[TJ]:[^\[\]]+?)\s*((?:\[[^\[\]]*\]\s*)+)$")
 _INDEX = re.compile(r"^\s*(\d+)\s*$")
 
 
@@ -57,7 +57,7 @@ def parse_element(name: str, n: int, frames: Mapping[str, int] | None = None
         quantity = Q.resolve(quantity, frames)
         body = frames[Q.link_of(quantity)]  # type: ignore[index]
     kind = Q.kind_of(quantity)
-    bounds = {"T": (3, 4), "J": (6, n)}.get(kind)
+    bounds = {"T": (3, 4), "J": (6, n), "Y": (n, 14 * n)}.get(kind)
     parts = [p for bracket in re.findall(r"\[([^\[\]]*)\]", m.group(2))
              for p in bracket.split(",")]
     indices: list[int] = []
