@@ -441,6 +441,7 @@ def test_identify_example_exact_without_noise_and_within_error_bars(tmp_path: Pa
         assert mod.plot(noisy, str(png)) and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+@pytest.mark.slow
 @settings(max_examples=4, deadline=None, derandomize=True)
 @given(seed=st.integers(0, 10_000), n=st.integers(2, 4), tree=st.booleans())
 def test_random_robots_base_rank_and_regressor(seed: int, n: int, tree: bool) -> None:
