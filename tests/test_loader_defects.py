@@ -330,7 +330,9 @@ def test_tiago_no_hand_loads_and_matches_pinocchio(capsys: pytest.CaptureFixture
     mech = load_mechanism(TIAGO)
     out = capsys.readouterr()
     assert out.out == "" and out.err == ""  # 9.16: warnings are collected, never printed
-    assert any("<dynamics damping=1.0 friction=1.0>" in w for w in mech.warnings)
+    # issue 12: <dynamics damping=1.0 friction=1.0> is the joint friction, no warning
+    assert not any("dynamics" in w for w in mech.warnings)
+    assert any(b.viscous.const == 1.0 and b.coulomb.const == 1.0 for b in mech.bodies)
     reference = pin.buildModelFromUrdf(str(TIAGO))
     assert mech.joint_names == list(reference.names[1:])
     graph = form_graph(mech)
