@@ -402,6 +402,20 @@ def _print_status(st: Status) -> None:
 
 
 @cli.command()
+@click.argument("db", required=False, envvar="ROBOSYM_DB", default="model.db")
+@click.option("--port", type=int, default=8001, show_default=True)
+@click.option("--host", default="127.0.0.1", show_default=True,
+              help="a loopback address (127.0.0.1, ::1, localhost)")
+@reports_errors
+def serve(db: str, port: int, host: str) -> None:
+    """The model database DB (default: $ROBOSYM_DB or model.db) in a browser, read-only:
+    Datasette with canned queries and a chart page (optional extra: robosym[serve])."""
+    from robosym.serve import serve as run_server
+
+    run_server(db, host=host, port=port, announce=click.echo)
+
+
+@cli.command()
 @db_option
 @reports_errors
 def destroy(db: str) -> None:

@@ -4,7 +4,7 @@ quantity, operation count and the model's pass log.  Read-only queries."""
 
 from __future__ import annotations
 
-from sqlalchemy import func, select
+from sqlalchemy import ColumnElement, Select, func, select
 from sqlalchemy.orm import Session
 
 from robosym import phases as ph
@@ -16,6 +16,15 @@ from robosym.results import Status
 TABLES = (t.Mechanism, t.CalculatingGraph, t.GraphVariable, t.GraphAddend, t.GraphFactor,
           t.ModelElement, t.AnalyticExpressions, t.AnalyticVariable, t.AnalyticAddend,
           t.Factor, t.PassLog)
+
+
+def variables_by_type_level(graph_id: int | ColumnElement[int]) -> Select[int, int, int]:
+    """(type, level, variables) of one graph, ordered: the status report's and the browser
+    view's query (:mod:`robosym.serve`; ``graph_id`` a number or a SQL expression)."""
+    gv = t.GraphVariable
+    return (select(gv.type, gv.level, func.count().label("variables"))
+            .where(gv.graph_id == graph_id).group_by(gv.type, gv.level)
+            .order_by(gv.type, gv.level))
 
 
 def read_status(s: Session, db: str) -> Status:
@@ -33,12 +42,8 @@ def read_status(s: Session, db: str) -> Status:
                       steps.next_command(0, 0))
     log = store.pass_log(s, info.graph_id)
     reduced = any(r["pass"].startswith("extraction_of_monomes") for r in log)
-    gv = t.GraphVariable
     by_type_level: dict[str, dict[str, int]] = {}
-    for typ, lvl, cnt in s.execute(
-        select(gv.type, gv.level, func.count())
-        .where(gv.graph_id == info.graph_id).group_by(gv.type, gv.level)
-    ):
+    for typ, lvl, cnt in s.execute(variables_by_type_level(info.graph_id)):
         by_type_level.setdefault(str(typ), {})[str(lvl)] = cnt
     me = t.ModelElement
     stored = {q: c for q, c in s.execute(
