@@ -13,6 +13,7 @@ import json
 import logging
 import sys
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import click
@@ -24,7 +25,16 @@ from robosym.mimic import MIMIC_MODES
 from robosym.model import Model
 from robosym.printing import LANGUAGES, split_selection
 from robosym.results import FormResult, RunResult, Status, StepResult
-from robosym.terminal import Progress, load_json_arg, parse_params, write_output
+from robosym.terminal import (
+    ARRAY_SUFFIXES,
+    Progress,
+    load_json_arg,
+    open_output,
+    parse_params,
+    write_arrays,
+    write_output,
+    write_states_json,
+)
 
 DB_HELP = "model database: a path (SQLite) or a SQLAlchemy URL [default: $ROBOSYM_DB or model.db]"
 LANGS = list(LANGUAGES)
@@ -236,25 +246,25 @@ def _jsonable(joints: list[str], out: dict[str, np.ndarray], idx: int | None) ->
     return d
 
 
-def _print_tables(joints: list[str], out: dict[str, np.ndarray]) -> None:
-    click.echo("joints: " + " ".join(f"{k + 1}:{n}" for k, n in enumerate(joints)))
-    click.echo("H (inertia matrix):\n" + _fmt_matrix(out["H"]))
-    click.echo("G (gravity vector hG):\n" + _fmt_matrix(out["G"]))
-    C = out["C"]
-    for k in range(C.shape[0]):
-        click.echo(f"C[{k + 1}] (Coriolis/centrifugal, joint {k + 1}):\n" + _fmt_matrix(C[k]))
-    if "B" in out:
-        click.echo("B (chain closure):\n" + _fmt_matrix(out["B"]))
-    if "V" in out:
-        click.echo("V (velocity torques q̇ᵀCq̇):\n" + _fmt_matrix(out["V"]))
-    if "P" in out:
-        click.echo("P (joint torques/forces):\n" + _fmt_matrix(out["P"]))
-    if "Cm" in out:
-        click.echo("Cm (Coriolis matrix, Cm q̇ = q̇ᵀCq̇):\n" + _fmt_matrix(out["Cm"]))
+TITLES = {"H": "H (inertia matrix)", "G": "G (gravity vector hG)",
+          "B": "B (chain closure)", "V": "V (velocity torques q̇ᵀCq̇)",
+          "P": "P (joint torques/forces)", "Cm": "Cm (Coriolis matrix, Cm q̇ = q̇ᵀCq̇)"}
+
+
+def _print_tables(joints: list[str], out: dict[str, np.ndarray],
+                  echo: Callable[[str], None] = click.echo) -> None:
+    echo("joints: " + " ".join(f"{k + 1}:{n}" for k, n in enumerate(joints)))
+    for key in ("H", "G", "C", "B", "V", "P", "Cm"):
+        if key == "C" and "C" in out:
+            C = out["C"]
+            for k in range(C.shape[0]):
+                echo(f"C[{k + 1}] (Coriolis/centrifugal, joint {k + 1}):\n" + _fmt_matrix(C[k]))
+        elif key in out:
+            echo(f"{TITLES[key]}:\n" + _fmt_matrix(out[key]))
     for key in _keys(out)[len(KEYS):]:
         what = "pose [R | p] in the base frame" if key.startswith("T:") else \
             "Jacobian [v; ω], LOCAL_WORLD_ALIGNED"
-        click.echo(f"{key} ({what}):\n" + _fmt_matrix(out[key]))
+        echo(f"{key} ({what}):\n" + _fmt_matrix(out[key]))
 
 
 def _read_states(path: str) -> list[dict[str, Any]]:
@@ -278,17 +288,31 @@ def _read_states(path: str) -> list[dict[str, Any]]:
               "evaluation only")
 @click.option("--states", type=click.Path(dir_okay=False),
               help="JSON file: a list of {q, qd, qdd, sigma} objects (batch path)")
+@click.option("--quantity", "quantity", multiple=True, help="only these outputs (H, C, G, B, "
+              "P, V, Cm, 'T:LINK', 'J:LINK'; repeatable or comma-separated; default: all)")
+@click.option("-o", "--output", help="with --states: file to write, FILE.npz (one array per "
+              "quantity), FILE.npy (one quantity) or, with --json, JSON; written as the "
+              "states are evaluated")
 @click.option("--complete", "complete", help="closed chains: complete q from the independent "
               "joints given as JSON {\"q\": [...], \"independent\": [1-based joint numbers]}")
 @click.option("--json", "as_json", is_flag=True, help="print JSON")
 @reports_errors
 def eval_(db: str, q: str | None, qd: str | None, qdd: str | None, sigma: str | None,
-          param: tuple[str, ...], states: str | None, complete: str | None,
-          as_json: bool) -> None:
+          param: tuple[str, ...], states: str | None, quantity: tuple[str, ...],
+          output: str | None, complete: str | None, as_json: bool) -> None:
     """num_values: evaluate H, C, hG (and B, V, P) at one state or many."""
     params = parse_params(param)
+    chosen = split_selection(quantity)
+    binary = output is not None and Path(output).suffix.lower() in ARRAY_SUFFIXES
+    if output is not None and states is None:
+        raise InputError("-o writes the outputs of --states FILE; give --states")
+    if binary and as_json:
+        raise InputError(f"-o {output} writes NumPy arrays; --json is for JSON output "
+                         "(give one of them)")
     m = open_model(db)
     if complete is not None:
+        if chosen:
+            raise InputError("--complete gives q; --quantity is for evaluations")
         req = load_json_arg(complete, "--complete")
         if not isinstance(req, dict) or set(req) != {"q", "independent"}:
             raise InputError('--complete wants {"q": [...], "independent": [1-based joints]}')
@@ -310,14 +334,30 @@ def eval_(db: str, q: str | None, qd: str | None, qdd: str | None, sigma: str | 
                 raise InputError(f"{states}: '{key}' is given for some states but not all")
             return [x[key] for x in data]
 
-        out = m.evaluate(col("q"), col("qd"), col("qdd"), col("sigma"), params, batch=True)
-        if as_json:
-            click.echo(json.dumps({"samples": [_jsonable(joints, out, i)
-                                               for i in range(len(data))]}))
-        else:
-            for i in range(len(data)):
-                click.echo(f"# state {i + 1}")
-                _print_tables(joints, {k: v[i] for k, v in out.items()})
+        count = len(data)
+        qs, qds, qdds, sigmas = col("q"), col("qd"), col("qdd"), col("sigma")
+        del data
+        pieces = ({k: p[k] for k in _keys(p) if k in p}
+                  for p in m.evaluate_batches(qs, qds, qdds, sigmas, params, chosen))
+        del qs, qds, qdds, sigmas
+        if binary:
+            assert output is not None
+            keys = write_arrays(output, joints, count, pieces)
+            click.echo(f"wrote {count} states ({', '.join(keys)}) to {output}")
+            return
+        with open_output(output or "-") as fh:
+            if as_json:
+                write_states_json(fh, joints, pieces)
+            else:
+                shown = 0
+                for piece in pieces:
+                    for i in range(len(next(iter(piece.values())))):
+                        shown += 1
+                        fh.write(f"# state {shown}\n")
+                        _print_tables(joints, {k: v[i] for k, v in piece.items()},
+                                      lambda line: print(line, file=fh))
+        if output not in (None, "-"):
+            click.echo(f"wrote {count} states to {output}")
         return
     if q is None:
         raise InputError("give --q (or --states FILE)")
@@ -327,7 +367,7 @@ def eval_(db: str, q: str | None, qd: str | None, qdd: str | None, sigma: str | 
     one = m.evaluate(qv, None if qd is None else load_json_arg(qd, "--qd"),
                      None if qdd is None else load_json_arg(qdd, "--qdd"),
                      None if sigma is None else load_json_arg(sigma, "--sigma"), params,
-                     batch=False)
+                     batch=False, quantities=chosen)
     if as_json:
         click.echo(json.dumps(_jsonable(joints, one, None)))
     else:
@@ -402,17 +442,18 @@ def _print_status(st: Status) -> None:
 
 
 @cli.command()
-@click.argument("db", required=False, envvar="ROBOSYM_DB", default="model.db")
+@click.argument("database", required=False)
+@db_option
 @click.option("--port", type=int, default=8001, show_default=True)
 @click.option("--host", default="127.0.0.1", show_default=True,
               help="a loopback address (127.0.0.1, ::1, localhost)")
 @reports_errors
-def serve(db: str, port: int, host: str) -> None:
-    """The model database DB (default: $ROBOSYM_DB or model.db) in a browser, read-only:
-    Datasette with canned queries and a chart page (optional extra: robosym[serve])."""
+def serve(database: str | None, db: str, port: int, host: str) -> None:
+    """The model database (DATABASE, else --db) in a browser, read-only: Datasette with
+    canned queries and a chart page (optional extra: robosym[serve])."""
     from robosym.serve import serve as run_server
 
-    run_server(db, host=host, port=port, announce=click.echo)
+    run_server(database or db, host=host, port=port, announce=click.echo)
 
 
 @cli.command()

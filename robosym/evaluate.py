@@ -21,7 +21,7 @@ Units: SI (rad, m, N·m, N).
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, cast
 
@@ -32,7 +32,7 @@ from sqlalchemy.orm import Session
 from robosym import quantities
 from robosym import schema as t
 from robosym.errors import InputError
-from robosym.graph import COMPUTED, CONSTANT, PARAMETER, CalculatingGraph, Element
+from robosym.graph import COMPUTED, CONSTANT, PARAMETER, CalculatingGraph, Element, reachable
 from robosym.store import ModelInfo, load_elements, load_graph
 
 
@@ -134,11 +134,81 @@ def parameter_values(graph: CalculatingGraph, params: Mapping[str, float] | None
                                if v.type == PARAMETER), params, nominal)
 
 
+# What eval gives beside the stored quantities: V = q̇ᵀCq̇ (the velocity torques, given q̇),
+# and Cm (given q̇) from C when the model has no Cm elements.
+DERIVED = ("V",)
+
+
+def needed_quantities(want: Iterable[str] | None, stored: Iterable[str]) -> set[str] | None:
+    """The stored quantities to evaluate for the outputs ``want`` (None: all): V and a Cm
+    that is not stored come from C (V from a stored Cm when C is not wanted)."""
+    if want is None:
+        return None
+    want, stored = set(want), set(stored)
+    need = want - set(DERIVED)
+    if "Cm" in want and "Cm" not in stored:
+        need = (need - {"Cm"}) | {"C"}
+    if "V" in want and not need & {"C", "Cm"}:
+        need.add("Cm" if "Cm" in stored else "C")
+    return need
+
+
+def select_outputs(texts: Iterable[str], elements: Iterable[Element], n_constraints: int,
+                   st: State) -> list[str] | None:
+    """The outputs a person asked eval for (``--quantity``: H, C, G, B, P, V, Cm, T:<link>,
+    J:<link>, names as :func:`robosym.quantities.resolve` reads them), in output order;
+    None when none was named (all).  InputError for a single element, an unknown quantity,
+    B without a closure, P without q̇ and q̈, V or Cm without q̇."""
+    texts = list(texts)
+    if not texts:
+        return None
+    frames = quantities.frames_of((e.quantity, e.k) for e in elements)
+    out: list[str] = []
+    for text in texts:
+        if "[" in text:
+            raise InputError(f"eval --quantity takes whole quantities (H, C, G, B, P, V, Cm, "
+                             f"T:LINK, J:LINK), not the element {text!r}")
+        name = "V" if text.strip().upper() == "V" else quantities.resolve(text, frames)
+        if name == "B" and not n_constraints:
+            raise InputError("--quantity B: the model has no closure (B is for closed chains)")
+        if name == "P" and (st.qd is None or st.qdd is None):
+            raise InputError("--quantity P needs qd and qdd (P = H q̈ + q̇ᵀCq̇ + hG + Bσ)")
+        if name in ("V", "Cm") and st.qd is None:
+            raise InputError(f"--quantity {name} needs qd (the velocity terms)")
+        if name not in out:
+            out.append(name)
+    order = ("H", "C", "G", "B", "V", "P", "Cm")
+    return sorted(out, key=lambda q: (order.index(q), "") if q in order
+                  else (len(order), *quantities.order_key(q)[1:]))
+
+
+def with_derived(out: dict[str, np.ndarray], st: State, want: Sequence[str] | None
+                 ) -> dict[str, np.ndarray]:
+    """Add the derived outputs to evaluated quantities: given q̇, V = q̇ᵀCq̇ (from C, or from
+    a stored Cm when C was not evaluated) and Cm = Σₖ Cᵢⱼₖ q̇ₖ for a model without Cm
+    elements; then keep ``want`` (None: all) in that order."""
+    if st.qd is not None:
+        if (want is None or "V" in want) and ("C" in out or "Cm" in out):
+            out["V"] = (np.einsum("nijk,nj,nk->ni", out["C"], st.qd, st.qd) if "C" in out
+                        else np.einsum("nij,nj->ni", out["Cm"], st.qd))
+        if "Cm" not in out and "C" in out and (want is None or "Cm" in want):
+            out["Cm"] = np.einsum("nijk,nk->nij", out["C"], st.qd)
+    return out if want is None else {q: out[q] for q in want}
+
+
 class Plan:
-    """The calculating graph compiled into NumPy index arrays, for batch evaluation."""
+    """The calculating graph compiled into NumPy index arrays, for batch evaluation.
+    ``quantities``: compile only what the elements of those quantities reach (None: all)."""
 
     def __init__(self, graph: CalculatingGraph,
-                 nominal: Mapping[str, float | None] | None = None) -> None:
+                 nominal: Mapping[str, float | None] | None = None,
+                 quantities: Iterable[str] | None = None) -> None:
+        self.only = None if quantities is None else set(quantities)
+        if self.only is not None:
+            elements = [e for e in graph.elements if e.quantity in self.only]
+            keep = reachable(graph, [e.code for e in elements])
+            graph = CalculatingGraph(graph.variables,
+                                     [a for a in graph.addends if a.code in keep], elements)
         self.graph = graph
         self.nominal = dict(nominal or {})
         self.codes = [v.code for v in graph.variables]
@@ -214,25 +284,33 @@ class Plan:
                  chunk: int = 2048) -> dict[str, np.ndarray]:
         """The model's quantities for every state (see the module docstring for shapes)."""
         outs = []
-        for s in range(0, st.count, chunk):
-            sub = State(
-                st.q[s : s + chunk],
-                None if st.qd is None else st.qd[s : s + chunk],
-                None if st.qdd is None else st.qdd[s : s + chunk],
-                None if st.sigma is None else st.sigma[s : s + chunk],
-            )
-            V = self.values(sub, params)
-            outs.append(assemble(self.elements, lambda c, V=V: V[self.index[c]], n, k,
-                                 sub.count, sub))
+        for sub in chunks(st, chunk):
+            outs.append(self.evaluate_chunk(n, k, sub, params))
         return {key: np.concatenate([o[key] for o in outs]) for key in outs[0]}
+
+    def evaluate_chunk(self, n: int, k: int, st: State,
+                       params: Mapping[str, float] | None = None) -> dict[str, np.ndarray]:
+        """The model's quantities (those compiled) for the states of ``st``, in one go."""
+        V = self.values(st, params)
+        return assemble(self.elements, lambda c: V[self.index[c]], n, k, st.count, st,
+                        self.only)
 
 
 def assemble(elements: list[Element], value_of, n: int, k: int, N: int,  # type: ignore[no-untyped-def]
-             st: State) -> dict[str, np.ndarray]:
+             st: State, only: set[str] | None = None) -> dict[str, np.ndarray]:
     """Fill full arrays from the stored elements, every stored element into each position
     it stands for (:func:`robosym.quantities.mirrors`: H symmetric, C symmetric in j, k).
     H, C, G always; B for closed chains; P given q̇ and q̈; Cm given q̇; T:/J:<link> when
-    formed."""
+    formed.  ``only``: exactly those quantities instead."""
+    if only is not None:
+        chosen = {q: np.zeros((N, *quantities.shape(q, n, k))) for q in only}
+        for e in elements:
+            if e.quantity in chosen:
+                v = value_of(e.code)
+                for pos in quantities.mirrors(e.quantity, e.i, e.j, e.k):
+                    at: tuple[Any, ...] = (slice(None), *quantities.index(e.quantity, *pos))
+                    chosen[e.quantity][at] = v
+        return {q: chosen[q] for q in sorted(chosen, key=quantities.order_key)}
     arrays = {q: np.zeros((N, *quantities.shape(q, n, k))) for q in quantities.BASE}
     for e in elements:
         a = arrays.get(e.quantity)
@@ -271,11 +349,26 @@ def evaluate_graph(graph: CalculatingGraph, n: int, n_constraints: int, q: objec
     return Plan(graph).evaluate(n, n_constraints, st, params)
 
 
+def batch_plan(session: Session, info: ModelInfo,
+               quantities: Iterable[str] | None = None) -> Plan:
+    """The batch path's plan, compiled from the stored graph (only what ``quantities``
+    reach, when given)."""
+    return Plan(load_graph(session, info.graph_id), info.options.get("parameters"), quantities)
+
+
 def batch_values(session: Session, info: ModelInfo, st: State,
                  params: Mapping[str, float] | None = None) -> dict[str, np.ndarray]:
     """The batch path: compile a plan from the level-ordered rows, evaluate every state."""
-    return Plan(load_graph(session, info.graph_id), info.options.get("parameters")).evaluate(
-        info.n, info.n_constraints, st, params)
+    return batch_plan(session, info).evaluate(info.n, info.n_constraints, st, params)
+
+
+def chunks(st: State, size: int) -> Iterator[State]:
+    """The states of ``st`` in consecutive pieces of at most ``size`` states (views)."""
+    for s in range(0, st.count, size):
+        yield State(st.q[s : s + size],
+                    None if st.qd is None else st.qd[s : s + size],
+                    None if st.qdd is None else st.qdd[s : s + size],
+                    None if st.sigma is None else st.sigma[s : s + size])
 
 
 def num_values(session: Session, info: ModelInfo, st: State,

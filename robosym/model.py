@@ -343,36 +343,79 @@ class Model:
 
     def evaluate(self, q: Any, qd: Any = None, qdd: Any = None, sigma: Any = None,
                  params: Mapping[str, float] | None = None,
-                 batch: bool | None = None) -> dict[str, np.ndarray]:
+                 batch: bool | None = None,
+                 quantities: Sequence[str] | None = None) -> dict[str, np.ndarray]:
         """num_values: H (n×n), C (n×n×n), G (n), B (n×k, closed chains), given q̇ the
         velocity torques V = q̇ᵀCq̇ (n) and the Coriolis matrix Cm (n×n), given q̇ and q̈
         P (n), and the formed frames' T:<link> (3×4) and J:<link> (6×n), as NumPy arrays.  One
         state (q of shape (n,)) is evaluated bottom-up by level-ordered queries (the paper's
         num_values); many (q of shape (N, n)) by the NumPy plan, with a leading axis of
         length N.  ``params`` overrides named parameters for
-        this evaluation only."""
-        from robosym.evaluate import batch_values, make_state, num_values
+        this evaluation only.  ``quantities``: only those outputs (H, C, G, B, P, V, Cm,
+        'T:LINK', 'J:LINK'; the batch path then computes only what they need)."""
+        from robosym.evaluate import num_values, with_derived
 
-        info = self.info()
+        single = np.ndim(q) == 1
+        use_batch = (not single) if batch is None else batch
+        if use_batch:
+            parts = list(self.evaluate_batches(q, qd, qdd, sigma, params, quantities))
+            out = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+        else:
+            st, want = self._eval_inputs(q, qd, qdd, sigma, quantities)
+            with self.session(write=True) as s:
+                info = store.require_model(s)
+                steps.check_read("eval", info.graph_phase)
+                out = with_derived(num_values(s, info, st, params), st, want)
+        return {k: v[0] for k, v in out.items()} if single else out
+
+    def evaluate_batches(self, q: Any, qd: Any = None, qdd: Any = None, sigma: Any = None,
+                         params: Mapping[str, float] | None = None,
+                         quantities: Sequence[str] | None = None,
+                         chunk: int = 4096) -> Iterator[dict[str, np.ndarray]]:
+        """The batch path of :meth:`evaluate` in pieces: the inputs are checked and the plan
+        compiled now (only what ``quantities`` need), then each step of the returned iterator
+        evaluates the next ``chunk`` states and gives their arrays (leading axis: those
+        states), so that a caller can write them out without holding all."""
+        from robosym.evaluate import (
+            batch_plan,
+            chunks,
+            needed_quantities,
+            parameter_values,
+            with_derived,
+        )
+
+        st, want = self._eval_inputs(q, qd, qdd, sigma, quantities)
+        with self.session() as s:
+            info = store.require_model(s)
+            steps.check_read("eval", info.graph_phase)
+            stored = {e.quantity for e in store.load_elements(s, info.graph_id)}
+            plan = batch_plan(s, info, needed_quantities(want, stored))
+        n, k = info.n, info.n_constraints
+        parameter_values(plan.graph, params, plan.nominal)  # a bad --param: refused now
+
+        def pieces() -> Iterator[dict[str, np.ndarray]]:
+            for sub in chunks(st, chunk):
+                yield with_derived(plan.evaluate_chunk(n, k, sub, params), sub, want)
+
+        return pieces()
+
+    def _eval_inputs(self, q: Any, qd: Any, qdd: Any, sigma: Any,
+                     quantities: Sequence[str] | None) -> tuple[Any, list[str] | None]:
+        """The checked state and the outputs asked for (None: all)."""
+        from robosym.evaluate import make_state, select_outputs
+
+        with self.session() as s:
+            info = store.require_model(s)
+            elements = store.load_elements(s, info.graph_id) if quantities else []
         if sigma is not None and not info.n_constraints:
             raise InputError("sigma (closure reactions) is for closed chains; this model "
                              "has no closure")
         if qdd is not None and qd is None:
             raise InputError("qdd needs qd too (P = H q̈ + q̇ᵀCq̇ + hG): give both")
-        single = np.ndim(q) == 1
         st = make_state(info.n, info.n_constraints, q, qd, qdd, sigma)
         if st.sigma is None and info.n_constraints and st.qdd is not None:
             st.sigma = np.zeros((st.count, info.n_constraints))
-        use_batch = (not single) if batch is None else batch
-        with self.session(write=not use_batch) as s:
-            info = store.require_model(s)
-            steps.check_read("eval", info.graph_phase)
-            out = (batch_values if use_batch else num_values)(s, info, st, params)
-        if st.qd is not None:  # the velocity torques q̇ᵀCq̇, from the tensor just evaluated
-            out["V"] = np.einsum("nijk,nj,nk->ni", out["C"], st.qd, st.qd)
-            if "Cm" not in out:  # a model formed before Cm existed: Cmᵢⱼ = Σₖ Cᵢⱼₖ q̇ₖ
-                out["Cm"] = np.einsum("nijk,nk->nij", out["C"], st.qd)
-        return {k: v[0] for k, v in out.items()} if single else out
+        return st, select_outputs(quantities or (), elements, info.n_constraints, st)
 
     def complete(self, q: Sequence[float], independent: Sequence[int],
                  params: Mapping[str, float] | None = None) -> dict[str, list[float]]:

@@ -1,8 +1,11 @@
 """What the command line needs beside click: the one progress line of a job on a terminal,
-writing an output file (or stdout, a device, a FIFO) and parsing command-line values."""
+writing an output file (or stdout, a device, a FIFO) — eval's streamed JSON and NumPy
+outputs among them — and parsing command-line values."""
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import os
 import stat
@@ -10,10 +13,13 @@ import sys
 import tempfile
 import threading
 import time
+import zipfile
+from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 import click
+import numpy as np
 
 from robosym.errors import InputError
 
@@ -75,41 +81,126 @@ class Progress:
 
 
 def write_output(path: str, text: str) -> str:
-    """Write ``text`` to ``path`` and return where it went.  ``-`` is standard output.  A
-    regular file (new or existing) is written through a temporary file and a rename, so a
-    killed write never leaves half a program; it keeps an existing file's mode, and a new
-    file gets the usual mode (0666 less the umask).  Anything else (a device, a FIFO) is
-    opened and written."""
+    """Write ``text`` to ``path`` and return where it went (see :func:`open_output`)."""
+    with open_output(path) as fh:
+        fh.write(text)
+    return "standard output" if path == "-" else path
+
+
+@contextlib.contextmanager
+def open_output(path: str, binary: bool = False) -> Iterator[IO[Any]]:
+    """A file object that writes ``path``.  ``-`` is standard output.  A regular file (new
+    or existing) is written through a temporary file beside it and renamed when the block
+    ends, so a killed or failed write never leaves half a file; it keeps an existing file's
+    mode, and a new file gets the usual mode (0666 less the umask).  Anything else (a
+    device, a FIFO) is opened and written."""
     if path == "-":
-        click.echo(text, nl=False)
-        return "standard output"
+        yield sys.stdout.buffer if binary else sys.stdout
+        return
+    mode = "wb" if binary else "w"
     target = Path(path)
     try:
         st = target.stat() if target.exists() else None
         if st is not None and not stat.S_ISREG(st.st_mode):
             if stat.S_ISDIR(st.st_mode):
                 raise InputError(f"cannot write {path}: it is a directory")
-            with open(target, "w") as fh:
-                fh.write(text)
-            return path
-        if st is not None:
-            mode = stat.S_IMODE(st.st_mode)
+            fh = open(target, mode)  # noqa: SIM115 (closed below)
         else:
-            umask = os.umask(0)
-            os.umask(umask)
-            mode = 0o666 & ~umask
-        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", dir=target.parent or ".")
-        try:
-            with os.fdopen(fd, "w") as fh:
-                fh.write(text)
-            os.chmod(tmp, mode)
-            os.replace(tmp, target)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+            if st is not None:
+                keep = stat.S_IMODE(st.st_mode)
+            else:
+                umask = os.umask(0)
+                os.umask(umask)
+                keep = 0o666 & ~umask
+            fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", dir=target.parent or ".")
+            fh = os.fdopen(fd, mode)
     except OSError as exc:
         raise InputError(f"cannot write {path}: {exc.strerror or exc}") from exc
-    return path
+    if st is not None and not stat.S_ISREG(st.st_mode):
+        with fh:
+            yield fh
+        return
+    try:
+        with fh:
+            yield fh
+        os.chmod(tmp, keep)
+        os.replace(tmp, target)
+    except OSError as exc:
+        Path(tmp).unlink(missing_ok=True)
+        raise InputError(f"cannot write {path}: {exc.strerror or exc}") from exc
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+# -- eval --states: the outputs streamed, one piece of states at a time ----------------------
+
+ARRAY_SUFFIXES = (".npz", ".npy")
+
+
+def write_states_json(fh: IO[str], joints: list[str],
+                      pieces: Iterable[Mapping[str, np.ndarray]]) -> int:
+    """``{"samples": [{"joints": [...], "H": ..., ...}, ...]}`` written one state at a time
+    (the keys in the order of the pieces); returns the number of states."""
+    head = '{"joints": ' + json.dumps(joints)
+    fh.write('{"samples": [')
+    count = 0
+    for piece in pieces:
+        lists = [(json.dumps(k), v.tolist()) for k, v in piece.items()]
+        for i in range(len(lists[0][1]) if lists else 0):
+            fh.write((", " if count else "") + head + "".join(
+                f", {k}: {json.dumps(v[i])}" for k, v in lists) + "}")
+            count += 1
+    fh.write("]}\n")
+    return count
+
+
+def write_arrays(path: str, joints: list[str], count: int,
+                 pieces: Iterable[Mapping[str, np.ndarray]]) -> list[str]:
+    """The pieces' arrays into ``path`` without holding them whole; returns the keys.
+
+    ``.npy``: one quantity's array (count, ...), its header first, then each piece's rows
+    appended.  ``.npz``: one ``KEY.npy`` member per quantity (``np.load(path)["H"]``) and
+    ``joints.npy``; each member is written piece by piece into a temporary .npy beside the
+    output, then the members are copied into the (uncompressed) zip, which is renamed into
+    place at the end."""
+    binary = Path(path).suffix.lower()
+    if binary not in ARRAY_SUFFIXES:
+        raise InputError(f"{path}: NumPy output is .npz or .npy")
+    keys: list[str] = []
+    with open_output(path, binary=True) as out, \
+            tempfile.TemporaryDirectory(dir=Path(path).parent or ".") as tmp:
+        files: dict[str, IO[bytes]] = {}
+        try:
+            for piece in pieces:
+                if not keys:
+                    keys = list(piece)
+                    if binary == ".npy" and len(keys) != 1:
+                        raise InputError(f"{path}: a .npy file holds one quantity; choose one "
+                                         f"with --quantity (this would be {', '.join(keys)}) "
+                                         "or write .npz")
+                for key, arr in piece.items():
+                    fh = files.get(key)
+                    if fh is None:
+                        fh = out if binary == ".npy" else \
+                            open(Path(tmp) / f"m{len(files)}.npy", "wb")  # noqa: SIM115
+                        files[key] = fh
+                        np.lib.format.write_array_header_1_0(fh, {
+                            "descr": "<f8", "fortran_order": False,
+                            "shape": (count, *arr.shape[1:])})
+                    fh.write(np.ascontiguousarray(arr, dtype="<f8").tobytes())
+        finally:
+            for fh in files.values():
+                if fh is not out:
+                    fh.close()
+        if binary == ".npz":
+            with zipfile.ZipFile(out, "w", zipfile.ZIP_STORED, allowZip64=True) as zf:
+                for n, key in enumerate(files):
+                    zf.write(Path(tmp) / f"m{n}.npy", arcname=f"{key}.npy")
+                buf = io.BytesIO()
+                np.save(buf, np.array(joints))
+                zf.writestr("joints.npy", buf.getvalue())
+    return keys
 
 
 def parse_params(items: tuple[str, ...]) -> dict[str, float]:
