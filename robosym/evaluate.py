@@ -356,12 +356,6 @@ def batch_plan(session: Session, info: ModelInfo,
     return Plan(load_graph(session, info.graph_id), info.options.get("parameters"), quantities)
 
 
-def batch_values(session: Session, info: ModelInfo, st: State,
-                 params: Mapping[str, float] | None = None) -> dict[str, np.ndarray]:
-    """The batch path: compile a plan from the level-ordered rows, evaluate every state."""
-    return batch_plan(session, info).evaluate(info.n, info.n_constraints, st, params)
-
-
 def chunks(st: State, size: int) -> Iterator[State]:
     """The states of ``st`` in consecutive pieces of at most ``size`` states (views)."""
     for s in range(0, st.count, size):

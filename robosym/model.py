@@ -18,7 +18,7 @@ from __future__ import annotations
 import contextlib
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from sqlalchemy.engine import Engine
@@ -39,6 +39,9 @@ from robosym.graph import CalculatingGraph
 from robosym.mechanism import Mechanism
 from robosym.opcount import OpCount, graph_cost
 from robosym.results import FormResult, RunResult, Status, StepResult
+
+if TYPE_CHECKING:
+    from robosym.evaluate import State
 
 # -- the model -----------------------------------------------------------------------------
 
@@ -400,7 +403,7 @@ class Model:
         return pieces()
 
     def _eval_inputs(self, q: Any, qd: Any, qdd: Any, sigma: Any,
-                     quantities: Sequence[str] | None) -> tuple[Any, list[str] | None]:
+                     quantities: Sequence[str] | None) -> tuple[State, list[str] | None]:
         """The checked state and the outputs asked for (None: all)."""
         from robosym.evaluate import make_state, select_outputs
 
