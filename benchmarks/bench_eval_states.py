@@ -1,7 +1,7 @@
 """`robosym eval --states` of many PUMA 560 states against a Pinocchio loop writing the same
 thing (issue 14, target 7: within 2x in time and in peak memory).
 
-    python benchmarks/bench_eval_states.py [--states 100000] [--before REV]
+    python benchmarks/bench_eval_states.py [--states 100000] [--before REV] [--keep]
 
 In one run: `robosym run examples/puma560.yaml` (the reduced model) into a temporary
 database, N random states (q, qd, qdd) into a JSON file, then each case in a fresh
@@ -28,6 +28,7 @@ import argparse
 import datetime
 import json
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -87,10 +88,12 @@ else:
 '''
 
 
-def measure(cmd: list[str], env: dict[str, str] | None = None) -> tuple[float, float]:
-    """(wall seconds, peak RSS MB) of one subprocess."""
+def measure(cmd: list[str], env: dict[str, str] | None = None,
+            cwd: Path = ROOT) -> tuple[float, float]:
+    """(wall seconds, peak RSS MB) of one subprocess (run in ``cwd``: ``python -m`` puts
+    the working directory first on sys.path)."""
     t0 = time.perf_counter()
-    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL)
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, cwd=cwd)
     _, status, usage = os.wait4(proc.pid, 0)
     wall = time.perf_counter() - t0
     if status != 0:
@@ -102,6 +105,7 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--states", type=int, default=100_000)
     ap.add_argument("--before", help="git revision to measure too (its eval --states --json)")
+    ap.add_argument("--keep", action="store_true", help="keep the temporary files (~2 GB)")
     args = ap.parse_args()
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     tmp = Path(tempfile.mkdtemp(prefix="robosym-bench-states-"))
@@ -140,7 +144,7 @@ def main() -> None:
                        check=True)
         before = measure([sys.executable, "-m", "robosym", "eval", "--db", str(db),
                           "--states", str(states), "--json"],
-                         {**os.environ, "PYTHONPATH": str(old)})
+                         {**os.environ, "PYTHONPATH": str(old)}, cwd=old)
     # cross-check
     r, p = np.load(tmp / "r.npz"), np.load(tmp / "p.npz")
     err = max(float(np.abs(r[k] - p[k]).max()) for k in ("H", "C", "G", "V", "P", "Cm"))
@@ -156,7 +160,10 @@ def main() -> None:
         print(f"\nBefore ({args.before}), `eval --states FILE --json` to stdout, all outputs: "
               f"{before[0]:.1f} s, {before[1]:.0f} MB.")
     print(f"\nmax |robosym − Pinocchio| over all outputs and states (.npz): {err:.2e}")
-    print(f"\n(files in {tmp})")
+    if args.keep:
+        print(f"\n(files in {tmp})")
+    else:
+        shutil.rmtree(tmp)
 
 
 if __name__ == "__main__":
