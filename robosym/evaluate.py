@@ -14,7 +14,8 @@ Two paths, one result:
 Both return a dict of arrays with leading batch shape (N,):
 "H" (N, n, n) full symmetric, "C" (N, n, n, n) with C[i][j][k] = C[i][k][j], "G" (N, n),
 "B" (N, n, k) for closed chains, "P" (N, n) when q̇ and q̈ are given (σ defaults to 0),
-"Cm" (N, n, n) when q̇ is given, "T:<link>" (N, 3, 4) and "J:<link>" (N, 6, n) when formed
+"Cm" (N, n, n) when q̇ is given, "T:<link>" (N, 3, 4) and "J:<link>" (N, 6, n) when formed,
+"FD" (N, n) = q̈ when τ is given and the forward dynamics was formed
 (:mod:`robosym.quantities`).
 Units: SI (rad, m, N·m, N).
 """
@@ -32,6 +33,7 @@ from sqlalchemy.orm import Session
 from robosym import quantities
 from robosym import schema as t
 from robosym.errors import InputError
+from robosym.forward_dynamics import forward_dynamics
 from robosym.graph import COMPUTED, CONSTANT, PARAMETER, CalculatingGraph, Element
 from robosym.store import ModelInfo, load_elements, load_graph
 
@@ -44,6 +46,7 @@ class State:
     qd: np.ndarray | None = None
     qdd: np.ndarray | None = None
     sigma: np.ndarray | None = None
+    tau: np.ndarray | None = None
 
     @property
     def count(self) -> int:
@@ -51,7 +54,7 @@ class State:
 
 
 def make_state(n: int, k: int, q: object, qd: object = None, qdd: object = None,
-               sigma: object = None) -> State:
+               sigma: object = None, tau: object = None) -> State:
     """Validate and shape the inputs: each is (n,) or (N, n); σ is (k,) or (N, k)."""
 
     def arr(x: object, width: int, name: str) -> np.ndarray | None:
@@ -71,8 +74,9 @@ def make_state(n: int, k: int, q: object, qd: object = None, qdd: object = None,
 
     qa = arr(q, n, "q")
     assert qa is not None
-    st = State(qa, arr(qd, n, "qd"), arr(qdd, n, "qdd"), arr(sigma, k, "sigma") if k else None)
-    for other, name in ((st.qd, "qd"), (st.qdd, "qdd"), (st.sigma, "sigma")):
+    st = State(qa, arr(qd, n, "qd"), arr(qdd, n, "qdd"), arr(sigma, k, "sigma") if k else None,
+               arr(tau, n, "tau"))
+    for other, name in ((st.qd, "qd"), (st.qdd, "qdd"), (st.sigma, "sigma"), (st.tau, "tau")):
         if other is not None and other.shape[0] != st.count:
             raise InputError(f"{name} has {other.shape[0]} states but q has {st.count}")
     return st
@@ -80,7 +84,7 @@ def make_state(n: int, k: int, q: object, qd: object = None, qdd: object = None,
 
 def input_values(kind: str | None, index: int | None, st: State,
                  value: float | None = None) -> np.ndarray:
-    """Values (N,) of one type-2 input for every state: sin qᵢ, cos qᵢ, qᵢ, q̇ᵢ, q̈ᵢ, σₗ, or
+    """Values (N,) of one type-2 input for every state: sin qᵢ, cos qᵢ, qᵢ, q̇ᵢ, q̈ᵢ, σₗ, τᵢ, or
     for a mimic joint (:mod:`robosym.mimic`) sin(k·qᵢ) ("msin"), cos(k·qᵢ) ("mcos") with
     the multiplier k = ``value`` (the variable's stored value)."""
     assert index is not None
@@ -95,7 +99,7 @@ def input_values(kind: str | None, index: int | None, st: State,
         return trig
     if kind == "q":
         return st.q[:, index]
-    src = {"qd": st.qd, "qdd": st.qdd, "sigma": st.sigma}[kind or ""]
+    src = {"qd": st.qd, "qdd": st.qdd, "sigma": st.sigma, "tau": st.tau}[kind or ""]
     if src is None:  # a velocity term asked without velocities: zero (P needs qd, qdd)
         return np.zeros(st.count)
     return src[:, index]
@@ -220,6 +224,7 @@ class Plan:
                 None if st.qd is None else st.qd[s : s + chunk],
                 None if st.qdd is None else st.qdd[s : s + chunk],
                 None if st.sigma is None else st.sigma[s : s + chunk],
+                None if st.tau is None else st.tau[s : s + chunk],
             )
             V = self.values(sub, params)
             outs.append(assemble(self.elements, lambda c, V=V: V[self.index[c]], n, k,
@@ -232,7 +237,8 @@ def assemble(elements: list[Element], value_of, n: int, k: int, N: int,  # type:
     """Fill full arrays from the stored elements, every stored element into each position
     it stands for (:func:`robosym.quantities.mirrors`: H symmetric, C symmetric in j, k).
     H, C, G always; B for closed chains; P given q̇ and q̈; Cm given q̇; T:/J:<link> when
-    formed."""
+    formed; FD = q̈ given τ (the sparse LTDL solve of its right-hand side elements,
+    :mod:`robosym.forward_dynamics`)."""
     arrays = {q: np.zeros((N, *quantities.shape(q, n, k))) for q in quantities.BASE}
     for e in elements:
         a = arrays.get(e.quantity)
@@ -248,16 +254,20 @@ def assemble(elements: list[Element], value_of, n: int, k: int, N: int,  # type:
     if st.qd is not None and st.qdd is not None:
         out["P"] = arrays["P"]
     for q in sorted(set(arrays) - set(quantities.BASE), key=quantities.order_key):
-        if q != "Cm" or st.qd is not None:
+        if q == "FD":
+            if st.tau is not None:
+                out[q] = forward_dynamics(arrays, elements, n)
+        elif q != "Cm" or st.qd is not None:
             out[q] = arrays[q]
     return out
 
 
 def evaluate_graph(graph: CalculatingGraph, n: int, n_constraints: int, q: object,
                    qd: object = None, qdd: object = None, sigma: object = None,
-                   params: Mapping[str, float] | None = None) -> dict[str, np.ndarray]:
+                   params: Mapping[str, float] | None = None, tau: object = None
+                   ) -> dict[str, np.ndarray]:
     """Batch evaluation of an in-memory graph (compiles a :class:`Plan`): q (N, n) or (n,);
-    q̇, q̈ default to zeros and σ to zeros, so "P" is always in the result.  Parameters the
+    q̇, q̈ default to zeros and σ to zeros, so "P" is always in the result ("FD" given τ).  Parameters the
     graph does not use (a link length that drops out of the dynamics) are ignored."""
     qa = np.atleast_2d(np.asarray(q, dtype=float))
     if params is not None:
@@ -267,7 +277,7 @@ def evaluate_graph(graph: CalculatingGraph, n: int, n_constraints: int, q: objec
     st = make_state(n, n_constraints, qa, zeros if qd is None else qd,
                     zeros if qdd is None else qdd,
                     (np.zeros((qa.shape[0], n_constraints)) if sigma is None else sigma)
-                    if n_constraints else None)
+                    if n_constraints else None, tau)
     return Plan(graph).evaluate(n, n_constraints, st, params)
 
 

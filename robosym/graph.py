@@ -9,7 +9,7 @@ passes work on the same shape.  Every expression has the form of Eq. 2 of the pa
 stored as :class:`Addend` rows whose ``code`` is the left-hand-side variable.
 
 Variable types (the paper's attribute *type*): 0 constant, 1 mechanism parameter,
-2 generalized-coordinate quantity (sin qᵢ, cos qᵢ, qᵢ of a prismatic joint, q̇ᵢ, q̈ᵢ, σₗ),
+2 generalized-coordinate quantity (sin qᵢ, cos qᵢ, qᵢ of a prismatic joint, q̇ᵢ, q̈ᵢ, σₗ, τᵢ),
 3 computed by an expression.  Level: 0 for types 0–2, else 1 + the highest level of its
 factors.
 """
@@ -39,7 +39,8 @@ COMPUTED = VariableType.COMPUTED
 
 # What feeds a type-2 variable from the state: (input_kind, 0-based index).  "msin"/"mcos"
 # (mimic joints, robosym.mimic) are sin(k·q[index]), cos(k·q[index]) with k = ``value``.
-InputKind = Literal["sin", "cos", "q", "qd", "qdd", "sigma", "msin", "mcos"]
+# "tau" (the joint torques) feeds the forward dynamics (robosym.forward_dynamics).
+InputKind = Literal["sin", "cos", "q", "qd", "qdd", "sigma", "msin", "mcos", "tau"]
 
 # A quantity's name as the one table robosym.quantities declares them: H, C, G, B, P, Cm,
 # T:<link>, J:<link> (the frame names are the mechanism's, so the type is open).

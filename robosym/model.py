@@ -145,7 +145,7 @@ class Model:
     def form(self, mechanism: str | Mechanism, *, replace: bool = False,
              numeric: bool = False, symbolic_inertia: bool = False,
              mimic: str = "coupled", frames: Sequence[str] = (),
-             coriolis_matrix: bool = False) -> FormResult:
+             coriolis_matrix: bool = False, forward_dynamics: bool = False) -> FormResult:
         """graph_form: load the mechanism (a YAML, JSON or URDF path, or a
         :class:`~robosym.mechanism.Mechanism`), form its model by Newton–Euler into the
         calculating graph (phase Starting graph).  Refuses to replace a stored model unless
@@ -153,7 +153,8 @@ class Model:
         the independent coordinates) or "independent" (each mimic joint is a coordinate);
         see :mod:`robosym.mimic`.  ``frames``: links (body names or 1-based numbers) whose
         pose T:<link> and Jacobian J:<link> are formed too; ``coriolis_matrix``: the
-        Coriolis matrix Cm is formed too."""
+        Coriolis matrix Cm is formed too; ``forward_dynamics``: the forward dynamics FD
+        (q̈ from τ, :mod:`robosym.forward_dynamics`) is formed too."""
         from robosym.loaders import load_mechanism
         from robosym.mimic import MIMIC_MODES, independent
         from robosym.newton_euler import form_graph
@@ -170,7 +171,7 @@ class Model:
         if not replace and self._exists():
             self._refuse_replace()
         graph = form_graph(mech, symbolic_inertia=symbolic_inertia, frames=frames,
-                           coriolis_matrix=coriolis_matrix)
+                           coriolis_matrix=coriolis_matrix, forward_dynamics=forward_dynamics)
         ensure_database(self.db)
         self.activity = ("form", ph.FORM.target)
         with self.session(write=True) as s:
@@ -185,7 +186,8 @@ class Model:
                 {"numeric": numeric, "symbolic_inertia": symbolic_inertia, "mimic": mimic,
                  "source_path": mechanism if isinstance(mechanism, str) else None,
                  **({"frames": [str(f) for f in frames]} if frames else {}),
-                 **({"coriolis_matrix": True} if coriolis_matrix else {})},
+                 **({"coriolis_matrix": True} if coriolis_matrix else {}),
+                 **({"forward_dynamics": True} if forward_dynamics else {})},
             )
             cost = graph_cost(graph)
             rows = store.count_rows(s, gid)
@@ -463,7 +465,7 @@ class Model:
 
     def run(self, mechanism: str, *, lang: str = "c", replace: bool = False,
             name: str | None = None, frames: Sequence[str] = (),
-            coriolis_matrix: bool = False,
+            coriolis_matrix: bool = False, forward_dynamics: bool = False,
             before_step: Callable[[str], None] | None = None,
             progress: Callable[[StepResult], None] | None = None,
             mimic: str = "coupled") -> RunResult:
@@ -485,7 +487,8 @@ class Model:
                     and not info.options.get("symbolic_inertia") \
                     and info.options.get("mimic", "coupled") == mimic \
                     and info.options.get("frames", []) == [str(f) for f in frames] \
-                    and bool(info.options.get("coriolis_matrix")) == coriolis_matrix
+                    and bool(info.options.get("coriolis_matrix")) == coriolis_matrix \
+                    and bool(info.options.get("forward_dynamics")) == forward_dynamics
             if not same:
                 self._refuse_replace(info)
             resumed = ph.describe(info.graph_phase, info.expr_phase)
@@ -493,7 +496,8 @@ class Model:
             if before_step:
                 before_step("graph_form")
             formed = self.form(mechanism, replace=replace, mimic=mimic, frames=frames,
-                               coriolis_matrix=coriolis_matrix)
+                               coriolis_matrix=coriolis_matrix,
+                               forward_dynamics=forward_dynamics)
         start = self.status()
         done: list[StepResult] = []
         if not (resumed and start.reduced and start.phase["graph_code"] == ph.REDUCED_GRAPH):

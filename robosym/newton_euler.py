@@ -60,6 +60,7 @@ import numpy as np
 from . import poly as P
 from .closure import form_closure_matrix
 from .errors import InputError
+from .forward_dynamics import form_FD
 from .frame_kinematics import form_frames
 from .graph import CalculatingGraph, Element
 from .graph_builder import (
@@ -417,7 +418,8 @@ P_FORMS = ("recursive", "formula")
 def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
                p_form: str = "recursive", mimic: str = "coupled",
                frames: Sequence[str | int] = (),
-               coriolis_matrix: bool = False) -> CalculatingGraph:
+               coriolis_matrix: bool = False,
+               forward_dynamics: bool = False) -> CalculatingGraph:
     """Form P = H q̈ + q̇ᵀC q̇ + hG + Bσ of ``mech`` into a calculating graph.
 
     Type-2 inputs: S{i}, C{i} (revolute) or q{i} (prismatic), qd{i}, qdd{i}, sigma{l}.
@@ -440,7 +442,9 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
     off by default so that the printed model, its signature and its operation count stay
     those of P = H q̈ + q̇ᵀC q̇ + hG + Bσ) and, for the links ``frames``
     (body names or 1-based numbers), their pose T:<link> and Jacobian J:<link>
-    (:func:`robosym.frame_kinematics.form_frames`; see :mod:`robosym.quantities`).
+    (:func:`robosym.frame_kinematics.form_frames`; see :mod:`robosym.quantities`), and with
+    ``forward_dynamics`` the inputs τ and the right-hand side FD = τ − q̇ᵀCq̇ − hG of the
+    forward dynamics (:func:`robosym.forward_dynamics.form_FD`).
     The on-request quantities are not formed for a mechanism with coupled mimic joints
     (their coupling to the independent coordinates is not written yet): refused.
     """
@@ -466,6 +470,8 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
     if coriolis_matrix:
         form_Cm(b, inputs, codes[1], elements)
     form_frames(b, mech, kin, frames, elements)
+    if forward_dynamics:
+        form_FD(b, mech, kin, inputs, grav, symbolic_inertia, elements)
     if mech.mimics:
         elements = couple_elements(b, mech, elements)
     return b.graph(elements)

@@ -18,6 +18,7 @@ P          n             every i                                     P[i]
 Cm         n × n         every (i, j): Cmᵢⱼ = Σₖ Cᵢⱼₖ q̇ₖ              Cm[i,j]   (on request)
 T:<link>   3 × 4         (r, c, b): [R₀ᵦ | p₀ᵦ], b the body index     T:<link>[r,c]
 J:<link>   6 × n         (r, j, b): rows v (1–3) then ω (4–6)         J:<link>[r,j]
+FD         n             (i, 0, λᵢ+1): b = τ − q̇ᵀCq̇ − hG; q̈ = H⁻¹b    FD[i]     (on request)
 =========  ============  ==========================================  =====================
 
 Frame quantities.  ``T:<link>`` is the pose of body (link) ``<link>`` in the base frame,
@@ -27,6 +28,11 @@ the body-frame origin and ω the angular velocity, both in base axes.  ``<link>`
 name as the mechanism names it; ``T:3`` / ``J:3`` (the 1-based body number) are aliases.
 Their elements carry the 0-based body index in ``k`` (it is not an array index), so the
 elements of one frame can be found without knowing its name.
+
+Forward dynamics.  ``FD`` is kept in factored form: its graph elements hold the right-hand side
+b = τ − q̇ᵀCq̇ − hG (τ an input), and its value q̈ = H⁻¹b is the sparse LTDL solve that
+evaluation and the printers apply after the graph (:mod:`robosym.forward_dynamics`); the
+element's ``k`` is λᵢ + 1, the 1-based parent coordinate of joint i (0: the base).
 
 Empty (structurally zero) elements are never stored.
 """
@@ -76,10 +82,13 @@ SPECS: dict[str, QuantitySpec] = {s.kind: s for s in (
                  "pose [R | p] of the link in the base frame", per_frame=True),
     QuantitySpec("J", lambda n, k: (6, n), "", "J:<link>[r,j]",
                  "Jacobian [v; w] of the link, LOCAL_WORLD_ALIGNED", per_frame=True),
+    QuantitySpec("FD", lambda n, k: (n,), "", "FD[i]",
+                 "forward dynamics qdd = H^-1 (tau - qd'C qd - hG)", default=False,
+                 expand=False),
 )}
 
 BASE: tuple[str, ...] = ("H", "C", "G", "B", "P")  # the dynamic model (graph.QUANTITIES)
-ORDER: tuple[str, ...] = ("H", "C", "G", "B", "P", "Cm", "T", "J")
+ORDER: tuple[str, ...] = ("H", "C", "G", "B", "P", "Cm", "FD", "T", "J")
 
 
 def kind_of(name: str) -> str:
@@ -114,7 +123,7 @@ def frame_names(link: str) -> tuple[str, str]:
 
 
 def order_key(name: str) -> tuple[int, str]:
-    """Sort key: H, C, G, B, P, Cm, then the frames' T and J in name order."""
+    """Sort key: H, C, G, B, P, Cm, FD, then the frames' T and J in name order."""
     return ORDER.index(kind_of(name)), link_of(name) or ""
 
 

@@ -29,8 +29,10 @@ from .mechanism import Mechanism
 
 
 def recursive_tau(b: GraphBuilder, mech: Mechanism, kin: Kinematics, qd: list[int],
-                   qdd: list[int], grav: np.ndarray, symbolic_inertia: bool) -> list[Poly]:
-    """τᵢ of the plain recursive Newton–Euler algorithm in body frames, over q̇ᵢ, q̈ᵢ.
+                   qdd: list[int] | None, grav: np.ndarray, symbolic_inertia: bool
+                   ) -> list[Poly]:
+    """τᵢ of the plain recursive Newton–Euler algorithm in body frames, over q̇ᵢ, q̈ᵢ
+    (``qdd`` None: q̈ = 0, the bias q̇ᵀCq̇ + hG of :mod:`robosym.forward_dynamics`).
 
     Forward (body axes, v̇₀ = −gravity):
         ωᵢ = Qᵀωₚ [+ a q̇ᵢ],  ω̇ᵢ = Qᵀω̇ₚ [+ a q̈ᵢ + (Qᵀωₚ) × a q̇ᵢ],
@@ -70,7 +72,7 @@ def recursive_tau(b: GraphBuilder, mech: Mechanism, kin: Kinematics, qd: list[in
         vd: list[Poly] = [{}, {}, {}]
         matvec_into(vd, Q, Xn, True)
         aqd = scaled(P.var(qd[i]), ax)
-        aqdd = scaled(P.var(qdd[i]), ax)
+        aqdd = scaled(P.var(qdd[i]), ax) if qdd is not None else Z
         if kin.kind[i] == "revolute":
             wqn = vnode(b, wq, f"wq{nm}")
             vadd_into(wd, aqdd)
