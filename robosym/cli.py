@@ -225,7 +225,7 @@ def _fmt_matrix(a: np.ndarray) -> str:
     return "\n".join("  " + " ".join(f"{x:13.6g}" for x in row) for row in np.atleast_2d(a))
 
 
-KEYS = ("H", "C", "G", "B", "V", "P", "Cm")  # then the frames' T:<link>, J:<link>
+KEYS = ("H", "C", "G", "B", "V", "P", "Cm", "FD")  # then the frames' T:<link>, J:<link>
 
 
 def _keys(out: dict[str, np.ndarray]) -> list[str]:
@@ -255,6 +255,8 @@ def _print_tables(joints: list[str], out: dict[str, np.ndarray]) -> None:
         click.echo("P (joint torques/forces):\n" + _fmt_matrix(out["P"]))
     if "Cm" in out:
         click.echo("Cm (Coriolis matrix, Cm q̇ = q̇ᵀCq̇):\n" + _fmt_matrix(out["Cm"]))
+    if "FD" in out:
+        click.echo("FD (forward dynamics q̈ = H⁻¹(τ − q̇ᵀCq̇ − hG)):\n" + _fmt_matrix(out["FD"]))
     for key in _keys(out)[len(KEYS):]:
         what = "pose [R | p] in the base frame" if key.startswith("T:") else \
             "Jacobian [v; ω], LOCAL_WORLD_ALIGNED"
@@ -278,16 +280,18 @@ def _read_states(path: str) -> list[dict[str, Any]]:
 @click.option("--qd", help="joint velocities, JSON list (adds V = q̇ᵀCq̇ and Cm)")
 @click.option("--qdd", help="joint accelerations, JSON list (with --qd: P)")
 @click.option("--sigma", help="closure reactions, JSON list (closed chains)")
+@click.option("--tau", help="joint torques/forces, JSON list (FD = q̈ of the forward "
+              "dynamics; the model formed with --forward-dynamics)")
 @click.option("--param", multiple=True, help="NAME=VALUE for a symbolic parameter, for this "
               "evaluation only")
 @click.option("--states", type=click.Path(dir_okay=False),
-              help="JSON file: a list of {q, qd, qdd, sigma} objects (batch path)")
+              help="JSON file: a list of {q, qd, qdd, sigma, tau} objects (batch path)")
 @click.option("--complete", "complete", help="closed chains: complete q from the independent "
               "joints given as JSON {\"q\": [...], \"independent\": [1-based joint numbers]}")
 @click.option("--json", "as_json", is_flag=True, help="print JSON")
 @reports_errors
 def eval_(db: str, q: str | None, qd: str | None, qdd: str | None, sigma: str | None,
-          param: tuple[str, ...], states: str | None, complete: str | None,
+          tau: str | None, param: tuple[str, ...], states: str | None, complete: str | None,
           as_json: bool) -> None:
     """num_values: evaluate H, C, hG (and B, V, P) at one state or many."""
     params = parse_params(param)
@@ -314,7 +318,8 @@ def eval_(db: str, q: str | None, qd: str | None, qdd: str | None, sigma: str | 
                 raise InputError(f"{states}: '{key}' is given for some states but not all")
             return [x[key] for x in data]
 
-        out = m.evaluate(col("q"), col("qd"), col("qdd"), col("sigma"), params, batch=True)
+        out = m.evaluate(col("q"), col("qd"), col("qdd"), col("sigma"), params, batch=True,
+                         tau=col("tau"))
         if as_json:
             click.echo(json.dumps({"samples": [_jsonable(joints, out, i)
                                                for i in range(len(data))]}))
@@ -331,7 +336,7 @@ def eval_(db: str, q: str | None, qd: str | None, qdd: str | None, sigma: str | 
     one = m.evaluate(qv, None if qd is None else load_json_arg(qd, "--qd"),
                      None if qdd is None else load_json_arg(qdd, "--qdd"),
                      None if sigma is None else load_json_arg(sigma, "--sigma"), params,
-                     batch=False)
+                     batch=False, tau=None if tau is None else load_json_arg(tau, "--tau"))
     if as_json:
         click.echo(json.dumps(_jsonable(joints, one, None)))
     else:

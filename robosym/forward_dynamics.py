@@ -126,8 +126,9 @@ def forward_dynamics(arrays: Mapping[str, np.ndarray], elements: Sequence[Elemen
 # ---- the unrolled solve (printing) --------------------------------------------------------
 @dataclass(frozen=True)
 class Op:
-    """One line of the unrolled solve.  ``kind``: "ratio" (temp = x / y), "update"
-    (x = x − y·z), "scale" (x = x / y).  Operands: ("H", i, j) (i >= j: the lower triangle
+    """One line of the unrolled solve.  ``kind``: "ratio" (temp = x / y, or x = y with one
+    operand), "update" (x = x − y·z), "fill" (x = −y·z: fill-in of an entry that was
+    structurally zero), "scale" (x = x / y).  Operands: ("H", i, j) (i >= j: the lower triangle
     holds L after the factorization), ("FD", i, 0) or ("temp", k, i)."""
 
     kind: str
@@ -148,7 +149,9 @@ def ltdl_program(n: int, lam: Sequence[int], nonzero: set[tuple[int, int]]) -> l
             ops.append(Op("ratio", a, (("H", k, i), ("H", k, k))))
             for j in [i, *chain(lam, i)]:
                 if (k, j) in nz:
-                    ops.append(Op("update", ("H", i, j), (a, ("H", k, j))))
+                    # fill-in inside the chain: an entry that was zero is set, not updated
+                    ops.append(Op("update" if (i, j) in nz else "fill", ("H", i, j),
+                                  (a, ("H", k, j))))
                     nz.add((i, j))
             ops.append(Op("ratio", ("H", k, i), (a,)))
     for i in reversed(range(n)):
@@ -166,11 +169,13 @@ def ltdl_program(n: int, lam: Sequence[int], nonzero: set[tuple[int, int]]) -> l
 
 def program_cost(ops: Sequence[Op]) -> OpCount:
     """Operations of the unrolled solve, in the count of docs/DESIGN.md §5: a division
-    counts as one multiplication; x − y·z is one multiplication and one addition; the copy
-    Hₖᵢ = a is free."""
+    counts as one multiplication; x − y·z is one multiplication and one addition, −y·z
+    one multiplication; the copy Hₖᵢ = a is free."""
     mul = add = 0
     for op in ops:
-        if op.kind == "update":
+        if op.kind == "fill":
+            mul += 1
+        elif op.kind == "update":
             mul += 1
             add += 1
         elif op.kind == "scale" or len(op.args) == 2:
@@ -188,6 +193,8 @@ def render(ops: Sequence[Op], ref: Callable[[tuple[str, int, int]], str]
         a = [ref(x) for x in op.args]
         if op.kind == "update":
             out.append(("assign", t, f"{t} - {a[0]}*{a[1]}"))
+        elif op.kind == "fill":
+            out.append(("assign", t, f"-{a[0]}*{a[1]}"))
         elif op.kind == "scale":
             out.append(("assign", t, f"{t} / {a[0]}"))
         elif len(a) == 2:

@@ -345,14 +345,15 @@ class Model:
 
     def evaluate(self, q: Any, qd: Any = None, qdd: Any = None, sigma: Any = None,
                  params: Mapping[str, float] | None = None,
-                 batch: bool | None = None) -> dict[str, np.ndarray]:
+                 batch: bool | None = None, tau: Any = None) -> dict[str, np.ndarray]:
         """num_values: H (n×n), C (n×n×n), G (n), B (n×k, closed chains), given q̇ the
         velocity torques V = q̇ᵀCq̇ (n) and the Coriolis matrix Cm (n×n), given q̇ and q̈
         P (n), and the formed frames' T:<link> (3×4) and J:<link> (6×n), as NumPy arrays.  One
         state (q of shape (n,)) is evaluated bottom-up by level-ordered queries (the paper's
         num_values); many (q of shape (N, n)) by the NumPy plan, with a leading axis of
         length N.  ``params`` overrides named parameters for
-        this evaluation only."""
+        this evaluation only.  Given ``tau`` (the joint torques; q̇ defaults to 0) a model
+        formed with ``forward_dynamics`` gives FD = q̈ = H⁻¹(τ − q̇ᵀCq̇ − hG) (n)."""
         from robosym.evaluate import batch_values, make_state, num_values
 
         info = self.info()
@@ -361,8 +362,11 @@ class Model:
                              "has no closure")
         if qdd is not None and qd is None:
             raise InputError("qdd needs qd too (P = H q̈ + q̇ᵀCq̇ + hG): give both")
+        if tau is not None and not info.options.get("forward_dynamics"):
+            raise InputError("tau is for the forward dynamics; this model was formed without "
+                             "it (form with --forward-dynamics)")
         single = np.ndim(q) == 1
-        st = make_state(info.n, info.n_constraints, q, qd, qdd, sigma)
+        st = make_state(info.n, info.n_constraints, q, qd, qdd, sigma, tau)
         if st.sigma is None and info.n_constraints and st.qdd is not None:
             st.sigma = np.zeros((st.count, info.n_constraints))
         use_batch = (not single) if batch is None else batch

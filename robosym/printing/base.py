@@ -10,6 +10,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
+from robosym import forward_dynamics as fdyn
 from robosym import quantities as qty
 from robosym import store
 from robosym.errors import InputError
@@ -111,6 +112,7 @@ class Printer:
     print_mirrors: ClassVar[bool] = True    # H[j,i] and C[i][k][j] written too
 
     line_comment: ClassVar[str] = "# {}"
+    prints_fd: ClassVar[bool] = False       # the language prints the forward dynamics FD
 
     def __init__(self, graph: CalculatingGraph, info: PrintHeader,
                  quantities: Sequence[str], name: str | None = None) -> None:
@@ -120,13 +122,27 @@ class Printer:
         self.partial: dict[str, set[tuple[int, int, int]]] = {}
         self.frames = qty.frames_of((e.quantity, e.k) for e in graph.elements)
         self.quantities = self._choose(quantities)
+        # The forward dynamics: FD's elements are its right-hand side; the function also
+        # computes H (an internal array) and ends with the unrolled LTDL solve.
+        self.fd = "FD" in self.quantities
+        self.hidden: list[str] = []
+        self.fd_ops: list[fdyn.Op] = []
+        if self.fd:
+            self._check_fd()
+            self.hidden = ["H"]
         self.elements = sorted(
-            (e for e in graph.elements if e.quantity in self.quantities
+            (e for e in graph.elements if (e.quantity in self.quantities
+                                           or e.quantity in self.hidden)
              and (e.quantity not in self.partial
                   or (e.i, e.j, e.k) in self.partial[e.quantity])),
             key=lambda e: (qty.order_key(e.quantity), e.i, e.j, e.k))
         roots = [e.code for e in self.elements]
         self.cost: OpCount = graph_cost(graph, roots)
+        if self.fd:
+            lam = fdyn.parents(graph.elements, self.n)
+            self.fd_ops = fdyn.ltdl_program(self.n, lam, {(e.i, e.j) for e in self.elements
+                                                          if e.quantity == "H"})
+            self.cost = self.cost + fdyn.program_cost(self.fd_ops)
         self.live = reachable(graph, roots)
         self.by_code = graph.by_code()
         self.addends: dict[int, list[tuple[float, tuple[int, ...]]]] = {}
@@ -178,6 +194,14 @@ class Printer:
         return sorted((q for q in have if q in full or q in self.partial),
                       key=qty.order_key)
 
+    def _check_fd(self) -> None:
+        if self.quantities != ["FD"] or "FD" in self.partial:
+            raise InputError("the forward dynamics FD is printed alone and whole (its "
+                             "function reads tau instead of qdd): print --quantity FD")
+        if not self.prints_fd:
+            raise InputError(f"the forward dynamics FD is printed in text, python and c, "
+                             f"not {self.lang}")
+
     def _name_things(self) -> None:
         namer = Namer()
         if self.chosen_name is not None:
@@ -187,7 +211,7 @@ class Printer:
             self.function_name = namer.identifier(self.info.name, "model")
         # The arrays of the quantities: H, C, ... as they are; a frame's T_<link>, J_<link>.
         self.ident = {q: q if q in _INTERNAL else namer.identifier(q.replace(":", "_"), "F")
-                      for q in self.quantities}
+                      for q in [*self.quantities, *self.hidden]}
         self.parameters = [self.by_code[c] for c in sorted(self.live)
                            if c in self.by_code and self.by_code[c].type == PARAMETER]
         self.param_names = {v.code: namer.identifier(v.name, "p") for v in self.parameters}
@@ -225,7 +249,8 @@ class Printer:
 
     @staticmethod
     def _input_name(kind: str | None, index: int | None) -> str:
-        prefix = {"sin": "S", "cos": "C", "q": "q", "qd": "qd", "qdd": "qdd", "sigma": "sigma"}
+        prefix = {"sin": "S", "cos": "C", "q": "q", "qd": "qd", "qdd": "qdd", "sigma": "sigma",
+                  "tau": "tau"}
         if kind not in prefix or index is None:
             raise InputError(f"graph input of unknown kind {kind!r}; it cannot be printed")
         return f"{prefix[kind]}{index + 1}"
@@ -273,10 +298,32 @@ class Printer:
         used = set(self.used_kinds)
         if used & {"sin", "cos", "msin", "mcos"}:
             used.add("q")
-        out = [a for a in ("q", "qd", "qdd", "sigma") if a not in used]
+        out = [a for a in self.input_names() if a not in used]
         if not self.parameters:
             out.append("param")
         return out
+
+    def input_names(self) -> tuple[str, ...]:
+        """The state inputs of the printed function: (q, qd, qdd, sigma), or (q, qd, tau)
+        for the forward dynamics."""
+        return ("q", "qd", "tau") if self.fd else ("q", "qd", "qdd", "sigma")
+
+    def fd_ref(self, x: tuple[str, int, int]) -> str:
+        """An operand of the unrolled solve: an H entry (the lower triangle, or its stored
+        upper mirror where mirrors are not written), an FD entry, or a temporary E_k_i."""
+        kind, i, j = x
+        if kind == "temp":
+            return f"E_{i + 1}_{j + 1}"
+        if kind == "FD":
+            return self.element_target("FD", i, 0, 0)
+        return self.element_target("H", i, j, 0) if self.print_mirrors else \
+            self.element_target("H", j, i, 0)
+
+    def fd_statements(self) -> list[Statement]:
+        """The LTDL factorization H = LᵀDL in place and the solve of FD := H⁻¹ FD
+        (:func:`robosym.forward_dynamics.ltdl_program`)."""
+        return [Statement("temp" if kind == "temp" else "element", t, e)
+                for kind, t, e in fdyn.render(self.fd_ops, self.fd_ref)]
 
     # -- language hooks --------------------------------------------------------------------
 
@@ -323,7 +370,10 @@ class Printer:
                         e.quantity, e.i, e.j, e.k), self.names[c]))
                     out.extend(self._mirror_statements(e))
         if self.print_zeros:
-            written = {(e.quantity, *m) for e in self.elements for m in _mirrors(e)}
+            # compared by array index: FD's k (the parent) and a frame's k (the body) are no
+            # array positions
+            written = {(e.quantity, *qty.index(e.quantity, *m)) for e in self.elements
+                       for m in _mirrors(e)}
             for q in self.quantities:
                 if q in self.partial:  # only the chosen elements (zero: not in the graph)
                     positions = sorted({m for i, j, k in self.partial[q]
@@ -332,8 +382,10 @@ class Printer:
                     positions = _positions(q, self.n, self.nc, self.frames.get(
                         qty.link_of(q) or "", 0))
                 for pos in positions:
-                    if (q, *pos) not in written:
+                    if (q, *qty.index(q, *pos)) not in written:
                         out.append(Statement("zero", self.element_target(q, *pos), "0.0"))
+        if self.fd:
+            out.extend(self.fd_statements())
         return out
 
     def _mirror_statements(self, e: Element) -> list[Statement]:
@@ -373,8 +425,13 @@ class Printer:
                 comment_safe(_element_name(q, *key), 80) for key in
                                                     sorted(self.partial[q]))
                          + " (and mirrors) are computed; the other entries are not written")
+        if self.fd:
+            lines.append("FD = qdd = H^-1 (tau - qd' C qd - G): the right-hand side from the "
+                         "graph, then the LTDL factorization H = L'DL (sparse, in place) and "
+                         f"the solve: {len(self.fd_ops)} lines")
         lines += [
-            f"operations: mul {c.mul}, add {c.add}, fn {c.fn}, total {c.total}",
+            f"operations: mul {c.mul}, add {c.add}, fn {c.fn}, total {c.total}"
+            + (" (a division counts as a multiplication)" if self.fd else ""),
             "(S1 = sin q1, C1 = cos q1, qd1 = dq1/dt, qdd1 = d2q1/dt2, sigma1 = reaction 1)",
             "each computed line names its database variable: graph_variable.name (code)",
         ]

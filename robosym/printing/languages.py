@@ -22,6 +22,7 @@ class TextPrinter(Printer):
 
     lang = "text"
     print_mirrors = False
+    prints_fd = True
 
     def element_target(self, q: str, i: int, j: int, k: int) -> str:
         return _element_name(q, i, j, k) if ":" not in q else comment_safe(
@@ -53,7 +54,8 @@ class PythonPrinter(Printer):
     q_input = "q[..., {i}]"
     inputs: ClassVar[dict[str, str]] = {
         "q": "q[..., {i}]", "qd": "qd[..., {i}]", "qdd": "qdd[..., {i}]",
-        "sigma": "sigma[..., {i}]"}
+        "sigma": "sigma[..., {i}]", "tau": "tau[..., {i}]"}
+    prints_fd = True
 
     def element_target(self, q: str, i: int, j: int, k: int) -> str:
         idx = qty.index(q, i, j, k)
@@ -70,26 +72,43 @@ class PythonPrinter(Printer):
             nom = self.nominal(v)
             out.append(f"    {v.name!r}: {'None' if nom is None else format_constant(nom)},")
         out.append("}")
-        out += ["", "", f"def {f}(q, qd=None, qdd=None, sigma=None, params=None):"]
-        example = (f"{f}(q, qd=qd, qdd=qdd" + (", sigma=sigma" if nc else "")
-                   + (", params={name: value}" if self.parameters else "") + ")")
         ignored = [a if a != "param" else "params" for a in unused]
-        out += [
-            f'    """Quantities {", ".join(comment_safe(q, 60) for q in self.quantities)} of the '
-            "model; call as",
-            "",
-            f"        out = {example}",
-            "",
-            "    q, qd, qdd have shape (..., N_JOINTS), sigma (..., N_CONSTRAINTS); qd, qdd and",
-            "    sigma default to zeros; params (keys as in PARAMETERS) overrides the nominal",
-            "    PARAMETERS.  The signature is the same for every model"
-            + (f"; this one ignores {', '.join(ignored)}." if ignored else "."),
-            "    Returns a dict of arrays with the leading shape of q.",
-            '    """',
-            "    q = np.asarray(q, dtype=float)",
-        ]
-        for a, width in (("qd", "N_JOINTS"), ("qdd", "N_JOINTS"), ("sigma", "N_CONSTRAINTS")):
-            if a not in unused:
+        if self.fd:
+            out += ["", "", f"def {f}(q, qd=None, tau=None, params=None):"]
+            example = (f"{f}(q, qd=qd, tau=tau"
+                       + (", params={name: value}" if self.parameters else "") + ")['FD']")
+            doc = [
+                f'    """The forward dynamics qdd = H^-1 (tau - qd\'C qd - G); call as',
+                "",
+                f"        qdd = {example}",
+                "",
+                "    q, qd, tau have shape (..., N_JOINTS); qd and tau default to zeros; params",
+                "    (keys as in PARAMETERS) overrides the nominal PARAMETERS.  The signature is",
+                "    the same for every model's forward dynamics"
+                + (f"; this one ignores {', '.join(ignored)}." if ignored else "."),
+                "    Returns {'FD': qdd} with the leading shape of q.",
+            ]
+        else:
+            out += ["", "", f"def {f}(q, qd=None, qdd=None, sigma=None, params=None):"]
+            example = (f"{f}(q, qd=qd, qdd=qdd" + (", sigma=sigma" if nc else "")
+                       + (", params={name: value}" if self.parameters else "") + ")")
+            doc = [
+                f'    """Quantities {", ".join(comment_safe(q, 60) for q in self.quantities)} '
+                "of the model; call as",
+                "",
+                f"        out = {example}",
+                "",
+                "    q, qd, qdd have shape (..., N_JOINTS), sigma (..., N_CONSTRAINTS); qd, qdd "
+                "and",
+                "    sigma default to zeros; params (keys as in PARAMETERS) overrides the nominal",
+                "    PARAMETERS.  The signature is the same for every model"
+                + (f"; this one ignores {', '.join(ignored)}." if ignored else "."),
+                "    Returns a dict of arrays with the leading shape of q.",
+            ]
+        out += [*doc, '    """', "    q = np.asarray(q, dtype=float)"]
+        for a, width in (("qd", "N_JOINTS"), ("qdd", "N_JOINTS"), ("sigma", "N_CONSTRAINTS"),
+                         ("tau", "N_JOINTS")):
+            if a in self.input_names() and a not in unused:
                 out.append(f"    {a} = np.zeros(q.shape[:-1] + ({width},)) if {a} is None "
                            f"else np.asarray({a}, dtype=float)")
         out += [
@@ -108,7 +127,7 @@ class PythonPrinter(Printer):
             for v in self.parameters:
                 out.append(f"    {self.param_names[v.code]} = np.asarray(value[{v.name!r}], "
                            "dtype=float)")
-        for q in self.quantities:
+        for q in [*self.quantities, *self.hidden]:
             shape = "".join(f"{d}, " for d in _shape(q, n, nc))
             out.append(f"    {self.ident[q]} = np.zeros(q.shape[:-1] + ({shape.rstrip()}))")
         out += ["    # begin computation", *body, "    # end computation"]
@@ -128,16 +147,18 @@ class CPrinter(Printer):
     indent = "    "
     q_input = "q[{i}]"
     inputs: ClassVar[dict[str, str]] = {
-        "q": "q[{i}]", "qd": "qd[{i}]", "qdd": "qdd[{i}]", "sigma": "sigma[{i}]"}
+        "q": "q[{i}]", "qd": "qd[{i}]", "qdd": "qdd[{i}]", "sigma": "sigma[{i}]",
+        "tau": "tau[{i}]"}
     print_zeros = True
     param_read = "param[{pos}]"
+    prints_fd = True
 
     def element_target(self, q: str, i: int, j: int, k: int) -> str:
         return f"{self.ident[q]}[{_flat(q, i, j, k, self.n, self.nc)}]"
 
     def _arguments(self) -> list[tuple[str, str]]:
         """The one signature of every printed model: all inputs, then the chosen outputs."""
-        args = [("const double *", a) for a in ("q", "qd", "qdd", "sigma", "param")]
+        args = [("const double *", a) for a in (*self.input_names(), "param")]
         args += [("double *", self.ident[q]) for q in self.quantities]
         return args
 
@@ -147,7 +168,8 @@ class CPrinter(Printer):
 
     def header_lines(self) -> list[str]:
         n, nc = self.n, self.nc
-        sizes = {"q": n, "qd": n, "qdd": n, "sigma": nc, "param": len(self.parameters)}
+        sizes = {"q": n, "qd": n, "qdd": n, "sigma": nc, "tau": n,
+                 "param": len(self.parameters)}
         sizes.update({self.ident[q]: qty.size(q, n, nc) for q in self.quantities})
         lines = [*super().header_lines(), "", self.signature() + ";", ""]
         lines.append("array lengths: " + ", ".join(
@@ -174,6 +196,8 @@ class CPrinter(Printer):
     def prologue(self) -> list[str]:
         """The first lines of the function body: unread inputs (void)-ed, parameters read."""
         out = [f"    (void){a};" for a in self.unused_inputs()]
+        out += [f"    double {self.ident[q]}[{qty.size(q, self.n, self.nc)}];"
+                for q in self.hidden]
         out += [f"    const double {self.param_names[v.code]} = "
                 f"{self.param_read.format(pos=pos)};" for pos, v in enumerate(self.parameters)]
         return out
@@ -340,6 +364,7 @@ class CppPrinter(CPrinter):
         "q": "q({i})", "qd": "qd({i})", "qdd": "qdd({i})", "sigma": "sigma({i})"}
     print_zeros = False  # the outputs are set to zero first
     param_read = "param({pos})"
+    prints_fd = False
 
     def element_target(self, q: str, i: int, j: int, k: int) -> str:
         if q == "C":

@@ -52,13 +52,15 @@ unwind_protect unwind_protect_cleanup end_unwind_protect break continue return g
 persistent spmd classdef methods properties events enumeration zeros nargin nargout isempty
 numel error pi eps Inf NaN ans size reshape varargin varargout""")
 # Names the printed code itself uses (inputs, outputs, module constants, helpers).
-_INTERNAL = {"q", "qd", "qdd", "sigma", "param", "params", "H", "C", "G", "B", "P", "Cm", "np",
+_INTERNAL = {"q", "qd", "qdd", "sigma", "tau", "param", "params", "H", "C", "G", "B", "P", "Cm",
+             "FD", "np",
              "numpy", "PARAMETERS", "N_JOINTS", "N_CONSTRAINTS", "value", "given", "missing",
              "unknown", "shape", "out", "sin", "cos", "sympy", "Symbol", "Matrix", "Ci",
              "key"}
 _RESERVED = (set(_C_KEYWORDS) | _C_LIBRARY | set(keyword.kwlist) | set(keyword.softkwlist)
              | set(dir(builtins)) | set(_CPP_KEYWORDS) | set(_MATLAB_NAMES) | _INTERNAL)
-_GENERATED = re.compile(r"(S|C|SM|CM|q|qd|qdd|sigma|t)[0-9]+|(FP|M|E)_.*|_.*|.*__.*", re.ASCII)
+_GENERATED = re.compile(r"(S|C|SM|CM|q|qd|qdd|sigma|tau|t)[0-9]+|(FP|M|E)_.*|_.*|.*__.*",
+                        re.ASCII)
 
 
 def _ascii_word(name: str) -> str:

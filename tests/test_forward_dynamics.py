@@ -1,0 +1,183 @@
+"""Forward dynamics FD (issue 13): q̈ = H⁻¹(τ − q̇ᵀCq̇ − hG) against Pinocchio's aba, formed,
+reduced, evaluated and printed (Python, C); the sparse LTDL solve against a dense solve."""
+
+from __future__ import annotations
+
+import ctypes
+import json
+import re
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from click.testing import CliRunner
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from robosym import Model
+from robosym import forward_dynamics as fdyn
+from robosym.cli import cli
+from robosym.evaluate import evaluate_graph
+from robosym.loaders import load_mechanism
+from robosym.newton_euler import form_graph
+from robosym.printing import PrintHeader, print_graph
+from tests import pinref
+from tests.conftest import EXAMPLES
+
+GCC = shutil.which("gcc")
+ROBOTS = ["puma560.yaml", "stanford_arm.yaml", "arm7.urdf", "torso_two_arms.yaml"]
+
+
+def _states(n: int, count: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    return (rng.uniform(-np.pi, np.pi, (count, n)), rng.normal(size=(count, n)),
+            rng.normal(scale=5.0, size=(count, n)))
+
+
+def _aba(mech, q: np.ndarray, qd: np.ndarray, tau: np.ndarray) -> np.ndarray:  # type: ignore[no-untyped-def]
+    model = pinref.model_from_mechanism(mech)
+    data = model.createData()
+    return np.array([pin.aba(model, data, pinref.pin_configuration(model, q[s]), qd[s], tau[s])
+                     for s in range(len(q))])
+
+
+def _rel(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.abs(a - b).max() / max(1.0, np.abs(b).max()))
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_fd_matches_aba(robot: str) -> None:
+    """Serial (PUMA 560, Stanford arm with its prismatic joint, arm7.urdf) and a tree."""
+    mech = load_mechanism(EXAMPLES / robot)
+    g = form_graph(mech, forward_dynamics=True)
+    q, qd, tau = _states(mech.n, 5, 3)
+    out = evaluate_graph(g, mech.n, 0, q, qd, tau=tau)
+    assert _rel(out["FD"], _aba(mech, q, qd, tau)) <= 1e-9
+    # the right-hand side really is tau - (q̇ᵀCq̇ + hG): P at q̈ = 0 is the bias
+    p0 = evaluate_graph(g, mech.n, 0, q, qd)["P"]
+    rhs = evaluate_graph(g, mech.n, 0, q, qd, tau=tau)
+    assert "FD" in rhs and _rel(out["H"] @ out["FD"][..., None], (tau - p0)[..., None]) <= 1e-9
+
+
+def test_fd_needs_no_fd_without_tau() -> None:
+    mech = load_mechanism(EXAMPLES / "puma560.yaml")
+    g = form_graph(mech, forward_dynamics=True)
+    assert "FD" not in evaluate_graph(g, mech.n, 0, np.zeros(6))
+    assert not [e for e in form_graph(mech).elements if e.quantity == "FD"]
+
+
+def _tree_matrix(parents: list[int], seed: int) -> tuple[np.ndarray, set[tuple[int, int]]]:
+    """A symmetric positive-definite matrix with the branch-induced sparsity of ``parents``
+    (H = Σ over bodies of JᵢᵀMᵢJᵢ, Jᵢ nonzero in the columns of i's chain)."""
+    rng = np.random.default_rng(seed)
+    n = len(parents)
+    H = np.zeros((n, n))
+    for i in range(n):
+        cols = [i, *fdyn.chain(parents, i)]
+        J = np.zeros((6, n))
+        J[:, cols] = rng.normal(size=(6, len(cols)))
+        H += J.T @ J
+    nz = {(i, j) for i in range(n) for j in [i, *fdyn.chain(parents, i)]}
+    return H, nz
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.integers(0, 10_000), min_size=1, max_size=9), st.integers(0, 2**31))
+def test_ltdl_solve_and_program_equal_a_dense_solve(draws: list[int], seed: int) -> None:
+    parents = [-1 if i == 0 else d % (i + 1) - 1 for i, d in enumerate(draws)]
+    n = len(parents)
+    H, nz = _tree_matrix(parents, seed)
+    b = np.random.default_rng(seed + 1).normal(size=n)
+    x = np.linalg.solve(H, b)
+    assert np.allclose(fdyn.solve(H[None], b[None], parents)[0], x, rtol=1e-9, atol=1e-9)
+    # the unrolled program, run as Python over the entries it reads
+    # structurally zero entries are absent: the program must set its fill-in, not update it
+    env: dict[str, float] = {f"H_{i}_{j}": H[i, j] for i, j in nz}
+    env.update({f"FD_{i}": b[i] for i in range(n)})
+
+    def ref(x: tuple[str, int, int]) -> str:
+        kind, i, j = x
+        return {"temp": f"E_{i}_{j}", "FD": f"FD_{i}", "H": f"H_{i}_{j}"}[kind]
+
+    ops = fdyn.ltdl_program(n, parents, nz)
+    for _, target, expr in fdyn.render(ops, ref):
+        env[target] = eval(expr, {}, env)  # test helper: our own generated arithmetic
+    assert np.allclose([env[f"FD_{i}"] for i in range(n)], x, rtol=1e-9, atol=1e-9)
+    assert fdyn.program_cost(ops).mul >= n  # one division per diagonal at least
+
+
+def _compile(code: str, tmp: Path, stem: str) -> ctypes.CDLL:
+    from tests.test_printing import compile_c
+
+    return compile_c(code, tmp, stem)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("robot", ["puma560.yaml", "torso_two_arms.yaml"])
+def test_fd_reduced_evaluated_and_printed(robot: str, tmp_path: Path) -> None:
+    """After reduce: Model.evaluate(tau=...) on both paths, the printed Python and the
+    printed C (compiled) all equal Pinocchio's aba."""
+    mech = load_mechanism(EXAMPLES / robot)
+    m = Model(f"sqlite:///{tmp_path / 'm.db'}")
+    m.form(str(EXAMPLES / robot), forward_dynamics=True)
+    m.reduce()
+    n = mech.n
+    q, qd, tau = _states(n, 4, 7)
+    ref = _aba(mech, q, qd, tau)
+    assert _rel(m.evaluate(q, qd, tau=tau)["FD"], ref) <= 1e-9
+    assert _rel(m.evaluate(q[0], qd[0], tau=tau[0])["FD"], ref[0]) <= 1e-9
+    py = m.print("python", ["FD"])
+    ns: dict[str, object] = {}
+    exec(compile(py, "fd.py", "exec"), ns)  # noqa: S102 - the printed module under test
+    name = re.search(r"^def (\w+)\(q, qd=None, tau=None, params=None\):", py, re.M)
+    assert name is not None
+    assert _rel(ns[name.group(1)](q, qd=qd, tau=tau)["FD"], ref) <= 1e-9  # type: ignore[operator]
+    text = m.print("text", ["FD"])
+    assert "FD[1] = tau1" in text and "/ H[1,1]" in text
+    if GCC is None:
+        pytest.skip("no C compiler")
+    c = m.print("c", ["FD"])
+    lib = _compile(c, tmp_path, "fd")
+    cfn = getattr(lib, c.split("void ", 1)[1].split("(", 1)[0])
+    cfn.restype = None
+    ptr = ctypes.POINTER(ctypes.c_double)
+    for s in range(len(q)):
+        out = np.full(n, np.nan)
+        ins = [np.ascontiguousarray(x[s]) for x in (q, qd, tau)]
+        cfn(*[a.ctypes.data_as(ptr) for a in ins], None, out.ctypes.data_as(ptr))
+        assert _rel(out, ref[s]) <= 1e-9
+
+
+def test_eval_tau_cli(tmp_path: Path) -> None:
+    db = f"sqlite:///{tmp_path / 'e.db'}"
+    run = CliRunner().invoke
+    assert run(cli, ["form", str(EXAMPLES / "stanford_arm.yaml"), "--db", db, "-q",
+                     "--forward-dynamics"]).exit_code == 0
+    mech = load_mechanism(EXAMPLES / "stanford_arm.yaml")
+    q, qd, tau = _states(mech.n, 1, 11)
+    res = run(cli, ["eval", "--db", db, "--q", json.dumps(q[0].tolist()), "--qd",
+                    json.dumps(qd[0].tolist()), "--tau", json.dumps(tau[0].tolist()), "--json"])
+    assert res.exit_code == 0, res.output
+    assert _rel(np.array(json.loads(res.output)["FD"]), _aba(mech, q, qd, tau)[0]) <= 1e-9
+    res = run(cli, ["eval", "--db", db, "--q", json.dumps(q[0].tolist())])
+    assert res.exit_code == 0 and "FD" not in res.output  # no tau, no FD
+    # a model formed without the forward dynamics refuses --tau (one line, status 2)
+    db2 = f"sqlite:///{tmp_path / 'f.db'}"
+    assert run(cli, ["form", str(EXAMPLES / "planar_2r.yaml"), "--db", db2, "-q"]).exit_code == 0
+    res = run(cli, ["eval", "--db", db2, "--q", "[0, 0]", "--tau", "[1, 1]"])
+    assert res.exit_code == 2 and "--forward-dynamics" in res.output
+
+
+def test_fd_printing_refusals() -> None:
+    from robosym.errors import InputError
+
+    mech = load_mechanism(EXAMPLES / "planar_2r.yaml")
+    g = form_graph(mech, forward_dynamics=True)
+    header = PrintHeader.from_mechanism(mech)
+    with pytest.raises(InputError, match="printed alone"):
+        print_graph(g, header, "c", ["FD", "H"])
+    with pytest.raises(InputError, match="not cpp"):
+        print_graph(g, header, "cpp", ["FD"])
+    assert "FD" not in print_graph(g, header, "python").split("return", 1)[1]  # not default
