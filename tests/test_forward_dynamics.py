@@ -181,3 +181,19 @@ def test_fd_printing_refusals() -> None:
     with pytest.raises(InputError, match="not cpp"):
         print_graph(g, header, "cpp", ["FD"])
     assert "FD" not in print_graph(g, header, "python").split("return", 1)[1]  # not default
+
+
+def test_simulate_example_short(tmp_path: Path) -> None:
+    """examples/simulate.py, 50 ms: the printed FD's RK4 trajectory equals pin.aba's."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("simulate", EXAMPLES / "simulate.py")
+    assert spec is not None and spec.loader is not None
+    sim = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(sim)
+    png = tmp_path / "q.png"
+    res = sim.main(["--duration", "0.05", "--step", "0.001", "--png", str(png)])
+    assert res["range"] > 1e-3  # the arm moved (it falls under gravity)
+    assert res["max_diff"] <= 1e-10
+    if importlib.util.find_spec("matplotlib") is not None:
+        assert png.stat().st_size > 1000
