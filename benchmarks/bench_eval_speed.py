@@ -127,10 +127,12 @@ SIGNATURE = re.compile(r"^ \* void (\w+)\((.*)\);$", re.M)
 PARAM_LINE = re.compile(r"^ \* param\[(\d+)\] = \w+ \(nominal ([^;)]+)", re.M)
 
 
-def glue(code: str, impl: str, wrapper: str, outs: tuple[str, ...] | list[str]) -> str:
+def glue(code: str, impl: str, wrapper: str, outs: tuple[str, ...] | list[str],
+         inputs: dict[str, str] | None = None) -> str:
     """The printed function renamed ``impl`` (static) and a wrapper ``wrapper(q, qd, qdd,
     outs...)`` with the drivers' fixed signature: parameters at their nominal values, no
-    closure reactions (sigma = NULL: the benchmarked robots are open chains)."""
+    closure reactions (sigma = NULL: the benchmarked robots are open chains).  ``inputs``
+    passes a wrapper argument for a printed one (the forward dynamics: {"tau": "qdd"})."""
     m = SIGNATURE.search(code)
     if not m:
         raise SystemExit("no signature in the printed header")
@@ -141,8 +143,8 @@ def glue(code: str, impl: str, wrapper: str, outs: tuple[str, ...] | list[str]) 
     if "param" in args:
         out.append(f"static const double {impl}_param[{max(1, len(nominal))}] = "
                    "{" + ", ".join(repr(v) for v in nominal or [0.0]) + "};")
-    call = ", ".join(f"{impl}_param" if a == "param" else "0" if a == "sigma" else a
-                     for a in args)
+    call = ", ".join(f"{impl}_param" if a == "param" else "0" if a == "sigma" else
+                     (inputs or {}).get(a, a) for a in args)
     out.append(f"void {wrapper}(const double *q, const double *qd, const double *qdd, "
                + ", ".join(f"double *{o}" for o in outs) + ")\n{\n"
                "    (void)q; (void)qd; (void)qdd;\n"
@@ -172,6 +174,7 @@ def build_pinocchio() -> Path:
            f"-I{PREFIX / 'include' / 'eigen3'}", str(src), "-o", "OUT",
            f"-L{PREFIX / 'lib'}", f"-Wl,-rpath,{PREFIX / 'lib'}", "-lpinocchio_default"]
     key = hashlib.sha256((src.read_text() + (CPP / "states.h").read_text()
+                          + (CPP / "pin_model.hpp").read_text()
                           + " ".join(cmd)).encode()).hexdigest()[:16]
     exe = CACHE / f"bench_pinocchio-{key}"
     if not exe.exists():
