@@ -48,6 +48,7 @@ from bench_eval_speed import (  # noqa: E402
     CPP,
     PIN_DEFINES,
     PREFIX,
+    SIGNATURE,
     compiler_version,
     glue,
     log,
@@ -79,6 +80,11 @@ def build_main() -> Path:
     return obj
 
 
+def last_argument(code: str) -> str:
+    """The printed C function's last argument (its output array: J_<link>)."""
+    return SIGNATURE.search(code).group(2).split("*")[-1].strip()  # type: ignore[union-attr]
+
+
 def ops_of(code: str) -> str:
     return re.search(r"operations: (mul \d+, add \d+, fn \d+, total \d+)", code).group(1)  # type: ignore[union-attr]
 
@@ -98,7 +104,7 @@ def one(path: str, work: Path, main_obj: Path, N: int, repeats: int, seed: int) 
     src = "\n".join(["/* written by benchmarks/bench_fd.py */",
                      glue(fd, "rs_fd_impl", "rs_fd", ["FD"], {"tau": "qdd"}),
                      glue(cm, "rs_cm_impl", "rs_cm", ["Cm"]),
-                     glue(jac, "rs_j_impl", "rs_j", ["J"])])
+                     glue(jac, "rs_j_impl", "rs_j", ["J"], {last_argument(jac): "J"})])
     (work / "glue.c").write_text(src)
     run(["gcc", *CFLAGS, "-std=c99", "-c", str(work / "glue.c"), "-o", str(work / "glue.o")])
     exe = work / "bench_fd"

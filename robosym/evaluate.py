@@ -256,7 +256,10 @@ def assemble(elements: list[Element], value_of, n: int, k: int, N: int,  # type:
     for q in sorted(set(arrays) - set(quantities.BASE), key=quantities.order_key):
         if q == "FD":
             if st.tau is not None:
-                out[q] = forward_dynamics(arrays, elements, n)
+                out.update(forward_dynamics(arrays, elements, n))
+        elif q == "gamma":
+            if st.qd is not None:
+                out[q] = arrays[q]
         elif q != "Cm" or st.qd is not None:
             out[q] = arrays[q]
     return out

@@ -53,9 +53,75 @@ def bias(b: GraphBuilder, mech: Mechanism, kin: Kinematics, inputs: JointInputs,
     return recursive_tau(b, mech, kin, inputs.qd, None, grav, symbolic_inertia)
 
 
+def time_derivative(b: GraphBuilder, inputs: JointInputs) -> Callable[[Poly], Poly]:
+    """d/dt of polynomials of the builder along the motion: dSᵢ/dt = Cᵢq̇ᵢ, dCᵢ/dt = −Sᵢq̇ᵢ,
+    dqᵢ/dt = q̇ᵢ (prismatic), parameters and constants 0; a computed variable's derivative
+    is formed once (memoised) from its definition, so the result shares the graph."""
+    rate: dict[int, Poly] = {}
+    for i, sc in enumerate(inputs.sc):
+        if isinstance(sc, tuple):
+            S, C = sc
+            rate[S] = {tuple(sorted((C, inputs.qd[i]))): 1.0}
+            rate[C] = {tuple(sorted((S, inputs.qd[i]))): -1.0}
+        else:
+            rate[sc] = P.var(inputs.qd[i])
+    memo: dict[int, Poly] = {}
+
+    def of_code(x: int) -> Poly:
+        if x in rate:
+            return rate[x]
+        if x not in b.expr:
+            return {}  # a parameter or a constant
+        if x not in memo:
+            # children first (iteratively: the definitions are deep)
+            stack = [x]
+            while stack:
+                c = stack[-1]
+                todo = [f for m in b.expr[c] for f in m
+                        if f in b.expr and f not in memo and f not in rate]
+                if todo:
+                    stack.extend(todo)
+                    continue
+                stack.pop()
+                if c not in memo:
+                    memo[c] = b.node(poly(b.expr[c]), f"d{b.variables[c].name}")
+        return memo[x]
+
+    def poly(p: Poly) -> Poly:
+        out: Poly = {}
+        for mono, k in p.items():
+            for pos, f in enumerate(mono):
+                d = of_code(f)
+                if d:
+                    P.mul_into(out, {mono[:pos] + mono[pos + 1:]: k}, d)
+        return out
+
+    return poly
+
+
+def form_gamma(b: GraphBuilder, inputs: JointInputs, B_code: Mapping[tuple[int, int], int],
+               elements: list[Element]) -> None:
+    """γₗ = Σᵢ (dBᵢₗ/dt) q̇ᵢ, the elements gamma (l, 0, 0): with Bᵀq̇ = 0 along the motion,
+    Bᵀq̈ = −γ (Bᵀq̇ is the relative velocity at the cut, so γ is its velocity-product
+    acceleration)."""
+    from .newton_euler import _element
+
+    ddt = time_derivative(b, inputs)
+    acc: dict[int, Poly] = {}
+    for (i, l), code in sorted(B_code.items()):
+        d = ddt(P.var(code))
+        if d:
+            P.mul_into(acc.setdefault(l, {}), d, P.var(inputs.qd[i]))
+    for l, p in sorted(acc.items()):
+        if p:
+            _element(b, elements, "gamma", (l, 0, 0), p, f"gamma{l + 1}", f"gamma{l + 1}")
+
+
 def form_FD(b: GraphBuilder, mech: Mechanism, kin: Kinematics, inputs: JointInputs,
-            grav: np.ndarray, symbolic_inertia: bool, elements: list[Element]) -> None:
-    """Inputs tau{i} and the elements FD (i, 0, λᵢ + 1) = τᵢ − biasᵢ."""
+            grav: np.ndarray, symbolic_inertia: bool, elements: list[Element],
+            B_code: Mapping[tuple[int, int], int] | None = None) -> None:
+    """Inputs tau{i} and the elements FD (i, 0, λᵢ + 1) = τᵢ − biasᵢ; for a closed chain
+    (``B_code``: the B element codes) also gamma (:func:`form_gamma`)."""
     from .newton_euler import _element  # the one way an element is defined
 
     if mech.mimics:
@@ -67,6 +133,8 @@ def form_FD(b: GraphBuilder, mech: Mechanism, kin: Kinematics, inputs: JointInpu
         p = P.sub(P.var(tau[i]), rhs[i])
         name = f"FDb{i + 1}"
         _element(b, elements, "FD", (i, 0, mech.bodies[i].parent + 1), p, name, name)
+    if mech.n_constraints and B_code:
+        form_gamma(b, inputs, B_code, elements)
 
 
 # ---- the parent chains --------------------------------------------------------------------
@@ -117,10 +185,39 @@ def solve(H: np.ndarray, b: np.ndarray, lam: Sequence[int]) -> np.ndarray:
     return x
 
 
+def constrained(H: np.ndarray, b: np.ndarray, B: np.ndarray, gamma: np.ndarray,
+                lam: Sequence[int], columns: Sequence[int]) -> tuple[np.ndarray, np.ndarray]:
+    """(q̈, σ) of [H B; Bᵀ 0][q̈; σ] = [b; −γ] for every state, through the Schur complement
+    S = BᵀH⁻¹B over the ``columns`` of B that are not structurally zero (the others carry no
+    reaction: σ = 0 there, as Pinocchio's proximal solution gives):
+    x₀ = H⁻¹b, Y = H⁻¹B, S σ = Bᵀx₀ + γ, q̈ = x₀ − Yσ."""
+    N, n = b.shape
+    sigma = np.zeros((N, B.shape[-1]))
+    x0 = solve(H, b, lam)
+    cols = list(columns)
+    if not cols:
+        return x0, sigma
+    Bc = B[:, :, cols]
+    Y = np.stack([solve(H, Bc[:, :, c], lam) for c in range(len(cols))], axis=-1)
+    S = np.einsum("nic,nid->ncd", Bc, Y)
+    r = np.einsum("nic,ni->nc", Bc, x0) + gamma[:, cols]
+    s = np.linalg.solve(S, r[..., None])[..., 0]
+    sigma[:, cols] = s
+    return x0 - np.einsum("nic,nc->ni", Y, s), sigma
+
+
 def forward_dynamics(arrays: Mapping[str, np.ndarray], elements: Sequence[Element], n: int
-                     ) -> np.ndarray:
-    """q̈ (N, n) from the evaluated H (N, n, n) and right-hand side ``arrays["FD"]``."""
-    return solve(arrays["H"], arrays["FD"], parents(elements, n))
+                     ) -> dict[str, np.ndarray]:
+    """{"FD": q̈ (N, n)} from the evaluated H (N, n, n) and right-hand side ``arrays["FD"]``;
+    for a closed chain (B in ``arrays``) the constrained solve, and "FDsigma" (N, k)."""
+    lam = parents(elements, n)
+    if "B" not in arrays or not arrays["B"].shape[-1]:
+        return {"FD": solve(arrays["H"], arrays["FD"], lam)}
+    k = arrays["B"].shape[-1]
+    gamma = arrays.get("gamma", np.zeros((arrays["FD"].shape[0], k)))
+    cols = sorted({e.j for e in elements if e.quantity == "B"})
+    qdd, sigma = constrained(arrays["H"], arrays["FD"], arrays["B"], gamma, lam, cols)
+    return {"FD": qdd, "FDsigma": sigma}
 
 
 # ---- the unrolled solve (printing) --------------------------------------------------------

@@ -471,7 +471,7 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
         form_Cm(b, inputs, codes[1], elements)
     form_frames(b, mech, kin, frames, elements)
     if forward_dynamics:
-        form_FD(b, mech, kin, inputs, grav, symbolic_inertia, elements)
+        form_FD(b, mech, kin, inputs, grav, symbolic_inertia, elements, codes[3])
     if mech.mimics:
         elements = couple_elements(b, mech, elements)
     return b.graph(elements)

@@ -19,6 +19,8 @@ Cm         n × n         every (i, j): Cmᵢⱼ = Σₖ Cᵢⱼₖ q̇ₖ      
 T:<link>   3 × 4         (r, c, b): [R₀ᵦ | p₀ᵦ], b the body index     T:<link>[r,c]
 J:<link>   6 × n         (r, j, b): rows v (1–3) then ω (4–6)         J:<link>[r,j]
 FD         n             (i, 0, λᵢ+1): b = τ − q̇ᵀCq̇ − hG; q̈ = H⁻¹b    FD[i]     (on request)
+FDsigma    k             no elements: σ of the constrained solve      FDsigma[l]
+gamma      k             every l: γ = (d/dt Bᵀ) q̇                     gamma[l]  (closed, FD)
 =========  ============  ==========================================  =====================
 
 Frame quantities.  ``T:<link>`` is the pose of body (link) ``<link>`` in the base frame,
@@ -32,7 +34,9 @@ elements of one frame can be found without knowing its name.
 Forward dynamics.  ``FD`` is kept in factored form: its graph elements hold the right-hand side
 b = τ − q̇ᵀCq̇ − hG (τ an input), and its value q̈ = H⁻¹b is the sparse LTDL solve that
 evaluation and the printers apply after the graph (:mod:`robosym.forward_dynamics`); the
-element's ``k`` is λᵢ + 1, the 1-based parent coordinate of joint i (0: the base).
+element's ``k`` is λᵢ + 1, the 1-based parent coordinate of joint i (0: the base).  For a
+closed chain the solve is the constrained one, [H B; Bᵀ 0][q̈; σ] = [b; −γ], with γ formed
+(``gamma``) and σ (``FDsigma``) an output of the solve only.
 
 Empty (structurally zero) elements are never stored.
 """
@@ -85,10 +89,16 @@ SPECS: dict[str, QuantitySpec] = {s.kind: s for s in (
     QuantitySpec("FD", lambda n, k: (n,), "", "FD[i]",
                  "forward dynamics qdd = H^-1 (tau - qd'C qd - hG)", default=False,
                  expand=False),
+    QuantitySpec("FDsigma", lambda n, k: (k,), "", "FDsigma[l]",
+                 "closure reactions sigma of the constrained forward dynamics", default=False,
+                 expand=False),
+    QuantitySpec("gamma", lambda n, k: (k,), "", "gamma[l]",
+                 "closure bias acceleration gamma = (d/dt B') qd", default=False,
+                 expand=False),
 )}
 
 BASE: tuple[str, ...] = ("H", "C", "G", "B", "P")  # the dynamic model (graph.QUANTITIES)
-ORDER: tuple[str, ...] = ("H", "C", "G", "B", "P", "Cm", "FD", "T", "J")
+ORDER: tuple[str, ...] = ("H", "C", "G", "B", "P", "Cm", "FD", "FDsigma", "gamma", "T", "J")
 
 
 def kind_of(name: str) -> str:

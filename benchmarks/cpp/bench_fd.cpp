@@ -35,7 +35,7 @@ int main(int argc, char **argv)
     if (argc < 4) { std::fprintf(stderr, "usage: %s MODEL.txt STATES.bin REPEATS\n", argv[0]); return 2; }
     Model model = build(argv[1]);
     const JointIndex last = (JointIndex)(model.njoints - 1);
-    const FrameIndex fid = model.addBodyFrame("last_body", last);
+    const FrameIndex fid = model.addFrame(Frame("last_body", last, (FrameIndex)0, SE3::Identity(), OP_FRAME));
     Data data(model);
     bench_states s;
     if (read_states(argv[2], &s) != 0) { std::fprintf(stderr, "cannot read %s\n", argv[2]); return 2; }
