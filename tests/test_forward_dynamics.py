@@ -197,3 +197,99 @@ def test_simulate_example_short(tmp_path: Path) -> None:
     assert res["max_diff"] <= 1e-10
     if importlib.util.find_spec("matplotlib") is not None:
         assert png.stat().st_size > 1000
+
+
+CLOSED = {"fourbar.yaml": ([0], [0.5, 0.3, 1.5]), "fivebar.yaml": ([0, 2], [1.8, -1.2, 1.2, 1.2])}
+
+
+def _closed_state(name: str):  # type: ignore[no-untyped-def]
+    from robosym import loop_closure
+
+    mech = load_mechanism(EXAMPLES / name)
+    independent, q0 = CLOSED[name]
+    q = loop_closure.complete_configuration(mech, np.array(q0), independent)
+    qd = loop_closure.consistent_velocity(mech, q, np.linspace(0.5, 1.5, len(independent)),
+                                          independent)
+    return mech, q, qd
+
+
+@pytest.mark.parametrize("name", sorted(CLOSED))
+def test_constrained_fd_matches_constraint_dynamics(name: str) -> None:
+    """q̈ and σ against pin.constraintDynamics (a CONTACT_3D at the cut, LOCAL: its λ is
+    robosym's σ in the directions vx, vy, vz of frame_a, same sign and scale); γ against the
+    numeric bias acceleration of the loop."""
+    from robosym import loop_closure
+    from tests.test_closure import _constraint_model
+
+    mech, q, qd = _closed_state(name)
+    g = form_graph(mech, forward_dynamics=True)
+    model = pinref.model_from_mechanism(mech)
+    data = model.createData()
+    models = pin.StdVec_RigidConstraintModel()
+    models.append(_constraint_model(mech, model))
+    datas = pin.StdVec_RigidConstraintData()
+    datas.append(models[0].createData())
+    pin.initConstraintDynamics(model, data, models, datas)
+    prox = pin.ProximalSettings(1e-14, 1e-12, 200)
+    k = mech.n_constraints
+    for tau in np.random.default_rng(5).normal(scale=2.0, size=(3, mech.n)):
+        a = pin.constraintDynamics(model, data, q, qd, tau, models, datas, prox).copy()
+        lam = data.lambda_c.copy()
+        out = evaluate_graph(g, mech.n, k, q, qd, tau=tau)
+        assert _rel(out["FD"][0], a) <= 1e-8
+        assert _rel(out["FDsigma"][0][:3], lam) <= 1e-8
+        assert np.all(out["FDsigma"][0][3:] == 0.0)  # wx, wy: structurally zero columns
+        B = out["B"][0]
+        assert _rel(B.T @ out["FD"][0], -out["gamma"][0]) <= 1e-9  # Bᵀq̈ = −γ
+    gam = evaluate_graph(g, mech.n, k, q, qd)["gamma"][0]
+    assert _rel(gam, loop_closure.bias_acceleration(mech, q, qd)) <= 1e-10
+
+
+def _rk4(acc, q: np.ndarray, qd: np.ndarray, h: float, steps: int) -> np.ndarray:  # type: ignore[no-untyped-def]
+    for _ in range(steps):
+        k1q, k1v = qd, acc(q, qd)
+        k2q, k2v = qd + h / 2 * k1v, acc(q + h / 2 * k1q, qd + h / 2 * k1v)
+        k3q, k3v = qd + h / 2 * k2v, acc(q + h / 2 * k2q, qd + h / 2 * k2v)
+        k4q, k4v = qd + h * k3v, acc(q + h * k3q, qd + h * k3v)
+        q = q + h / 6 * (k1q + 2 * k2q + 2 * k3q + k4q)
+        qd = qd + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+    return q
+
+
+def test_constrained_fd_loop_drift() -> None:
+    """RK4 of the four-bar's constrained FD for 0.2 s: the loop residual drifts only by the
+    integration error (it falls ~h⁴ with the step: a wrong γ would drift ~t² whatever h),
+    and the trajectory equals the same RK4 of pin.constraintDynamics."""
+    from robosym import loop_closure
+    from robosym.evaluate import Plan, make_state
+    from tests.test_closure import _constraint_model
+
+    mech, q0, qd0 = _closed_state("fourbar.yaml")
+    g = form_graph(mech, forward_dynamics=True)
+    plan, n, k = Plan(g), mech.n, mech.n_constraints
+    tau = np.zeros(n)
+
+    def acc(x: np.ndarray, v: np.ndarray) -> np.ndarray:
+        out: np.ndarray = plan.evaluate(n, k, make_state(n, k, x, v, tau=tau))["FD"][0]
+        return out
+
+    model = pinref.model_from_mechanism(mech)
+    data = model.createData()
+    models = pin.StdVec_RigidConstraintModel()
+    models.append(_constraint_model(mech, model))
+    datas = pin.StdVec_RigidConstraintData()
+    datas.append(models[0].createData())
+    pin.initConstraintDynamics(model, data, models, datas)
+    prox = pin.ProximalSettings(1e-14, 1e-12, 200)
+
+    def pin_acc(x: np.ndarray, v: np.ndarray) -> np.ndarray:
+        return np.array(pin.constraintDynamics(model, data, x, v, tau, models, datas, prox))
+
+    q1 = _rk4(acc, q0, qd0, 1e-3, 200)
+    q2 = _rk4(acc, q0, qd0, 2e-3, 100)
+    d1 = np.abs(loop_closure.loop_residual(mech, q1)).max()
+    d2 = np.abs(loop_closure.loop_residual(mech, q2)).max()
+    assert d1 <= 1e-8 and d2 / d1 >= 8.0, (d1, d2)
+    assert np.abs(q1 - q0).max() > 1e-2  # it moved
+    # (Pinocchio's proximal solve is iterative: its accelerations carry ~1e-12 of it)
+    assert np.abs(q1 - _rk4(pin_acc, q0, qd0, 1e-3, 200)).max() <= 1e-7
