@@ -225,7 +225,7 @@ def _fmt_matrix(a: np.ndarray) -> str:
     return "\n".join("  " + " ".join(f"{x:13.6g}" for x in row) for row in np.atleast_2d(a))
 
 
-KEYS = ("H", "C", "G", "B", "V", "P", "Cm", "FD")  # then the frames' T:<link>, J:<link>
+KEYS = ("H", "C", "G", "B", "V", "P", "Cm", "FD", "FDsigma", "gamma")  # then T:, J:<link>
 
 
 def _keys(out: dict[str, np.ndarray]) -> list[str]:
@@ -257,6 +257,11 @@ def _print_tables(joints: list[str], out: dict[str, np.ndarray]) -> None:
         click.echo("Cm (Coriolis matrix, Cm q̇ = q̇ᵀCq̇):\n" + _fmt_matrix(out["Cm"]))
     if "FD" in out:
         click.echo("FD (forward dynamics q̈ = H⁻¹(τ − q̇ᵀCq̇ − hG)):\n" + _fmt_matrix(out["FD"]))
+    if "FDsigma" in out:
+        click.echo("FDsigma (closure reactions of the forward dynamics):\n"
+                   + _fmt_matrix(out["FDsigma"]))
+    if "gamma" in out:
+        click.echo("gamma (closure bias acceleration (d/dt Bᵀ) q̇):\n" + _fmt_matrix(out["gamma"]))
     for key in _keys(out)[len(KEYS):]:
         what = "pose [R | p] in the base frame" if key.startswith("T:") else \
             "Jacobian [v; ω], LOCAL_WORLD_ALIGNED"

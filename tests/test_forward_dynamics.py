@@ -293,3 +293,26 @@ def test_constrained_fd_loop_drift() -> None:
     assert np.abs(q1 - q0).max() > 1e-2  # it moved
     # (Pinocchio's proximal solve is iterative: its accelerations carry ~1e-12 of it)
     assert np.abs(q1 - _rk4(pin_acc, q0, qd0, 1e-3, 200)).max() <= 1e-7
+
+
+def test_eval_json_closed_chain_keys_and_print_refusal(tmp_path: Path) -> None:
+    from robosym.errors import InputError
+
+    mech, q, qd = _closed_state("fourbar.yaml")
+    db = f"sqlite:///{tmp_path / 'c.db'}"
+    run = CliRunner().invoke
+    assert run(cli, ["form", str(EXAMPLES / "fourbar.yaml"), "--db", db, "-q",
+                     "--forward-dynamics"]).exit_code == 0
+    tau = [0.1, -0.2, 0.3]
+    res = run(cli, ["eval", "--db", db, "--q", json.dumps(q.tolist()), "--qd",
+                    json.dumps(qd.tolist()), "--tau", json.dumps(tau), "--json"])
+    assert res.exit_code == 0, res.output
+    d = json.loads(res.output)
+    ref = evaluate_graph(form_graph(mech, forward_dynamics=True), 3, 5, q, qd, tau=tau)
+    for key in ("FD", "FDsigma", "gamma"):
+        assert np.allclose(d[key], ref[key][0], rtol=1e-12, atol=1e-12), key
+    text = run(cli, ["eval", "--db", db, "--q", json.dumps(q.tolist()), "--qd",
+                     json.dumps(qd.tolist()), "--tau", json.dumps(tau)]).output
+    assert "FDsigma (closure reactions" in text and "gamma (closure bias" in text
+    with pytest.raises(InputError, match="closed chain is not printed"):
+        Model(db).print("c", ["FD"])

@@ -198,6 +198,9 @@ class Printer:
         if self.quantities != ["FD"] or "FD" in self.partial:
             raise InputError("the forward dynamics FD is printed alone and whole (its "
                              "function reads tau instead of qdd): print --quantity FD")
+        if self.nc:
+            raise InputError("the constrained forward dynamics of a closed chain is not "
+                             "printed yet (eval gives FD and FDsigma); print H, B, gamma")
         if not self.prints_fd:
             raise InputError(f"the forward dynamics FD is printed in text, python and c, "
                              f"not {self.lang}")
