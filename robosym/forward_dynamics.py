@@ -225,57 +225,117 @@ def forward_dynamics(arrays: Mapping[str, np.ndarray], elements: Sequence[Elemen
 class Op:
     """One line of the unrolled solve.  ``kind``: "ratio" (temp = x / y, or x = y with one
     operand), "update" (x = x − y·z), "fill" (x = −y·z: fill-in of an entry that was
-    structurally zero), "scale" (x = x / y).  Operands: ("H", i, j) (i >= j: the lower triangle
-    holds L after the factorization), ("FD", i, 0) or ("temp", k, i)."""
+    structurally zero), "scale" (x = x / y), "set" (x = y), "zero" (x = 0), "product"
+    (x = y·z), "accumulate" (x = x + y·z).  Operands: ("H", i, j) (i >= j: the lower
+    triangle holds L after the factorization), ("FD", i, 0), ("temp", k, i), and for the
+    constrained solve ("B", i, l), ("gamma", l, 0), ("FDsigma", l, 0) and the local arrays
+    ("Y", i, l) (n × k) and ("S", l, m) (k × k)."""
 
     kind: str
     target: tuple[str, int, int]
     args: tuple[tuple[str, int, int], ...]
 
 
-def ltdl_program(n: int, lam: Sequence[int], nonzero: set[tuple[int, int]]) -> list[Op]:
-    """The LTDL factorization and solve unrolled over the structurally nonzero entries
-    ``nonzero`` of H (pairs (i, j), either order; the diagonal is taken as nonzero)."""
-    nz = {(max(i, j), min(i, j)) for i, j in nonzero} | {(i, i) for i in range(n)}
+Ref = tuple[str, int, int]
+
+
+def _factor(n: int, lam: Sequence[int], nz: set[tuple[int, int]], mat: str,
+            idx: Sequence[int]) -> list[Op]:
+    """H = LᵀDL in place over the lower entries ``nz`` of matrix ``mat`` (positions 0…n−1,
+    written at the indices ``idx``); ``nz`` gains the fill-in."""
     ops: list[Op] = []
     for k in reversed(range(n)):
         for i in chain(lam, k):
             if (k, i) not in nz:
                 continue
-            a = ("temp", k, i)
-            ops.append(Op("ratio", a, (("H", k, i), ("H", k, k))))
+            a: Ref = ("temp" if mat == "H" else f"temp{mat}", idx[k], idx[i])
+            ops.append(Op("ratio", a, ((mat, idx[k], idx[i]), (mat, idx[k], idx[k]))))
             for j in [i, *chain(lam, i)]:
                 if (k, j) in nz:
                     # fill-in inside the chain: an entry that was zero is set, not updated
-                    ops.append(Op("update" if (i, j) in nz else "fill", ("H", i, j),
-                                  (a, ("H", k, j))))
+                    ops.append(Op("update" if (i, j) in nz else "fill", (mat, idx[i], idx[j]),
+                                  (a, (mat, idx[k], idx[j]))))
                     nz.add((i, j))
-            ops.append(Op("ratio", ("H", k, i), (a,)))
+            ops.append(Op("ratio", (mat, idx[k], idx[i]), (a,)))
+    return ops
+
+
+def _solve(n: int, lam: Sequence[int], nz: set[tuple[int, int]], mat: str, idx: Sequence[int],
+           vec: Callable[[int], Ref]) -> list[Op]:
+    """x := (LᵀDL)⁻¹x for the vector whose entry i is ``vec(i)``, over the factored ``mat``."""
+    ops: list[Op] = []
     for i in reversed(range(n)):
         for j in chain(lam, i):
             if (i, j) in nz:
-                ops.append(Op("update", ("FD", j, 0), (("H", i, j), ("FD", i, 0))))
+                ops.append(Op("update", vec(j), ((mat, idx[i], idx[j]), vec(i))))
     for i in range(n):
-        ops.append(Op("scale", ("FD", i, 0), (("H", i, i),)))
+        ops.append(Op("scale", vec(i), ((mat, idx[i], idx[i]),)))
     for i in range(n):
         for j in chain(lam, i):
             if (i, j) in nz:
-                ops.append(Op("update", ("FD", i, 0), (("H", i, j), ("FD", j, 0))))
+                ops.append(Op("update", vec(i), ((mat, idx[i], idx[j]), vec(j))))
+    return ops
+
+
+def ltdl_program(n: int, lam: Sequence[int], nonzero: set[tuple[int, int]]) -> list[Op]:
+    """The LTDL factorization and solve unrolled over the structurally nonzero entries
+    ``nonzero`` of H (pairs (i, j), either order; the diagonal is taken as nonzero)."""
+    nz = {(max(i, j), min(i, j)) for i, j in nonzero} | {(i, i) for i in range(n)}
+    ident = list(range(n))
+    ops = _factor(n, lam, nz, "H", ident)
+    return ops + _solve(n, lam, nz, "H", ident, lambda i: ("FD", i, 0))
+
+
+def constrained_program(n: int, lam: Sequence[int], nonzero: set[tuple[int, int]],
+                        B_nz: set[tuple[int, int]], gamma_nz: set[int]) -> list[Op]:
+    """The constrained solve of :func:`constrained` unrolled: the LTDL of H, x₀ = H⁻¹b (in
+    FD), Y = H⁻¹B column by column (local array "Y", n × k), S = BᵀY and σ's right-hand
+    side Bᵀx₀ + γ (S: local k × k, σ: FDsigma), the dense LTDL of S and its solve, and
+    q̈ = x₀ − Yσ — over the columns of B with an entry (the others keep σ = 0)."""
+    nz = {(max(i, j), min(i, j)) for i, j in nonzero} | {(i, i) for i in range(n)}
+    ident = list(range(n))
+    ops = _factor(n, lam, nz, "H", ident)
+    ops += _solve(n, lam, nz, "H", ident, lambda i: ("FD", i, 0))
+    cols = sorted({l for _, l in B_nz})
+    for c in cols:
+        for i in range(n):
+            ops.append(Op("set", ("Y", i, c), (("B", i, c),)) if (i, c) in B_nz
+                       else Op("zero", ("Y", i, c), ()))
+        ops += _solve(n, lam, nz, "H", ident, lambda i, c=c: ("Y", i, c))
+    for a, c in enumerate(cols):
+        rows = [i for i in range(n) if (i, c) in B_nz]
+        for d in cols[:a + 1]:
+            ops.append(Op("product", ("S", c, d), (("B", rows[0], c), ("Y", rows[0], d))))
+            ops += [Op("accumulate", ("S", c, d), (("B", i, c), ("Y", i, d))) for i in rows[1:]]
+        if c in gamma_nz:
+            ops.append(Op("set", ("FDsigma", c, 0), (("gamma", c, 0),)))
+            first = rows
+        else:
+            ops.append(Op("product", ("FDsigma", c, 0), (("B", rows[0], c), ("FD", rows[0], 0))))
+            first = rows[1:]
+        ops += [Op("accumulate", ("FDsigma", c, 0), (("B", i, c), ("FD", i, 0))) for i in first]
+    m = len(cols)
+    serial = [i - 1 for i in range(m)]
+    dense = {(i, j) for i in range(m) for j in range(i + 1)}
+    ops += _factor(m, serial, dense, "S", cols)
+    ops += _solve(m, serial, dense, "S", cols, lambda a: ("FDsigma", cols[a], 0))
+    for c in cols:
+        for i in range(n):
+            ops.append(Op("update", ("FD", i, 0), (("Y", i, c), ("FDsigma", c, 0))))
     return ops
 
 
 def program_cost(ops: Sequence[Op]) -> OpCount:
     """Operations of the unrolled solve, in the count of docs/DESIGN.md §5: a division
-    counts as one multiplication; x − y·z is one multiplication and one addition, −y·z
-    one multiplication; the copy Hₖᵢ = a is free."""
+    counts as one multiplication; x ∓ y·z is one multiplication and one addition, ±y·z one
+    multiplication; copies (Hₖᵢ = a, Y = B) and zeros are free."""
     mul = add = 0
     for op in ops:
-        if op.kind == "fill":
-            mul += 1
-        elif op.kind == "update":
+        if op.kind in ("update", "accumulate"):
             mul += 1
             add += 1
-        elif op.kind == "scale" or len(op.args) == 2:
+        elif op.kind in ("fill", "product", "scale") or (op.kind == "ratio"
+                                                         and len(op.args) == 2):
             mul += 1
     return OpCount(mul, add, 0)
 
@@ -292,6 +352,12 @@ def render(ops: Sequence[Op], ref: Callable[[tuple[str, int, int]], str]
             out.append(("assign", t, f"{t} - {a[0]}*{a[1]}"))
         elif op.kind == "fill":
             out.append(("assign", t, f"-{a[0]}*{a[1]}"))
+        elif op.kind == "accumulate":
+            out.append(("assign", t, f"{t} + {a[0]}*{a[1]}"))
+        elif op.kind == "product":
+            out.append(("assign", t, f"{a[0]}*{a[1]}"))
+        elif op.kind == "zero":
+            out.append(("assign", t, "0.0"))
         elif op.kind == "scale":
             out.append(("assign", t, f"{t} / {a[0]}"))
         elif len(a) == 2:

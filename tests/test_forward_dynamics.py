@@ -314,5 +314,49 @@ def test_eval_json_closed_chain_keys_and_print_refusal(tmp_path: Path) -> None:
     text = run(cli, ["eval", "--db", db, "--q", json.dumps(q.tolist()), "--qd",
                      json.dumps(qd.tolist()), "--tau", json.dumps(tau)]).output
     assert "FDsigma (closure reactions" in text and "gamma (closure bias" in text
-    with pytest.raises(InputError, match="closed chain is not printed"):
-        Model(db).print("c", ["FD"])
+    with pytest.raises(InputError, match="printed alone"):
+        Model(db).print("c", ["FD", "B"])
+
+
+@pytest.mark.parametrize("name", sorted(CLOSED))
+def test_constrained_fd_printed_python_and_c(name: str, tmp_path: Path) -> None:
+    """The printed constrained solve (Schur complement, unrolled) in Python and C gives the
+    q̈ and σ of pin.constraintDynamics, also after reduce."""
+    from tests.test_closure import _constraint_model
+
+    mech, q, qd = _closed_state(name)
+    n, k = mech.n, mech.n_constraints
+    model = pinref.model_from_mechanism(mech)
+    data = model.createData()
+    models = pin.StdVec_RigidConstraintModel()
+    models.append(_constraint_model(mech, model))
+    datas = pin.StdVec_RigidConstraintData()
+    datas.append(models[0].createData())
+    pin.initConstraintDynamics(model, data, models, datas)
+    prox = pin.ProximalSettings(1e-14, 1e-12, 200)
+    tau = np.random.default_rng(2).normal(size=n)
+    a = pin.constraintDynamics(model, data, q, qd, tau, models, datas, prox).copy()
+    lam = np.r_[data.lambda_c, np.zeros(k - 3)]
+    m = Model(f"sqlite:///{tmp_path / 'c.db'}")
+    m.form(str(EXAMPLES / name), forward_dynamics=True)
+    m.reduce()
+    py = m.print("python", ["FD"])
+    ns: dict[str, object] = {}
+    exec(compile(py, "fd.py", "exec"), ns)  # noqa: S102 - the printed module under test
+    fname = re.search(r"^def (\w+)\(q, qd=None, tau=None, params=None\):", py, re.M)
+    assert fname is not None
+    got = ns[fname.group(1)](q, qd=qd, tau=tau)  # type: ignore[operator]
+    assert _rel(got["FD"], a) <= 1e-8 and _rel(got["FDsigma"], lam) <= 1e-8
+    assert "E_S" in m.print("text", ["FD"])
+    if GCC is None:
+        pytest.skip("no C compiler")
+    c = m.print("c", ["FD"])
+    lib = _compile(c, tmp_path, "cfd")
+    cfn = getattr(lib, c.split("void ", 1)[1].split("(", 1)[0])
+    cfn.restype = None
+    ptr = ctypes.POINTER(ctypes.c_double)
+    out, sig = np.full(n, np.nan), np.full(k, np.nan)
+    ins = [np.ascontiguousarray(x) for x in (q, qd, tau)]
+    cfn(*[x.ctypes.data_as(ptr) for x in ins], None, out.ctypes.data_as(ptr),
+        sig.ctypes.data_as(ptr))
+    assert _rel(out, a) <= 1e-8 and _rel(sig, lam) <= 1e-8

@@ -130,6 +130,9 @@ class Printer:
         if self.fd:
             self._check_fd()
             self.hidden = ["H"]
+            if self.nc:  # the constrained solve: σ is an output, B and γ are read
+                self.quantities = ["FD", "FDsigma"]
+                self.hidden += ["B", "gamma"]
         self.elements = sorted(
             (e for e in graph.elements if (e.quantity in self.quantities
                                            or e.quantity in self.hidden)
@@ -140,8 +143,11 @@ class Printer:
         self.cost: OpCount = graph_cost(graph, roots)
         if self.fd:
             lam = fdyn.parents(graph.elements, self.n)
-            self.fd_ops = fdyn.ltdl_program(self.n, lam, {(e.i, e.j) for e in self.elements
-                                                          if e.quantity == "H"})
+            nz = {(e.i, e.j) for e in self.elements if e.quantity == "H"}
+            self.fd_ops = fdyn.ltdl_program(self.n, lam, nz) if not self.nc else \
+                fdyn.constrained_program(
+                    self.n, lam, nz, {(e.i, e.j) for e in self.elements if e.quantity == "B"},
+                    {e.i for e in self.elements if e.quantity == "gamma"})
             self.cost = self.cost + fdyn.program_cost(self.fd_ops)
         self.live = reachable(graph, roots)
         self.by_code = graph.by_code()
@@ -195,12 +201,9 @@ class Printer:
                       key=qty.order_key)
 
     def _check_fd(self) -> None:
-        if self.quantities != ["FD"] or "FD" in self.partial:
+        if set(self.quantities) - {"FD", "FDsigma"} or "FD" in self.partial:
             raise InputError("the forward dynamics FD is printed alone and whole (its "
                              "function reads tau instead of qdd): print --quantity FD")
-        if self.nc:
-            raise InputError("the constrained forward dynamics of a closed chain is not "
-                             "printed yet (eval gives FD and FDsigma); print H, B, gamma")
         if not self.prints_fd:
             raise InputError(f"the forward dynamics FD is printed in text, python and c, "
                              f"not {self.lang}")
@@ -315,10 +318,14 @@ class Printer:
         """An operand of the unrolled solve: an H entry (the lower triangle, or its stored
         upper mirror where mirrors are not written), an FD entry, or a temporary E_k_i."""
         kind, i, j = x
-        if kind == "temp":
-            return f"E_{i + 1}_{j + 1}"
-        if kind == "FD":
-            return self.element_target("FD", i, 0, 0)
+        if kind.startswith("temp"):
+            return f"E_{kind[4:]}{i + 1}_{j + 1}"
+        if kind in ("FD", "FDsigma", "gamma"):
+            return self.element_target(kind, i, 0, 0)
+        if kind == "B":
+            return self.element_target("B", i, j, 0)
+        if kind in ("Y", "S"):  # the constrained solve's local arrays, n × k and k × k
+            return self.local_target(f"E_{kind}", i, j, self.nc)
         return self.element_target("H", i, j, 0) if self.print_mirrors else \
             self.element_target("H", j, i, 0)
 
@@ -327,6 +334,14 @@ class Printer:
         (:func:`robosym.forward_dynamics.ltdl_program`)."""
         return [Statement("temp" if kind == "temp" else "element", t, e)
                 for kind, t, e in fdyn.render(self.fd_ops, self.fd_ref)]
+
+    def local_arrays(self) -> list[tuple[str, int, int]]:
+        """(name, rows, columns) of the local arrays of the constrained solve."""
+        return [("E_Y", self.n, self.nc), ("E_S", self.nc, self.nc)] if self.fd and self.nc \
+            else []
+
+    def local_target(self, name: str, i: int, j: int, cols: int) -> str:
+        return f"{name}[{i + 1},{j + 1}]"
 
     # -- language hooks --------------------------------------------------------------------
 
@@ -432,6 +447,10 @@ class Printer:
             lines.append("FD = qdd = H^-1 (tau - qd' C qd - G): the right-hand side from the "
                          "graph, then the LTDL factorization H = L'DL (sparse, in place) and "
                          f"the solve: {len(self.fd_ops)} lines")
+            if self.nc:
+                lines.append("closed chain: [H B; B' 0] [qdd; FDsigma] = [tau - qd' C qd - G; "
+                             "-gamma] by the Schur complement S = B' H^-1 B (E_Y = H^-1 B, "
+                             "E_S = S); FDsigma = 0 in the directions whose column of B is 0")
         lines += [
             f"operations: mul {c.mul}, add {c.add}, fn {c.fn}, total {c.total}"
             + (" (a division counts as a multiplication)" if self.fd else ""),

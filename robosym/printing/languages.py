@@ -61,6 +61,9 @@ class PythonPrinter(Printer):
         idx = qty.index(q, i, j, k)
         return f"{self.ident[q]}[..., {', '.join(str(x) for x in idx)}]"
 
+    def local_target(self, name: str, i: int, j: int, cols: int) -> str:
+        return f"{name}[..., {i}, {j}]"
+
     def frame(self, header: list[str], body: list[str]) -> str:
         f, n, nc = self.function_name, self.n, self.nc
         unused = self.unused_inputs()
@@ -86,7 +89,8 @@ class PythonPrinter(Printer):
                 "    (keys as in PARAMETERS) overrides the nominal PARAMETERS.  The signature is",
                 "    the same for every model's forward dynamics"
                 + (f"; this one ignores {', '.join(ignored)}." if ignored else "."),
-                "    Returns {'FD': qdd} with the leading shape of q.",
+                "    Returns {'FD': qdd" + (", 'FDsigma': the closure reactions" if nc else "")
+                + "} with the leading shape of q.",
             ]
         else:
             out += ["", "", f"def {f}(q, qd=None, qdd=None, sigma=None, params=None):"]
@@ -130,6 +134,8 @@ class PythonPrinter(Printer):
         for q in [*self.quantities, *self.hidden]:
             shape = "".join(f"{d}, " for d in _shape(q, n, nc))
             out.append(f"    {self.ident[q]} = np.zeros(q.shape[:-1] + ({shape.rstrip()}))")
+        for name, rows, cols in self.local_arrays():
+            out.append(f"    {name} = np.zeros(q.shape[:-1] + ({rows}, {cols}))")
         out += ["    # begin computation", *body, "    # end computation"]
         out.append("    return {" + ", ".join(f"{q!r}: {self.ident[q]}"
                                           for q in self.quantities) + "}")
@@ -155,6 +161,9 @@ class CPrinter(Printer):
 
     def element_target(self, q: str, i: int, j: int, k: int) -> str:
         return f"{self.ident[q]}[{_flat(q, i, j, k, self.n, self.nc)}]"
+
+    def local_target(self, name: str, i: int, j: int, cols: int) -> str:
+        return f"{name}[{i * cols + j}]"
 
     def _arguments(self) -> list[tuple[str, str]]:
         """The one signature of every printed model: all inputs, then the chosen outputs."""
@@ -198,6 +207,7 @@ class CPrinter(Printer):
         out = [f"    (void){a};" for a in self.unused_inputs()]
         out += [f"    double {self.ident[q]}[{qty.size(q, self.n, self.nc)}];"
                 for q in self.hidden]
+        out += [f"    double {name}[{rows * cols}];" for name, rows, cols in self.local_arrays()]
         out += [f"    const double {self.param_names[v.code]} = "
                 f"{self.param_read.format(pos=pos)};" for pos, v in enumerate(self.parameters)]
         return out
