@@ -286,6 +286,11 @@ def ltdl_program(n: int, lam: Sequence[int], nonzero: set[tuple[int, int]]) -> l
     return ops + _solve(n, lam, nz, "H", ident, lambda i: ("FD", i, 0))
 
 
+def _column(name: str, c: int) -> Callable[[int], Ref]:
+    """i -> (name, i, c): the entries of column c of a local array."""
+    return lambda i: (name, i, c)
+
+
 def constrained_program(n: int, lam: Sequence[int], nonzero: set[tuple[int, int]],
                         B_nz: set[tuple[int, int]], gamma_nz: set[int]) -> list[Op]:
     """The constrained solve of :func:`constrained` unrolled: the LTDL of H, x₀ = H⁻¹b (in
@@ -301,7 +306,7 @@ def constrained_program(n: int, lam: Sequence[int], nonzero: set[tuple[int, int]
         for i in range(n):
             ops.append(Op("set", ("Y", i, c), (("B", i, c),)) if (i, c) in B_nz
                        else Op("zero", ("Y", i, c), ()))
-        ops += _solve(n, lam, nz, "H", ident, lambda i, c=c: ("Y", i, c))
+        ops += _solve(n, lam, nz, "H", ident, _column("Y", c))
     for a, c in enumerate(cols):
         rows = [i for i in range(n) if (i, c) in B_nz]
         for d in cols[:a + 1]:
