@@ -151,10 +151,13 @@ def _print_warnings(r: FormResult, out: Progress) -> None:
               "Jacobian J:LINK of this link (body name or 1-based number; repeatable)")
 @click.option("--coriolis-matrix", is_flag=True, help="also form the Coriolis matrix Cm "
               "(Cm q̇ = q̇ᵀCq̇); eval gives Cm from C without it")
+@click.option("--forward-dynamics", is_flag=True, help="also form the forward dynamics FD "
+              "(qdd from tau; eval --tau, print FD)")
 @quiet_option
 @reports_errors
 def form(mechanism: str, db: str, replace: bool, numeric: bool, symbolic_inertia: bool,
          identification: bool, mimic: str, frames: tuple[str, ...], coriolis_matrix: bool,
+         forward_dynamics: bool,
          quiet: bool) -> None:
     """graph_form: form the Newton–Euler model of MECHANISM (YAML, JSON or URDF)."""
     with Progress(quiet) as out:
@@ -162,7 +165,8 @@ def form(mechanism: str, db: str, replace: bool, numeric: bool, symbolic_inertia
         r = open_model(db).form(mechanism, replace=replace, numeric=numeric,
                                 symbolic_inertia=symbolic_inertia, mimic=mimic,
                                 frames=frames, coriolis_matrix=coriolis_matrix,
-                                identification=identification)
+                                identification=identification,
+                                forward_dynamics=forward_dynamics)
         if not quiet:
             _print_warnings(r, out)
             _print_form(r, out)
@@ -237,7 +241,7 @@ def _fmt_matrix(a: np.ndarray) -> str:
     return "\n".join("  " + " ".join(f"{x:13.6g}" for x in row) for row in np.atleast_2d(a))
 
 
-KEYS = ("H", "C", "G", "B", "V", "P", "Cm")  # then the frames' T:<link>, J:<link>
+KEYS = ("H", "C", "G", "B", "V", "P", "Cm", "FD", "FDsigma", "gamma")  # then T:, J:<link>
 
 
 def _keys(out: dict[str, np.ndarray]) -> list[str]:
@@ -289,12 +293,15 @@ def _read_states(path: str) -> list[dict[str, Any]]:
 @click.option("--qd", help="joint velocities, JSON list (adds V = q̇ᵀCq̇ and Cm)")
 @click.option("--qdd", help="joint accelerations, JSON list (with --qd: P)")
 @click.option("--sigma", help="closure reactions, JSON list (closed chains)")
+@click.option("--tau", help="joint torques/forces, JSON list (FD = q̈ of the forward "
+              "dynamics; the model formed with --forward-dynamics)")
 @click.option("--param", multiple=True, help="NAME=VALUE for a symbolic parameter, for this "
               "evaluation only")
 @click.option("--states", type=click.Path(dir_okay=False),
-              help="JSON file: a list of {q, qd, qdd, sigma} objects (batch path)")
+              help="JSON file: a list of {q, qd, qdd, sigma, tau} objects (batch path)")
 @click.option("--quantity", "quantity", multiple=True, help="only these outputs (H, C, G, B, "
-              "P, V, Cm, 'T:LINK', 'J:LINK'; repeatable or comma-separated; default: all)")
+              "P, V, Cm, 'T:LINK', 'J:LINK', F, Y, Yb, FD; repeatable or comma-separated; "
+              "default: all)")
 @click.option("-o", "--output", help="with --states: file to write, FILE.npz (one array per "
               "quantity), FILE.npy (one quantity) or, with --json, JSON; written as the "
               "states are evaluated")
@@ -303,8 +310,9 @@ def _read_states(path: str) -> list[dict[str, Any]]:
 @click.option("--json", "as_json", is_flag=True, help="print JSON")
 @reports_errors
 def eval_(db: str, q: str | None, qd: str | None, qdd: str | None, sigma: str | None,
-          param: tuple[str, ...], states: str | None, quantity: tuple[str, ...],
-          output: str | None, complete: str | None, as_json: bool) -> None:
+          tau: str | None, param: tuple[str, ...], states: str | None,
+          quantity: tuple[str, ...], output: str | None, complete: str | None,
+          as_json: bool) -> None:
     """num_values: evaluate H, C, hG (and B, V, P) at one state or many."""
     params = parse_params(param)
     chosen = split_selection(quantity)
@@ -340,11 +348,13 @@ def eval_(db: str, q: str | None, qd: str | None, qdd: str | None, sigma: str | 
             return [x[key] for x in data]
 
         count = len(data)
-        qs, qds, qdds, sigmas = col("q"), col("qd"), col("qdd"), col("sigma")
+        qs, qds, qdds, sigmas, taus = (col("q"), col("qd"), col("qdd"), col("sigma"),
+                                       col("tau"))
         del data
         pieces = ({k: p[k] for k in _keys(p) if k in p}
-                  for p in m.evaluate_batches(qs, qds, qdds, sigmas, params, chosen))
-        del qs, qds, qdds, sigmas
+                  for p in m.evaluate_batches(qs, qds, qdds, sigmas, params, chosen,
+                                              tau=taus))
+        del qs, qds, qdds, sigmas, taus
         if binary:
             assert output is not None
             keys = write_arrays(output, joints, count, pieces)
@@ -372,7 +382,8 @@ def eval_(db: str, q: str | None, qd: str | None, qdd: str | None, sigma: str | 
     one = m.evaluate(qv, None if qd is None else load_json_arg(qd, "--qd"),
                      None if qdd is None else load_json_arg(qdd, "--qdd"),
                      None if sigma is None else load_json_arg(sigma, "--sigma"), params,
-                     batch=False, quantities=chosen)
+                     batch=False, quantities=chosen,
+                     tau=None if tau is None else load_json_arg(tau, "--tau"))
     if as_json:
         click.echo(json.dumps(_jsonable(joints, one, None)))
     else:
@@ -539,11 +550,12 @@ def _report(r: RunResult, lang: str, out: Progress) -> None:
 @click.option("--frame", "frames", multiple=True, help="also form the pose T:LINK and "
               "Jacobian J:LINK of this link (body name or 1-based number; repeatable)")
 @click.option("--coriolis-matrix", is_flag=True, help="also form the Coriolis matrix Cm")
+@click.option("--forward-dynamics", is_flag=True, help="also form the forward dynamics FD")
 @quiet_option
 @reports_errors
 def run(mechanism: str, db: str, lang: str, output: str | None, replace: bool,
         name: str | None, plot: str | None, mimic: str, frames: tuple[str, ...],
-        coriolis_matrix: bool, quiet: bool) -> None:
+        coriolis_matrix: bool, forward_dynamics: bool, quiet: bool) -> None:
     """The main job: form, reduce and print the model of MECHANISM.
 
     A model of the same MECHANISM already in --db is resumed where it stopped; a model of
@@ -558,7 +570,8 @@ def run(mechanism: str, db: str, lang: str, output: str | None, replace: bool,
     m = open_model(db)
     with Progress(quiet) as out:
         r = m.run(mechanism, lang=lang, replace=replace, name=name, before_step=out.set,
-                  mimic=mimic, frames=frames, coriolis_matrix=coriolis_matrix)
+                  mimic=mimic, frames=frames, coriolis_matrix=coriolis_matrix,
+                  forward_dynamics=forward_dynamics)
         out.set("")
         if not quiet:
             if r.form is not None:

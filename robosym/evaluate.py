@@ -16,8 +16,9 @@ Both return a dict of arrays with leading batch shape (N,):
 "B" (N, n, k) for closed chains, "P" (N, n) when q̇ and q̈ are given (σ defaults to 0),
 "Cm" (N, n, n) when q̇ is given, "T:<link>" (N, 3, 4) and "J:<link>" (N, 6, n) when formed
 (:mod:`robosym.quantities`), "F" (N, n) when formed and q̇ is given, "Y" (N, n, 14n) and
-"Yb" (N, n, b) when formed and q̇, q̈ are given.  The input sign(q̇ᵢ) of the Coulomb friction
-(kind "sgn") is NumPy's sign: sign(0) = 0.
+"Yb" (N, n, b) when formed and q̇, q̈ are given, "FD" (N, n) = q̈ when τ is given and the
+forward dynamics was formed (with "FDsigma" (N, k) for a closed chain).  The input sign(q̇ᵢ)
+of the Coulomb friction (kind "sgn") is NumPy's sign: sign(0) = 0.
 Units: SI (rad, m, N·m, N).
 """
 
@@ -34,6 +35,7 @@ from sqlalchemy.orm import Session
 from robosym import quantities
 from robosym import schema as t
 from robosym.errors import InputError
+from robosym.forward_dynamics import forward_dynamics
 from robosym.graph import COMPUTED, CONSTANT, PARAMETER, CalculatingGraph, Element, reachable
 from robosym.store import ModelInfo, load_elements, load_graph
 
@@ -46,6 +48,7 @@ class State:
     qd: np.ndarray | None = None
     qdd: np.ndarray | None = None
     sigma: np.ndarray | None = None
+    tau: np.ndarray | None = None
 
     @property
     def count(self) -> int:
@@ -53,7 +56,7 @@ class State:
 
 
 def make_state(n: int, k: int, q: object, qd: object = None, qdd: object = None,
-               sigma: object = None) -> State:
+               sigma: object = None, tau: object = None) -> State:
     """Validate and shape the inputs: each is (n,) or (N, n); σ is (k,) or (N, k)."""
 
     def arr(x: object, width: int, name: str) -> np.ndarray | None:
@@ -74,8 +77,9 @@ def make_state(n: int, k: int, q: object, qd: object = None, qdd: object = None,
     qa = arr(q, n, "q")
     if qa is None:
         raise InputError("q is required")
-    st = State(qa, arr(qd, n, "qd"), arr(qdd, n, "qdd"), arr(sigma, k, "sigma") if k else None)
-    for other, name in ((st.qd, "qd"), (st.qdd, "qdd"), (st.sigma, "sigma")):
+    st = State(qa, arr(qd, n, "qd"), arr(qdd, n, "qdd"), arr(sigma, k, "sigma") if k else None,
+               arr(tau, n, "tau"))
+    for other, name in ((st.qd, "qd"), (st.qdd, "qdd"), (st.sigma, "sigma"), (st.tau, "tau")):
         if other is not None and other.shape[0] != st.count:
             raise InputError(f"{name} has {other.shape[0]} states but q has {st.count}")
     return st
@@ -83,7 +87,7 @@ def make_state(n: int, k: int, q: object, qd: object = None, qdd: object = None,
 
 def input_values(kind: str | None, index: int | None, st: State,
                  value: float | None = None) -> np.ndarray:
-    """Values (N,) of one type-2 input for every state: sin qᵢ, cos qᵢ, qᵢ, q̇ᵢ, q̈ᵢ, σₗ, or
+    """Values (N,) of one type-2 input for every state: sin qᵢ, cos qᵢ, qᵢ, q̇ᵢ, q̈ᵢ, σₗ, τᵢ, or
     for a mimic joint (:mod:`robosym.mimic`) sin(k·qᵢ) ("msin"), cos(k·qᵢ) ("mcos") with
     the multiplier k = ``value`` (the variable's stored value)."""
     if index is None:
@@ -104,7 +108,7 @@ def input_values(kind: str | None, index: int | None, st: State,
             return np.zeros(st.count)
         sign: np.ndarray = np.sign(st.qd[:, index])
         return sign
-    src = {"qd": st.qd, "qdd": st.qdd, "sigma": st.sigma}[kind or ""]
+    src = {"qd": st.qd, "qdd": st.qdd, "sigma": st.sigma, "tau": st.tau}[kind or ""]
     if src is None:  # a velocity term asked without velocities: zero (P needs qd, qdd)
         return np.zeros(st.count)
     return src[:, index]
@@ -184,6 +188,8 @@ def select_outputs(texts: Iterable[str], elements: Iterable[Element], n_constrai
             raise InputError("--quantity P needs qd and qdd (P = H q̈ + q̇ᵀCq̇ + hG + Bσ)")
         if name in ("V", "Cm") and st.qd is None:
             raise InputError(f"--quantity {name} needs qd (the velocity terms)")
+        if name in ("FD", "FDsigma") and st.tau is None:
+            raise InputError(f"--quantity {name} needs tau (the forward dynamics q̈ from τ)")
         if name not in out:
             out.append(name)
     order = ("H", "C", "G", "B", "V", "P", "Cm")
@@ -214,7 +220,10 @@ class Plan:
                  quantities: Iterable[str] | None = None) -> None:
         self.only = None if quantities is None else set(quantities)
         if self.only is not None:
-            elements = [e for e in graph.elements if e.quantity in self.only]
+            # q̈ = H⁻¹·(the FD elements): the solve needs H (and B, γ for a closed chain)
+            need = self.only | ({"H", "B", "gamma", "FD"} if self.only & {"FD", "FDsigma"}
+                                else set())
+            elements = [e for e in graph.elements if e.quantity in need]
             keep = reachable(graph, [e.code for e in elements])
             graph = CalculatingGraph(graph.variables,
                                      [a for a in graph.addends if a.code in keep], elements)
@@ -310,7 +319,11 @@ def assemble(elements: list[Element], value_of, n: int, k: int, N: int,  # type:
     """Fill full arrays from the stored elements, every stored element into each position
     it stands for (:func:`robosym.quantities.mirrors`: H symmetric, C symmetric in j, k).
     H, C, G always; B for closed chains; P given q̇ and q̈; Cm given q̇; T:/J:<link> when
-    formed.  ``only``: exactly those quantities instead."""
+    formed; FD = q̈ given τ (the sparse LTDL solve of its right-hand side elements,
+    :mod:`robosym.forward_dynamics`).  ``only``: exactly those quantities instead."""
+    if only is not None and only & {"FD", "FDsigma"}:
+        full = assemble(elements, value_of, n, k, N, st)
+        return {q: full[q] for q in sorted(only & set(full), key=quantities.order_key)}
     if only is not None:
         chosen = {q: np.zeros((N, *quantities.shape(q, n, k))) for q in only}
         for e in elements:
@@ -338,6 +351,12 @@ def assemble(elements: list[Element], value_of, n: int, k: int, N: int,  # type:
         if q in ("Y", "Yb"):
             if st.qd is not None and st.qdd is not None:
                 out[q] = arrays[q]
+        elif q == "FD":
+            if st.tau is not None:
+                out.update(forward_dynamics(arrays, elements, n))
+        elif q == "gamma":
+            if st.qd is not None:
+                out[q] = arrays[q]
         elif q not in ("Cm", "F") or st.qd is not None:
             out[q] = arrays[q]
     return out
@@ -345,10 +364,11 @@ def assemble(elements: list[Element], value_of, n: int, k: int, N: int,  # type:
 
 def evaluate_graph(graph: CalculatingGraph, n: int, n_constraints: int, q: object,
                    qd: object = None, qdd: object = None, sigma: object = None,
-                   params: Mapping[str, float] | None = None) -> dict[str, np.ndarray]:
+                   params: Mapping[str, float] | None = None, tau: object = None
+                   ) -> dict[str, np.ndarray]:
     """Batch evaluation of an in-memory graph (compiles a :class:`Plan`): q (N, n) or (n,);
-    q̇, q̈ default to zeros and σ to zeros, so "P" is always in the result.  Parameters the
-    graph does not use (a link length that drops out of the dynamics) are ignored."""
+    q̇, q̈ default to zeros and σ to zeros, so "P" is always in the result ("FD" given τ).
+    Parameters the graph does not use (a link length that drops out of the dynamics) are ignored."""
     qa = np.atleast_2d(np.asarray(q, dtype=float))
     if params is not None:
         used = {v.name for v in graph.variables if v.type == PARAMETER}
@@ -357,7 +377,7 @@ def evaluate_graph(graph: CalculatingGraph, n: int, n_constraints: int, q: objec
     st = make_state(n, n_constraints, qa, zeros if qd is None else qd,
                     zeros if qdd is None else qdd,
                     (np.zeros((qa.shape[0], n_constraints)) if sigma is None else sigma)
-                    if n_constraints else None)
+                    if n_constraints else None, tau)
     return Plan(graph).evaluate(n, n_constraints, st, params)
 
 
@@ -374,7 +394,8 @@ def chunks(st: State, size: int) -> Iterator[State]:
         yield State(st.q[s : s + size],
                     None if st.qd is None else st.qd[s : s + size],
                     None if st.qdd is None else st.qdd[s : s + size],
-                    None if st.sigma is None else st.sigma[s : s + size])
+                    None if st.sigma is None else st.sigma[s : s + size],
+                    None if st.tau is None else st.tau[s : s + size])
 
 
 def num_values(session: Session, info: ModelInfo, st: State,

@@ -148,7 +148,8 @@ class Model:
     def form(self, mechanism: str | Mechanism, *, replace: bool = False,
              numeric: bool = False, symbolic_inertia: bool = False,
              mimic: str = "coupled", frames: Sequence[str] = (),
-             coriolis_matrix: bool = False, identification: bool = False) -> FormResult:
+             coriolis_matrix: bool = False, identification: bool = False,
+             forward_dynamics: bool = False) -> FormResult:
         """graph_form: load the mechanism (a YAML, JSON or URDF path, or a
         :class:`~robosym.mechanism.Mechanism`), form its model by Newton–Euler into the
         calculating graph (phase Starting graph).  Refuses to replace a stored model unless
@@ -156,10 +157,11 @@ class Model:
         the independent coordinates) or "independent" (each mimic joint is a coordinate);
         see :mod:`robosym.mimic`.  ``frames``: links (body names or 1-based numbers) whose
         pose T:<link> and Jacobian J:<link> are formed too; ``coriolis_matrix``: the
-        Coriolis matrix Cm is formed too.  ``identification``: the ten standard inertial
-        parameters of every link and Ia, Fv, Fc, Fo of every joint are symbolic (their order:
-        :func:`robosym.regressor.parameter_names`) and the regressor Y is formed
-        (``symbolic_inertia`` is its inertial half alone); then :meth:`base`."""
+        Coriolis matrix Cm is formed too; ``forward_dynamics``: the forward dynamics FD
+        (q̈ from τ, :mod:`robosym.forward_dynamics`) is formed too.  ``identification``: the
+        ten standard inertial parameters of every link and Ia, Fv, Fc, Fo of every joint are
+        symbolic (their order: :func:`robosym.regressor.parameter_names`) and the regressor Y
+        is formed (``symbolic_inertia`` is its inertial half alone); then :meth:`base`."""
         from robosym.loaders import load_mechanism
         from robosym.mimic import MIMIC_MODES, independent
         from robosym.newton_euler import form_graph
@@ -176,7 +178,8 @@ class Model:
         if not replace and self._exists():
             self._refuse_replace()
         graph = form_graph(mech, symbolic_inertia=symbolic_inertia, frames=frames,
-                           coriolis_matrix=coriolis_matrix, identification=identification)
+                           coriolis_matrix=coriolis_matrix, identification=identification,
+                           forward_dynamics=forward_dynamics)
         ensure_database(self.db)
         self.activity = ("form", ph.FORM.target)
         with self.session(write=True) as s:
@@ -192,7 +195,8 @@ class Model:
                  "mimic": mimic, **({"identification": True} if identification else {}),
                  "source_path": mechanism if isinstance(mechanism, str) else None,
                  **({"frames": [str(f) for f in frames]} if frames else {}),
-                 **({"coriolis_matrix": True} if coriolis_matrix else {})},
+                 **({"coriolis_matrix": True} if coriolis_matrix else {}),
+                 **({"forward_dynamics": True} if forward_dynamics else {})},
             )
             cost = graph_cost(graph)
             rows = store.count_rows(s, gid)
@@ -394,7 +398,8 @@ class Model:
     def evaluate(self, q: Any, qd: Any = None, qdd: Any = None, sigma: Any = None,
                  params: Mapping[str, float] | None = None,
                  batch: bool | None = None,
-                 quantities: Sequence[str] | None = None) -> dict[str, np.ndarray]:
+                 quantities: Sequence[str] | None = None,
+                 tau: Any = None) -> dict[str, np.ndarray]:
         """num_values: H (n×n), C (n×n×n), G (n), B (n×k, closed chains), given q̇ the
         velocity torques V = q̇ᵀCq̇ (n) and the Coriolis matrix Cm (n×n), given q̇ and q̈
         P (n), and the formed frames' T:<link> (3×4) and J:<link> (6×n), as NumPy arrays.  One
@@ -402,16 +407,19 @@ class Model:
         num_values); many (q of shape (N, n)) by the NumPy plan, with a leading axis of
         length N.  ``params`` overrides named parameters for
         this evaluation only.  ``quantities``: only those outputs (H, C, G, B, P, V, Cm,
-        'T:LINK', 'J:LINK'; the batch path then computes only what they need)."""
+        'T:LINK', 'J:LINK', F, Y, Yb, FD; the batch path then computes only what they need).
+        Given ``tau`` (the joint torques; q̇ defaults to 0) a model formed with
+        ``forward_dynamics`` gives FD = q̈ = H⁻¹(τ − q̇ᵀCq̇ − hG − F) (n)."""
         from robosym.evaluate import num_values, with_derived
 
         single = np.ndim(q) == 1
         use_batch = (not single) if batch is None else batch
         if use_batch:
-            parts = list(self.evaluate_batches(q, qd, qdd, sigma, params, quantities))
+            parts = list(self.evaluate_batches(q, qd, qdd, sigma, params, quantities,
+                                               tau=tau))
             out = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
         else:
-            st, want = self._eval_inputs(q, qd, qdd, sigma, quantities)
+            st, want = self._eval_inputs(q, qd, qdd, sigma, quantities, tau)
             with self.session(write=True) as s:
                 info = store.require_model(s)
                 steps.check_read("eval", info.graph_phase)
@@ -421,7 +429,8 @@ class Model:
     def evaluate_batches(self, q: Any, qd: Any = None, qdd: Any = None, sigma: Any = None,
                          params: Mapping[str, float] | None = None,
                          quantities: Sequence[str] | None = None,
-                         chunk: int = 4096) -> Iterator[dict[str, np.ndarray]]:
+                         chunk: int = 4096, tau: Any = None
+                         ) -> Iterator[dict[str, np.ndarray]]:
         """The batch path of :meth:`evaluate` in pieces: the inputs are checked and the plan
         compiled now (only what ``quantities`` need), then each step of the returned iterator
         evaluates the next ``chunk`` states and gives their arrays (leading axis: those
@@ -434,7 +443,7 @@ class Model:
             with_derived,
         )
 
-        st, want = self._eval_inputs(q, qd, qdd, sigma, quantities)
+        st, want = self._eval_inputs(q, qd, qdd, sigma, quantities, tau)
         with self.session() as s:
             info = store.require_model(s)
             steps.check_read("eval", info.graph_phase)
@@ -450,7 +459,8 @@ class Model:
         return pieces()
 
     def _eval_inputs(self, q: Any, qd: Any, qdd: Any, sigma: Any,
-                     quantities: Sequence[str] | None) -> tuple[State, list[str] | None]:
+                     quantities: Sequence[str] | None, tau: Any = None
+                     ) -> tuple[State, list[str] | None]:
         """The checked state and the outputs asked for (None: all)."""
         from robosym.evaluate import make_state, select_outputs
 
@@ -462,7 +472,10 @@ class Model:
                              "has no closure")
         if qdd is not None and qd is None:
             raise InputError("qdd needs qd too (P = H q̈ + q̇ᵀCq̇ + hG): give both")
-        st = make_state(info.n, info.n_constraints, q, qd, qdd, sigma)
+        if tau is not None and not info.options.get("forward_dynamics"):
+            raise InputError("tau is for the forward dynamics; this model was formed without "
+                             "it (form with --forward-dynamics)")
+        st = make_state(info.n, info.n_constraints, q, qd, qdd, sigma, tau)
         if st.sigma is None and info.n_constraints and st.qdd is not None:
             st.sigma = np.zeros((st.count, info.n_constraints))
         return st, select_outputs(quantities or (), elements, info.n_constraints, st)
@@ -556,7 +569,7 @@ class Model:
 
     def run(self, mechanism: str, *, lang: str = "c", replace: bool = False,
             name: str | None = None, frames: Sequence[str] = (),
-            coriolis_matrix: bool = False,
+            coriolis_matrix: bool = False, forward_dynamics: bool = False,
             before_step: Callable[[str], None] | None = None,
             progress: Callable[[StepResult], None] | None = None,
             mimic: str = "coupled") -> RunResult:
@@ -578,7 +591,8 @@ class Model:
                     and not info.options.get("symbolic_inertia") \
                     and info.options.get("mimic", "coupled") == mimic \
                     and info.options.get("frames", []) == [str(f) for f in frames] \
-                    and bool(info.options.get("coriolis_matrix")) == coriolis_matrix
+                    and bool(info.options.get("coriolis_matrix")) == coriolis_matrix \
+                    and bool(info.options.get("forward_dynamics")) == forward_dynamics
             if not same:
                 self._refuse_replace(info)
             resumed = ph.describe(info.graph_phase, info.expr_phase)
@@ -586,7 +600,8 @@ class Model:
             if before_step:
                 before_step("graph_form")
             formed = self.form(mechanism, replace=replace, mimic=mimic, frames=frames,
-                               coriolis_matrix=coriolis_matrix)
+                               coriolis_matrix=coriolis_matrix,
+                               forward_dynamics=forward_dynamics)
         start = self.status()
         done: list[StepResult] = []
         if not (resumed and start.reduced and start.phase["graph_code"] == ph.REDUCED_GRAPH):

@@ -62,6 +62,7 @@ from . import friction
 from . import poly as P
 from .closure import form_closure_matrix
 from .errors import InputError
+from .forward_dynamics import form_FD
 from .frame_kinematics import form_frames
 from .graph import CalculatingGraph, Element
 from .graph_builder import (
@@ -449,7 +450,8 @@ P_FORMS = ("recursive", "formula")
 def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
                p_form: str = "recursive", mimic: str = "coupled",
                frames: Sequence[str | int] = (),
-               coriolis_matrix: bool = False, identification: bool = False) -> CalculatingGraph:
+               coriolis_matrix: bool = False, identification: bool = False,
+               forward_dynamics: bool = False) -> CalculatingGraph:
     """Form P = H q̈ + q̇ᵀC q̇ + hG + Bσ of ``mech`` into a calculating graph.
 
     Type-2 inputs: S{i}, C{i} (revolute) or q{i} (prismatic), qd{i}, qdd{i}, sigma{l}.
@@ -472,7 +474,9 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
     off by default so that the printed model, its signature and its operation count stay
     those of P = H q̈ + q̇ᵀC q̇ + hG + Bσ) and, for the links ``frames``
     (body names or 1-based numbers), their pose T:<link> and Jacobian J:<link>
-    (:func:`robosym.frame_kinematics.form_frames`; see :mod:`robosym.quantities`).
+    (:func:`robosym.frame_kinematics.form_frames`; see :mod:`robosym.quantities`), and with
+    ``forward_dynamics`` the inputs τ and the right-hand side FD = τ − q̇ᵀCq̇ − hG − F of the
+    forward dynamics (:func:`robosym.forward_dynamics.form_FD`).
 
     Joint friction and armature (:mod:`robosym.friction`): the quantity F and Iaᵢ on Hᵢᵢ,
     whenever the mechanism has them.  ``identification`` (:mod:`robosym.regressor`): the ten
@@ -512,6 +516,8 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
     if coriolis_matrix:
         form_Cm(b, inputs, codes[1], elements)
     form_frames(b, mech, kin, frames, elements)
+    if forward_dynamics:
+        form_FD(b, mech, kin, inputs, grav, symbolic_inertia, elements, codes[3], F_code)
     if mech.mimics:
         elements = couple_elements(b, mech, elements)
     return b.graph(elements)

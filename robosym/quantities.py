@@ -21,6 +21,9 @@ J:<link>   6 × n         (r, j, b): rows v (1–3) then ω (4–6)         J:<l
 F          n             every i: Fv q̇ + Fc sign(q̇) + Fo              F[i]  (friction)
 Y          n × 14n       every (i, c): ∂Pᵢ/∂π_c                      Y[i,c]  (identification)
 Yb         n × b         (i, a, b): the base regressor, b its width  Yb[i,a]  (robosym base)
+FD         n             (i, 0, λᵢ+1): b = τ − q̇ᵀCq̇ − hG; q̈ = H⁻¹b    FD[i]     (on request)
+FDsigma    k             no elements: σ of the constrained solve      FDsigma[l]
+gamma      k             every l: γ = (d/dt Bᵀ) q̇                     gamma[l]  (closed, FD)
 =========  ============  ==========================================  =====================
 
 π is the standard parameter vector of :mod:`robosym.regressor` (14 per joint), b the number
@@ -34,6 +37,13 @@ the body-frame origin and ω the angular velocity, both in base axes.  ``<link>`
 name as the mechanism names it; ``T:3`` / ``J:3`` (the 1-based body number) are aliases.
 Their elements carry the 0-based body index in ``k`` (it is not an array index), so the
 elements of one frame can be found without knowing its name.
+
+Forward dynamics.  ``FD`` is kept in factored form: its graph elements hold the right-hand side
+b = τ − q̇ᵀCq̇ − hG (τ an input), and its value q̈ = H⁻¹b is the sparse LTDL solve that
+evaluation and the printers apply after the graph (:mod:`robosym.forward_dynamics`); the
+element's ``k`` is λᵢ + 1, the 1-based parent coordinate of joint i (0: the base).  For a
+closed chain the solve is the constrained one, [H B; Bᵀ 0][q̈; σ] = [b; −γ], with γ formed
+(``gamma``) and σ (``FDsigma``) an output of the solve only.
 
 Empty (structurally zero) elements are never stored.
 """
@@ -94,10 +104,20 @@ SPECS: dict[str, QuantitySpec] = {s.kind: s for s in (
     QuantitySpec("Yb", lambda n, k, w: (n, w), "", "Yb[i,a]",
                  "base regressor: P = Yb beta (base parameters)", default=False,
                  carries=True),
+    QuantitySpec("FD", lambda n, k, w: (n,), "", "FD[i]",
+                 "forward dynamics qdd = H^-1 (tau - qd'C qd - hG - F)", default=False,
+                 expand=False),
+    QuantitySpec("FDsigma", lambda n, k, w: (k,), "", "FDsigma[l]",
+                 "closure reactions sigma of the constrained forward dynamics", default=False,
+                 expand=False),
+    QuantitySpec("gamma", lambda n, k, w: (k,), "", "gamma[l]",
+                 "closure bias acceleration gamma = (d/dt B') qd", default=False,
+                 expand=False),
 )}
 
 BASE: tuple[str, ...] = ("H", "C", "G", "B", "P")  # the dynamic model (graph.QUANTITIES)
-ORDER: tuple[str, ...] = ("H", "C", "G", "B", "P", "Cm", "F", "Y", "Yb", "T", "J")
+ORDER: tuple[str, ...] = ("H", "C", "G", "B", "P", "Cm", "F", "FD", "FDsigma", "gamma", "Y", "Yb",
+                          "T", "J")
 
 
 def kind_of(name: str) -> str:
@@ -132,7 +152,7 @@ def frame_names(link: str) -> tuple[str, str]:
 
 
 def order_key(name: str) -> tuple[int, str]:
-    """Sort key: H, C, G, B, P, Cm, then the frames' T and J in name order."""
+    """Sort key: the order of ORDER (H, C, G, B, P, Cm, F, FD, …), the frames in name order."""
     return ORDER.index(kind_of(name)), link_of(name) or ""
 
 
