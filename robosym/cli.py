@@ -271,7 +271,9 @@ def _print_tables(joints: list[str], out: dict[str, np.ndarray],
                 echo(f"C[{k + 1}] (Coriolis/centrifugal, joint {k + 1}):\n" + _fmt_matrix(C[k]))
         elif key in out:
             echo(f"{TITLES[key]}:\n" + _fmt_matrix(out[key]))
-    for key in _keys(out)[len(KEYS):]:
+    for key in _keys(out):
+        if key in ("H", "G", "C", "B", "V", "P", "Cm") or key not in out:
+            continue
         what = qty.spec(key).what if qty.is_quantity(key) else key
         echo(f"{key} ({what}):\n" + _fmt_matrix(out[key]))
 

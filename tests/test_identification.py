@@ -34,7 +34,7 @@ from robosym.newton_euler import form_graph
 from robosym.printing import PrintHeader, print_graph
 from robosym.regressor import parameter_names
 from tests.pin_document import build_model
-from tests.pinref import model_from_mechanism
+from tests.pinref import model_from_mechanism, pin_configuration
 from tests.test_printing import GCC, c_parameters, c_signature, compile_c, run_python
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -464,3 +464,26 @@ def test_single_elements_of_F_and_Y_print_and_Yb_is_refused_in_one_line() -> Non
     assert "Y[1,6] = qdd1" in text and "F[2] = " in text  # ∂P1/∂ZZ1 = q̈1
     with pytest.raises(InputError, match="bad element name 'Yb"):
         print_graph(graph, header, "text", ["Yb[1,2]"])
+
+
+def test_forward_dynamics_with_friction_and_armature_matches_aba() -> None:
+    """FD = H⁻¹(τ − q̇ᵀCq̇ − hG − F) with the armature in H: pin.aba with model.armature set
+    and the friction torques taken off τ (a joint at rest has no Coulomb torque)."""
+    from robosym.evaluate import evaluate_graph
+
+    doc = scara_with_friction()
+    mech = load_mechanism_text(yaml.safe_dump(doc), "yaml", "scara_friction.yaml")
+    g = form_graph(mech, forward_dynamics=True)
+    n = mech.n
+    q, qd, _ = states(n, 6, 11)
+    tau = np.random.default_rng(12).normal(scale=5.0, size=(6, n))
+    out = evaluate_graph(g, n, 0, q, qd, tau=tau, params={"fv2": 0.6})
+    ia, fv, fc, fo = joint_arrays(doc)
+    model = model_from_mechanism(mech)
+    model.armature = ia
+    data = model.createData()
+    for s in range(len(q)):
+        friction = fv * qd[s] + fc * np.sign(qd[s]) + fo
+        ref = pin.aba(model, data, pin_configuration(model, q[s]), qd[s],
+                      tau[s] - friction)
+        assert rel_err(out["FD"][s], ref) <= TOL, s
