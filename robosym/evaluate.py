@@ -51,8 +51,9 @@ class State:
 
 
 def make_state(n: int, k: int, q: object, qd: object = None, qdd: object = None,
-               sigma: object = None) -> State:
-    """Validate and shape the inputs: each is (n,) or (N, n); σ is (k,) or (N, k)."""
+               sigma: object = None, nq: int | None = None) -> State:
+    """Validate and shape the inputs: each is (n,) or (N, n); σ is (k,) or (N, k); q has
+    ``nq`` entries when given (a floating base: nq = n + 1, :mod:`robosym.floating`)."""
 
     def arr(x: object, width: int, name: str) -> np.ndarray | None:
         if x is None:
@@ -69,7 +70,7 @@ def make_state(n: int, k: int, q: object, qd: object = None, qdd: object = None,
             raise InputError(f"{name} contains NaN or infinity")
         return a
 
-    qa = arr(q, n, "q")
+    qa = arr(q, n if nq is None else nq, "q")
     assert qa is not None
     st = State(qa, arr(qd, n, "qd"), arr(qdd, n, "qdd"), arr(sigma, k, "sigma") if k else None)
     for other, name in ((st.qd, "qd"), (st.qdd, "qdd"), (st.sigma, "sigma")):
@@ -255,19 +256,21 @@ def assemble(elements: list[Element], value_of, n: int, k: int, N: int,  # type:
 
 def evaluate_graph(graph: CalculatingGraph, n: int, n_constraints: int, q: object,
                    qd: object = None, qdd: object = None, sigma: object = None,
-                   params: Mapping[str, float] | None = None) -> dict[str, np.ndarray]:
-    """Batch evaluation of an in-memory graph (compiles a :class:`Plan`): q (N, n) or (n,);
-    q̇, q̈ default to zeros and σ to zeros, so "P" is always in the result.  Parameters the
-    graph does not use (a link length that drops out of the dynamics) are ignored."""
+                   params: Mapping[str, float] | None = None,
+                   nq: int | None = None) -> dict[str, np.ndarray]:
+    """Batch evaluation of an in-memory graph (compiles a :class:`Plan`): q (N, nq) or (nq,)
+    (nq = n unless given: n + 1 for a floating base); q̇, q̈ default to zeros and σ to
+    zeros, so "P" is always in the result.  Parameters the graph does not use (a link length
+    that drops out of the dynamics) are ignored."""
     qa = np.atleast_2d(np.asarray(q, dtype=float))
     if params is not None:
         used = {v.name for v in graph.variables if v.type == PARAMETER}
         params = {k: v for k, v in params.items() if k in used}
-    zeros = np.zeros_like(qa)
+    zeros = np.zeros((qa.shape[0], n))
     st = make_state(n, n_constraints, qa, zeros if qd is None else qd,
                     zeros if qdd is None else qdd,
                     (np.zeros((qa.shape[0], n_constraints)) if sigma is None else sigma)
-                    if n_constraints else None)
+                    if n_constraints else None, nq)
     return Plan(graph).evaluate(n, n_constraints, st, params)
 
 

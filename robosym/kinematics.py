@@ -16,37 +16,44 @@ import numpy as np
 
 from . import poly as P
 from .errors import InputError
+from .floating import RootInputs
 from .graph_builder import GraphBuilder, Mat3, Poly, Vec3
-from .mechanism import Body, Lin, Mechanism, snap_array
+from .mechanism import Base, Body, Lin, Mechanism, snap_array
 from .numeric import skew
 
 
 @dataclass
 class JointInputs:
     """Codes of the type-2 inputs: ``sc[i]`` = (S, C) of a revolute joint or q of a
-    prismatic one; q̇, q̈ per joint; σ per constrained direction."""
+    prismatic one; q̇, q̈ per joint; σ per constrained direction; ``root``: the inputs of a
+    floating base (:mod:`robosym.floating`), else None."""
 
     sc: list[tuple[int, int] | int]
     qd: list[int]
     qdd: list[int]
     sigma: list[int]
+    root: RootInputs | None = None
 
 
 def joint_inputs(b: GraphBuilder, mech: Mechanism) -> JointInputs:
     """S{i}, C{i} (revolute) or q{i} (prismatic), then qd{i}, qdd{i}, sigma{l}, in that order.
-    Refuses unknown joint kinds and a parent listed after its child."""
+    Refuses unknown joint kinds and a parent listed after its child.  The input index is the
+    position in q (offset 7 with a floating base) or in v (offset 6), the name counts it
+    from 1."""
     sc: list[tuple[int, int] | int] = []
+    oq, ov = mech.q_offset, mech.v_offset
     for i, body in enumerate(mech.bodies):
+        x = oq + i
         if body.joint_kind == "revolute":
-            sc.append((b.input("sin", i, f"S{i + 1}"), b.input("cos", i, f"C{i + 1}")))
+            sc.append((b.input("sin", x, f"S{x + 1}"), b.input("cos", x, f"C{x + 1}")))
         elif body.joint_kind == "prismatic":
-            sc.append(b.input("q", i, f"q{i + 1}"))
+            sc.append(b.input("q", x, f"q{x + 1}"))
         else:
             raise InputError(f"joint {body.joint_name!r}: unknown kind {body.joint_kind!r}")
         if body.parent >= i:
             raise InputError(f"body {body.name!r}: its parent must come before it")
-    qd = [b.input("qd", i, f"qd{i + 1}") for i in range(mech.n)]
-    qdd = [b.input("qdd", i, f"qdd{i + 1}") for i in range(mech.n)]
+    qd = [b.input("qd", ov + i, f"qd{ov + i + 1}") for i in range(mech.n)]
+    qdd = [b.input("qdd", ov + i, f"qdd{ov + i + 1}") for i in range(mech.n)]
     sigma = [b.input("sigma", l, f"sigma{l + 1}") for l in range(mech.n_constraints)]
     return JointInputs(sc, qd, qdd, sigma)
 
@@ -109,7 +116,7 @@ def joint_kinematics(b: GraphBuilder, mech: Mechanism, sc: list[tuple[int, int] 
                       [x.joint_kind for x in mech.bodies], dict(params))
 
 
-def inertial_polys(body: Body, lin: Callable[[Lin], Poly]
+def inertial_polys(body: Body | Base, lin: Callable[[Lin], Poly]
                     ) -> tuple[Poly, list[Poly], list[list[Poly]]]:
     """m, h = m·c and I_O = I_c + m(|c|²1 − c cᵀ) as polynomials (``lin`` maps a Lin)."""
     m = lin(body.mass)
@@ -134,8 +141,12 @@ def body_inertia(b: GraphBuilder, mech: Mechanism, i: int, symbolic: bool
                   ) -> tuple[Poly, Vec3, Mat3]:
     """(m, h, I_O) of body i as atoms.  Symbolic: the ten type-1 parameters m{i}, MX{i},
     MY{i}, MZ{i}, XX{i}, XY{i}, XZ{i}, YY{i}, YZ{i}, ZZ{i} with their nominal values, every
-    one of them even when its nominal value is 0, so the model is linear in all ten."""
-    body, params = mech.bodies[i], mech.parameters
+    one of them even when its nominal value is 0, so the model is linear in all ten.
+    i = −1: the floating base's root link (:mod:`robosym.floating`), parameters m0, MX0, …"""
+    body: Body | Base | None = mech.base if i < 0 else mech.bodies[i]
+    if body is None:
+        raise InputError("the base has no inertial data (the mechanism does not float)")
+    params = mech.parameters
     if symbolic:
         # Nominal values from a scratch code space (negative codes): the mechanism's own
         # inertial parameters must not become graph variables.

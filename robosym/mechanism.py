@@ -21,6 +21,11 @@ Conventions (see docs/DESIGN.md section 4):
 * Inertial data are given in the body frame: ``mass``, ``com`` (centre of mass) and
   ``inertia`` (tensor about the centre of mass, axes of the body frame).  SI units.
 * Gravity is a numeric vector in the base frame, default (0, 0, -9.81).
+* Floating base (``floating``, :mod:`robosym.floating`): the base is a free body, the
+  root link with inertial data ``base`` (the links fixed to it merged), moved by a free-flyer
+  joint in Pinocchio's convention: q = (base position 3, base orientation quaternion x, y, z,
+  w, joints), v = (base twist in the base frame: linear 3, angular 3, joint rates).  Gravity
+  is then a vector in the world frame.
 """
 
 from __future__ import annotations
@@ -149,6 +154,21 @@ class Body:
 
 
 @dataclass(frozen=True)
+class Base:
+    """The inertial data of the root link (with the links fixed to it merged), in its frame:
+    used when the base floats (:mod:`robosym.floating`), ignored for a fixed base."""
+
+    name: str
+    mass: Lin = Lin()
+    com: tuple[Lin, Lin, Lin] = (Lin(), Lin(), Lin())
+    inertia: tuple[tuple[Lin, Lin, Lin], tuple[Lin, Lin, Lin], tuple[Lin, Lin, Lin]] = (
+        (Lin(), Lin(), Lin()), (Lin(), Lin(), Lin()), (Lin(), Lin(), Lin()))
+
+
+FREE_FLYER_NAMES = ("base_vx", "base_vy", "base_vz", "base_wx", "base_wy", "base_wz")
+
+
+@dataclass(frozen=True)
 class Closure:
     """A cut joint closing a loop: the frames ``frame_a`` on body ``body_a`` and ``frame_b``
     on body ``body_b`` (0-based indices, -1 = base; rotation numeric, translation Lin, both in
@@ -212,6 +232,23 @@ class Mechanism:
     source_text: str = ""
     warnings: list[str] = field(default_factory=list)
     mimics: list[Mimic] = field(default_factory=list)
+    floating: bool = False
+    base: Base | None = None
+
+    @property
+    def v_offset(self) -> int:
+        """Position of the first joint rate in v (6 with a floating base, else 0)."""
+        return 6 if self.floating else 0
+
+    @property
+    def q_offset(self) -> int:
+        """Position of the first joint coordinate in q (7 with a floating base, else 0)."""
+        return 7 if self.floating else 0
+
+    @property
+    def nq(self) -> int:
+        """Length of the configuration q (n_coordinates, + 1 for the base quaternion)."""
+        return self.n_coordinates + (1 if self.floating else 0)
 
     @property
     def n(self) -> int:
@@ -227,16 +264,19 @@ class Mechanism:
 
     @property
     def n_coordinates(self) -> int:
-        """Number of generalized coordinates of the model (joints less mimic joints)."""
-        return self.n - len(self.mimics)
+        """Number of generalized velocities of the model (joints less mimic joints, plus the
+        six of a floating base): the size of H."""
+        return self.v_offset + self.n - len(self.mimics)
 
     @property
     def coordinate_names(self) -> list[str]:
-        return [self.bodies[i].joint_name for i in self.coordinates]
+        base = list(FREE_FLYER_NAMES) if self.floating else []
+        return base + [self.bodies[i].joint_name for i in self.coordinates]
 
     @property
     def coordinate_kinds(self) -> list[str]:
-        return [self.bodies[i].joint_kind for i in self.coordinates]
+        base = ["floating"] * 6 if self.floating else []
+        return base + [self.bodies[i].joint_kind for i in self.coordinates]
 
     @property
     def joint_names(self) -> list[str]:
@@ -279,9 +319,13 @@ class Mechanism:
             )
             for c in self.closures
         ]
+        base = None if self.base is None else Base(
+            self.base.name, num(self.base.mass), vec(self.base.com),
+            (vec(self.base.inertia[0]), vec(self.base.inertia[1]), vec(self.base.inertia[2])))
         return Mechanism(
             self.name, bodies, self.gravity.copy(), {}, closures,
             self.source_format, self.source_text, list(self.warnings), list(self.mimics),
+            self.floating, base,
         )
 
     def children(self, i: int) -> list[int]:

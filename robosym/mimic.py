@@ -72,21 +72,23 @@ def mimic_inputs(b: GraphBuilder, mech: Mechanism) -> JointInputs:
     """
     coords = mech.coordinates
     coord = {i: a for a, i in enumerate(coords)}
+    oq, ov = mech.q_offset, mech.v_offset  # a floating base comes first (robosym.floating)
     sc: list[tuple[int, int] | int | None] = [None] * mech.n
     q_in: dict[int, int] = {}  # coordinate -> its "q" input (prismatic, or a mimic needs it)
     for a, i in enumerate(coords):
         body = mech.bodies[i]
         if body.joint_kind == "revolute":
-            sc[i] = (b.input("sin", a, f"S{a + 1}"), b.input("cos", a, f"C{a + 1}"))
+            x = oq + a
+            sc[i] = (b.input("sin", x, f"S{x + 1}"), b.input("cos", x, f"C{x + 1}"))
         else:
-            sc[i] = q_in[a] = b.input("q", a, f"q{a + 1}")
+            sc[i] = q_in[a] = b.input("q", oq + a, f"q{oq + a + 1}")
     trig: dict[tuple[int, float], tuple[int, int]] = {}
     for m in mech.mimics:
         a, k, o = coord[m.source], float(m.multiplier), float(m.offset)
         nm = str(m.joint + 1)
         if mech.bodies[m.joint].joint_kind == "prismatic":
             if a not in q_in:
-                q_in[a] = b.input("q", a, f"q{a + 1}")
+                q_in[a] = b.input("q", oq + a, f"q{oq + a + 1}")
             p: Poly = {}
             P.add_term_into(p, (q_in[a],), k)
             P.add_term_into(p, (), o)
@@ -96,8 +98,8 @@ def mimic_inputs(b: GraphBuilder, mech: Mechanism) -> JointInputs:
             s, c = sc[m.source]  # type: ignore[misc]
         else:
             if (a, k) not in trig:
-                trig[(a, k)] = (b.input("msin", a, f"Sm{nm}", value=k),
-                                b.input("mcos", a, f"Cm{nm}", value=k))
+                trig[(a, k)] = (b.input("msin", oq + a, f"Sm{nm}", value=k),
+                                b.input("mcos", oq + a, f"Cm{nm}", value=k))
             s, c = trig[(a, k)]
         if o == 0.0:
             sc[m.joint] = (s, c)
@@ -111,8 +113,8 @@ def mimic_inputs(b: GraphBuilder, mech: Mechanism) -> JointInputs:
         P.add_term_into(pc, (s,), -so)
         sc[m.joint] = (b.define(ps, f"SO{nm}"), b.define(pc, f"CO{nm}"))
     n = len(coords)
-    qd_in = [b.input("qd", a, f"qd{a + 1}") for a in range(n)]
-    qdd_in = [b.input("qdd", a, f"qdd{a + 1}") for a in range(n)]
+    qd_in = [b.input("qd", ov + a, f"qd{ov + a + 1}") for a in range(n)]
+    qdd_in = [b.input("qdd", ov + a, f"qdd{ov + a + 1}") for a in range(n)]
     sigma = [b.input("sigma", l, f"sigma{l + 1}") for l in range(mech.n_constraints)]
     J = jacobian(mech)
     qd, qdd = [], []
@@ -129,8 +131,11 @@ def couple_elements(b: GraphBuilder, mech: Mechanism, elements: list[Element]
     ``elements`` (H stored for i ≤ j, C for j ≤ k; the sums run over both halves):
 
         H'ₐᵦ = Σᵢⱼ Jᵢₐ Jⱼᵦ Hᵢⱼ (a ≤ b),  C'ₐᵦ꜀ = Σᵢⱼₖ Jᵢₐ Jⱼᵦ Jₖ꜀ Cᵢⱼₖ (b ≤ c),
-        G'ₐ = Σᵢ Jᵢₐ Gᵢ,  B'ₐₗ = Σᵢ Jᵢₐ Bᵢₗ,  P'ₐ = Σᵢ Jᵢₐ Pᵢ."""
-    J = jacobian(mech)
+        G'ₐ = Σᵢ Jᵢₐ Gᵢ,  B'ₐₗ = Σᵢ Jᵢₐ Bᵢₗ,  P'ₐ = Σᵢ Jᵢₐ Pᵢ.
+    With a floating base the six base velocities come first, J's identity there."""
+    off = mech.v_offset
+    J = [[(k, 1.0)] for k in range(off)] + [[(off + a, k) for a, k in row]
+                                            for row in jacobian(mech)]
     acc: dict[tuple[str, int, int, int], Poly] = {}
 
     def add(key: tuple[str, int, int, int], code: int, c: float) -> None:

@@ -74,6 +74,7 @@ from .graph_builder import (
     nonzero,
     vadd_into,
 )
+from .floating import RootInputs, gravity_in_base, root_inputs, unit
 from .kinematics import JointInputs, Kinematics, body_inertia, joint_inputs, joint_kinematics
 from .mechanism import Mechanism, snap_array
 from .mimic import MIMIC_MODES, couple_elements, independent, mimic_inputs
@@ -181,7 +182,8 @@ def _joint_term(b: GraphBuilder, w_i: BasisVec, a: Vec3, i: int, c: float, name:
 
 
 # ---- the two recursions -------------------------------------------------------------------
-def forward_recursion(b: GraphBuilder, mech: Mechanism, kin: Kinematics, grav: np.ndarray
+def forward_recursion(b: GraphBuilder, mech: Mechanism, kin: Kinematics, grav: np.ndarray,
+                      root: RootInputs | None = None
                       ) -> tuple[list[BasisVec], list[BasisVec], list[BasisVec]]:
     """(ω, ω̇, v̇) of every body, body axes, over the basis (ω keyed by j: coefficient of q̇ⱼ).
 
@@ -193,14 +195,20 @@ def forward_recursion(b: GraphBuilder, mech: Mechanism, kin: Kinematics, grav: n
         v̇ᵢ  = Qᵀ(v̇ₚ + ω̇ₚ × r + ωₚ × (ωₚ × r)) [+ a q̈ᵢ + 2 (Qᵀωₚ) × a q̇ᵢ]   (prismatic)
 
     The joint terms have keys of their own (i is no ancestor of p), so they are new entries.
+    With a floating base (``root``) the base motion is :func:`root_motion`'s and joint i's
+    keys are 6 + i (:mod:`robosym.floating`).
     """
     W: list[BasisVec] = []   # ωᵢ keyed by joint j (coefficient of q̇ⱼ)
     WD: list[BasisVec] = []  # ω̇ᵢ over the basis
     VD: list[BasisVec] = []  # v̇ᵢ (body origin) over the basis
+    off = mech.v_offset
+    base = root_motion(b, root, grav) if root is not None else None
     for i, body in enumerate(mech.bodies):
         Q, r, a = kin.Q[i], kin.r[i], cvec(kin.axis[i])
         parent = body.parent
-        if parent < 0:
+        if parent < 0 and base is not None:
+            w_p, wd_p, vd_p = base
+        elif parent < 0:
             w_p: BasisVec = {}
             wd_p: BasisVec = {}
             vd_p: BasisVec = {GRAVITY: cvec(grav)} if np.any(grav) else {}
@@ -218,12 +226,12 @@ def forward_recursion(b: GraphBuilder, mech: Mechanism, kin: Kinematics, grav: n
         w_i = _rotate(b, Q, w_p, True, f"w{nm}")
         wd_i = _rotate(b, Q, wd_p, True, f"wd{nm}")
         if body.joint_kind == "revolute":
-            wd_i[("a", i)] = a
-            wd_i.update(_joint_term(b, w_i, a, i, 1.0, f"wd{nm}"))
-            w_i[i] = a
+            wd_i[("a", off + i)] = a
+            wd_i.update(_joint_term(b, w_i, a, off + i, 1.0, f"wd{nm}"))
+            w_i[off + i] = a
         else:
-            vd_i[("a", i)] = a
-            vd_i.update(_joint_term(b, w_i, a, i, 2.0, f"vd{nm}"))
+            vd_i[("a", off + i)] = a
+            vd_i.update(_joint_term(b, w_i, a, off + i, 2.0, f"vd{nm}"))
         W.append(w_i)
         WD.append(wd_i)
         VD.append(vd_i)
@@ -231,7 +239,8 @@ def forward_recursion(b: GraphBuilder, mech: Mechanism, kin: Kinematics, grav: n
 
 
 def backward_recursion(b: GraphBuilder, mech: Mechanism, kin: Kinematics, W: list[BasisVec],
-                       WD: list[BasisVec], VD: list[BasisVec], symbolic_inertia: bool) -> Tau:
+                       WD: list[BasisVec], VD: list[BasisVec], symbolic_inertia: bool,
+                       root: RootInputs | None = None, grav: np.ndarray | None = None) -> Tau:
     """τᵢ over the basis, from the body wrenches about the body origins (leaves first).
 
     With m, h = m·c and I_O of :func:`~robosym.kinematics.body_inertia`:
@@ -242,39 +251,21 @@ def backward_recursion(b: GraphBuilder, mech: Mechanism, kin: Kinematics, W: lis
         τᵢ = a·nᵢ (revolute) or a·fᵢ (prismatic).
 
     ωᵢ × (I_O ωᵢ) over the q̇ⱼq̇ₖ basis: wⱼ × I wₖ + wₖ × I wⱼ for j < k, wⱼ × I wⱼ for j = k.
+    With a floating base (``root``) τᵢ is at 6 + i and τ₀…τ₅ are the base's
+    (:func:`root_tau`).
     """
     n = mech.n
+    off = mech.v_offset
     f_tot: list[BasisVec | None] = [None] * n
     n_tot: list[BasisVec | None] = [None] * n
-    tau: Tau = [{} for _ in range(n)]
+    tau: Tau = [{} for _ in range(off + n)]
     for i in reversed(range(n)):
         nm = str(i + 1)
         m, h, I = body_inertia(b, mech, i, symbolic_inertia)
-        w_i, wd_i, vd_i = W[i], WD[i], VD[i]
-        F, N = _Acc(), _Acc()
-        for key, v in vd_i.items():
-            F.add_scaled(key, m, v)
-            N.add_cross(key, h, v)
-        for key, v in wd_i.items():
-            F.add_cross(key, v, h)
-            N.add_vec(key, matvec(I, v, False))
-        _add_omega_omega_cross(b, F, w_i, h, f"F{nm}")
-        if w_i and any(any(row) for row in I):
-            Iw = {j: tuple(b.node(x, f"Iw{nm}_{j + 1}{'xyz'[c]}")
-                           for c, x in enumerate(matvec(I, wj, False)))
-                  for j, wj in w_i.items()}
-            for j, k in _pairs(w_i):
-                N.add_cross(("v", j, k), w_i[j], Iw[k])
-                if j != k:
-                    N.add_cross(("v", j, k), w_i[k], Iw[j])
+        F, N = _body_wrench(b, m, h, I, W[i], WD[i], VD[i], nm)
         children = mech.children(i)
         for c in children:
-            fc = _rotate(b, kin.Q[c], f_tot[c], False, f"Qf{c + 1}")  # type: ignore[arg-type]
-            for key, v in fc.items():
-                F.add_vec(key, v)
-                N.add_cross(key, kin.r[c], v)
-            for key, v in n_tot[c].items():  # type: ignore[union-attr]
-                N.add_vec(key, matvec(kin.Q[c], v, False))
+            _add_child_wrench(b, kin, F, N, c, f_tot[c], n_tot[c])  # type: ignore[arg-type]
         f_i = F.finish(b, f"f{nm}")
         n_i = N.finish(b, f"n{nm}")
         f_tot[i], n_tot[i] = f_i, n_i
@@ -286,11 +277,83 @@ def backward_recursion(b: GraphBuilder, mech: Mechanism, kin: Kinematics, W: lis
                 if ax[c] != 0.0 and v[c]:
                     P.add_into(t, v[c], float(ax[c]))
             if t:
-                tau[i][key] = t
+                tau[off + i][key] = t
         # Children's wrenches are no longer needed once folded into the parent.
         for c in children:
             f_tot[c] = n_tot[c] = None
+    if root is not None:
+        assert grav is not None
+        root_tau(b, mech, kin, root, grav, f_tot, n_tot, symbolic_inertia, tau)
     return tau
+
+
+def _body_wrench(b: GraphBuilder, m: Poly, h: Vec3, I: Mat3, w_i: BasisVec, wd_i: BasisVec,
+                 vd_i: BasisVec, nm: str) -> tuple[_Acc, _Acc]:
+    """(Fᵢ, Nᵢ) of one body about its origin over the basis (:func:`backward_recursion`)."""
+    F, N = _Acc(), _Acc()
+    for key, v in vd_i.items():
+        F.add_scaled(key, m, v)
+        N.add_cross(key, h, v)
+    for key, v in wd_i.items():
+        F.add_cross(key, v, h)
+        N.add_vec(key, matvec(I, v, False))
+    _add_omega_omega_cross(b, F, w_i, h, f"F{nm}")
+    if w_i and any(any(row) for row in I):
+        Iw = {j: tuple(b.node(x, f"Iw{nm}_{j + 1}{'xyz'[c]}")
+                       for c, x in enumerate(matvec(I, wj, False)))
+              for j, wj in w_i.items()}
+        for j, k in _pairs(w_i):
+            N.add_cross(("v", j, k), w_i[j], Iw[k])
+            if j != k:
+                N.add_cross(("v", j, k), w_i[k], Iw[j])
+    return F, N
+
+
+def _add_child_wrench(b: GraphBuilder, kin: Kinematics, F: _Acc, N: _Acc, c: int,
+                      f_c: BasisVec, n_c: BasisVec) -> None:
+    """F += Q_c f_c,  N += Q_c n_c + r_c × Q_c f_c (child c's wrench in its parent's axes)."""
+    fc = _rotate(b, kin.Q[c], f_c, False, f"Qf{c + 1}")
+    for key, v in fc.items():
+        F.add_vec(key, v)
+        N.add_cross(key, kin.r[c], v)
+    for key, v in n_c.items():
+        N.add_vec(key, matvec(kin.Q[c], v, False))
+
+
+# ---- the floating root (robosym.floating) -------------------------------------------------
+def root_motion(b: GraphBuilder, root: RootInputs, grav: np.ndarray
+                ) -> tuple[BasisVec, BasisVec, BasisVec]:
+    """(ω₀, ω̇₀, v̇₀) of a floating base over the basis, base axes (keys 0…5 = v₀…v₅):
+    ω₀ = Σₖ eₖ v₃₊ₖ,  ω̇₀ = Σₖ eₖ v̇₃₊ₖ,  v̇₀ = Σⱼ eⱼ v̇ⱼ + ω₀ × (v₀, v₁, v₂) + Rᵀ(−g)."""
+    W0: BasisVec = {3 + k: cvec(unit(k)) for k in range(3)}
+    WD0: BasisVec = {("a", 3 + k): cvec(unit(k)) for k in range(3)}
+    VD0: BasisVec = {("a", j): cvec(unit(j)) for j in range(3)}
+    for j in range(3):
+        for k in range(3):
+            e = np.cross(unit(k), unit(j))
+            if np.any(e):
+                VD0[("v", j, 3 + k)] = cvec(e)
+    g = gravity_in_base(b, root, grav)
+    if nonzero(g):
+        VD0[GRAVITY] = g
+    return W0, WD0, VD0
+
+
+def root_tau(b: GraphBuilder, mech: Mechanism, kin: Kinematics, root: RootInputs,
+             grav: np.ndarray, f_tot: list[BasisVec | None], n_tot: list[BasisVec | None],
+             symbolic_inertia: bool, tau: Tau) -> None:
+    """τ₀…τ₅ = (f₀, n₀): the base's own wrench (inertia of the root link, body 0) plus its
+    children's, about the base origin in base axes — the free-flyer's joint torque."""
+    m, h, I = body_inertia(b, mech, -1, symbolic_inertia)
+    W0, WD0, VD0 = root_motion(b, root, grav)
+    F, N = _body_wrench(b, m, h, I, W0, WD0, VD0, "0")
+    for c in mech.children(-1):
+        _add_child_wrench(b, kin, F, N, c, f_tot[c], n_tot[c])  # type: ignore[arg-type]
+    for off, acc in ((0, F), (3, N)):
+        for key, v in acc.d.items():
+            for r in range(3):
+                if v[r]:
+                    tau[off + r][key] = v[r]
 
 
 # ---- the elements -------------------------------------------------------------------------
@@ -386,9 +449,12 @@ def form_P(b: GraphBuilder, mech: Mechanism, kin: Kinematics, inputs: JointInput
     variables (``codes`` = the H, C, G, B codes)."""
     H_code, C_code, G_code, B_code = codes
     qd, qdd, sigma = inputs.qd, inputs.qdd, inputs.sigma
-    n = mech.n
-    rtau = (recursive_tau(b, mech, kin, qd, qdd, grav, symbolic_inertia)
+    root = inputs.root
+    rtau = (recursive_tau(b, mech, kin, qd, qdd, grav, symbolic_inertia, root)
             if p_form == "recursive" else None)
+    if root is not None:  # the velocities of the floating base come first (robosym.floating)
+        qd, qdd = root.qd + qd, root.qdd + qdd
+    n = mech.v_offset + mech.n
     for i in range(n):
         p: Poly = {}
         if rtau is not None:
@@ -443,6 +509,12 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
     (:func:`robosym.frame_kinematics.form_frames`; see :mod:`robosym.quantities`).
     The on-request quantities are not formed for a mechanism with coupled mimic joints
     (their coupling to the independent coordinates is not written yet): refused.
+
+    A floating base (``mech.floating``, :mod:`robosym.floating`) adds the root stage: the
+    free-flyer inputs (:func:`~robosym.floating.root_inputs`), the base motion
+    (:func:`root_motion`) and the base wrench (:func:`root_tau`); the model is then in
+    Pinocchio's free-flyer coordinates (H is (6+n)×(6+n)).  Cm, frames and closures are
+    refused for it.
     """
     if p_form not in P_FORMS:
         raise InputError(f"p_form must be one of {P_FORMS}, not {p_form!r}")
@@ -450,12 +522,17 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
         raise InputError(f"mimic must be one of {MIMIC_MODES}, not {mimic!r}")
     if mimic == "independent":
         mech = independent(mech)
+    if mech.floating and (coriolis_matrix or frames or mech.closures):
+        raise InputError("the Coriolis matrix, frame poses/Jacobians and closed chains are "
+                         "not formed for a floating base yet")
     b = GraphBuilder()
+    root = root_inputs(b) if mech.floating else None
     inputs = mimic_inputs(b, mech) if mech.mimics else joint_inputs(b, mech)
+    inputs.root = root
     kin = joint_kinematics(b, mech, inputs.sc)
     grav = snap_array(-np.asarray(mech.gravity, dtype=float))
-    W, WD, VD = forward_recursion(b, mech, kin, grav)
-    tau = backward_recursion(b, mech, kin, W, WD, VD, symbolic_inertia)
+    W, WD, VD = forward_recursion(b, mech, kin, grav, root)
+    tau = backward_recursion(b, mech, kin, W, WD, VD, symbolic_inertia, root, grav)
     elements: list[Element] = []
     codes = (form_H(b, tau, elements), form_C(b, tau, elements), form_G(b, tau, elements),
              form_B(b, kin, mech, elements))

@@ -12,8 +12,10 @@ from __future__ import annotations
 import numpy as np
 
 from . import poly as P
+from .floating import RootInputs, gravity_in_base
 from .graph_builder import (
     GraphBuilder,
+    Mat3,
     Poly,
     Vec3,
     cross_into,
@@ -29,7 +31,8 @@ from .mechanism import Mechanism
 
 
 def recursive_tau(b: GraphBuilder, mech: Mechanism, kin: Kinematics, qd: list[int],
-                   qdd: list[int], grav: np.ndarray, symbolic_inertia: bool) -> list[Poly]:
+                   qdd: list[int], grav: np.ndarray, symbolic_inertia: bool,
+                   root: RootInputs | None = None) -> list[Poly]:
     """τᵢ of the plain recursive Newton–Euler algorithm in body frames, over q̇ᵢ, q̈ᵢ.
 
     Forward (body axes, v̇₀ = −gravity):
@@ -40,8 +43,14 @@ def recursive_tau(b: GraphBuilder, mech: Mechanism, kin: Kinematics, qd: list[in
     nᵢ = Nᵢ + Σ (Q_c n_c + r_c × Q_c f_c); τᵢ = a·nᵢ or a·fᵢ.  Exact zeros vanish (axis = z
     leaves one component), every sum of products of atoms becomes one variable, and the
     builder shares identical terms.
+
+    Floating base (``root``, :mod:`robosym.floating`): the base has ω₀ = (v₃, v₄, v₅),
+    ω̇₀ = (v̇₃, v̇₄, v̇₅), v̇₀ = (v̇₀, v̇₁, v̇₂) + ω₀ × (v₀, v₁, v₂) + Rᵀ(−g); τ₀…τ₅ are the base
+    wrench (f₀, n₀) and joint i's τ is at 6 + i.
     """
     n = mech.n
+    off = mech.v_offset
+    base = _root_motion(b, root, grav) if root is not None else None
     W: list[Vec3] = []
     WD: list[Vec3] = []
     VD: list[Vec3] = []
@@ -50,7 +59,9 @@ def recursive_tau(b: GraphBuilder, mech: Mechanism, kin: Kinematics, qd: list[in
         Q, r, ax = kin.Q[i], kin.r[i], kin.axis[i]
         parent = body.parent
         nm = str(i + 1)
-        if parent < 0:
+        if parent < 0 and base is not None:
+            w_p, wd_p, vd_p = base
+        elif parent < 0:
             w_p, wd_p, vd_p = Z, Z, cvec(grav)
         else:
             w_p, wd_p, vd_p = W[parent], WD[parent], VD[parent]
@@ -88,36 +99,13 @@ def recursive_tau(b: GraphBuilder, mech: Mechanism, kin: Kinematics, qd: list[in
 
     f_tot: list[Vec3 | None] = [None] * n
     n_tot: list[Vec3 | None] = [None] * n
-    tau: list[Poly] = [{} for _ in range(n)]
+    tau: list[Poly] = [{} for _ in range(off + n)]
     for i in reversed(range(n)):
         nm = str(i + 1)
-        m, h, I = body_inertia(b, mech, i, symbolic_inertia)
-        w_i, wd_i, vd_i = W[i], WD[i], VD[i]
-        F: list[Poly] = [{}, {}, {}]
-        N: list[Poly] = [{}, {}, {}]
-        if m:
-            for c in range(3):
-                if vd_i[c]:
-                    P.mul_into(F[c], m, vd_i[c])
-        cross_into(F, wd_i, h)
-        if nonzero(h) and nonzero(w_i):
-            u = [{}, {}, {}]
-            cross_into(u, w_i, h)
-            cross_into(F, w_i, vnode(b, u, f"wh{nm}"))
-        cross_into(N, h, vd_i)
-        matvec_into(N, I, wd_i, False)
-        if nonzero(w_i):
-            Iw: list[Poly] = [{}, {}, {}]
-            matvec_into(Iw, I, w_i, False)
-            if nonzero(Iw):
-                cross_into(N, w_i, vnode(b, Iw, f"Iw{nm}"))
+        F, N = _body_wrench(b, body_inertia(b, mech, i, symbolic_inertia), W[i], WD[i], VD[i],
+                            nm)
         for c in mech.children(i):
-            fc = [{}, {}, {}]  # type: list[Poly]
-            matvec_into(fc, kin.Q[c], f_tot[c], False)  # type: ignore[arg-type]
-            fcn = vnode(b, fc, f"Qf{c + 1}")
-            vadd_into(F, fcn)
-            cross_into(N, kin.r[c], fcn)
-            matvec_into(N, kin.Q[c], n_tot[c], False)  # type: ignore[arg-type]
+            _add_child(b, kin, F, N, c, f_tot[c], n_tot[c])  # type: ignore[arg-type]
             f_tot[c] = n_tot[c] = None
         f_i = vnode(b, F, f"f{nm}")
         n_i = vnode(b, N, f"n{nm}")
@@ -128,5 +116,57 @@ def recursive_tau(b: GraphBuilder, mech: Mechanism, kin: Kinematics, qd: list[in
         for c in range(3):
             if ax[c] != 0.0 and src[c]:
                 P.add_into(t, src[c], float(ax[c]))
-        tau[i] = t
+        tau[off + i] = t
+    if base is not None:  # the floating base's wrench: its own plus its children's
+        F, N = _body_wrench(b, body_inertia(b, mech, -1, symbolic_inertia), *base, "0")
+        for c in mech.children(-1):
+            _add_child(b, kin, F, N, c, f_tot[c], n_tot[c])  # type: ignore[arg-type]
+        for r in range(3):
+            tau[r], tau[3 + r] = F[r], N[r]
     return tau
+
+
+def _body_wrench(b: GraphBuilder, inertia: tuple[Poly, Vec3, Mat3], w_i: Vec3, wd_i: Vec3,
+                 vd_i: Vec3, nm: str) -> tuple[list[Poly], list[Poly]]:
+    """Fᵢ = m v̇ᵢ + ω̇ᵢ × h + ωᵢ × (ωᵢ × h),  Nᵢ = I_O ω̇ᵢ + ωᵢ × (I_O ωᵢ) + h × v̇ᵢ."""
+    m, h, I = inertia
+    F: list[Poly] = [{}, {}, {}]
+    N: list[Poly] = [{}, {}, {}]
+    if m:
+        for c in range(3):
+            if vd_i[c]:
+                P.mul_into(F[c], m, vd_i[c])
+    cross_into(F, wd_i, h)
+    if nonzero(h) and nonzero(w_i):
+        u: list[Poly] = [{}, {}, {}]
+        cross_into(u, w_i, h)
+        cross_into(F, w_i, vnode(b, u, f"wh{nm}"))
+    cross_into(N, h, vd_i)
+    matvec_into(N, I, wd_i, False)
+    if nonzero(w_i):
+        Iw: list[Poly] = [{}, {}, {}]
+        matvec_into(Iw, I, w_i, False)
+        if nonzero(Iw):
+            cross_into(N, w_i, vnode(b, Iw, f"Iw{nm}"))
+    return F, N
+
+
+def _add_child(b: GraphBuilder, kin: Kinematics, F: list[Poly], N: list[Poly], c: int,
+               f_c: Vec3, n_c: Vec3) -> None:
+    """F += Q_c f_c,  N += Q_c n_c + r_c × Q_c f_c."""
+    fc: list[Poly] = [{}, {}, {}]
+    matvec_into(fc, kin.Q[c], f_c, False)
+    fcn = vnode(b, fc, f"Qf{c + 1}")
+    vadd_into(F, fcn)
+    cross_into(N, kin.r[c], fcn)
+    matvec_into(N, kin.Q[c], n_c, False)
+
+
+def _root_motion(b: GraphBuilder, root: RootInputs, grav: np.ndarray) -> tuple[Vec3, Vec3, Vec3]:
+    """(ω₀, ω̇₀, v̇₀) of the floating base with the base twist as variables."""
+    w0: Vec3 = (P.var(root.qd[3]), P.var(root.qd[4]), P.var(root.qd[5]))
+    wd0: Vec3 = (P.var(root.qdd[3]), P.var(root.qdd[4]), P.var(root.qdd[5]))
+    vd: list[Poly] = [P.var(root.qdd[c]) for c in range(3)]
+    cross_into(vd, w0, (P.var(root.qd[0]), P.var(root.qd[1]), P.var(root.qd[2])))
+    vadd_into(vd, gravity_in_base(b, root, grav))
+    return w0, wd0, vnode(b, vd, "vd0")

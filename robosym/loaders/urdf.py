@@ -61,7 +61,7 @@ from robosym.loaders.common import (
     translation,
     unit_axis,
 )
-from robosym.mechanism import Body, Lin, Mechanism, Mimic, snap_array
+from robosym.mechanism import Base, Body, Lin, Mechanism, Mimic, snap_array
 
 MOVING = {"revolute": "revolute", "continuous": "revolute", "prismatic": "prismatic"}
 REFUSED = {
@@ -317,7 +317,7 @@ def mechanism_from_urdf(root_el: Element, text: str) -> Mechanism:
             raise InputError(f"duplicate joint name {j.name!r}")
         seen.add(j.name)
     root = _root(links, joints)
-    bodies, parts = _walk(root, _children(joints), inertials)
+    bodies, parts, base_parts = _walk(root, _children(joints), inertials)
     if not bodies:
         raise InputError(
             "no moving joint (revolute, continuous or prismatic) below the root link "
@@ -343,6 +343,7 @@ def mechanism_from_urdf(root_el: Element, text: str) -> Mechanism:
         source_text=text,
         warnings=warnings,
         mimics=_mimics(joints, [b.joint.name for b in bodies], warnings),
+        base=_base(root, _combine(base_parts)),
     )
     warnings.extend(structural_warnings(mech))
     return mech
@@ -393,12 +394,13 @@ class _Draft:
 
 def _walk(
     root: str, children: dict[str, list[_Joint]], inertials: dict[str, _Inertial]
-) -> tuple[list[_Draft], list[list[_Inertial]]]:
+) -> tuple[list[_Draft], list[list[_Inertial]], list[_Inertial]]:
     """Depth-first walk in Pinocchio's order; moving joints are numbered as they are reached,
     fixed joints merge their child link into the body that carries their parent link."""
     identity: Pose = (np.eye(3), (Lin(), Lin(), Lin()))
     bodies: list[_Draft] = []
     parts: list[list[_Inertial]] = []
+    base_parts: list[_Inertial] = [inertials[root]]  # the root link and the links fixed to it
     # (joint, body carrying the joint's parent link (-1: base), pose of that link in the body)
     stack: list[tuple[_Joint, int, Pose]] = [
         (j, -1, identity) for j in reversed(children.get(root, []))
@@ -413,14 +415,16 @@ def _walk(
             child_body, child_pose = len(bodies), identity
             bodies.append(_Draft(j.child, j, body, jpose))
             parts.append([])
+        R, p = _numeric_pose(child_pose)
         if child_body >= 0:
             bodies[child_body].links.append(j.child)
-            R, p = _numeric_pose(child_pose)
             parts[child_body].append(_move(inertials[j.child], R, p))
+        else:
+            base_parts.append(_move(inertials[j.child], R, p))
         stack.extend((c, child_body, child_pose) for c in reversed(children.get(j.child, [])))
     if len(bodies) > MAX_LINKS:
         raise InputError(f"too many links ({len(bodies)} moving joints > {MAX_LINKS})")
-    return bodies, parts
+    return bodies, parts, base_parts
 
 
 def _finish(draft: _Draft, inertial: _Inertial, warnings: list[str]) -> Body:
@@ -445,6 +449,13 @@ def _finish(draft: _Draft, inertial: _Inertial, warnings: list[str]) -> Body:
         ),
         inertia=numeric_tensor(snap_array(inertial.inertia)),
     )
+
+
+def _base(name: str, inertial: _Inertial) -> Base:
+    """The root link's merged inertial data (used when the base floats)."""
+    return Base(name, Lin.of(inertial.mass), (
+        Lin.of(float(inertial.com[0])), Lin.of(float(inertial.com[1])),
+        Lin.of(float(inertial.com[2]))), numeric_tensor(snap_array(inertial.inertia)))
 
 
 def load_urdf_text(text: str) -> Mechanism:
