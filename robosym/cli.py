@@ -137,16 +137,21 @@ def _print_warnings(r: FormResult, out: Progress) -> None:
               "Jacobian J:LINK of this link (body name or 1-based number; repeatable)")
 @click.option("--coriolis-matrix", is_flag=True, help="also form the Coriolis matrix Cm "
               "(Cm q̇ = q̇ᵀCq̇); eval gives Cm from C without it")
+@click.option("--floating", is_flag=True, help="the root link floats (Pinocchio's free-flyer "
+              "joint): q = base position, quaternion x y z w, joints; v = base twist in the "
+              "base frame (linear, angular), joint rates")
 @quiet_option
 @reports_errors
 def form(mechanism: str, db: str, replace: bool, numeric: bool, symbolic_inertia: bool,
-         mimic: str, frames: tuple[str, ...], coriolis_matrix: bool, quiet: bool) -> None:
+         mimic: str, frames: tuple[str, ...], coriolis_matrix: bool, floating: bool,
+         quiet: bool) -> None:
     """graph_form: form the Newton–Euler model of MECHANISM (YAML, JSON or URDF)."""
     with Progress(quiet) as out:
         out.set("graph_form")
         r = open_model(db).form(mechanism, replace=replace, numeric=numeric,
                                 symbolic_inertia=symbolic_inertia, mimic=mimic,
-                                frames=frames, coriolis_matrix=coriolis_matrix)
+                                frames=frames, coriolis_matrix=coriolis_matrix,
+                                floating=floating)
         if not quiet:
             _print_warnings(r, out)
             _print_form(r, out)
@@ -441,11 +446,14 @@ def _report(r: RunResult, lang: str, out: Progress) -> None:
 @click.option("--frame", "frames", multiple=True, help="also form the pose T:LINK and "
               "Jacobian J:LINK of this link (body name or 1-based number; repeatable)")
 @click.option("--coriolis-matrix", is_flag=True, help="also form the Coriolis matrix Cm")
+@click.option("--floating", is_flag=True, help="the root link floats (Pinocchio's free-flyer "
+              "joint): q = base position, quaternion x y z w, joints; v = base twist in the "
+              "base frame (linear, angular), joint rates")
 @quiet_option
 @reports_errors
 def run(mechanism: str, db: str, lang: str, output: str | None, replace: bool,
         name: str | None, plot: str | None, mimic: str, frames: tuple[str, ...],
-        coriolis_matrix: bool, quiet: bool) -> None:
+        coriolis_matrix: bool, floating: bool, quiet: bool) -> None:
     """The main job: form, reduce and print the model of MECHANISM.
 
     A model of the same MECHANISM already in --db is resumed where it stopped; a model of
@@ -460,7 +468,8 @@ def run(mechanism: str, db: str, lang: str, output: str | None, replace: bool,
     m = open_model(db)
     with Progress(quiet) as out:
         r = m.run(mechanism, lang=lang, replace=replace, name=name, before_step=out.set,
-                  mimic=mimic, frames=frames, coriolis_matrix=coriolis_matrix)
+                  mimic=mimic, frames=frames, coriolis_matrix=coriolis_matrix,
+                  floating=floating)
         out.set("")
         if not quiet:
             if r.form is not None:

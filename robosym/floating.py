@@ -52,11 +52,19 @@ class RootInputs:
 
 
 def floating(mech: Mechanism) -> Mechanism:
-    """The mechanism with a floating base (its root link, massless when it has no data)."""
+    """The mechanism with a floating base: its root link (``mech.base``, massless when it
+    has no data), with the inertia checks of a moving body."""
+    from .loaders.common import check_inertia
+
     if mech.closures:
         raise InputError("a floating base is not formed for closed chains yet")
-    return dataclasses.replace(mech, floating=True,
-                               base=mech.base or Base("base"))
+    if mech.floating:
+        return mech
+    base = mech.base or Base("base")
+    warnings = list(mech.warnings)
+    nominal = np.array([[x.value(mech.parameters) for x in row] for row in base.inertia])
+    warnings.extend(check_inertia(nominal, f"base link {base.name!r} inertia"))
+    return dataclasses.replace(mech, floating=True, base=base, warnings=warnings)
 
 
 def root_inputs(b: GraphBuilder) -> RootInputs:

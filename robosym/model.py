@@ -145,7 +145,7 @@ class Model:
     def form(self, mechanism: str | Mechanism, *, replace: bool = False,
              numeric: bool = False, symbolic_inertia: bool = False,
              mimic: str = "coupled", frames: Sequence[str] = (),
-             coriolis_matrix: bool = False) -> FormResult:
+             coriolis_matrix: bool = False, floating: bool = False) -> FormResult:
         """graph_form: load the mechanism (a YAML, JSON or URDF path, or a
         :class:`~robosym.mechanism.Mechanism`), form its model by Newton–Euler into the
         calculating graph (phase Starting graph).  Refuses to replace a stored model unless
@@ -153,8 +153,11 @@ class Model:
         the independent coordinates) or "independent" (each mimic joint is a coordinate);
         see :mod:`robosym.mimic`.  ``frames``: links (body names or 1-based numbers) whose
         pose T:<link> and Jacobian J:<link> are formed too; ``coriolis_matrix``: the
-        Coriolis matrix Cm is formed too."""
+        Coriolis matrix Cm is formed too.  ``floating``: the root link floats, moved by
+        Pinocchio's free-flyer joint (:mod:`robosym.floating`: q has 7 + n entries, v and H
+        6 + n); a document or URDF may declare a floating base itself."""
         from robosym.loaders import load_mechanism
+        from robosym.floating import floating as with_floating_base
         from robosym.mimic import MIMIC_MODES, independent
         from robosym.newton_euler import form_graph
 
@@ -167,6 +170,8 @@ class Model:
             raise InputError(f"--mimic must be one of {', '.join(MIMIC_MODES)}, not {mimic!r}")
         if mimic == "independent":
             mech = independent(mech)
+        if floating:
+            mech = with_floating_base(mech)
         if not replace and self._exists():
             self._refuse_replace()
         graph = form_graph(mech, symbolic_inertia=symbolic_inertia, frames=frames,
@@ -185,6 +190,7 @@ class Model:
                 {"numeric": numeric, "symbolic_inertia": symbolic_inertia, "mimic": mimic,
                  "source_path": mechanism if isinstance(mechanism, str) else None,
                  **({"frames": [str(f) for f in frames]} if frames else {}),
+                 **({"floating": True} if mech.floating else {}),
                  **({"coriolis_matrix": True} if coriolis_matrix else {})},
             )
             cost = graph_cost(graph)
@@ -360,7 +366,7 @@ class Model:
         if qdd is not None and qd is None:
             raise InputError("qdd needs qd too (P = H q̈ + q̇ᵀCq̇ + hG): give both")
         single = np.ndim(q) == 1
-        st = make_state(info.n, info.n_constraints, q, qd, qdd, sigma)
+        st = make_state(info.n, info.n_constraints, q, qd, qdd, sigma, info.nq)
         if st.sigma is None and info.n_constraints and st.qdd is not None:
             st.sigma = np.zeros((st.count, info.n_constraints))
         use_batch = (not single) if batch is None else batch
@@ -466,11 +472,11 @@ class Model:
             coriolis_matrix: bool = False,
             before_step: Callable[[str], None] | None = None,
             progress: Callable[[StepResult], None] | None = None,
-            mimic: str = "coupled") -> RunResult:
+            mimic: str = "coupled", floating: bool = False) -> RunResult:
         """form + reduce + print.  A model of the same mechanism already in the database is
         resumed where it stopped (a reduced one is only printed); a different one is refused
-        unless ``replace``.  ``mimic``: as for :meth:`form` (a model formed with the other
-        choice is another model)."""
+        unless ``replace``.  ``mimic``, ``floating``: as for :meth:`form` (a model formed with
+        the other choice is another model)."""
         from robosym.loaders import load_mechanism
 
         mech = load_mechanism(mechanism)
@@ -485,7 +491,8 @@ class Model:
                     and not info.options.get("symbolic_inertia") \
                     and info.options.get("mimic", "coupled") == mimic \
                     and info.options.get("frames", []) == [str(f) for f in frames] \
-                    and bool(info.options.get("coriolis_matrix")) == coriolis_matrix
+                    and bool(info.options.get("coriolis_matrix")) == coriolis_matrix \
+                    and bool(info.options.get("floating")) == (floating or mech.floating)
             if not same:
                 self._refuse_replace(info)
             resumed = ph.describe(info.graph_phase, info.expr_phase)
@@ -493,7 +500,7 @@ class Model:
             if before_step:
                 before_step("graph_form")
             formed = self.form(mechanism, replace=replace, mimic=mimic, frames=frames,
-                               coriolis_matrix=coriolis_matrix)
+                               coriolis_matrix=coriolis_matrix, floating=floating)
         start = self.status()
         done: list[StepResult] = []
         if not (resumed and start.reduced and start.phase["graph_code"] == ph.REDUCED_GRAPH):

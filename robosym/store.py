@@ -67,6 +67,15 @@ class ModelInfo:
     expr_phase: int
     options: dict[str, Any]
 
+    @property
+    def floating(self) -> bool:
+        """The base floats (robosym.floating): q has n + 1 entries (the quaternion)."""
+        return bool(self.options.get("floating"))
+
+    @property
+    def nq(self) -> int:
+        return self.n + 1 if self.floating else self.n
+
 
 def _chunks(rows: Sequence[dict[str, Any]],
             size: int = BATCH) -> Iterable[Sequence[dict[str, Any]]]:

@@ -98,6 +98,11 @@ def build_model(doc: Mapping[str, Any]) -> tuple[pin.Model, list[tuple[str, Fram
     model.gravity = pin.Motion(np.array(doc.get("gravity", [0.0, 0.0, -9.81]), float), np.zeros(3))
     ids: dict[str, int] = {"base": 0}
     X_of: dict[str, pin.SE3] = {"base": pin.SE3.Identity()}
+    base = doc.get("base", {})
+    if base.get("floating"):  # the base floats: Pinocchio's free-flyer, its own inertia
+        ids["base"] = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(),
+                                     "root_joint")
+        model.appendBodyToJoint(ids["base"], _inertia(base, params), pin.SE3.Identity())
     previous = "base"
     for k, link in enumerate(doc["links"]):
         parent = link.get("parent", previous)

@@ -62,7 +62,7 @@ from robosym.loaders.document_validation import (
     scan_values,
     validate_schema,
 )
-from robosym.mechanism import Body, Closure, Lin, Mechanism, lin_matvec, lin_rotate_tensor
+from robosym.mechanism import Base, Body, Closure, Lin, Mechanism, lin_matvec, lin_rotate_tensor
 
 # The reading and validation names stay importable from here.
 __all__ = [
@@ -422,7 +422,13 @@ def _mechanism_from_document(doc: Any, source_format: str, source_text: str) -> 
     warnings: list[str] = []
     bodies = [_body(link, place, ctx, warnings) for link, place in zip(links, places, strict=True)]
     closures = _closures(doc.get("closures", []), links, places, ctx)
-    unused = sorted(set(parameters) - _used_parameters(bodies, closures))
+    base_doc = doc.get("base", {})
+    base = _base(base_doc, ctx, warnings)
+    used = _used_parameters(bodies, closures)
+    if base_doc.get("floating"):
+        used |= {n for x in (base.mass, *base.com, *(y for r in base.inertia for y in r))
+                 for n, _ in x.terms}
+    unused = sorted(set(parameters) - used)
     if unused:
         warnings.append(f"parameters: {', '.join(unused)} not used")
     mech = Mechanism(
@@ -434,9 +440,23 @@ def _mechanism_from_document(doc: Any, source_format: str, source_text: str) -> 
         source_format=source_format,
         source_text=source_text,
         warnings=warnings,
+        floating=bool(base_doc.get("floating", False)),
+        base=base,
     )
+    if mech.floating and mech.closures:
+        raise InputError("base.floating: a floating base is not formed for closed chains yet")
     warnings.extend(structural_warnings(mech))
     return mech
+
+
+def _base(d: Mapping[str, Any], ctx: _Context, warnings: list[str]) -> Base:
+    """The base's inertial data (``base:``; zero when absent), used when it floats."""
+    mass = ctx.quantity(d.get("mass", 0.0), "base.mass")
+    check_mass(ctx.nominal(mass), "base.mass")
+    inertia = ctx.tensor(d.get("inertia"), "base.inertia")
+    if d.get("floating"):
+        warnings.extend(check_inertia(ctx.numeric_tensor(inertia), "base.inertia"))
+    return Base("base", mass, ctx.vector(d.get("com"), "base.com"), inertia)
 
 
 def load_yaml_text(text: str) -> Mechanism:

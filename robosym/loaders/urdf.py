@@ -11,7 +11,13 @@ after the motion.
   ``I = Σ Iₖ + mₖ(|dₖ|² E − dₖdₖᵀ)``, ``dₖ`` = COM of k − combined COM), and the joints below
   it hang from that body with composed origins.  Links fixed to the root link belong to the
   base and their inertia is dropped, as Pinocchio does.
-* ``floating`` and ``planar`` joints are refused.
+* A ``floating`` joint from the root link makes its child the floating base
+  (:mod:`robosym.floating`, Pinocchio's free-flyer): the child link and the links fixed to it
+  are the base body; the root link and anything else fixed to it are the world, ignored as
+  Pinocchio ignores them; the joint's origin rotation R_o turns gravity into
+  R_oᵀ·(0, 0, −9.81), the frame the quaternion is measured in (its translation does not
+  enter the dynamics).  A floating joint anywhere else, or next to a moving joint of the
+  root link, is refused; ``planar`` joints are refused.
 * ``<mimic joint= multiplier= offset=>`` on a moving joint makes it follow its source joint,
   q = multiplier·q_source + offset (defaults 1 and 0; :class:`~robosym.mechanism.Mimic`,
   formed by :mod:`robosym.mimic`).  A chain (a mimic of a mimic) is resolved into one
@@ -65,7 +71,6 @@ from robosym.mechanism import Base, Body, Lin, Mechanism, Mimic, snap_array
 
 MOVING = {"revolute": "revolute", "continuous": "revolute", "prismatic": "prismatic"}
 REFUSED = {
-    "floating": "floating joints are not supported (robosym models fixed-base mechanisms)",
     "planar": "planar joints are not supported; model them as two prismatic and one revolute joint",
 }
 
@@ -175,7 +180,7 @@ def _joint(el: Element, where: str) -> _Joint:
     kind = _attr(el, "type", where)
     if kind in REFUSED:
         raise InputError(f"{where}: {REFUSED[kind]}")
-    if kind not in MOVING and kind != "fixed":
+    if kind not in MOVING and kind not in ("fixed", "floating"):
         raise InputError(f"{where}: unknown joint type {kind!r}")
     mimic = None
     mimic_el = el.find("mimic")
@@ -196,6 +201,8 @@ def _joint(el: Element, where: str) -> _Joint:
         None if axis_el is None else axis_el.get("xyz"), 3, (1.0, 0.0, 0.0), f"{where} axis"
     )
     axis = unit_axis(raw_axis, where) if kind in MOVING else np.array([1.0, 0.0, 0.0])
+    if kind == "floating" and mimic is not None:
+        raise InputError(f"{where}: a floating joint cannot mimic another")
     return _Joint(
         name, kind, _attr(parent, "link", where), _attr(child, "link", where), R, xyz, axis,
         _dynamics(el, where) if kind in MOVING else None, mimic,
@@ -317,7 +324,13 @@ def mechanism_from_urdf(root_el: Element, text: str) -> Mechanism:
             raise InputError(f"duplicate joint name {j.name!r}")
         seen.add(j.name)
     root = _root(links, joints)
-    bodies, parts, base_parts = _walk(root, _children(joints), inertials)
+    children = _children(joints)
+    gravity = np.array([0.0, 0.0, -9.81])
+    free = _floating_joint(root, joints, children)
+    if free is not None:  # the child of the floating joint is the base; the root the world
+        root = free.child
+        gravity = snap_array(free.rotation.T @ gravity)
+    bodies, parts, base_parts = _walk(root, children, inertials)
     if not bodies:
         raise InputError(
             "no moving joint (revolute, continuous or prismatic) below the root link "
@@ -344,9 +357,36 @@ def mechanism_from_urdf(root_el: Element, text: str) -> Mechanism:
         warnings=warnings,
         mimics=_mimics(joints, [b.joint.name for b in bodies], warnings),
         base=_base(root, _combine(base_parts)),
+        gravity=gravity,
+        floating=free is not None,
     )
+    if free is not None:
+        warnings.extend(check_inertia(_combine(base_parts).inertia,
+                                      f"base link {root!r} inertia"))
     warnings.extend(structural_warnings(mech))
     return mech
+
+
+def _floating_joint(root: str, joints: list[_Joint], children: dict[str, list[_Joint]]
+                    ) -> _Joint | None:
+    """The floating joint of the root link, if any (one at most, no other moving joint
+    below the root link outside it)."""
+    free = [j for j in joints if j.kind == "floating"]
+    if not free:
+        return None
+    j = free[0]
+    if len(free) > 1 or j.parent != root:
+        bad = free[1] if j.parent == root else j
+        raise InputError(f"joint {bad.name!r}: a floating joint must join the root link to "
+                         "the base, and there can be one only")
+    stack = [c for c in children.get(root, []) if c is not j]
+    while stack:
+        c = stack.pop()
+        if c.kind in MOVING:
+            raise InputError(f"joint {c.name!r} moves relative to the root link {root!r}, "
+                             f"which the floating joint {j.name!r} makes the world: refused")
+        stack.extend(children.get(c.child, []))
+    return j
 
 
 def _mimics(joints: list[_Joint], moving: list[str], warnings: list[str]) -> list[Mimic]:

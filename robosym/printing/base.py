@@ -68,18 +68,19 @@ class PrintHeader:
     n: int
     n_constraints: int = 0
     parameters: Mapping[str, float | None] = field(default_factory=dict)
+    nq: int | None = None  # length of q when not n (a floating base: n + 1)
 
     @classmethod
     def from_info(cls, info: store.ModelInfo) -> PrintHeader:
         return cls(info.name, list(info.joint_names), list(info.joint_kinds), info.n,
-                   info.n_constraints, dict(info.options.get("parameters", {})))
+                   info.n_constraints, dict(info.options.get("parameters", {})), info.nq)
 
     @classmethod
     def from_mechanism(cls, mech: Any) -> PrintHeader:
         """The header of a :class:`robosym.mechanism.Mechanism` formed in memory (its
         coordinates: the joints less the mimic joints, :mod:`robosym.mimic`)."""
         return cls(mech.name, list(mech.coordinate_names), list(mech.coordinate_kinds),
-                   mech.n_coordinates, mech.n_constraints, {})
+                   mech.n_coordinates, mech.n_constraints, {}, mech.nq)
 
 
 @dataclass
@@ -116,6 +117,7 @@ class Printer:
                  quantities: Sequence[str], name: str | None = None) -> None:
         self.graph, self.info = graph, info
         self.n, self.nc = info.n, info.n_constraints
+        self.nq = info.n if info.nq is None else info.nq
         self.chosen_name = None if name is None else function_name(name)
         self.partial: dict[str, set[tuple[int, int, int]]] = {}
         self.frames = qty.frames_of((e.quantity, e.k) for e in graph.elements)
@@ -367,6 +369,11 @@ class Printer:
         ]
         if self.nc:
             lines.append(f"closure constraints: {self.nc} (columns of B, reactions sigma)")
+        if self.nq != self.n:
+            lines.append(f"floating base (Pinocchio's free-flyer): q ({self.nq}) = base position "
+                         "(3), base quaternion x y z w (q[3..6]), joints; qd, qdd "
+                         f"({self.n}) = base twist in the base frame (linear, angular), joint "
+                         "rates; S8 = sin q[7]")
         lines += ["quantities: " + ", ".join(comment_safe(q, 60) for q in self.quantities)]
         for q in self.partial:
             lines.append(f"{comment_safe(q, 60)}: only " + ", ".join(

@@ -64,6 +64,8 @@ class PythonPrinter(Printer):
         unused = self.unused_inputs()
         out = [*self.commented(header), "", "import numpy as np", ""]
         out.append(f"N_JOINTS = {n}")
+        if self.nq != n:
+            out.append(f"N_Q = {self.nq}  # q: base position, quaternion x y z w, joints")
         out.append(f"N_CONSTRAINTS = {nc}")
         out.append("PARAMETERS = {")
         for v in self.parameters:
@@ -80,7 +82,9 @@ class PythonPrinter(Printer):
             "",
             f"        out = {example}",
             "",
-            "    q, qd, qdd have shape (..., N_JOINTS), sigma (..., N_CONSTRAINTS); qd, qdd and",
+            ("    q has shape (..., N_Q), qd, qdd (..., N_JOINTS), sigma (..., N_CONSTRAINTS); qd, "
+             "qdd and" if self.nq != n else
+             "    q, qd, qdd have shape (..., N_JOINTS), sigma (..., N_CONSTRAINTS); qd, qdd and"),
             "    sigma default to zeros; params (keys as in PARAMETERS) overrides the nominal",
             "    PARAMETERS.  The signature is the same for every model"
             + (f"; this one ignores {', '.join(ignored)}." if ignored else "."),
@@ -147,7 +151,7 @@ class CPrinter(Printer):
 
     def header_lines(self) -> list[str]:
         n, nc = self.n, self.nc
-        sizes = {"q": n, "qd": n, "qdd": n, "sigma": nc, "param": len(self.parameters)}
+        sizes = {"q": self.nq, "qd": n, "qdd": n, "sigma": nc, "param": len(self.parameters)}
         sizes.update({self.ident[q]: qty.size(q, n, nc) for q in self.quantities})
         lines = [*super().header_lines(), "", self.signature() + ";", ""]
         lines.append("array lengths: " + ", ".join(
@@ -284,7 +288,7 @@ class MatlabPrinter(Printer):
 
     def header_lines(self) -> list[str]:
         n, nc = self.n, self.nc
-        sizes = {"q": n, "qd": n, "qdd": n, "sigma": nc, "param": len(self.parameters)}
+        sizes = {"q": self.nq, "qd": n, "qdd": n, "sigma": nc, "param": len(self.parameters)}
         shapes = {"H": f"{n} x {n}", "C": f"{n} x {n} x {n}, C(i, j, k) = C(i, k, j)",
                   "G": f"{n} x 1", "B": f"{n} x {nc}", "P": f"{n} x 1"}
         lines = [*super().header_lines(), "",
@@ -350,7 +354,7 @@ class CppPrinter(CPrinter):
         n, nc, m = self.n, self.nc, len(self.parameters)
         vec = "Eigen::Matrix<double, {}, 1>"
         mat = f"Eigen::Matrix<double, {n}, {n}>"
-        types = {"q": vec.format(n), "qd": vec.format(n), "qdd": vec.format(n),
+        types = {"q": vec.format(self.nq), "qd": vec.format(n), "qdd": vec.format(n),
                  "sigma": vec.format(nc), "param": vec.format(m), "H": mat,
                  "C": f"std::array<{mat}, {n}>", "G": vec.format(n),
                  "B": f"Eigen::Matrix<double, {n}, {nc}>", "P": vec.format(n)}
