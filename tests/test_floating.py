@@ -1,0 +1,244 @@
+"""Floating base (robosym.floating): the model in Pinocchio's free-flyer convention.
+
+References: ``pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer(), mimic=...)`` for the
+example-robot-data robots, Pinocchio's own reading of a URDF with a ``floating`` root joint,
+and for the YAML example a Pinocchio model built straight from the document with a
+``JointModelFreeFlyer`` root (tests/pin_document.py).  H = crba, G = rnea(q, 0, 0),
+P = rnea(q, v, v̇), q̇ᵀCq̇ = rnea(q, v, 0) − G, at random states with random unit quaternions,
+relative 1e-9.  Physical identities: the base rows of G hold the whole robot against gravity,
+G[0:3] = −M·Rᵀg, and H[0:3, 0:3] = M·1 (M the total mass) in every configuration."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+import yaml
+from click.testing import CliRunner
+
+from robosym import Model
+from robosym.cli import cli
+from robosym.errors import InputError
+from robosym.evaluate import State, evaluate_graph
+from robosym.floating import floating
+from robosym.loaders import load_mechanism
+from robosym.newton_euler import form_graph
+from tests.conftest import EXAMPLES
+from tests.pin_document import build_model
+from tests.test_printing import GCC, compile_c, run_c, run_python
+
+ROBOTS = (Path(pin.__file__).resolve().parents[4] / "share" / "example-robot-data"
+          / "robots")
+TOL = 1e-9
+FLOATING_ROBOTS = {
+    "solo12": "solo_description/robots/solo12.urdf",
+    "anymal_c": "anymal_c_simple_description/urdf/anymal.urdf",
+    "talos_reduced": "talos_data/robots/talos_reduced.urdf",
+    "panda": "panda_description/urdf/panda.urdf",  # a mimic finger: coupled, mimic=True
+}
+needs_erd = pytest.mark.skipif(not ROBOTS.is_dir(), reason="example-robot-data not installed")
+
+
+def random_states(model: pin.Model, count: int, seed: int
+                  ) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """(q, v, v̇): base position in [-1, 1]³, a random unit quaternion, joints in [-1, 1]."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(count):
+        quat = rng.normal(size=4)
+        quat /= np.linalg.norm(quat)
+        q = np.concatenate([rng.uniform(-1, 1, 3), quat, rng.uniform(-1, 1, model.nq - 7)])
+        out.append((q, rng.uniform(-1, 1, model.nv), rng.uniform(-1, 1, model.nv)))
+    return out
+
+
+def reference(model: pin.Model, q: np.ndarray, v: np.ndarray, vd: np.ndarray
+              ) -> dict[str, np.ndarray]:
+    z = np.zeros(model.nv)
+    H = pin.crba(model, model.createData(), q)
+    G = pin.rnea(model, model.createData(), q, z, z).copy()
+    return {"H": np.triu(H) + np.triu(H, 1).T, "G": G,
+            "P": pin.rnea(model, model.createData(), q, v, vd).copy(),
+            "V": pin.rnea(model, model.createData(), q, v, z) - G}
+
+
+def assert_close(ours: dict[str, np.ndarray], ref: dict[str, np.ndarray], v: np.ndarray
+                 ) -> None:
+    got = dict(ours)
+    got["V"] = np.einsum("ijk,j,k->i", ours["C"], v, v)
+    for key, want in ref.items():
+        scale = max(1.0, float(np.abs(want).max()))
+        err = float(np.abs(got[key] - want).max())
+        assert err <= TOL * scale, (key, err, scale)
+
+
+@needs_erd
+@pytest.mark.parametrize("robot", sorted(FLOATING_ROBOTS))
+def test_free_flyer_matches_pinocchio(robot: str) -> None:
+    path = str(ROBOTS / FLOATING_ROBOTS[robot])
+    mech = floating(load_mechanism(path))
+    graph = form_graph(mech)
+    model = pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer(), mimic=bool(mech.mimics))
+    assert (model.nq, model.nv) == (mech.nq, mech.n_coordinates)
+    assert (robot == "panda") == bool(mech.mimics)
+    for q, v, vd in random_states(model, 3, seed=len(robot)):
+        ours = evaluate_graph(graph, model.nv, 0, q, v, vd, nq=model.nq)
+        assert_close({k: a[0] for k, a in ours.items()}, reference(model, q, v, vd), v)
+
+
+@needs_erd
+def test_base_rows_hold_the_whole_robot() -> None:
+    """G[0:3] = −M Rᵀg and H[0:3, 0:3] = M·1, whatever the joints and the orientation."""
+    path = str(ROBOTS / FLOATING_ROBOTS["solo12"])
+    mech = floating(load_mechanism(path))
+    graph = form_graph(mech)
+    model = pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer())
+    M = sum(inertia.mass for inertia in model.inertias)
+    for q, _, _ in random_states(model, 3, seed=7):
+        out = evaluate_graph(graph, mech.n_coordinates, 0, q, nq=mech.nq)
+        R = pin.Quaternion(q[3:7]).matrix()  # Eigen: from (x, y, z, w) coefficients
+        g = np.array([0.0, 0.0, -9.81])
+        np.testing.assert_allclose(out["G"][0, :3], -M * R.T @ g, atol=1e-9 * M * 9.81)
+        np.testing.assert_allclose(out["H"][0, :3, :3], M * np.eye(3), atol=1e-12 * M)
+
+
+def _floating_urdf(tmp_path: Path) -> Path:
+    """solo12 under a 'world' link through a floating joint with a turned origin."""
+    text = (ROBOTS / FLOATING_ROBOTS["solo12"]).read_text()
+    i = text.index("<link")
+    text = text[:i] + """<link name="world"/>
+  <joint name="free" type="floating">
+    <origin xyz="0.1 0.2 0.3" rpy="0.3 -0.2 0.5"/>
+    <parent link="world"/><child link="base_link"/>
+  </joint>
+  """ + text[i:]
+    path = tmp_path / "solo12_floating.urdf"
+    path.write_text(text)
+    return path
+
+
+@needs_erd
+def test_urdf_floating_root_joint_matches_pinocchio(tmp_path: Path) -> None:
+    path = str(_floating_urdf(tmp_path))
+    mech = load_mechanism(path)
+    assert mech.floating and mech.base is not None and mech.base.name == "base_link"
+    graph = form_graph(mech)
+    model = pin.buildModelFromUrdf(path)  # Pinocchio reads the floating joint: free-flyer
+    assert model.joints[1].shortname() == "JointModelFreeFlyer"
+    for q, v, vd in random_states(model, 2, seed=3):
+        ours = evaluate_graph(graph, model.nv, 0, q, v, vd, nq=model.nq)
+        assert_close({k: a[0] for k, a in ours.items()}, reference(model, q, v, vd), v)
+
+
+def _document(tmp_path: Path, doc: dict) -> tuple[str, pin.Model]:  # type: ignore[type-arg]
+    path = tmp_path / f"{doc['name']}.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    model, _ = build_model(doc)
+    return str(path), model
+
+
+def _planar_floating(tmp_path: Path) -> tuple[str, pin.Model]:
+    """examples/planar_2r.yaml on a floating base of its own (mass, COM, inertia)."""
+    doc = yaml.safe_load((EXAMPLES / "planar_2r.yaml").read_text())
+    doc["name"] = "planar_floating"
+    doc["base"] = {"floating": True, "mass": 3.0, "com": [0.05, -0.02, 0.01],
+                   "inertia": {"xx": 0.04, "yy": 0.05, "zz": 0.06, "xy": 0.001}}
+    return _document(tmp_path, doc)
+
+
+def test_yaml_floating_example_matches_pinocchio(tmp_path: Path) -> None:
+    """examples/floating_biped.yaml (base: floating: true) through the database, formed and
+    evaluated by num_values and by the batch plan."""
+    path = str(EXAMPLES / "floating_biped.yaml")
+    model, _ = build_model(yaml.safe_load(Path(path).read_text()))
+    m = Model(f"sqlite:///{tmp_path / 'biped.db'}")
+    r = m.form(path)
+    assert len(r.joints) == 12 and r.joints[:6] == ["base_vx", "base_vy", "base_vz",
+                                                    "base_wx", "base_wy", "base_wz"]
+    states = random_states(model, 3, seed=11)
+    qs, vs, vds = (np.array([s[k] for s in states]) for k in range(3))
+    batch = m.evaluate(qs, vs, vds)
+    for i, (q, v, vd) in enumerate(states):
+        assert_close({k: a[i] for k, a in batch.items()}, reference(model, q, v, vd), v)
+    assert_close(m.evaluate(*states[0]), reference(model, *states[0]), states[0][1])
+
+
+def _reduced_and_printed(tmp_path: Path, path: str, model: pin.Model) -> None:
+    m = Model(f"sqlite:///{tmp_path / 'reduce.db'}")
+    m.form(path)
+    m.reduce()
+    assert m.status().reduced
+    states = random_states(model, 3, seed=5)
+    qs, vs, vds = (np.array([s[k] for s in states]) for k in range(3))
+    refs = [reference(model, q, v, vd) for q, v, vd in states]
+    batch = m.evaluate(qs, vs, vds)
+    for i in range(3):
+        assert_close({k: a[i] for k, a in batch.items()}, refs[i], vs[i])
+    assert_close(m.evaluate(*states[1]), refs[1], vs[1])  # num_values, one state
+    st = State(qs, vs, vds)
+    py = run_python(m.print("python"), st)
+    for i in range(3):
+        assert_close({k: a[i] for k, a in py.items()}, refs[i], vs[i])
+    if GCC is None:
+        return
+    code = m.print("c")
+    assert f"q[{model.nq}]" in code  # the array lengths line: q has nq = nv + 1 entries
+    out = run_c(code, compile_c(code, tmp_path, "floating"), model.nv, 0, st)
+    for i in range(3):
+        assert_close({k: a[i] for k, a in out.items()}, refs[i], vs[i])
+
+
+def test_reduced_floating_model_and_printed_code_match_pinocchio(tmp_path: Path) -> None:
+    """A small floating model reduced by every step, evaluated and printed as Python and C."""
+    _reduced_and_printed(tmp_path, *_planar_floating(tmp_path))
+
+
+@pytest.mark.slow
+def test_reduced_floating_biped_matches_pinocchio(tmp_path: Path) -> None:
+    path = str(EXAMPLES / "floating_biped.yaml")
+    model, _ = build_model(yaml.safe_load(Path(path).read_text()))
+    _reduced_and_printed(tmp_path, path, model)
+
+
+def test_cli_floating_form_and_eval(tmp_path: Path) -> None:
+    db = f"sqlite:///{tmp_path / 'cli.db'}"
+    run = CliRunner().invoke
+    res = run(cli, ["form", str(EXAMPLES / "planar_2r.yaml"), "--floating", "--db", db])
+    assert res.exit_code == 0, res.output
+    res = run(cli, ["eval", "--db", db, "--q", "[0, 0]"])
+    assert res.exit_code == 2
+    assert "q must have 9 entries per state" in res.output
+    assert len(res.output.strip().splitlines()) == 1
+    res = run(cli, ["eval", "--db", db, "--json", "--q", "[0, 0, 0, 0, 0, 0, 1, 0.3, 0.2]"])
+    assert res.exit_code == 0, res.output
+    # the planar arm floating: the base force against gravity is the total weight
+    G = yaml.safe_load(res.output)["G"]
+    assert len(G) == 8
+    np.testing.assert_allclose(G[:3], [0.0, 3.5 * 9.81, 0.0], atol=1e-9)  # gravity along −y
+
+
+def test_refusals() -> None:
+    mech = load_mechanism(str(EXAMPLES / "planar_2r.yaml"))
+    with pytest.raises(InputError, match="not formed for a floating base yet"):
+        form_graph(floating(mech), coriolis_matrix=True)
+    with pytest.raises(InputError, match="closed chains"):
+        floating(load_mechanism(str(EXAMPLES / "fourbar.yaml")))
+
+
+def test_urdf_floating_joint_not_at_the_root_is_refused(tmp_path: Path) -> None:
+    from robosym.loaders.urdf import load_urdf_text
+
+    links = "".join(f'<link name="{n}"><inertial><mass value="1"/><inertia ixx="1" iyy="1" '
+                    f'izz="1"/></inertial></link>' for n in ("a", "b", "c"))
+    deep = (f'<robot name="r">{links}<joint name="j1" type="revolute"><parent link="a"/>'
+            '<child link="b"/><axis xyz="0 0 1"/></joint><joint name="f" type="floating">'
+            '<parent link="b"/><child link="c"/></joint></robot>')
+    with pytest.raises(InputError, match="joint 'f': a floating joint must join the root"):
+        load_urdf_text(deep)
+    beside = (f'<robot name="r">{links}<joint name="f" type="floating"><parent link="a"/>'
+              '<child link="b"/></joint><joint name="j1" type="revolute"><parent link="a"/>'
+              '<child link="c"/><axis xyz="0 0 1"/></joint></robot>')
+    with pytest.raises(InputError, match="joint 'j1' moves relative to the root link 'a'"):
+        load_urdf_text(beside)
