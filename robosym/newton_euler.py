@@ -522,6 +522,11 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
         raise InputError(f"mimic must be one of {MIMIC_MODES}, not {mimic!r}")
     if mimic == "independent":
         mech = independent(mech)
+    if not mech.bodies and not mech.floating:
+        root = f" below the root link {mech.base.name!r}" if mech.base else ""
+        raise InputError(f"no moving joint (revolute, continuous or prismatic){root}: a fixed "
+                         "base has nothing to model; form it with --floating to model the "
+                         "root link as a free body")
     if mech.floating and (coriolis_matrix or frames or mech.closures):
         raise InputError("the Coriolis matrix, frame poses/Jacobians and closed chains are "
                          "not formed for a floating base yet")

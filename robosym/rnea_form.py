@@ -121,8 +121,8 @@ def recursive_tau(b: GraphBuilder, mech: Mechanism, kin: Kinematics, qd: list[in
         F, N = _body_wrench(b, body_inertia(b, mech, -1, symbolic_inertia), *base, "0")
         for c in mech.children(-1):
             _add_child(b, kin, F, N, c, f_tot[c], n_tot[c])  # type: ignore[arg-type]
-        for r in range(3):
-            tau[r], tau[3 + r] = F[r], N[r]
+        for x in range(3):
+            tau[x], tau[3 + x] = F[x], N[x]
     return tau
 
 

@@ -242,3 +242,28 @@ def test_urdf_floating_joint_not_at_the_root_is_refused(tmp_path: Path) -> None:
               '<child link="c"/><axis xyz="0 0 1"/></joint></robot>')
     with pytest.raises(InputError, match="joint 'j1' moves relative to the root link 'a'"):
         load_urdf_text(beside)
+
+
+def test_free_body_without_joints(tmp_path: Path) -> None:
+    """A URDF without a moving joint: refused with a fixed base (one true line that says
+    what to do), a free body with --floating, as Pinocchio's free-flyer of the same file."""
+    text = ('<robot name="box"><link name="box"><inertial><origin xyz="0.1 0 0.05"/>'
+            '<mass value="2"/><inertia ixx="0.1" iyy="0.2" izz="0.3" ixy="0.01" ixz="0" '
+            'iyz="0"/></inertial></link><link name="lid"><inertial><mass value="0.5"/>'
+            '<inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>'
+            '</link><joint name="f" type="fixed"><origin xyz="0 0 0.2"/><parent link="box"/>'
+            '<child link="lid"/></joint></robot>')
+    path = tmp_path / "box.urdf"
+    path.write_text(text)
+    db = f"sqlite:///{tmp_path / 'box.db'}"
+    res = CliRunner().invoke(cli, ["form", str(path), "--db", db])
+    assert res.exit_code == 2 and "form it with --floating" in res.output
+    assert len(res.output.strip().splitlines()) == 1
+    mech = floating(load_mechanism(str(path)))
+    assert mech.n == 0 and mech.n_coordinates == 6
+    assert any("'lid' into the base 'box'" in w for w in mech.warnings) is False  # fixed
+    graph = form_graph(mech)
+    model = pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer())
+    for q, v, vd in random_states(model, 2, seed=2):
+        ours = evaluate_graph(graph, 6, 0, q, v, vd, nq=7)
+        assert_close({k: a[0] for k, a in ours.items()}, reference(model, q, v, vd), v)

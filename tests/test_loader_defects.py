@@ -16,6 +16,7 @@ import pytest
 from robosym.errors import InputError
 from robosym.loaders import load_mechanism, load_mechanism_text
 from robosym.mechanism import Mechanism
+from robosym.newton_euler import form_graph
 from tests.pinref import model_from_mechanism, pin_configuration
 
 BAD = Path(__file__).resolve().parent / "bad_inputs"
@@ -66,8 +67,8 @@ def pin_h(mech: Mechanism, q: np.ndarray) -> np.ndarray:
 
 def test_link_without_inertial_warns_and_names_the_massless_joint() -> None:
     mech = urdf(chain(inertial(), ""))
-    assert "link 'c' has no <inertial>: it is massless (part of the body moved by joint 'j2')" \
-        in mech.warnings
+    assert "1 link without <inertial>, so massless (H may be rank-deficient): 'c' (moved by joint " \
+        "'j2')" in mech.warnings
     assert any(
         w.startswith("H is structurally singular: joint 2 ('j2') moves no mass")
         for w in mech.warnings
@@ -79,7 +80,8 @@ def test_link_without_inertial_warns_and_names_the_massless_joint() -> None:
 
 def test_massless_link_with_a_massive_child_is_not_singular() -> None:
     mech = urdf(chain("", inertial()))
-    assert any("link 'b' has no <inertial>" in w for w in mech.warnings)
+    assert any("without <inertial>" in w and "'b' (moved by joint 'j1')" in w
+               for w in mech.warnings)
     assert not any("singular" in w for w in mech.warnings)
 
 
@@ -309,7 +311,8 @@ def test_inertia_is_checked_after_merging_fixed_links() -> None:
                              p=inertial(ixx=1e-3, iyy=1e-3, izz=1e-3, ixy=1.1e-3),
                              parent="b"))
     assert mech.n == 1 and mech.bodies[0].mass.const == 2.0
-    assert mech.warnings == []
+    assert mech.warnings == ["1 link fixed to another: inertia merged through the fixed "
+                             "joints (as Pinocchio does): 'plate' into 'b'"]
     m = message(FIXED.format(b=inertial(ixx=1, iyy=1, izz=1, ixy=1.5),
                              p=inertial(), parent="b"), "urdf")
     assert "link 'b' (with the fixed links 'plate' merged) inertia: inertia tensor is not " \
@@ -348,7 +351,11 @@ def test_an_empty_robot_is_not_called_a_cycle() -> None:
     m = message('<?xml version="1.0"?><robot xmlns:xacro="http://wiki.ros.org/xacro"></robot>',
                 "urdf")
     assert m == "t.urdf: the <robot> has no <link> (is it an unexpanded xacro file?)"
-    m = message('<robot name="r"><link name="a"/><link name="b"/><joint name="f" type="fixed">'
-                '<parent link="a"/><child link="b"/></joint></robot>', "urdf")
-    assert m == ("t.urdf: no moving joint (revolute, continuous or prismatic) below the root "
-                 "link 'a': nothing to model")
+    fixed_only = urdf('<robot name="r"><link name="a"/><link name="b"/><joint name="f" '
+                      'type="fixed"><parent link="a"/><child link="b"/></joint></robot>')
+    with pytest.raises(InputError) as info:
+        form_graph(fixed_only)
+    assert str(info.value) == (
+        "no moving joint (revolute, continuous or prismatic) below the root link 'a': a fixed "
+        "base has nothing to model; form it with --floating to model the root link as a free "
+        "body")

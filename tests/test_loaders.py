@@ -49,7 +49,6 @@ BAD_EXPECTED = {
     "empty.yaml": "document:",
     "entities.urdf": "DTD",
     "external_entity.urdf": "DTD",
-    "floating.urdf": "floating joints are not supported",
     "frame_missing_axis.yaml": "'axis' is a required property",
     "huge_number.json": "link 1 ('a'): com.x",
     "huge_number.yaml": "link 1 ('a'): mass",

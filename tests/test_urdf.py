@@ -118,7 +118,6 @@ J = (
 @pytest.mark.parametrize(
     ("text", "fragment"),
     [
-        (minimal(J.format(t="floating", extra="")), "floating joints are not supported"),
         (minimal(J.format(t="planar", extra="")), "planar joints are not supported"),
         (
             minimal(J.format(t="revolute", extra='<mimic joint="k"/>')),

@@ -27,9 +27,16 @@ after the motion.
 * Body order is Pinocchio's (``pin.buildModelFromUrdf(path).names[1:]``): depth first from the
   root link, the child joints of each link visited in increasing byte order of the joint name
   (urdfdom keeps joints in a ``std::map``), fixed joints traversed in place.
-* Links without ``<inertial>`` have zero mass; a warning names each such link that moves
-  (the root link and links fixed to it belong to the base, whose mass does not matter).
-  A joint whose subtree then carries no mass gets a warning that H is structurally singular.
+* Warnings, one line per kind however many links or joints it concerns (the first five
+  named, then a count): links without ``<inertial>`` that move (massless, H may be
+  singular; the root link and links fixed to it belong to the base, whose mass does not
+  matter for a fixed base); links whose inertia is merged through fixed joints into a moving
+  body (or a floating base); ``<limit>`` of moving joints (position, velocity and effort
+  limits are not part of the dynamic model and are ignored).  A joint whose subtree then
+  carries no mass gets a warning that H is structurally singular.
+* A URDF with no moving joint loads; forming it with a fixed base is refused
+  (:func:`robosym.newton_euler.form_graph`: nothing to model), with a floating base it is a
+  free body.
 * The inertia checks (positive semi-definite, up to round-off with a warning; triangle
   inequality) are made on each body's inertia *after* the fixed links are merged into it, the
   data Pinocchio uses; links merged into the base are not checked (their inertia is dropped).
@@ -96,6 +103,7 @@ class _Joint:
     axis: np.ndarray
     dynamics: str | None = None  # "<dynamics damping=... friction=...>" when nonzero
     mimic: tuple[str, float, float] | None = None  # (source joint, multiplier, offset)
+    limit: bool = False  # a <limit> with a value (ignored: not part of the dynamic model)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -206,7 +214,20 @@ def _joint(el: Element, where: str) -> _Joint:
     return _Joint(
         name, kind, _attr(parent, "link", where), _attr(child, "link", where), R, xyz, axis,
         _dynamics(el, where) if kind in MOVING else None, mimic,
+        _has_limit(el) if kind in MOVING else False,
     )
+
+
+def _has_limit(el: Element) -> bool:
+    lim = el.find("limit")
+    return lim is not None and any(lim.get(k) is not None
+                                   for k in ("lower", "upper", "effort", "velocity"))
+
+
+def _summary(what: str, items: list[str]) -> str:
+    """One warning line for a kind: ``what`` and the first five items, then a count."""
+    shown = ", ".join(items[:5]) + (f" and {len(items) - 5} more" if len(items) > 5 else "")
+    return f"{what}: {shown}"
 
 
 def _dynamics(el: Element, where: str) -> str | None:
@@ -330,24 +351,32 @@ def mechanism_from_urdf(root_el: Element, text: str) -> Mechanism:
     if free is not None:  # the child of the floating joint is the base; the root the world
         root = free.child
         gravity = snap_array(free.rotation.T @ gravity)
-    bodies, parts, base_parts = _walk(root, children, inertials)
-    if not bodies:
-        raise InputError(
-            "no moving joint (revolute, continuous or prismatic) below the root link "
-            f"{root!r}: nothing to model"
-        )
+    bodies, parts, (base_links, base_parts) = _walk(root, children, inertials)
     for b in bodies:
         if b.joint.dynamics:
             warnings.append(
                 f"joint {b.joint.name!r}: {b.joint.dynamics} is not modelled yet and is ignored"
             )
-    for b in bodies:
-        for link in b.links:
-            if not inertials[link].declared:
-                warnings.append(
-                    f"link {link!r} has no <inertial>: it is massless "
-                    f"(part of the body moved by joint {b.joint.name!r})"
-                )
+    massless = [f"{link!r} (moved by joint {b.joint.name!r})" for b in bodies
+                for link in b.links if not inertials[link].declared]
+    if massless:
+        warnings.append(_summary(
+            f"{_count(len(massless), 'link')} without <inertial>, so massless (H may be rank-"
+            "deficient)", massless))
+    merged = [f"{link!r} into {b.name!r}" for b in bodies for link in b.links[1:]
+              if _carries_mass(inertials[link])]
+    if free is not None:
+        merged += [f"{link!r} into the base {root!r}" for link in base_links[1:]
+                   if _carries_mass(inertials[link])]
+    if merged:
+        warnings.append(_summary(
+            f"{_count(len(merged), 'link')} fixed to another: inertia merged through the fixed "
+            "joints (as Pinocchio does)", merged))
+    limited = [repr(b.joint.name) for b in bodies if b.joint.limit]
+    if limited:
+        warnings.append(_summary(
+            f"<limit> of {_count(len(limited), 'joint')} ignored (position, velocity and "
+            "effort limits are not part of the dynamic model)", limited))
     finished = [_finish(b, _combine(p), warnings) for b, p in zip(bodies, parts, strict=True)]
     mech = Mechanism(
         name=name,
@@ -365,6 +394,14 @@ def mechanism_from_urdf(root_el: Element, text: str) -> Mechanism:
                                       f"base link {root!r} inertia"))
     warnings.extend(structural_warnings(mech))
     return mech
+
+
+def _count(k: int, noun: str) -> str:
+    return f"{k} {noun}" + ("" if k == 1 else "s")
+
+
+def _carries_mass(part: _Inertial) -> bool:
+    return part.mass > 0.0 or bool(np.any(part.inertia))
 
 
 def _floating_joint(root: str, joints: list[_Joint], children: dict[str, list[_Joint]]
@@ -434,13 +471,14 @@ class _Draft:
 
 def _walk(
     root: str, children: dict[str, list[_Joint]], inertials: dict[str, _Inertial]
-) -> tuple[list[_Draft], list[list[_Inertial]], list[_Inertial]]:
+) -> tuple[list[_Draft], list[list[_Inertial]], tuple[list[str], list[_Inertial]]]:
     """Depth-first walk in Pinocchio's order; moving joints are numbered as they are reached,
     fixed joints merge their child link into the body that carries their parent link."""
     identity: Pose = (np.eye(3), (Lin(), Lin(), Lin()))
     bodies: list[_Draft] = []
     parts: list[list[_Inertial]] = []
     base_parts: list[_Inertial] = [inertials[root]]  # the root link and the links fixed to it
+    base_links: list[str] = [root]
     # (joint, body carrying the joint's parent link (-1: base), pose of that link in the body)
     stack: list[tuple[_Joint, int, Pose]] = [
         (j, -1, identity) for j in reversed(children.get(root, []))
@@ -460,11 +498,12 @@ def _walk(
             bodies[child_body].links.append(j.child)
             parts[child_body].append(_move(inertials[j.child], R, p))
         else:
+            base_links.append(j.child)
             base_parts.append(_move(inertials[j.child], R, p))
         stack.extend((c, child_body, child_pose) for c in reversed(children.get(j.child, [])))
     if len(bodies) > MAX_LINKS:
         raise InputError(f"too many links ({len(bodies)} moving joints > {MAX_LINKS})")
-    return bodies, parts, base_parts
+    return bodies, parts, (base_links, base_parts)
 
 
 def _finish(draft: _Draft, inertial: _Inertial, warnings: list[str]) -> Body:
