@@ -7,7 +7,14 @@ The reference is ``pin.buildModelFromUrdf(path, mimic=True)`` for files with mim
 (robosym's default, the independent coordinates); where Pinocchio 4.1 refuses that (a mimic
 whose source joint comes later in its order, PIN_MIMIC_REFUSES) it is Jᵀ H J, Jᵀ G, Jᵀ P of
 Pinocchio's model without mimic at q_f = J q + offsets.  The largest files (forming > 1 s
-here) are marked slow; the rest keep the default run well under a minute."""
+here) are marked slow; the rest keep the default run well under a minute.
+
+The legged, humanoid and flying robots (FLOATING) are also formed with a floating base
+(robosym.floating, ``form --floating``) and compared with
+``pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer(), mimic=...)`` at random unit
+quaternions: all marked slow (solo12, anymal_c and talos_reduced run in the default set in
+tests/test_floating.py).  A URDF without a moving joint loads and is refused by formation
+with a fixed base; with a floating base it is a free body."""
 
 from __future__ import annotations
 
@@ -18,6 +25,7 @@ import pinocchio as pin
 import pytest
 
 from robosym.errors import InputError
+from robosym.floating import floating
 from robosym.evaluate import evaluate_graph
 from robosym.loaders import load_mechanism
 from robosym.mimic import jacobian
@@ -27,7 +35,8 @@ ROBOTS = (Path(pin.__file__).resolve().parents[4] / "share" / "example-robot-dat
           / "robots")
 TOL = 1e-9
 
-# robot (path under robots/) -> the message robosym refuses it with
+# robot (path under robots/) -> the message robosym refuses it with (loading, or forming
+# with a fixed base)
 REFUSED = {
     "hector_description/robots/quadrotor_base.urdf":
         r"no moving joint \(revolute, continuous or prismatic\) below the root link",
@@ -100,7 +109,7 @@ def test_the_lists_name_shipped_files() -> None:
 @pytest.mark.parametrize("robot", [r for r in ALL if r in REFUSED])
 def test_refused_for_the_stated_reason(robot: str) -> None:
     with pytest.raises(InputError, match=REFUSED[robot]):
-        load_mechanism(str(ROBOTS / robot))
+        form_graph(load_mechanism(str(ROBOTS / robot)))
 
 
 @needs_erd
@@ -136,3 +145,87 @@ def test_matches_pinocchio(robot: str) -> None:
             scale = max(1.0, float(np.abs(want).max()))
             err = float(np.abs(ours[key][0] - want).max())
             assert err <= TOL * scale, (key, err, scale)
+
+
+# legged, humanoid and flying robots: their models with a floating base
+FLOATING = sorted(r for r in ALL if r not in REFUSED or "no moving joint" in REFUSED[r]
+                  if r.startswith((
+    "a1_description/", "anymal_b_simple_description/", "anymal_c_simple_description/",
+    "b1_description/", "bolt_description/", "go1_description/", "go2_description/",
+    "hector_description/", "hyq_description/", "iris_description/", "laikago_description/",
+    "solo_description/", "talos_data/robots/talos_full", "talos_data/robots/talos_reduced",
+    "borinot_description/", "hextilt_description/", "simple_humanoid_description/",
+    "romeo_description/", "icub_description/", "g1_description/", "human_description/",
+    "cassie_description/", "centauro_description/", "alexander_description/")))
+
+
+@needs_erd
+def test_the_floating_list_is_not_empty() -> None:
+    assert len(FLOATING) >= 30, FLOATING
+
+
+@needs_erd
+@pytest.mark.slow
+@pytest.mark.parametrize("robot", FLOATING)
+def test_floating_matches_pinocchio(robot: str) -> None:
+    """H, G, P and q̇ᵀCq̇ in Pinocchio's free-flyer coordinates (q: position, quaternion
+    x y z w, joints), 2 random states, relative 1e-9; via Jᵀ·J with the base rows the
+    identity where Pinocchio refuses mimic=True."""
+    path = str(ROBOTS / robot)
+    mech = floating(load_mechanism(path))
+    graph = form_graph(mech)
+    nv = mech.n_coordinates
+    via_jacobian = robot in PIN_MIMIC_REFUSES
+    model = pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer(),
+                                   mimic=bool(mech.mimics) and not via_jacobian)
+    J = np.eye(nv)
+    offsets = np.zeros(model.nv)
+    if via_jacobian:
+        J = np.zeros((6 + mech.n, nv))
+        J[:6, :6] = np.eye(6)
+        for i, row in enumerate(jacobian(mech)):
+            for a, k in row:
+                J[6 + i, 6 + a] = k
+        for m in mech.mimics:
+            offsets[6 + m.joint] = m.offset
+    assert model.nv == J.shape[0]
+    rng = np.random.default_rng(1)
+    for _ in range(2):
+        quat = rng.normal(size=4)
+        quat /= np.linalg.norm(quat)
+        qj, qd, qdd = rng.uniform(-1.0, 1.0, nv - 6), *rng.uniform(-1.0, 1.0, (2, nv))
+        q = np.concatenate([rng.uniform(-1.0, 1.0, 3), quat, qj])
+        ours = evaluate_graph(graph, nv, 0, q, qd, qdd, nq=nv + 1)
+        vf, af = J @ qd, J @ qdd
+        x = np.concatenate([q[:7], configuration_after_base(model, (J @ np.r_[np.zeros(6),
+                                                                             qj] + offsets)[6:])])
+        z = np.zeros(model.nv)
+        Hp = pin.crba(model, model.createData(), x)
+        G = pin.rnea(model, model.createData(), x, z, z)
+        ref = {"H": np.triu(Hp) + np.triu(Hp, 1).T, "G": G,
+               "P": pin.rnea(model, model.createData(), x, vf, af),
+               "V": pin.rnea(model, model.createData(), x, vf, z) - G}
+        got = {"H": ours["H"][0], "G": ours["G"][0], "P": ours["P"][0],
+               "V": np.einsum("ijk,j,k->i", ours["C"][0], qd, qd)}
+        expect = {"H": J.T @ ref["H"] @ J, "G": J.T @ ref["G"], "P": J.T @ ref["P"],
+                  "V": J.T @ ref["V"]}
+        for key, want in expect.items():
+            scale = max(1.0, float(np.abs(want).max()))
+            err = float(np.abs(got[key] - want).max())
+            assert err <= TOL * scale, (key, err, scale)
+
+
+def configuration_after_base(model: pin.Model, q: np.ndarray) -> np.ndarray:
+    """Pinocchio's configuration of the joints after the free-flyer (joint coordinates
+    ``q``, one per velocity after the base's six)."""
+    out: list[float] = []
+    for joint in model.joints[2:]:
+        if joint.nq == 0:
+            continue
+        qi = float(q[joint.idx_v - 6])
+        if joint.nq == 2 and joint.nv == 1:
+            out.extend((np.cos(qi), np.sin(qi)))
+        else:
+            assert joint.nq == 1, joint.shortname()
+            out.append(qi)
+    return np.array(out)
