@@ -275,7 +275,8 @@ def _read_states(path: str) -> list[dict[str, Any]]:
 
 @cli.command(name="eval")
 @db_option
-@click.option("--q", "q", help="joint positions, JSON list (rad / m)")
+@click.option("--q", "q", help="joint positions, JSON list (rad / m); a floating base: base "
+              "position, quaternion x y z w, then the joints")
 @click.option("--qd", help="joint velocities, JSON list (adds V = q̇ᵀCq̇ and Cm)")
 @click.option("--qdd", help="joint accelerations, JSON list (with --qd: P)")
 @click.option("--sigma", help="closure reactions, JSON list (closed chains)")

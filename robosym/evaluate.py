@@ -70,7 +70,13 @@ def make_state(n: int, k: int, q: object, qd: object = None, qdd: object = None,
             raise InputError(f"{name} contains NaN or infinity")
         return a
 
-    qa = arr(q, n if nq is None else nq, "q")
+    try:
+        qa = arr(q, n if nq is None else nq, "q")
+    except InputError as exc:
+        if nq is None or nq == n:
+            raise
+        raise InputError(f"{exc} (floating base: position 3, quaternion x y z w, then the "
+                         f"{n - 6} joints)") from None
     assert qa is not None
     st = State(qa, arr(qd, n, "qd"), arr(qdd, n, "qdd"), arr(sigma, k, "sigma") if k else None)
     for other, name in ((st.qd, "qd"), (st.qdd, "qdd"), (st.sigma, "sigma")):
