@@ -267,3 +267,20 @@ def test_free_body_without_joints(tmp_path: Path) -> None:
     for q, v, vd in random_states(model, 2, seed=2):
         ours = evaluate_graph(graph, 6, 0, q, v, vd, nq=7)
         assert_close({k: a[0] for k, a in ours.items()}, reference(model, q, v, vd), v)
+
+
+def test_symbolic_inertia_and_formula_p_agree_with_the_numeric_floating_model() -> None:
+    """--symbolic-inertia makes the base's ten parameters m0, MX0, …, ZZ0 too; P by the
+    formula over H, C, G equals P by the recursive algorithm's root stage."""
+    path = str(EXAMPLES / "floating_biped.yaml")
+    mech = floating(load_mechanism(path))
+    model, _ = build_model(yaml.safe_load(Path(path).read_text()))
+    sym = form_graph(mech, symbolic_inertia=True)
+    names = {v.name for v in sym.variables if v.type == 1}
+    assert {"m0", "MX0", "MY0", "MZ0", "XX0", "XY0", "XZ0", "YY0", "YZ0", "ZZ0"} <= names
+    formula = form_graph(mech.numeric(), p_form="formula")
+    for q, v, vd in random_states(model, 2, seed=9):
+        ref = reference(model, q, v, vd)
+        for graph in (sym, formula):
+            ours = evaluate_graph(graph, 12, 0, q, v, vd, nq=13)
+            assert_close({k: a[0] for k, a in ours.items()}, ref, v)
