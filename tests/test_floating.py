@@ -27,7 +27,7 @@ from robosym.loaders import load_mechanism
 from robosym.newton_euler import form_graph
 from tests.conftest import EXAMPLES
 from tests.pin_document import build_model
-from tests.test_printing import GCC, compile_c, run_c, run_python
+from tests.test_printing import GCC, compile_c, run_c, run_python, run_text
 
 ROBOTS = (Path(pin.__file__).resolve().parents[4] / "share" / "example-robot-data"
           / "robots")
@@ -181,6 +181,17 @@ def _reduced_and_printed(tmp_path: Path, path: str, model: pin.Model) -> None:
     py = run_python(m.print("python"), st)
     for i in range(3):
         assert_close({k: a[i] for k, a in py.items()}, refs[i], vs[i])
+    # the text form, executed: its names follow the array positions (q1…q{nq}, qd1…qd{nv})
+    nv, nq = model.nv, model.nq
+    pad = State(qs, np.c_[vs, np.zeros(3)], np.c_[vds, np.zeros(3)])
+    text = run_text(m.print("text"), nq, pad)
+    for i in range(3):
+        got = {"H": text["H"][i][:nv, :nv], "C": text["C"][i][:nv, :nv, :nv],
+               "G": text["G"][i][:nv], "P": text["P"][i][:nv]}
+        assert_close(got, refs[i], vs[i])
+    for lang, size in (("cpp", f"Eigen::Matrix<double, {nq}, 1>& q"), ("matlab", f"q ({nq})"),
+                       ("sympy", "floating base")):
+        assert size in m.print(lang), lang
     if GCC is None:
         return
     code = m.print("c")
