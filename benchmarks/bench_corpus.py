@@ -97,6 +97,8 @@ def main() -> None:
             note = f"reduce skipped: over {a.timeout:.0f} s"
         data = json.loads(progress.read_text() or "{}")
         progress.unlink()
+        if "run_s" in data:  # finished; only the process's exit came after the timeout
+            note = ""
         if not note and "run_s" not in data and "ops_form" in data:
             note = f"reduce skipped: over {a.max_ops} operations after form"
 
