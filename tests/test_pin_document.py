@@ -19,7 +19,9 @@ from tests.pin_document import build_model, rnea_gravity_inertia
 from tests.pinref import closure_frames, model_from_mechanism
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
-DOCUMENT_EXAMPLES = sorted(EXAMPLES.glob("*.yaml"))
+# floating_biped.yaml (a free-flyer base) is compared with this document model in
+# tests/test_floating.py, in the free-flyer's q (nq = nv + 1)
+DOCUMENT_EXAMPLES = sorted(p for p in EXAMPLES.glob("*.yaml") if p.name != "floating_biped.yaml")
 QN = np.array([0.0, np.pi / 4, np.pi, 0.0, np.pi / 4, 0.0])
 
 
