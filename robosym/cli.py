@@ -153,11 +153,14 @@ def _print_warnings(r: FormResult, out: Progress) -> None:
               "(Cm q̇ = q̇ᵀCq̇); eval gives Cm from C without it")
 @click.option("--forward-dynamics", is_flag=True, help="also form the forward dynamics FD "
               "(qdd from tau; eval --tau, print FD)")
+@click.option("--floating", is_flag=True, help="the root link floats (Pinocchio's free-flyer "
+              "joint): q = base position, quaternion x y z w, joints; v = base twist in the "
+              "base frame (linear, angular), joint rates")
 @quiet_option
 @reports_errors
 def form(mechanism: str, db: str, replace: bool, numeric: bool, symbolic_inertia: bool,
          identification: bool, mimic: str, frames: tuple[str, ...], coriolis_matrix: bool,
-         forward_dynamics: bool,
+         forward_dynamics: bool, floating: bool,
          quiet: bool) -> None:
     """graph_form: form the Newton–Euler model of MECHANISM (YAML, JSON or URDF)."""
     with Progress(quiet) as out:
@@ -166,7 +169,7 @@ def form(mechanism: str, db: str, replace: bool, numeric: bool, symbolic_inertia
                                 symbolic_inertia=symbolic_inertia, mimic=mimic,
                                 frames=frames, coriolis_matrix=coriolis_matrix,
                                 identification=identification,
-                                forward_dynamics=forward_dynamics)
+                                forward_dynamics=forward_dynamics, floating=floating)
         if not quiet:
             _print_warnings(r, out)
             _print_form(r, out)
@@ -291,7 +294,8 @@ def _read_states(path: str) -> list[dict[str, Any]]:
 
 @cli.command(name="eval")
 @db_option
-@click.option("--q", "q", help="joint positions, JSON list (rad / m)")
+@click.option("--q", "q", help="joint positions, JSON list (rad / m); a floating base: base "
+              "position, quaternion x y z w, then the joints")
 @click.option("--qd", help="joint velocities, JSON list (adds V = q̇ᵀCq̇ and Cm)")
 @click.option("--qdd", help="joint accelerations, JSON list (with --qd: P)")
 @click.option("--sigma", help="closure reactions, JSON list (closed chains)")
@@ -553,11 +557,14 @@ def _report(r: RunResult, lang: str, out: Progress) -> None:
               "Jacobian J:LINK of this link (body name or 1-based number; repeatable)")
 @click.option("--coriolis-matrix", is_flag=True, help="also form the Coriolis matrix Cm")
 @click.option("--forward-dynamics", is_flag=True, help="also form the forward dynamics FD")
+@click.option("--floating", is_flag=True, help="the root link floats (Pinocchio's free-flyer "
+              "joint): q = base position, quaternion x y z w, joints; v = base twist in the "
+              "base frame (linear, angular), joint rates")
 @quiet_option
 @reports_errors
 def run(mechanism: str, db: str, lang: str, output: str | None, replace: bool,
         name: str | None, plot: str | None, mimic: str, frames: tuple[str, ...],
-        coriolis_matrix: bool, forward_dynamics: bool, quiet: bool) -> None:
+        coriolis_matrix: bool, forward_dynamics: bool, floating: bool, quiet: bool) -> None:
     """The main job: form, reduce and print the model of MECHANISM.
 
     A model of the same MECHANISM already in --db is resumed where it stopped; a model of
@@ -573,7 +580,7 @@ def run(mechanism: str, db: str, lang: str, output: str | None, replace: bool,
     with Progress(quiet) as out:
         r = m.run(mechanism, lang=lang, replace=replace, name=name, before_step=out.set,
                   mimic=mimic, frames=frames, coriolis_matrix=coriolis_matrix,
-                  forward_dynamics=forward_dynamics)
+                  forward_dynamics=forward_dynamics, floating=floating)
         out.set("")
         if not quiet:
             if r.form is not None:

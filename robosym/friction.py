@@ -57,11 +57,12 @@ def has_joint_terms(terms: list[JointTerms]) -> bool:
 
 
 def form_F(b: GraphBuilder, mech: Mechanism, inputs: JointInputs, terms: list[JointTerms],
-           elements: list[Element]) -> dict[int, int]:
+           elements: list[Element], offset: int = 0) -> dict[int, int]:
     """The elements Fᵢ = Fvᵢ q̇ᵢ + Fcᵢ sign(q̇ᵢ) + Foᵢ over the bodies' joints (structural
     zeros not stored); the sign inputs sgn{a} are created for the coordinates that need
     them.  A mimic joint m (q̇ₘ = k q̇ₐ, :mod:`robosym.mimic`) has sign(q̇ₘ) = sign(k)·sgnₐ;
-    :func:`~robosym.mimic.couple_elements` then makes F' = JᵀF."""
+    :func:`~robosym.mimic.couple_elements` then makes F' = JᵀF.  Joint i is coordinate
+    ``offset`` + i (6 + i with a floating base); the returned codes are keyed by coordinate."""
     codes: dict[int, int] = {}
     sgn: dict[int, int] = {}
     J = jacobian(mech)
@@ -73,15 +74,15 @@ def form_F(b: GraphBuilder, mech: Mechanism, inputs: JointInputs, terms: list[Jo
             (a, k), = J[i] or [(0, 0.0)]
             if k != 0.0:
                 if a not in sgn:
-                    sgn[a] = b.input("sgn", a, f"sgn{a + 1}")
+                    sgn[a] = b.input("sgn", offset + a, f"sgn{offset + a + 1}")
                 P.mul_into(p, fc, P.var(sgn[a]), 1.0 if k > 0 else -1.0)
         if fo:
             P.add_into(p, fo)
         if p:
             code = b.define(p, f"F{i + 1}")
             b.rename(code, f"F{i + 1}")
-            elements.append(Element("F", i, 0, 0, code))
-            codes[i] = code
+            elements.append(Element("F", offset + i, 0, 0, code))
+            codes[offset + i] = code
     return codes
 
 

@@ -149,7 +149,7 @@ class Model:
              numeric: bool = False, symbolic_inertia: bool = False,
              mimic: str = "coupled", frames: Sequence[str] = (),
              coriolis_matrix: bool = False, identification: bool = False,
-             forward_dynamics: bool = False) -> FormResult:
+             forward_dynamics: bool = False, floating: bool = False) -> FormResult:
         """graph_form: load the mechanism (a YAML, JSON or URDF path, or a
         :class:`~robosym.mechanism.Mechanism`), form its model by Newton–Euler into the
         calculating graph (phase Starting graph).  Refuses to replace a stored model unless
@@ -161,8 +161,11 @@ class Model:
         (q̈ from τ, :mod:`robosym.forward_dynamics`) is formed too.  ``identification``: the
         ten standard inertial parameters of every link and Ia, Fv, Fc, Fo of every joint are
         symbolic (their order: :func:`robosym.regressor.parameter_names`) and the regressor Y
-        is formed (``symbolic_inertia`` is its inertial half alone); then :meth:`base`."""
+        is formed (``symbolic_inertia`` is its inertial half alone); then :meth:`base`.
+        ``floating``: the root link floats, moved by Pinocchio's free-flyer joint (:mod:`robosym.floating`: q has 7 + n entries, v and H
+        6 + n); a document or URDF may declare a floating base itself."""
         from robosym.loaders import load_mechanism
+        from robosym.floating import floating as with_floating_base
         from robosym.mimic import MIMIC_MODES, independent
         from robosym.newton_euler import form_graph
 
@@ -175,6 +178,8 @@ class Model:
             raise InputError(f"--mimic must be one of {', '.join(MIMIC_MODES)}, not {mimic!r}")
         if mimic == "independent":
             mech = independent(mech)
+        if floating:
+            mech = with_floating_base(mech)
         if not replace and self._exists():
             self._refuse_replace()
         graph = form_graph(mech, symbolic_inertia=symbolic_inertia, frames=frames,
@@ -195,6 +200,7 @@ class Model:
                  "mimic": mimic, **({"identification": True} if identification else {}),
                  "source_path": mechanism if isinstance(mechanism, str) else None,
                  **({"frames": [str(f) for f in frames]} if frames else {}),
+                 **({"floating": True} if mech.floating else {}),
                  **({"coriolis_matrix": True} if coriolis_matrix else {}),
                  **({"forward_dynamics": True} if forward_dynamics else {})},
             )
@@ -475,7 +481,7 @@ class Model:
         if tau is not None and not info.options.get("forward_dynamics"):
             raise InputError("tau is for the forward dynamics; this model was formed without "
                              "it (form with --forward-dynamics)")
-        st = make_state(info.n, info.n_constraints, q, qd, qdd, sigma, tau)
+        st = make_state(info.n, info.n_constraints, q, qd, qdd, sigma, tau=tau, nq=info.nq)
         if st.sigma is None and info.n_constraints and st.qdd is not None:
             st.sigma = np.zeros((st.count, info.n_constraints))
         return st, select_outputs(quantities or (), elements, info.n_constraints, st)
@@ -572,11 +578,11 @@ class Model:
             coriolis_matrix: bool = False, forward_dynamics: bool = False,
             before_step: Callable[[str], None] | None = None,
             progress: Callable[[StepResult], None] | None = None,
-            mimic: str = "coupled") -> RunResult:
+            mimic: str = "coupled", floating: bool = False) -> RunResult:
         """form + reduce + print.  A model of the same mechanism already in the database is
         resumed where it stopped (a reduced one is only printed); a different one is refused
-        unless ``replace``.  ``mimic``: as for :meth:`form` (a model formed with the other
-        choice is another model)."""
+        unless ``replace``.  ``mimic``, ``floating``: as for :meth:`form` (a model formed with
+        the other choice is another model)."""
         from robosym.loaders import load_mechanism
 
         mech = load_mechanism(mechanism)
@@ -592,7 +598,8 @@ class Model:
                     and info.options.get("mimic", "coupled") == mimic \
                     and info.options.get("frames", []) == [str(f) for f in frames] \
                     and bool(info.options.get("coriolis_matrix")) == coriolis_matrix \
-                    and bool(info.options.get("forward_dynamics")) == forward_dynamics
+                    and bool(info.options.get("forward_dynamics")) == forward_dynamics \
+                    and bool(info.options.get("floating")) == (floating or mech.floating)
             if not same:
                 self._refuse_replace(info)
             resumed = ph.describe(info.graph_phase, info.expr_phase)
@@ -601,7 +608,7 @@ class Model:
                 before_step("graph_form")
             formed = self.form(mechanism, replace=replace, mimic=mimic, frames=frames,
                                coriolis_matrix=coriolis_matrix,
-                               forward_dynamics=forward_dynamics)
+                               forward_dynamics=forward_dynamics, floating=floating)
         start = self.status()
         done: list[StepResult] = []
         if not (resumed and start.reduced and start.phase["graph_code"] == ph.REDUCED_GRAPH):

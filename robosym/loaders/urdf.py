@@ -11,7 +11,13 @@ after the motion.
   ``I = Σ Iₖ + mₖ(|dₖ|² E − dₖdₖᵀ)``, ``dₖ`` = COM of k − combined COM), and the joints below
   it hang from that body with composed origins.  Links fixed to the root link belong to the
   base and their inertia is dropped, as Pinocchio does.
-* ``floating`` and ``planar`` joints are refused.
+* A ``floating`` joint from the root link makes its child the floating base
+  (:mod:`robosym.floating`, Pinocchio's free-flyer): the child link and the links fixed to it
+  are the base body; the root link and anything else fixed to it are the world, ignored as
+  Pinocchio ignores them; the joint's origin rotation R_o turns gravity into
+  R_oᵀ·(0, 0, −9.81), the frame the quaternion is measured in (its translation does not
+  enter the dynamics).  A floating joint anywhere else, or next to a moving joint of the
+  root link, is refused; ``planar`` joints are refused.
 * ``<mimic joint= multiplier= offset=>`` on a moving joint makes it follow its source joint,
   q = multiplier·q_source + offset (defaults 1 and 0; :class:`~robosym.mechanism.Mimic`,
   formed by :mod:`robosym.mimic`).  A chain (a mimic of a mimic) is resolved into one
@@ -21,9 +27,16 @@ after the motion.
 * Body order is Pinocchio's (``pin.buildModelFromUrdf(path).names[1:]``): depth first from the
   root link, the child joints of each link visited in increasing byte order of the joint name
   (urdfdom keeps joints in a ``std::map``), fixed joints traversed in place.
-* Links without ``<inertial>`` have zero mass; a warning names each such link that moves
-  (the root link and links fixed to it belong to the base, whose mass does not matter).
-  A joint whose subtree then carries no mass gets a warning that H is structurally singular.
+* Warnings, one line per kind however many links or joints it concerns (the first five
+  named, then a count): links without ``<inertial>`` that move (massless, H may be
+  singular; the root link and links fixed to it belong to the base, whose mass does not
+  matter for a fixed base); links whose inertia is merged through fixed joints into a moving
+  body (or a floating base); ``<limit>`` of moving joints (position, velocity and effort
+  limits are not part of the dynamic model and are ignored).  A joint whose subtree then
+  carries no mass gets a warning that H is structurally singular.
+* A URDF with no moving joint loads; forming it with a fixed base is refused
+  (:func:`robosym.newton_euler.form_graph`: nothing to model), with a floating base it is a
+  free body.
 * The inertia checks (positive semi-definite, up to round-off with a warning; triangle
   inequality) are made on each body's inertia *after* the fixed links are merged into it, the
   data Pinocchio uses; links merged into the base are not checked (their inertia is dropped).
@@ -62,11 +75,10 @@ from robosym.loaders.common import (
     translation,
     unit_axis,
 )
-from robosym.mechanism import Body, Lin, Mechanism, Mimic, snap_array
+from robosym.mechanism import Base, Body, Lin, Mechanism, Mimic, snap_array
 
 MOVING = {"revolute": "revolute", "continuous": "revolute", "prismatic": "prismatic"}
 REFUSED = {
-    "floating": "floating joints are not supported (robosym models fixed-base mechanisms)",
     "planar": "planar joints are not supported; model them as two prismatic and one revolute joint",
 }
 
@@ -92,6 +104,7 @@ class _Joint:
     axis: np.ndarray
     dynamics: tuple[float, float] = (0.0, 0.0)  # <dynamics damping= friction=>: Fv, Fc
     mimic: tuple[str, float, float] | None = None  # (source joint, multiplier, offset)
+    limit: bool = False  # a <limit> with a value (ignored: not part of the dynamic model)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -176,7 +189,7 @@ def _joint(el: Element, where: str) -> _Joint:
     kind = _attr(el, "type", where)
     if kind in REFUSED:
         raise InputError(f"{where}: {REFUSED[kind]}")
-    if kind not in MOVING and kind != "fixed":
+    if kind not in MOVING and kind not in ("fixed", "floating"):
         raise InputError(f"{where}: unknown joint type {kind!r}")
     mimic = None
     mimic_el = el.find("mimic")
@@ -197,10 +210,25 @@ def _joint(el: Element, where: str) -> _Joint:
         None if axis_el is None else axis_el.get("xyz"), 3, (1.0, 0.0, 0.0), f"{where} axis"
     )
     axis = unit_axis(raw_axis, where) if kind in MOVING else np.array([1.0, 0.0, 0.0])
+    if kind == "floating" and mimic is not None:
+        raise InputError(f"{where}: a floating joint cannot mimic another")
     return _Joint(
         name, kind, _attr(parent, "link", where), _attr(child, "link", where), R, xyz, axis,
         _dynamics(el, where) if kind in MOVING else (0.0, 0.0), mimic,
+        _has_limit(el) if kind in MOVING else False,
     )
+
+
+def _has_limit(el: Element) -> bool:
+    lim = el.find("limit")
+    return lim is not None and any(lim.get(k) is not None
+                                   for k in ("lower", "upper", "effort", "velocity"))
+
+
+def _summary(what: str, items: list[str]) -> str:
+    """One warning line for a kind: ``what`` and the first five items, then a count."""
+    shown = ", ".join(items[:5]) + (f" and {len(items) - 5} more" if len(items) > 5 else "")
+    return f"{what}: {shown}"
 
 
 def _dynamics(el: Element, where: str) -> tuple[float, float]:
@@ -320,19 +348,33 @@ def mechanism_from_urdf(root_el: Element, text: str) -> Mechanism:
             raise InputError(f"duplicate joint name {j.name!r}")
         seen.add(j.name)
     root = _root(links, joints)
-    bodies, parts = _walk(root, _children(joints), inertials)
-    if not bodies:
-        raise InputError(
-            "no moving joint (revolute, continuous or prismatic) below the root link "
-            f"{root!r}: nothing to model"
-        )
-    for b in bodies:
-        for link in b.links:
-            if not inertials[link].declared:
-                warnings.append(
-                    f"link {link!r} has no <inertial>: it is massless "
-                    f"(part of the body moved by joint {b.joint.name!r})"
-                )
+    children = _children(joints)
+    gravity = np.array([0.0, 0.0, -9.81])
+    free = _floating_joint(root, joints, children)
+    if free is not None:  # the child of the floating joint is the base; the root the world
+        root = free.child
+        gravity = snap_array(free.rotation.T @ gravity)
+    bodies, parts, (base_links, base_parts) = _walk(root, children, inertials)
+    massless = [f"{link!r} (moved by joint {b.joint.name!r})" for b in bodies
+                for link in b.links if not inertials[link].declared]
+    if massless:
+        warnings.append(_summary(
+            f"{_count(len(massless), 'link')} without <inertial>, so massless (H may be rank-"
+            "deficient)", massless))
+    merged = [f"{link!r} into {b.name!r}" for b in bodies for link in b.links[1:]
+              if _carries_mass(inertials[link])]
+    if free is not None:
+        merged += [f"{link!r} into the base {root!r}" for link in base_links[1:]
+                   if _carries_mass(inertials[link])]
+    if merged:
+        warnings.append(_summary(
+            f"{_count(len(merged), 'link')} fixed to another: inertia merged through the fixed "
+            "joints (as Pinocchio does)", merged))
+    limited = [repr(b.joint.name) for b in bodies if b.joint.limit]
+    if limited:
+        warnings.append(_summary(
+            f"<limit> of {_count(len(limited), 'joint')} ignored (position, velocity and "
+            "effort limits are not part of the dynamic model)", limited))
     finished = [_finish(b, _combine(p), warnings) for b, p in zip(bodies, parts, strict=True)]
     mech = Mechanism(
         name=name,
@@ -341,9 +383,45 @@ def mechanism_from_urdf(root_el: Element, text: str) -> Mechanism:
         source_text=text,
         warnings=warnings,
         mimics=_mimics(joints, [b.joint.name for b in bodies], warnings),
+        base=_base(root, _combine(base_parts)),
+        gravity=gravity,
+        floating=free is not None,
     )
+    if free is not None:
+        warnings.extend(check_inertia(_combine(base_parts).inertia,
+                                      f"base link {root!r} inertia"))
     warnings.extend(structural_warnings(mech))
     return mech
+
+
+def _count(k: int, noun: str) -> str:
+    return f"{k} {noun}" + ("" if k == 1 else "s")
+
+
+def _carries_mass(part: _Inertial) -> bool:
+    return part.mass > 0.0 or bool(np.any(part.inertia))
+
+
+def _floating_joint(root: str, joints: list[_Joint], children: dict[str, list[_Joint]]
+                    ) -> _Joint | None:
+    """The floating joint of the root link, if any (one at most, no other moving joint
+    below the root link outside it)."""
+    free = [j for j in joints if j.kind == "floating"]
+    if not free:
+        return None
+    j = free[0]
+    if len(free) > 1 or j.parent != root:
+        bad = free[1] if j.parent == root else j
+        raise InputError(f"joint {bad.name!r}: a floating joint must join the root link to "
+                         "the base, and there can be one only")
+    stack = [c for c in children.get(root, []) if c is not j]
+    while stack:
+        c = stack.pop()
+        if c.kind in MOVING:
+            raise InputError(f"joint {c.name!r} moves relative to the root link {root!r}, "
+                             f"which the floating joint {j.name!r} makes the world: refused")
+        stack.extend(children.get(c.child, []))
+    return j
 
 
 def _mimics(joints: list[_Joint], moving: list[str], warnings: list[str]) -> list[Mimic]:
@@ -391,12 +469,14 @@ class _Draft:
 
 def _walk(
     root: str, children: dict[str, list[_Joint]], inertials: dict[str, _Inertial]
-) -> tuple[list[_Draft], list[list[_Inertial]]]:
+) -> tuple[list[_Draft], list[list[_Inertial]], tuple[list[str], list[_Inertial]]]:
     """Depth-first walk in Pinocchio's order; moving joints are numbered as they are reached,
     fixed joints merge their child link into the body that carries their parent link."""
     identity: Pose = (np.eye(3), (Lin(), Lin(), Lin()))
     bodies: list[_Draft] = []
     parts: list[list[_Inertial]] = []
+    base_parts: list[_Inertial] = [inertials[root]]  # the root link and the links fixed to it
+    base_links: list[str] = [root]
     # (joint, body carrying the joint's parent link (-1: base), pose of that link in the body)
     stack: list[tuple[_Joint, int, Pose]] = [
         (j, -1, identity) for j in reversed(children.get(root, []))
@@ -411,14 +491,17 @@ def _walk(
             child_body, child_pose = len(bodies), identity
             bodies.append(_Draft(j.child, j, body, jpose))
             parts.append([])
+        R, p = _numeric_pose(child_pose)
         if child_body >= 0:
             bodies[child_body].links.append(j.child)
-            R, p = _numeric_pose(child_pose)
             parts[child_body].append(_move(inertials[j.child], R, p))
+        else:
+            base_links.append(j.child)
+            base_parts.append(_move(inertials[j.child], R, p))
         stack.extend((c, child_body, child_pose) for c in reversed(children.get(j.child, [])))
     if len(bodies) > MAX_LINKS:
         raise InputError(f"too many links ({len(bodies)} moving joints > {MAX_LINKS})")
-    return bodies, parts
+    return bodies, parts, (base_links, base_parts)
 
 
 def _finish(draft: _Draft, inertial: _Inertial, warnings: list[str]) -> Body:
@@ -445,6 +528,13 @@ def _finish(draft: _Draft, inertial: _Inertial, warnings: list[str]) -> Body:
         viscous=Lin.of(draft.joint.dynamics[0]),
         coulomb=Lin.of(draft.joint.dynamics[1]),
     )
+
+
+def _base(name: str, inertial: _Inertial) -> Base:
+    """The root link's merged inertial data (used when the base floats)."""
+    return Base(name, Lin.of(inertial.mass), (
+        Lin.of(float(inertial.com[0])), Lin.of(float(inertial.com[1])),
+        Lin.of(float(inertial.com[2]))), numeric_tensor(snap_array(inertial.inertia)))
 
 
 def load_urdf_text(text: str) -> Mechanism:
