@@ -175,7 +175,8 @@ def test_floating_matches_pinocchio(robot: str) -> None:
     x y z w, joints), 2 random states, relative 1e-9; via Jᵀ·J with the base rows the
     identity where Pinocchio refuses mimic=True."""
     path = str(ROBOTS / robot)
-    mech = floating(load_mechanism(path))
+    fixed = load_mechanism(path)
+    mech = floating(fixed)
     graph = form_graph(mech)
     nv = mech.n_coordinates
     via_jacobian = robot in PIN_MIMIC_REFUSES
@@ -212,6 +213,8 @@ def test_floating_matches_pinocchio(robot: str) -> None:
                "V": np.einsum("ijk,j,k->i", ours["C"][0], qd, qd)}
         expect = {"H": J.T @ ref["H"] @ J, "G": J.T @ ref["G"], "P": J.T @ ref["P"],
                   "V": J.T @ ref["V"]}
+        # the joints' URDF <dynamics> friction enters P (robosym.friction)
+        expect["P"] = expect["P"] + np.r_[np.zeros(6), urdf_friction(path, fixed, qd[6:])]
         for key, want in expect.items():
             scale = max(1.0, float(np.abs(want).max()))
             err = float(np.abs(got[key] - want).max())

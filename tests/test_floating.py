@@ -27,6 +27,7 @@ from robosym.loaders import load_mechanism
 from robosym.newton_euler import form_graph
 from tests.conftest import EXAMPLES
 from tests.pin_document import build_model
+from tests.pinref import urdf_friction
 from tests.test_printing import GCC, compile_c, run_c, run_python, run_text
 
 ROBOTS = (Path(pin.__file__).resolve().parents[4] / "share" / "example-robot-data"
@@ -83,9 +84,12 @@ def test_free_flyer_matches_pinocchio(robot: str) -> None:
     model = pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer(), mimic=bool(mech.mimics))
     assert (model.nq, model.nv) == (mech.nq, mech.n_coordinates)
     assert (robot == "panda") == bool(mech.mimics)
+    fixed = load_mechanism(path)  # the joints' URDF <dynamics> friction enters P
     for q, v, vd in random_states(model, 3, seed=len(robot)):
         ours = evaluate_graph(graph, model.nv, 0, q, v, vd, nq=model.nq)
-        assert_close({k: a[0] for k, a in ours.items()}, reference(model, q, v, vd), v)
+        ref = reference(model, q, v, vd)
+        ref["P"] = ref["P"] + np.concatenate([np.zeros(6), urdf_friction(path, fixed, v[6:])])
+        assert_close({k: a[0] for k, a in ours.items()}, ref, v)
 
 
 @needs_erd
@@ -281,14 +285,14 @@ def test_free_body_without_joints(tmp_path: Path) -> None:
 
 
 def test_symbolic_inertia_and_formula_p_agree_with_the_numeric_floating_model() -> None:
-    """--symbolic-inertia makes the base's ten parameters m0, MX0, …, ZZ0 too; P by the
+    """--symbolic-inertia makes the base's ten parameters M0, MX0, …, ZZ0 too; P by the
     formula over H, C, G equals P by the recursive algorithm's root stage."""
     path = str(EXAMPLES / "floating_biped.yaml")
     mech = floating(load_mechanism(path))
     model, _ = build_model(yaml.safe_load(Path(path).read_text()))
     sym = form_graph(mech, symbolic_inertia=True)
     names = {v.name for v in sym.variables if v.type == 1}
-    assert {"m0", "MX0", "MY0", "MZ0", "XX0", "XY0", "XZ0", "YY0", "YZ0", "ZZ0"} <= names
+    assert {"M0", "MX0", "MY0", "MZ0", "XX0", "XY0", "XZ0", "YY0", "YZ0", "ZZ0"} <= names
     formula = form_graph(mech.numeric(), p_form="formula")
     for q, v, vd in random_states(model, 2, seed=9):
         ref = reference(model, q, v, vd)
