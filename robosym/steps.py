@@ -192,7 +192,8 @@ class ExpandInBatches:
     transaction, which adds the shadows, moves the phase and writes the pass log.  A run that
     is killed is resumed by running `robosym expand` (or `reduce`) again: finished batches
     are kept, and since batches are fixed by the roots alone, the result is the same as an
-    uninterrupted run.  Elementary variables are shared between batches by graph code.
+    uninterrupted run.  Elementary variables are shared between batches by graph code, and
+    so are the developments (one :class:`~robosym.passes.exp_form.Expander` per run).
     """
 
     KEY = "exp_form"
@@ -225,11 +226,15 @@ class ExpandInBatches:
         return range(ctx["cp"]["done"], len(ctx["batches"]))
 
     def step(self, s: Session, info: ModelInfo, ctx: dict[str, Any], b: int) -> None:
-        from robosym.passes.exp_form import expand as exp_form
+        from robosym.passes.exp_form import Expander
 
         cp = ctx["cp"]
         eid = cp["expressions_id"]
-        part = exp_form(ctx["g"], set(ctx["batches"][b]), cp["budget"])
+        # One Expander for all the batches of this run: developments shared between batches
+        # are computed once (the result is that of a fresh expansion of each batch).
+        if "expander" not in ctx:
+            ctx["expander"] = Expander(ctx["g"], cp["budget"])
+        part = ctx["expander"].expand(set(ctx["batches"][b]))
         av = t.AnalyticVariable.__table__
         existing = {
             r.graph_code: r.code

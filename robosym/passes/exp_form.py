@@ -148,54 +148,45 @@ def element_names(g: CalculatingGraph) -> dict[int, str]:
     return names
 
 
-def expand(g: CalculatingGraph, roots: set[int], budget: int = DEFAULT_BUDGET
-           ) -> AnalyticExpressions:
-    """Fully developed analytic expressions of the graph variables ``roots``.
+class Expander:
+    """exp_form over one graph, for several sets of roots (the checkpointed batches of
+    :class:`robosym.steps.ExpandInBatches`): the developments are memoised across calls, so
+    a sub-expression shared by roots of different batches is developed once.
 
-    Returns main analytic variables with codes 1..len(roots) (roots in increasing graph code,
-    ``graph_code`` = root, named after their Element when they have one) and elementary
-    variables after them (``graph_code`` = a type-1/2 variable or an opaque type-3 one).
-    """
-    by_code = g.by_code()
-    defs: dict[int, list[tuple[float, tuple[int, ...]]]] = {}
-    for a in g.addends:
-        v = by_code.get(a.code)
-        if v is not None and v.type == COMPUTED:
-            defs.setdefault(a.code, []).append((a.value, a.factors))
-    deps = {c: [f for _, fs in adds for f in fs] for c, adds in defs.items()}
+    The memo holds polynomials over *graph* codes (an elementary variable is named by its
+    graph code); each call maps them to the analytic codes of its own result, created in
+    the order the variables are met in the topological walk from its roots, which is the
+    order a fresh expansion of those roots would create them in.  Whether a variable is
+    over the budget depends on its definition and its factors' developments only, so the
+    memo gives the same result as a fresh expansion."""
 
-    result = AnalyticExpressions()
-    sorted_roots = sorted(roots)
-    names = element_names(g)
-    for i, r in enumerate(sorted_roots, start=1):
-        name = names.get(r) or (by_code[r].name if r in by_code else str(r))
-        result.variables[i] = AnalyticVariable(i, MAIN, name, r)
-    elementary: dict[int, int] = {}  # graph code -> analytic code
+    def __init__(self, g: CalculatingGraph, budget: int = DEFAULT_BUDGET) -> None:
+        self.g = g
+        self.budget = budget
+        self.by_code = g.by_code()
+        self.defs: dict[int, list[tuple[float, tuple[int, ...]]]] = {}
+        for a in g.addends:
+            v = self.by_code.get(a.code)
+            if v is not None and v.type == COMPUTED:
+                self.defs.setdefault(a.code, []).append((a.value, a.factors))
+        self.deps = {c: [f for _, fs in adds for f in fs] for c, adds in self.defs.items()}
+        self.names = element_names(g)
+        self.memo: dict[int, FlatPoly] = {}       # graph code -> development (graph codes)
+        self.over_budget: set[int] = set()
 
-    def elementary_poly(code: int) -> FlatPoly:
-        ac = elementary.get(code)
-        if ac is None:
-            ac = result.next_code()
-            v = by_code.get(code)
-            result.variables[ac] = AnalyticVariable(ac, ELEMENTARY,
-                                                    v.name if v else str(code), code)
-            elementary[code] = ac
-        return {(ac,): 1.0}
-
-    memo: dict[int, FlatPoly] = {}
-
-    def leaf(code: int) -> FlatPoly:
-        v = by_code.get(code)
+    def _leaf(self, code: int) -> FlatPoly:
+        v = self.by_code.get(code)
         if v is not None and v.type == CONSTANT:
             c = float(v.value or 0.0)
             return {(): c} if c != 0.0 else {}
-        return elementary_poly(code)
+        return {(code,): 1.0}
 
-    def develop(code: int, limit: int) -> FlatPoly:
+    def _develop(self, code: int) -> FlatPoly:
+        memo, limit = self.memo, self.budget
         sums: FlatPoly = {}
         scale: FlatPoly = {}
         get = sums.get
-        for k, factors in defs.get(code, ()):
+        for k, factors in self.defs.get(code, ()):
             term: FlatPoly = {(): float(k)}
             for f in factors:
                 term = _mul(term, memo[f], limit)
@@ -214,37 +205,77 @@ def expand(g: CalculatingGraph, roots: set[int], budget: int = DEFAULT_BUDGET
                 raise BudgetExceeded
         return _finish(sums, scale)
 
-    over_budget: set[int] = set()
-    for code in topological_order(deps, sorted_roots):
-        v = by_code.get(code)
-        if v is None or v.type != COMPUTED:
-            memo[code] = leaf(code)
-            continue
-        try:
-            memo[code] = develop(code, budget)
-        except BudgetExceeded:
-            over_budget.add(code)
-            memo[code] = elementary_poly(code)
+    def expand(self, roots: set[int]) -> AnalyticExpressions:
+        """Fully developed analytic expressions of the graph variables ``roots`` (see
+        :func:`expand`)."""
+        by_code, memo = self.by_code, self.memo
+        result = AnalyticExpressions()
+        sorted_roots = sorted(roots)
+        for i, r in enumerate(sorted_roots, start=1):
+            name = self.names.get(r) or (by_code[r].name if r in by_code else str(r))
+            result.variables[i] = AnalyticVariable(i, MAIN, name, r)
+        elementary: dict[int, int] = {}  # graph code -> analytic code
 
-    for i, r in enumerate(sorted_roots, start=1):
-        p = memo[r]
-        if r in over_budget:
-            # Root beyond the budget: its own definition over opaque computed factors.
-            acc = Accumulator()
-            for k, factors in defs.get(r, ()):
-                term: FlatPoly = {(): float(k)}
-                for f in factors:
-                    fv = by_code.get(f)
-                    fp = elementary_poly(f) if fv is not None and fv.type == COMPUTED \
-                        else leaf(f)
-                    term = _mul(term, fp, None)
-                for m, c in term.items():
-                    acc.add(m, c)
-            p = acc.result()
-        result.expressions[i] = to_expression(p)
-    # Drop elementary variables that no expression uses (an over-budget root's own one).
-    used = {c for e in result.expressions.values() for m in e for c, _ in m}
-    for ac in [c for c, v in result.variables.items() if v.kind == ELEMENTARY]:
-        if ac not in used:
-            del result.variables[ac]
-    return result
+        def register(code: int) -> None:
+            if code not in elementary:
+                ac = result.next_code()
+                v = by_code.get(code)
+                result.variables[ac] = AnalyticVariable(ac, ELEMENTARY,
+                                                        v.name if v else str(code), code)
+                elementary[code] = ac
+
+        for code in topological_order(self.deps, sorted_roots):
+            v = by_code.get(code)
+            if v is None or v.type != COMPUTED:
+                if code not in memo:
+                    memo[code] = self._leaf(code)
+                if v is None or v.type != CONSTANT:
+                    register(code)
+                continue
+            if code not in memo:
+                try:
+                    memo[code] = self._develop(code)
+                except BudgetExceeded:
+                    self.over_budget.add(code)
+                    memo[code] = {(code,): 1.0}
+            if code in self.over_budget:
+                register(code)
+
+        def analytic(p: FlatPoly) -> FlatPoly:
+            return {tuple(sorted(elementary[c] for c in m)): k for m, k in p.items()}
+
+        for i, r in enumerate(sorted_roots, start=1):
+            p = memo[r]
+            if r in self.over_budget:
+                # Root beyond the budget: its own definition over opaque computed factors.
+                acc = Accumulator()
+                for k, factors in self.defs.get(r, ()):
+                    term: FlatPoly = {(): float(k)}
+                    for f in factors:
+                        fv = by_code.get(f)
+                        fp = {(f,): 1.0} if fv is not None and fv.type == COMPUTED \
+                            else self._leaf(f)
+                        if fv is not None and fv.type == COMPUTED:
+                            register(f)
+                        term = _mul(term, fp, None)
+                    for m, c in term.items():
+                        acc.add(m, c)
+                p = acc.result()
+            result.expressions[i] = to_expression(analytic(p))
+        # Drop elementary variables that no expression uses (an over-budget root's own one).
+        used = {c for e in result.expressions.values() for m in e for c, _ in m}
+        for ac in [c for c, v in result.variables.items() if v.kind == ELEMENTARY]:
+            if ac not in used:
+                del result.variables[ac]
+        return result
+
+
+def expand(g: CalculatingGraph, roots: set[int], budget: int = DEFAULT_BUDGET
+           ) -> AnalyticExpressions:
+    """Fully developed analytic expressions of the graph variables ``roots``.
+
+    Returns main analytic variables with codes 1..len(roots) (roots in increasing graph code,
+    ``graph_code`` = root, named after their Element when they have one) and elementary
+    variables after them (``graph_code`` = a type-1/2 variable or an opaque type-3 one).
+    """
+    return Expander(g, budget).expand(roots)
