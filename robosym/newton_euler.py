@@ -59,6 +59,7 @@ import numpy as np
 
 from . import poly as P
 from .closure import form_closure_matrix
+from .crba_form import crba_H
 from .errors import InputError
 from .frame_kinematics import form_frames
 from .graph import CalculatingGraph, Element
@@ -303,14 +304,19 @@ def _element(b: GraphBuilder, elements: list[Element], quantity: str, ijk: tuple
     return code
 
 
-def form_H(b: GraphBuilder, tau: Tau, elements: list[Element]) -> dict[tuple[int, int], int]:
+def form_H(b: GraphBuilder, tau: Tau, elements: list[Element],
+           crba: dict[tuple[int, int], Poly] | None = None) -> dict[tuple[int, int], int]:
     """Hᵢⱼ = τᵢ[q̈ⱼ] for i <= j.  Of the two expressions τᵢ[q̈ⱼ] and τⱼ[q̈ᵢ] (equal by
-    symmetry) the one of lower level is kept, τᵢ's on a tie."""
+    symmetry) the one of lower level is kept, τᵢ's on a tie.  ``crba``: Hᵢⱼ from the
+    composite-rigid-body recursion instead (:func:`robosym.crba_form.crba_H`)."""
     n = len(tau)
     H_code: dict[tuple[int, int], int] = {}
     for i in range(n):
         for j in range(i, n):
-            cands = [t for t in (tau[i].get(("a", j)), tau[j].get(("a", i))) if t]
+            if crba is not None:
+                cands = [crba[(i, j)]] if crba.get((i, j)) else []
+            else:
+                cands = [t for t in (tau[i].get(("a", j)), tau[j].get(("a", i))) if t]
             if not cands:
                 continue
             best = min(cands, key=b.level_of)  # stable: τᵢ's on a tie
@@ -412,12 +418,13 @@ def form_P(b: GraphBuilder, mech: Mechanism, kin: Kinematics, inputs: JointInput
 
 # ---- the method ---------------------------------------------------------------------------
 P_FORMS = ("recursive", "formula")
+H_FORMS = ("crba", "newton_euler")
 
 
 def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
                p_form: str = "recursive", mimic: str = "coupled",
                frames: Sequence[str | int] = (),
-               coriolis_matrix: bool = False) -> CalculatingGraph:
+               coriolis_matrix: bool = False, h_form: str = "crba") -> CalculatingGraph:
     """Form P = H q̈ + q̇ᵀC q̇ + hG + Bσ of ``mech`` into a calculating graph.
 
     Type-2 inputs: S{i}, C{i} (revolute) or q{i} (prismatic), qd{i}, qdd{i}, sigma{l}.
@@ -430,6 +437,10 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
     q̇ᵢ, q̈ᵢ as variables, plus Σₗ Bᵢₗσₗ (far fewer operations); "formula" forms
     Pᵢ = Σⱼ Hᵢⱼq̈ⱼ + Σ Cᵢⱼₖq̇ⱼq̇ₖ + Gᵢ + Σₗ Bᵢₗσₗ over the element variables.
     H, C, G and B do not depend on it.
+
+    ``h_form``: "crba" (default) forms H by the composite-rigid-body recursion
+    (:mod:`robosym.crba_form`, fewer operations); "newton_euler" reads it off the closed-form
+    Newton–Euler torques (the coefficients of q̈ⱼ).
 
     ``mimic`` (mechanisms with mimic joints, :mod:`robosym.mimic`): "coupled" (default) forms
     the model in the independent coordinates (the stages :func:`~robosym.mimic.mimic_inputs`
@@ -448,6 +459,8 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
         raise InputError(f"p_form must be one of {P_FORMS}, not {p_form!r}")
     if mimic not in MIMIC_MODES:
         raise InputError(f"mimic must be one of {MIMIC_MODES}, not {mimic!r}")
+    if h_form not in H_FORMS:
+        raise InputError(f"h_form must be one of {H_FORMS}, not {h_form!r}")
     if mimic == "independent":
         mech = independent(mech)
     b = GraphBuilder()
@@ -457,7 +470,8 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
     W, WD, VD = forward_recursion(b, mech, kin, grav)
     tau = backward_recursion(b, mech, kin, W, WD, VD, symbolic_inertia)
     elements: list[Element] = []
-    codes = (form_H(b, tau, elements), form_C(b, tau, elements), form_G(b, tau, elements),
+    crba = crba_H(b, mech, kin, symbolic_inertia) if h_form == "crba" else None
+    codes = (form_H(b, tau, elements, crba), form_C(b, tau, elements), form_G(b, tau, elements),
              form_B(b, kin, mech, elements))
     form_P(b, mech, kin, inputs, grav, codes, symbolic_inertia, p_form, elements)
     if mech.mimics and (coriolis_matrix or frames):

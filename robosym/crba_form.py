@@ -1,0 +1,159 @@
+"""H by the composite-rigid-body algorithm (CRBA) in the calculating graph.
+
+Pure module.  :func:`crba_H` is the third recursion of formation (beside the closed-form
+Newton–Euler of :mod:`robosym.newton_euler`, whose coefficients of q̈ⱼ are H's columns, and
+the plain recursion of :mod:`robosym.rnea_form` for P): the inertia matrix from the
+composite inertias of the subtrees, which needs far fewer operations than reading H off the
+Newton–Euler wrenches over the basis when the joint axes are general.  Same frames and
+inertial data (:func:`robosym.kinematics.body_inertia`: m, h = m·c and I_O about the body
+origin, body axes); the joint axis passes through the body origin.
+
+Composite inertia of the subtree of i about i's origin, in i's axes (leaves first), with
+Q = ᶦR_c and r the origin of child c in i's axes:
+
+    mᶜᵢ = mᵢ + Σ_c mᶜ_c,     hᶜᵢ = hᵢ + Σ_c (h′ + mᶜ_c r),     h′ = Q hᶜ_c,
+    Iᶜᵢ = I_Oᵢ + Σ_c (Q Iᶜ_c Qᵀ + mᶜ_c(|r|²1 − r rᵀ) + 2(r·h′)1 − h′rᵀ − r h′ᵀ).
+
+(The last terms are −mᶜ[r]×² − [r]×[h′]× − [h′]×[r]×, the parallel-axis shift of a body
+of mass mᶜ and first moment h′.)  The wrench of a unit acceleration of joint j on its
+subtree, about j's origin: revolute about a:  f = a × hᶜⱼ, n = Iᶜⱼ a;  prismatic along a:
+f = mᶜⱼ a, n = hᶜⱼ × a.  Carried to each ancestor i (f ← Q f, n ← Q n + r × Q f, child to
+parent) it gives Hᵢⱼ = a_i·n (revolute i) or a_i·f (prismatic i); Hⱼⱼ at j itself.
+
+Closed chains: H is the tree's (the cut joints enter through B).  Numeric inertia folds
+mᶜ(|r|²1 − r rᵀ) into constants; only the congruence Q Iᶜ Qᵀ and the products with h′ cost
+operations.
+"""
+
+from __future__ import annotations
+
+from . import poly as P
+from .graph_builder import GraphBuilder, Mat3, Poly, Vec3, cross_into, dot, matvec_into, vnode
+from .kinematics import Kinematics, body_inertia
+from .mechanism import Mechanism
+
+
+def _sym_node(b: GraphBuilder, raw: list[list[Poly]], name: str) -> Mat3:
+    """A symmetric 3×3 of raw polynomials (upper triangle used) as atoms."""
+    out: list[list[Poly]] = [[{}, {}, {}] for _ in range(3)]
+    for r in range(3):
+        for c in range(r, 3):
+            x = b.node(raw[r][c], f"{name}{'xyz'[r]}{'xyz'[c]}") if raw[r][c] else {}
+            out[r][c] = out[c][r] = x
+    return tuple(tuple(row) for row in out)  # type: ignore[return-value]
+
+
+def _congruence(b: GraphBuilder, Q: Mat3, I: Mat3, name: str) -> list[list[Poly]]:
+    """Q I Qᵀ (I symmetric) as raw polynomials, upper triangle: M = Q I as atoms first."""
+    M: list[list[Poly]] = [[{}, {}, {}] for _ in range(3)]
+    for r in range(3):
+        for c in range(3):
+            acc: Poly = {}
+            for k in range(3):
+                if Q[r][k] and I[k][c]:
+                    P.mul_into(acc, Q[r][k], I[k][c])
+            M[r][c] = b.node(acc, f"{name}M{'xyz'[r]}{'xyz'[c]}") if acc else {}
+    out: list[list[Poly]] = [[{}, {}, {}] for _ in range(3)]
+    for r in range(3):
+        for c in range(r, 3):
+            acc = {}
+            for k in range(3):
+                if M[r][k] and Q[c][k]:
+                    P.mul_into(acc, M[r][k], Q[c][k])
+            out[r][c] = acc
+    return out
+
+
+def crba_H(b: GraphBuilder, mech: Mechanism, kin: Kinematics, symbolic_inertia: bool
+           ) -> dict[tuple[int, int], Poly]:
+    """{(i, j): Hᵢⱼ} for i ≤ j (0-based, only the nonzero ones) as raw polynomials over the
+    builder's atoms (the caller defines the elements)."""
+    n = mech.n
+    mc: list[Poly] = [{} for _ in range(n)]
+    hc: list[Vec3] = [({}, {}, {}) for _ in range(n)]
+    Ic: list[Mat3] = []
+    raw_m: list[Poly] = []
+    raw_h: list[list[Poly]] = []
+    raw_I: list[list[list[Poly]]] = []
+    for i in range(n):
+        m, h, I = body_inertia(b, mech, i, symbolic_inertia)
+        raw_m.append(dict(m))
+        raw_h.append([dict(x) for x in h])
+        raw_I.append([[dict(I[r][c]) for c in range(3)] for r in range(3)])
+    Ic = [((), (), ())] * n  # type: ignore[list-item]
+    for i in reversed(range(n)):
+        nm = str(i + 1)
+        mi, hi, Ii = raw_m[i], raw_h[i], raw_I[i]
+        mc[i] = b.node(mi, f"mc{nm}")
+        hc[i] = vnode(b, hi, f"hc{nm}")
+        Ic[i] = _sym_node(b, Ii, f"Ic{nm}")
+        parent = mech.bodies[i].parent
+        if parent < 0:
+            continue
+        # Fold the composite of i into its parent's raw sums (parent axes).
+        Q, r = kin.Q[i], kin.r[i]
+        hp: list[Poly] = [{}, {}, {}]
+        matvec_into(hp, Q, hc[i], False)
+        hpn = vnode(b, hp, f"hq{nm}")
+        pm, ph, pI = raw_m[parent], raw_h[parent], raw_I[parent]
+        P.add_into(pm, mc[i])
+        for c in range(3):
+            if hpn[c]:
+                P.add_into(ph[c], hpn[c])
+            if r[c] and mc[i]:
+                P.mul_into(ph[c], mc[i], r[c])
+        QIQ = _congruence(b, Q, Ic[i], f"Ic{nm}q")
+        rr = dot(r, r)
+        rh = dot(r, hpn)
+        for a in range(3):
+            for c in range(a, 3):
+                e = pI[a][c]
+                P.add_into(e, QIQ[a][c])
+                if a == c:
+                    if rr and mc[i]:
+                        P.mul_into(e, mc[i], rr)
+                    if rh:
+                        P.add_into(e, rh, 2.0)
+                if r[a] and r[c] and mc[i]:
+                    P.mul_into(e, mc[i], P.mul(r[a], r[c]), -1.0)
+                if hpn[a] and r[c]:
+                    P.mul_into(e, hpn[a], r[c], -1.0)
+                if r[a] and hpn[c]:
+                    P.mul_into(e, r[a], hpn[c], -1.0)
+                if a != c:
+                    pI[c][a] = e
+    H: dict[tuple[int, int], Poly] = {}
+    for j in range(n):
+        a = [P.const(float(x)) if x != 0.0 else {} for x in kin.axis[j]]
+        f: list[Poly] = [{}, {}, {}]
+        nn: list[Poly] = [{}, {}, {}]
+        if kin.kind[j] == "revolute":
+            cross_into(f, a, hc[j])
+            matvec_into(nn, Ic[j], a, False)
+        else:
+            for c in range(3):
+                if a[c] and mc[j]:
+                    P.mul_into(f[c], mc[j], a[c])
+            cross_into(nn, hc[j], a)
+        i = j
+        while True:
+            nm = f"{i + 1}_{j + 1}"
+            fv = vnode(b, f, f"Fc{nm}")
+            nv = vnode(b, nn, f"Nc{nm}")
+            src = nv if kin.kind[i] == "revolute" else fv
+            t = dot(src, [P.const(float(x)) if x != 0.0 else {} for x in kin.axis[i]])
+            if t:
+                H[(i, j)] = t
+            parent = mech.bodies[i].parent
+            if parent < 0:
+                break
+            Q, r = kin.Q[i], kin.r[i]
+            f = [{}, {}, {}]
+            matvec_into(f, Q, fv, False)
+            fq = vnode(b, f, f"Fq{nm}")
+            nn = [{}, {}, {}]
+            matvec_into(nn, Q, nv, False)
+            cross_into(nn, r, fq)
+            f = [dict(x) for x in fq]
+            i = parent
+    return H
