@@ -613,6 +613,20 @@ def main(argv: list[str] | None = None) -> None:
               f"{p[pk]:.1f} ({pin_what}) | {ops[ck]['total'] / ops[rk]['total']:.2f} | "
               f"{c['ns_' + ck] / c['ns_' + rk]:.2f} |")
     w("")
+    w("H, G and the velocity terms (issue 14 target 5): Pinocchio's `crba` + "
+      "`nonLinearEffects` gives H and C(q, q̇)q̇ + G; the generated codes give the same from "
+      "their H, G function plus their P function (P(q, q̇, q̈) − H q̈ = q̇ᵀCq̇ + G; P does the "
+      "q̈ terms as well, so the sum over-states what H + V + G costs).  Same run, same states:")
+    w("")
+    w("| robot | robosym H,G + P ns | CasADi H,G + P ns | Pinocchio crba + nonLinearEffects ns "
+      "| Pinocchio / robosym | CasADi / robosym |")
+    w("|---|---:|---:|---:|---:|---:|")
+    for r in rows:
+        c, p = r["c"], r["pin"]
+        rs, cs = c["ns_rs_hg"] + c["ns_rs_p"], c["ns_ca_hg"] + c["ns_ca_p"]
+        w(f"| {r['name']} (n = {r['n']}) | {rs:.1f} | {cs:.1f} | {p['ns_crba_nle']:.1f} | "
+          f"{p['ns_crba_nle'] / rs:.2f} | {cs / rs:.2f} |")
+    w("")
     w("Operation counts in detail (mul / div / add / fn; other calls):")
     w("")
     for r in rows:

@@ -25,6 +25,7 @@ from sqlalchemy.engine import Engine
 from sqlalchemy.orm import Session
 
 from robosym import phases as ph
+from robosym import quantities as qty
 from robosym import schema as t
 from robosym import steps, store
 from robosym.database import (
@@ -337,6 +338,18 @@ class Model:
             results.append(r)
             if progress:
                 progress(r)
+        chosen = self.info().options.get("chosen") or {}
+        if not quantities and not elements and not chosen.get("quantities") \
+                and not chosen.get("elements"):
+            # The whole model was reduced in one round, where P (and Cm) stay combinations
+            # of the other quantities or keep their recursive form.  A second round over
+            # them alone reduces them as `reduce --quantity P` would (issue 14 target 6);
+            # its cost gate never raises the count.
+            present = self.quantities()
+            rest = [q for q in present if not qty.spec(q).expand]
+            if rest and len(rest) < len(present):
+                results += self.reduce(quantities=rest, progress=progress,
+                                       before_step=before_step)
         return results
 
     # num_values ----------------------------------------------------------------------------

@@ -190,3 +190,31 @@ def test_puma_reduced_model_targets():
         for c in roots:
             assert abs(vo[c] - vf[c]) <= 1e-9 * max(1.0, abs(vo[c]))
     _check_levels(fin)
+
+
+@pytest.mark.parametrize("make", [
+    lambda: "examples/scara.yaml",
+    lambda: __import__("robosym.samples", fromlist=["x"]).random_mechanism(1, 3, tree=False),
+], ids=["scara", "serial3"])
+def test_whole_reduce_leaves_no_quantity_costlier_than_reducing_it_alone(make, tmp_path):
+    """Issue 14 target 6: after `reduce` of the whole model, each quantity costs at most what
+    `reduce --quantity Q` on a freshly formed model leaves it (scara P: 34, not 70)."""
+    from robosym import Model
+
+    def per_quantity(m: Model) -> dict[str, int]:
+        g = m.graph()
+        return {q: graph_cost(g, [e.code for e in g.elements if e.quantity == q]).total
+                for q in {e.quantity for e in g.elements}}
+
+    with Model(str(tmp_path / "all.db")) as m:
+        m.form(make())
+        formed = graph_cost(m.graph()).total
+        m.reduce()
+        whole = per_quantity(m)
+        assert graph_cost(m.graph()).total <= formed
+    for q in sorted(whole):
+        with Model(str(tmp_path / f"{q}.db")) as m:
+            m.form(make())
+            m.reduce(quantities=[q])
+            alone = per_quantity(m)[q]
+        assert whole[q] <= alone, (q, whole[q], alone)
