@@ -71,7 +71,7 @@ def crba_H(b: GraphBuilder, mech: Mechanism, kin: Kinematics, symbolic_inertia: 
     n = mech.n
     mc: list[Poly] = [{} for _ in range(n)]
     hc: list[Vec3] = [({}, {}, {}) for _ in range(n)]
-    Ic: list[Mat3] = []
+    Ic: list[Mat3 | None] = [None] * n
     raw_m: list[Poly] = []
     raw_h: list[list[Poly]] = []
     raw_I: list[list[list[Poly]]] = []
@@ -80,13 +80,12 @@ def crba_H(b: GraphBuilder, mech: Mechanism, kin: Kinematics, symbolic_inertia: 
         raw_m.append(dict(m))
         raw_h.append([dict(x) for x in h])
         raw_I.append([[dict(I[r][c]) for c in range(3)] for r in range(3)])
-    Ic = [((), (), ())] * n  # type: ignore[list-item]
     for i in reversed(range(n)):
         nm = str(i + 1)
         mi, hi, Ii = raw_m[i], raw_h[i], raw_I[i]
         mc[i] = b.node(mi, f"mc{nm}")
         hc[i] = vnode(b, hi, f"hc{nm}")
-        Ic[i] = _sym_node(b, Ii, f"Ic{nm}")
+        Ic[i] = Ici = _sym_node(b, Ii, f"Ic{nm}")
         parent = mech.bodies[i].parent
         if parent < 0:
             continue
@@ -102,7 +101,7 @@ def crba_H(b: GraphBuilder, mech: Mechanism, kin: Kinematics, symbolic_inertia: 
                 P.add_into(ph[c], hpn[c])
             if r[c] and mc[i]:
                 P.mul_into(ph[c], mc[i], r[c])
-        QIQ = _congruence(b, Q, Ic[i], f"Ic{nm}q")
+        QIQ = _congruence(b, Q, Ici, f"Ic{nm}q")
         rr = dot(r, r)
         rh = dot(r, hpn)
         for a in range(3):
@@ -124,17 +123,20 @@ def crba_H(b: GraphBuilder, mech: Mechanism, kin: Kinematics, symbolic_inertia: 
                     pI[c][a] = e
     H: dict[tuple[int, int], Poly] = {}
     for j in range(n):
-        a = [P.const(float(x)) if x != 0.0 else {} for x in kin.axis[j]]
+        aj = [P.const(float(x)) if x != 0.0 else {} for x in kin.axis[j]]
+        Icj = Ic[j]
+        if Icj is None:
+            raise RuntimeError(f"body {j + 1}: composite inertia not formed")
         f: list[Poly] = [{}, {}, {}]
         nn: list[Poly] = [{}, {}, {}]
         if kin.kind[j] == "revolute":
-            cross_into(f, a, hc[j])
-            matvec_into(nn, Ic[j], a, False)
+            cross_into(f, aj, hc[j])
+            matvec_into(nn, Icj, aj, False)
         else:
             for c in range(3):
-                if a[c] and mc[j]:
-                    P.mul_into(f[c], mc[j], a[c])
-            cross_into(nn, hc[j], a)
+                if aj[c] and mc[j]:
+                    P.mul_into(f[c], mc[j], aj[c])
+            cross_into(nn, hc[j], aj)
         i = j
         while True:
             nm = f"{i + 1}_{j + 1}"

@@ -253,7 +253,7 @@ class Expander:
                     term: FlatPoly = {(): float(k)}
                     for f in factors:
                         fv = by_code.get(f)
-                        fp = {(f,): 1.0} if fv is not None and fv.type == COMPUTED \
+                        fp: FlatPoly = {(f,): 1.0} if fv is not None and fv.type == COMPUTED \
                             else self._leaf(f)
                         if fv is not None and fv.type == COMPUTED:
                             register(f)
