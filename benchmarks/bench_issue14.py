@@ -132,7 +132,7 @@ def sweep(args: argparse.Namespace) -> None:
             log(f"  random serial n={n} ...")
             r = child({"n": n}, Path(d), args.cap)
             rows.append((n, r))
-            log(f"    {r if isinstance(r, str) else round(r['cpu'], 1)}")
+            log(f"    {json.dumps(r)}")
     ok = [(n, r) for n, r in rows if isinstance(r, dict)]
     fit = ""
     if len(ok) >= 3:
@@ -199,7 +199,7 @@ def robots(args: argparse.Namespace) -> None:
                 path = fixed_fingers(path, Path(d) / "panda_arm.urdf")
             r = child({"path": str(path)}, Path(d), args.cap)
             rows.append((name, r))
-            log(f"    {r if isinstance(r, str) else round(r['cpu'], 1)}")
+            log(f"    {json.dumps(r)}")
     out = header("python benchmarks/bench_issue14.py robots " + " ".join(sys.argv[2:]))
     out += ["| robot | n | CPU s | wall s | peak MB | ops formed | ops after run | P | H | H,G "
             "| C | slowest pass (s) |", "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
