@@ -61,6 +61,7 @@ import numpy as np
 from . import friction
 from . import poly as P
 from .closure import form_closure_matrix
+from .crba_form import crba_H
 from .errors import InputError
 from .forward_dynamics import form_FD
 from .frame_kinematics import form_frames
@@ -402,14 +403,19 @@ def _element(b: GraphBuilder, elements: list[Element], quantity: str, ijk: tuple
     return code
 
 
-def form_H(b: GraphBuilder, tau: Tau, elements: list[Element]) -> dict[tuple[int, int], int]:
+def form_H(b: GraphBuilder, tau: Tau, elements: list[Element],
+           crba: dict[tuple[int, int], Poly] | None = None) -> dict[tuple[int, int], int]:
     """Hᵢⱼ = τᵢ[q̈ⱼ] for i <= j.  Of the two expressions τᵢ[q̈ⱼ] and τⱼ[q̈ᵢ] (equal by
-    symmetry) the one of lower level is kept, τᵢ's on a tie."""
+    symmetry) the one of lower level is kept, τᵢ's on a tie.  ``crba``: Hᵢⱼ from the
+    composite-rigid-body recursion instead (:func:`robosym.crba_form.crba_H`)."""
     n = len(tau)
     H_code: dict[tuple[int, int], int] = {}
     for i in range(n):
         for j in range(i, n):
-            cands = [t for t in (tau[i].get(("a", j)), tau[j].get(("a", i))) if t]
+            if crba is not None:
+                cands = [crba[(i, j)]] if crba.get((i, j)) else []
+            else:
+                cands = [t for t in (tau[i].get(("a", j)), tau[j].get(("a", i))) if t]
             if not cands:
                 continue
             best = min(cands, key=b.level_of)  # stable: τᵢ's on a tie
@@ -518,13 +524,14 @@ def form_P(b: GraphBuilder, mech: Mechanism, kin: Kinematics, inputs: JointInput
 
 # ---- the method ---------------------------------------------------------------------------
 P_FORMS = ("recursive", "formula")
+H_FORMS = ("crba", "newton_euler")
 
 
 def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
                p_form: str = "recursive", mimic: str = "coupled",
                frames: Sequence[str | int] = (),
                coriolis_matrix: bool = False, identification: bool = False,
-               forward_dynamics: bool = False) -> CalculatingGraph:
+               forward_dynamics: bool = False, h_form: str = "crba") -> CalculatingGraph:
     """Form P = H q̈ + q̇ᵀC q̇ + hG + Bσ of ``mech`` into a calculating graph.
 
     Type-2 inputs: S{i}, C{i} (revolute) or q{i} (prismatic), qd{i}, qdd{i}, sigma{l}.
@@ -537,6 +544,10 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
     q̇ᵢ, q̈ᵢ as variables, plus Σₗ Bᵢₗσₗ (far fewer operations); "formula" forms
     Pᵢ = Σⱼ Hᵢⱼq̈ⱼ + Σ Cᵢⱼₖq̇ⱼq̇ₖ + Gᵢ + Σₗ Bᵢₗσₗ over the element variables.
     H, C, G and B do not depend on it.
+
+    ``h_form``: "crba" (default) forms H by the composite-rigid-body recursion
+    (:mod:`robosym.crba_form`, fewer operations); "newton_euler" reads it off the closed-form
+    Newton–Euler torques (the coefficients of q̈ⱼ).
 
     ``mimic`` (mechanisms with mimic joints, :mod:`robosym.mimic`): "coupled" (default) forms
     the model in the independent coordinates (the stages :func:`~robosym.mimic.mimic_inputs`
@@ -568,6 +579,8 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
         raise InputError(f"p_form must be one of {P_FORMS}, not {p_form!r}")
     if mimic not in MIMIC_MODES:
         raise InputError(f"mimic must be one of {MIMIC_MODES}, not {mimic!r}")
+    if h_form not in H_FORMS:
+        raise InputError(f"h_form must be one of {H_FORMS}, not {h_form!r}")
     if mimic == "independent":
         mech = independent(mech)
     if identification:
@@ -594,7 +607,16 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
     joint = friction.joint_terms(b, mech, identification)
     add_armature(tau, joint, mech.v_offset)
     elements: list[Element] = []
-    codes: ElementCodes = (form_H(b, tau, elements), form_C(b, tau, elements),
+    # H by the composite-rigid-body recursion (robosym.crba_form); a floating base's H is
+    # read off the Newton–Euler torques (the CRBA's root stage is not written)
+    crba = (crba_H(b, mech, kin, symbolic_inertia)
+            if h_form == "crba" and not mech.floating else None)
+    if crba is not None:  # the armature on H's diagonal (add_armature put it in the torques)
+        for j, (ia, _, _, _) in enumerate(joint):
+            if ia:
+                entry = crba.setdefault((j, j), {})
+                P.add_into(entry, ia)
+    codes: ElementCodes = (form_H(b, tau, elements, crba), form_C(b, tau, elements),
                            form_G(b, tau, elements), form_B(b, kin, mech, elements))
     off = mech.v_offset  # joint j is coordinate off + j (6 + j with a floating base)
     F_code = friction.form_F(b, mech, inputs, joint, elements, off)
