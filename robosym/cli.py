@@ -35,8 +35,8 @@ SUFFIX = {"text": ".txt", "python": ".py", "c": ".c", "sympy": ".py", "matlab": 
 _ACTIVE: list[Model] = []
 
 
-def open_model(db: str) -> Model:
-    m = Model(db)
+def open_model(db: str, model: str | None = None) -> Model:
+    m = Model(db, model=model)
     _ACTIVE.append(m)
     return m
 
@@ -47,6 +47,15 @@ def open_model(db: str) -> Model:
 def db_option(f: Callable[..., Any]) -> Callable[..., Any]:
     return click.option("--db", envvar="ROBOSYM_DB", default="model.db", show_envvar=True,
                         help=DB_HELP)(f)
+
+
+MODEL_HELP = ("the model to work on (default: the mechanism's name for form and run; "
+              "otherwise the database's only model)")
+
+
+def model_option(f: Callable[..., Any]) -> Callable[..., Any]:
+    return click.option("--model", envvar="ROBOSYM_MODEL", default=None, show_envvar=True,
+                        help=MODEL_HELP)(f)
 
 
 def quiet_option(f: Callable[..., Any]) -> Callable[..., Any]:
@@ -126,7 +135,8 @@ def _print_warnings(r: FormResult, out: Progress) -> None:
 @cli.command()
 @click.argument("mechanism")
 @db_option
-@click.option("--replace", is_flag=True, help="overwrite the model the database holds")
+@model_option
+@click.option("--replace", is_flag=True, help="overwrite the model of that name")
 @click.option("--numeric", is_flag=True, help="substitute nominal values for named parameters")
 @click.option("--symbolic-inertia", is_flag=True,
               help="make every link's m, MX.., XX.. symbolic (model linear in them)")
@@ -139,12 +149,13 @@ def _print_warnings(r: FormResult, out: Progress) -> None:
               "(Cm q̇ = q̇ᵀCq̇); eval gives Cm from C without it")
 @quiet_option
 @reports_errors
-def form(mechanism: str, db: str, replace: bool, numeric: bool, symbolic_inertia: bool,
-         mimic: str, frames: tuple[str, ...], coriolis_matrix: bool, quiet: bool) -> None:
+def form(mechanism: str, db: str, model: str | None, replace: bool, numeric: bool,
+         symbolic_inertia: bool, mimic: str, frames: tuple[str, ...], coriolis_matrix: bool,
+         quiet: bool) -> None:
     """graph_form: form the Newton–Euler model of MECHANISM (YAML, JSON or URDF)."""
     with Progress(quiet) as out:
         out.set("graph_form")
-        r = open_model(db).form(mechanism, replace=replace, numeric=numeric,
+        r = open_model(db, model).form(mechanism, replace=replace, numeric=numeric,
                                 symbolic_inertia=symbolic_inertia, mimic=mimic,
                                 frames=frames, coriolis_matrix=coriolis_matrix)
         if not quiet:
@@ -162,11 +173,11 @@ def _print_step(r: StepResult, out: Progress) -> None:
 def _step_command(st: steps.Step) -> None:
     """One click command per registered step, its options from the registry."""
 
-    def _cmd(db: str, quiet: bool, **opts: Any) -> None:
+    def _cmd(db: str, model: str | None, quiet: bool, **opts: Any) -> None:
         values: dict[str, Any] = {o.key: split_selection(opts[o.key]) for o in st.options}
         with Progress(quiet) as out:
             out.set(st.method)
-            r = open_model(db).step(st.command, **values)
+            r = open_model(db, model).step(st.command, **values)
             if not quiet:
                 _print_step(r, out)
 
@@ -175,6 +186,7 @@ def _step_command(st: steps.Step) -> None:
     for o in st.options:
         cmd = click.option(f"--{o.flag}", o.key, multiple=True, help=o.help)(cmd)
     cmd = quiet_option(cmd)
+    cmd = model_option(cmd)
     cmd = db_option(cmd)
     cli.command(name=st.command, help=_cmd.__doc__)(cmd)
 
@@ -198,13 +210,15 @@ def _reduce_table(results: list[StepResult], first_label: str, quantities: list[
 
 @cli.command()
 @db_option
+@model_option
 @click.option("--quantity", multiple=True, help="quantities to mark (default: all)")
 @click.option("--element", multiple=True, help="single elements to mark, e.g. 'H[1,2]'")
 @quiet_option
 @reports_errors
-def reduce(db: str, quantity: tuple[str, ...], element: tuple[str, ...], quiet: bool) -> None:
+def reduce(db: str, model: str | None, quantity: tuple[str, ...], element: tuple[str, ...],
+           quiet: bool) -> None:
     """Run every reduction step from the current phase (redundant ... extract)."""
-    m = open_model(db)
+    m = open_model(db, model)
     with Progress(quiet) as out:
         quantities = m.quantities()
         results = m.reduce(split_selection(quantity), split_selection(element),
@@ -270,6 +284,7 @@ def _read_states(path: str) -> list[dict[str, Any]]:
 
 @cli.command(name="eval")
 @db_option
+@model_option
 @click.option("--q", "q", help="joint positions, JSON list (rad / m)")
 @click.option("--qd", help="joint velocities, JSON list (adds V = q̇ᵀCq̇ and Cm)")
 @click.option("--qdd", help="joint accelerations, JSON list (with --qd: P)")
@@ -282,12 +297,12 @@ def _read_states(path: str) -> list[dict[str, Any]]:
               "joints given as JSON {\"q\": [...], \"independent\": [1-based joint numbers]}")
 @click.option("--json", "as_json", is_flag=True, help="print JSON")
 @reports_errors
-def eval_(db: str, q: str | None, qd: str | None, qdd: str | None, sigma: str | None,
+def eval_(db: str, model: str | None, q: str | None, qd: str | None, qdd: str | None, sigma: str | None,
           param: tuple[str, ...], states: str | None, complete: str | None,
           as_json: bool) -> None:
     """num_values: evaluate H, C, hG (and B, V, P) at one state or many."""
     params = parse_params(param)
-    m = open_model(db)
+    m = open_model(db, model)
     if complete is not None:
         req = load_json_arg(complete, "--complete")
         if not isinstance(req, dict) or set(req) != {"q", "independent"}:
@@ -339,6 +354,7 @@ def eval_(db: str, q: str | None, qd: str | None, qdd: str | None, sigma: str | 
 
 @cli.command(name="print")
 @db_option
+@model_option
 @click.option("--lang", type=click.Choice(LANGS), default="text")
 @click.option("--quantity", multiple=True, help="quantities or single elements to print "
               "(H, C, G, B, P, Cm, 'T:LINK', 'J:LINK', 'H[1,2]'; default: all)")
@@ -347,10 +363,10 @@ def eval_(db: str, q: str | None, qd: str | None, qdd: str | None, sigma: str | 
 @name_option
 @click.option("-o", "--output", help="file to write ('-': standard output)")
 @reports_errors
-def print_(db: str, lang: str, quantity: tuple[str, ...], element: tuple[str, ...],
+def print_(db: str, model: str | None, lang: str, quantity: tuple[str, ...], element: tuple[str, ...],
            name: str | None, output: str | None) -> None:
     """model_print: the model as expressions, Python or C."""
-    code = open_model(db).print(lang, split_selection(quantity) + list(element), name=name)
+    code = open_model(db, model).print(lang, split_selection(quantity) + list(element), name=name)
     if output and output != "-":
         click.echo(f"wrote {write_output(output, code)}")
     else:
@@ -359,11 +375,12 @@ def print_(db: str, lang: str, quantity: tuple[str, ...], element: tuple[str, ..
 
 @cli.command()
 @db_option
+@model_option
 @click.option("--json", "as_json", is_flag=True, help="print JSON")
 @reports_errors
-def status(db: str, as_json: bool) -> None:
+def status(db: str, model: str | None, as_json: bool) -> None:
     """Phase, counts per table, levels, operation counts and the pass log."""
-    st = open_model(db).status()
+    st = open_model(db, model).status()
     if as_json:
         click.echo(json.dumps(st.as_dict(), indent=2))
         return
@@ -377,7 +394,8 @@ def _print_status(st: Status) -> None:
         click.echo(f"{st.database}: no model; next: {st.next}")
         return
     ph = st.phase
-    click.echo(f"model {st.model}: {len(st.joints)} joints "
+    of = f" (of {st.mechanism})" if st.mechanism != st.model else ""
+    click.echo(f"model {st.model}{of}: {len(st.joints)} joints "
                f"({', '.join(st.joints)}), {st.n_constraints} closure constraints")
     click.echo(f"phase: {ph['graph']} / {ph['expressions']}; next: {st.next}")
     ops = st.operations
@@ -403,11 +421,35 @@ def _print_status(st: Status) -> None:
 
 @cli.command()
 @db_option
+@model_option
 @reports_errors
-def destroy(db: str) -> None:
-    """graph_destruct: remove the model from the database."""
-    name = open_model(db).destroy()
-    click.echo(f"destroyed the model of {name}")
+def destroy(db: str, model: str | None) -> None:
+    """graph_destruct: remove the model from the database (and nothing else)."""
+    name = open_model(db, model).destroy()
+    click.echo(f"destroyed the model {name}")
+
+
+@cli.command(name="list")
+@db_option
+@click.option("--json", "as_json", is_flag=True, help="print JSON")
+@reports_errors
+def list_(db: str, as_json: bool) -> None:
+    """The models of the database: name, mechanism, joints, phase, operations, last step."""
+    rows = open_model(db).models()
+    if as_json:
+        click.echo(json.dumps([r.as_dict() for r in rows], indent=2))
+        return
+    if not rows:
+        click.echo(f"{db}: no model; next: robosym form MECHANISM")
+        return
+    w = max(len("model"), *(len(r.name) for r in rows))
+    wm = max(len("mechanism"), *(len(r.mechanism) for r in rows))
+    click.echo(f"{'model':{w}}  {'mechanism':{wm}}  joints  {'phase':42}  {'ops':>7}  last step")
+    for r in rows:
+        ops = "" if r.operations is None else str(r.operations)
+        last = f"{r.last_step} at {r.last_finished} UTC" if r.last_step else ""
+        click.echo(f"{r.name:{w}}  {r.mechanism:{wm}}  {r.joints:6d}  {r.phase:42}  "
+                   f"{ops:>7}  {last}")
 
 
 # -- the main job ----------------------------------------------------------------------------
@@ -429,10 +471,12 @@ def _report(r: RunResult, lang: str, out: Progress) -> None:
 @cli.command()
 @click.argument("mechanism")
 @db_option
+@model_option
 @click.option("--lang", type=click.Choice(LANGS), default="c")
 @click.option("-o", "--output", help="file for the code ('-': standard output; default on a "
               "terminal: MODEL.c / .py / .txt)")
-@click.option("--replace", is_flag=True, help="overwrite a model of another mechanism in --db")
+@click.option("--replace", is_flag=True, help="overwrite a model of that name of another "
+              "mechanism (or other options)")
 @name_option
 @click.option("--plot", type=click.Path(dir_okay=False), help="PNG of operations per pass")
 @click.option("--mimic", type=click.Choice(MIMIC_MODES), default="coupled", show_default=True,
@@ -443,13 +487,13 @@ def _report(r: RunResult, lang: str, out: Progress) -> None:
 @click.option("--coriolis-matrix", is_flag=True, help="also form the Coriolis matrix Cm")
 @quiet_option
 @reports_errors
-def run(mechanism: str, db: str, lang: str, output: str | None, replace: bool,
+def run(mechanism: str, db: str, model: str | None, lang: str, output: str | None, replace: bool,
         name: str | None, plot: str | None, mimic: str, frames: tuple[str, ...],
         coriolis_matrix: bool, quiet: bool) -> None:
     """The main job: form, reduce and print the model of MECHANISM.
 
-    A model of the same MECHANISM already in --db is resumed where it stopped; a model of
-    another mechanism is refused unless --replace."""
+    A model of the same name and MECHANISM already in --db is resumed where it stopped; a
+    model of that name of another mechanism is refused unless --replace."""
     if plot:  # fail before the long work if matplotlib is missing
         import importlib.util
 
@@ -457,7 +501,7 @@ def run(mechanism: str, db: str, lang: str, output: str | None, replace: bool,
 
         if importlib.util.find_spec("matplotlib") is None:
             raise InputError(MISSING)
-    m = open_model(db)
+    m = open_model(db, model)
     with Progress(quiet) as out:
         r = m.run(mechanism, lang=lang, replace=replace, name=name, before_step=out.set,
                   mimic=mimic, frames=frames, coriolis_matrix=coriolis_matrix)
@@ -483,7 +527,8 @@ def run(mechanism: str, db: str, lang: str, output: str | None, replace: bool,
             if not quiet:
                 out.echo(f"wrote the operations per pass to {drawn}")
         if not quiet and output not in (None, "-"):
-            out.echo(f"model database: {db} (inspect with 'robosym status --db {db}' or "
+            sel = f" --model {m.selected}" if m.selected else ""
+            out.echo(f"model database: {db} (inspect with 'robosym status --db {db}{sel}' or "
                      "sqlite3)")
 
 

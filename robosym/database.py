@@ -21,7 +21,7 @@ from alembic import command
 from alembic.config import Config
 from alembic.runtime.migration import MigrationContext
 from alembic.script import ScriptDirectory
-from sqlalchemy import Engine, create_engine, event, inspect
+from sqlalchemy import Engine, create_engine, event, inspect, text
 from sqlalchemy.engine import Connection
 from sqlalchemy.exc import DatabaseError as SADatabaseError
 from sqlalchemy.exc import OperationalError
@@ -73,8 +73,11 @@ def make_engine(db: str, *, write: bool) -> Engine:
     return engine
 
 
-# Writers on a server serialise on one advisory lock, the counterpart of SQLite's BEGIN
-# IMMEDIATE: a second writer waits up to the busy timeout, then fails with "busy".
+# Writers on a server lock one model, not the database: a transaction-scoped advisory lock
+# (WRITER_LOCK, hashtext(model name)), taken by lock_model as a write transaction's first
+# statement.  Writers of one model queue (up to the busy timeout, then "busy"); writers of
+# different models run at the same time; readers take no lock.  On SQLite BEGIN IMMEDIATE
+# serialises all writers of the file, as before.
 WRITER_LOCK = 0x726F626F  # "robo"
 
 
@@ -89,9 +92,17 @@ def _server_engine(url: str, *, write: bool) -> Engine:
         def _on_begin(conn: Connection) -> None:
             ms = int(busy_timeout_seconds() * 1000)
             conn.exec_driver_sql(f"SET LOCAL lock_timeout = {ms}")
-            conn.exec_driver_sql(f"SELECT pg_advisory_xact_lock({WRITER_LOCK})")
 
     return engine
+
+
+def lock_model(session: Session, name: str) -> None:
+    """Lock the model ``name`` for the rest of the write transaction (PostgreSQL: an
+    advisory lock keyed by the name, so that it also covers forming a model that does not
+    exist yet; SQLite: nothing more, BEGIN IMMEDIATE has locked the file)."""
+    if session.get_bind().dialect.name == "postgresql":
+        session.execute(text("SELECT pg_advisory_xact_lock(:k, hashtext(:n))"),
+                        {"k": WRITER_LOCK, "n": name})
 
 
 def alembic_config(connection: Connection | None = None) -> Config:

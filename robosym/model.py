@@ -6,6 +6,10 @@
         H = m.evaluate(q=[0, 0.5, 0, 0, 0, 0])["H"]      # (6, 6) NumPy array
         code = m.print("c")
 
+A database holds any number of models, each with a name (by default its mechanism's name).
+``Model(db, model=NAME)`` works on the model NAME; ``Model(db)`` on the one it has formed or
+run last, else on the database's only model (InputError if it holds several).
+
 A Model owns its engines for its lifetime (close it, or use it as a context manager).  Each
 method runs in its own transaction — a reduction step's writes, its compare-and-set phase
 move and its pass-log row commit together — and returns plain data (dataclasses, NumPy
@@ -30,24 +34,28 @@ from robosym import steps, store
 from robosym.database import (
     ensure_database,
     init_database,
+    lock_model,
     open_engine,
     transaction,
     upgrade_database,
 )
-from robosym.errors import DatabaseError, InputError, PhaseError
+from robosym.errors import DatabaseError, InputError, PhaseError, RobosymError
 from robosym.graph import CalculatingGraph
 from robosym.mechanism import Mechanism
 from robosym.opcount import OpCount, graph_cost
-from robosym.results import FormResult, RunResult, Status, StepResult
+from robosym.results import FormResult, ModelSummary, RunResult, Status, StepResult
 
 # -- the model -----------------------------------------------------------------------------
 
 
 class Model:
-    """A model database (SQLite path or SQLAlchemy URL) and the model it holds."""
+    """A model database (SQLite path or SQLAlchemy URL) and one model in it: ``model``
+    names it (None: the one this object formed or ran last, else the database's only one)."""
 
-    def __init__(self, db: str = "model.db") -> None:
+    def __init__(self, db: str = "model.db", model: str | None = None) -> None:
         self.db = db
+        self.model = model
+        self._formed: str | None = None  # the model form/run made (when ``model`` is None)
         self._engines: dict[bool, Engine] = {}
         # The step in progress (command, the state it leaves), for a true message when the
         # user interrupts: see describe_interruption().
@@ -78,13 +86,23 @@ class Model:
             self._engines[write] = open_engine(self.db, write=write)
         return self._engines[write]
 
+    @property
+    def selected(self) -> str | None:
+        """The name of the model this object works on (None: the database's only one)."""
+        return self.model or self._formed
+
     @contextlib.contextmanager
-    def session(self, write: bool = False) -> Iterator[Session]:
-        """One transaction (BEGIN IMMEDIATE / the writer lock when ``write``); commits on
-        success, rolls back on any error.  A writer that waited in vain for the lock is told
-        what the other process last finished."""
+    def session(self, write: bool = False, lock: str | None = None) -> Iterator[Session]:
+        """One transaction; commits on success, rolls back on any error.  ``write``: BEGIN
+        IMMEDIATE (SQLite) and the lock of one model (PostgreSQL: ``lock``, default the
+        selected model; see :func:`robosym.database.lock_model`).  A writer that waited in
+        vain for the lock is told what the other process last finished."""
         try:
             with transaction(self._engine(write)) as s:
+                if write:
+                    name = lock or self.selected or store.sole_model_name(s)
+                    if name is not None:
+                        lock_model(s, name)
                 yield s
         except DatabaseError as exc:
             if not write or "busy" not in str(exc):
@@ -94,11 +112,11 @@ class Model:
     def _last_step(self) -> str:
         try:
             with transaction(self._engine(False)) as s:
-                info = store.model_info(s)
+                info = store.model_info(s, self.selected)
                 if info is None:
-                    return "the database holds no model yet"
+                    return "the database holds no such model yet"
                 last = store.last_finished_step(s, info.graph_id)
-        except DatabaseError:
+        except RobosymError:
             return "the model could not be read either"
         where = f"the model of '{info.name}' is in phase " \
                 f"'{ph.describe(info.graph_phase, info.expr_phase)}'"
@@ -121,24 +139,33 @@ class Model:
     def info(self) -> store.ModelInfo:
         """The stored model (PhaseError if the database holds none)."""
         with self.session() as s:
-            return store.require_model(s)
+            return store.require_model(s, self.selected)
 
     def graph(self) -> CalculatingGraph:
         """The stored calculating graph, in memory (it can be evaluated with
         :func:`robosym.evaluate.evaluate_graph` and printed with
         :func:`robosym.printing.print_graph` without a database)."""
         with self.session() as s:
-            return store.load_graph(s, store.require_model(s).graph_id)
+            return store.load_graph(s, store.require_model(s, self.selected).graph_id)
 
     def quantities(self) -> list[str]:
         """The quantities the stored model has elements of (H, C, G, B, P, Cm, T:…, J:…)."""
         with self.session() as s:
-            info = store.require_model(s)
+            info = store.require_model(s, self.selected)
             return sorted({e.quantity for e in store.load_elements(s, info.graph_id)})
 
     def has_model(self) -> bool:
         with self.session() as s:
-            return store.model_info(s) is not None
+            return store.model_info(s, self.selected) is not None
+
+    def _find(self, name: str) -> store.ModelInfo | None:
+        """The model ``name`` if the database exists and holds it."""
+        from robosym.database import is_uninitialised
+
+        if is_uninitialised(self.db):
+            return None
+        with self.session() as s:
+            return store.model_info(s, name)
 
     # graph_form ----------------------------------------------------------------------------
 
@@ -148,8 +175,9 @@ class Model:
              coriolis_matrix: bool = False) -> FormResult:
         """graph_form: load the mechanism (a YAML, JSON or URDF path, or a
         :class:`~robosym.mechanism.Mechanism`), form its model by Newton–Euler into the
-        calculating graph (phase Starting graph).  Refuses to replace a stored model unless
-        ``replace``.  ``mimic``: "coupled" (mimic joints follow their source, the model is in
+        calculating graph (phase Starting graph), as the model named ``model`` (default: the
+        mechanism's name).  Refuses to replace a stored model of that name unless
+        ``replace``; other models are left as they are.  ``mimic``: "coupled" (mimic joints follow their source, the model is in
         the independent coordinates) or "independent" (each mimic joint is a coordinate);
         see :mod:`robosym.mimic`.  ``frames``: links (body names or 1-based numbers) whose
         pose T:<link> and Jacobian J:<link> are formed too; ``coriolis_matrix``: the
@@ -167,18 +195,21 @@ class Model:
             raise InputError(f"--mimic must be one of {', '.join(MIMIC_MODES)}, not {mimic!r}")
         if mimic == "independent":
             mech = independent(mech)
-        if not replace and self._exists():
-            self._refuse_replace()
+        name = self.model or mech.name
+        if not replace:
+            found = self._find(name)
+            if found is not None:
+                self._refuse_replace(found)
         graph = form_graph(mech, symbolic_inertia=symbolic_inertia, frames=frames,
                            coriolis_matrix=coriolis_matrix)
         ensure_database(self.db)
         self.activity = ("form", ph.FORM.target)
-        with self.session(write=True) as s:
-            info = store.model_info(s)
+        with self.session(write=True, lock=name) as s:
+            info = store.model_info(s, name)
             if info is not None:
                 if not replace:
                     self._refuse_replace(info)
-                store.delete_model(s)
+                store.delete_model(s, info)
             started = store.now()
             gid = store.save_model(
                 s, mech, graph, ph.STARTING_GRAPH,
@@ -186,6 +217,7 @@ class Model:
                  "source_path": mechanism if isinstance(mechanism, str) else None,
                  **({"frames": [str(f) for f in frames]} if frames else {}),
                  **({"coriolis_matrix": True} if coriolis_matrix else {})},
+                name=name,
             )
             cost = graph_cost(graph)
             rows = store.count_rows(s, gid)
@@ -193,23 +225,20 @@ class Model:
                            ph.describe(ph.NO_GRAPH, 0), ph.describe(ph.STARTING_GRAPH, 0),
                            0, rows, OpCount(), cost, "; ".join(mech.warnings))
         self.activity = None
+        if self.model is None:
+            self._formed = name
         return FormResult(
             mech.name, mech.coordinate_names, len(graph.variables), len(graph.addends),
             sum(len(a.factors) for a in graph.addends), time.perf_counter() - t0,
             list(mech.warnings), cost,
         )
 
-    def _exists(self) -> bool:
-        from robosym.database import is_uninitialised
-
-        return not is_uninitialised(self.db) and self.has_model()
-
-    def _refuse_replace(self, info: store.ModelInfo | None = None) -> None:
-        info = info or self.info()
+    def _refuse_replace(self, info: store.ModelInfo) -> None:
+        named = f" named '{info.model}'" if info.model != info.name else ""
         raise PhaseError(
-            f"the database {self.db} already holds the model of '{info.name}' (phase "
+            f"the database {self.db} already holds the model of '{info.name}'{named} (phase "
             f"'{ph.describe(info.graph_phase, info.expr_phase)}'); use --replace to "
-            "overwrite it, or another --db")
+            "overwrite it, --model NAME to form another model, or another --db")
 
     # the reduction steps -------------------------------------------------------------------
 
@@ -252,7 +281,7 @@ class Model:
                     outcome = st.run(steps.StepContext(s, info, options, before))
                 after = outcome.apply(s, info)
                 self._move_phase(s, info, tr)
-                after_info = store.require_model(s)
+                after_info = store.require_model(s, self.selected)
                 rows_after = store.count_rows(s, after_info.graph_id, after_info.expressions_id)
                 seconds = time.perf_counter() - t0
                 frm, to = ph.describe(*tr.source), ph.describe(*tr.target)
@@ -265,7 +294,7 @@ class Model:
 
     def _check(self, s: Session, st: steps.Step, expect: tuple[int, int] | None
                ) -> store.ModelInfo:
-        info = store.require_model(s)
+        info = store.require_model(s, self.selected)
         state = (info.graph_phase, info.expr_phase)
         if expect is not None and state != expect:
             last = store.last_finished_step(s, info.graph_id)
@@ -279,7 +308,7 @@ class Model:
 
     @staticmethod
     def _move_phase(s: Session, info: store.ModelInfo, tr: ph.Transition) -> None:
-        now = store.require_model(s)
+        now = store.require_model(s, info.model)
         if now.graph_phase != tr.graph_to:
             store.set_graph_phase(s, info.graph_id, now.graph_phase, tr.graph_to)
         if tr.expr_to != ph.NO_EXPRESSIONS and now.expressions_id is not None \
@@ -365,7 +394,7 @@ class Model:
             st.sigma = np.zeros((st.count, info.n_constraints))
         use_batch = (not single) if batch is None else batch
         with self.session(write=not use_batch) as s:
-            info = store.require_model(s)
+            info = store.require_model(s, self.selected)
             steps.check_read("eval", info.graph_phase)
             out = (batch_values if use_batch else num_values)(s, info, st, params)
         if st.qd is not None:  # the velocity torques q̇ᵀCq̇, from the tensor just evaluated
@@ -382,7 +411,7 @@ class Model:
         from robosym.loop_closure import complete_configuration, loop_residual
 
         with self.session() as s:
-            info = store.require_model(s)
+            info = store.require_model(s, self.selected)
             m = s.get(t.Mechanism, info.mechanism_id)
             if m is None:
                 raise PhaseError("the database holds no mechanism")
@@ -416,7 +445,7 @@ class Model:
         from robosym.printing import print_model
 
         with self.session() as s:
-            info = store.require_model(s)
+            info = store.require_model(s, self.selected)
             steps.check_read("print", info.graph_phase, ph.PRINT_PHASES)
             return print_model(s, info, lang, list(quantities), name=name)
 
@@ -429,7 +458,7 @@ class Model:
 
         require_sympy()
         with self.session() as s:
-            info = store.require_model(s)
+            info = store.require_model(s, self.selected)
             steps.check_read("print", info.graph_phase, ph.PRINT_PHASES)
             graph = store.load_graph(s, info.graph_id)
         return graph_to_sympy(graph, PrintHeader.from_info(info), list(quantities))
@@ -442,46 +471,61 @@ class Model:
         from robosym.status import read_status
 
         with self.session() as s:
-            return read_status(s, self.db)
+            return read_status(s, self.db, self.selected)
+
+    def models(self) -> list[ModelSummary]:
+        """Every model of the database (``robosym list``; see
+        :func:`robosym.status.list_models`); none if the database does not exist yet."""
+        from robosym.database import is_uninitialised
+        from robosym.status import list_models
+
+        if is_uninitialised(self.db):
+            return []
+        with self.session() as s:
+            return list_models(s)
 
     def destroy(self) -> str:
-        """graph_destruct: remove the model (and its history) from the database; returns
-        the model's name."""
+        """graph_destruct: remove the model (and its history) from the database, and nothing
+        else; returns the model's name."""
         with self.session(write=True) as s:
-            info = store.require_model(s)
+            info = store.require_model(s, self.selected)
             started = store.now()
             before = steps.load_cost(s, info)
             rows = store.count_rows(s, info.graph_id, info.expressions_id)
-            store.delete_model(s)
+            store.delete_model(s, info)
             store.log_pass(s, None, "graph_destruct", started, 0.0,
                            ph.describe(info.graph_phase, info.expr_phase),
                            ph.describe(ph.NO_GRAPH, 0), rows, 0, before, OpCount(),
-                           f"model of {info.name}")
-            return info.name
+                           f"model {info.model} of {info.name}")
+            if self._formed == info.model:
+                self._formed = None
+            return info.model
 
     # the main job --------------------------------------------------------------------------
 
-    def run(self, mechanism: str, *, lang: str = "c", replace: bool = False,
+    def run(self, mechanism: str | Mechanism, *, lang: str = "c", replace: bool = False,
             name: str | None = None, frames: Sequence[str] = (),
             coriolis_matrix: bool = False,
             before_step: Callable[[str], None] | None = None,
             progress: Callable[[StepResult], None] | None = None,
-            mimic: str = "coupled") -> RunResult:
-        """form + reduce + print.  A model of the same mechanism already in the database is
-        resumed where it stopped (a reduced one is only printed); a different one is refused
-        unless ``replace``.  ``mimic``: as for :meth:`form` (a model formed with the other
-        choice is another model)."""
+            mimic: str = "coupled", numeric: bool = False) -> RunResult:
+        """form + reduce + print the model named ``model`` (default: the mechanism's name).
+        A model of that name and of the same mechanism already in the database is resumed
+        where it stopped (a reduced one is only printed); a different one is refused unless
+        ``replace``.  ``mimic``, ``numeric``: as for :meth:`form` (a model formed with the
+        other choice is another model)."""
         from robosym.loaders import load_mechanism
 
-        mech = load_mechanism(mechanism)
+        mech = mechanism if isinstance(mechanism, Mechanism) else load_mechanism(mechanism)
         formed: FormResult | None = None
         resumed: str | None = None
-        if not replace and self._exists():
+        target = self.model or mech.name
+        info = None if replace else self._find(target)
+        if info is not None:
             with self.session() as s:
-                info = store.require_model(s)
                 m = s.get(t.Mechanism, info.mechanism_id)
                 same = m is not None and m.source_document == mech.source_text \
-                    and not info.options.get("numeric") \
+                    and bool(info.options.get("numeric")) == numeric \
                     and not info.options.get("symbolic_inertia") \
                     and info.options.get("mimic", "coupled") == mimic \
                     and info.options.get("frames", []) == [str(f) for f in frames] \
@@ -489,11 +533,13 @@ class Model:
             if not same:
                 self._refuse_replace(info)
             resumed = ph.describe(info.graph_phase, info.expr_phase)
+            if self.model is None:
+                self._formed = target
         if resumed is None:
             if before_step:
                 before_step("graph_form")
             formed = self.form(mechanism, replace=replace, mimic=mimic, frames=frames,
-                               coriolis_matrix=coriolis_matrix)
+                               coriolis_matrix=coriolis_matrix, numeric=numeric)
         start = self.status()
         done: list[StepResult] = []
         if not (resumed and start.reduced and start.phase["graph_code"] == ph.REDUCED_GRAPH):
@@ -514,7 +560,7 @@ class Model:
         self.close()
         try:
             with self.session() as s:
-                info = store.model_info(s)
+                info = store.model_info(s, self.selected)
             state = (info.graph_phase, info.expr_phase) if info else (ph.NO_GRAPH, 0)
         except Exception:  # the database itself is unreadable: say only what is known
             return "robosym: interrupted; run 'robosym status' to see where the model stands"

@@ -41,8 +41,9 @@ class StepResult:
 @dataclass
 class Status:
     """What ``robosym status`` shows: phase, counts per table, variables by type and level,
-    operation count and the model's pass log.  ``model`` is None when the database holds no
-    model (then only ``database``, ``tables``, ``phase`` and ``next`` are meaningful)."""
+    operation count and the model's pass log (the rows per table are the model's).  ``model``
+    (the model's name) is None when the database holds no such model (then only
+    ``database``, ``tables``, ``phase`` and ``next`` are meaningful)."""
 
     database: str
     tables: dict[str, int]
@@ -61,12 +62,30 @@ class Status:
     operations: dict[str, int] = field(default_factory=dict)
     options: dict[str, Any] = field(default_factory=dict)
     parameters: dict[str, float] = field(default_factory=dict)
+    mechanism: str | None = None
 
     def as_dict(self) -> dict[str, Any]:
         d = asdict(self)
         if self.model is None:
             return {k: d[k] for k in ("database", "tables", "pass_log", "phase", "next")}
         return d
+
+
+@dataclass
+class ModelSummary:
+    """One line of ``robosym list``: a model's name, mechanism, joints, phase, operation
+    count after its last step (from the pass log) and that step."""
+
+    name: str
+    mechanism: str
+    joints: int
+    phase: str
+    operations: int | None
+    last_step: str | None
+    last_finished: str | None
+
+    def as_dict(self) -> dict[str, Any]:
+        return asdict(self)
 
 
 @dataclass
@@ -82,4 +101,4 @@ class RunResult:
     start_cost: OpCount
 
 
-__all__ = ["FormResult", "RunResult", "Status", "StepResult"]
+__all__ = ["FormResult", "ModelSummary", "RunResult", "Status", "StepResult"]

@@ -71,11 +71,17 @@ class Mechanism(Base):
 
 
 class CalculatingGraph(Base):
-    """The paper's *Calculating graph*: the model as a graph of polynomial expressions."""
+    """The paper's *Calculating graph*: the model as a graph of polynomial expressions.  A
+    database holds any number of them, each a model with a unique ``name`` (by default its
+    mechanism's name; revision 0006)."""
 
     __tablename__ = "calculating_graph"
+    __table_args__ = (Index("uq_calculating_graph_name", "name", unique=True),)
 
     id: Mapped[intpk]
+    # NOT NULL DEFAULT '': SQLite adds a NOT NULL column in place only with a default, and a
+    # rebuilt calculating_graph would cascade its DROP to every model (revision 0006).
+    name: Mapped[str] = mapped_column(String(200), server_default="")
     mechanism_id: Mapped[int] = mapped_column(ForeignKey("mechanism.id", ondelete="CASCADE"))
     phase: Mapped[int] = mapped_column(Integer)
     updated_at: Mapped[datetime]

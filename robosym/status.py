@@ -1,8 +1,11 @@
 """``robosym status``: what a person (or a script, as JSON) wants to know of the stored
 model — phase and next command, rows per table, variables by type and level, elements per
-quantity, operation count and the model's pass log.  Read-only queries."""
+quantity, operation count and the model's pass log; ``robosym list``: one line per model of
+the database.  Read-only queries."""
 
 from __future__ import annotations
+
+from typing import Any
 
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
@@ -11,21 +14,33 @@ from robosym import phases as ph
 from robosym import quantities as qty
 from robosym import schema as t
 from robosym import steps, store
-from robosym.results import Status
+from robosym.results import ModelSummary, Status
 
 TABLES = (t.Mechanism, t.CalculatingGraph, t.GraphVariable, t.GraphAddend, t.GraphFactor,
           t.ModelElement, t.AnalyticExpressions, t.AnalyticVariable, t.AnalyticAddend,
           t.Factor, t.PassLog)
 
 
-def read_status(s: Session, db: str) -> Status:
-    """The :class:`~robosym.results.Status` of the model in ``db`` (None fields when the
-    database holds no model)."""
-    info = store.model_info(s)
-    counts = {
-        tbl.__tablename__: s.execute(select(func.count()).select_from(tbl)).scalar() or 0
-        for tbl in TABLES
-    }
+def _rows(s: Session, tbl: Any, info: store.ModelInfo | None) -> int:
+    """Rows of ``tbl`` that belong to the model (the whole table when there is none)."""
+    q = select(func.count()).select_from(tbl)
+    if info is not None:
+        if tbl is t.Mechanism:
+            q = q.where(tbl.id == info.mechanism_id)
+        elif tbl is t.CalculatingGraph:
+            q = q.where(tbl.id == info.graph_id)
+        elif hasattr(tbl, "expressions_id"):
+            q = q.where(tbl.expressions_id == info.expressions_id)
+        else:
+            q = q.where(tbl.graph_id == info.graph_id)
+    return s.execute(q).scalar() or 0
+
+
+def read_status(s: Session, db: str, model: str | None = None) -> Status:
+    """The :class:`~robosym.results.Status` of the model ``model`` in ``db`` (default: its
+    only one; None fields when the database holds no such model)."""
+    info = store.model_info(s, model)
+    counts = {tbl.__tablename__: _rows(s, tbl, info) for tbl in TABLES}
     if info is None:
         return Status(db, counts,
                       {"graph": ph.GRAPH_PHASE_NAMES[ph.NO_GRAPH],
@@ -53,7 +68,7 @@ def read_status(s: Session, db: str) -> Status:
                "expressions": ph.EXPRESSION_PHASE_NAMES[info.expr_phase],
                "graph_code": info.graph_phase, "expressions_code": info.expr_phase},
         next=steps.next_command(info.graph_phase, info.expr_phase, reduced),
-        pass_log=log, model=info.name, joints=info.joint_names,
+        pass_log=log, model=info.model, mechanism=info.name, joints=info.joint_names,
         joint_kinds=info.joint_kinds, n_constraints=k, reduced=reduced,
         variables_by_type_level=by_type_level,
         max_level=max((int(lv) for d in by_type_level.values() for lv in d), default=0),
@@ -65,3 +80,28 @@ def read_status(s: Session, db: str) -> Status:
         options={k2: v for k2, v in info.options.items() if k2 != "parameters"},
         parameters=info.options.get("parameters", {}),
     )
+
+
+def list_models(s: Session) -> list[ModelSummary]:
+    """Every model of the database, in the order they were formed: name, mechanism, joints,
+    phase, and the operation count after its last finished step (pass_log, set-based: no
+    graph is loaded)."""
+    cg, m, e, pl = t.CalculatingGraph, t.Mechanism, t.AnalyticExpressions, t.PassLog
+    last = (select(pl.graph_id, func.max(pl.id).label("id"))
+            .where(pl.graph_id.is_not(None)).group_by(pl.graph_id).subquery())
+    rows = s.execute(
+        select(cg.name, m.name.label("mechanism"), m.n_joints, cg.phase,
+               e.phase.label("expr_phase"), pl.pass_name, pl.finished_at,
+               (pl.mul_after + pl.add_after + pl.fn_after).label("ops"))
+        .join(m, m.id == cg.mechanism_id)
+        .outerjoin(e, e.graph_id == cg.id)
+        .outerjoin(last, last.c.graph_id == cg.id)
+        .outerjoin(pl, pl.id == last.c.id)
+        .order_by(cg.id)
+    )
+    return [ModelSummary(
+        r.name, r.mechanism, r.n_joints,
+        ph.describe(r.phase, r.expr_phase if r.expr_phase is not None else ph.NO_EXPRESSIONS),
+        r.ops, r.pass_name,
+        r.finished_at.isoformat(timespec="seconds") if r.finished_at else None)
+        for r in rows]

@@ -4,7 +4,9 @@ Writes are Core ``insert()`` statements with lists of rows (executemany), never 
 per row; deletes are set-based.  Functions take a session and never commit: the caller owns
 the transaction (:func:`robosym.database.transaction`).
 
-One database holds one model: one mechanism and its calculating graph.
+A database holds any number of models, each a mechanism and its calculating graph, named
+by ``calculating_graph.name`` (unique; by default the mechanism's name).  Which model a
+command means is decided once, by :func:`model_info` (the one named, or the only one).
 """
 
 from __future__ import annotations
@@ -24,13 +26,14 @@ from sqlalchemy import (
     func,
     insert,
     select,
+    text,
     update,
 )
 from sqlalchemy.orm import Session
 
 from robosym import schema as t
 from robosym.analytic import AnalyticExpressions, AnalyticVariable
-from robosym.errors import DatabaseError, PhaseError
+from robosym.errors import DatabaseError, InputError, PhaseError
 from robosym.graph import (
     PARAMETER,
     Addend,
@@ -66,6 +69,7 @@ class ModelInfo:
     expressions_id: int | None
     expr_phase: int
     options: dict[str, Any]
+    model: str = ""  # the model's name (calculating_graph.name); ``name`` is the mechanism's
 
 
 def _chunks(rows: Sequence[dict[str, Any]],
@@ -95,10 +99,37 @@ def rows_changed(session: Session, stmt: Executable) -> int:
     return res.rowcount
 
 
-def model_info(session: Session) -> ModelInfo | None:
-    """The stored model, or None if the database holds none."""
-    g = session.execute(
-        select(t.CalculatingGraph).order_by(t.CalculatingGraph.id)).scalars().first()
+def model_names(session: Session) -> list[str]:
+    """The names of the models the database holds, in the order they were formed."""
+    return list(session.execute(
+        select(t.CalculatingGraph.name).order_by(t.CalculatingGraph.id)).scalars())
+
+
+def _listed(names: Sequence[str], most: int = 8) -> str:
+    shown = ", ".join(names[:most])
+    return shown + (f", … ({len(names) - most} more)" if len(names) > most else "")
+
+
+def sole_model_name(session: Session) -> str | None:
+    """The name of the database's only model; None if it holds none or several."""
+    names = session.execute(select(t.CalculatingGraph.name).limit(2)).scalars().all()
+    return names[0] if len(names) == 1 else None
+
+
+def model_info(session: Session, model: str | None = None) -> ModelInfo | None:
+    """The model a command works on: the one named ``model``, or (no name) the database's
+    only model.  None if there is no such model; InputError if no name is given and the
+    database holds several (the one place the choice is made)."""
+    cg = t.CalculatingGraph
+    if model is not None:
+        g = session.execute(select(cg).where(cg.name == model)).scalars().first()
+    else:
+        found = session.execute(select(cg).order_by(cg.id).limit(2)).scalars().all()
+        if len(found) > 1:
+            names = model_names(session)
+            raise InputError(f"the database holds {len(names)} models ({_listed(names)}); "
+                             "choose one with --model NAME (or ROBOSYM_MODEL)")
+        g = found[0] if found else None
     if g is None:
         return None
     m = session.get(t.Mechanism, g.mechanism_id)
@@ -120,13 +151,20 @@ def model_info(session: Session) -> ModelInfo | None:
         expressions_id=e.id if e else None,
         expr_phase=e.phase if e else NO_EXPRESSIONS,
         options=json.loads(m.options),
+        model=g.name,
     )
 
 
-def require_model(session: Session) -> ModelInfo:
-    info = model_info(session)
+def require_model(session: Session, model: str | None = None) -> ModelInfo:
+    """:func:`model_info`, or PhaseError if there is no such model."""
+    info = model_info(session, model)
     if info is None:
-        raise PhaseError("the database holds no model; run 'robosym form MECHANISM' first")
+        if model is None:
+            raise PhaseError("the database holds no model; run 'robosym form MECHANISM' first")
+        names = model_names(session)
+        held = f" (it holds {_listed(names)})" if names else " (it holds none)"
+        raise PhaseError(f"the database holds no model named {model!r}{held}; run "
+                         f"'robosym form MECHANISM --model {model}' first")
     return info
 
 
@@ -137,23 +175,29 @@ def phases(session: Session) -> tuple[int, int]:
     return info.graph_phase, info.expr_phase
 
 
-def delete_model(session: Session) -> None:
-    """graph_destruct: remove the model, mechanism included, and its pass log (the history
-    belongs to the model: a graph id may be used again by the next model)."""
-    for g in session.execute(select(t.CalculatingGraph.id)).scalars().all():
-        session.execute(delete(t.PassLog).where(t.PassLog.graph_id == g))
-    for table in (
-        t.Factor, t.AnalyticAddend, t.AnalyticVariable, t.AnalyticExpressions,
-        t.ModelElement, t.GraphFactor, t.GraphAddend, t.GraphVariable,
-        t.PassCheckpoint, t.CalculatingGraph, t.Mechanism,
-    ):
-        session.execute(delete(table))
+def delete_model(session: Session, info: ModelInfo) -> None:
+    """graph_destruct: remove one model, its mechanism included, and its pass log (the
+    history belongs to the model: a graph id may be used again by the next model).  Other
+    models are not touched; tables keyed by calculating_graph.id with ON DELETE CASCADE go
+    with the graph row."""
+    gid = info.graph_id
+    expressions = select(t.AnalyticExpressions.id).where(t.AnalyticExpressions.graph_id == gid)
+    session.execute(delete(t.PassLog).where(t.PassLog.graph_id == gid))
+    for etable in (t.Factor, t.AnalyticAddend, t.AnalyticVariable):
+        session.execute(delete(etable).where(etable.expressions_id.in_(expressions)))
+    for gtable in (t.AnalyticExpressions, t.ModelElement, t.GraphFactor, t.GraphAddend,
+                   t.GraphVariable, t.PassCheckpoint):
+        session.execute(delete(gtable).where(gtable.graph_id == gid))
+    session.execute(delete(t.CalculatingGraph).where(t.CalculatingGraph.id == gid))
+    session.execute(delete(t.Mechanism).where(t.Mechanism.id == info.mechanism_id))
 
 
 def save_model(
-    session: Session, mech: Mechanism, graph: CalculatingGraph, phase: int, options: dict[str, Any]
+    session: Session, mech: Mechanism, graph: CalculatingGraph, phase: int, options: dict[str, Any],
+    name: str | None = None,
 ) -> int:
-    """Insert the mechanism and its calculating graph; returns the graph id."""
+    """Insert the mechanism and its calculating graph, the model ``name`` (default: the
+    mechanism's name); returns the graph id."""
     opts = dict(options)
     opts["parameters"] = {
         v.name: v.value for v in graph.variables if v.type == PARAMETER and v.value is not None
@@ -171,7 +215,7 @@ def save_model(
             created_at=now(),
     ))
     graph_id = insert_id(session, insert(t.CalculatingGraph).values(
-        mechanism_id=mech_id, phase=phase, updated_at=now()))
+        name=name or mech.name, mechanism_id=mech_id, phase=phase, updated_at=now()))
     write_graph(session, graph_id, graph)
     return int(graph_id)
 
@@ -194,13 +238,27 @@ def write_graph(session: Session, graph_id: int, graph: CalculatingGraph) -> Non
     ])
 
 
+def new_ids(session: Session, table: Any, n: int) -> list[int]:
+    """``n`` new primary keys of ``table`` (graph_addend, analytic_addend), ascending.  On a
+    server they come from the column's sequence, so that writers of different models, who
+    run at the same time there, never take the same ids; on SQLite (one writer at a time)
+    they follow the largest id."""
+    if n == 0:
+        return []
+    if session.get_bind().dialect.name == "postgresql":
+        return sorted(session.execute(text(
+            "SELECT nextval(pg_get_serial_sequence(:t, 'id')) FROM generate_series(1, :n)"),
+            {"t": table.__tablename__, "n": n}).scalars())
+    start = (session.execute(select(func.max(table.id))).scalar() or 0) + 1
+    return list(range(start, start + n))
+
+
 def insert_addends(session: Session, graph_id: int, addends: Sequence[Addend]) -> None:
     """Insert graph addends and their factor rows, assigning addend ids in one go."""
-    start = (session.execute(select(func.max(t.GraphAddend.id))).scalar() or 0) + 1
+    ids = new_ids(session, t.GraphAddend, len(addends))
     rows = []
     frows = []
-    for offset, a in enumerate(addends):
-        aid = start + offset
+    for aid, a in zip(ids, addends, strict=True):
         rows.append({"id": aid, "graph_id": graph_id, "code": a.code, "value": a.value})
         for pos, f in enumerate(a.factors):
             frows.append(
@@ -329,16 +387,16 @@ def write_expressions(session: Session, expressions_id: int, a: AnalyticExpressi
          "value": None, "graph_code": v.graph_code}
         for v in a.variables.values()
     ])
-    start = (session.execute(select(func.max(t.AnalyticAddend.id))).scalar() or 0) + 1
+    ids = iter(new_ids(session, t.AnalyticAddend,
+                       sum(len(expr) for expr in a.expressions.values())))
     rows, frows = [], []
-    aid = start
     for code, expr in a.expressions.items():
         for mono, coef in expr.items():
+            aid = next(ids)
             rows.append({"id": aid, "expressions_id": expressions_id, "code": code, "value": coef})
             for var, degree in mono:
                 frows.append({"addend_id": aid, "variable_code": var,
                               "expressions_id": expressions_id, "degree": degree})
-            aid += 1
     bulk_insert(session, t.AnalyticAddend.__table__, rows)
     bulk_insert(session, t.Factor.__table__, frows)
 

@@ -55,7 +55,7 @@ def db_rows(db: str) -> tuple:
         con.close()
 
 
-# -- 9.2 / 9.21: run refuses another model, resumes its own -------------------------------
+# -- 9.2 / 9.21: run refuses another model of the same name, resumes its own -------------
 
 
 def test_run_refuses_to_replace_another_model(tmp_path: Path) -> None:
@@ -63,15 +63,31 @@ def test_run_refuses_to_replace_another_model(tmp_path: Path) -> None:
     code, _, err = invoke("run", P2R, "--db", db, "-o", str(tmp_path / "a.c"), "-q")
     assert code == 0, err
     before = db_rows(db)
-    code, _, err = invoke("run", SCARA, "--db", db, "-o", str(tmp_path / "b.c"))
+    code, _, err = invoke("run", SCARA, "--db", db, "--model", "planar_2r",
+                          "-o", str(tmp_path / "b.c"))
     line = one_line_error(code, err)
     assert "already holds the model of 'planar_2r'" in line and "--replace" in line
     assert db_rows(db) == before
     assert not (tmp_path / "b.c").exists()
-    code, out, err = invoke("run", SCARA, "--db", db, "-o", str(tmp_path / "b.c"), "--replace")
+    code, out, err = invoke("run", SCARA, "--db", db, "--model", "planar_2r",
+                            "-o", str(tmp_path / "b.c"), "--replace")
     assert code == 0, err
     with Model(db) as m:
-        assert m.info().name == "scara"
+        assert m.info().name == "scara" and m.info().model == "planar_2r"
+
+
+def test_run_of_another_mechanism_adds_a_model(tmp_path: Path) -> None:
+    db = str(tmp_path / "m.db")
+    assert invoke("run", P2R, "--db", db, "-o", str(tmp_path / "a.c"), "-q")[0] == 0
+    code, _, err = invoke("run", SCARA, "--db", db, "-o", str(tmp_path / "b.c"), "-q")
+    assert code == 0, err
+    with Model(db, model="planar_2r") as m:
+        assert m.info().n == 2 and m.status().reduced
+    with Model(db, model="scara") as m:
+        assert m.info().name == "scara" and m.status().reduced
+    code, _, err = invoke("status", "--db", db)
+    line = one_line_error(code, err)
+    assert "2 models (planar_2r, scara)" in line and "--model" in line
 
 
 def test_run_resumes_a_model_of_the_same_mechanism(tmp_path: Path) -> None:
@@ -254,7 +270,7 @@ def test_status_after_reduce_says_the_model_is_reduced(tmp_path: Path) -> None:
 def test_pass_log_is_kept_per_model(tmp_path: Path) -> None:
     db = str(tmp_path / "m.db")
     invoke("run", P2R, "--db", db, "-o", str(tmp_path / "a.c"), "-q")
-    invoke("form", SCARA, "--db", db, "--replace", "-q")
+    invoke("form", SCARA, "--db", db, "--model", "planar_2r", "--replace", "-q")
     with Model(db) as m:
         log = m.status().pass_log
     assert [r["pass"] for r in log] == ["graph_form"]

@@ -45,7 +45,7 @@ def test_check_constraints_refuse_bad_rows(db: str) -> None:
     con = sqlite3.connect(db)
     con.execute("PRAGMA foreign_keys=ON")
     con.execute("insert into mechanism values (1,'m','yaml','','[]','[]',0,0,'{}','2026-01-01')")
-    con.execute("insert into calculating_graph values (1,1,1,'2026-01-01')")
+    con.execute("insert into calculating_graph values (1,1,1,'2026-01-01','m')")
     with pytest.raises(sqlite3.IntegrityError):
         con.execute("insert into graph_variable values (1,1,'x',4,0,null,null,null,0)")
     with pytest.raises(sqlite3.IntegrityError):
@@ -95,7 +95,7 @@ def test_older_revision_names_upgrade(db: str, monkeypatch: pytest.MonkeyPatch) 
 
 
 def test_head_revision() -> None:
-    assert head_revision() == "0003"
+    assert head_revision() == "0006"
 
 
 def test_migrations_agree_with_models_on_every_backend(any_db: str) -> None:

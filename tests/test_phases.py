@@ -81,7 +81,8 @@ def test_form_refuses_existing_model_without_replace(db: str) -> None:
     before = _snapshot(db)
     from tests.conftest import EXAMPLES
 
-    res = CliRunner().invoke(cli, ["form", str(EXAMPLES / "puma560.yaml"), "--db", db])
+    res = CliRunner().invoke(cli, ["form", str(EXAMPLES / "puma560.yaml"), "--db", db,
+                                   "--model", "tiny"])
     assert res.exit_code == 2
     assert "--replace" in res.output
     assert _snapshot(db) == before
