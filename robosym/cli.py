@@ -444,12 +444,14 @@ def list_(db: str, as_json: bool) -> None:
         return
     w = max(len("model"), *(len(r.name) for r in rows))
     wm = max(len("mechanism"), *(len(r.mechanism) for r in rows))
-    click.echo(f"{'model':{w}}  {'mechanism':{wm}}  joints  {'phase':42}  {'ops':>7}  last step")
+    wp = max(len("phase"), *(len(r.phase) for r in rows))
+    click.echo(f"{'model':{w}}  {'mechanism':{wm}}  joints  {'phase':{wp}}  {'ops':>7}  "
+               "last step")
     for r in rows:
         ops = "" if r.operations is None else str(r.operations)
         last = f"{r.last_step} at {r.last_finished} UTC" if r.last_step else ""
-        click.echo(f"{r.name:{w}}  {r.mechanism:{wm}}  {r.joints:6d}  {r.phase:42}  "
-                   f"{ops:>7}  {last}")
+        click.echo(f"{r.name:{w}}  {r.mechanism:{wm}}  {r.joints:6d}  {r.phase:{wp}}  "
+                   f"{ops:>7}  {last}".rstrip())
 
 
 # -- the main job ----------------------------------------------------------------------------
@@ -530,6 +532,43 @@ def run(mechanism: str, db: str, model: str | None, lang: str, output: str | Non
             sel = f" --model {m.selected}" if m.selected else ""
             out.echo(f"model database: {db} (inspect with 'robosym status --db {db}{sel}' or "
                      "sqlite3)")
+
+
+@cli.command(name="run-many")
+@click.argument("mechanisms", nargs=-1, required=True)
+@db_option
+@click.option("--workers", "-j", type=int, default=1, show_default=True,
+              help="worker processes (each with its own engine)")
+@click.option("--lang", type=click.Choice(LANGS), default="c")
+@click.option("-o", "--output", "out_dir", type=click.Path(file_okay=False),
+              help="folder for the printed code, one file per model (MODEL.c / .py / ...)")
+@click.option("--json", "as_json", is_flag=True, help="print the summary as JSON")
+@quiet_option
+@reports_errors
+def run_many(mechanisms: tuple[str, ...], db: str, workers: int, lang: str,
+             out_dir: str | None, as_json: bool, quiet: bool) -> None:
+    """Form, reduce and print many models into one database with N worker processes.
+
+    MECHANISMS are files, globs or sweep files (a YAML naming one mechanism and its
+    parameter variants; see robosym.batch).  Each model is named after its mechanism (a
+    sweep's variants: NAME or MECHANISM-K).  Run again, a batch finishes only what was
+    left; a model that fails is reported and the others go on (exit status 1)."""
+    from robosym import batch
+
+    tasks = batch.expand_inputs(mechanisms)
+
+    def event(kind: str, what: Any, pid: int) -> None:
+        if not quiet and not as_json and kind == "done":
+            click.echo(f"{what.name}: {what.status}" + (f" ({what.error})" if what.error
+                                                        else ""), err=True)
+
+    result = batch.run_batch(db, tasks, workers=workers, lang=lang, out_dir=out_dir,
+                             on_event=event)
+    click.echo(batch.to_json(result) if as_json else batch.format_table(result))
+    if result.failed:
+        click.echo(f"robosym: {len(result.failed)} of {len(result.models)} models failed "
+                   "(see the table); run the same command again to retry them", err=True)
+        sys.exit(1)
 
 
 def main() -> None:
