@@ -60,7 +60,8 @@ def test_second_writer_waits_then_reports_busy(backend_url: str, monkeypatch) ->
     if db.startswith("postgresql"):
         holder_engine = sa.create_engine(db)
         holder = holder_engine.connect()
-        holder.exec_driver_sql(f"SELECT pg_advisory_lock({WRITER_LOCK})")
+        # the lock of the model planar_2r (robosym.database.lock_model)
+        holder.exec_driver_sql(f"SELECT pg_advisory_lock({WRITER_LOCK}, hashtext('planar_2r'))")
     else:
         raw = sqlite3.connect(db, isolation_level=None)
         raw.execute("BEGIN IMMEDIATE")
