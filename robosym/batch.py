@@ -32,6 +32,7 @@ PostgreSQL each locks only its model (:func:`robosym.database.lock_model`).
 
 from __future__ import annotations
 
+import contextlib
 import glob
 import itertools
 import json
@@ -336,10 +337,8 @@ def run_batch(db: str, tasks: Sequence[Task], *, workers: int = 1, lang: str = "
                 on_event("start", tasks[w.index], w.process.pid)
         else:
             w.index = None
-            try:
+            with contextlib.suppress(OSError):
                 w.conn.send(None)
-            except OSError:
-                pass
 
     def finish(w: _Worker, r: ModelRun) -> None:
         if w.index is None:
@@ -386,10 +385,8 @@ def run_batch(db: str, tasks: Sequence[Task], *, workers: int = 1, lang: str = "
     finally:
         for w in pool:
             if w.process.is_alive():
-                try:
+                with contextlib.suppress(OSError):
                     w.conn.send(None)
-                except OSError:
-                    pass
         for w in pool:
             w.process.join(timeout=5)
             if w.process.is_alive():

@@ -297,7 +297,8 @@ def _read_states(path: str) -> list[dict[str, Any]]:
               "joints given as JSON {\"q\": [...], \"independent\": [1-based joint numbers]}")
 @click.option("--json", "as_json", is_flag=True, help="print JSON")
 @reports_errors
-def eval_(db: str, model: str | None, q: str | None, qd: str | None, qdd: str | None, sigma: str | None,
+def eval_(db: str, model: str | None, q: str | None, qd: str | None, qdd: str | None,
+          sigma: str | None,
           param: tuple[str, ...], states: str | None, complete: str | None,
           as_json: bool) -> None:
     """num_values: evaluate H, C, hG (and B, V, P) at one state or many."""
@@ -363,7 +364,8 @@ def eval_(db: str, model: str | None, q: str | None, qd: str | None, qdd: str | 
 @name_option
 @click.option("-o", "--output", help="file to write ('-': standard output)")
 @reports_errors
-def print_(db: str, model: str | None, lang: str, quantity: tuple[str, ...], element: tuple[str, ...],
+def print_(db: str, model: str | None, lang: str, quantity: tuple[str, ...],
+           element: tuple[str, ...],
            name: str | None, output: str | None) -> None:
     """model_print: the model as expressions, Python or C."""
     code = open_model(db, model).print(lang, split_selection(quantity) + list(element), name=name)

@@ -177,8 +177,9 @@ class Model:
         :class:`~robosym.mechanism.Mechanism`), form its model by Newton–Euler into the
         calculating graph (phase Starting graph), as the model named ``model`` (default: the
         mechanism's name).  Refuses to replace a stored model of that name unless
-        ``replace``; other models are left as they are.  ``mimic``: "coupled" (mimic joints follow their source, the model is in
-        the independent coordinates) or "independent" (each mimic joint is a coordinate);
+        ``replace``; other models are left as they are.  ``mimic``: "coupled" (mimic joints
+        follow their source, the model is in the independent coordinates) or "independent"
+        (each mimic joint is a coordinate);
         see :mod:`robosym.mimic`.  ``frames``: links (body names or 1-based numbers) whose
         pose T:<link> and Jacobian J:<link> are formed too; ``coriolis_matrix``: the
         Coriolis matrix Cm is formed too."""

@@ -99,10 +99,11 @@ def test_two_models_side_by_side(tmp_path: Path) -> None:
     with Model(db, model="planar_2r") as m:
         p2r = rows_of(db, m.info().graph_id)
     with Model(db, model="scara") as m:
-        scara_gid = m.info().graph_id
-        scara = rows_of(db, scara_gid)
+        scara = rows_of(db, m.info().graph_id)
     code, _, err = invoke("form", SCARA, "--db", db)
     assert code == 2 and "already holds the model of 'scara'" in err
+    with Model(db, model="scara") as m:
+        assert rows_of(db, m.info().graph_id) == scara        # refused: nothing changed
     assert invoke("form", SCARA, "--db", db, "--replace", "-q")[0] == 0
     with Model(db, model="planar_2r") as m:
         assert rows_of(db, m.info().graph_id) == p2r
@@ -289,7 +290,7 @@ def test_run_many_cli_a_failing_model_and_a_rerun(tmp_path: Path) -> None:
     code, stdout, _ = invoke("run-many", P2R, "--db", db)
     assert code == 0 and " complete " in stdout
     ns: dict[str, Any] = {}
-    exec(compile((out / "planar_2r.py").read_text(), "planar_2r.py", "exec"), ns)  # noqa: S102
+    exec(compile((out / "planar_2r.py").read_text(), "planar_2r.py", "exec"), ns)
     with Model(db) as m:
         pin_check(m, load_mechanism(P2R))
     q = np.array([0.3, -0.7])
