@@ -311,12 +311,16 @@ def check_database(path: Path) -> dict[str, Any]:
                 raise InputError(f"{path} is not a robosym model database (it has no table "
                                  f"{missing[0]})")
             with Session(conn) as s:
-                info = store.model_info(s)
+                names = store.model_names(s)
+                info = store.model_info(s) if len(names) <= 1 else None
     except DBAPIError as exc:
         raise InputError(f"{path} is not a robosym model database "
                          f"({str(exc.orig).splitlines()[0]})") from exc
     finally:
         engine.dispose()
+    if info is None and len(names) > 1:  # many models (robosym list): the database itself
+        return {"name": f"{len(names)} models ({', '.join(names[:5])}"
+                        f"{', …' if len(names) > 5 else ''})", "joints": [], "phase": "several"}
     if info is None:
         return {"name": None, "joints": [], "phase": "no model"}
     return {"name": info.name, "joints": info.joint_names,
