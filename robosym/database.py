@@ -192,10 +192,32 @@ def init_database(db: str) -> str:
     finally:
         engine.dispose()
     if path is not None:
-        for side in ("-wal", "-shm"):  # the last connection closed: the WAL is checkpointed
-            Path(f"{target}{side}").unlink(missing_ok=True)
+        _checkpoint_or_discard(db, target)
         os.replace(target, path)
     return head_revision()
+
+
+def _checkpoint_or_discard(db: str, target: str) -> None:
+    """Move the new file's WAL into it (TRUNCATE checkpoint) before it is renamed into place
+    without its -wal and -shm files; a checkpoint that fails (a full disk) or leaves frames
+    behind would lose the schema: the temporary files are removed and DatabaseError says why."""
+    wal = Path(f"{target}-wal")
+    try:
+        raw = sqlite3.connect(target, isolation_level=None)
+        try:
+            busy, _log, _done = raw.execute("PRAGMA wal_checkpoint(TRUNCATE)").fetchone()
+            ok = raw.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+        finally:
+            raw.close()
+        if busy or not ok or (wal.exists() and wal.stat().st_size):
+            raise sqlite3.OperationalError("the new schema could not be written into the file "
+                                           "(is the disk full?)")
+    except (OSError, sqlite3.Error) as exc:
+        for leftover in (Path(target), wal, Path(f"{target}-shm")):
+            leftover.unlink(missing_ok=True)
+        raise DatabaseError(f"cannot create {db}: {exc}") from exc
+    for side in (wal, Path(f"{target}-shm")):
+        side.unlink(missing_ok=True)
 
 
 def server_is_empty(db: str) -> bool:

@@ -512,7 +512,8 @@ def _fill(where: Path, leave: int = 0) -> Path:
 
 @pytest.mark.parametrize("how", ["tmpfs", "rlimit"])
 def test_form_on_a_full_disk(tmp_path: Path, how: str) -> None:
-    with small_space(tmp_path, how, 300 if how == "tmpfs" else 128) as (where, cap):
+    # room for the empty schema (init, ~140 KB and its WAL) but not for the formed torso
+    with small_space(tmp_path, how, 345 if how == "tmpfs" else 128) as (where, cap):
         db = str(where / "m.db")
         assert rs("init", "--db", db).returncode == 0
         before = fingerprint(db)
@@ -521,6 +522,16 @@ def test_form_on_a_full_disk(tmp_path: Path, how: str) -> None:
         assert any(w in p.stderr for w in ("full", "disk", "too large")), p.stderr
         assert fingerprint(db) == before
         assert_valid_phase(db)
+
+
+def test_init_on_a_full_disk_leaves_nothing(tmp_path: Path) -> None:
+    """The schema fits in the file but its WAL cannot be checkpointed into it: init said
+    'created' and left a malformed file; it must refuse in one line and leave no file."""
+    with small_space(tmp_path, "tmpfs", 250) as (where, _cap):
+        p = rs("init", "--db", str(where / "m.db"))
+        assert_clean_error(p)
+        assert "full" in p.stderr, p.stderr
+        assert sorted(x.name for x in where.iterdir()) == []
 
 
 @pytest.mark.parametrize("how,leave", [("tmpfs", 0), ("tmpfs", 64 * 1024), ("rlimit", 0)])

@@ -35,6 +35,16 @@ from tests.pinref import model_from_mechanism
 P2R = str(EXAMPLES / "planar_2r.yaml")
 SCARA = str(EXAMPLES / "scara.yaml")
 METHODS = ["graph_form", *(st.method for st in steps.remaining(ph.STARTING_GRAPH, 0))]
+# A whole-model reduce ends with a second round over P alone (Model.reduce): its steps once
+ROUND2 = [st.method for st in steps.remaining(ph.REDUCED_GRAPH, 0)]
+
+
+def assert_each_step_once(passes: list[str], what: str = "") -> None:
+    """The pass log of a model formed and reduced once: graph_form, each step of the first
+    round once, then the second round over P at most once (a batch killed between the two
+    rounds leaves the model reduced, and a rerun only prints it)."""
+    assert passes[:len(METHODS)] == METHODS, (what, passes)
+    assert passes[len(METHODS):] in ([], ROUND2), (what, passes)
 
 
 def invoke(*args: str, env: dict[str, str] | None = None) -> tuple[int, str, str]:
@@ -198,7 +208,7 @@ def test_a_one_model_database_at_0003_upgrades_in_place(tmp_path: Path,
         assert rows_of(backend_url, gid) == before
         m.reduce()        # new addend ids (a server sequence) do not collide with old ones
         pin_check(m, load_mechanism(P2R))
-        assert [r["pass"] for r in m.status().pass_log] == METHODS
+        assert_each_step_once([r["pass"] for r in m.status().pass_log])
 
 
 # -- per-model locks ---------------------------------------------------------------------
@@ -251,7 +261,7 @@ def check_batch(db: str, tasks: list[batch.Task], sample: int = 2) -> None:
         assert r.phase == "Reduced graph" and r.last_step == METHODS[-1]
     for k, task in enumerate(tasks):
         with Model(db, model=task.name) as m:
-            assert [e["pass"] for e in m.status().pass_log] == METHODS, task.name
+            assert_each_step_once([e["pass"] for e in m.status().pass_log], task.name)
             if k < sample:
                 mech = load_mechanism_text(task.text, task.fmt, task.source) \
                     if task.text else load_mechanism(task.path or "")
