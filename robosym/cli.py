@@ -132,6 +132,9 @@ def upgrade(db: str) -> None:
 
 def _print_form(r: FormResult, out: Progress) -> None:
     out.echo(f"formed the model of {r.name}: {len(r.joints)} joints ({', '.join(r.joints)})")
+    out.echo("  base: floating (Pinocchio's free-flyer: q = position, quaternion x y z w, "
+             "joints)" if r.floating else
+             "  base: fixed to the world (--floating for a free-flying base)")
     out.echo(f"  {r.variables} graph variables, {r.addends} addends, {r.factors} factors "
              f"in {r.seconds:.2f} s")
     c = r.cost

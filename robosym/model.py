@@ -249,7 +249,7 @@ class Model:
         return FormResult(
             mech.name, mech.coordinate_names, len(graph.variables), len(graph.addends),
             sum(len(a.factors) for a in graph.addends), time.perf_counter() - t0,
-            list(mech.warnings), cost,
+            list(mech.warnings), cost, mech.floating,
         )
 
     def _refuse_replace(self, info: store.ModelInfo) -> None:

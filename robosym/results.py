@@ -22,6 +22,7 @@ class FormResult:
     seconds: float
     warnings: list[str] = field(default_factory=list)
     cost: OpCount = field(default_factory=OpCount)
+    floating: bool = False  # the root link is a free body (robosym.floating)
 
 
 @dataclass
