@@ -41,7 +41,6 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-import robosym  # noqa: E402
 from bench_eval_speed import (  # noqa: E402
     CACHE,
     CFLAGS,
@@ -57,6 +56,8 @@ from bench_eval_speed import (  # noqa: E402
     run,
     write_states,
 )
+
+import robosym  # noqa: E402
 from robosym.loaders import load_mechanism  # noqa: E402
 
 DEFAULT = ["examples/puma560.yaml", "examples/arm7.urdf", "examples/torso_two_arms.yaml"]

@@ -5,12 +5,20 @@ per quantity, one fresh database per case.
                                                              # serial), t:N (random tree)
     H_FORM=newton_euler python benchmarks/issue14_counts.py ...   # H from the NE columns
 """
-import json, os, sys, time
+import json
+import os
+import sys
+import time
+
 import robosym
+
 if os.environ.get("H_FORM"):
-    import functools, robosym.newton_euler as ne
+    import functools
+
+    import robosym.newton_euler as ne
     ne.form_graph = functools.partial(ne.form_graph, h_form=os.environ["H_FORM"])
 from robosym.samples import random_mechanism
+
 out = sys.argv[1]
 cases = sys.argv[2:] or ["examples/puma560.yaml", "examples/stanford_arm.yaml", "examples/scara.yaml",
          "examples/arm7.urdf", "examples/torso_two_arms.yaml", "r:3", "r:4", "t:8"]

@@ -3,10 +3,15 @@ and of P reduced alone on a fresh model.
 
     python benchmarks/issue14_round2.py CASE ...   # CASE: a file or r:N / t:N
 """
-import os, sys, time
+import os
+import sys
+import time
+
 import robosym
-from robosym.samples import random_mechanism
 from robosym.opcount import graph_cost
+from robosym.samples import random_mechanism
+
+
 def per(m):
     g = m.graph()
     return {q: graph_cost(g, [e.code for e in g.elements if e.quantity == q]).total for q in sorted({e.quantity for e in g.elements})}

@@ -195,7 +195,7 @@ def constrained(H: np.ndarray, b: np.ndarray, B: np.ndarray, gamma: np.ndarray,
     S = BᵀH⁻¹B over the ``columns`` of B that are not structurally zero (the others carry no
     reaction: σ = 0 there, as Pinocchio's proximal solution gives):
     x₀ = H⁻¹b, Y = H⁻¹B, S σ = Bᵀx₀ + γ, q̈ = x₀ − Yσ."""
-    N, n = b.shape
+    N = b.shape[0]
     sigma = np.zeros((N, B.shape[-1]))
     x0 = solve(H, b, lam)
     cols = list(columns)

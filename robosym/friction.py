@@ -24,7 +24,6 @@ them, and the regressor Y has their columns).
 
 from __future__ import annotations
 
-
 from . import poly as P
 from .graph import Element
 from .graph_builder import GraphBuilder, Poly

@@ -192,10 +192,11 @@ class Model:
         ten standard inertial parameters of every link and Ia, Fv, Fc, Fo of every joint are
         symbolic (their order: :func:`robosym.regressor.parameter_names`) and the regressor Y
         is formed (``symbolic_inertia`` is its inertial half alone); then :meth:`base`.
-        ``floating``: the root link floats, moved by Pinocchio's free-flyer joint (:mod:`robosym.floating`: q has 7 + n entries, v and H
-        6 + n); a document or URDF may declare a floating base itself."""
-        from robosym.loaders import load_mechanism
+        ``floating``: the root link floats, moved by Pinocchio's free-flyer joint
+        (:mod:`robosym.floating`: q has 7 + n entries, v and H 6 + n); a document or URDF may
+        declare a floating base itself."""
         from robosym.floating import floating as with_floating_base
+        from robosym.loaders import load_mechanism
         from robosym.mimic import MIMIC_MODES, independent
         from robosym.newton_euler import form_graph
 

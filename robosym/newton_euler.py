@@ -63,6 +63,7 @@ from . import poly as P
 from .closure import form_closure_matrix
 from .crba_form import crba_H
 from .errors import InputError
+from .floating import RootInputs, gravity_in_base, root_inputs, unit
 from .forward_dynamics import form_FD
 from .frame_kinematics import form_frames
 from .graph import CalculatingGraph, Element
@@ -78,7 +79,6 @@ from .graph_builder import (
     nonzero,
     vadd_into,
 )
-from .floating import RootInputs, gravity_in_base, root_inputs, unit
 from .kinematics import JointInputs, Kinematics, body_inertia, joint_inputs, joint_kinematics
 from .mechanism import Mechanism, snap_array
 from .mimic import MIMIC_MODES, couple_elements, independent, mimic_inputs

@@ -176,7 +176,7 @@ def levels_query() -> Select[Any]:
 
 
 def elements_query() -> Select[Any]:
-    gv, ga, gf, me = _tables()
+    gv, ga, _gf, me = _tables()
     return (select(_element_label(me).label("element"), me.c.quantity, me.c.form,
                    gv.c.name.label("variable"), gv.c.code, gv.c.level,
                    select(func.count()).where(ga.c.graph_id == gv.c.graph_id,
@@ -272,7 +272,7 @@ def table_descriptions() -> dict[str, str]:
         if mapper.inherits is not None or not mapper.class_.__doc__:
             continue
         first = mapper.class_.__doc__.strip().split("\n\n")[0]
-        out[str(getattr(mapper.local_table, "name"))] = re.sub(r"\s+", " ", first).replace("``", "")
+        out[str(mapper.local_table.name)] = re.sub(r"\s+", " ", first).replace("``", "")
     return dict(sorted(out.items()))
 
 

@@ -25,8 +25,8 @@ import pinocchio as pin
 import pytest
 
 from robosym.errors import InputError
-from robosym.floating import floating
 from robosym.evaluate import evaluate_graph
+from robosym.floating import floating
 from robosym.loaders import load_mechanism
 from robosym.mimic import jacobian
 from robosym.newton_euler import form_graph

@@ -130,7 +130,7 @@ def test_fd_reduced_evaluated_and_printed(robot: str, tmp_path: Path) -> None:
     assert _rel(m.evaluate(q[0], qd[0], tau=tau[0])["FD"], ref[0]) <= 1e-9
     py = m.print("python", ["FD"])
     ns: dict[str, object] = {}
-    exec(compile(py, "fd.py", "exec"), ns)  # noqa: S102 - the printed module under test
+    exec(compile(py, "fd.py", "exec"), ns)
     name = re.search(r"^def (\w+)\(q, qd=None, tau=None, params=None\):", py, re.M)
     assert name is not None
     assert _rel(ns[name.group(1)](q, qd=qd, tau=tau)["FD"], ref) <= 1e-9  # type: ignore[operator]
@@ -342,7 +342,7 @@ def test_constrained_fd_printed_python_and_c(name: str, tmp_path: Path) -> None:
     m.reduce()
     py = m.print("python", ["FD"])
     ns: dict[str, object] = {}
-    exec(compile(py, "fd.py", "exec"), ns)  # noqa: S102 - the printed module under test
+    exec(compile(py, "fd.py", "exec"), ns)
     fname = re.search(r"^def (\w+)\(q, qd=None, tau=None, params=None\):", py, re.M)
     assert fname is not None
     got = ns[fname.group(1)](q, qd=qd, tau=tau)  # type: ignore[operator]

@@ -138,7 +138,7 @@ def test_analytic_expressions_equal_pinocchio(expanded: str) -> None:
         H = pin.crba(model, data, q)
         G = pin.computeGeneralizedGravity(model, data, q)
 
-        def value(text: str) -> float:
+        def value(text: str, env: dict[str, float] = env) -> float:
             return float(eval(text.replace("^", "**"), {}, env))
 
         for (a, b) in ((0, 0), (0, 1), (1, 1)):
@@ -244,9 +244,10 @@ def test_served_pages_in_headless_chromium(reduced: str, tmp_path: Path) -> None
                 with urllib.request.urlopen(f"{base}/-/robosym", timeout=5) as resp:
                     assert resp.status == 200
                 break
-            except OSError:
+            except OSError as exc:
                 if proc.poll() is not None or time.monotonic() > deadline:
-                    raise AssertionError(f"robosym serve did not start: {log.read_text()}")
+                    raise AssertionError(f"robosym serve did not start: {log.read_text()}"
+                                         ) from exc
                 time.sleep(0.3)
         with Model(reduced) as m:
             st = m.status()

@@ -83,7 +83,7 @@ class PythonPrinter(Printer):
             example = (f"{f}(q, qd=qd, tau=tau"
                        + (", params={name: value}" if self.parameters else "") + ")['FD']")
             doc = [
-                f'    """The forward dynamics qdd = H^-1 (tau - qd\'C qd - G); call as',
+                '    """The forward dynamics qdd = H^-1 (tau - qd\'C qd - G); call as',
                 "",
                 f"        qdd = {example}",
                 "",
