@@ -272,7 +272,7 @@ def table_descriptions() -> dict[str, str]:
         if mapper.inherits is not None or not mapper.class_.__doc__:
             continue
         first = mapper.class_.__doc__.strip().split("\n\n")[0]
-        out[str(mapper.local_table.name)] = re.sub(r"\s+", " ", first).replace("``", "")
+        out[str(mapper.class_.__tablename__)] = re.sub(r"\s+", " ", first).replace("``", "")
     return dict(sorted(out.items()))
 
 
