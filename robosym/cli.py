@@ -17,15 +17,12 @@ from pathlib import Path
 from typing import Any
 
 import click
-import numpy as np
 
-from robosym import quantities as qty
-from robosym import steps
+from robosym import reports, steps
 from robosym.errors import InputError, RobosymError
 from robosym.mimic import MIMIC_MODES
 from robosym.model import Model
 from robosym.printing import LANGUAGES, split_selection
-from robosym.results import FormResult, RunResult, Status, StepResult
 from robosym.terminal import (
     ARRAY_SUFFIXES,
     Progress,
@@ -130,22 +127,6 @@ def upgrade(db: str) -> None:
     click.echo(f"{db}: schema revision {before} -> {after}")
 
 
-def _print_form(r: FormResult, out: Progress) -> None:
-    out.echo(f"formed the model of {r.name}: {len(r.joints)} joints ({', '.join(r.joints)})")
-    out.echo("  base: floating (Pinocchio's free-flyer: q = position, quaternion x y z w, "
-             "joints)" if r.floating else
-             "  base: fixed to the world (--floating for a free-flying base)")
-    out.echo(f"  {r.variables} graph variables, {r.addends} addends, {r.factors} factors "
-             f"in {r.seconds:.2f} s")
-    c = r.cost
-    out.echo(f"  operations: {c.mul} mul, {c.add} add, {c.fn} fn = {c.total}")
-
-
-def _print_warnings(r: FormResult, out: Progress) -> None:
-    for w in r.warnings:
-        out.echo(f"warning: {w}", err=True)
-
-
 @cli.command()
 @click.argument("mechanism")
 @db_option
@@ -184,15 +165,8 @@ def form(mechanism: str, db: str, model: str | None, replace: bool, numeric: boo
                                 identification=identification,
                                 forward_dynamics=forward_dynamics, floating=floating)
         if not quiet:
-            _print_warnings(r, out)
-            _print_form(r, out)
-
-
-def _print_step(r: StepResult, out: Progress) -> None:
-    b, a = r.before, r.after
-    out.echo(f"{r.method}: {r.phase_from} -> {r.phase_to} in {r.seconds:.2f} s")
-    out.echo(f"  operations {b.total} -> {a.total} (mul {b.mul}->{a.mul}, add {b.add}->{a.add},"
-             f" fn {b.fn}->{a.fn})" + (f"; {r.note}" if r.note else ""))
+            reports.print_warnings(r, out)
+            reports.print_form(r, out)
 
 
 def _step_command(st: steps.Step) -> None:
@@ -204,7 +178,7 @@ def _step_command(st: steps.Step) -> None:
             out.set(st.method)
             r = open_model(db, model).step(st.command, **values)
             if not quiet:
-                _print_step(r, out)
+                reports.print_step(r, out)
 
     _cmd.__doc__ = f"{st.method}: {st.help}"
     cmd: Callable[..., Any] = reports_errors(_cmd)
@@ -218,19 +192,6 @@ def _step_command(st: steps.Step) -> None:
 
 for _st in steps.STEPS:
     _step_command(_st)
-
-
-def _reduce_table(results: list[StepResult], first_label: str, quantities: list[str],
-                  out: Progress) -> None:
-    if not results:
-        return
-    out.echo(f"operations of {', '.join(quantities)} (mul, add, sin/cos calls):")
-    out.echo(f"{'step':40} {'mul':>7} {'add':>7} {'fn':>4} {'total':>7}")
-    b = results[0].before
-    out.echo(f"{first_label:40} {b.mul:7d} {b.add:7d} {b.fn:4d} {b.total:7d}")
-    for r in results:
-        a = r.after
-        out.echo(f"{r.method:40} {a.mul:7d} {a.add:7d} {a.fn:4d} {a.total:7d}")
 
 
 @cli.command()
@@ -247,54 +208,13 @@ def reduce(db: str, model: str | None, quantity: tuple[str, ...], element: tuple
     with Progress(quiet) as out:
         quantities = m.quantities()
         results = m.reduce(split_selection(quantity), split_selection(element),
-                           progress=None if quiet else lambda r: _print_step(r, out),
+                           progress=None if quiet else lambda r: reports.print_step(r, out),
                            before_step=out.set)
         if not quiet:
-            _reduce_table(results, "(before)", quantities, out)
+            reports.reduce_table(results, "(before)", quantities, out)
 
 
 # -- eval ------------------------------------------------------------------------------------
-
-
-def _fmt_matrix(a: np.ndarray) -> str:
-    return "\n".join("  " + " ".join(f"{x:13.6g}" for x in row) for row in np.atleast_2d(a))
-
-
-KEYS = ("H", "C", "G", "B", "V", "P", "Cm", "FD", "FDsigma", "gamma")  # then T:, J:<link>
-
-
-def _keys(out: dict[str, np.ndarray]) -> list[str]:
-    return [*KEYS, *(k for k in out if k not in KEYS)]
-
-
-def _jsonable(joints: list[str], out: dict[str, np.ndarray], idx: int | None) -> dict[str, Any]:
-    d: dict[str, Any] = {"joints": joints}
-    for key in _keys(out):
-        if key in out:
-            d[key] = (out[key] if idx is None else out[key][idx]).tolist()
-    return d
-
-
-TITLES = {"H": "H (inertia matrix)", "G": "G (gravity vector hG)",
-          "B": "B (chain closure)", "V": "V (velocity torques q̇ᵀCq̇)",
-          "P": "P (joint torques/forces)", "Cm": "Cm (Coriolis matrix, Cm q̇ = q̇ᵀCq̇)"}
-
-
-def _print_tables(joints: list[str], out: dict[str, np.ndarray],
-                  echo: Callable[[str], None] = click.echo) -> None:
-    echo("joints: " + " ".join(f"{k + 1}:{n}" for k, n in enumerate(joints)))
-    for key in ("H", "G", "C", "B", "V", "P", "Cm"):
-        if key == "C" and "C" in out:
-            C = out["C"]
-            for k in range(C.shape[0]):
-                echo(f"C[{k + 1}] (Coriolis/centrifugal, joint {k + 1}):\n" + _fmt_matrix(C[k]))
-        elif key in out:
-            echo(f"{TITLES[key]}:\n" + _fmt_matrix(out[key]))
-    for key in _keys(out):
-        if key in ("H", "G", "C", "B", "V", "P", "Cm") or key not in out:
-            continue
-        what = qty.spec(key).what if qty.is_quantity(key) else key
-        echo(f"{key} ({what}):\n" + _fmt_matrix(out[key]))
 
 
 def _read_states(path: str) -> list[dict[str, Any]]:
@@ -374,7 +294,7 @@ def eval_(db: str, model: str | None, q: str | None, qd: str | None, qdd: str | 
         qs, qds, qdds, sigmas, taus = (col("q"), col("qd"), col("qdd"), col("sigma"),
                                        col("tau"))
         del data
-        pieces = ({k: p[k] for k in _keys(p) if k in p}
+        pieces = ({k: p[k] for k in reports.output_keys(p) if k in p}
                   for p in m.evaluate_batches(qs, qds, qdds, sigmas, params, chosen,
                                               tau=taus))
         del qs, qds, qdds, sigmas, taus
@@ -392,7 +312,7 @@ def eval_(db: str, model: str | None, q: str | None, qd: str | None, qdd: str | 
                     for i in range(len(next(iter(piece.values())))):
                         shown += 1
                         fh.write(f"# state {shown}\n")
-                        _print_tables(joints, {k: v[i] for k, v in piece.items()},
+                        reports.print_tables(joints, {k: v[i] for k, v in piece.items()},
                                       lambda line: print(line, file=fh))
         if output not in (None, "-"):
             click.echo(f"wrote {count} states to {output}")
@@ -408,9 +328,9 @@ def eval_(db: str, model: str | None, q: str | None, qd: str | None, qdd: str | 
                      batch=False, quantities=chosen,
                      tau=None if tau is None else load_json_arg(tau, "--tau"))
     if as_json:
-        click.echo(json.dumps(_jsonable(joints, one, None)))
+        click.echo(json.dumps(reports.jsonable(joints, one, None)))
     else:
-        _print_tables(joints, one)
+        reports.print_tables(joints, one)
 
 
 # -- print, status, destroy ------------------------------------------------------------------
@@ -449,56 +369,7 @@ def status(db: str, model: str | None, as_json: bool) -> None:
     if as_json:
         click.echo(json.dumps(st.as_dict(), indent=2))
         return
-    _print_status(st)
-
-
-def _print_status(st: Status) -> None:
-    from robosym.printing import format_constant
-
-    if st.model is None:
-        click.echo(f"{st.database}: no model; next: {st.next}")
-        return
-    ph = st.phase
-    of = f" (of {st.mechanism})" if st.mechanism != st.model else ""
-    click.echo(f"model {st.model}{of}: {len(st.joints)} joints "
-               f"({', '.join(st.joints)}), {st.n_constraints} closure constraints")
-    click.echo(f"phase: {ph['graph']} / {ph['expressions']}; next: {st.next}")
-    ops = st.operations
-    click.echo(f"operations: {ops['mul']} mul, {ops['add']} add, {ops['fn']} fn = {ops['total']}")
-    for q, e in st.elements.items():
-        form = st.forms.get(q, "")
-        click.echo(f"  {q}: {e['stored']} of {e['distinct']} distinct elements stored, "
-                   f"{e['structurally_zero']} structurally zero" + (f" ({form})" if form else ""))
-    if st.parameters:
-        click.echo("parameters (nominal): " + ", ".join(
-            f"{k} = {format_constant(v)}" for k, v in st.parameters.items()))
-    if st.identification is not None:
-        _print_identification(st.identification)
-    click.echo("variables by type and level:")
-    for typ, levels in sorted(st.variables_by_type_level.items()):
-        items = ", ".join(f"L{lv}:{c}" for lv, c in sorted(levels.items(), key=lambda x: int(x[0])))
-        click.echo(f"  type {typ}: {items}")
-    click.echo("tables: " + ", ".join(f"{k} {v}" for k, v in st.tables.items()))
-    if st.pass_log:
-        click.echo("pass log:")
-        for r in st.pass_log:
-            click.echo(f"  {r['started']} {r['pass']:38} {r['seconds']:8.3f} s  "
-                       f"ops {r['before']['total']} -> {r['after']['total']}  {r['note']}")
-
-
-def _print_identification(ident: dict[str, Any]) -> None:
-    from robosym.base_parameters import relation_text
-
-    names = ident["standard_parameters"]
-    click.echo(f"identification: {len(names)} standard parameters, the columns of Y in "
-               "this order: " + " ".join(names))
-    if ident["b"] is None:
-        click.echo("base parameters: not computed; next: robosym base")
-        return
-    click.echo(f"base parameters: b = {ident['b']} (the columns of Yb), beta = pi_b + K pi_d:")
-    for bp in ident["base_parameters"]:
-        terms = [(t["parameter"], t["coefficient"]) for t in bp["terms"]]
-        click.echo(f"  {bp['name']} = {relation_text(terms)}")
+    reports.print_status(st)
 
 
 @cli.command()
@@ -576,19 +447,6 @@ def list_(db: str, as_json: bool) -> None:
 # -- the main job ----------------------------------------------------------------------------
 
 
-def _report(r: RunResult, lang: str, out: Progress) -> None:
-    if r.form is not None:
-        f = r.form
-        out.echo(f"{f.name}: {len(f.joints)} joints ({', '.join(f.joints)})")
-    elif r.resumed_from:
-        out.echo(f"resumed the model already in the database (it was in phase "
-                 f"'{r.resumed_from}')")
-    if r.steps:
-        _reduce_table(r.steps, "graph_form" if r.form else "(resumed)", r.quantities, out)
-    elif r.resumed_from:
-        out.echo("the model was already reduced; nothing to do but print it")
-
-
 @cli.command()
 @click.argument("mechanism")
 @db_option
@@ -634,8 +492,8 @@ def run(mechanism: str, db: str, model: str | None, lang: str, output: str | Non
         out.set("")
         if not quiet:
             if r.form is not None:
-                _print_warnings(r.form, out)
-            _report(r, lang, out)
+                reports.print_warnings(r.form, out)
+            reports.print_run(r, lang, out)
         if output is None and sys.stdout.isatty():
             output = (r.form.name if r.form else m.info().name) + SUFFIX[lang]
         if output is None or output == "-":
@@ -701,7 +559,6 @@ def main() -> None:
     logging.getLogger("sqlalchemy.pool").addHandler(logging.NullHandler())
     logging.getLogger("sqlalchemy.pool").propagate = False
     cli(prog_name="robosym")
-
 
 
 if __name__ == "__main__":

@@ -92,6 +92,24 @@ def make_state(n: int, k: int, q: object, qd: object = None, qdd: object = None,
     return st
 
 
+def model_state(info: ModelInfo, q: object, qd: object = None, qdd: object = None,
+                sigma: object = None, tau: object = None) -> State:
+    """:func:`make_state` for a stored model: σ only for a closed chain (zeros when q̈ is
+    given without it), q̈ only with q̇, τ only when the forward dynamics was formed."""
+    if sigma is not None and not info.n_constraints:
+        raise InputError("sigma (closure reactions) is for closed chains; this model "
+                         "has no closure")
+    if qdd is not None and qd is None:
+        raise InputError("qdd needs qd too (P = H q̈ + q̇ᵀCq̇ + hG): give both")
+    if tau is not None and not info.options.get("forward_dynamics"):
+        raise InputError("tau is for the forward dynamics; this model was formed without "
+                         "it (form with --forward-dynamics)")
+    st = make_state(info.n, info.n_constraints, q, qd, qdd, sigma, tau=tau, nq=info.nq)
+    if st.sigma is None and info.n_constraints and st.qdd is not None:
+        st.sigma = np.zeros((st.count, info.n_constraints))
+    return st
+
+
 def input_values(kind: str | None, index: int | None, st: State,
                  value: float | None = None) -> np.ndarray:
     """Values (N,) of one type-2 input for every state: sin qᵢ, cos qᵢ, qᵢ, q̇ᵢ, q̈ᵢ, σₗ, τᵢ, or

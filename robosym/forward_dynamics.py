@@ -104,7 +104,6 @@ def form_gamma(b: GraphBuilder, inputs: JointInputs, B_code: Mapping[tuple[int, 
     """γₗ = Σᵢ (dBᵢₗ/dt) q̇ᵢ, the elements gamma (l, 0, 0): with Bᵀq̇ = 0 along the motion,
     Bᵀq̈ = −γ (Bᵀq̇ is the relative velocity at the cut, so γ is its velocity-product
     acceleration)."""
-    from .newton_euler import _element
 
     ddt = time_derivative(b, inputs)
     acc: dict[int, Poly] = {}
@@ -114,7 +113,7 @@ def form_gamma(b: GraphBuilder, inputs: JointInputs, B_code: Mapping[tuple[int, 
             P.mul_into(acc.setdefault(l, {}), d, P.var(inputs.qd[i]))
     for l, p in sorted(acc.items()):
         if p:
-            _element(b, elements, "gamma", (l, 0, 0), p, f"gamma{l + 1}", f"gamma{l + 1}")
+            b.element(elements, "gamma", (l, 0, 0), p, f"gamma{l + 1}", f"gamma{l + 1}")
 
 
 def form_FD(b: GraphBuilder, mech: Mechanism, kin: Kinematics, inputs: JointInputs,
@@ -124,7 +123,6 @@ def form_FD(b: GraphBuilder, mech: Mechanism, kin: Kinematics, inputs: JointInpu
     """Inputs tau{i} and the elements FD (i, 0, λᵢ + 1) = τᵢ − biasᵢ − Fᵢ (``F_code``: the
     friction elements of :mod:`robosym.friction`; the armature is in H already); for a
     closed chain (``B_code``: the B element codes) also gamma (:func:`form_gamma`)."""
-    from .newton_euler import _element  # the one way an element is defined
 
     if mech.mimics:
         raise InputError("the forward dynamics is not formed for a mechanism with coupled "
@@ -136,7 +134,7 @@ def form_FD(b: GraphBuilder, mech: Mechanism, kin: Kinematics, inputs: JointInpu
         if F_code and i in F_code:
             P.add_term_into(p, (F_code[i],), -1.0)
         name = f"FDb{i + 1}"
-        _element(b, elements, "FD", (i, 0, mech.bodies[i].parent + 1), p, name, name)
+        b.element(elements, "FD", (i, 0, mech.bodies[i].parent + 1), p, name, name)
     if mech.n_constraints and B_code:
         form_gamma(b, inputs, B_code, elements)
 

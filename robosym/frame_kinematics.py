@@ -101,7 +101,6 @@ def world_poses(b: GraphBuilder, mech: Mechanism, kin: Kinematics, bodies: Seque
 def form_frames(b: GraphBuilder, mech: Mechanism, kin: Kinematics, frames: Sequence[str | int],
                 elements: list[Element]) -> None:
     """Elements T:<link> and J:<link> of the links ``frames`` (names or 1-based numbers)."""
-    from .newton_euler import _element  # the one way an element is defined
 
     bodies = resolve_frames(mech, frames)
     if not bodies:
@@ -115,7 +114,7 @@ def form_frames(b: GraphBuilder, mech: Mechanism, kin: Kinematics, frames: Seque
             for c in range(4):
                 e = R[r][c] if c < 3 else p[r]
                 if e:
-                    _element(b, elements, tq, (r, c, i), e, f"T{i + 1}_{r + 1}{c + 1}",
+                    b.element(elements, tq, (r, c, i), e, f"T{i + 1}_{r + 1}{c + 1}",
                              f"T{i + 1}_{r + 1}{c + 1}")
         j = i
         while j >= 0:
@@ -137,5 +136,5 @@ def form_frames(b: GraphBuilder, mech: Mechanism, kin: Kinematics, frames: Seque
             for r in range(6):
                 if col[r]:
                     name = f"J{i + 1}_{r + 1}_{j + 1}"
-                    _element(b, elements, jq, (r, j, i), col[r], name, name)
+                    b.element(elements, jq, (r, j, i), col[r], name, name)
             j = mech.bodies[j].parent

@@ -78,10 +78,7 @@ def form_F(b: GraphBuilder, mech: Mechanism, inputs: JointInputs, terms: list[Jo
         if fo:
             P.add_into(p, fo)
         if p:
-            code = b.define(p, f"F{i + 1}")
-            b.rename(code, f"F{i + 1}")
-            elements.append(Element("F", offset + i, 0, 0, code))
-            codes[offset + i] = code
+            codes[offset + i] = b.element(elements, "F", (offset + i, 0, 0), p, f"F{i + 1}")
     return codes
 
 

@@ -181,6 +181,15 @@ class GraphBuilder:
             self._names.add(name)
             self._renamed.add(code)
 
+    def element(self, elements: list[Element], quantity: str, ijk: tuple[int, int, int],
+                p: Poly, name: str, label: str | None = None) -> int:
+        """Define element ``quantity[ijk]`` = p: the variable ``name`` (hash-consed), renamed
+        ``label`` (default ``name``), appended to ``elements``; returns its code."""
+        code = self.define(p, name)
+        self.rename(code, label or name)
+        elements.append(Element(quantity, *ijk, code))
+        return code
+
 
 # ---- vector helpers over atoms -----------------------------------------------------------
 def cvec(v: FloatVector) -> Vec3:

@@ -206,3 +206,28 @@ def consistent_acceleration(mech: Mechanism, q: np.ndarray, qd: np.ndarray,
     if dep:
         qdd[dep] = np.linalg.lstsq(J[:, dep], rhs, rcond=1e-10)[0]
     return qdd
+
+
+def complete_checked(mech: Mechanism, n_constraints: int, q: object, independent: object,
+                     params: Mapping[str, float] | None = None) -> dict[str, list[float]]:
+    """``eval --complete``: the user's q (a list of n numbers) and independent joints
+    (1-based) checked, the configuration completed; {"q": [...], "residual": [...]}."""
+    n = mech.n
+    if not n_constraints:
+        raise InputError("the model has no closure; --complete is for closed chains")
+    if not isinstance(q, list | tuple) or len(q) != n or not all(
+            isinstance(x, int | float) and not isinstance(x, bool) for x in q):
+        raise InputError(f"--complete: q must be a list of {n} numbers")
+    if not isinstance(independent, list | tuple) or not independent or not all(
+            isinstance(i, int) and not isinstance(i, bool) for i in independent):
+        raise InputError("--complete: independent must be a list of 1-based joint numbers")
+    if any(i < 1 or i > n for i in independent):
+        raise InputError(f"--complete: independent joints must be numbers 1..{n}")
+    if params:
+        unknown = sorted(set(params) - set(mech.parameters))
+        if unknown:
+            raise InputError(f"unknown parameter {unknown[0]!r}")
+        mech.parameters.update(params)
+    qc = complete_configuration(mech, np.array(q, dtype=float), [i - 1 for i in independent])
+    return {"q": [float(x) for x in qc],
+            "residual": [float(x) for x in loop_residual(mech, qc)]}

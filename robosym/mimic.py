@@ -169,7 +169,5 @@ def couple_elements(b: GraphBuilder, mech: Mechanism, elements: list[Element]
             continue
         label = {"H": f"H{i + 1}_{j + 1}", "C": f"C{i + 1}_{j + 1}_{k + 1}",
                  "B": f"B{i + 1}_{j + 1}"}.get(qty, f"{qty}{i + 1}")
-        code = b.define(p, label)
-        b.rename(code, label)
-        out.append(Element(qty, i, j, k, code))
+        b.element(out, qty, (i, j, k), p, label)
     return out

@@ -30,8 +30,8 @@ from sqlalchemy.orm import Session
 
 from robosym import phases as ph
 from robosym import quantities as qty
+from robosym import records, runner, steps, store
 from robosym import schema as t
-from robosym import steps, store
 from robosym.database import (
     ensure_database,
     init_database,
@@ -44,6 +44,7 @@ from robosym.errors import DatabaseError, InputError, PhaseError, RobosymError
 from robosym.graph import CalculatingGraph
 from robosym.mechanism import Mechanism
 from robosym.opcount import OpCount, graph_cost
+from robosym.options import form_choices, form_options
 from robosym.results import BaseResult, FormResult, ModelSummary, RunResult, Status, StepResult
 
 if TYPE_CHECKING:
@@ -119,7 +120,7 @@ class Model:
                 info = store.model_info(s, self.selected)
                 if info is None:
                     return "the database holds no such model yet"
-                last = store.last_finished_step(s, info.graph_id)
+                last = records.last_finished_step(s, info.graph_id)
         except RobosymError:
             return "the model could not be read either"
         where = f"the model of '{info.name}' is in phase " \
@@ -228,20 +229,15 @@ class Model:
                     self._refuse_replace(info)
                 store.delete_model(s, info)
             started = store.now()
-            gid = store.save_model(
-                s, mech, graph, ph.STARTING_GRAPH,
-                {"numeric": numeric, "symbolic_inertia": symbolic_inertia or identification,
-                 "mimic": mimic, **({"identification": True} if identification else {}),
-                 "source_path": mechanism if isinstance(mechanism, str) else None,
-                 **({"frames": [str(f) for f in frames]} if frames else {}),
-                 **({"floating": True} if mech.floating else {}),
-                 **({"coriolis_matrix": True} if coriolis_matrix else {}),
-                 **({"forward_dynamics": True} if forward_dynamics else {})},
-                name=name,
-            )
+            options = form_options(numeric=numeric, symbolic_inertia=symbolic_inertia,
+                                   identification=identification, mimic=mimic, frames=frames,
+                                   floating=mech.floating, coriolis_matrix=coriolis_matrix,
+                                   forward_dynamics=forward_dynamics)
+            options["source_path"] = mechanism if isinstance(mechanism, str) else None
+            gid = store.save_model(s, mech, graph, ph.STARTING_GRAPH, options, name=name)
             cost = graph_cost(graph)
             rows = store.count_rows(s, gid)
-            store.log_pass(s, gid, "graph_form", started, time.perf_counter() - t0,
+            records.log_pass(s, gid, "graph_form", started, time.perf_counter() - t0,
                            ph.describe(ph.NO_GRAPH, 0), ph.describe(ph.STARTING_GRAPH, 0),
                            0, rows, OpCount(), cost, "; ".join(mech.warnings))
         self.activity = None
@@ -266,74 +262,15 @@ class Model:
              known_cost: OpCount | None = None, **options: Any) -> StepResult:
         """Run one reduction step: check its phase, do its work, log it and move the phase,
         all in one transaction (exp_form: in checkpointed batches, the phase moving in the
-        last).  ``expect``: the state the caller saw before (a different state now means
-        another process moved the model); ``known_cost``: the operation count of the
-        stored model if the caller has just measured it."""
-        st = steps.get(command)
-        tr = st.transition
-        self.activity = (command, tr.target)
-        t0 = time.perf_counter()
+        last; :func:`robosym.runner.run_step`).  ``expect``: the state the caller saw before
+        (a different state now means another process moved the model); ``known_cost``: the
+        operation count of the stored model if the caller has just measured it."""
+        self.activity = (command, steps.get(command).transition.target)
         try:
-            if st.batched is not None:
-                b = st.batched
-                with self.session(write=True) as s:
-                    info = self._check(s, st, expect)
-                    ctx = b.start(s, info, options, known_cost or steps.load_cost(s, info),
-                                  store.count_rows(s, info.graph_id, info.expressions_id))
-                for k in b.remaining(ctx):
-                    with self.session(write=True) as s:
-                        info = self._check(s, st, expect)
-                        b.step(s, info, ctx, k)
-            with self.session(write=True) as s:
-                info = self._check(s, st, expect)
-                started = store.now()
-                if st.batched is not None:
-                    cp = ctx["cp"]
-                    before = OpCount(cp["before"]["mul"], cp["before"]["add"],
-                                     cp["before"]["fn"])
-                    rows_before = cp["rows_before"]
-                    outcome = st.batched.finish(s, info, ctx)
-                else:
-                    if st.run is None:
-                        raise RuntimeError(f"step {command!r} has no function")
-                    before = known_cost or steps.load_cost(s, info)
-                    rows_before = store.count_rows(s, info.graph_id, info.expressions_id)
-                    outcome = st.run(steps.StepContext(s, info, options, before))
-                after = outcome.apply(s, info)
-                self._move_phase(s, info, tr)
-                after_info = store.require_model(s, self.selected)
-                rows_after = store.count_rows(s, after_info.graph_id, after_info.expressions_id)
-                seconds = time.perf_counter() - t0
-                frm, to = ph.describe(*tr.source), ph.describe(*tr.target)
-                store.log_pass(s, info.graph_id, st.method, started, seconds, frm, to,
-                               rows_before, rows_after, before, after, outcome.note)
-            return StepResult(command, st.method, frm, to, before, after, seconds,
-                              outcome.note)
+            return runner.run_step(self.session, self.selected, command, expect, known_cost,
+                                   options)
         finally:
             self.activity = None
-
-    def _check(self, s: Session, st: steps.Step, expect: tuple[int, int] | None
-               ) -> store.ModelInfo:
-        info = store.require_model(s, self.selected)
-        state = (info.graph_phase, info.expr_phase)
-        if expect is not None and state != expect:
-            last = store.last_finished_step(s, info.graph_id)
-            done = f"; {last}" if last else ""
-            raise PhaseError(
-                f"another robosym process is working on this model: its phase moved from "
-                f"'{ph.describe(*expect)}' to '{ph.describe(*state)}' while this command "
-                f"waited{done}; run 'robosym status' when it has finished")
-        steps.check(st, *state)
-        return info
-
-    @staticmethod
-    def _move_phase(s: Session, info: store.ModelInfo, tr: ph.Transition) -> None:
-        now = store.require_model(s, info.model)
-        if now.graph_phase != tr.graph_to:
-            store.set_graph_phase(s, info.graph_id, now.graph_phase, tr.graph_to)
-        if tr.expr_to != ph.NO_EXPRESSIONS and now.expressions_id is not None \
-                and now.expr_phase != tr.expr_to:
-            store.set_expr_phase(s, now.expressions_id, now.expr_phase, tr.expr_to)
 
     def redundant(self) -> StepResult:
         """redundant_operations (see :mod:`robosym.passes.redundant_operations`)."""
@@ -408,40 +345,7 @@ class Model:
         β = π_b + K π_d stored in base_parameter / base_relation and the base regressor Yb
         (the columns of Y of π_b) as elements of the model.  Needs a model formed with
         ``identification``; run again, it replaces what it stored."""
-        from robosym.base_parameters import DEFAULT_STATES, base_parameters, stacked
-        from robosym.evaluate import Plan, make_state
-        from robosym.regressor import parameter_names
-
-        t0 = time.perf_counter()
-        count = DEFAULT_STATES if states is None else int(states)
-        if count < 1:
-            raise InputError(f"--states must be at least 1, not {count}")
-        with self.session(write=True) as s:
-            info = store.require_model(s, self.selected)
-            steps.check_read("base", info.graph_phase)
-            graph = store.load_graph(s, info.graph_id)
-            if not any(e.quantity == "Y" for e in graph.elements):
-                raise InputError("the model has no regressor Y: form it with --identification")
-            started = store.now()
-            plan = Plan(graph, info.options.get("parameters"))
-            n = info.n
-
-            def regressor(q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
-                return plan.evaluate(n, 0, make_state(n, 0, q, qd, qdd))["Y"]
-
-            names = parameter_names(n)
-            bp = base_parameters(stacked(regressor, n, count, seed), names, count, seed)
-            relations = bp.relations()
-            store.save_base_parameters(s, info.graph_id, bp.base_names,
-                                       [names[c] for c in bp.base], relations, bp.base)
-            cost = steps.load_cost(s, info)
-            store.log_pass(s, info.graph_id, "base_parameters", started,
-                           time.perf_counter() - t0,
-                           ph.describe(info.graph_phase, info.expr_phase),
-                           ph.describe(info.graph_phase, info.expr_phase), 0, 0, cost, cost,
-                           f"b = {bp.b} of {len(names)} standard parameters, "
-                           f"{count} states")
-        return BaseResult(names, bp.base_names, relations, count, time.perf_counter() - t0)
+        return runner.run_base(self.session, self.selected, states, seed)
 
     # num_values ----------------------------------------------------------------------------
 
@@ -512,22 +416,12 @@ class Model:
                      quantities: Sequence[str] | None, tau: Any = None
                      ) -> tuple[State, list[str] | None]:
         """The checked state and the outputs asked for (None: all)."""
-        from robosym.evaluate import make_state, select_outputs
+        from robosym.evaluate import model_state, select_outputs
 
         with self.session() as s:
             info = store.require_model(s, self.selected)
             elements = store.load_elements(s, info.graph_id) if quantities else []
-        if sigma is not None and not info.n_constraints:
-            raise InputError("sigma (closure reactions) is for closed chains; this model "
-                             "has no closure")
-        if qdd is not None and qd is None:
-            raise InputError("qdd needs qd too (P = H q̈ + q̇ᵀCq̇ + hG): give both")
-        if tau is not None and not info.options.get("forward_dynamics"):
-            raise InputError("tau is for the forward dynamics; this model was formed without "
-                             "it (form with --forward-dynamics)")
-        st = make_state(info.n, info.n_constraints, q, qd, qdd, sigma, tau=tau, nq=info.nq)
-        if st.sigma is None and info.n_constraints and st.qdd is not None:
-            st.sigma = np.zeros((st.count, info.n_constraints))
+        st = model_state(info, q, qd, qdd, sigma, tau)
         return st, select_outputs(quantities or (), elements, info.n_constraints, st)
 
     def complete(self, q: Sequence[float], independent: Sequence[int],
@@ -535,7 +429,7 @@ class Model:
         """Closed chains: complete a configuration from the independent joints (1-based
         numbers); returns {"q": [...], "residual": [...]} (the loop residual)."""
         from robosym.loaders import load_mechanism_text
-        from robosym.loop_closure import complete_configuration, loop_residual
+        from robosym.loop_closure import complete_checked
 
         with self.session() as s:
             info = store.require_model(s, self.selected)
@@ -543,25 +437,8 @@ class Model:
             if m is None:
                 raise PhaseError("the database holds no mechanism")
             source = (m.source_document, m.source_format, m.name)
-        if not info.n_constraints:
-            raise InputError("the model has no closure; --complete is for closed chains")
-        if not isinstance(q, list | tuple) or len(q) != info.n or not all(
-                isinstance(x, int | float) and not isinstance(x, bool) for x in q):
-            raise InputError(f"--complete: q must be a list of {info.n} numbers")
-        if not isinstance(independent, list | tuple) or not independent or not all(
-                isinstance(i, int) and not isinstance(i, bool) for i in independent):
-            raise InputError("--complete: independent must be a list of 1-based joint numbers")
-        if any(i < 1 or i > info.n for i in independent):
-            raise InputError(f"--complete: independent joints must be numbers 1..{info.n}")
-        mech = load_mechanism_text(*source)
-        if params:
-            unknown = sorted(set(params) - set(mech.parameters))
-            if unknown:
-                raise InputError(f"unknown parameter {unknown[0]!r}")
-            mech.parameters.update(params)
-        qc = complete_configuration(mech, np.array(q, dtype=float), [i - 1 for i in independent])
-        return {"q": [float(x) for x in qc],
-                "residual": [float(x) for x in loop_residual(mech, qc)]}
+        return complete_checked(load_mechanism_text(*source), info.n_constraints, q,
+                                independent, params)
 
     # model_print ---------------------------------------------------------------------------
 
@@ -620,7 +497,7 @@ class Model:
             before = steps.load_cost(s, info)
             rows = store.count_rows(s, info.graph_id, info.expressions_id)
             store.delete_model(s, info)
-            store.log_pass(s, None, "graph_destruct", started, 0.0,
+            records.log_pass(s, None, "graph_destruct", started, 0.0,
                            ph.describe(info.graph_phase, info.expr_phase),
                            ph.describe(ph.NO_GRAPH, 0), rows, 0, before, OpCount(),
                            f"model {info.model} of {info.name}")
@@ -652,14 +529,12 @@ class Model:
         if info is not None:
             with self.session() as s:
                 m = s.get(t.Mechanism, info.mechanism_id)
+                wanted = form_options(numeric=numeric, mimic=mimic, frames=frames,
+                                      floating=floating or mech.floating,
+                                      coriolis_matrix=coriolis_matrix,
+                                      forward_dynamics=forward_dynamics)
                 same = m is not None and m.source_document == mech.source_text \
-                    and bool(info.options.get("numeric")) == numeric \
-                    and not info.options.get("symbolic_inertia") \
-                    and info.options.get("mimic", "coupled") == mimic \
-                    and info.options.get("frames", []) == [str(f) for f in frames] \
-                    and bool(info.options.get("coriolis_matrix")) == coriolis_matrix \
-                    and bool(info.options.get("forward_dynamics")) == forward_dynamics \
-                    and bool(info.options.get("floating")) == (floating or mech.floating)
+                    and form_choices(info.options) == form_choices(wanted)
             if not same:
                 self._refuse_replace(info)
             resumed = ph.describe(info.graph_phase, info.expr_phase)
@@ -698,17 +573,7 @@ class Model:
             return "robosym: interrupted; run 'robosym status' to see where the model stands"
         finally:
             self.close()
-        where = f"the model is in phase '{ph.describe(*state)}'"
-        if act is None:
-            return f"robosym: interrupted between steps; every finished step was kept and " \
-                   f"{where} — run the same command again to go on"
-        command, target = act
-        if state == target:
-            return f"robosym: interrupted after '{command}' had completed; {where} — run " \
-                   "the same command again to go on"
-        kept = " (its finished batches are kept)" if command == "expand" else ""
-        return f"robosym: interrupted during '{command}'; nothing of it was written{kept} " \
-               f"and {where} — run the same command again to resume"
+        return runner.interruption(act, state)
 
 
 __all__ = ["Model"]

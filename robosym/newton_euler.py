@@ -54,12 +54,23 @@ variables that no element reaches are pruned and codes renumbered 1…N in creat
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Literal, TypeVar
 
 import numpy as np
 
 from . import friction
 from . import poly as P
+from .basis import (
+    GRAVITY,
+    BasisAcc,
+    BasisVec,
+    OmegaVec,
+    Tau,
+    add_child_wrench,
+    add_omega_omega_cross,
+    body_wrench,
+    joint_term,
+    rotate,
+)
 from .closure import form_closure_matrix
 from .crba_form import crba_H
 from .errors import InputError
@@ -69,15 +80,9 @@ from .frame_kinematics import form_frames
 from .graph import CalculatingGraph, Element
 from .graph_builder import (
     GraphBuilder,
-    Mat3,
     Poly,
-    Vec3,
-    cross_into,
     cvec,
-    dot,
-    matvec,
     nonzero,
-    vadd_into,
 )
 from .kinematics import JointInputs, Kinematics, body_inertia, joint_inputs, joint_kinematics
 from .mechanism import Mechanism, snap_array
@@ -85,116 +90,11 @@ from .mimic import MIMIC_MODES, couple_elements, independent, mimic_inputs
 from .regressor import check_identifiable, form_Y
 from .rnea_form import recursive_tau
 
-AccelKey = tuple[Literal["a"], int]          # coefficient of q̈ⱼ
-VelKey = tuple[Literal["v"], int, int]       # coefficient of q̇ⱼq̇ₖ, j <= k
-Key = AccelKey | VelKey | Literal["g"]       # the basis; "g": gravity (coefficient 1)
-BasisVec = dict[Key, Vec3]
-OmegaVec = dict[int, Vec3]                   # ω = Σⱼ wⱼ q̇ⱼ, keyed by j
-GRAVITY: Literal["g"] = "g"
-Tau = list[dict[Key, Poly]]  # τᵢ over the basis
-K = TypeVar("K", Key, int)
 # the codes of the H (i, j), C (i, j, k), G (i) and B (i, l) element variables
 ElementCodes = tuple[dict[tuple[int, int], int], dict[tuple[int, int, int], int],
                      dict[int, int], dict[tuple[int, int], int]]
 
 
-def _key_name(key: Key | int) -> str:
-    match key:
-        case int():  # angular velocity coefficient of q̇ⱼ
-            return f"q{key + 1}"
-        case ("a", j):
-            return f"dd{j + 1}"
-        case ("v", j, k):
-            return f"d{j + 1}d{k + 1}"
-    return "g"
-
-
-# ---- basis vectors ------------------------------------------------------------------------
-def _nodes(b: GraphBuilder, v: Sequence[Poly], name: str) -> Vec3:
-    """The three components of v as nodes ``{name}x``, ``{name}y``, ``{name}z``."""
-    return (b.node(v[0], f"{name}x"), b.node(v[1], f"{name}y"), b.node(v[2], f"{name}z"))
-
-
-class _Acc:
-    """Raw accumulation of a basis vector before its components become variables."""
-
-    def __init__(self) -> None:
-        self.d: dict[Key, list[Poly]] = {}
-
-    def at(self, key: Key) -> list[Poly]:
-        v = self.d.get(key)
-        if v is None:
-            v = self.d[key] = [{}, {}, {}]
-        return v
-
-    def add_vec(self, key: Key, v: Sequence[Poly], c: float = 1.0) -> None:
-        vadd_into(self.at(key), v, c)
-
-    def add_scaled(self, key: Key, s: Poly, v: Sequence[Poly], c: float = 1.0) -> None:
-        """acc[key] += c·s·v for a scalar atom s."""
-        if not s:
-            return
-        acc = self.at(key)
-        for r in range(3):
-            if v[r]:
-                P.mul_into(acc[r], s, v[r], c)
-
-    def add_cross(self, key: Key, u: Sequence[Poly], v: Sequence[Poly], c: float = 1.0) -> None:
-        cross_into(self.at(key), u, v, c)
-
-    def finish(self, b: GraphBuilder, name: str) -> BasisVec:
-        out: BasisVec = {}
-        for key, v in self.d.items():
-            if nonzero(v):
-                kn = _key_name(key)
-                out[key] = _nodes(b, v, f"{name}_{kn}")
-        return out
-
-
-def _rotate(b: GraphBuilder, Q: Mat3, X: dict[K, Vec3], transpose: bool, name: str
-            ) -> dict[K, Vec3]:
-    out: dict[K, Vec3] = {}
-    for key, v in X.items():
-        raw = matvec(Q, v, transpose)
-        if nonzero(raw):
-            kn = _key_name(key)
-            out[key] = _nodes(b, raw, f"{name}_{kn}")
-    return out
-
-
-def _pairs(w: OmegaVec) -> list[tuple[int, int]]:
-    js = sorted(w)
-    return [(j, k) for a, j in enumerate(js) for k in js[a:]]
-
-
-def _add_omega_omega_cross(b: GraphBuilder, acc: _Acc, w: OmegaVec, r: Vec3, name: str) -> None:
-    """acc += ω × (ω × r) over the q̇ⱼq̇ₖ basis, ω = Σⱼ wⱼ q̇ⱼ (w keyed by j):
-    wⱼ × (wₖ × r) + wₖ × (wⱼ × r) = wₖ(wⱼ·r) + wⱼ(wₖ·r) − 2r(wⱼ·wₖ) for j < k."""
-    if not w or not nonzero(r):
-        return
-    d = {j: b.node(dot(wj, r), f"{name}_dot{j + 1}") for j, wj in w.items()}
-    for j, k in _pairs(w):
-        e = b.node(dot(w[j], w[k]), f"{name}_ww{j + 1}_{k + 1}")
-        key: VelKey = ("v", j, k)
-        if j == k:
-            acc.add_scaled(key, d[j], w[j])
-            acc.add_scaled(key, e, r, -1.0)
-        else:
-            acc.add_scaled(key, d[j], w[k])
-            acc.add_scaled(key, d[k], w[j])
-            acc.add_scaled(key, e, r, -2.0)
-
-
-def _joint_term(b: GraphBuilder, w_i: OmegaVec, a: Vec3, i: int, c: float, name: str
-                ) -> BasisVec:
-    """Σⱼ c·wⱼ × a over the keys ("v", j, i): the q̇ⱼq̇ᵢ terms of c·(Qᵀωₚ) × a q̇ᵢ."""
-    out: BasisVec = {}
-    for j, wj in w_i.items():
-        acc: list[Poly] = [{}, {}, {}]
-        cross_into(acc, wj, a, c)
-        if nonzero(acc):
-            out[("v", j, i)] = _nodes(b, acc, f"{name}_d{j + 1}d{i + 1}")
-    return out
 
 
 # ---- the two recursions -------------------------------------------------------------------
@@ -235,22 +135,22 @@ def forward_recursion(b: GraphBuilder, mech: Mechanism, kin: Kinematics, grav: n
             w_p, wd_p, vd_p = W[parent], WD[parent], VD[parent]
         nm = str(i + 1)
         # X = v̇ₚ + ω̇ₚ × r + ωₚ × (ωₚ × r), parent axes, then rotated into body axes.
-        X = _Acc()
+        X = BasisAcc()
         for key, v in vd_p.items():
             X.add_vec(key, v)
         for key, v in wd_p.items():
             X.add_cross(key, v, r)
-        _add_omega_omega_cross(b, X, w_p, r, f"X{nm}")
-        vd_i = _rotate(b, Q, X.finish(b, f"X{nm}"), True, f"vd{nm}")
-        w_i = _rotate(b, Q, w_p, True, f"w{nm}")
-        wd_i = _rotate(b, Q, wd_p, True, f"wd{nm}")
+        add_omega_omega_cross(b, X, w_p, r, f"X{nm}")
+        vd_i = rotate(b, Q, X.finish(b, f"X{nm}"), True, f"vd{nm}")
+        w_i = rotate(b, Q, w_p, True, f"w{nm}")
+        wd_i = rotate(b, Q, wd_p, True, f"wd{nm}")
         if body.joint_kind == "revolute":
             wd_i[("a", off + i)] = a
-            wd_i.update(_joint_term(b, w_i, a, off + i, 1.0, f"wd{nm}"))
+            wd_i.update(joint_term(b, w_i, a, off + i, 1.0, f"wd{nm}"))
             w_i[off + i] = a
         else:
             vd_i[("a", off + i)] = a
-            vd_i.update(_joint_term(b, w_i, a, off + i, 2.0, f"vd{nm}"))
+            vd_i.update(joint_term(b, w_i, a, off + i, 2.0, f"vd{nm}"))
         W.append(w_i)
         WD.append(wd_i)
         VD.append(vd_i)
@@ -281,13 +181,13 @@ def backward_recursion(b: GraphBuilder, mech: Mechanism, kin: Kinematics, W: lis
     for i in reversed(range(n)):
         nm = str(i + 1)
         m, h, I = body_inertia(b, mech, i, symbolic_inertia)
-        F, N = _body_wrench(b, m, h, I, W[i], WD[i], VD[i], nm)
+        F, N = body_wrench(b, m, h, I, W[i], WD[i], VD[i], nm)
         children = mech.children(i)
         for c in children:
             f_c, n_c = f_tot[c], n_tot[c]
             if f_c is None or n_c is None:  # children come after their parent
                 raise RuntimeError(f"body {c + 1} is not after its parent {i + 1}")
-            _add_child_wrench(b, kin, F, N, c, f_c, n_c)
+            add_child_wrench(b, kin, F, N, c, f_c, n_c)
         f_i = F.finish(b, f"f{nm}")
         n_i = N.finish(b, f"n{nm}")
         f_tot[i], n_tot[i] = f_i, n_i
@@ -321,39 +221,6 @@ def add_armature(tau: Tau, terms: list[friction.JointTerms], offset: int = 0) ->
                 del tau[i][("a", i)]
 
 
-def _body_wrench(b: GraphBuilder, m: Poly, h: Vec3, I: Mat3, w_i: OmegaVec, wd_i: BasisVec,
-                 vd_i: BasisVec, nm: str) -> tuple[_Acc, _Acc]:
-    """(Fᵢ, Nᵢ) of one body about its origin over the basis (:func:`backward_recursion`)."""
-    F, N = _Acc(), _Acc()
-    for key, v in vd_i.items():
-        F.add_scaled(key, m, v)
-        N.add_cross(key, h, v)
-    for key, v in wd_i.items():
-        F.add_cross(key, v, h)
-        N.add_vec(key, matvec(I, v, False))
-    _add_omega_omega_cross(b, F, w_i, h, f"F{nm}")
-    if w_i and any(any(row) for row in I):
-        Iw = {j: tuple(b.node(x, f"Iw{nm}_{j + 1}{'xyz'[c]}")
-                       for c, x in enumerate(matvec(I, wj, False)))
-              for j, wj in w_i.items()}
-        for j, k in _pairs(w_i):
-            N.add_cross(("v", j, k), w_i[j], Iw[k])
-            if j != k:
-                N.add_cross(("v", j, k), w_i[k], Iw[j])
-    return F, N
-
-
-def _add_child_wrench(b: GraphBuilder, kin: Kinematics, F: _Acc, N: _Acc, c: int,
-                      f_c: BasisVec, n_c: BasisVec) -> None:
-    """F += Q_c f_c,  N += Q_c n_c + r_c × Q_c f_c (child c's wrench in its parent's axes)."""
-    fc = _rotate(b, kin.Q[c], f_c, False, f"Qf{c + 1}")
-    for key, v in fc.items():
-        F.add_vec(key, v)
-        N.add_cross(key, kin.r[c], v)
-    for key, v in n_c.items():
-        N.add_vec(key, matvec(kin.Q[c], v, False))
-
-
 # ---- the floating root (robosym.floating) -------------------------------------------------
 def root_motion(b: GraphBuilder, root: RootInputs, grav: np.ndarray
                 ) -> tuple[OmegaVec, BasisVec, BasisVec]:
@@ -380,12 +247,12 @@ def root_tau(b: GraphBuilder, mech: Mechanism, kin: Kinematics, root: RootInputs
     children's, about the base origin in base axes — the free-flyer's joint torque."""
     m, h, I = body_inertia(b, mech, -1, symbolic_inertia)
     W0, WD0, VD0 = root_motion(b, root, grav)
-    F, N = _body_wrench(b, m, h, I, W0, WD0, VD0, "0")
+    F, N = body_wrench(b, m, h, I, W0, WD0, VD0, "0")
     for c in mech.children(-1):
         f_c, n_c = f_tot[c], n_tot[c]
         if f_c is None or n_c is None:
             raise RuntimeError(f"body {c + 1} has no wrench for the base")
-        _add_child_wrench(b, kin, F, N, c, f_c, n_c)
+        add_child_wrench(b, kin, F, N, c, f_c, n_c)
     for off, acc in ((0, F), (3, N)):
         for key, v in acc.d.items():
             for r in range(3):
@@ -394,15 +261,6 @@ def root_tau(b: GraphBuilder, mech: Mechanism, kin: Kinematics, root: RootInputs
 
 
 # ---- the elements -------------------------------------------------------------------------
-def _element(b: GraphBuilder, elements: list[Element], quantity: str, ijk: tuple[int, int, int],
-             p: Poly, name: str, label: str) -> int:
-    """Define element ``quantity[ijk]`` = p (variable ``name``, renamed ``label``)."""
-    code = b.define(p, name)
-    b.rename(code, label)
-    elements.append(Element(quantity, *ijk, code))
-    return code
-
-
 def form_H(b: GraphBuilder, tau: Tau, elements: list[Element],
            crba: dict[tuple[int, int], Poly] | None = None) -> dict[tuple[int, int], int]:
     """Hᵢⱼ = τᵢ[q̈ⱼ] for i <= j.  Of the two expressions τᵢ[q̈ⱼ] and τⱼ[q̈ᵢ] (equal by
@@ -419,7 +277,7 @@ def form_H(b: GraphBuilder, tau: Tau, elements: list[Element],
             if not cands:
                 continue
             best = min(cands, key=b.level_of)  # stable: τᵢ's on a tie
-            H_code[(i, j)] = _element(b, elements, "H", (i, j, 0), best, f"H{i + 1}{j + 1}",
+            H_code[(i, j)] = b.element(elements, "H", (i, j, 0), best, f"H{i + 1}{j + 1}",
                                       f"H{i + 1}_{j + 1}")
     return H_code
 
@@ -439,7 +297,7 @@ def form_C(b: GraphBuilder, tau: Tau, elements: list[Element]
             if i == j == k:
                 continue
             name = f"C{i + 1}_{j + 1}_{k + 1}"
-            C_code[(i, j, k)] = _element(b, elements, "C", (i, j, k),
+            C_code[(i, j, k)] = b.element(elements, "C", (i, j, k),
                                          t if j == k else P.scale(t, 0.5), name, name)
     return C_code
 
@@ -450,7 +308,7 @@ def form_G(b: GraphBuilder, tau: Tau, elements: list[Element]) -> dict[int, int]
     for i in range(len(tau)):
         t = tau[i].get(GRAVITY)
         if t:
-            G_code[i] = _element(b, elements, "G", (i, 0, 0), t, f"G{i + 1}", f"G{i + 1}")
+            G_code[i] = b.element(elements, "G", (i, 0, 0), t, f"G{i + 1}", f"G{i + 1}")
     return G_code
 
 
@@ -460,7 +318,7 @@ def form_B(b: GraphBuilder, kin: Kinematics, mech: Mechanism, elements: list[Ele
     B_code: dict[tuple[int, int], int] = {}
     for i, l, t in form_closure_matrix(b, kin, mech):
         name = f"B{i + 1}_{l + 1}"
-        B_code[(i, l)] = _element(b, elements, "B", (i, l, 0), t, name, name)
+        B_code[(i, l)] = b.element(elements, "B", (i, l, 0), t, name, name)
     return B_code
 
 
@@ -479,7 +337,7 @@ def form_Cm(b: GraphBuilder, inputs: JointInputs, C_code: dict[tuple[int, int, i
                     P.add_term_into(p, tuple(sorted((c, inputs.qd[k]))), 1.0)
             if p:
                 name = f"Cm{i + 1}_{j + 1}"
-                _element(b, elements, "Cm", (i, j, 0), p, name, name)
+                b.element(elements, "Cm", (i, j, 0), p, name, name)
 
 
 def form_P(b: GraphBuilder, mech: Mechanism, kin: Kinematics, inputs: JointInputs,
@@ -519,7 +377,7 @@ def form_P(b: GraphBuilder, mech: Mechanism, kin: Kinematics, inputs: JointInput
         if extra is not None and extra[i]:
             P.add_into(p, extra[i])
         if p:
-            _element(b, elements, "P", (i, 0, 0), p, f"P{i + 1}", f"P{i + 1}")
+            b.element(elements, "P", (i, 0, 0), p, f"P{i + 1}", f"P{i + 1}")
 
 
 # ---- the method ---------------------------------------------------------------------------

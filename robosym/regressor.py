@@ -104,6 +104,4 @@ def form_Y(b: GraphBuilder, mech: Mechanism, elements: list[Element]) -> None:
     for e in [e for e in elements if e.quantity == "P"]:
         for c, p in sorted(D.get(e.code, {}).items()):
             label = f"Y{e.i + 1}_{c + 1}"
-            code = b.define(p, label)
-            b.rename(code, label)
-            elements.append(Element("Y", e.i, c, 0, code))
+            b.element(elements, "Y", (e.i, c, 0), p, label)

@@ -12,8 +12,8 @@ from sqlalchemy.orm import Session
 
 from robosym import phases as ph
 from robosym import quantities as qty
+from robosym import records, steps, store
 from robosym import schema as t
-from robosym import steps, store
 from robosym.results import ModelSummary, Status
 
 TABLES = (t.Mechanism, t.CalculatingGraph, t.GraphVariable, t.GraphAddend, t.GraphFactor,
@@ -55,7 +55,7 @@ def read_status(s: Session, db: str, model: str | None = None) -> Status:
                       {"graph": ph.GRAPH_PHASE_NAMES[ph.NO_GRAPH],
                        "expressions": ph.EXPRESSION_PHASE_NAMES[0]},
                       steps.next_command(0, 0))
-    log = store.pass_log(s, info.graph_id)
+    log = records.pass_log(s, info.graph_id)
     reduced = any(r["pass"].startswith("extraction_of_monomes") for r in log)
     by_type_level: dict[str, dict[str, int]] = {}
     for typ, lvl, cnt in s.execute(variables_by_type_level(info.graph_id)):
@@ -65,7 +65,7 @@ def read_status(s: Session, db: str, model: str | None = None) -> Status:
         select(me.quantity, func.count()).where(me.graph_id == info.graph_id)
         .group_by(me.quantity))}
     n, k = info.n, info.n_constraints
-    base = store.load_base_parameters(s, info.graph_id)
+    base = records.load_base_parameters(s, info.graph_id)
     expected = {q: qty.expected_count(q, n, k, len(base) if q == "Yb" else 0)
                 for q in sorted(set(qty.BASE) | set(stored), key=qty.order_key)}
     return Status(

@@ -1,0 +1,157 @@
+"""What the CLI prints: the form summary, the step and reduce tables, eval's arrays (text and
+JSON), the status report and the run report.
+
+Formatting only: every value comes from a :mod:`robosym.results` object or an array the
+library returned; :mod:`robosym.cli` calls these after the one Model method of a command.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import click
+import numpy as np
+
+from robosym import quantities as qty
+from robosym.results import FormResult, RunResult, Status, StepResult
+from robosym.terminal import Progress
+
+
+def print_form(r: FormResult, out: Progress) -> None:
+    out.echo(f"formed the model of {r.name}: {len(r.joints)} joints ({', '.join(r.joints)})")
+    out.echo("  base: floating (Pinocchio's free-flyer: q = position, quaternion x y z w, "
+             "joints)" if r.floating else
+             "  base: fixed to the world (--floating for a free-flying base)")
+    out.echo(f"  {r.variables} graph variables, {r.addends} addends, {r.factors} factors "
+             f"in {r.seconds:.2f} s")
+    c = r.cost
+    out.echo(f"  operations: {c.mul} mul, {c.add} add, {c.fn} fn = {c.total}")
+
+
+def print_warnings(r: FormResult, out: Progress) -> None:
+    for w in r.warnings:
+        out.echo(f"warning: {w}", err=True)
+
+
+def print_step(r: StepResult, out: Progress) -> None:
+    b, a = r.before, r.after
+    out.echo(f"{r.method}: {r.phase_from} -> {r.phase_to} in {r.seconds:.2f} s")
+    out.echo(f"  operations {b.total} -> {a.total} (mul {b.mul}->{a.mul}, add {b.add}->{a.add},"
+             f" fn {b.fn}->{a.fn})" + (f"; {r.note}" if r.note else ""))
+
+
+def reduce_table(results: list[StepResult], first_label: str, quantities: list[str],
+                  out: Progress) -> None:
+    if not results:
+        return
+    out.echo(f"operations of {', '.join(quantities)} (mul, add, sin/cos calls):")
+    out.echo(f"{'step':40} {'mul':>7} {'add':>7} {'fn':>4} {'total':>7}")
+    b = results[0].before
+    out.echo(f"{first_label:40} {b.mul:7d} {b.add:7d} {b.fn:4d} {b.total:7d}")
+    for r in results:
+        a = r.after
+        out.echo(f"{r.method:40} {a.mul:7d} {a.add:7d} {a.fn:4d} {a.total:7d}")
+
+
+def fmt_matrix(a: np.ndarray) -> str:
+    return "\n".join("  " + " ".join(f"{x:13.6g}" for x in row) for row in np.atleast_2d(a))
+
+
+KEYS = ("H", "C", "G", "B", "V", "P", "Cm", "FD", "FDsigma", "gamma")  # then T:, J:<link>
+
+
+def output_keys(out: dict[str, np.ndarray]) -> list[str]:
+    return [*KEYS, *(k for k in out if k not in KEYS)]
+
+
+def jsonable(joints: list[str], out: dict[str, np.ndarray], idx: int | None) -> dict[str, Any]:
+    d: dict[str, Any] = {"joints": joints}
+    for key in output_keys(out):
+        if key in out:
+            d[key] = (out[key] if idx is None else out[key][idx]).tolist()
+    return d
+
+
+TITLES = {"H": "H (inertia matrix)", "G": "G (gravity vector hG)",
+          "B": "B (chain closure)", "V": "V (velocity torques q̇ᵀCq̇)",
+          "P": "P (joint torques/forces)", "Cm": "Cm (Coriolis matrix, Cm q̇ = q̇ᵀCq̇)"}
+
+
+def print_tables(joints: list[str], out: dict[str, np.ndarray],
+                  echo: Callable[[str], None] = click.echo) -> None:
+    echo("joints: " + " ".join(f"{k + 1}:{n}" for k, n in enumerate(joints)))
+    for key in ("H", "G", "C", "B", "V", "P", "Cm"):
+        if key == "C" and "C" in out:
+            C = out["C"]
+            for k in range(C.shape[0]):
+                echo(f"C[{k + 1}] (Coriolis/centrifugal, joint {k + 1}):\n" + fmt_matrix(C[k]))
+        elif key in out:
+            echo(f"{TITLES[key]}:\n" + fmt_matrix(out[key]))
+    for key in output_keys(out):
+        if key in ("H", "G", "C", "B", "V", "P", "Cm") or key not in out:
+            continue
+        what = qty.spec(key).what if qty.is_quantity(key) else key
+        echo(f"{key} ({what}):\n" + fmt_matrix(out[key]))
+
+
+def print_status(st: Status) -> None:
+    from robosym.printing import format_constant
+
+    if st.model is None:
+        click.echo(f"{st.database}: no model; next: {st.next}")
+        return
+    ph = st.phase
+    of = f" (of {st.mechanism})" if st.mechanism != st.model else ""
+    click.echo(f"model {st.model}{of}: {len(st.joints)} joints "
+               f"({', '.join(st.joints)}), {st.n_constraints} closure constraints")
+    click.echo(f"phase: {ph['graph']} / {ph['expressions']}; next: {st.next}")
+    ops = st.operations
+    click.echo(f"operations: {ops['mul']} mul, {ops['add']} add, {ops['fn']} fn = {ops['total']}")
+    for q, e in st.elements.items():
+        form = st.forms.get(q, "")
+        click.echo(f"  {q}: {e['stored']} of {e['distinct']} distinct elements stored, "
+                   f"{e['structurally_zero']} structurally zero" + (f" ({form})" if form else ""))
+    if st.parameters:
+        click.echo("parameters (nominal): " + ", ".join(
+            f"{k} = {format_constant(v)}" for k, v in st.parameters.items()))
+    if st.identification is not None:
+        print_identification(st.identification)
+    click.echo("variables by type and level:")
+    for typ, levels in sorted(st.variables_by_type_level.items()):
+        items = ", ".join(f"L{lv}:{c}" for lv, c in sorted(levels.items(), key=lambda x: int(x[0])))
+        click.echo(f"  type {typ}: {items}")
+    click.echo("tables: " + ", ".join(f"{k} {v}" for k, v in st.tables.items()))
+    if st.pass_log:
+        click.echo("pass log:")
+        for r in st.pass_log:
+            click.echo(f"  {r['started']} {r['pass']:38} {r['seconds']:8.3f} s  "
+                       f"ops {r['before']['total']} -> {r['after']['total']}  {r['note']}")
+
+
+def print_identification(ident: dict[str, Any]) -> None:
+    from robosym.base_parameters import relation_text
+
+    names = ident["standard_parameters"]
+    click.echo(f"identification: {len(names)} standard parameters, the columns of Y in "
+               "this order: " + " ".join(names))
+    if ident["b"] is None:
+        click.echo("base parameters: not computed; next: robosym base")
+        return
+    click.echo(f"base parameters: b = {ident['b']} (the columns of Yb), beta = pi_b + K pi_d:")
+    for bp in ident["base_parameters"]:
+        terms = [(t["parameter"], t["coefficient"]) for t in bp["terms"]]
+        click.echo(f"  {bp['name']} = {relation_text(terms)}")
+
+
+def print_run(r: RunResult, lang: str, out: Progress) -> None:
+    if r.form is not None:
+        f = r.form
+        out.echo(f"{f.name}: {len(f.joints)} joints ({', '.join(f.joints)})")
+    elif r.resumed_from:
+        out.echo(f"resumed the model already in the database (it was in phase "
+                 f"'{r.resumed_from}')")
+    if r.steps:
+        reduce_table(r.steps, "graph_form" if r.form else "(resumed)", r.quantities, out)
+    elif r.resumed_from:
+        out.echo("the model was already reduced; nothing to do but print it")
