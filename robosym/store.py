@@ -20,6 +20,7 @@ from typing import Any, cast
 from sqlalchemy import (
     CursorResult,
     Executable,
+    Select,
     Table,
     bindparam,
     delete,
@@ -191,8 +192,7 @@ def delete_model(session: Session, info: ModelInfo) -> None:
     gid = info.graph_id
     expressions = select(t.AnalyticExpressions.id).where(t.AnalyticExpressions.graph_id == gid)
     session.execute(delete(t.PassLog).where(t.PassLog.graph_id == gid))
-    for etable in (t.Factor, t.AnalyticAddend, t.AnalyticVariable):
-        session.execute(delete(etable).where(etable.expressions_id.in_(expressions)))
+    _delete_expression_rows(session, expressions)
     for gtable in (t.AnalyticExpressions, t.BaseRelation, t.BaseParameter, t.ModelElement,
                    t.GraphFactor, t.GraphAddend, t.GraphVariable, t.PassCheckpoint):
         session.execute(delete(gtable).where(gtable.graph_id == gid))
@@ -438,13 +438,14 @@ def load_expressions(session: Session, expressions_id: int) -> AnalyticExpressio
     return AnalyticExpressions(variables, expressions)
 
 
+def _delete_expression_rows(session: Session, ids: Select[Any] | list[int]) -> None:
+    """The factors, addends and variables of the analytic expressions ``ids``."""
+    for table in (t.Factor, t.AnalyticAddend, t.AnalyticVariable):
+        session.execute(delete(table).where(table.expressions_id.in_(ids)))
+
+
 def replace_expressions(session: Session, expressions_id: int, a: AnalyticExpressions) -> None:
-    session.execute(delete(t.Factor).where(t.Factor.expressions_id == expressions_id))
-    session.execute(
-        delete(t.AnalyticAddend).where(t.AnalyticAddend.expressions_id == expressions_id))
-    session.execute(
-        delete(t.AnalyticVariable).where(t.AnalyticVariable.expressions_id == expressions_id)
-    )
+    _delete_expression_rows(session, [expressions_id])
     write_expressions(session, expressions_id, a)
 
 
@@ -461,12 +462,7 @@ def set_expr_phase(session: Session, expressions_id: int, phase_from: int, phase
 
 def destroy_expressions(session: Session, expressions_id: int) -> None:
     """exp_destruct."""
-    session.execute(delete(t.Factor).where(t.Factor.expressions_id == expressions_id))
-    session.execute(
-        delete(t.AnalyticAddend).where(t.AnalyticAddend.expressions_id == expressions_id))
-    session.execute(
-        delete(t.AnalyticVariable).where(t.AnalyticVariable.expressions_id == expressions_id)
-    )
+    _delete_expression_rows(session, [expressions_id])
     session.execute(delete(t.AnalyticExpressions).where(t.AnalyticExpressions.id == expressions_id))
 
 
@@ -542,8 +538,4 @@ def _rewrite(session: Session, graph_id: int, g: CalculatingGraph,
                         .values(level=bindparam("lv")), changed)
 
 
-# -- the pass log --------------------------------------------------------------------------
-
-
-# ---- base parameters (robosym base; robosym.base_parameters) -------------------------------
 

@@ -83,3 +83,33 @@ def urdf_friction(path: str, mech: Mechanism, qd: np.ndarray) -> np.ndarray:
     damping, friction = np.asarray(full.damping)[idx], np.asarray(full.friction)[idx]
     qdf = J @ qd
     return J.T @ (damping * qdf + friction * np.sign(qdf))
+
+
+def constraint_model(mech: Mechanism, model: pin.Model) -> pin.RigidConstraintModel:
+    (cl,) = mech.closures
+
+    def placement(rot: np.ndarray, trans: tuple) -> pin.SE3:
+        return pin.SE3(np.asarray(rot, dtype=float),
+                       np.array([x.value(mech.parameters) for x in trans]))
+
+    # A revolute cut of a planar loop is over-constrained in 6D; its point contact (3D)
+    # is enough, and the 3D reactions lie in the range of the 5-column B.
+    kind = pin.ContactType.CONTACT_6D if cl.kind == "rigid" else pin.ContactType.CONTACT_3D
+    return pin.RigidConstraintModel(kind, model,
+                                    cl.body_a + 1, placement(cl.rotation_a, cl.translation_a),
+                                    cl.body_b + 1, placement(cl.rotation_b, cl.translation_b),
+                                    pin.ReferenceFrame.LOCAL)
+
+
+def constraint_dynamics(mech: Mechanism, model: pin.Model
+                        ) -> tuple[pin.Data, pin.StdVec_RigidConstraintModel,
+                                   pin.StdVec_RigidConstraintData]:
+    """(data, constraint models, their data) of the loop closure, initialised for
+    ``pin.constraintDynamics``."""
+    data = model.createData()
+    models = pin.StdVec_RigidConstraintModel()
+    models.append(constraint_model(mech, model))
+    datas = pin.StdVec_RigidConstraintData()
+    datas.append(models[0].createData())
+    pin.initConstraintDynamics(model, data, models, datas)
+    return data, models, datas

@@ -11,7 +11,7 @@ from robosym.errors import InputError
 from robosym.evaluate import evaluate_graph
 from robosym.mechanism import Mechanism
 from robosym.newton_euler import form_graph
-from tests.pinref import model_from_mechanism
+from tests.pinref import constraint_dynamics, model_from_mechanism
 
 
 def rel_err(a: np.ndarray, b: np.ndarray) -> float:
@@ -71,31 +71,10 @@ def test_graph_jacobian_is_velocity_of_residual(case: tuple) -> None:
     assert rel_err(B.T @ u, d) <= 1e-7
 
 
-def _constraint_model(mech: Mechanism, model: pin.Model) -> pin.RigidConstraintModel:
-    (cl,) = mech.closures
-
-    def placement(rot: np.ndarray, trans: tuple) -> pin.SE3:
-        return pin.SE3(np.asarray(rot, dtype=float),
-                       np.array([x.value(mech.parameters) for x in trans]))
-
-    # A revolute cut of a planar loop is over-constrained in 6D; its point contact (3D)
-    # is enough, and the 3D reactions lie in the range of the 5-column B.
-    kind = pin.ContactType.CONTACT_6D if cl.kind == "rigid" else pin.ContactType.CONTACT_3D
-    return pin.RigidConstraintModel(kind, model,
-                                    cl.body_a + 1, placement(cl.rotation_a, cl.translation_a),
-                                    cl.body_b + 1, placement(cl.rotation_b, cl.translation_b),
-                                    pin.ReferenceFrame.LOCAL)
-
-
 def test_constrained_dynamics_residual_in_range_of_B(case: tuple) -> None:
     mech, _, q, qd, graph = case
     model = model_from_mechanism(mech)
-    data = model.createData()
-    models = pin.StdVec_RigidConstraintModel()
-    models.append(_constraint_model(mech, model))
-    datas = pin.StdVec_RigidConstraintData()
-    datas.append(models[0].createData())
-    pin.initConstraintDynamics(model, data, models, datas)
+    data, models, datas = constraint_dynamics(mech, model)
     prox = pin.ProximalSettings(1e-14, 1e-10, 100)
     rng = np.random.default_rng(1)
     for _ in range(3):

@@ -219,17 +219,11 @@ def test_constrained_fd_matches_constraint_dynamics(name: str) -> None:
     robosym's σ in the directions vx, vy, vz of frame_a, same sign and scale); γ against the
     numeric bias acceleration of the loop."""
     from robosym import loop_closure
-    from tests.test_closure import _constraint_model
 
     mech, q, qd = _closed_state(name)
     g = form_graph(mech, forward_dynamics=True)
     model = pinref.model_from_mechanism(mech)
-    data = model.createData()
-    models = pin.StdVec_RigidConstraintModel()
-    models.append(_constraint_model(mech, model))
-    datas = pin.StdVec_RigidConstraintData()
-    datas.append(models[0].createData())
-    pin.initConstraintDynamics(model, data, models, datas)
+    data, models, datas = pinref.constraint_dynamics(mech, model)
     prox = pin.ProximalSettings(1e-14, 1e-12, 200)
     k = mech.n_constraints
     for tau in np.random.default_rng(5).normal(scale=2.0, size=(3, mech.n)):
@@ -262,7 +256,6 @@ def test_constrained_fd_loop_drift() -> None:
     and the trajectory equals the same RK4 of pin.constraintDynamics."""
     from robosym import loop_closure
     from robosym.evaluate import Plan, make_state
-    from tests.test_closure import _constraint_model
 
     mech, q0, qd0 = _closed_state("fourbar.yaml")
     g = form_graph(mech, forward_dynamics=True)
@@ -274,12 +267,7 @@ def test_constrained_fd_loop_drift() -> None:
         return out
 
     model = pinref.model_from_mechanism(mech)
-    data = model.createData()
-    models = pin.StdVec_RigidConstraintModel()
-    models.append(_constraint_model(mech, model))
-    datas = pin.StdVec_RigidConstraintData()
-    datas.append(models[0].createData())
-    pin.initConstraintDynamics(model, data, models, datas)
+    data, models, datas = pinref.constraint_dynamics(mech, model)
     prox = pin.ProximalSettings(1e-14, 1e-12, 200)
 
     def pin_acc(x: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -322,17 +310,11 @@ def test_eval_json_closed_chain_keys_and_print_refusal(tmp_path: Path) -> None:
 def test_constrained_fd_printed_python_and_c(name: str, tmp_path: Path) -> None:
     """The printed constrained solve (Schur complement, unrolled) in Python and C gives the
     q̈ and σ of pin.constraintDynamics, also after reduce."""
-    from tests.test_closure import _constraint_model
 
     mech, q, qd = _closed_state(name)
     n, k = mech.n, mech.n_constraints
     model = pinref.model_from_mechanism(mech)
-    data = model.createData()
-    models = pin.StdVec_RigidConstraintModel()
-    models.append(_constraint_model(mech, model))
-    datas = pin.StdVec_RigidConstraintData()
-    datas.append(models[0].createData())
-    pin.initConstraintDynamics(model, data, models, datas)
+    data, models, datas = pinref.constraint_dynamics(mech, model)
     prox = pin.ProximalSettings(1e-14, 1e-12, 200)
     tau = np.random.default_rng(2).normal(size=n)
     a = pin.constraintDynamics(model, data, q, qd, tau, models, datas, prox).copy()
