@@ -564,16 +564,18 @@ class Model:
     def describe_interruption(self) -> str:
         """A true one-line account of where an interrupted command left the model."""
         act = self.activity
-        self.close()
-        try:
-            with self.session() as s:
-                info = store.model_info(s, self.selected)
-            state = (info.graph_phase, info.expr_phase) if info else (ph.NO_GRAPH, 0)
-        except Exception:  # the database itself is unreadable: say only what is known
-            return "robosym: interrupted; run 'robosym status' to see where the model stands"
-        finally:
+        for attempt in range(3):  # the interrupted connection may still be letting go
             self.close()
-        return runner.interruption(act, state)
+            try:
+                with self.session() as s:
+                    info = store.model_info(s, self.selected)
+                state = (info.graph_phase, info.expr_phase) if info else (ph.NO_GRAPH, 0)
+                return runner.interruption(act, state)
+            except Exception:  # the database unreadable now: try again, then say what is known
+                time.sleep(0.2 * (attempt + 1))
+            finally:
+                self.close()
+        return "robosym: interrupted; run 'robosym status' to see where the model stands"
 
 
 __all__ = ["Model"]
