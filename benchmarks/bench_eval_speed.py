@@ -49,9 +49,10 @@ CPP = ROOT / "benchmarks" / "cpp"
 sys.path.insert(0, str(ROOT))
 
 import robosym  # noqa: E402
-from robosym.evaluate import Plan, make_state  # noqa: E402
+from robosym.evaluate import Plan  # noqa: E402
 from robosym.loaders import load_mechanism  # noqa: E402
 from robosym.mechanism import Mechanism  # noqa: E402
+from robosym.states import make_state  # noqa: E402
 
 PREFIX = Path(sysconfig.get_paths()["purelib"]) / "cmeel.prefix"
 CFLAGS = ["-O3", "-march=native"]

@@ -24,152 +24,32 @@ Units: SI (rad, m, N·m, N).
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator, Mapping, Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from contextlib import AbstractContextManager
 from typing import Any, cast
 
 import numpy as np
 from sqlalchemy import Table, bindparam, select, update
 from sqlalchemy.orm import Session
 
-from robosym import quantities
+from robosym import quantities, steps
 from robosym import schema as t
 from robosym.errors import InputError
 from robosym.forward_dynamics import forward_dynamics
 from robosym.graph import COMPUTED, CONSTANT, PARAMETER, CalculatingGraph, Element, reachable
-from robosym.store import ModelInfo, load_elements, load_graph
+from robosym.states import (
+    State,
+    chunks,
+    input_values,
+    make_state,
+    model_state,
+    parameter_values,
+    resolve_parameters,
+)
+from robosym.store import ModelInfo, load_elements, load_graph, require_model
 
-
-@dataclass
-class State:
-    """One or many states: arrays of shape (N, n) (σ: (N, k)); None when not given."""
-
-    q: np.ndarray
-    qd: np.ndarray | None = None
-    qdd: np.ndarray | None = None
-    sigma: np.ndarray | None = None
-    tau: np.ndarray | None = None
-
-    @property
-    def count(self) -> int:
-        return int(self.q.shape[0])
-
-
-def make_state(n: int, k: int, q: object, qd: object = None, qdd: object = None,
-               sigma: object = None, tau: object = None, nq: int | None = None) -> State:
-    """Validate and shape the inputs: each is (n,) or (N, n); σ is (k,) or (N, k); q has
-    ``nq`` entries when given (a floating base: nq = n + 1, :mod:`robosym.floating`)."""
-
-    def arr(x: object, width: int, name: str) -> np.ndarray | None:
-        if x is None:
-            return None
-        try:
-            a = np.array(x, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise InputError(f"{name} must be a list of numbers") from exc
-        if a.ndim == 1:
-            a = a[None, :]
-        if a.ndim != 2 or a.shape[1] != width:
-            raise InputError(f"{name} must have {width} entries per state, got shape {a.shape}")
-        if not np.all(np.isfinite(a)):
-            raise InputError(f"{name} contains NaN or infinity")
-        return a
-
-    try:
-        qa = arr(q, n if nq is None else nq, "q")
-    except InputError as exc:
-        if nq is None or nq == n:
-            raise
-        raise InputError(f"{exc} (floating base: position 3, quaternion x y z w, then the "
-                         f"{n - 6} joints)") from None
-    if qa is None:
-        raise InputError("q is required")
-    st = State(qa, arr(qd, n, "qd"), arr(qdd, n, "qdd"), arr(sigma, k, "sigma") if k else None,
-               arr(tau, n, "tau"))
-    for other, name in ((st.qd, "qd"), (st.qdd, "qdd"), (st.sigma, "sigma"), (st.tau, "tau")):
-        if other is not None and other.shape[0] != st.count:
-            raise InputError(f"{name} has {other.shape[0]} states but q has {st.count}")
-    return st
-
-
-def model_state(info: ModelInfo, q: object, qd: object = None, qdd: object = None,
-                sigma: object = None, tau: object = None) -> State:
-    """:func:`make_state` for a stored model: σ only for a closed chain (zeros when q̈ is
-    given without it), q̈ only with q̇, τ only when the forward dynamics was formed."""
-    if sigma is not None and not info.n_constraints:
-        raise InputError("sigma (closure reactions) is for closed chains; this model "
-                         "has no closure")
-    if qdd is not None and qd is None:
-        raise InputError("qdd needs qd too (P = H q̈ + q̇ᵀCq̇ + hG): give both")
-    if tau is not None and not info.options.get("forward_dynamics"):
-        raise InputError("tau is for the forward dynamics; this model was formed without "
-                         "it (form with --forward-dynamics)")
-    st = make_state(info.n, info.n_constraints, q, qd, qdd, sigma, tau=tau, nq=info.nq)
-    if st.sigma is None and info.n_constraints and st.qdd is not None:
-        st.sigma = np.zeros((st.count, info.n_constraints))
-    return st
-
-
-def input_values(kind: str | None, index: int | None, st: State,
-                 value: float | None = None) -> np.ndarray:
-    """Values (N,) of one type-2 input for every state: sin qᵢ, cos qᵢ, qᵢ, q̇ᵢ, q̈ᵢ, σₗ, τᵢ, or
-    for a mimic joint (:mod:`robosym.mimic`) sin(k·qᵢ) ("msin"), cos(k·qᵢ) ("mcos") with
-    the multiplier k = ``value`` (the variable's stored value)."""
-    if index is None:
-        raise InputError(f"graph input of kind {kind!r} has no index")
-    if kind in ("msin", "mcos"):
-        if value is None:
-            raise InputError(f"graph input {kind}[{index}] has no multiplier")
-        arg = float(value) * st.q[:, index]
-        out: np.ndarray = np.sin(arg) if kind == "msin" else np.cos(arg)
-        return out
-    if kind in ("sin", "cos"):
-        trig: np.ndarray = (np.sin if kind == "sin" else np.cos)(st.q[:, index])
-        return trig
-    if kind == "q":
-        return st.q[:, index]
-    if kind == "sgn":  # sign(q̇ᵢ) of the Coulomb friction; sign(0) = 0 (robosym.friction)
-        if st.qd is None:
-            return np.zeros(st.count)
-        sign: np.ndarray = np.sign(st.qd[:, index])
-        return sign
-    src = {"qd": st.qd, "qdd": st.qdd, "sigma": st.sigma, "tau": st.tau}[kind or ""]
-    if src is None:  # a velocity term asked without velocities: zero (P needs qd, qdd)
-        return np.zeros(st.count)
-    return src[:, index]
-
-
-def resolve_parameters(rows: Iterable[tuple[int, str, float | None]],
-                       params: Mapping[str, float] | None,
-                       nominal: Mapping[str, float | None] | None = None) -> dict[int, float]:
-    """Value of every type-1 variable ``(code, name, stored value)`` of ``rows``: the given
-    value, else the nominal one (``nominal``, else the stored value).  The one rule of both
-    evaluation paths: a given name that is no parameter of the model, or a parameter with no
-    value, is refused with one line naming it and the known parameters."""
-    rows = list(rows)
-    given = dict(params or {})
-    nominal = dict(nominal or {})
-    known = sorted({name for _, name, _ in rows} | set(nominal))
-    listing = ", ".join(known) or "none"
-    unknown = sorted(set(given) - set(known))
-    if unknown:
-        raise InputError(f"unknown parameter {unknown[0]!r}; the model's parameters are: "
-                         + listing)
-    out = {}
-    for code, name, stored in rows:
-        val = given.get(name, nominal.get(name, stored))
-        if val is None:
-            raise InputError(f"parameter {name!r} has no value; give --param {name}=VALUE "
-                             "(the model's parameters are: " + listing + ")")
-        out[code] = float(val)
-    return out
-
-
-def parameter_values(graph: CalculatingGraph, params: Mapping[str, float] | None,
-                     nominal: Mapping[str, float | None] | None = None) -> dict[int, float]:
-    """Value of every type-1 variable: the given value, else the nominal one."""
-    return resolve_parameters(((v.code, v.name, v.value) for v in graph.variables
-                               if v.type == PARAMETER), params, nominal)
+# A Model's session factory: session(write=False) opens a transaction (robosym.model.Model).
+Sessions = Callable[..., AbstractContextManager[Session]]
 
 
 # What eval gives beside the stored quantities: V = q̇ᵀCq̇ (the velocity torques, given q̇),
@@ -414,16 +294,6 @@ def batch_plan(session: Session, info: ModelInfo,
     return Plan(load_graph(session, info.graph_id), info.options.get("parameters"), quantities)
 
 
-def chunks(st: State, size: int) -> Iterator[State]:
-    """The states of ``st`` in consecutive pieces of at most ``size`` states (views)."""
-    for s in range(0, st.count, size):
-        yield State(st.q[s : s + size],
-                    None if st.qd is None else st.qd[s : s + size],
-                    None if st.qdd is None else st.qdd[s : s + size],
-                    None if st.sigma is None else st.sigma[s : s + size],
-                    None if st.tau is None else st.tau[s : s + size])
-
-
 def num_values(session: Session, info: ModelInfo, st: State,
                params: Mapping[str, float] | None = None) -> dict[str, np.ndarray]:
     """The paper's num_values for one state: bottom-up, one query per level, values written
@@ -499,3 +369,62 @@ def num_values(session: Session, info: ModelInfo, st: State,
             values.update(level_vals)
     return assemble(load_elements(session, gid), lambda c: values.get(c, 0.0), info.n,
                     info.n_constraints, 1, st)
+
+
+# -- a stored model's evaluation (the bodies of Model.evaluate and Model.evaluate_batches) ------
+
+
+def checked_inputs(session: Sessions, model: str | None, q: Any, qd: Any, qdd: Any, sigma: Any,
+                   wanted: Sequence[str] | None, tau: Any = None
+                   ) -> tuple[State, list[str] | None]:
+    """The checked state of the stored model ``model`` and the outputs asked for (None: all)."""
+    with session() as s:
+        info = require_model(s, model)
+        elements = load_elements(s, info.graph_id) if wanted else []
+    st = model_state(info, q, qd, qdd, sigma, tau)
+    return st, select_outputs(wanted or (), elements, info.n_constraints, st)
+
+
+def evaluate_batches(session: Sessions, model: str | None, q: Any, qd: Any = None,
+                     qdd: Any = None, sigma: Any = None,
+                     params: Mapping[str, float] | None = None,
+                     wanted: Sequence[str] | None = None, chunk: int = 4096,
+                     tau: Any = None) -> Iterator[dict[str, np.ndarray]]:
+    """The batch path in pieces: the inputs are checked and the plan compiled now (only what
+    ``wanted`` needs), then each step of the returned iterator evaluates the next ``chunk``
+    states and gives their arrays (leading axis: those states)."""
+    st, want = checked_inputs(session, model, q, qd, qdd, sigma, wanted, tau)
+    with session() as s:
+        info = require_model(s, model)
+        steps.check_read("eval", info.graph_phase)
+        stored = {e.quantity for e in load_elements(s, info.graph_id)}
+        plan = batch_plan(s, info, needed_quantities(want, stored))
+    n, k = info.n, info.n_constraints
+    parameter_values(plan.graph, params, plan.nominal)  # a bad --param: refused now
+
+    def pieces() -> Iterator[dict[str, np.ndarray]]:
+        for sub in chunks(st, chunk):
+            yield with_derived(plan.evaluate_chunk(n, k, sub, params), sub, want)
+
+    return pieces()
+
+
+def evaluate_model(session: Sessions, model: str | None, q: Any, qd: Any = None,
+                   qdd: Any = None, sigma: Any = None,
+                   params: Mapping[str, float] | None = None, batch: bool | None = None,
+                   wanted: Sequence[str] | None = None,
+                   tau: Any = None) -> dict[str, np.ndarray]:
+    """One state (q of shape (n,)) by :func:`num_values` (unless ``batch``), many (N, n) by
+    the plan; the arrays have no batch axis for one state."""
+    single = np.ndim(q) == 1
+    if (not single) if batch is None else batch:
+        parts = list(evaluate_batches(session, model, q, qd, qdd, sigma, params, wanted,
+                                      tau=tau))
+        out = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+    else:
+        st, want = checked_inputs(session, model, q, qd, qdd, sigma, wanted, tau)
+        with session(write=True) as s:
+            info = require_model(s, model)
+            steps.check_read("eval", info.graph_phase)
+            out = with_derived(num_values(s, info, st, params), st, want)
+    return {k: v[0] for k, v in out.items()} if single else out

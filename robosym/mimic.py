@@ -17,7 +17,7 @@ Two stages, called by :func:`robosym.newton_euler.form_graph` around the unchang
 * :func:`mimic_inputs` (instead of :func:`robosym.kinematics.joint_inputs`): the type-2
   inputs are those of the independent coordinates, indexed 0…n−1; a mimic joint's sin/cos
   are inputs of kind ``msin``/``mcos`` with ``input_index`` = the source's coordinate and
-  ``value`` = k, i.e. sin(k·q_a), cos(k·q_a) (:func:`robosym.evaluate.input_values` and the
+  ``value`` = k, i.e. sin(k·q_a), cos(k·q_a) (:func:`robosym.states.input_values` and the
   printers compute them), with the offset as constants:
   S_m = cos(o)·sin(kq_a) + sin(o)·cos(kq_a),  C_m = cos(o)·cos(kq_a) − sin(o)·sin(kq_a)
   (k = 1 and a revolute source reuse S_a, C_a).  A prismatic mimic's q_m = k·q_a + o is an

@@ -22,7 +22,7 @@ from __future__ import annotations
 import contextlib
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 from sqlalchemy.engine import Engine
@@ -46,9 +46,6 @@ from robosym.mechanism import Mechanism
 from robosym.opcount import OpCount, graph_cost
 from robosym.options import form_choices, form_options
 from robosym.results import BaseResult, FormResult, ModelSummary, RunResult, Status, StepResult
-
-if TYPE_CHECKING:
-    from robosym.evaluate import State
 
 # -- the model -----------------------------------------------------------------------------
 
@@ -364,21 +361,10 @@ class Model:
         'T:LINK', 'J:LINK', F, Y, Yb, FD; the batch path then computes only what they need).
         Given ``tau`` (the joint torques; q̇ defaults to 0) a model formed with
         ``forward_dynamics`` gives FD = q̈ = H⁻¹(τ − q̇ᵀCq̇ − hG − F) (n)."""
-        from robosym.evaluate import num_values, with_derived
+        from robosym.evaluate import evaluate_model
 
-        single = np.ndim(q) == 1
-        use_batch = (not single) if batch is None else batch
-        if use_batch:
-            parts = list(self.evaluate_batches(q, qd, qdd, sigma, params, quantities,
-                                               tau=tau))
-            out = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
-        else:
-            st, want = self._eval_inputs(q, qd, qdd, sigma, quantities, tau)
-            with self.session(write=True) as s:
-                info = store.require_model(s, self.selected)
-                steps.check_read("eval", info.graph_phase)
-                out = with_derived(num_values(s, info, st, params), st, want)
-        return {k: v[0] for k, v in out.items()} if single else out
+        return evaluate_model(self.session, self.selected, q, qd, qdd, sigma, params, batch,
+                              quantities, tau)
 
     def evaluate_batches(self, q: Any, qd: Any = None, qdd: Any = None, sigma: Any = None,
                          params: Mapping[str, float] | None = None,
@@ -389,40 +375,10 @@ class Model:
         compiled now (only what ``quantities`` need), then each step of the returned iterator
         evaluates the next ``chunk`` states and gives their arrays (leading axis: those
         states), so that a caller can write them out without holding all."""
-        from robosym.evaluate import (
-            batch_plan,
-            chunks,
-            needed_quantities,
-            parameter_values,
-            with_derived,
-        )
+        from robosym.evaluate import evaluate_batches
 
-        st, want = self._eval_inputs(q, qd, qdd, sigma, quantities, tau)
-        with self.session() as s:
-            info = store.require_model(s, self.selected)
-            steps.check_read("eval", info.graph_phase)
-            stored = {e.quantity for e in store.load_elements(s, info.graph_id)}
-            plan = batch_plan(s, info, needed_quantities(want, stored))
-        n, k = info.n, info.n_constraints
-        parameter_values(plan.graph, params, plan.nominal)  # a bad --param: refused now
-
-        def pieces() -> Iterator[dict[str, np.ndarray]]:
-            for sub in chunks(st, chunk):
-                yield with_derived(plan.evaluate_chunk(n, k, sub, params), sub, want)
-
-        return pieces()
-
-    def _eval_inputs(self, q: Any, qd: Any, qdd: Any, sigma: Any,
-                     quantities: Sequence[str] | None, tau: Any = None
-                     ) -> tuple[State, list[str] | None]:
-        """The checked state and the outputs asked for (None: all)."""
-        from robosym.evaluate import model_state, select_outputs
-
-        with self.session() as s:
-            info = store.require_model(s, self.selected)
-            elements = store.load_elements(s, info.graph_id) if quantities else []
-        st = model_state(info, q, qd, qdd, sigma, tau)
-        return st, select_outputs(quantities or (), elements, info.n_constraints, st)
+        return evaluate_batches(self.session, self.selected, q, qd, qdd, sigma, params,
+                                quantities, chunk, tau)
 
     def complete(self, q: Sequence[float], independent: Sequence[int],
                  params: Mapping[str, float] | None = None) -> dict[str, list[float]]:

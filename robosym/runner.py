@@ -103,8 +103,9 @@ def run_base(open_session: OpenSession, model: str | None, states: int | None,
     """``robosym base`` (:meth:`robosym.model.Model.base`): Y at random states, stacked,
     the base parameters stored and logged."""
     from robosym.base_parameters import DEFAULT_STATES, base_parameters, stacked
-    from robosym.evaluate import Plan, make_state
+    from robosym.evaluate import Plan
     from robosym.regressor import parameter_names
+    from robosym.states import make_state
 
     t0 = time.perf_counter()
     count = DEFAULT_STATES if states is None else int(states)

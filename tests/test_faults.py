@@ -157,7 +157,8 @@ def graph_values(db: str, seed: int) -> dict[str, np.ndarray]:
     """H, C, G (, P) of the stored graph at random states (robosym.evaluate.Plan)."""
     from robosym import store
     from robosym.database import open_engine, transaction
-    from robosym.evaluate import Plan, make_state
+    from robosym.evaluate import Plan
+    from robosym.states import make_state
 
     engine = open_engine(db, write=False)
     try:

@@ -21,10 +21,11 @@ from click.testing import CliRunner
 from robosym import Model
 from robosym.cli import cli
 from robosym.errors import InputError
-from robosym.evaluate import State, evaluate_graph
+from robosym.evaluate import evaluate_graph
 from robosym.floating import floating
 from robosym.loaders import load_mechanism
 from robosym.newton_euler import form_graph
+from robosym.states import State
 from tests.conftest import EXAMPLES
 from tests.pin_document import build_model
 from tests.pinref import urdf_friction

@@ -255,7 +255,8 @@ def test_constrained_fd_loop_drift() -> None:
     integration error (it falls ~h⁴ with the step: a wrong γ would drift ~t² whatever h),
     and the trajectory equals the same RK4 of pin.constraintDynamics."""
     from robosym import loop_closure
-    from robosym.evaluate import Plan, make_state
+    from robosym.evaluate import Plan
+    from robosym.states import make_state
 
     mech, q0, qd0 = _closed_state("fourbar.yaml")
     g = form_graph(mech, forward_dynamics=True)

@@ -26,13 +26,14 @@ from robosym import samples
 from robosym.base_parameters import base_parameters, stacked
 from robosym.cli import cli
 from robosym.errors import InputError
-from robosym.evaluate import State, evaluate_graph
+from robosym.evaluate import evaluate_graph
 from robosym.graph import PARAMETER
 from robosym.loaders import load_mechanism, load_mechanism_text
 from robosym.model import Model
 from robosym.newton_euler import form_graph
 from robosym.printing import PrintHeader, print_graph
 from robosym.regressor import parameter_names
+from robosym.states import State
 from tests.pin_document import build_model
 from tests.pinref import model_from_mechanism, pin_configuration
 from tests.test_printing import GCC, c_parameters, c_signature, compile_c, run_python

@@ -17,12 +17,13 @@ from click.testing import CliRunner
 
 from robosym.cli import cli
 from robosym.errors import InputError
-from robosym.evaluate import State, evaluate_graph
+from robosym.evaluate import evaluate_graph
 from robosym.loaders import load_mechanism
 from robosym.mimic import independent, jacobian
 from robosym.model import Model
 from robosym.newton_euler import form_graph
 from robosym.printing import PrintHeader, print_graph
+from robosym.states import State
 from tests.pinref import urdf_friction
 from tests.test_printing import GCC, compile_c, run_c, run_python
 

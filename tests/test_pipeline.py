@@ -20,8 +20,9 @@ from hypothesis import strategies as st
 
 from robosym import phases as ph
 from robosym import steps
-from robosym.evaluate import Plan, make_state
+from robosym.evaluate import Plan
 from robosym.model import Model
+from robosym.states import make_state
 from tests.conftest import EXAMPLES, PG_URL, ROOT, new_database_url
 
 MECHANISMS = ["puma560.yaml", "torso_two_arms.yaml", "fourbar.yaml", "planar_2r.yaml"]

@@ -22,10 +22,11 @@ from robosym import samples
 from robosym.cli import cli
 from robosym.database import init_database
 from robosym.errors import InputError
-from robosym.evaluate import Plan, State, evaluate_graph, resolve_parameters
+from robosym.evaluate import Plan, evaluate_graph
 from robosym.loaders import load_mechanism
 from robosym.newton_euler import form_graph
 from robosym.printing import PrintHeader, format_constant, print_graph, split_selection
+from robosym.states import State, resolve_parameters
 from tests.conftest import EXAMPLES
 from tests.pinref import model_from_mechanism, pin_configuration
 from tests.test_printing import (

@@ -26,7 +26,7 @@ from robosym import samples, store
 from robosym.cli import cli
 from robosym.database import init_database, open_engine, transaction
 from robosym.errors import InputError
-from robosym.evaluate import Plan, State
+from robosym.evaluate import Plan
 from robosym.graph import CalculatingGraph
 from robosym.loaders import load_mechanism
 from robosym.mechanism import Body, Lin, Mechanism, lin_vector
@@ -34,6 +34,7 @@ from robosym.model import Model
 from robosym.newton_euler import form_graph
 from robosym.opcount import OpCount, graph_cost
 from robosym.printing import Namer, comment_safe, print_graph
+from robosym.states import State
 from tests.conftest import EXAMPLES
 from tests.pinref import model_from_mechanism, pin_configuration
 
