@@ -24,8 +24,7 @@ Units: SI (rad, m, N·m, N).
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
-from contextlib import AbstractContextManager
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from typing import Any, cast
 
 import numpy as np
@@ -37,6 +36,7 @@ from robosym import schema as t
 from robosym.errors import InputError
 from robosym.forward_dynamics import forward_dynamics
 from robosym.graph import COMPUTED, CONSTANT, PARAMETER, CalculatingGraph, Element, reachable
+from robosym.runner import OpenSession
 from robosym.states import (
     State,
     chunks,
@@ -47,10 +47,6 @@ from robosym.states import (
     resolve_parameters,
 )
 from robosym.store import ModelInfo, load_elements, load_graph, require_model
-
-# A Model's session factory: session(write=False) opens a transaction (robosym.model.Model).
-Sessions = Callable[..., AbstractContextManager[Session]]
-
 
 # What eval gives beside the stored quantities: V = q̇ᵀCq̇ (the velocity torques, given q̇),
 # and Cm (given q̇) from C when the model has no Cm elements.
@@ -374,7 +370,7 @@ def num_values(session: Session, info: ModelInfo, st: State,
 # -- a stored model's evaluation (the bodies of Model.evaluate and Model.evaluate_batches) ------
 
 
-def checked_inputs(session: Sessions, model: str | None, q: Any, qd: Any, qdd: Any, sigma: Any,
+def checked_inputs(session: OpenSession, model: str | None, q: Any, qd: Any, qdd: Any, sigma: Any,
                    wanted: Sequence[str] | None, tau: Any = None
                    ) -> tuple[State, list[str] | None]:
     """The checked state of the stored model ``model`` and the outputs asked for (None: all)."""
@@ -385,7 +381,7 @@ def checked_inputs(session: Sessions, model: str | None, q: Any, qd: Any, qdd: A
     return st, select_outputs(wanted or (), elements, info.n_constraints, st)
 
 
-def evaluate_batches(session: Sessions, model: str | None, q: Any, qd: Any = None,
+def evaluate_batches(session: OpenSession, model: str | None, q: Any, qd: Any = None,
                      qdd: Any = None, sigma: Any = None,
                      params: Mapping[str, float] | None = None,
                      wanted: Sequence[str] | None = None, chunk: int = 4096,
@@ -409,7 +405,7 @@ def evaluate_batches(session: Sessions, model: str | None, q: Any, qd: Any = Non
     return pieces()
 
 
-def evaluate_model(session: Sessions, model: str | None, q: Any, qd: Any = None,
+def evaluate_model(session: OpenSession, model: str | None, q: Any, qd: Any = None,
                    qdd: Any = None, sigma: Any = None,
                    params: Mapping[str, float] | None = None, batch: bool | None = None,
                    wanted: Sequence[str] | None = None,

@@ -31,7 +31,6 @@ from sqlalchemy.orm import Session
 from robosym import phases as ph
 from robosym import quantities as qty
 from robosym import records, runner, steps, store
-from robosym import schema as t
 from robosym.database import (
     ensure_database,
     init_database,
@@ -40,11 +39,11 @@ from robosym.database import (
     transaction,
     upgrade_database,
 )
-from robosym.errors import DatabaseError, InputError, PhaseError, RobosymError
+from robosym.errors import DatabaseError, PhaseError, RobosymError
 from robosym.graph import CalculatingGraph
 from robosym.mechanism import Mechanism
 from robosym.opcount import OpCount, graph_cost
-from robosym.options import form_choices, form_options
+from robosym.options import form_choices, form_options, prepare_mechanism
 from robosym.results import BaseResult, FormResult, ModelSummary, RunResult, Status, StepResult
 
 # -- the model -----------------------------------------------------------------------------
@@ -193,22 +192,10 @@ class Model:
         ``floating``: the root link floats, moved by Pinocchio's free-flyer joint
         (:mod:`robosym.floating`: q has 7 + n entries, v and H 6 + n); a document or URDF may
         declare a floating base itself."""
-        from robosym.floating import floating as with_floating_base
-        from robosym.loaders import load_mechanism
-        from robosym.mimic import MIMIC_MODES, independent
         from robosym.newton_euler import form_graph
 
         t0 = time.perf_counter()
-        # validate before touching the database
-        mech = mechanism if isinstance(mechanism, Mechanism) else load_mechanism(mechanism)
-        if numeric:
-            mech = mech.numeric()
-        if mimic not in MIMIC_MODES:
-            raise InputError(f"--mimic must be one of {', '.join(MIMIC_MODES)}, not {mimic!r}")
-        if mimic == "independent":
-            mech = independent(mech)
-        if floating:
-            mech = with_floating_base(mech)
+        mech = prepare_mechanism(mechanism, numeric, mimic, floating)  # before the database
         name = self.model or mech.name
         if not replace:
             found = self._find(name)
@@ -389,10 +376,7 @@ class Model:
 
         with self.session() as s:
             info = store.require_model(s, self.selected)
-            m = s.get(t.Mechanism, info.mechanism_id)
-            if m is None:
-                raise PhaseError("the database holds no mechanism")
-            source = (m.source_document, m.source_format, m.name)
+            source = store.stored_source(s, info)
         return complete_checked(load_mechanism_text(*source), info.n_constraints, q,
                                 independent, params)
 
@@ -447,19 +431,10 @@ class Model:
     def destroy(self) -> str:
         """graph_destruct: remove the model (and its history) from the database, and nothing
         else; returns the model's name."""
-        with self.session(write=True) as s:
-            info = store.require_model(s, self.selected)
-            started = store.now()
-            before = steps.load_cost(s, info)
-            rows = store.count_rows(s, info.graph_id, info.expressions_id)
-            store.delete_model(s, info)
-            records.log_pass(s, None, "graph_destruct", started, 0.0,
-                           ph.describe(info.graph_phase, info.expr_phase),
-                           ph.describe(ph.NO_GRAPH, 0), rows, 0, before, OpCount(),
-                           f"model {info.model} of {info.name}")
-            if self._formed == info.model:
-                self._formed = None
-            return info.model
+        removed = runner.destroy(self.session, self.selected)
+        if self._formed == removed:
+            self._formed = None
+        return removed
 
     # the main job --------------------------------------------------------------------------
 
@@ -483,15 +458,13 @@ class Model:
         target = self.model or mech.name
         info = None if replace else self._find(target)
         if info is not None:
+            wanted = form_options(numeric=numeric, mimic=mimic, frames=frames,
+                                  floating=floating or mech.floating,
+                                  coriolis_matrix=coriolis_matrix,
+                                  forward_dynamics=forward_dynamics)
             with self.session() as s:
-                m = s.get(t.Mechanism, info.mechanism_id)
-                wanted = form_options(numeric=numeric, mimic=mimic, frames=frames,
-                                      floating=floating or mech.floating,
-                                      coriolis_matrix=coriolis_matrix,
-                                      forward_dynamics=forward_dynamics)
-                same = m is not None and m.source_document == mech.source_text \
-                    and form_choices(info.options) == form_choices(wanted)
-            if not same:
+                document = store.stored_source(s, info)[0]
+            if document != mech.source_text or form_choices(info.options) != form_choices(wanted):
                 self._refuse_replace(info)
             resumed = ph.describe(info.graph_phase, info.expr_phase)
             if self.model is None:
@@ -519,19 +492,7 @@ class Model:
 
     def describe_interruption(self) -> str:
         """A true one-line account of where an interrupted command left the model."""
-        act = self.activity
-        for attempt in range(3):  # the interrupted connection may still be letting go
-            self.close()
-            try:
-                with self.session() as s:
-                    info = store.model_info(s, self.selected)
-                state = (info.graph_phase, info.expr_phase) if info else (ph.NO_GRAPH, 0)
-                return runner.interruption(act, state)
-            except Exception:  # the database unreadable now: try again, then say what is known
-                time.sleep(0.2 * (attempt + 1))
-            finally:
-                self.close()
-        return "robosym: interrupted; run 'robosym status' to see where the model stands"
-
+        return runner.describe_interruption(self.close, self.session, self.selected,
+                                            self.activity)
 
 __all__ = ["Model"]

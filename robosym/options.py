@@ -1,13 +1,17 @@
-"""The formation options a model is stored with (``mechanism.options``, JSON), and which of
-them make another model when they differ (``run`` resumes a model only if they agree).
+"""The formation options a model is stored with (``mechanism.options``, JSON), which of them
+make another model when they differ (``run`` resumes a model only if they agree), and the
+mechanism they make of the loaded one (numeric, mimic joints, floating base).
 
-Pure module.
+Pure module (no database).
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from typing import Any
+
+from robosym.errors import InputError
+from robosym.mechanism import Mechanism
 
 
 def form_options(*, numeric: bool = False, symbolic_inertia: bool = False,
@@ -31,3 +35,23 @@ def form_choices(options: Mapping[str, Any]) -> tuple[Any, ...]:
             bool(options.get("identification")), options.get("mimic", "coupled"),
             list(options.get("frames", [])), bool(options.get("floating")),
             bool(options.get("coriolis_matrix")), bool(options.get("forward_dynamics")))
+
+
+def prepare_mechanism(mechanism: str | Mechanism, numeric: bool = False,
+                      mimic: str = "coupled", floating: bool = False) -> Mechanism:
+    """The mechanism to form: loaded (a YAML, JSON or URDF path) unless given, its symbolic
+    parameters replaced by their nominal values when ``numeric``, each mimic joint its own
+    coordinate when ``mimic`` is "independent" (:mod:`robosym.mimic`), the root floating when
+    ``floating`` (:mod:`robosym.floating`).  InputError for a bad file or choice."""
+    from robosym.floating import floating as with_floating_base
+    from robosym.loaders import load_mechanism
+    from robosym.mimic import MIMIC_MODES, independent
+
+    mech = mechanism if isinstance(mechanism, Mechanism) else load_mechanism(mechanism)
+    if numeric:
+        mech = mech.numeric()
+    if mimic not in MIMIC_MODES:
+        raise InputError(f"--mimic must be one of {', '.join(MIMIC_MODES)}, not {mimic!r}")
+    if mimic == "independent":
+        mech = independent(mech)
+    return with_floating_base(mech) if floating else mech

@@ -1,5 +1,5 @@
 """The step runner: one step of the registry (:data:`robosym.steps.STEPS`) in its
-transactions, and ``robosym base``, for :class:`robosym.model.Model`.
+transactions, ``robosym base`` and graph_destruct, for :class:`robosym.model.Model`.
 
 A step checks the model's phase, does its work, applies its edit, moves the phase by
 compare-and-set and writes its pass-log row, all in one transaction (exp_form in
@@ -151,3 +151,38 @@ def interruption(activity: tuple[str, tuple[int, int]] | None, state: tuple[int,
     kept = " (its finished batches are kept)" if command == "expand" else ""
     return f"robosym: interrupted during '{command}'; nothing of it was written{kept} " \
            f"and {where} — run the same command again to resume"
+
+
+def describe_interruption(close: Callable[[], None], open_session: OpenSession,
+                          model: str | None, activity: tuple[str, tuple[int, int]] | None
+                          ) -> str:
+    """:func:`interruption` for the model as it is read now, its engines closed first (the
+    interrupted connection may still be letting go: read up to three times)."""
+    for attempt in range(3):
+        close()
+        try:
+            with open_session() as s:
+                info = store.model_info(s, model)
+            state = (info.graph_phase, info.expr_phase) if info else (ph.NO_GRAPH, 0)
+            return interruption(activity, state)
+        except Exception:  # the database unreadable now: try again, then say what is known
+            time.sleep(0.2 * (attempt + 1))
+        finally:
+            close()
+    return "robosym: interrupted; run 'robosym status' to see where the model stands"
+
+
+def destroy(open_session: OpenSession, model: str | None) -> str:
+    """graph_destruct: remove the model (and its history) from the database, and nothing
+    else, logging it; returns the model's name."""
+    with open_session(write=True) as s:
+        info = store.require_model(s, model)
+        started = store.now()
+        before = steps.load_cost(s, info)
+        rows = store.count_rows(s, info.graph_id, info.expressions_id)
+        store.delete_model(s, info)
+        records.log_pass(s, None, "graph_destruct", started, 0.0,
+                         ph.describe(info.graph_phase, info.expr_phase),
+                         ph.describe(ph.NO_GRAPH, 0), rows, 0, before, OpCount(),
+                         f"model {info.model} of {info.name}")
+        return info.model

@@ -7,8 +7,8 @@ commands (:mod:`robosym.cli`) are derived from it.
 
 A step's function takes a :class:`StepContext` (session, model info, options, the operation
 count before) and returns a :class:`StepOutcome`: the pass-log note, the operation count of
-the state it leaves, and the :class:`~robosym.store.GraphEdit` that the runner applies with
-:func:`robosym.store.apply_edit`.  The methods themselves are pure modules in
+the state it leaves, and the :class:`~robosym.edits.GraphEdit` that the runner applies with
+:func:`robosym.edits.apply_edit`.  The methods themselves are pure modules in
 :mod:`robosym.passes`; this module only loads what a pass needs and hands back its result.
 Only ``exp_form`` writes in checkpointed batches (:class:`ExpandInBatches`).
 """
@@ -28,10 +28,11 @@ from robosym import quantities as qty
 from robosym import schema as t
 from robosym import store
 from robosym.analytic import MAIN, AnalyticExpressions, AnalyticVariable
+from robosym.edits import GraphEdit, apply_edit
 from robosym.errors import InputError, PhaseError
 from robosym.graph import COMPUTED, Addend, CalculatingGraph, Variable, with_levels
 from robosym.opcount import OpCount, graph_cost, model_cost
-from robosym.store import GraphEdit, ModelInfo
+from robosym.store import ModelInfo
 
 
 @dataclass
@@ -60,7 +61,7 @@ class StepOutcome:
     def apply(self, s: Session, info: ModelInfo) -> OpCount:
         """Write the edit and return the operation count of the state it leaves."""
         if self.edit is not None:
-            store.apply_edit(s, info, self.graph, self.edit)
+            apply_edit(s, info, self.graph, self.edit)
         if self.after is not None:
             return self.after
         if self.graph is None:
@@ -277,7 +278,7 @@ class ExpandInBatches:
             shadows[str(r)] = top
             new_vars.append(Variable(top, f"{names[r]}~recursive", COMPUTED))
             new_adds[top] = [Addend(top, ad.value, ad.factors) for ad in by_lhs.get(r, [])]
-        store.apply_edit(s, info, g, GraphEdit(new_variables=new_vars, rewritten=new_adds))
+        apply_edit(s, info, g, GraphEdit(new_variables=new_vars, rewritten=new_adds))
         _save_state(s, info.graph_id, SHADOW_KEY, shadows)
         s.execute(delete(t.PassCheckpoint).where(t.PassCheckpoint.graph_id == info.graph_id,
                                                  t.PassCheckpoint.pass_name == self.KEY))

@@ -13,16 +13,14 @@ from __future__ import annotations
 
 import json
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from datetime import UTC, datetime
-from typing import Any, cast
+from typing import Any
 
 from sqlalchemy import (
     CursorResult,
     Executable,
     Select,
-    Table,
-    bindparam,
     delete,
     func,
     insert,
@@ -42,7 +40,6 @@ from robosym.graph import (
     Element,
     Variable,
     VariableType,
-    compute_levels,
 )
 from robosym.mechanism import Mechanism
 from robosym.phases import NO_EXPRESSIONS, NO_GRAPH
@@ -198,6 +195,14 @@ def delete_model(session: Session, info: ModelInfo) -> None:
         session.execute(delete(gtable).where(gtable.graph_id == gid))
     session.execute(delete(t.CalculatingGraph).where(t.CalculatingGraph.id == gid))
     session.execute(delete(t.Mechanism).where(t.Mechanism.id == info.mechanism_id))
+
+
+def stored_source(session: Session, info: ModelInfo) -> tuple[str, str, str]:
+    """The model's mechanism as it was given: (source document, its format, its name)."""
+    m = session.get(t.Mechanism, info.mechanism_id)
+    if m is None:
+        raise PhaseError(f"the database holds no mechanism for the model {info.model}")
+    return m.source_document, m.source_format, m.name
 
 
 def save_model(
@@ -464,78 +469,3 @@ def destroy_expressions(session: Session, expressions_id: int) -> None:
     """exp_destruct."""
     _delete_expression_rows(session, [expressions_id])
     session.execute(delete(t.AnalyticExpressions).where(t.AnalyticExpressions.id == expressions_id))
-
-
-# -- edits of the steps --------------------------------------------------------------------
-
-
-@dataclass
-class GraphEdit:
-    """What a reduction step changes, applied by :func:`apply_edit`.
-
-    Either ``graph`` replaces the whole calculating graph (``forms``: the form each quantity
-    is now kept in), or ``new_variables`` are added and the variables in ``rewritten`` get new
-    addends (levels are recomputed, changed rows only).  ``expressions`` replaces the
-    analytic expressions; ``destroy_expressions`` is exp_destruct."""
-
-    new_variables: list[Variable] = field(default_factory=list)
-    rewritten: dict[int, list[Addend]] = field(default_factory=dict)
-    graph: CalculatingGraph | None = None
-    forms: dict[str, str] | None = None
-    expressions: AnalyticExpressions | None = None
-    destroy_expressions: bool = False
-
-
-def apply_edit(session: Session, info: ModelInfo, g: CalculatingGraph | None,
-               edit: GraphEdit) -> None:
-    """Write ``edit`` to the stored model (bulk inserts, set-based deletes and updates).
-
-    ``g``: the graph as stored, in memory (needed for a partial edit; changed in place)."""
-    if edit.graph is not None:
-        replace_graph(session, info.graph_id, edit.graph, forms=edit.forms)
-    elif edit.new_variables or edit.rewritten:
-        if g is None:
-            raise ValueError("a partial edit needs the stored graph")
-        _rewrite(session, info.graph_id, g, edit.rewritten, edit.new_variables)
-    if info.expressions_id is not None:
-        if edit.destroy_expressions:
-            destroy_expressions(session, info.expressions_id)
-        elif edit.expressions is not None:
-            replace_expressions(session, info.expressions_id, edit.expressions)
-
-
-def _rewrite(session: Session, graph_id: int, g: CalculatingGraph,
-             new_addends: dict[int, list[Addend]], new_vars: list[Variable]) -> None:
-    """Replace the addends of some variables and add new (marked) variables, then recompute
-    every level and update the rows whose level changed."""
-    old_levels = {v.code: v.level for v in g.variables}
-    g.variables.extend(new_vars)
-    g.addends = [a for a in g.addends if a.code not in new_addends]
-    for adds in new_addends.values():
-        g.addends.extend(adds)
-    levels = compute_levels(g)
-    bulk_insert(session, t.GraphVariable.__table__, [
-        {"graph_id": graph_id, "code": v.code, "name": v.name, "type": v.type,
-         "level": levels[v.code], "value": v.value, "input_kind": v.input_kind,
-         "input_index": v.input_index, "marked": 1}
-        for v in new_vars
-    ])
-    codes = list(new_addends)
-    for i in range(0, len(codes), 500):
-        chunk = codes[i:i + 500]
-        ids = select(t.GraphAddend.id).where(t.GraphAddend.graph_id == graph_id,
-                                             t.GraphAddend.code.in_(chunk))
-        session.execute(delete(t.GraphFactor).where(t.GraphFactor.addend_id.in_(ids)))
-        session.execute(delete(t.GraphAddend).where(t.GraphAddend.graph_id == graph_id,
-                                                    t.GraphAddend.code.in_(chunk)))
-    insert_addends(session, graph_id, [a for adds in new_addends.values() for a in adds])
-    changed = [{"g": graph_id, "c": c, "lv": lv} for c, lv in levels.items()
-               if c in old_levels and old_levels[c] != lv]
-    if changed:
-        gv = cast(Table, t.GraphVariable.__table__)
-        session.execute(update(gv).where(gv.c.graph_id == bindparam("g"),
-                                         gv.c.code == bindparam("c"))
-                        .values(level=bindparam("lv")), changed)
-
-
-
