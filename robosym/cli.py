@@ -27,11 +27,11 @@ from robosym.terminal import (
     ARRAY_SUFFIXES,
     Progress,
     load_json_arg,
-    open_output,
+    load_state_args,
+    parse_complete,
     parse_params,
-    write_arrays,
+    read_states,
     write_output,
-    write_states_json,
 )
 
 DB_HELP = "model database: a path (SQLite) or a SQLAlchemy URL [default: $ROBOSYM_DB or model.db]"
@@ -73,6 +73,27 @@ def quiet_option(f: Callable[..., Any]) -> Callable[..., Any]:
 def name_option(f: Callable[..., Any]) -> Callable[..., Any]:
     return click.option("--name", help="name of the printed function (default: the "
                         "model's name)")(f)
+
+
+def formation_options(f: Callable[..., Any]) -> Callable[..., Any]:
+    """The formation choices of form and run (each makes another model when it differs)."""
+    options = [
+        click.option("--mimic", type=click.Choice(MIMIC_MODES), default="coupled",
+                     show_default=True, help="URDF mimic joints: follow their source (model "
+                     "in the independent coordinates) or each its own coordinate"),
+        click.option("--frame", "frames", multiple=True, help="also form the pose T:LINK and "
+                     "Jacobian J:LINK of this link (body name or 1-based number; repeatable)"),
+        click.option("--coriolis-matrix", is_flag=True, help="also form the Coriolis matrix "
+                     "Cm (Cm q̇ = q̇ᵀCq̇); eval gives Cm from C without it"),
+        click.option("--forward-dynamics", is_flag=True, help="also form the forward "
+                     "dynamics FD (qdd from tau; eval --tau, print FD)"),
+        click.option("--floating", is_flag=True, help="the root link floats (Pinocchio's "
+                     "free-flyer joint): q = base position, quaternion x y z w, joints; v = "
+                     "base twist in the base frame (linear, angular), joint rates"),
+    ]
+    for option in reversed(options):
+        f = option(f)
+    return f
 
 
 def reports_errors(f: Callable[..., Any]) -> Callable[..., Any]:
@@ -138,18 +159,7 @@ def upgrade(db: str) -> None:
 @click.option("--identification", is_flag=True,
               help="the ten inertial parameters of every link and Ia, Fv, Fc, Fo of every "
               "joint symbolic, and the regressor Y (P = Y pi); then 'robosym base'")
-@click.option("--mimic", type=click.Choice(MIMIC_MODES), default="coupled", show_default=True,
-              help="URDF mimic joints: follow their source (model in the independent "
-              "coordinates) or each its own coordinate")
-@click.option("--frame", "frames", multiple=True, help="also form the pose T:LINK and "
-              "Jacobian J:LINK of this link (body name or 1-based number; repeatable)")
-@click.option("--coriolis-matrix", is_flag=True, help="also form the Coriolis matrix Cm "
-              "(Cm q̇ = q̇ᵀCq̇); eval gives Cm from C without it")
-@click.option("--forward-dynamics", is_flag=True, help="also form the forward dynamics FD "
-              "(qdd from tau; eval --tau, print FD)")
-@click.option("--floating", is_flag=True, help="the root link floats (Pinocchio's free-flyer "
-              "joint): q = base position, quaternion x y z w, joints; v = base twist in the "
-              "base frame (linear, angular), joint rates")
+@formation_options
 @quiet_option
 @reports_errors
 def form(mechanism: str, db: str, model: str | None, replace: bool, numeric: bool,
@@ -217,17 +227,6 @@ def reduce(db: str, model: str | None, quantity: tuple[str, ...], element: tuple
 # -- eval ------------------------------------------------------------------------------------
 
 
-def _read_states(path: str) -> list[dict[str, Any]]:
-    try:
-        with open(path) as fh:
-            data = json.load(fh)
-    except (OSError, json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot read {path}: {exc}") from exc
-    if not isinstance(data, list) or not data or not all(isinstance(x, dict) for x in data):
-        raise InputError(f"{path} must hold a non-empty list of {{q, qd, qdd}} objects")
-    return data
-
-
 @cli.command(name="eval")
 @db_option
 @model_option
@@ -269,10 +268,7 @@ def eval_(db: str, model: str | None, q: str | None, qd: str | None, qdd: str | 
     if complete is not None:
         if chosen:
             raise InputError("--complete gives q; --quantity is for evaluations")
-        req = load_json_arg(complete, "--complete")
-        if not isinstance(req, dict) or set(req) != {"q", "independent"}:
-            raise InputError('--complete wants {"q": [...], "independent": [1-based joints]}')
-        done = m.complete(req["q"], req["independent"], params)
+        done = m.complete(*parse_complete(complete), params)
         click.echo(json.dumps(done) if as_json else
                    f"q = {done['q']}\nloop residual = {done['residual']}")
         return
@@ -280,53 +276,19 @@ def eval_(db: str, model: str | None, q: str | None, qd: str | None, qdd: str | 
     if states is not None:
         if q is not None:
             raise InputError("give either --q or --states, not both")
-        data = _read_states(states)
-
-        def col(key: str) -> Any:
-            have = [key in x for x in data]
-            if not any(have):
-                return None
-            if not all(have):
-                raise InputError(f"{states}: '{key}' is given for some states but not all")
-            return [x[key] for x in data]
-
-        count = len(data)
-        qs, qds, qdds, sigmas, taus = (col("q"), col("qd"), col("qdd"), col("sigma"),
-                                       col("tau"))
-        del data
+        count, cols = read_states(states)
         pieces = ({k: p[k] for k in reports.output_keys(p) if k in p}
-                  for p in m.evaluate_batches(qs, qds, qdds, sigmas, params, chosen,
-                                              tau=taus))
-        del qs, qds, qdds, sigmas, taus
-        if binary:
-            assert output is not None
-            keys = write_arrays(output, joints, count, pieces)
-            click.echo(f"wrote {count} states ({', '.join(keys)}) to {output}")
-            return
-        with open_output(output or "-") as fh:
-            if as_json:
-                write_states_json(fh, joints, pieces)
-            else:
-                shown = 0
-                for piece in pieces:
-                    for i in range(len(next(iter(piece.values())))):
-                        shown += 1
-                        fh.write(f"# state {shown}\n")
-                        reports.print_tables(joints, {k: v[i] for k, v in piece.items()},
-                                      lambda line: print(line, file=fh))
-        if output not in (None, "-"):
-            click.echo(f"wrote {count} states to {output}")
+                  for p in m.evaluate_batches(cols["q"], cols["qd"], cols["qdd"],
+                                              cols["sigma"], params, chosen, tau=cols["tau"]))
+        del cols
+        said = reports.write_evaluations(output, as_json, joints, count, pieces)
+        if said:
+            click.echo(said)
         return
     if q is None:
         raise InputError("give --q (or --states FILE)")
-    qv = load_json_arg(q, "--q")
-    if not isinstance(qv, list) or (qv and isinstance(qv[0], list)):
-        raise InputError("--q must be one list of joint positions (use --states for many)")
-    one = m.evaluate(qv, None if qd is None else load_json_arg(qd, "--qd"),
-                     None if qdd is None else load_json_arg(qdd, "--qdd"),
-                     None if sigma is None else load_json_arg(sigma, "--sigma"), params,
-                     batch=False, quantities=chosen,
-                     tau=None if tau is None else load_json_arg(tau, "--tau"))
+    one = m.evaluate(*load_state_args(q, qd, qdd, sigma), params, batch=False,
+                     quantities=chosen, tau=None if tau is None else load_json_arg(tau, "--tau"))
     if as_json:
         click.echo(json.dumps(reports.jsonable(joints, one, None)))
     else:
@@ -388,10 +350,7 @@ def base(db: str, model: str | None, states: int | None, seed: int, as_json: boo
     if as_json:
         click.echo(json.dumps(r.as_dict(), indent=2))
         return
-    click.echo(f"base parameters: b = {r.b} of {len(r.standard)} standard parameters "
-               f"({r.states} random states, {r.seconds:.2f} s); beta = pi_b + K pi_d:")
-    for line in r.lines():
-        click.echo(f"  {line}")
+    reports.print_base(r)
 
 
 @cli.command()
@@ -429,19 +388,7 @@ def list_(db: str, as_json: bool) -> None:
     if as_json:
         click.echo(json.dumps([r.as_dict() for r in rows], indent=2))
         return
-    if not rows:
-        click.echo(f"{db}: no model; next: robosym form MECHANISM")
-        return
-    w = max(len("model"), *(len(r.name) for r in rows))
-    wm = max(len("mechanism"), *(len(r.mechanism) for r in rows))
-    wp = max(len("phase"), *(len(r.phase) for r in rows))
-    click.echo(f"{'model':{w}}  {'mechanism':{wm}}  joints  {'phase':{wp}}  {'ops':>7}  "
-               "last step")
-    for r in rows:
-        ops = "" if r.operations is None else str(r.operations)
-        last = f"{r.last_step} at {r.last_finished} UTC" if r.last_step else ""
-        click.echo(f"{r.name:{w}}  {r.mechanism:{wm}}  {r.joints:6d}  {r.phase:{wp}}  "
-                   f"{ops:>7}  {last}".rstrip())
+    reports.print_models(db, rows)
 
 
 # -- the main job ----------------------------------------------------------------------------
@@ -458,16 +405,7 @@ def list_(db: str, as_json: bool) -> None:
               "mechanism (or other options)")
 @name_option
 @click.option("--plot", type=click.Path(dir_okay=False), help="PNG of operations per pass")
-@click.option("--mimic", type=click.Choice(MIMIC_MODES), default="coupled", show_default=True,
-              help="URDF mimic joints: follow their source (model in the independent "
-              "coordinates) or each its own coordinate")
-@click.option("--frame", "frames", multiple=True, help="also form the pose T:LINK and "
-              "Jacobian J:LINK of this link (body name or 1-based number; repeatable)")
-@click.option("--coriolis-matrix", is_flag=True, help="also form the Coriolis matrix Cm")
-@click.option("--forward-dynamics", is_flag=True, help="also form the forward dynamics FD")
-@click.option("--floating", is_flag=True, help="the root link floats (Pinocchio's free-flyer "
-              "joint): q = base position, quaternion x y z w, joints; v = base twist in the "
-              "base frame (linear, angular), joint rates")
+@formation_options
 @quiet_option
 @reports_errors
 def run(mechanism: str, db: str, model: str | None, lang: str, output: str | None, replace: bool,

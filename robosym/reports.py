@@ -7,15 +7,29 @@ library returned; :mod:`robosym.cli` calls these after the one Model method of a
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from typing import Any
+from collections.abc import Callable, Iterable
+from pathlib import Path
+from typing import IO, Any
 
 import click
 import numpy as np
 
 from robosym import quantities as qty
-from robosym.results import FormResult, RunResult, Status, StepResult
-from robosym.terminal import Progress
+from robosym.results import (
+    BaseResult,
+    FormResult,
+    ModelSummary,
+    RunResult,
+    Status,
+    StepResult,
+)
+from robosym.terminal import (
+    ARRAY_SUFFIXES,
+    Progress,
+    open_output,
+    write_arrays,
+    write_states_json,
+)
 
 
 def print_form(r: FormResult, out: Progress) -> None:
@@ -95,6 +109,18 @@ def print_tables(joints: list[str], out: dict[str, np.ndarray],
         echo(f"{key} ({what}):\n" + fmt_matrix(out[key]))
 
 
+def write_state_tables(fh: IO[str], joints: list[str],
+                       pieces: Iterable[dict[str, np.ndarray]]) -> None:
+    """The text tables of many states, each headed "# state K" (1-based), to ``fh``."""
+    shown = 0
+    for piece in pieces:
+        for i in range(len(next(iter(piece.values())))):
+            shown += 1
+            fh.write(f"# state {shown}\n")
+            print_tables(joints, {k: v[i] for k, v in piece.items()},
+                         lambda line: print(line, file=fh))
+
+
 def print_status(st: Status) -> None:
     from robosym.printing import format_constant
 
@@ -155,3 +181,45 @@ def print_run(r: RunResult, lang: str, out: Progress) -> None:
         reduce_table(r.steps, "graph_form" if r.form else "(resumed)", r.quantities, out)
     elif r.resumed_from:
         out.echo("the model was already reduced; nothing to do but print it")
+
+
+def print_models(db: str, rows: list[ModelSummary]) -> None:
+    """``robosym list``: one line a model (name, mechanism, joints, phase, operations, last
+    step), or what to do next for a database without a model."""
+    if not rows:
+        click.echo(f"{db}: no model; next: robosym form MECHANISM")
+        return
+    w = max(len("model"), *(len(r.name) for r in rows))
+    wm = max(len("mechanism"), *(len(r.mechanism) for r in rows))
+    wp = max(len("phase"), *(len(r.phase) for r in rows))
+    click.echo(f"{'model':{w}}  {'mechanism':{wm}}  joints  {'phase':{wp}}  {'ops':>7}  "
+               "last step")
+    for r in rows:
+        ops = "" if r.operations is None else str(r.operations)
+        last = f"{r.last_step} at {r.last_finished} UTC" if r.last_step else ""
+        click.echo(f"{r.name:{w}}  {r.mechanism:{wm}}  {r.joints:6d}  {r.phase:{wp}}  "
+                   f"{ops:>7}  {last}".rstrip())
+
+
+def print_base(r: BaseResult) -> None:
+    """``robosym base``: b of the standard parameters and β = π_b + K π_d, a line each."""
+    click.echo(f"base parameters: b = {r.b} of {len(r.standard)} standard parameters "
+               f"({r.states} random states, {r.seconds:.2f} s); beta = pi_b + K pi_d:")
+    for line in r.lines():
+        click.echo(f"  {line}")
+
+
+def write_evaluations(output: str | None, as_json: bool, joints: list[str], count: int,
+                      pieces: Iterable[dict[str, np.ndarray]]) -> str | None:
+    """Write the evaluated states as they come: FILE.npz / FILE.npy (NumPy arrays), else
+    JSON (``as_json``) or text tables to ``output`` (None or '-': standard output).  Returns
+    the line that says what was written to a file (None for standard output)."""
+    if output is not None and Path(output).suffix.lower() in ARRAY_SUFFIXES:
+        keys = write_arrays(output, joints, count, pieces)
+        return f"wrote {count} states ({', '.join(keys)}) to {output}"
+    with open_output(output or "-") as fh:
+        if as_json:
+            write_states_json(fh, joints, pieces)
+        else:
+            write_state_tables(fh, joints, pieces)
+    return None if output in (None, "-") else f"wrote {count} states to {output}"

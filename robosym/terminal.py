@@ -222,3 +222,42 @@ def load_json_arg(text: str, name: str) -> Any:
         return json.loads(text)
     except json.JSONDecodeError as exc:
         raise InputError(f"{name} is not valid JSON: {exc.msg}") from exc
+
+
+def read_states(path: str) -> tuple[int, dict[str, list[Any] | None]]:
+    """``eval --states FILE``: the number of states and each input's column (q, qd, qdd,
+    sigma, tau; None when no state gives it).  InputError for an unreadable file, a file that
+    is not a non-empty list of objects, or an input given for some states but not all."""
+    try:
+        with open(path) as fh:
+            data = json.load(fh)
+    except (OSError, json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise InputError(f"cannot read {path}: {exc}") from exc
+    if not isinstance(data, list) or not data or not all(isinstance(x, dict) for x in data):
+        raise InputError(f"{path} must hold a non-empty list of {{q, qd, qdd}} objects")
+    cols: dict[str, list[Any] | None] = {}
+    for key in ("q", "qd", "qdd", "sigma", "tau"):
+        have = [key in x for x in data]
+        if any(have) and not all(have):
+            raise InputError(f"{path}: '{key}' is given for some states but not all")
+        cols[key] = [x[key] for x in data] if any(have) else None
+    return len(data), cols
+
+
+def parse_complete(text: str) -> tuple[Any, Any]:
+    """``eval --complete JSON``: its q and independent joints (checked by the Model)."""
+    req = load_json_arg(text, "--complete")
+    if not isinstance(req, dict) or set(req) != {"q", "independent"}:
+        raise InputError('--complete wants {"q": [...], "independent": [1-based joints]}')
+    return req["q"], req["independent"]
+
+
+def load_state_args(q: str, qd: str | None, qdd: str | None, sigma: str | None
+                    ) -> tuple[Any, Any, Any, Any]:
+    """``eval --q --qd --qdd --sigma``: one state's JSON lists (None where not given)."""
+    qv = load_json_arg(q, "--q")
+    if not isinstance(qv, list) or (qv and isinstance(qv[0], list)):
+        raise InputError("--q must be one list of joint positions (use --states for many)")
+    qdv, qddv, sigmav = (None if text is None else load_json_arg(text, name)
+                         for text, name in ((qd, "--qd"), (qdd, "--qdd"), (sigma, "--sigma")))
+    return qv, qdv, qddv, sigmav
