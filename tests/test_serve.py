@@ -22,6 +22,7 @@ import pytest
 from click.testing import CliRunner
 
 from robosym import Model, serve
+from robosym.charts import chart_page
 from robosym.cli import cli
 from robosym.loaders import load_mechanism
 from tests.conftest import EXAMPLES, ROOT
@@ -164,7 +165,7 @@ def test_metadata_names_the_model_and_describes_every_table(reduced: str) -> Non
 def test_charts_draw_one_bar_per_pass_and_level(reduced: str) -> None:
     log = _rows(reduced, "pass_log")
     levels = _rows(reduced, "variables_by_level")
-    page = serve.chart_page("t", "scara", log, levels)
+    page = chart_page("t", "scara", log, levels)
     for r in log:
         assert f'<title>mul {r["mul_after"]}</title>' in page
     computed = [r for r in levels if r["type"] == 3]
