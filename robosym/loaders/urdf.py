@@ -1,6 +1,7 @@
 """URDF → :class:`Mechanism`.
 
-Parsed with ``defusedxml`` (DTDs, entities and external references refused).  URDF already
+The elements are read and checked by :mod:`robosym.loaders.urdf_xml` (``defusedxml``: DTDs,
+entities and external references refused); this module builds the tree.  URDF already
 uses robosym's convention: the pose of a child link in its parent link is
 ``Trans(xyz) Rz(yaw) Ry(pitch) Rx(roll) · J(q)`` and the child link frame is the joint frame
 after the motion.
@@ -52,177 +53,32 @@ after the motion.
 
 from __future__ import annotations
 
-import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from xml.etree.ElementTree import Element
 
-import defusedxml
-import defusedxml.ElementTree as DET
 import numpy as np
 
 from robosym.errors import InputError
 from robosym.loaders.common import (
     MAX_LINKS,
     Pose,
-    check_finite,
     check_inertia,
-    check_mass,
     compose,
     numeric_tensor,
     rotation,
-    rpy_matrix,
     structural_warnings,
     translation,
-    unit_axis,
+)
+from robosym.loaders.urdf_xml import (
+    MOVING,
+    Inertial,
+    UrdfJoint,
+    attribute,
+    link_inertial,
+    parse_xml,
+    read_joint,
 )
 from robosym.mechanism import Base, Body, Lin, Mechanism, Mimic, snap_array
-
-MOVING = {"revolute": "revolute", "continuous": "revolute", "prismatic": "prismatic"}
-REFUSED = {
-    "planar": "planar joints are not supported; model them as two prismatic and one revolute joint",
-}
-
-
-@dataclass
-class _Inertial:
-    """Mass, COM and inertia about the COM, numeric, in some frame."""
-
-    mass: float = 0.0
-    com: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    inertia: np.ndarray = field(default_factory=lambda: np.zeros((3, 3)))
-    declared: bool = True  # False: the link has no <inertial> element
-
-
-@dataclass(frozen=True)
-class _Joint:
-    name: str
-    kind: str
-    parent: str
-    child: str
-    rotation: np.ndarray
-    xyz: np.ndarray
-    axis: np.ndarray
-    dynamics: tuple[float, float] = (0.0, 0.0)  # <dynamics damping= friction=>: Fv, Fc
-    mimic: tuple[str, float, float] | None = None  # (source joint, multiplier, offset)
-    limit: bool = False  # a <limit> with a value (ignored: not part of the dynamic model)
-
-
-# ---------------------------------------------------------------------------------------------
-# XML
-
-
-def parse_xml(text: str) -> Element:
-    try:
-        root: Element = DET.fromstring(text, forbid_dtd=True)
-        return root
-    except defusedxml.DefusedXmlException as e:
-        raise InputError(
-            f"URDF refused: {type(e).__name__} (DTDs and entities are not allowed)"
-        ) from None
-    except ET.ParseError as e:
-        raise InputError(f"XML syntax error: {e}") from None
-
-
-def _floats(text: str | None, n: int, default: tuple[float, ...], where: str) -> np.ndarray:
-    if text is None:
-        return np.array(default, dtype=float)
-    parts = text.split()
-    if len(parts) != n:
-        raise InputError(f"{where}: expected {n} numbers, got {text!r}")
-    try:
-        values = [float(p) for p in parts]
-    except ValueError:
-        raise InputError(f"{where}: {text!r} is not a list of numbers") from None
-    return np.array([check_finite(v, where) for v in values])
-
-
-def _attr(el: Element, name: str, where: str) -> str:
-    value = el.get(name)
-    if value is None or not value.strip():
-        raise InputError(f"{where}: missing attribute {name!r}")
-    return value.strip()
-
-
-def _origin(el: Element, where: str) -> tuple[np.ndarray, np.ndarray]:
-    """(rotation, xyz) of an ``<origin>`` child (identity when absent)."""
-    o = el.find("origin")
-    if o is None:
-        return np.eye(3), np.zeros(3)
-    xyz = _floats(o.get("xyz"), 3, (0.0, 0.0, 0.0), f"{where} origin xyz")
-    rpy = _floats(o.get("rpy"), 3, (0.0, 0.0, 0.0), f"{where} origin rpy")
-    return rpy_matrix(rpy), snap_array(xyz)
-
-
-def _link_inertial(link: Element, where: str) -> _Inertial:
-    """The inertial data of a link in the link frame (checked once merged, see _finish)."""
-    el = link.find("inertial")
-    if el is None:
-        return _Inertial(declared=False)
-    R, xyz = _origin(el, f"{where} inertial")
-    m_el = el.find("mass")
-    mass = (
-        0.0
-        if m_el is None
-        else float(_floats(_attr(m_el, "value", f"{where} mass"), 1, (), f"{where} mass")[0])
-    )
-    check_mass(mass, f"{where} mass")
-    i_el = el.find("inertia")
-    I = np.zeros((3, 3))
-    if i_el is not None:
-        v = {
-            k: float(_floats(i_el.get(k, "0"), 1, (), f"{where} inertia {k}")[0])
-            for k in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")
-        }
-        I = np.array(
-            [
-                [v["ixx"], v["ixy"], v["ixz"]],
-                [v["ixy"], v["iyy"], v["iyz"]],
-                [v["ixz"], v["iyz"], v["izz"]],
-            ]
-        )
-    return _Inertial(mass, xyz, R @ I @ R.T)
-
-
-def _joint(el: Element, where: str) -> _Joint:
-    name = _attr(el, "name", where)
-    where = f"joint {name!r}"
-    kind = _attr(el, "type", where)
-    if kind in REFUSED:
-        raise InputError(f"{where}: {REFUSED[kind]}")
-    if kind not in MOVING and kind not in ("fixed", "floating"):
-        raise InputError(f"{where}: unknown joint type {kind!r}")
-    mimic = None
-    mimic_el = el.find("mimic")
-    if mimic_el is not None:
-        source = _attr(mimic_el, "joint", f"{where} mimic")
-        k = float(_floats(mimic_el.get("multiplier"), 1, (1.0,), f"{where} mimic multiplier")[0])
-        o = float(_floats(mimic_el.get("offset"), 1, (0.0,), f"{where} mimic offset")[0])
-        if k == 0.0 and kind in MOVING:
-            raise InputError(f"{where}: mimic multiplier 0 makes the joint fixed; declare it "
-                             "fixed")
-        mimic = (source, k, o)
-    parent, child = el.find("parent"), el.find("child")
-    if parent is None or child is None:
-        raise InputError(f"{where}: needs <parent link=...> and <child link=...>")
-    R, xyz = _origin(el, where)
-    axis_el = el.find("axis")
-    raw_axis = _floats(
-        None if axis_el is None else axis_el.get("xyz"), 3, (1.0, 0.0, 0.0), f"{where} axis"
-    )
-    axis = unit_axis(raw_axis, where) if kind in MOVING else np.array([1.0, 0.0, 0.0])
-    if kind == "floating" and mimic is not None:
-        raise InputError(f"{where}: a floating joint cannot mimic another")
-    return _Joint(
-        name, kind, _attr(parent, "link", where), _attr(child, "link", where), R, xyz, axis,
-        _dynamics(el, where) if kind in MOVING else (0.0, 0.0), mimic,
-        _has_limit(el) if kind in MOVING else False,
-    )
-
-
-def _has_limit(el: Element) -> bool:
-    lim = el.find("limit")
-    return lim is not None and any(lim.get(k) is not None
-                                   for k in ("lower", "upper", "effort", "velocity"))
 
 
 def _summary(what: str, items: list[str]) -> str:
@@ -231,26 +87,11 @@ def _summary(what: str, items: list[str]) -> str:
     return f"{what}: {shown}"
 
 
-def _dynamics(el: Element, where: str) -> tuple[float, float]:
-    """``<dynamics damping=.. friction=..>``: (viscous Fv, Coulomb Fc), absent values 0."""
-    d = el.find("dynamics")
-    if d is None:
-        return (0.0, 0.0)
-    out = []
-    for k in ("damping", "friction"):
-        v = d.get(k)
-        x = 0.0 if v is None else float(_floats(v.strip(), 1, (), f"{where} dynamics {k}")[0])
-        if x < 0:
-            raise InputError(f"{where}: <dynamics {k}={v}> is negative")
-        out.append(x)
-    return (out[0], out[1])
-
-
 # ---------------------------------------------------------------------------------------------
 # Tree
 
 
-def _root(links: list[str], joints: list[_Joint]) -> str:
+def _root(links: list[str], joints: list[UrdfJoint]) -> str:
     """The unique root link, with multiple parents, unknown links and cycles refused."""
     known = set(links)
     parent_joint: dict[str, str] = {}
@@ -290,9 +131,9 @@ def _root(links: list[str], joints: list[_Joint]) -> str:
     return roots[0]
 
 
-def _children(joints: list[_Joint]) -> dict[str, list[_Joint]]:
+def _children(joints: list[UrdfJoint]) -> dict[str, list[UrdfJoint]]:
     """Child joints of each link in Pinocchio's order (by joint name, byte order)."""
-    out: dict[str, list[_Joint]] = {}
+    out: dict[str, list[UrdfJoint]] = {}
     for j in joints:
         out.setdefault(j.parent, []).append(j)
     for v in out.values():
@@ -300,22 +141,22 @@ def _children(joints: list[_Joint]) -> dict[str, list[_Joint]]:
     return out
 
 
-def _combine(parts: list[_Inertial]) -> _Inertial:
+def _combine(parts: list[Inertial]) -> Inertial:
     """Parallel-axis sum of inertial data given in one frame."""
     mass = sum(p.mass for p in parts)
     if mass <= 0.0:
-        return _Inertial(0.0, np.zeros(3), sum((p.inertia for p in parts), np.zeros((3, 3))))
+        return Inertial(0.0, np.zeros(3), sum((p.inertia for p in parts), np.zeros((3, 3))))
     com = sum((p.mass * p.com for p in parts), np.zeros(3)) / mass
     inertia = np.zeros((3, 3))
     for p in parts:
         d = p.com - com
         inertia += p.inertia + p.mass * (float(d @ d) * np.eye(3) - np.outer(d, d))
-    return _Inertial(mass, com, inertia)
+    return Inertial(mass, com, inertia)
 
 
-def _move(part: _Inertial, R: np.ndarray, p: np.ndarray) -> _Inertial:
+def _move(part: Inertial, R: np.ndarray, p: np.ndarray) -> Inertial:
     """Inertial data expressed in a frame where the original frame has pose (R, p)."""
-    return _Inertial(part.mass, R @ part.com + p, R @ part.inertia @ R.T)
+    return Inertial(part.mass, R @ part.com + p, R @ part.inertia @ R.T)
 
 
 def _numeric_pose(pose: Pose) -> tuple[np.ndarray, np.ndarray]:
@@ -334,14 +175,14 @@ def mechanism_from_urdf(root_el: Element, text: str) -> Mechanism:
     if len(link_els) > MAX_LINKS:
         raise InputError(f"too many links ({len(link_els)} > {MAX_LINKS})")
     links: list[str] = []
-    inertials: dict[str, _Inertial] = {}
+    inertials: dict[str, Inertial] = {}
     for k, el in enumerate(link_els):
-        lname = _attr(el, "name", f"link #{k + 1}")
+        lname = attribute(el, "name", f"link #{k + 1}")
         if lname in inertials:
             raise InputError(f"duplicate link name {lname!r}")
         links.append(lname)
-        inertials[lname] = _link_inertial(el, f"link {lname!r}")
-    joints = [_joint(el, f"joint #{k + 1}") for k, el in enumerate(root_el.findall("joint"))]
+        inertials[lname] = link_inertial(el, f"link {lname!r}")
+    joints = [read_joint(el, f"joint #{k + 1}") for k, el in enumerate(root_el.findall("joint"))]
     seen: set[str] = set()
     for j in joints:
         if j.name in seen:
@@ -398,12 +239,12 @@ def _count(k: int, noun: str) -> str:
     return f"{k} {noun}" + ("" if k == 1 else "s")
 
 
-def _carries_mass(part: _Inertial) -> bool:
+def _carries_mass(part: Inertial) -> bool:
     return part.mass > 0.0 or bool(np.any(part.inertia))
 
 
-def _floating_joint(root: str, joints: list[_Joint], children: dict[str, list[_Joint]]
-                    ) -> _Joint | None:
+def _floating_joint(root: str, joints: list[UrdfJoint], children: dict[str, list[UrdfJoint]]
+                    ) -> UrdfJoint | None:
     """The floating joint of the root link, if any (one at most, no other moving joint
     below the root link outside it)."""
     free = [j for j in joints if j.kind == "floating"]
@@ -424,7 +265,7 @@ def _floating_joint(root: str, joints: list[_Joint], children: dict[str, list[_J
     return j
 
 
-def _mimics(joints: list[_Joint], moving: list[str], warnings: list[str]) -> list[Mimic]:
+def _mimics(joints: list[UrdfJoint], moving: list[str], warnings: list[str]) -> list[Mimic]:
     """The mimic couplings of the moving joints (``moving``: joint names in body order).
 
     A chain m → s → t (m mimics s, s mimics t) is resolved:
@@ -461,24 +302,24 @@ class _Draft:
     """A body before its merged inertial data are known."""
 
     name: str
-    joint: _Joint
+    joint: UrdfJoint
     parent: int
     origin: Pose
     links: list[str] = field(default_factory=list)  # its link, then the links fixed to it
 
 
 def _walk(
-    root: str, children: dict[str, list[_Joint]], inertials: dict[str, _Inertial]
-) -> tuple[list[_Draft], list[list[_Inertial]], tuple[list[str], list[_Inertial]]]:
+    root: str, children: dict[str, list[UrdfJoint]], inertials: dict[str, Inertial]
+) -> tuple[list[_Draft], list[list[Inertial]], tuple[list[str], list[Inertial]]]:
     """Depth-first walk in Pinocchio's order; moving joints are numbered as they are reached,
     fixed joints merge their child link into the body that carries their parent link."""
     identity: Pose = (np.eye(3), (Lin(), Lin(), Lin()))
     bodies: list[_Draft] = []
-    parts: list[list[_Inertial]] = []
-    base_parts: list[_Inertial] = [inertials[root]]  # the root link and the links fixed to it
+    parts: list[list[Inertial]] = []
+    base_parts: list[Inertial] = [inertials[root]]  # the root link and the links fixed to it
     base_links: list[str] = [root]
     # (joint, body carrying the joint's parent link (-1: base), pose of that link in the body)
-    stack: list[tuple[_Joint, int, Pose]] = [
+    stack: list[tuple[UrdfJoint, int, Pose]] = [
         (j, -1, identity) for j in reversed(children.get(root, []))
     ]
     while stack:
@@ -504,7 +345,7 @@ def _walk(
     return bodies, parts, (base_links, base_parts)
 
 
-def _finish(draft: _Draft, inertial: _Inertial, warnings: list[str]) -> Body:
+def _finish(draft: _Draft, inertial: Inertial, warnings: list[str]) -> Body:
     where = f"link {draft.name!r}"
     if len(draft.links) > 1:
         where += " (with the fixed links " + ", ".join(map(repr, draft.links[1:])) + " merged)"
@@ -530,7 +371,7 @@ def _finish(draft: _Draft, inertial: _Inertial, warnings: list[str]) -> Body:
     )
 
 
-def _base(name: str, inertial: _Inertial) -> Base:
+def _base(name: str, inertial: Inertial) -> Base:
     """The root link's merged inertial data (used when the base floats)."""
     return Base(name, Lin.of(inertial.mass), (
         Lin.of(float(inertial.com[0])), Lin.of(float(inertial.com[1])),
