@@ -13,8 +13,8 @@ from __future__ import annotations
 
 import os
 import sqlite3
-from collections.abc import Iterator
-from contextlib import contextmanager
+from collections.abc import Callable, Iterator
+from contextlib import AbstractContextManager, contextmanager
 from pathlib import Path
 
 from alembic import command
@@ -367,6 +367,11 @@ def open_engine(db: str, *, write: bool) -> Engine:
             "run 'robosym upgrade'"
         )
     return engine
+
+
+# A Model's transaction factory (robosym.model.Model.session): open_session(write=False) is
+# one transaction; the library functions that take one open and close their own.
+OpenSession = Callable[..., AbstractContextManager[Session]]
 
 
 @contextmanager

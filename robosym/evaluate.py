@@ -33,10 +33,10 @@ from sqlalchemy.orm import Session
 
 from robosym import quantities, steps
 from robosym import schema as t
+from robosym.database import OpenSession
 from robosym.errors import InputError
 from robosym.forward_dynamics import forward_dynamics
 from robosym.graph import COMPUTED, CONSTANT, PARAMETER, CalculatingGraph, Element, reachable
-from robosym.runner import OpenSession
 from robosym.states import (
     State,
     chunks,

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from contextlib import AbstractContextManager
 from typing import Any
 
 import numpy as np
@@ -20,11 +19,10 @@ from sqlalchemy.orm import Session
 
 from robosym import phases as ph
 from robosym import records, steps, store
+from robosym.database import OpenSession
 from robosym.errors import InputError, PhaseError
 from robosym.opcount import OpCount
 from robosym.results import BaseResult, StepResult
-
-OpenSession = Callable[..., AbstractContextManager[Session]]
 
 
 def run_step(open_session: OpenSession, model: str | None, command: str,
