@@ -33,7 +33,9 @@ from robosym.terminal import (
 
 
 def print_form(r: FormResult, out: Progress) -> None:
-    out.echo(f"formed the model of {r.name}: {len(r.joints)} joints ({', '.join(r.joints)})")
+    what = (f"{len(r.joints)} velocity coordinates (the base twist's 6 and {len(r.joints) - 6} "
+            "joints)" if r.floating else f"{len(r.joints)} joints")
+    out.echo(f"formed the model of {r.name}: {what} ({', '.join(r.joints)})")
     out.echo("  base: floating (Pinocchio's free-flyer: q = position, quaternion x y z w, "
              "joints)" if r.floating else
              "  base: fixed to the world (--floating for a free-flying base)")

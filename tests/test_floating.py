@@ -224,9 +224,12 @@ def test_cli_floating_form_and_eval(tmp_path: Path) -> None:
     res = run(cli, ["form", str(EXAMPLES / "planar_2r.yaml"), "--floating", "--db", db])
     assert res.exit_code == 0, res.output
     assert "base: floating" in res.output  # form says which base the model has
+    # it counts coordinates, not joints: the base twist's 6 and the arm's 2
+    assert "8 velocity coordinates (the base twist's 6 and 2 joints)" in res.output
     fixed = run(cli, ["form", str(EXAMPLES / "planar_2r.yaml"), "--db",
                       f"sqlite:///{tmp_path / 'fixed.db'}"])
     assert fixed.exit_code == 0 and "base: fixed to the world (--floating" in fixed.output
+    assert "formed the model of planar_2r: 2 joints (" in fixed.output
     res = run(cli, ["eval", "--db", db, "--q", "[0, 0]"])
     assert res.exit_code == 2
     assert "q must have 9 entries per state" in res.output
