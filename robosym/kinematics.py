@@ -18,6 +18,7 @@ from . import poly as P
 from .errors import InputError
 from .floating import RootInputs
 from .graph_builder import GraphBuilder, Mat3, Poly, Vec3
+from .joint_rotation import Rotation, constant_rotation, revolute_z_rotation
 from .mechanism import Base, Body, Lin, Mechanism, snap_array
 from .numeric import skew
 
@@ -60,13 +61,16 @@ def joint_inputs(b: GraphBuilder, mech: Mechanism) -> JointInputs:
 
 @dataclass
 class Kinematics:
-    """Per body (0-based): Q = ᵖRᵢ (entries atoms), r = origin of i in p (atoms), axis, kind."""
+    """Per body (0-based): Q = ᵖRᵢ (entries atoms), r = origin of i in p (atoms), axis, kind;
+    ``rot``: the same Q as a product of cheap factors (:mod:`robosym.joint_rotation`), which
+    the recursive P and the CRBA apply instead of the dense entries."""
 
     Q: list[Mat3]
     r: list[Vec3]
     axis: list[np.ndarray]
     kind: list[str]
     params: dict[str, float]
+    rot: list[Rotation]
 
 
 def joint_kinematics(b: GraphBuilder, mech: Mechanism, sc: list[tuple[int, int] | int]
@@ -76,9 +80,12 @@ def joint_kinematics(b: GraphBuilder, mech: Mechanism, sc: list[tuple[int, int] 
     Revolute about the unit axis a, with K = [a]× and the origin rotation R_o:
         Q = R_o·(I + S·K + (1 − C)·K²) = (R_o + R_o K²) + S·R_o K − C·R_o K²,  r = t;
     prismatic along a:  Q = R_o,  r = t + R_o·a·qᵢ.  ``sc[i]`` holds the codes (S, C) or q.
+    A revolute joint about z also gets Q = R_z(α) R_x(β) R_z(q + γ) (``rot``).
     """
     Qs: list[Mat3] = []
     rs: list[Vec3] = []
+    rots: list[Rotation] = []
+    z = np.array([0.0, 0.0, 1.0])
     params = mech.parameters
     for i, body in enumerate(mech.bodies):
         Ro = np.asarray(body.origin_rotation, dtype=float)
@@ -99,6 +106,8 @@ def joint_kinematics(b: GraphBuilder, mech: Mechanism, sc: list[tuple[int, int] 
                     row.append(b.node(e, f"R{i + 1}_{r + 1}{c + 1}"))
                 rows.append(tuple(row))
             Qs.append(tuple(rows))  # type: ignore[arg-type]
+            rots.append(revolute_z_rotation(b, Ro, S, C, str(i + 1))
+                        if np.array_equal(a, z) else Rotation((Qs[-1],)))
             rs.append(tuple(b.node(t[r], f"r{i + 1}{'xyz'[r]}") for r in range(3)))  # type: ignore[arg-type]
         else:
             qv = sc[i]
@@ -106,6 +115,7 @@ def joint_kinematics(b: GraphBuilder, mech: Mechanism, sc: list[tuple[int, int] 
                 raise RuntimeError(f"joint {i + 1}: a prismatic joint has one input, q")
             Ra = snap_array(Ro @ a)
             Qs.append(tuple(tuple(P.const(Ro[r, c]) for c in range(3)) for r in range(3)))  # type: ignore[arg-type]
+            rots.append(Rotation(constant_rotation(Ro)))
             comps = []
             for r in range(3):
                 e = dict(t[r])
@@ -113,7 +123,7 @@ def joint_kinematics(b: GraphBuilder, mech: Mechanism, sc: list[tuple[int, int] 
                 comps.append(b.node(e, f"r{i + 1}{'xyz'[r]}"))
             rs.append(tuple(comps))  # type: ignore[arg-type]
     return Kinematics(Qs, rs, [np.asarray(x.axis, dtype=float) for x in mech.bodies],
-                      [x.joint_kind for x in mech.bodies], dict(params))
+                      [x.joint_kind for x in mech.bodies], dict(params), rots)
 
 
 def inertial_polys(body: Body | Base, lin: Callable[[Lin], Poly]

@@ -84,6 +84,7 @@ from .graph_builder import (
     cvec,
     nonzero,
 )
+from .link_frames import customised_frames
 from .kinematics import JointInputs, Kinematics, body_inertia, joint_inputs, joint_kinematics
 from .mechanism import Mechanism, snap_array
 from .mimic import MIMIC_MODES, couple_elements, independent, mimic_inputs
@@ -458,6 +459,12 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
     root = root_inputs(b) if mech.floating else None
     inputs = mimic_inputs(b, mech) if mech.mimics else joint_inputs(b, mech)
     inputs.root = root
+    # Formation in Khalil's customised frames (robosym.link_frames): z along each joint
+    # axis, x along the common normal; the torques do not depend on the frames, the poses
+    # and Jacobians of the links (form_frames) do, so those keep the given frames.
+    given = mech
+    if not symbolic_inertia:
+        mech = customised_frames(mech)
     kin = joint_kinematics(b, mech, inputs.sc)
     grav = snap_array(-np.asarray(mech.gravity, dtype=float))
     W, WD, VD = forward_recursion(b, mech, kin, grav, root)
@@ -489,7 +496,9 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
                          "a mechanism with coupled mimic joints yet; use --mimic independent")
     if coriolis_matrix:
         form_Cm(b, inputs, codes[1], elements)
-    form_frames(b, mech, kin, frames, elements)
+    if frames:
+        form_frames(b, given, kin if given is mech else joint_kinematics(b, given, inputs.sc),
+                    frames, elements)
     if forward_dynamics:
         form_FD(b, mech, kin, inputs, grav, symbolic_inertia, elements, codes[3], F_code)
     if mech.mimics:

@@ -57,7 +57,7 @@ def recursive_tau(b: GraphBuilder, mech: Mechanism, kin: Kinematics, qd: list[in
     VD: list[Vec3] = []
     Z: Vec3 = ({}, {}, {})
     for i, body in enumerate(mech.bodies):
-        Q, r, ax = kin.Q[i], kin.r[i], kin.axis[i]
+        r, ax = kin.r[i], kin.axis[i]
         parent = body.parent
         nm = str(i + 1)
         if parent < 0 and base is not None:
@@ -75,12 +75,10 @@ def recursive_tau(b: GraphBuilder, mech: Mechanism, kin: Kinematics, qd: list[in
                 cross_into(u, w_p, r)
                 cross_into(X, w_p, vnode(b, u, f"wr{nm}"))
         Xn = vnode(b, X, f"X{nm}")
-        wq: list[Poly] = [{}, {}, {}]
-        matvec_into(wq, Q, w_p, True)
-        wd: list[Poly] = [{}, {}, {}]
-        matvec_into(wd, Q, wd_p, True)
-        vd: list[Poly] = [{}, {}, {}]
-        matvec_into(vd, Q, Xn, True)
+        rot = kin.rot[i]
+        wq = rot.apply(b, w_p, f"wp{nm}", True)
+        wd = rot.apply(b, wd_p, f"wdp{nm}", True)
+        vd = rot.apply(b, Xn, f"Xp{nm}", True)
         aqd = scaled(P.var(qd[i]), ax)
         aqdd = scaled(P.var(qdd[i]), ax) if qdd is not None else Z
         if kin.kind[i] == "revolute":
@@ -155,12 +153,11 @@ def _body_wrench(b: GraphBuilder, inertia: tuple[Poly, Vec3, Mat3], w_i: Vec3, w
 def _add_child(b: GraphBuilder, kin: Kinematics, F: list[Poly], N: list[Poly], c: int,
                f_c: Vec3, n_c: Vec3) -> None:
     """F += Q_c f_c,  N += Q_c n_c + r_c × Q_c f_c."""
-    fc: list[Poly] = [{}, {}, {}]
-    matvec_into(fc, kin.Q[c], f_c, False)
-    fcn = vnode(b, fc, f"Qf{c + 1}")
+    rot = kin.rot[c]
+    fcn = vnode(b, rot.apply(b, f_c, f"Qf{c + 1}_", False), f"Qf{c + 1}")
     vadd_into(F, fcn)
     cross_into(N, kin.r[c], fcn)
-    matvec_into(N, kin.Q[c], n_c, False)
+    vadd_into(N, rot.apply(b, n_c, f"Qn{c + 1}_", False))
 
 
 def _root_motion(b: GraphBuilder, root: RootInputs, grav: np.ndarray) -> tuple[Vec3, Vec3, Vec3]:
