@@ -27,47 +27,31 @@ operations.
 
 from __future__ import annotations
 
+import numpy as np
+
 from . import poly as P
-from .graph_builder import GraphBuilder, Mat3, Poly, Vec3, cross_into, dot, matvec_into, vnode
+from .graph_builder import (
+    GraphBuilder,
+    Mat3,
+    Poly,
+    Vec3,
+    cross_into,
+    cvec,
+    dot,
+    matvec_into,
+    vnode,
+)
+from .joint_rotation import sym_node
 from .kinematics import Kinematics, body_inertia
 from .mechanism import Mechanism
 
 
-def _sym_node(b: GraphBuilder, raw: list[list[Poly]], name: str) -> Mat3:
-    """A symmetric 3×3 of raw polynomials (upper triangle used) as atoms."""
-    out: list[list[Poly]] = [[{}, {}, {}] for _ in range(3)]
-    for r in range(3):
-        for c in range(r, 3):
-            x = b.node(raw[r][c], f"{name}{'xyz'[r]}{'xyz'[c]}") if raw[r][c] else {}
-            out[r][c] = out[c][r] = x
-    return tuple(tuple(row) for row in out)  # type: ignore[return-value]
-
-
-def _congruence(b: GraphBuilder, Q: Mat3, I: Mat3, name: str) -> list[list[Poly]]:
-    """Q I Qᵀ (I symmetric) as raw polynomials, upper triangle: M = Q I as atoms first."""
-    M: list[list[Poly]] = [[{}, {}, {}] for _ in range(3)]
-    for r in range(3):
-        for c in range(3):
-            acc: Poly = {}
-            for k in range(3):
-                if Q[r][k] and I[k][c]:
-                    P.mul_into(acc, Q[r][k], I[k][c])
-            M[r][c] = b.node(acc, f"{name}M{'xyz'[r]}{'xyz'[c]}") if acc else {}
-    out: list[list[Poly]] = [[{}, {}, {}] for _ in range(3)]
-    for r in range(3):
-        for c in range(r, 3):
-            acc = {}
-            for k in range(3):
-                if M[r][k] and Q[c][k]:
-                    P.mul_into(acc, M[r][k], Q[c][k])
-            out[r][c] = acc
-    return out
-
-
-def crba_H(b: GraphBuilder, mech: Mechanism, kin: Kinematics, symbolic_inertia: bool
-           ) -> dict[tuple[int, int], Poly]:
+def crba_H(b: GraphBuilder, mech: Mechanism, kin: Kinematics, symbolic_inertia: bool,
+           grav: np.ndarray | None = None
+           ) -> tuple[dict[tuple[int, int], Poly], dict[int, Poly]]:
     """{(i, j): Hᵢⱼ} for i ≤ j (0-based, only the nonzero ones) as raw polynomials over the
-    builder's atoms (the caller defines the elements)."""
+    builder's atoms (the caller defines the elements), and with ``grav`` (−gravity in the
+    base frame) {i: Gᵢ} from the same composites (:func:`composite_G`), else {}."""
     n = mech.n
     mc: list[Poly] = [{} for _ in range(n)]
     hc: list[Vec3] = [({}, {}, {}) for _ in range(n)]
@@ -85,15 +69,13 @@ def crba_H(b: GraphBuilder, mech: Mechanism, kin: Kinematics, symbolic_inertia: 
         mi, hi, Ii = raw_m[i], raw_h[i], raw_I[i]
         mc[i] = b.node(mi, f"mc{nm}")
         hc[i] = vnode(b, hi, f"hc{nm}")
-        Ic[i] = Ici = _sym_node(b, Ii, f"Ic{nm}")
+        Ic[i] = Ici = sym_node(b, Ii, f"Ic{nm}")
         parent = mech.bodies[i].parent
         if parent < 0:
             continue
         # Fold the composite of i into its parent's raw sums (parent axes).
-        Q, r = kin.Q[i], kin.r[i]
-        hp: list[Poly] = [{}, {}, {}]
-        matvec_into(hp, Q, hc[i], False)
-        hpn = vnode(b, hp, f"hq{nm}")
+        rot, r = kin.rot[i], kin.r[i]
+        hpn = vnode(b, rot.apply(b, hc[i], f"hq{nm}_", False), f"hq{nm}")
         pm, ph, pI = raw_m[parent], raw_h[parent], raw_I[parent]
         P.add_into(pm, mc[i])
         for c in range(3):
@@ -101,7 +83,7 @@ def crba_H(b: GraphBuilder, mech: Mechanism, kin: Kinematics, symbolic_inertia: 
                 P.add_into(ph[c], hpn[c])
             if r[c] and mc[i]:
                 P.mul_into(ph[c], mc[i], r[c])
-        QIQ = _congruence(b, Q, Ici, f"Ic{nm}q")
+        QIQ = rot.congruence(b, Ici, f"Ic{nm}q")
         rr = dot(r, r)
         rh = dot(r, hpn)
         for a in range(3):
@@ -149,13 +131,34 @@ def crba_H(b: GraphBuilder, mech: Mechanism, kin: Kinematics, symbolic_inertia: 
             parent = mech.bodies[i].parent
             if parent < 0:
                 break
-            Q, r = kin.Q[i], kin.r[i]
-            f = [{}, {}, {}]
-            matvec_into(f, Q, fv, False)
-            fq = vnode(b, f, f"Fq{nm}")
-            nn = [{}, {}, {}]
-            matvec_into(nn, Q, nv, False)
+            rot, r = kin.rot[i], kin.r[i]
+            fq = vnode(b, rot.apply(b, fv, f"Fq{nm}_", False), f"Fq{nm}")
+            nn = rot.apply(b, nv, f"Nq{nm}_", False)
             cross_into(nn, r, fq)
             f = [dict(x) for x in fq]
             i = parent
-    return H
+    return H, (composite_G(b, mech, kin, mc, hc, grav) if grav is not None else {})
+
+
+def composite_G(b: GraphBuilder, mech: Mechanism, kin: Kinematics, mc: list[Poly],
+                hc: list[Vec3], grav: np.ndarray) -> dict[int, Poly]:
+    """Gᵢ from the composites: at rest every body of the subtree of i has the acceleration
+    v̇ = −gravity, so the wrench about i's origin is (mᶜᵢ v̇, hᶜᵢ × v̇) and
+    Gᵢ = aᵢ·(hᶜᵢ × v̇ᵢ) (revolute) or mᶜᵢ aᵢ·v̇ᵢ (prismatic), v̇ᵢ = Qᵢᵀ v̇ₚ in i's axes."""
+    acc: list[Vec3] = []
+    G: dict[int, Poly] = {}
+    for i, body in enumerate(mech.bodies):
+        nm = str(i + 1)
+        vp = cvec(grav) if body.parent < 0 else acc[body.parent]
+        v = vnode(b, kin.rot[i].apply(b, vp, f"g{nm}_", True), f"g{nm}")
+        acc.append(v)
+        a = [P.const(float(x)) if x != 0.0 else {} for x in kin.axis[i]]
+        if kin.kind[i] == "revolute":
+            t: list[Poly] = [{}, {}, {}]
+            cross_into(t, hc[i], v)
+            g = dot(t, a)
+        else:
+            g = P.mul(mc[i], dot(a, v)) if mc[i] else {}
+        if g:
+            G[i] = g
+    return G

@@ -303,11 +303,13 @@ def form_C(b: GraphBuilder, tau: Tau, elements: list[Element]
     return C_code
 
 
-def form_G(b: GraphBuilder, tau: Tau, elements: list[Element]) -> dict[int, int]:
-    """hGᵢ = Gᵢ = τᵢ["g"] (gravity enters through v̇₀ = −gravity)."""
+def form_G(b: GraphBuilder, tau: Tau, elements: list[Element],
+           crba: dict[int, Poly] | None = None) -> dict[int, int]:
+    """hGᵢ = Gᵢ = τᵢ["g"] (gravity enters through v̇₀ = −gravity); ``crba``: Gᵢ from the
+    composite first moments instead (:func:`robosym.crba_form.composite_G`)."""
     G_code: dict[int, int] = {}
     for i in range(len(tau)):
-        t = tau[i].get(GRAVITY)
+        t = crba.get(i) if crba is not None else tau[i].get(GRAVITY)
         if t:
             G_code[i] = b.element(elements, "G", (i, 0, 0), t, f"G{i + 1}", f"G{i + 1}")
     return G_code
@@ -474,15 +476,15 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
     elements: list[Element] = []
     # H by the composite-rigid-body recursion (robosym.crba_form); a floating base's H is
     # read off the Newton–Euler torques (the CRBA's root stage is not written)
-    crba = (crba_H(b, mech, kin, symbolic_inertia)
-            if h_form == "crba" and not mech.floating else None)
+    crba, crba_g = (crba_H(b, mech, kin, symbolic_inertia, grav)
+                    if h_form == "crba" and not mech.floating else (None, None))
     if crba is not None:  # the armature on H's diagonal (add_armature put it in the torques)
         for j, (ia, _, _, _) in enumerate(joint):
             if ia:
                 entry = crba.setdefault((j, j), {})
                 P.add_into(entry, ia)
     codes: ElementCodes = (form_H(b, tau, elements, crba), form_C(b, tau, elements),
-                           form_G(b, tau, elements), form_B(b, kin, mech, elements))
+                           form_G(b, tau, elements, crba_g), form_B(b, kin, mech, elements))
     off = mech.v_offset  # joint j is coordinate off + j (6 + j with a floating base)
     F_code = friction.form_F(b, mech, inputs, joint, elements, off)
     extra: list[Poly] = [{} for _ in range(off)]
