@@ -255,7 +255,8 @@ def revolute_z_rotation(b: GraphBuilder, Ro: np.ndarray, S: int, C: int, nm: str
                         ) -> Rotation:
     """Q = R_o R_z(q) for a revolute joint about z with inputs S = sin q, C = cos q."""
     al, be, ga = zxz(Ro)
-    head = tuple(t for t in (const_turn(2, al), const_turn(0, be)) if t is not None)
+    head: tuple[Factor, ...] = tuple(t for t in (const_turn(2, al), const_turn(0, be))
+                                     if t is not None)
     A = snap_array(elementary(2, al) @ elementary(0, be))
     if head and vector_cost((const_matrix(A),)) < vector_cost(head):
         head = (const_matrix(A),)
@@ -267,7 +268,7 @@ def revolute_z_rotation(b: GraphBuilder, Ro: np.ndarray, S: int, C: int, nm: str
     P.add_term_into(Cp, (C,), cg)
     P.add_term_into(Cp, (S,), -sg)
     joint = Turn(2, b.node(Cp, f"Cq{nm}"), b.node(Sp, f"Sq{nm}"))
-    return Rotation(head + (joint,))
+    return Rotation((*head, joint))
 
 
 def check(rot: Rotation, values: dict[int, float]) -> np.ndarray:

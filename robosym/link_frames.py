@@ -30,6 +30,7 @@ from .joint_rotation import elementary, zxz
 from .mechanism import Body, Closure, Lin, Mechanism, lin_matvec, lin_rotate_tensor, snap_array
 
 _EPS = 1e-9
+_W_ORIGIN = 2  # an origin component costs more than a centre-of-mass one (X, r × f, CRBA)
 
 
 def customisable(mech: Mechanism) -> bool:
@@ -55,7 +56,8 @@ def _to_z(a: np.ndarray) -> np.ndarray:
     k = k / s
     K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
     c = float(a[2])
-    return np.eye(3) + s * K + (1.0 - c) * (K @ K)
+    U: np.ndarray = np.eye(3) + s * K + (1.0 - c) * (K @ K)
+    return U
 
 
 def _normal(u: np.ndarray, t: np.ndarray, v: np.ndarray) -> tuple[np.ndarray | None, float]:
@@ -106,7 +108,7 @@ def customised_frames(mech: Mechanism) -> Mechanism:
             Up = U[body.parent] if body.parent >= 0 else np.eye(3)
             phi = -zxz(Up.T @ Ro[i] @ U0)[2]
         U.append(snap_array(U0 @ elementary(2, phi)))
-    o = [shift[i] * axes[i] for i in range(n)]
+    o = _choose_origins(mech, U, axes, t, Ro, shift)
 
     def frame(k: int) -> tuple[np.ndarray, np.ndarray]:
         return (U[k], o[k]) if k >= 0 else (np.eye(3), np.zeros(3))
@@ -136,3 +138,43 @@ def customised_frames(mech: Mechanism) -> Mechanism:
             rotation_b=snap_array(Ub.T @ cl.rotation_b),
             translation_b=lin_matvec(Ub.T, [Lin.of(float(x)) for x in tb])))
     return replace(mech, bodies=bodies, closures=closures)
+
+
+def _choose_origins(mech: Mechanism, U: list[np.ndarray], axes: list[np.ndarray],
+                    t: list[np.ndarray], Ro: list[np.ndarray], foot: list[float]
+                    ) -> list[np.ndarray]:
+    """o_i on each joint axis: at the foot of the common normal with the parent's axis
+    (r = (a, 0, d)) or where the body's frame was, whichever leaves fewer nonzero
+    components in the origins (weight 2) and centres of mass (coordinate descent, two
+    sweeps; a tie keeps the foot)."""
+    n = mech.n
+    com = [np.array([x.const for x in b.com]) for b in mech.bodies]
+    shift = [0.0] * n
+
+    def nnz(v: np.ndarray) -> int:
+        return int(np.count_nonzero(snap_array(v)))
+
+    def cost(i: int) -> int:
+        """Nonzeros that o_i touches: t′ of i and of its children, com′ of i."""
+        oi = shift[i] * axes[i]
+        p = mech.bodies[i].parent
+        op = shift[p] * axes[p] if p >= 0 else np.zeros(3)
+        Up = U[p] if p >= 0 else np.eye(3)
+        total = _W_ORIGIN * nnz(Up.T @ (t[i] + Ro[i] @ oi - op)) + nnz(U[i].T @ (com[i] - oi))
+        for c in mech.children(i):
+            total += _W_ORIGIN * nnz(U[i].T @ (t[c] + Ro[c] @ (shift[c] * axes[c]) - oi))
+        return total
+
+    for _ in range(2):
+        for i in range(n):
+            if mech.bodies[i].parent < 0 or foot[i] == 0.0:
+                continue
+            best = None
+            for cand in (foot[i], 0.0):
+                shift[i] = cand
+                k = cost(i)
+                if best is None or k < best[0]:
+                    best = (k, cand)
+            assert best is not None
+            shift[i] = best[1]
+    return [shift[i] * axes[i] for i in range(n)]

@@ -84,8 +84,8 @@ from .graph_builder import (
     cvec,
     nonzero,
 )
-from .link_frames import customised_frames
 from .kinematics import JointInputs, Kinematics, body_inertia, joint_inputs, joint_kinematics
+from .link_frames import customised_frames
 from .mechanism import Mechanism, snap_array
 from .mimic import MIMIC_MODES, couple_elements, independent, mimic_inputs
 from .regressor import check_identifiable, form_Y
