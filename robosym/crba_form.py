@@ -20,6 +20,10 @@ subtree, about j's origin: revolute about a:  f = a × hᶜⱼ, n = Iᶜⱼ a;  
 f = mᶜⱼ a, n = hᶜⱼ × a.  Carried to each ancestor i (f ← Q f, n ← Q n + r × Q f, child to
 parent) it gives Hᵢⱼ = a_i·n (revolute i) or a_i·f (prismatic i); Hⱼⱼ at j itself.
 
+G from the same composites (:func:`composite_G`): Gᵢ = aᵢ·(hᶜᵢ × v̇ᵢ), v̇ᵢ = −gravity in i's
+axes.  Rotations go through :class:`robosym.joint_rotation.Rotation` (turns in the
+customised frames of :mod:`robosym.link_frames`).
+
 Closed chains: H is the tree's (the cut joints enter through B).  Numeric inertia folds
 mᶜ(|r|²1 − r rᵀ) into constants; only the congruence Q Iᶜ Qᵀ and the products with h′ cost
 operations.

@@ -45,6 +45,11 @@ and :func:`~robosym.kinematics.joint_kinematics`, :func:`forward_recursion`,
 frames' poses and Jacobians (:func:`robosym.frame_kinematics.form_frames`).  The builder
 is :mod:`robosym.graph_builder`.
 
+A numeric mechanism is first re-described in Khalil's customised frames
+(:func:`robosym.link_frames.customised_frames`: z along each joint axis, x along the common
+normal), which leaves the torques unchanged and makes the joint rotations cheap; the link
+poses and Jacobians are formed in the given frames.
+
 Graph hygiene: identical expressions are hash-consed into one variable; nothing identically
 zero is stored; atoms are never materialised during formation; levels are set on creation;
 variables that no element reaches are pruned and codes renumbered 1…N in creation order
