@@ -66,15 +66,18 @@ def _normal(u: np.ndarray, t: np.ndarray, v: np.ndarray) -> tuple[np.ndarray | N
     and μ, the foot t + μ v on the second line)."""
     w = np.cross(u, v)
     nw = float(np.linalg.norm(w))
-    if nw > _EPS:
+    if nw > 1e-7:
         b = float(u @ v)
         d, e = float(-(u @ t)), float(-(v @ t))
-        den = 1.0 - b * b
+        den = nw * nw  # 1 − (u·v)², without the cancellation
         lam, mu = (b * e - d) / den, (e - b * d) / den
         gap = t + mu * v - lam * u
         ng = float(np.linalg.norm(gap))
         return (gap / ng if ng > _EPS else w / nw), mu
-    mu = -float(t @ u) / float(v @ u)
+    uv = float(v @ u)
+    if abs(uv) < 0.5:  # a degenerate axis (zero vector): no normal, no shift
+        return None, 0.0
+    mu = -float(t @ u) / uv
     foot = t + mu * v
     nf = float(np.linalg.norm(foot))
     return (foot / nf if nf > _EPS else None), mu
