@@ -8,12 +8,15 @@ never leaves a quantity costlier than formed, so these bound the counts after `r
     # panda = /tmp/perf/panda7.urdf by default: write it with
     # `python benchmarks/bench_issue14.py panda-urdf FILE` and pass FILE instead.
 """
-import sys, json, sysconfig
+import sys
+import sysconfig
 from pathlib import Path
+
+from robosym.loaders import load_mechanism
 from robosym.newton_euler import form_graph
 from robosym.opcount import graph_cost
 from robosym.samples import random_mechanism
-from robosym.loaders import load_mechanism
+
 ERD = Path(sysconfig.get_paths()["purelib"]) / "cmeel.prefix/share/example-robot-data/robots"
 R = {"ur5": ERD/"ur_description/urdf/ur5_robot.urdf", "z1": ERD/"z1_description/urdf/z1.urdf",
      "kinova": ERD/"kinova_description/robots/kinova.urdf", "arm7": "examples/arm7.urdf",
@@ -28,6 +31,9 @@ for c in sys.argv[1:]:
     else:
         mech = load_mechanism(str(R.get(c, c)))
     g = form_graph(mech)
-    q = lambda *qs: graph_cost(g, [e.code for e in g.elements if e.quantity in qs]).total
+
+    def q(*qs: str, g=g) -> int:
+        return graph_cost(g, [e.code for e in g.elements if e.quantity in qs]).total
+
     n = mech.n
     print(f"{c:16s} n={n:2d} P={q('P'):6d} H={q('H'):6d} G={q('G'):5d} HG={q('H','G'):6d} C={q('C'):6d} all={graph_cost(g).total:7d} P/gen={q('P')/gen(n):.2f}", flush=True)
