@@ -45,6 +45,11 @@ and :func:`~robosym.kinematics.joint_kinematics`, :func:`forward_recursion`,
 frames' poses and Jacobians (:func:`robosym.frame_kinematics.form_frames`).  The builder
 is :mod:`robosym.graph_builder`.
 
+A numeric mechanism is first re-described in Khalil's customised frames
+(:func:`robosym.link_frames.customised_frames`: z along each joint axis, x along the common
+normal), which leaves the torques unchanged and makes the joint rotations cheap; the link
+poses and Jacobians are formed in the given frames.
+
 Graph hygiene: identical expressions are hash-consed into one variable; nothing identically
 zero is stored; atoms are never materialised during formation; levels are set on creation;
 variables that no element reaches are pruned and codes renumbered 1…N in creation order
@@ -85,6 +90,7 @@ from .graph_builder import (
     nonzero,
 )
 from .kinematics import JointInputs, Kinematics, body_inertia, joint_inputs, joint_kinematics
+from .link_frames import customised_frames
 from .mechanism import Mechanism, snap_array
 from .mimic import MIMIC_MODES, couple_elements, independent, mimic_inputs
 from .regressor import check_identifiable, form_Y
@@ -302,11 +308,13 @@ def form_C(b: GraphBuilder, tau: Tau, elements: list[Element]
     return C_code
 
 
-def form_G(b: GraphBuilder, tau: Tau, elements: list[Element]) -> dict[int, int]:
-    """hGᵢ = Gᵢ = τᵢ["g"] (gravity enters through v̇₀ = −gravity)."""
+def form_G(b: GraphBuilder, tau: Tau, elements: list[Element],
+           crba: dict[int, Poly] | None = None) -> dict[int, int]:
+    """hGᵢ = Gᵢ = τᵢ["g"] (gravity enters through v̇₀ = −gravity); ``crba``: Gᵢ from the
+    composite first moments instead (:func:`robosym.crba_form.composite_G`)."""
     G_code: dict[int, int] = {}
     for i in range(len(tau)):
-        t = tau[i].get(GRAVITY)
+        t = crba.get(i) if crba is not None else tau[i].get(GRAVITY)
         if t:
             G_code[i] = b.element(elements, "G", (i, 0, 0), t, f"G{i + 1}", f"G{i + 1}")
     return G_code
@@ -458,6 +466,12 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
     root = root_inputs(b) if mech.floating else None
     inputs = mimic_inputs(b, mech) if mech.mimics else joint_inputs(b, mech)
     inputs.root = root
+    # Formation in Khalil's customised frames (robosym.link_frames): z along each joint
+    # axis, x along the common normal; the torques do not depend on the frames, the poses
+    # and Jacobians of the links (form_frames) do, so those keep the given frames.
+    given = mech
+    if not symbolic_inertia:
+        mech = customised_frames(mech)
     kin = joint_kinematics(b, mech, inputs.sc)
     grav = snap_array(-np.asarray(mech.gravity, dtype=float))
     W, WD, VD = forward_recursion(b, mech, kin, grav, root)
@@ -467,15 +481,15 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
     elements: list[Element] = []
     # H by the composite-rigid-body recursion (robosym.crba_form); a floating base's H is
     # read off the Newton–Euler torques (the CRBA's root stage is not written)
-    crba = (crba_H(b, mech, kin, symbolic_inertia)
-            if h_form == "crba" and not mech.floating else None)
+    crba, crba_g = (crba_H(b, mech, kin, symbolic_inertia, grav)
+                    if h_form == "crba" and not mech.floating else (None, None))
     if crba is not None:  # the armature on H's diagonal (add_armature put it in the torques)
         for j, (ia, _, _, _) in enumerate(joint):
             if ia:
                 entry = crba.setdefault((j, j), {})
                 P.add_into(entry, ia)
     codes: ElementCodes = (form_H(b, tau, elements, crba), form_C(b, tau, elements),
-                           form_G(b, tau, elements), form_B(b, kin, mech, elements))
+                           form_G(b, tau, elements, crba_g), form_B(b, kin, mech, elements))
     off = mech.v_offset  # joint j is coordinate off + j (6 + j with a floating base)
     F_code = friction.form_F(b, mech, inputs, joint, elements, off)
     extra: list[Poly] = [{} for _ in range(off)]
@@ -489,7 +503,9 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
                          "a mechanism with coupled mimic joints yet; use --mimic independent")
     if coriolis_matrix:
         form_Cm(b, inputs, codes[1], elements)
-    form_frames(b, mech, kin, frames, elements)
+    if frames:
+        form_frames(b, given, kin if given is mech else joint_kinematics(b, given, inputs.sc),
+                    frames, elements)
     if forward_dynamics:
         form_FD(b, mech, kin, inputs, grav, symbolic_inertia, elements, codes[3], F_code)
     if mech.mimics:
