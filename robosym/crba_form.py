@@ -64,14 +64,58 @@ def _congruence(b: GraphBuilder, Q: Mat3, I: Mat3, name: str) -> list[list[Poly]
     return out
 
 
-def crba_H(b: GraphBuilder, mech: Mechanism, kin: Kinematics, symbolic_inertia: bool
-           ) -> dict[tuple[int, int], Poly]:
-    """{(i, j): Hᵢⱼ} for i ≤ j (0-based, only the nonzero ones) as raw polynomials over the
-    builder's atoms (the caller defines the elements)."""
+def fold_into_parent(b: GraphBuilder, Q: Mat3, r: Vec3, m: Poly, h: Vec3, I: Mat3,
+                     pm: Poly | None, ph: list[Poly], pI: list[list[Poly]], name_h: str,
+                     name_I: str) -> None:
+    """Add the composite (m, h, I) of a child, about its origin in its axes, to its
+    parent's raw sums (pm, ph, pI) about the parent's origin in the parent's axes:
+    pm += m,  ph += h′ + m r,  pI += Q I Qᵀ + m(|r|²1 − r rᵀ) + 2(r·h′)1 − h′rᵀ − r h′ᵀ,
+    h′ = Q h (Q = ᵖR_c, r the child's origin in the parent).  ``m`` = {} (``pm`` None):
+    the same shift of a mass-free (h, I), the time derivative of an inertia
+    (:mod:`robosym.coriolis_form`).  ``name_h``, ``name_I``: names of h′'s and Q I's
+    variables."""
+    hp: list[Poly] = [{}, {}, {}]
+    matvec_into(hp, Q, h, False)
+    hpn = vnode(b, hp, name_h)
+    if pm is not None:
+        P.add_into(pm, m)
+    for c in range(3):
+        if hpn[c]:
+            P.add_into(ph[c], hpn[c])
+        if r[c] and m:
+            P.mul_into(ph[c], m, r[c])
+    QIQ = _congruence(b, Q, I, name_I)
+    rr = dot(r, r)
+    rh = dot(r, hpn)
+    for a in range(3):
+        for c in range(a, 3):
+            e = pI[a][c]
+            P.add_into(e, QIQ[a][c])
+            if a == c:
+                if rr and m:
+                    P.mul_into(e, m, rr)
+                if rh:
+                    P.add_into(e, rh, 2.0)
+            if r[a] and r[c] and m:
+                P.mul_into(e, m, P.mul(r[a], r[c]), -1.0)
+            if hpn[a] and r[c]:
+                P.mul_into(e, hpn[a], r[c], -1.0)
+            if r[a] and hpn[c]:
+                P.mul_into(e, r[a], hpn[c], -1.0)
+            if a != c:
+                pI[c][a] = e
+
+
+Composites = tuple[list[Poly], list[Vec3], list[Mat3]]
+
+
+def composite_inertias(b: GraphBuilder, mech: Mechanism, kin: Kinematics,
+                       symbolic_inertia: bool) -> Composites:
+    """(mᶜ, hᶜ, Iᶜ) of the subtree of every body, about its origin in its axes, as atoms."""
     n = mech.n
     mc: list[Poly] = [{} for _ in range(n)]
     hc: list[Vec3] = [({}, {}, {}) for _ in range(n)]
-    Ic: list[Mat3 | None] = [None] * n
+    Ic: list[Mat3] = []
     raw_m: list[Poly] = []
     raw_h: list[list[Poly]] = []
     raw_I: list[list[list[Poly]]] = []
@@ -80,53 +124,33 @@ def crba_H(b: GraphBuilder, mech: Mechanism, kin: Kinematics, symbolic_inertia: 
         raw_m.append(dict(m))
         raw_h.append([dict(x) for x in h])
         raw_I.append([[dict(I[r][c]) for c in range(3)] for r in range(3)])
+    out_I: list[Mat3 | None] = [None] * n
     for i in reversed(range(n)):
         nm = str(i + 1)
-        mi, hi, Ii = raw_m[i], raw_h[i], raw_I[i]
-        mc[i] = b.node(mi, f"mc{nm}")
-        hc[i] = vnode(b, hi, f"hc{nm}")
-        Ic[i] = Ici = _sym_node(b, Ii, f"Ic{nm}")
+        mc[i] = b.node(raw_m[i], f"mc{nm}")
+        hc[i] = vnode(b, raw_h[i], f"hc{nm}")
+        out_I[i] = Ii = _sym_node(b, raw_I[i], f"Ic{nm}")
         parent = mech.bodies[i].parent
-        if parent < 0:
-            continue
-        # Fold the composite of i into its parent's raw sums (parent axes).
-        Q, r = kin.Q[i], kin.r[i]
-        hp: list[Poly] = [{}, {}, {}]
-        matvec_into(hp, Q, hc[i], False)
-        hpn = vnode(b, hp, f"hq{nm}")
-        pm, ph, pI = raw_m[parent], raw_h[parent], raw_I[parent]
-        P.add_into(pm, mc[i])
-        for c in range(3):
-            if hpn[c]:
-                P.add_into(ph[c], hpn[c])
-            if r[c] and mc[i]:
-                P.mul_into(ph[c], mc[i], r[c])
-        QIQ = _congruence(b, Q, Ici, f"Ic{nm}q")
-        rr = dot(r, r)
-        rh = dot(r, hpn)
-        for a in range(3):
-            for c in range(a, 3):
-                e = pI[a][c]
-                P.add_into(e, QIQ[a][c])
-                if a == c:
-                    if rr and mc[i]:
-                        P.mul_into(e, mc[i], rr)
-                    if rh:
-                        P.add_into(e, rh, 2.0)
-                if r[a] and r[c] and mc[i]:
-                    P.mul_into(e, mc[i], P.mul(r[a], r[c]), -1.0)
-                if hpn[a] and r[c]:
-                    P.mul_into(e, hpn[a], r[c], -1.0)
-                if r[a] and hpn[c]:
-                    P.mul_into(e, r[a], hpn[c], -1.0)
-                if a != c:
-                    pI[c][a] = e
+        if parent >= 0:
+            fold_into_parent(b, kin.Q[i], kin.r[i], mc[i], hc[i], Ii,
+                             raw_m[parent], raw_h[parent], raw_I[parent], f"hq{nm}", f"Ic{nm}q")
+    for x in out_I:
+        if x is None:
+            raise RuntimeError("composite inertia not formed")
+        Ic.append(x)
+    return mc, hc, Ic
+
+
+def crba_H(b: GraphBuilder, mech: Mechanism, kin: Kinematics, symbolic_inertia: bool
+           ) -> dict[tuple[int, int], Poly]:
+    """{(i, j): Hᵢⱼ} for i ≤ j (0-based, only the nonzero ones) as raw polynomials over the
+    builder's atoms (the caller defines the elements)."""
+    n = mech.n
+    mc, hc, Ic = composite_inertias(b, mech, kin, symbolic_inertia)
     H: dict[tuple[int, int], Poly] = {}
     for j in range(n):
         aj = [P.const(float(x)) if x != 0.0 else {} for x in kin.axis[j]]
         Icj = Ic[j]
-        if Icj is None:
-            raise RuntimeError(f"body {j + 1}: composite inertia not formed")
         f: list[Poly] = [{}, {}, {}]
         nn: list[Poly] = [{}, {}, {}]
         if kin.kind[j] == "revolute":
