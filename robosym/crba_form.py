@@ -29,11 +29,11 @@ from __future__ import annotations
 
 from . import poly as P
 from .graph_builder import GraphBuilder, Mat3, Poly, Vec3, cross_into, dot, matvec_into, vnode
-from .kinematics import Kinematics, body_inertia
+from .kinematics import Kinematics, body_inertia, wrench_to_parent
 from .mechanism import Mechanism
 
 
-def _sym_node(b: GraphBuilder, raw: list[list[Poly]], name: str) -> Mat3:
+def sym_node(b: GraphBuilder, raw: list[list[Poly]], name: str) -> Mat3:
     """A symmetric 3×3 of raw polynomials (upper triangle used) as atoms."""
     out: list[list[Poly]] = [[{}, {}, {}] for _ in range(3)]
     for r in range(3):
@@ -129,7 +129,7 @@ def composite_inertias(b: GraphBuilder, mech: Mechanism, kin: Kinematics,
         nm = str(i + 1)
         mc[i] = b.node(raw_m[i], f"mc{nm}")
         hc[i] = vnode(b, raw_h[i], f"hc{nm}")
-        out_I[i] = Ii = _sym_node(b, raw_I[i], f"Ic{nm}")
+        out_I[i] = Ii = sym_node(b, raw_I[i], f"Ic{nm}")
         parent = mech.bodies[i].parent
         if parent >= 0:
             fold_into_parent(b, kin.Q[i], kin.r[i], mc[i], hc[i], Ii,
@@ -173,13 +173,7 @@ def crba_H(b: GraphBuilder, mech: Mechanism, kin: Kinematics, symbolic_inertia: 
             parent = mech.bodies[i].parent
             if parent < 0:
                 break
-            Q, r = kin.Q[i], kin.r[i]
-            f = [{}, {}, {}]
-            matvec_into(f, Q, fv, False)
-            fq = vnode(b, f, f"Fq{nm}")
-            nn = [{}, {}, {}]
-            matvec_into(nn, Q, nv, False)
-            cross_into(nn, r, fq)
+            fq, nn = wrench_to_parent(b, kin, i, fv, nv, f"Fq{nm}")
             f = [dict(x) for x in fq]
             i = parent
     return H

@@ -17,7 +17,7 @@ import numpy as np
 from . import poly as P
 from .errors import InputError
 from .floating import RootInputs
-from .graph_builder import GraphBuilder, Mat3, Poly, Vec3
+from .graph_builder import GraphBuilder, Mat3, Poly, Vec3, cross_into, matvec_into, vnode
 from .mechanism import Base, Body, Lin, Mechanism, snap_array
 from .numeric import skew
 
@@ -114,6 +114,19 @@ def joint_kinematics(b: GraphBuilder, mech: Mechanism, sc: list[tuple[int, int] 
             rs.append(tuple(comps))  # type: ignore[arg-type]
     return Kinematics(Qs, rs, [np.asarray(x.axis, dtype=float) for x in mech.bodies],
                       [x.joint_kind for x in mech.bodies], dict(params))
+
+
+def wrench_to_parent(b: GraphBuilder, kin: Kinematics, c: int, f: Vec3, n: Vec3, name: str
+                     ) -> tuple[Vec3, list[Poly]]:
+    """A wrench (f, n about c's origin, c's axes) of body c in its parent's frame:
+    f′ = Q f (atoms, variables ``name``), n′ = Q n + r × f′ (raw), Q = ᵖR_c, r = c's origin."""
+    fq: list[Poly] = [{}, {}, {}]
+    matvec_into(fq, kin.Q[c], f, False)
+    fqn = vnode(b, fq, name)
+    nq: list[Poly] = [{}, {}, {}]
+    matvec_into(nq, kin.Q[c], n, False)
+    cross_into(nq, kin.r[c], fqn)
+    return fqn, nq
 
 
 def inertial_polys(body: Body | Base, lin: Callable[[Lin], Poly]

@@ -41,7 +41,7 @@ Stages (each a function below, with its equations): :func:`~robosym.kinematics.j
 and :func:`~robosym.kinematics.joint_kinematics`, :func:`forward_recursion`,
 :func:`backward_recursion` (τ over the basis), then the elements :func:`form_H`,
 :func:`form_C`, :func:`form_G`, :func:`form_B` and :func:`form_P` (P by
-:mod:`robosym.rnea_form` or by the formula), :func:`form_Cm` (the Coriolis matrix) and the
+:mod:`robosym.rnea_form` or by the formula), :func:`robosym.coriolis_form.form_Cm` (the Coriolis matrix) and the
 frames' poses and Jacobians (:func:`robosym.frame_kinematics.form_frames`).  The builder
 is :mod:`robosym.graph_builder`.
 
@@ -57,7 +57,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from . import friction
+from . import coriolis_form, friction
 from . import poly as P
 from .basis import (
     GRAVITY,
@@ -322,24 +322,6 @@ def form_B(b: GraphBuilder, kin: Kinematics, mech: Mechanism, elements: list[Ele
     return B_code
 
 
-def form_Cm(b: GraphBuilder, inputs: JointInputs, C_code: dict[tuple[int, int, int], int],
-            elements: list[Element]) -> None:
-    """The Coriolis matrix Cmᵢⱼ = Σₖ Cᵢⱼₖ q̇ₖ over the C element variables (C stored for
-    j <= k, so Cᵢⱼₖ is the element at (i, min(j, k), max(j, k))).  With C the Christoffel
-    symbols, q̇ᵀCq̇ = Cm q̇ and Ḣ − 2Cm is skew-symmetric (Pinocchio's computeCoriolisMatrix)."""
-    n = len(inputs.qd)
-    for i in range(n):
-        for j in range(n):
-            p: Poly = {}
-            for k in range(n):
-                c = C_code.get((i, min(j, k), max(j, k)))
-                if c is not None:
-                    P.add_term_into(p, tuple(sorted((c, inputs.qd[k]))), 1.0)
-            if p:
-                name = f"Cm{i + 1}_{j + 1}"
-                b.element(elements, "Cm", (i, j, 0), p, name, name)
-
-
 def form_P(b: GraphBuilder, mech: Mechanism, kin: Kinematics, inputs: JointInputs,
            grav: np.ndarray, codes: ElementCodes, symbolic_inertia: bool,
            p_form: str, elements: list[Element], extra: list[Poly] | None = None) -> None:
@@ -412,7 +394,7 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
     instead of ``joint_inputs`` and :func:`~robosym.mimic.couple_elements` last: H' = JᵀHJ,
     C', G' = JᵀG, B' = JᵀB, P' = JᵀP); "independent" keeps every mimic joint a coordinate.
 
-    Formed on request: the Coriolis matrix Cm (:func:`form_Cm`, with ``coriolis_matrix``;
+    Formed on request: the Coriolis matrix Cm (:func:`robosym.coriolis_form.form_Cm`, with ``coriolis_matrix``;
     off by default so that the printed model, its signature and its operation count stay
     those of P = H q̈ + q̇ᵀC q̇ + hG + Bσ) and, for the links ``frames``
     (body names or 1-based numbers), their pose T:<link> and Jacobian J:<link>
@@ -488,7 +470,7 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
         raise InputError("the Coriolis matrix and frame poses/Jacobians are not formed for "
                          "a mechanism with coupled mimic joints yet; use --mimic independent")
     if coriolis_matrix:
-        form_Cm(b, inputs, codes[1], elements)
+        coriolis_form.form_Cm(b, mech, kin, inputs.qd, symbolic_inertia, elements)
     form_frames(b, mech, kin, frames, elements)
     if forward_dynamics:
         form_FD(b, mech, kin, inputs, grav, symbolic_inertia, elements, codes[3], F_code)

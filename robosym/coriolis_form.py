@@ -1,0 +1,231 @@
+"""The Coriolis matrix Cm(q, q̇) by a recursion over the composite inertias (issue 13).
+
+Pure module.  :func:`form_Cm` forms Cmᵢⱼ = Σₖ Cᵢⱼₖ q̇ₖ (C the Christoffel symbols of the
+first kind of H, so Cm q̇ = q̇ᵀCq̇ and Ḣ − 2Cm is skew-symmetric) by the algorithm of
+Echeandia & Wensing (2021), "Numerical methods to compute the Coriolis matrix and
+Christoffel symbols for rigid-body systems" — the one Pinocchio's ``computeCoriolisMatrix``
+implements in the world frame — written here in body frames, so that the joint motion
+subspaces are the constant axes and the child-to-parent transforms keep the sparsity of
+the joint rotations.  One forward pass (velocities), one backward pass (composites), and
+each entry a dot product: O(n²) entries of O(1) work each, against the O(n³) sums over the
+C tensor's elements.
+
+Spatial vectors of body i, in its axes about its origin: a motion (ω, v) (v the velocity of
+the point at the origin), a force (n, f) (n the moment about the origin), paired
+(ω, v)·(n, f) = ω·n + v·f.  An inertia (m, h = m·c, I_O) acts as
+I(ω, v) = (I_O ω + h × v, m v + ω × h); V ×* (n, f) = (ω × n + v × f, ω × f).
+
+Forward pass (fixed base at rest; Q = ᵖRᵢ, r the origin of i in its parent p, a the axis):
+
+    ωᵢ = Qᵀωₚ [+ a q̇ᵢ],   vᵢ = Qᵀ(vₚ + ωₚ × r) [+ a q̇ᵢ  (prismatic)]
+    Sᵢ = (a, 0) (revolute) or (0, a) (prismatic),   Ṡᵢ = Vᵢ × Sᵢ = (ωᵢ × a, vᵢ × a) or (0, ωᵢ × a)
+    ℓᵢ = Iᵢ Vᵢ (the momentum),   İᵢ = Vᵢ×* Iᵢ − Iᵢ Vᵢ×
+
+İᵢ is an inertia of mass 0: first moment ḣ = m v + ω × h (ℓ's linear part) and
+İ_O = [ω]×I_O − I_O[ω]× + 2(h·v)1 − v hᵀ − h vᵀ.
+
+Backward pass, leaves first, the subtree of k in k's frame (children shifted as
+:func:`robosym.crba_form.fold_into_parent`, wrenches by
+:func:`robosym.kinematics.wrench_to_parent`): Iᶜₖ (:func:`~robosym.crba_form.composite_inertias`),
+Dᶜₖ = Σ İ (mass 0) and ℓᶜₖ = Σ ℓ.  With Bᶜ = ½Dᶜ + ½ ℓᶜ×̄* ((ℓ×̄*) V = V ×* ℓ, a skew
+operator, so Bᶜᵀ = ½Dᶜ − ½ ℓᶜ×̄*):
+
+    uₖ = ½ Dᶜₖ Sₖ,   wₖ = ½ Sₖ ×* ℓᶜₖ
+    Fₖ = Iᶜₖ Ṡₖ + Bᶜₖ Sₖ = Iᶜₖ Ṡₖ + uₖ + wₖ,   Aₖ = Iᶜₖ Sₖ,   Eₖ = Bᶜₖᵀ Sₖ = uₖ − wₖ
+
+carried to every ancestor j of k and paired there with Sⱼ and Ṡⱼ:
+
+    Cm[j, k] = Sⱼ · Fₖ   (j = k or j an ancestor of k),
+    Cm[k, j] = Ṡⱼ · Aₖ + Sⱼ · Eₖ   (j a strict ancestor of k),
+
+and Cm[j, k] = 0 when neither is an ancestor of the other.  Closed chains: the Cm of the
+tree coordinates (the cut joints enter through B).  Symbolic inertia: every formula is
+linear in (m, h, I_O), so Cm is linear in the parameters.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from . import poly as P
+from .crba_form import composite_inertias, fold_into_parent, sym_node
+from .graph import Element
+from .graph_builder import (
+    GraphBuilder,
+    Mat3,
+    Poly,
+    Vec3,
+    cross_into,
+    cvec,
+    dot,
+    matvec,
+    scaled,
+    vadd_into,
+    vnode,
+)
+from .kinematics import Kinematics, body_inertia, wrench_to_parent
+from .mechanism import Mechanism
+
+Spatial = tuple[Vec3, Vec3]  # a motion (ω, v) or a force (n, f), atoms
+Raw = tuple[list[Poly], list[Poly]]
+ZERO: Vec3 = ({}, {}, {})
+
+
+def _inertia_times(m: Poly, h: Sequence[Poly], I: Mat3, x: Spatial) -> Raw:
+    """I(ω, v) = (I_O ω + h × v, m v + ω × h) as raw polynomials (``m`` = {}: mass 0)."""
+    w, v = x
+    n = matvec(I, w, False)
+    cross_into(n, h, v)
+    f: list[Poly] = [{}, {}, {}]
+    if m:
+        for c in range(3):
+            if v[c]:
+                P.mul_into(f[c], m, v[c])
+    cross_into(f, w, h)
+    return n, f
+
+
+def _cross_star(s: Spatial, x: Spatial) -> Raw:
+    """s ×* (n, f) = (s_ω × n + s_v × f, s_ω × f)."""
+    n: list[Poly] = [{}, {}, {}]
+    f: list[Poly] = [{}, {}, {}]
+    cross_into(n, s[0], x[0])
+    cross_into(n, s[1], x[1])
+    cross_into(f, s[0], x[1])
+    return n, f
+
+
+def _pair(m: Spatial, x: Spatial) -> Poly:
+    """(ω, v)·(n, f) = ω·n + v·f."""
+    return P.add_into(dot(m[0], x[0]), dot(m[1], x[1]))
+
+
+def _combine(b: GraphBuilder, parts: Sequence[tuple[Raw, float]], name: str) -> Spatial:
+    """Σ c·part as a force of atoms (variables ``name``n, ``name``f)."""
+    n: list[Poly] = [{}, {}, {}]
+    f: list[Poly] = [{}, {}, {}]
+    for (pn, pf), c in parts:
+        vadd_into(n, pn, c)
+        vadd_into(f, pf, c)
+    return vnode(b, n, f"{name}n"), vnode(b, f, f"{name}f")
+
+
+def velocities(b: GraphBuilder, mech: Mechanism, kin: Kinematics, qd: list[int]
+               ) -> list[Spatial]:
+    """Vᵢ = (ωᵢ, vᵢ) of every body in its axes (ωᵢ the same variables as
+    :func:`robosym.rnea_form.recursive_tau`'s)."""
+    V: list[Spatial] = []
+    for i, body in enumerate(mech.bodies):
+        nm = str(i + 1)
+        Q, r = kin.Q[i], kin.r[i]
+        w_p, v_p = V[body.parent] if body.parent >= 0 else (ZERO, ZERO)
+        u: list[Poly] = [dict(x) for x in v_p]
+        cross_into(u, w_p, r)
+        v = matvec(Q, vnode(b, u, f"vo{nm}"), True)
+        aqd = scaled(P.var(qd[i]), kin.axis[i])
+        if kin.kind[i] == "revolute":
+            w = [dict(x) for x in vnode(b, matvec(Q, w_p, True), f"wq{nm}")]
+            vadd_into(w, aqd)
+        else:
+            w = matvec(Q, w_p, True)
+            vadd_into(v, aqd)
+        V.append((vnode(b, w, f"w{nm}"), vnode(b, v, f"v{nm}")))
+    return V
+
+
+def _inertia_rate(b: GraphBuilder, m: Poly, h: Vec3, I: Mat3, V: Spatial, nm: str
+                  ) -> tuple[Spatial, list[Poly], list[list[Poly]]]:
+    """The momentum ℓ = I V (atoms) and İ = (ḣ, İ_O) raw (ḣ = ℓ's linear part)."""
+    w, v = V
+    ln, lf = _inertia_times(m, h, I, V)
+    ell = (vnode(b, ln, f"ln{nm}"), vnode(b, lf, f"lf{nm}"))
+    # [ω]×I_O − I_O[ω]× = M + Mᵀ with M = [ω]×I_O (column c: ω × I_O[:, c])
+    M: list[list[Poly]] = [[{}, {}, {}] for _ in range(3)]
+    for c in range(3):
+        col: list[Poly] = [{}, {}, {}]
+        cross_into(col, w, (I[0][c], I[1][c], I[2][c]))
+        for a in range(3):
+            M[a][c] = col[a]
+    hv = b.node(dot(h, v), f"hv{nm}")
+    J: list[list[Poly]] = [[{}, {}, {}] for _ in range(3)]
+    for a in range(3):
+        for c in range(a, 3):
+            e = P.add(M[a][c], M[c][a])
+            if a == c and hv:
+                P.add_into(e, hv, 2.0)
+            if v[a] and h[c]:
+                P.mul_into(e, v[a], h[c], -1.0)
+            if h[a] and v[c]:
+                P.mul_into(e, h[a], v[c], -1.0)
+            J[a][c] = J[c][a] = e
+    return ell, [dict(x) for x in ell[1]], J
+
+
+def form_Cm(b: GraphBuilder, mech: Mechanism, kin: Kinematics, qd: list[int],
+            symbolic_inertia: bool, elements: list[Element]) -> None:
+    """Define the elements Cm[i, j] (0-based, every nonzero one) of the fixed-base tree
+    ``mech`` (module docstring); ``qd`` the codes of q̇."""
+    n = mech.n
+    V = velocities(b, mech, kin, qd)
+    S: list[Spatial] = []
+    Sd: list[Spatial] = []
+    for i in range(n):
+        a = cvec(kin.axis[i])
+        w, v = V[i]
+        wa: list[Poly] = [{}, {}, {}]
+        cross_into(wa, w, a)
+        if kin.kind[i] == "revolute":
+            S.append((a, ZERO))
+            va: list[Poly] = [{}, {}, {}]
+            cross_into(va, v, a)
+            Sd.append((vnode(b, wa, f"Sdw{i + 1}"), vnode(b, va, f"Sdv{i + 1}")))
+        else:
+            S.append((ZERO, a))
+            Sd.append((ZERO, vnode(b, wa, f"Sdv{i + 1}")))
+    mc, hc, Ic = composite_inertias(b, mech, kin, symbolic_inertia)
+    # the raw sums of Dᶜ (ḣ, İ_O) and ℓᶜ (n, f), children folded in as they finish
+    De: list[list[Poly]] = []
+    DJ: list[list[list[Poly]]] = []
+    Ln: list[list[Poly]] = []
+    Lf: list[list[Poly]] = []
+    for i in range(n):
+        m, h, I = body_inertia(b, mech, i, symbolic_inertia)
+        ell, e, J = _inertia_rate(b, m, h, I, V[i], str(i + 1))
+        De.append(e)
+        DJ.append(J)
+        Ln.append([dict(x) for x in ell[0]])
+        Lf.append([dict(x) for x in ell[1]])
+    Cm: dict[tuple[int, int], Poly] = {}
+    for k in reversed(range(n)):
+        nm = str(k + 1)
+        e = vnode(b, De[k], f"De{nm}")
+        J = sym_node(b, DJ[k], f"DJ{nm}")
+        ell = (vnode(b, Ln[k], f"Ln{nm}"), vnode(b, Lf[k], f"Lf{nm}"))
+        parent = mech.bodies[k].parent
+        if parent >= 0:
+            fold_into_parent(b, kin.Q[k], kin.r[k], {}, e, J, None, De[parent], DJ[parent],
+                             f"Deq{nm}", f"DJ{nm}q")
+            fq, nq = wrench_to_parent(b, kin, k, ell[1], ell[0], f"Lq{nm}")
+            vadd_into(Ln[parent], nq)
+            vadd_into(Lf[parent], fq)
+        u = _inertia_times({}, e, J, S[k])
+        w = _cross_star(S[k], ell)
+        F = _combine(b, [(_inertia_times(mc[k], hc[k], Ic[k], Sd[k]), 1.0), (u, 0.5),
+                         (w, 0.5)], f"CF{nm}_{nm}")
+        A = _combine(b, [(_inertia_times(mc[k], hc[k], Ic[k], S[k]), 1.0)], f"CA{nm}_{nm}")
+        E = _combine(b, [(u, 0.5), (w, -0.5)], f"CE{nm}_{nm}")
+        Cm[(k, k)] = _pair(S[k], F)
+        j = k
+        while (p := mech.bodies[j].parent) >= 0:
+            carried: list[Spatial] = []
+            for x, tag in ((F, "F"), (A, "A"), (E, "E")):
+                fq, nq = wrench_to_parent(b, kin, j, x[1], x[0], f"C{tag}{p + 1}_{nm}f")
+                carried.append((vnode(b, nq, f"C{tag}{p + 1}_{nm}n"), fq))
+            F, A, E = carried
+            j = p
+            Cm[(j, k)] = _pair(S[j], F)
+            Cm[(k, j)] = P.add_into(_pair(Sd[j], A), _pair(S[j], E))
+    for (i, j) in sorted(Cm):
+        if Cm[(i, j)]:
+            name = f"Cm{i + 1}_{j + 1}"
+            b.element(elements, "Cm", (i, j, 0), Cm[(i, j)], name, name)
