@@ -63,7 +63,8 @@ from .graph_builder import (
     vadd_into,
     vnode,
 )
-from .kinematics import Kinematics, body_inertia, wrench_to_parent
+from .floating import unit
+from .kinematics import JointInputs, Kinematics, body_inertia, wrench_to_parent
 from .mechanism import Mechanism
 
 Spatial = tuple[Vec3, Vec3]  # a motion (ω, v) or a force (n, f), atoms
@@ -110,15 +111,18 @@ def _combine(b: GraphBuilder, parts: Sequence[tuple[Raw, float]], name: str) -> 
     return vnode(b, n, f"{name}n"), vnode(b, f, f"{name}f")
 
 
-def velocities(b: GraphBuilder, mech: Mechanism, kin: Kinematics, qd: list[int]
-               ) -> list[Spatial]:
+def velocities(b: GraphBuilder, mech: Mechanism, kin: Kinematics, qd: list[int],
+               root: Spatial | None = None) -> list[Spatial]:
     """Vᵢ = (ωᵢ, vᵢ) of every body in its axes (ωᵢ the same variables as
-    :func:`robosym.rnea_form.recursive_tau`'s)."""
+    :func:`robosym.rnea_form.recursive_tau`'s); ``root``: the floating base's V₀."""
     V: list[Spatial] = []
     for i, body in enumerate(mech.bodies):
         nm = str(i + 1)
         Q, r = kin.Q[i], kin.r[i]
-        w_p, v_p = V[body.parent] if body.parent >= 0 else (ZERO, ZERO)
+        if body.parent >= 0:
+            w_p, v_p = V[body.parent]
+        else:
+            w_p, v_p = root if root is not None else (ZERO, ZERO)
         u: list[Poly] = [dict(x) for x in v_p]
         cross_into(u, w_p, r)
         v = matvec(Q, vnode(b, u, f"vo{nm}"), True)
@@ -161,70 +165,120 @@ def _inertia_rate(b: GraphBuilder, m: Poly, h: Vec3, I: Mat3, V: Spatial, nm: st
     return ell, [dict(x) for x in ell[1]], J
 
 
-def form_Cm(b: GraphBuilder, mech: Mechanism, kin: Kinematics, qd: list[int],
-            symbolic_inertia: bool, elements: list[Element]) -> None:
-    """Define the elements Cm[i, j] (0-based, every nonzero one) of the fixed-base tree
-    ``mech`` (module docstring); ``qd`` the codes of q̇."""
-    n = mech.n
-    V = velocities(b, mech, kin, qd)
-    S: list[Spatial] = []
-    Sd: list[Spatial] = []
-    for i in range(n):
-        a = cvec(kin.axis[i])
-        w, v = V[i]
-        wa: list[Poly] = [{}, {}, {}]
-        cross_into(wa, w, a)
-        if kin.kind[i] == "revolute":
-            S.append((a, ZERO))
-            va: list[Poly] = [{}, {}, {}]
-            cross_into(va, v, a)
-            Sd.append((vnode(b, wa, f"Sdw{i + 1}"), vnode(b, va, f"Sdv{i + 1}")))
+Column = tuple[int, Spatial, Spatial]  # (coordinate, S, Ṡ) of one column of a joint
+
+
+def _columns(b: GraphBuilder, kin: Kinematics, i: int, coordinate: int, V: Spatial
+             ) -> list[Column]:
+    """Joint i's one column: S = (a, 0) and Ṡ = (ω × a, v × a) (revolute) or S = (0, a)
+    and Ṡ = (0, ω × a) (prismatic)."""
+    a = cvec(kin.axis[i])
+    w, v = V
+    wa: list[Poly] = [{}, {}, {}]
+    cross_into(wa, w, a)
+    if kin.kind[i] == "revolute":
+        va: list[Poly] = [{}, {}, {}]
+        cross_into(va, v, a)
+        Sd = (vnode(b, wa, f"Sdw{i + 1}"), vnode(b, va, f"Sdv{i + 1}"))
+        return [(coordinate, (a, ZERO), Sd)]
+    return [(coordinate, (ZERO, a), (ZERO, vnode(b, wa, f"Sdv{i + 1}")))]
+
+
+def _root_columns(b: GraphBuilder, V0: Spatial) -> list[Column]:
+    """The free-flyer's six columns (S = 1₆ in Pinocchio's order: linear, then angular)
+    with Ṡ = V₀ × S: (0, ω₀ × eₖ) for the linear ones, (ω₀ × eₖ, v₀ × eₖ) the angular."""
+    cols: list[Column] = []
+    for c in range(6):
+        e = cvec(unit(c % 3))
+        we: list[Poly] = [{}, {}, {}]
+        cross_into(we, V0[0], e)
+        if c < 3:
+            cols.append((c, (ZERO, e), (ZERO, vnode(b, we, f"Sdv0{'xyz'[c]}"))))
         else:
-            S.append((ZERO, a))
-            Sd.append((ZERO, vnode(b, wa, f"Sdv{i + 1}")))
+            ve: list[Poly] = [{}, {}, {}]
+            cross_into(ve, V0[1], e)
+            cols.append((c, (e, ZERO), (vnode(b, we, f"Sdw0{'xyz'[c - 3]}"),
+                                        vnode(b, ve, f"Sdv0{'xyz'[c - 3]}"))))
+    return cols
+
+
+def form_Cm(b: GraphBuilder, mech: Mechanism, kin: Kinematics, inputs: JointInputs,
+            symbolic_inertia: bool, elements: list[Element]) -> None:
+    """Define the elements Cm[i, j] (0-based coordinates, every nonzero one) of the tree
+    ``mech`` (module docstring).  A floating base (``inputs.root``, Pinocchio's free-flyer)
+    is one more body, the root of the tree, with the six columns of S = 1₆ (coordinates
+    0…5; joint i is coordinate 6 + i)."""
+    n = mech.n
+    off = mech.v_offset
+    root = inputs.root
+    V0: Spatial | None = None
+    if root is not None:
+        V0 = ((P.var(root.qd[3]), P.var(root.qd[4]), P.var(root.qd[5])),
+              (P.var(root.qd[0]), P.var(root.qd[1]), P.var(root.qd[2])))
+    V = velocities(b, mech, kin, inputs.qd, V0)
+    # bodies 0…n−1, and the floating base as body n (the parent of the root's children)
+    base = n if V0 is not None else -1
+    parent = [x.parent if x.parent >= 0 else base for x in mech.bodies] + [-1]
+    cols = [_columns(b, kin, i, off + i, V[i]) for i in range(n)]
     mc, hc, Ic = composite_inertias(b, mech, kin, symbolic_inertia)
     # the raw sums of Dᶜ (ḣ, İ_O) and ℓᶜ (n, f), children folded in as they finish
     De: list[list[Poly]] = []
     DJ: list[list[list[Poly]]] = []
     Ln: list[list[Poly]] = []
     Lf: list[list[Poly]] = []
-    for i in range(n):
-        m, h, I = body_inertia(b, mech, i, symbolic_inertia)
-        ell, e, J = _inertia_rate(b, m, h, I, V[i], str(i + 1))
+    for i in range(n + 1 if V0 is not None else n):
+        m, h, I = body_inertia(b, mech, i if i < n else -1, symbolic_inertia)
+        ell, e, J = _inertia_rate(b, m, h, I, V[i] if i < n else V0,  # type: ignore[arg-type]
+                                  str(i + 1) if i < n else "0")
         De.append(e)
         DJ.append(J)
         Ln.append([dict(x) for x in ell[0]])
         Lf.append([dict(x) for x in ell[1]])
+    if V0 is not None:  # the base's composite inertia: its own and its children's
+        cols.append(_root_columns(b, V0))
+        m0, h0, I0 = body_inertia(b, mech, -1, symbolic_inertia)
+        pm, ph = dict(m0), [dict(x) for x in h0]
+        pI = [[dict(I0[r][c]) for c in range(3)] for r in range(3)]
+        for c in mech.children(-1):
+            fold_into_parent(b, kin.Q[c], kin.r[c], mc[c], hc[c], Ic[c], pm, ph, pI,
+                             f"hq{c + 1}", f"Ic{c + 1}q")
+        mc.append(b.node(pm, "mc0"))
+        hc.append(vnode(b, ph, "hc0"))
+        Ic.append(sym_node(b, pI, "Ic0"))
     Cm: dict[tuple[int, int], Poly] = {}
-    for k in reversed(range(n)):
-        nm = str(k + 1)
+    for k in [*reversed(range(n)), *([n] if V0 is not None else [])]:  # leaves first
+        nm = str(k + 1) if k < n else "0"
         e = vnode(b, De[k], f"De{nm}")
         J = sym_node(b, DJ[k], f"DJ{nm}")
         ell = (vnode(b, Ln[k], f"Ln{nm}"), vnode(b, Lf[k], f"Lf{nm}"))
-        parent = mech.bodies[k].parent
-        if parent >= 0:
-            fold_into_parent(b, kin.Q[k], kin.r[k], {}, e, J, None, De[parent], DJ[parent],
+        p = parent[k]
+        if p >= 0:
+            fold_into_parent(b, kin.Q[k], kin.r[k], {}, e, J, None, De[p], DJ[p],
                              f"Deq{nm}", f"DJ{nm}q")
             fq, nq = wrench_to_parent(b, kin, k, ell[1], ell[0], f"Lq{nm}")
-            vadd_into(Ln[parent], nq)
-            vadd_into(Lf[parent], fq)
-        u = _inertia_times({}, e, J, S[k])
-        w = _cross_star(S[k], ell)
-        F = _combine(b, [(_inertia_times(mc[k], hc[k], Ic[k], Sd[k]), 1.0), (u, 0.5),
-                         (w, 0.5)], f"CF{nm}_{nm}")
-        A = _combine(b, [(_inertia_times(mc[k], hc[k], Ic[k], S[k]), 1.0)], f"CA{nm}_{nm}")
-        E = _combine(b, [(u, 0.5), (w, -0.5)], f"CE{nm}_{nm}")
-        Cm[(k, k)] = _pair(S[k], F)
-        j = k
-        while (p := mech.bodies[j].parent) >= 0:
-            carried: list[Spatial] = []
-            for x, tag in ((F, "F"), (A, "A"), (E, "E")):
-                fq, nq = wrench_to_parent(b, kin, j, x[1], x[0], f"C{tag}{p + 1}_{nm}f")
-                carried.append((vnode(b, nq, f"C{tag}{p + 1}_{nm}n"), fq))
-            F, A, E = carried
-            j = p
-            Cm[(j, k)] = _pair(S[j], F)
-            Cm[(k, j)] = P.add_into(_pair(Sd[j], A), _pair(S[j], E))
+            vadd_into(Ln[p], nq)
+            vadd_into(Lf[p], fq)
+        for x, S, Sd in cols[k]:
+            tag = f"{x + 1}_{x + 1}"
+            u = _inertia_times({}, e, J, S)
+            w = _cross_star(S, ell)
+            F = _combine(b, [(_inertia_times(mc[k], hc[k], Ic[k], Sd), 1.0), (u, 0.5),
+                             (w, 0.5)], f"CF{tag}")
+            A = _combine(b, [(_inertia_times(mc[k], hc[k], Ic[k], S), 1.0)], f"CA{tag}")
+            E = _combine(b, [(u, 0.5), (w, -0.5)], f"CE{tag}")
+            for y, Sy, _ in cols[k]:  # the joint's own block: Cm[y, x] = S_y · F_x
+                Cm[(y, x)] = _pair(Sy, F)
+            j = k
+            while (p := parent[j]) >= 0:
+                carried: list[Spatial] = []
+                for z, name in ((F, "F"), (A, "A"), (E, "E")):
+                    fq, nq = wrench_to_parent(b, kin, j, z[1], z[0], f"C{name}{p + 1}_{x + 1}f")
+                    carried.append((vnode(b, nq, f"C{name}{p + 1}_{x + 1}n"), fq))
+                F, A, E = carried
+                j = p
+                for y, Sy, Sdy in cols[j]:
+                    Cm[(y, x)] = _pair(Sy, F)
+                    Cm[(x, y)] = P.add_into(_pair(Sdy, A), _pair(Sy, E))
     for (i, j) in sorted(Cm):
         if Cm[(i, j)]:
             name = f"Cm{i + 1}_{j + 1}"

@@ -431,11 +431,9 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
         raise InputError(f"no moving joint (revolute, continuous or prismatic){below}: a fixed "
                          "base has nothing to model; form it with --floating to model the "
                          "root link as a free body")
-    if mech.floating and (coriolis_matrix or frames or mech.closures or identification
-                          or forward_dynamics):
-        raise InputError("the Coriolis matrix, frame poses/Jacobians, closed chains, the "
-                         "regressor and the forward dynamics are not formed for a floating "
-                         "base yet")
+    if mech.floating and (frames or mech.closures or identification or forward_dynamics):
+        raise InputError("frame poses/Jacobians, closed chains, the regressor and the "
+                         "forward dynamics are not formed for a floating base yet")
     b = GraphBuilder()
     root = root_inputs(b) if mech.floating else None
     inputs = mimic_inputs(b, mech) if mech.mimics else joint_inputs(b, mech)
@@ -470,7 +468,7 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
         raise InputError("the Coriolis matrix and frame poses/Jacobians are not formed for "
                          "a mechanism with coupled mimic joints yet; use --mimic independent")
     if coriolis_matrix:
-        coriolis_form.form_Cm(b, mech, kin, inputs.qd, symbolic_inertia, elements)
+        coriolis_form.form_Cm(b, mech, kin, inputs, symbolic_inertia, elements)
     form_frames(b, mech, kin, frames, elements)
     if forward_dynamics:
         form_FD(b, mech, kin, inputs, grav, symbolic_inertia, elements, codes[3], F_code)

@@ -127,3 +127,85 @@ def test_cm_after_reduce_matches_pinocchio(name: str, tmp_path: Path) -> None:
         q, qd = _states(mech.n, 3, 7)
         out = m.evaluate(q, qd, batch=True, quantities=["Cm"])
     check_cm(mech, out, q, qd)
+
+
+# -- a floating base (Pinocchio's free-flyer) --------------------------------------------------
+
+
+def _free_flyer_states(model: pin.Model, count: int, seed: int
+                       ) -> tuple[np.ndarray, np.ndarray]:
+    from tests.test_floating import random_states
+
+    states = random_states(model, count, seed)
+    return np.array([s[0] for s in states]), np.array([s[1] for s in states])
+
+
+def check_free_flyer_cm(model: pin.Model, Cm: np.ndarray, C: np.ndarray | None,
+                        q: np.ndarray, v: np.ndarray) -> None:
+    """Cm against computeCoriolisMatrix; Cm v = vᵀCv; Ḣ − 2Cm skew, Ḣ by central
+    differences of crba along pin.integrate(q, ±h v)."""
+    data = model.createData()
+    h = 1e-6
+    for s in range(len(q)):
+        assert _rel(Cm[s], pin.computeCoriolisMatrix(model, data, q[s], v[s])) <= TOL
+        if C is not None:
+            assert _rel(Cm[s] @ v[s], np.einsum("ijk,j,k->i", C[s], v[s], v[s])) <= TOL
+        Hdot = (_inertia(model, data, pin.integrate(model, q[s], h * v[s]))
+                - _inertia(model, data, pin.integrate(model, q[s], -h * v[s]))) / (2 * h)
+        K = Hdot - 2 * Cm[s]
+        assert np.abs(K + K.T).max() <= 1e-6 * max(1.0, np.abs(Hdot).max())
+
+
+@pytest.mark.parametrize("robot", ["solo12", "anymal_c"])
+def test_free_flyer_cm_matches_pinocchio(robot: str) -> None:
+    from tests.test_floating import FLOATING_ROBOTS, ROBOTS
+
+    if not ROBOTS.is_dir():
+        pytest.skip("example-robot-data not installed")
+    from robosym.floating import floating
+
+    path = str(ROBOTS / FLOATING_ROBOTS[robot])
+    mech = floating(load_mechanism(path))
+    graph = form_graph(mech, coriolis_matrix=True)
+    model = pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer())
+    q, v = _free_flyer_states(model, 2, seed=len(robot))
+    out = evaluate_graph(graph, model.nv, 0, q, v, nq=model.nq)
+    check_free_flyer_cm(model, out["Cm"], out["C"], q, v)
+
+
+def test_free_flyer_cm_reduced_and_printed(tmp_path: Path) -> None:
+    """examples/floating_biped.yaml with Cm through the database: reduced, evaluated, and
+    printed as Python and C."""
+    import ctypes
+    import shutil
+
+    import yaml
+
+    from robosym.evaluate import State
+    from tests.pin_document import build_model
+    from tests.test_printing import c_parameters, compile_c, run_python
+
+    path = str(EXAMPLES / "floating_biped.yaml")
+    model, _ = build_model(yaml.safe_load(Path(path).read_text()))
+    q, v = _free_flyer_states(model, 3, seed=12)
+    with Model(str(tmp_path / "m.db")) as m:
+        m.form(path, coriolis_matrix=True)
+        m.reduce(quantities=["Cm"])
+        out = m.evaluate(q, v, batch=True, quantities=["Cm"])
+        py = m.print("python", quantities=["Cm"])
+        c = m.print("c", quantities=["Cm"])
+    check_free_flyer_cm(model, out["Cm"], None, q, v)
+    got = run_python(py, State(q, v, np.zeros_like(v)))
+    assert _rel(got["Cm"], out["Cm"]) <= 1e-12
+    if shutil.which("gcc") is None:
+        return
+    fn = getattr(compile_c(c, tmp_path, "cm_floating"), "floating_biped")
+    fn.restype = None
+    ptr = ctypes.POINTER(ctypes.c_double)
+    param = np.array([value for _, value in c_parameters(c)])  # the nominal values
+    for s in range(len(q)):
+        res = np.full((model.nv, model.nv), np.nan)
+        qs, vs = np.ascontiguousarray(q[s]), np.ascontiguousarray(v[s])
+        fn(qs.ctypes.data_as(ptr), vs.ctypes.data_as(ptr), None, None, param.ctypes.data_as(ptr),
+           res.ctypes.data_as(ptr))
+        assert _rel(res, out["Cm"][s]) <= 1e-12
