@@ -49,6 +49,7 @@ from collections.abc import Sequence
 
 from . import poly as P
 from .crba_form import composite_inertias, fold_into_parent, sym_node
+from .floating import unit
 from .graph import Element
 from .graph_builder import (
     GraphBuilder,
@@ -63,7 +64,6 @@ from .graph_builder import (
     vadd_into,
     vnode,
 )
-from .floating import unit
 from .kinematics import JointInputs, Kinematics, body_inertia, wrench_to_parent
 from .mechanism import Mechanism
 
@@ -228,10 +228,10 @@ def form_Cm(b: GraphBuilder, mech: Mechanism, kin: Kinematics, inputs: JointInpu
     Lf: list[list[Poly]] = []
     for i in range(n + 1 if V0 is not None else n):
         m, h, I = body_inertia(b, mech, i if i < n else -1, symbolic_inertia)
-        ell, e, J = _inertia_rate(b, m, h, I, V[i] if i < n else V0,  # type: ignore[arg-type]
-                                  str(i + 1) if i < n else "0")
-        De.append(e)
-        DJ.append(J)
+        ell, dh, dI = _inertia_rate(b, m, h, I, V[i] if i < n else V0,  # type: ignore[arg-type]
+                                    str(i + 1) if i < n else "0")
+        De.append(dh)
+        DJ.append(dI)
         Ln.append([dict(x) for x in ell[0]])
         Lf.append([dict(x) for x in ell[1]])
     if V0 is not None:  # the base's composite inertia: its own and its children's

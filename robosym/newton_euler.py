@@ -41,9 +41,10 @@ Stages (each a function below, with its equations): :func:`~robosym.kinematics.j
 and :func:`~robosym.kinematics.joint_kinematics`, :func:`forward_recursion`,
 :func:`backward_recursion` (τ over the basis), then the elements :func:`form_H`,
 :func:`form_C`, :func:`form_G`, :func:`form_B` and :func:`form_P` (P by
-:mod:`robosym.rnea_form` or by the formula), :func:`robosym.coriolis_form.form_Cm` (the Coriolis matrix) and the
-frames' poses and Jacobians (:func:`robosym.frame_kinematics.form_frames`).  The builder
-is :mod:`robosym.graph_builder`.
+:mod:`robosym.rnea_form` or by the formula), the Coriolis matrix
+(:func:`robosym.coriolis_form.form_Cm`, a recursion of its own) and the frames' poses and
+Jacobians (:func:`robosym.frame_kinematics.form_frames`).  The builder is
+:mod:`robosym.graph_builder`.
 
 Graph hygiene: identical expressions are hash-consed into one variable; nothing identically
 zero is stored; atoms are never materialised during formation; levels are set on creation;
@@ -394,9 +395,9 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
     instead of ``joint_inputs`` and :func:`~robosym.mimic.couple_elements` last: H' = JᵀHJ,
     C', G' = JᵀG, B' = JᵀB, P' = JᵀP); "independent" keeps every mimic joint a coordinate.
 
-    Formed on request: the Coriolis matrix Cm (:func:`robosym.coriolis_form.form_Cm`, with ``coriolis_matrix``;
-    off by default so that the printed model, its signature and its operation count stay
-    those of P = H q̈ + q̇ᵀC q̇ + hG + Bσ) and, for the links ``frames``
+    Formed on request: the Coriolis matrix Cm (:func:`robosym.coriolis_form.form_Cm`, with
+    ``coriolis_matrix``; off by default so that the printed model, its signature and its
+    operation count stay those of P = H q̈ + q̇ᵀC q̇ + hG + Bσ) and, for the links ``frames``
     (body names or 1-based numbers), their pose T:<link> and Jacobian J:<link>
     (:func:`robosym.frame_kinematics.form_frames`; see :mod:`robosym.quantities`), and with
     ``forward_dynamics`` the inputs τ and the right-hand side FD = τ − q̇ᵀCq̇ − hG − F of the
@@ -412,8 +413,8 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
     A floating base (``mech.floating``, :mod:`robosym.floating`) adds the root stage: the
     free-flyer inputs (:func:`~robosym.floating.root_inputs`), the base motion
     (:func:`root_motion`) and the base wrench (:func:`root_tau`); the model is then in
-    Pinocchio's free-flyer coordinates (H is (6+n)×(6+n)).  Cm, frames and closures are
-    refused for it.
+    Pinocchio's free-flyer coordinates (H is (6+n)×(6+n)); Cm's base is the root body of its
+    recursion.  Frames, closures, the regressor and FD are refused for it.
     """
     if p_form not in P_FORMS:
         raise InputError(f"p_form must be one of {P_FORMS}, not {p_form!r}")

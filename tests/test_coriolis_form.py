@@ -199,7 +199,7 @@ def test_free_flyer_cm_reduced_and_printed(tmp_path: Path) -> None:
     assert _rel(got["Cm"], out["Cm"]) <= 1e-12
     if shutil.which("gcc") is None:
         return
-    fn = getattr(compile_c(c, tmp_path, "cm_floating"), "floating_biped")
+    fn = compile_c(c, tmp_path, "cm_floating").floating_biped
     fn.restype = None
     ptr = ctypes.POINTER(ctypes.c_double)
     param = np.array([value for _, value in c_parameters(c)])  # the nominal values
