@@ -30,7 +30,8 @@ Backward pass, leaves first, the subtree of k in k's frame (children shifted as
 Dᶜₖ = Σ İ (mass 0) and ℓᶜₖ = Σ ℓ.  With Bᶜ = ½Dᶜ + ½ ℓᶜ×̄* ((ℓ×̄*) V = V ×* ℓ, a skew
 operator, so Bᶜᵀ = ½Dᶜ − ½ ℓᶜ×̄*):
 
-    uₖ = ½ Dᶜₖ Sₖ,   wₖ = ½ Sₖ ×* ℓᶜₖ
+    uₖ = ½ Dᶜₖ Sₖ,   wₖ = ½ Sₖ ×* ℓᶜₖ      (½Dᶜ and ½ℓᶜ are what is summed: the halves fold
+                                         into each body's inertial constants)
     Fₖ = Iᶜₖ Ṡₖ + Bᶜₖ Sₖ = Iᶜₖ Ṡₖ + uₖ + wₖ,   Aₖ = Iᶜₖ Sₖ,   Eₖ = Bᶜₖᵀ Sₖ = uₖ − wₖ
 
 carried to every ancestor j of k and paired there with Sⱼ and Ṡⱼ:
@@ -137,17 +138,19 @@ def velocities(b: GraphBuilder, mech: Mechanism, kin: Kinematics, qd: list[int],
     return V
 
 
-def _inertia_rate(b: GraphBuilder, m: Poly, h: Vec3, I: Mat3, V: Spatial, nm: str
-                  ) -> tuple[Spatial, list[Poly], list[list[Poly]]]:
-    """The momentum ℓ = I V (atoms) and İ = (ḣ, İ_O) raw (ḣ = ℓ's linear part)."""
+def _half_inertia_rate(b: GraphBuilder, m: Poly, h: Vec3, I: Mat3, V: Spatial, nm: str
+                       ) -> tuple[Spatial, list[Poly], list[list[Poly]]]:
+    """½ℓ = ½ I V (atoms) and ½İ = (½ḣ, ½İ_O) raw (½ḣ = ½ℓ's linear part).  The halves of
+    Bᶜ = ½Dᶜ + ½ℓᶜ×̄* are taken here, where they fold into the inertia's constants."""
     w, v = V
     ln, lf = _inertia_times(m, h, I, V)
-    ell = (vnode(b, ln, f"ln{nm}"), vnode(b, lf, f"lf{nm}"))
+    ell = (vnode(b, [P.scale(x, 0.5) for x in ln], f"ln{nm}"),
+           vnode(b, [P.scale(x, 0.5) for x in lf], f"lf{nm}"))
     # [ω]×I_O − I_O[ω]× = M + Mᵀ with M = [ω]×I_O (column c: ω × I_O[:, c])
     M: list[list[Poly]] = [[{}, {}, {}] for _ in range(3)]
     for c in range(3):
         col: list[Poly] = [{}, {}, {}]
-        cross_into(col, w, (I[0][c], I[1][c], I[2][c]))
+        cross_into(col, w, (I[0][c], I[1][c], I[2][c]), 0.5)
         for a in range(3):
             M[a][c] = col[a]
     hv = b.node(dot(h, v), f"hv{nm}")
@@ -156,11 +159,11 @@ def _inertia_rate(b: GraphBuilder, m: Poly, h: Vec3, I: Mat3, V: Spatial, nm: st
         for c in range(a, 3):
             e = P.add(M[a][c], M[c][a])
             if a == c and hv:
-                P.add_into(e, hv, 2.0)
+                P.add_into(e, hv)
             if v[a] and h[c]:
-                P.mul_into(e, v[a], h[c], -1.0)
+                P.mul_into(e, v[a], h[c], -0.5)
             if h[a] and v[c]:
-                P.mul_into(e, h[a], v[c], -1.0)
+                P.mul_into(e, h[a], v[c], -0.5)
             J[a][c] = J[c][a] = e
     return ell, [dict(x) for x in ell[1]], J
 
@@ -221,15 +224,15 @@ def form_Cm(b: GraphBuilder, mech: Mechanism, kin: Kinematics, inputs: JointInpu
     parent = [x.parent if x.parent >= 0 else base for x in mech.bodies] + [-1]
     cols = [_columns(b, kin, i, off + i, V[i]) for i in range(n)]
     mc, hc, Ic = composite_inertias(b, mech, kin, symbolic_inertia)
-    # the raw sums of Dᶜ (ḣ, İ_O) and ℓᶜ (n, f), children folded in as they finish
+    # the raw sums of ½Dᶜ (½ḣ, ½İ_O) and ½ℓᶜ (n, f), children folded in as they finish
     De: list[list[Poly]] = []
     DJ: list[list[list[Poly]]] = []
     Ln: list[list[Poly]] = []
     Lf: list[list[Poly]] = []
     for i in range(n + 1 if V0 is not None else n):
         m, h, I = body_inertia(b, mech, i if i < n else -1, symbolic_inertia)
-        ell, dh, dI = _inertia_rate(b, m, h, I, V[i] if i < n else V0,  # type: ignore[arg-type]
-                                    str(i + 1) if i < n else "0")
+        ell, dh, dI = _half_inertia_rate(b, m, h, I, V[i] if i < n else V0,  # type: ignore[arg-type]
+                                         str(i + 1) if i < n else "0")
         De.append(dh)
         DJ.append(dI)
         Ln.append([dict(x) for x in ell[0]])
@@ -262,10 +265,10 @@ def form_Cm(b: GraphBuilder, mech: Mechanism, kin: Kinematics, inputs: JointInpu
             tag = f"{x + 1}_{x + 1}"
             u = _inertia_times({}, e, J, S)
             w = _cross_star(S, ell)
-            F = _combine(b, [(_inertia_times(mc[k], hc[k], Ic[k], Sd), 1.0), (u, 0.5),
-                             (w, 0.5)], f"CF{tag}")
+            F = _combine(b, [(_inertia_times(mc[k], hc[k], Ic[k], Sd), 1.0), (u, 1.0),
+                             (w, 1.0)], f"CF{tag}")
             A = _combine(b, [(_inertia_times(mc[k], hc[k], Ic[k], S), 1.0)], f"CA{tag}")
-            E = _combine(b, [(u, 0.5), (w, -0.5)], f"CE{tag}")
+            E = _combine(b, [(u, 1.0), (w, -1.0)], f"CE{tag}")
             for y, Sy, _ in cols[k]:  # the joint's own block: Cm[y, x] = S_y · F_x
                 Cm[(y, x)] = _pair(Sy, F)
             j = k

@@ -23,8 +23,9 @@ v̇₀ = (v̇₀, v̇₁, v̇₂) + ω₀ × (v₀, v₁, v₂) + Rᵀ(−g); it
 Newton–Euler wrench plus its children's) is τ₀…τ₅.  The base velocity keys of the basis are
 0…5 and joint j's are 6 + j.
 
-Not formed for a floating base yet (refused with one line): closed chains (B), the Coriolis
-matrix Cm and frame poses/Jacobians.
+Not formed for a floating base yet (refused with one line): closed chains (B) and frame
+poses/Jacobians.  The Coriolis matrix Cm (:mod:`robosym.coriolis_form`) takes the base as the
+root body of its recursion, with the six columns of S = 1₆.
 """
 
 from __future__ import annotations
