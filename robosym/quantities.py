@@ -26,6 +26,10 @@ FDsigma    k             no elements: σ of the constrained solve      FDsigma[l
 gamma      k             every l: γ = (d/dt Bᵀ) q̇                     gamma[l]  (closed, FD)
 =========  ============  ==========================================  =====================
 
+Cm is Pinocchio's ``computeCoriolisMatrix``, formed by :mod:`robosym.coriolis_form`; with a
+fixed base it equals Σₖ Cᵢⱼₖ q̇ₖ (with a floating base C's base rows are no Christoffel
+symbols, and only Cm v = vᵀCv holds).
+
 π is the standard parameter vector of :mod:`robosym.regressor` (14 per joint), b the number
 of base parameters (:mod:`robosym.base_parameters`).  Yb's elements carry b in ``k`` (it is
 not an array index), as the frames' carry their body: its shape is known from its elements.

@@ -118,7 +118,8 @@ def test_cm_is_of_order_n_squared_not_n_cubed() -> None:
     assert cost("Cm") < cost("C") / 3
 
 
-@pytest.mark.parametrize("name", ["stanford_arm", "torso_two_arms"])
+@pytest.mark.parametrize("name", ["puma560", "stanford_arm", "torso_two_arms",
+                                  pytest.param("arm7", marks=pytest.mark.slow)])
 def test_cm_after_reduce_matches_pinocchio(name: str, tmp_path: Path) -> None:
     mech = CASES[name]()
     with Model(str(tmp_path / "m.db")) as m:
