@@ -39,8 +39,12 @@ carried to every ancestor j of k and paired there with Sⱼ and Ṡⱼ:
     Cm[j, k] = Sⱼ · Fₖ   (j = k or j an ancestor of k),
     Cm[k, j] = Ṡⱼ · Aₖ + Sⱼ · Eₖ   (j a strict ancestor of k),
 
-and Cm[j, k] = 0 when neither is an ancestor of the other.  Closed chains: the Cm of the
-tree coordinates (the cut joints enter through B).  Symbolic inertia: every formula is
+and Cm[j, k] = 0 when neither is an ancestor of the other (a joint of several columns pairs
+its own columns by the first rule).  Closed chains: the Cm of the tree coordinates (the cut
+joints enter through B).  A floating base (Pinocchio's free-flyer, :mod:`robosym.floating`)
+is the root body, V₀ = (v₃…v₅, v₀…v₂), with the six columns of S = 1₆ and Ṡ = V₀ × S; Cm is
+then ``computeCoriolisMatrix`` of the free-flyer (C's base rows are no Christoffel symbols,
+Cm v = vᵀCv still holds).  Symbolic inertia: every formula is
 linear in (m, h, I_O), so Cm is linear in the parameters.
 """
 
@@ -273,10 +277,11 @@ def form_Cm(b: GraphBuilder, mech: Mechanism, kin: Kinematics, inputs: JointInpu
                 Cm[(y, x)] = _pair(Sy, F)
             j = k
             while (p := parent[j]) >= 0:
+                at = f"{p + 1 if p < n else 0}_{x + 1}"
                 carried: list[Spatial] = []
                 for z, name in ((F, "F"), (A, "A"), (E, "E")):
-                    fq, nq = wrench_to_parent(b, kin, j, z[1], z[0], f"C{name}{p + 1}_{x + 1}f")
-                    carried.append((vnode(b, nq, f"C{name}{p + 1}_{x + 1}n"), fq))
+                    fq, nq = wrench_to_parent(b, kin, j, z[1], z[0], f"C{name}{at}f")
+                    carried.append((vnode(b, nq, f"C{name}{at}n"), fq))
                 F, A, E = carried
                 j = p
                 for y, Sy, Sdy in cols[j]:
