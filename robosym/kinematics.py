@@ -17,7 +17,7 @@ import numpy as np
 from . import poly as P
 from .errors import InputError
 from .floating import RootInputs
-from .graph_builder import GraphBuilder, Mat3, Poly, Vec3
+from .graph_builder import GraphBuilder, Mat3, Poly, Vec3, cross_into, vnode
 from .joint_rotation import Rotation, constant_rotation, revolute_z_rotation
 from .mechanism import Base, Body, Lin, Mechanism, snap_array
 from .numeric import skew
@@ -124,6 +124,19 @@ def joint_kinematics(b: GraphBuilder, mech: Mechanism, sc: list[tuple[int, int] 
             rs.append(tuple(comps))  # type: ignore[arg-type]
     return Kinematics(Qs, rs, [np.asarray(x.axis, dtype=float) for x in mech.bodies],
                       [x.joint_kind for x in mech.bodies], dict(params), rots)
+
+
+def wrench_to_parent(b: GraphBuilder, kin: Kinematics, c: int, f: Vec3, n: Vec3, name: str,
+                     name_n: str | None = None) -> tuple[Vec3, list[Poly]]:
+    """A wrench (f, n about c's origin, c's axes) of body c in its parent's frame:
+    f′ = Q f (atoms, variables ``name``), n′ = Q n + r × f′ (raw), Q = ᵖR_c applied as the
+    joint's turns (:class:`robosym.joint_rotation.Rotation`), r = c's origin; ``name_n``
+    names the variables of the turns of n (default ``name`` + "n")."""
+    rot = kin.rot[c]
+    fqn = vnode(b, rot.apply(b, f, f"{name}_", False), name)
+    nq = rot.apply(b, n, f"{name_n or name + 'n'}_", False)
+    cross_into(nq, kin.r[c], fqn)
+    return fqn, nq
 
 
 def inertial_polys(body: Body | Base, lin: Callable[[Lin], Poly]

@@ -41,9 +41,10 @@ Stages (each a function below, with its equations): :func:`~robosym.kinematics.j
 and :func:`~robosym.kinematics.joint_kinematics`, :func:`forward_recursion`,
 :func:`backward_recursion` (τ over the basis), then the elements :func:`form_H`,
 :func:`form_C`, :func:`form_G`, :func:`form_B` and :func:`form_P` (P by
-:mod:`robosym.rnea_form` or by the formula), :func:`form_Cm` (the Coriolis matrix) and the
-frames' poses and Jacobians (:func:`robosym.frame_kinematics.form_frames`).  The builder
-is :mod:`robosym.graph_builder`.
+:mod:`robosym.rnea_form` or by the formula), the Coriolis matrix
+(:func:`robosym.coriolis_form.form_Cm`, a recursion of its own) and the frames' poses and
+Jacobians (:func:`robosym.frame_kinematics.form_frames`).  The builder is
+:mod:`robosym.graph_builder`.
 
 A numeric mechanism is first re-described in Khalil's customised frames
 (:func:`robosym.link_frames.customised_frames`: z along each joint axis, x along the common
@@ -62,7 +63,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from . import friction
+from . import coriolis_form, friction
 from . import poly as P
 from .basis import (
     GRAVITY,
@@ -330,24 +331,6 @@ def form_B(b: GraphBuilder, kin: Kinematics, mech: Mechanism, elements: list[Ele
     return B_code
 
 
-def form_Cm(b: GraphBuilder, inputs: JointInputs, C_code: dict[tuple[int, int, int], int],
-            elements: list[Element]) -> None:
-    """The Coriolis matrix Cmᵢⱼ = Σₖ Cᵢⱼₖ q̇ₖ over the C element variables (C stored for
-    j <= k, so Cᵢⱼₖ is the element at (i, min(j, k), max(j, k))).  With C the Christoffel
-    symbols, q̇ᵀCq̇ = Cm q̇ and Ḣ − 2Cm is skew-symmetric (Pinocchio's computeCoriolisMatrix)."""
-    n = len(inputs.qd)
-    for i in range(n):
-        for j in range(n):
-            p: Poly = {}
-            for k in range(n):
-                c = C_code.get((i, min(j, k), max(j, k)))
-                if c is not None:
-                    P.add_term_into(p, tuple(sorted((c, inputs.qd[k]))), 1.0)
-            if p:
-                name = f"Cm{i + 1}_{j + 1}"
-                b.element(elements, "Cm", (i, j, 0), p, name, name)
-
-
 def form_P(b: GraphBuilder, mech: Mechanism, kin: Kinematics, inputs: JointInputs,
            grav: np.ndarray, codes: ElementCodes, symbolic_inertia: bool,
            p_form: str, elements: list[Element], extra: list[Poly] | None = None) -> None:
@@ -420,9 +403,9 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
     instead of ``joint_inputs`` and :func:`~robosym.mimic.couple_elements` last: H' = JᵀHJ,
     C', G' = JᵀG, B' = JᵀB, P' = JᵀP); "independent" keeps every mimic joint a coordinate.
 
-    Formed on request: the Coriolis matrix Cm (:func:`form_Cm`, with ``coriolis_matrix``;
-    off by default so that the printed model, its signature and its operation count stay
-    those of P = H q̈ + q̇ᵀC q̇ + hG + Bσ) and, for the links ``frames``
+    Formed on request: the Coriolis matrix Cm (:func:`robosym.coriolis_form.form_Cm`, with
+    ``coriolis_matrix``; off by default so that the printed model, its signature and its
+    operation count stay those of P = H q̈ + q̇ᵀC q̇ + hG + Bσ) and, for the links ``frames``
     (body names or 1-based numbers), their pose T:<link> and Jacobian J:<link>
     (:func:`robosym.frame_kinematics.form_frames`; see :mod:`robosym.quantities`), and with
     ``forward_dynamics`` the inputs τ and the right-hand side FD = τ − q̇ᵀCq̇ − hG − F of the
@@ -438,8 +421,8 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
     A floating base (``mech.floating``, :mod:`robosym.floating`) adds the root stage: the
     free-flyer inputs (:func:`~robosym.floating.root_inputs`), the base motion
     (:func:`root_motion`) and the base wrench (:func:`root_tau`); the model is then in
-    Pinocchio's free-flyer coordinates (H is (6+n)×(6+n)).  Cm, frames and closures are
-    refused for it.
+    Pinocchio's free-flyer coordinates (H is (6+n)×(6+n)); Cm's base is the root body of its
+    recursion.  Frames, closures, the regressor and FD are refused for it.
     """
     if p_form not in P_FORMS:
         raise InputError(f"p_form must be one of {P_FORMS}, not {p_form!r}")
@@ -457,11 +440,9 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
         raise InputError(f"no moving joint (revolute, continuous or prismatic){below}: a fixed "
                          "base has nothing to model; form it with --floating to model the "
                          "root link as a free body")
-    if mech.floating and (coriolis_matrix or frames or mech.closures or identification
-                          or forward_dynamics):
-        raise InputError("the Coriolis matrix, frame poses/Jacobians, closed chains, the "
-                         "regressor and the forward dynamics are not formed for a floating "
-                         "base yet")
+    if mech.floating and (frames or mech.closures or identification or forward_dynamics):
+        raise InputError("frame poses/Jacobians, closed chains, the regressor and the "
+                         "forward dynamics are not formed for a floating base yet")
     b = GraphBuilder()
     root = root_inputs(b) if mech.floating else None
     inputs = mimic_inputs(b, mech) if mech.mimics else joint_inputs(b, mech)
@@ -502,7 +483,7 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
         raise InputError("the Coriolis matrix and frame poses/Jacobians are not formed for "
                          "a mechanism with coupled mimic joints yet; use --mimic independent")
     if coriolis_matrix:
-        form_Cm(b, inputs, codes[1], elements)
+        coriolis_form.form_Cm(b, mech, kin, inputs, symbolic_inertia, elements)
     if frames:
         form_frames(b, given, kin if given is mech else joint_kinematics(b, given, inputs.sc),
                     frames, elements)
