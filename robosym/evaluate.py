@@ -68,14 +68,17 @@ def needed_quantities(want: Iterable[str] | None, stored: Iterable[str]) -> set[
 
 
 def select_outputs(texts: Iterable[str], elements: Iterable[Element], n_constraints: int,
-                   st: State) -> list[str] | None:
+                   st: State, floating: bool = False) -> list[str] | None:
     """The outputs a person asked eval for (``--quantity``: H, C, G, B, P, V, Cm, T:<link>,
     J:<link>, names as :func:`robosym.quantities.resolve` reads them), in output order;
     None when none was named (all).  InputError for a single element, an unknown quantity,
-    B without a closure, P without q̇ and q̈, V or Cm without q̇."""
+    B without a closure, P without q̇ and q̈, V or Cm without q̇, Cm of a floating base
+    formed without it (``floating``: Σₖ Cᵢⱼₖ q̇ₖ is not Christoffel-consistent there)."""
     texts = list(texts)
     if not texts:
         return None
+    elements = list(elements)
+    stored = {e.quantity for e in elements}
     frames = quantities.frames_of((e.quantity, e.k) for e in elements)
     out: list[str] = []
     for text in texts:
@@ -89,6 +92,10 @@ def select_outputs(texts: Iterable[str], elements: Iterable[Element], n_constrai
             raise InputError("--quantity P needs qd and qdd (P = H q̈ + q̇ᵀCq̇ + hG + Bσ)")
         if name in ("V", "Cm") and st.qd is None:
             raise InputError(f"--quantity {name} needs qd (the velocity terms)")
+        if name == "Cm" and floating and "Cm" not in stored:
+            raise InputError("--quantity Cm: this floating-base model was formed without the "
+                             "Coriolis matrix (its C's base rows are not Christoffel symbols); "
+                             "form it with --coriolis-matrix")
         if name in ("FD", "FDsigma") and st.tau is None:
             raise InputError(f"--quantity {name} needs tau (the forward dynamics q̈ from τ)")
         if name not in out:
@@ -98,16 +105,17 @@ def select_outputs(texts: Iterable[str], elements: Iterable[Element], n_constrai
                   else (len(order), *quantities.order_key(q)[1:]))
 
 
-def with_derived(out: dict[str, np.ndarray], st: State, want: Sequence[str] | None
-                 ) -> dict[str, np.ndarray]:
+def with_derived(out: dict[str, np.ndarray], st: State, want: Sequence[str] | None,
+                 cm_from_c: bool = True) -> dict[str, np.ndarray]:
     """Add the derived outputs to evaluated quantities: given q̇, V = q̇ᵀCq̇ (from C, or from
-    a stored Cm when C was not evaluated) and Cm = Σₖ Cᵢⱼₖ q̇ₖ for a model without Cm
-    elements; then keep ``want`` (None: all) in that order."""
+    a stored Cm when C was not evaluated) and, when ``cm_from_c`` (a fixed base: C is the
+    Christoffel symbols), Cm = Σₖ Cᵢⱼₖ q̇ₖ for a model without Cm elements; then keep
+    ``want`` (None: all) in that order."""
     if st.qd is not None:
         if (want is None or "V" in want) and ("C" in out or "Cm" in out):
             out["V"] = (np.einsum("nijk,nj,nk->ni", out["C"], st.qd, st.qd) if "C" in out
                         else np.einsum("nij,nj->ni", out["Cm"], st.qd))
-        if "Cm" not in out and "C" in out and (want is None or "Cm" in want):
+        if cm_from_c and "Cm" not in out and "C" in out and (want is None or "Cm" in want):
             out["Cm"] = np.einsum("nijk,nk->nij", out["C"], st.qd)
     return out if want is None else {q: out[q] for q in want}
 
@@ -378,7 +386,7 @@ def checked_inputs(session: OpenSession, model: str | None, q: Any, qd: Any, qdd
         info = require_model(s, model)
         elements = load_elements(s, info.graph_id) if wanted else []
     st = model_state(info, q, qd, qdd, sigma, tau)
-    return st, select_outputs(wanted or (), elements, info.n_constraints, st)
+    return st, select_outputs(wanted or (), elements, info.n_constraints, st, info.floating)
 
 
 def evaluate_batches(session: OpenSession, model: str | None, q: Any, qd: Any = None,
@@ -400,7 +408,8 @@ def evaluate_batches(session: OpenSession, model: str | None, q: Any, qd: Any = 
 
     def pieces() -> Iterator[dict[str, np.ndarray]]:
         for sub in chunks(st, chunk):
-            yield with_derived(plan.evaluate_chunk(n, k, sub, params), sub, want)
+            yield with_derived(plan.evaluate_chunk(n, k, sub, params), sub, want,
+                               not info.floating)
 
     return pieces()
 
@@ -422,5 +431,5 @@ def evaluate_model(session: OpenSession, model: str | None, q: Any, qd: Any = No
         with session(write=True) as s:
             info = require_model(s, model)
             steps.check_read("eval", info.graph_phase)
-            out = with_derived(num_values(s, info, st, params), st, want)
+            out = with_derived(num_values(s, info, st, params), st, want, not info.floating)
     return {k: v[0] for k, v in out.items()} if single else out

@@ -10,6 +10,7 @@ G[0:3] = −M·Rᵀg, and H[0:3, 0:3] = M·1 (M the total mass) in every configu
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -307,3 +308,27 @@ def test_symbolic_inertia_and_formula_p_agree_with_the_numeric_floating_model() 
         for graph in (sym, formula):
             ours = evaluate_graph(graph, 12, 0, q, v, vd, nq=13)
             assert_close({k: a[0] for k, a in ours.items()}, ref, v)
+
+
+def test_eval_gives_no_cm_from_c_for_a_floating_base(tmp_path: Path) -> None:
+    """Σₖ Cᵢⱼₖ vₖ is not Pinocchio's Cm on a floating base (C's base rows are no Christoffel
+    symbols): eval leaves Cm out of a model formed without --coriolis-matrix and refuses to
+    be asked for it; with --coriolis-matrix it is computeCoriolisMatrix."""
+    path = str(EXAMPLES / "floating_biped.yaml")
+    model, _ = build_model(yaml.safe_load(Path(path).read_text()))
+    (q, v, _vd), = random_states(model, 1, seed=3)
+    db = f"sqlite:///{tmp_path / 'f.db'}"
+    with Model(db) as m:
+        m.form(path)
+        out = m.evaluate(q, qd=v)
+        assert "Cm" not in out and "V" in out
+        assert "Cm" not in m.evaluate(np.array([q, q]), qd=np.array([v, v]))  # batch path
+    res = CliRunner().invoke(cli, ["eval", "--db", db, "--q", json.dumps(q.tolist()), "--qd",
+                                   json.dumps(v.tolist()), "--quantity", "Cm"])
+    assert res.exit_code == 2 and "form it with --coriolis-matrix" in res.output
+    assert len(res.output.strip().splitlines()) == 1
+    with Model(f"sqlite:///{tmp_path / 'g.db'}") as m:
+        m.form(path, coriolis_matrix=True)
+        cm = m.evaluate(q, qd=v, quantities=["Cm"])["Cm"]
+    ref = pin.computeCoriolisMatrix(model, model.createData(), q, v)
+    np.testing.assert_allclose(cm, ref, atol=1e-9 * max(1.0, float(np.abs(ref).max())))
