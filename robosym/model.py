@@ -41,6 +41,7 @@ from robosym.database import (
     upgrade_database,
 )
 from robosym.errors import DatabaseError, InputError, PhaseError, RobosymError
+from robosym.expression_cache import ExpressionCache
 from robosym.graph import CalculatingGraph
 from robosym.mechanism import Mechanism
 from robosym.opcount import OpCount, graph_cost
@@ -62,6 +63,8 @@ class Model:
         self.model = model
         self._formed: str | None = None  # the model form/run made (when ``model`` is None)
         self._engines: dict[bool, Engine] = {}
+        # The analytic expressions of the last step, in memory (robosym.expression_cache).
+        self._expressions = ExpressionCache()
         # The step in progress (command, the state it leaves), for a true message when the
         # user interrupts: see describe_interruption().
         self.activity: tuple[str, tuple[int, int]] | None = None
@@ -268,7 +271,7 @@ class Model:
         self.activity = (command, steps.get(command).transition.target)
         try:
             return runner.run_step(self.session, self.selected, command, expect, known_cost,
-                                   options)
+                                   options, self._expressions)
         finally:
             self.activity = None
 

@@ -21,6 +21,7 @@ from sqlalchemy.orm import Session
 from robosym import phases as ph
 from robosym import records, steps, store
 from robosym.errors import InputError, PhaseError
+from robosym.expression_cache import ExpressionCache
 from robosym.opcount import OpCount
 from robosym.results import BaseResult, StepResult
 
@@ -29,20 +30,23 @@ OpenSession = Callable[..., AbstractContextManager[Session]]
 
 def run_step(open_session: OpenSession, model: str | None, command: str,
              expect: tuple[int, int] | None, known_cost: OpCount | None,
-             options: dict[str, Any]) -> StepResult:
+             options: dict[str, Any], cache: ExpressionCache | None = None) -> StepResult:
     """Run the step ``command``.  ``expect``: the state the caller saw before (a different
     state now means another process moved the model); ``known_cost``: the operation count
-    of the stored model if the caller has just measured it."""
+    of the stored model if the caller has just measured it; ``cache``: the caller's
+    expressions in memory (:mod:`robosym.expression_cache`), remembered after the commit."""
     st = steps.get(command)
     tr = st.transition
     t0 = time.perf_counter()
-    ctx: dict[str, Any] = {}
+    cache = cache if cache is not None else ExpressionCache()
+    ctx: dict[str, Any] = {"cache": cache}
     if st.batched is not None:
         b = st.batched
         with open_session(write=True) as s:
             info = check(s, model, st, expect)
-            ctx = b.start(s, info, options, known_cost or steps.load_cost(s, info),
+            ctx = b.start(s, info, options, known_cost or steps.load_cost(s, info, cache),
                           store.count_rows(s, info.graph_id, info.expressions_id))
+            ctx["cache"] = cache
         for k in b.remaining(ctx):
             with open_session(write=True) as s:
                 info = check(s, model, st, expect)
@@ -58,10 +62,13 @@ def run_step(open_session: OpenSession, model: str | None, command: str,
         else:
             if st.run is None:
                 raise RuntimeError(f"step {command!r} has no function")
-            before = known_cost or steps.load_cost(s, info)
+            before = known_cost or steps.load_cost(s, info, cache)
             rows_before = store.count_rows(s, info.graph_id, info.expressions_id)
-            outcome = st.run(steps.StepContext(s, info, options, before))
+            outcome = st.run(steps.StepContext(s, info, options, before, cache))
         after = outcome.apply(s, info)
+        written = outcome.edit.expressions if outcome.edit is not None else outcome.stored
+        entry = None if written is None or info.expressions_id is None \
+            else cache.pending(s, info.expressions_id, written)
         move_phase(s, info, tr)
         after_info = store.require_model(s, model)
         rows_after = store.count_rows(s, after_info.graph_id, after_info.expressions_id)
@@ -69,6 +76,8 @@ def run_step(open_session: OpenSession, model: str | None, command: str,
         frm, to = ph.describe(*tr.source), ph.describe(*tr.target)
         records.log_pass(s, info.graph_id, st.method, started, seconds, frm, to,
                          rows_before, rows_after, before, after, outcome.note)
+    if entry is not None:
+        cache.put(entry)  # committed: the next step need not read them back
     return StepResult(command, st.method, frm, to, before, after, seconds, outcome.note)
 
 

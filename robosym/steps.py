@@ -29,6 +29,7 @@ from robosym import schema as t
 from robosym import store
 from robosym.analytic import MAIN, AnalyticExpressions, AnalyticVariable
 from robosym.errors import InputError, PhaseError
+from robosym.expression_cache import ExpressionCache, in_stored_order
 from robosym.graph import COMPUTED, Addend, CalculatingGraph, Variable, with_levels
 from robosym.opcount import OpCount, graph_cost, model_cost
 from robosym.store import GraphEdit, ModelInfo
@@ -43,6 +44,7 @@ class StepContext:
     info: ModelInfo
     options: Mapping[str, Any]
     before: OpCount
+    cache: ExpressionCache = field(default_factory=ExpressionCache)
 
 
 @dataclass
@@ -56,6 +58,7 @@ class StepOutcome:
     after: OpCount | None = None
     edit: GraphEdit | None = None
     graph: CalculatingGraph | None = None
+    stored: AnalyticExpressions | None = None  # the expressions as stored (for the cache)
 
     def apply(self, s: Session, info: ModelInfo) -> OpCount:
         """Write the edit and return the operation count of the state it leaves."""
@@ -91,12 +94,13 @@ class Step:
     options: tuple[Option, ...] = field(default_factory=tuple)
 
 
-def load_cost(s: Session, info: ModelInfo) -> OpCount:
+def load_cost(s: Session, info: ModelInfo, cache: ExpressionCache | None = None) -> OpCount:
     """Operation count of the model as stored now (see :func:`robosym.opcount.model_cost`)."""
     g = store.load_graph(s, info.graph_id)
     if info.expressions_id is None or info.expr_phase == ph.NO_EXPRESSIONS:
         return graph_cost(g)  # no expressions, or exp_form still writing its batches
-    return model_cost(g, store.load_expressions(s, info.expressions_id))
+    a = (cache or ExpressionCache()).load(s, info.expressions_id)
+    return model_cost(g, a)
 
 
 # -- redundant_operations, graph_choice ----------------------------------------------------
@@ -220,7 +224,11 @@ class ExpandInBatches:
             _save_state(s, info.graph_id, self.KEY, cp)
         batches = [expand_roots[i:i + self.BATCH_ROOTS]
                    for i in range(0, len(expand_roots), self.BATCH_ROOTS)]
-        return {"g": g, "roots": expand_roots, "batches": batches, "cp": cp}
+        # Started from the first batch, the run holds every batch it writes in memory too
+        # (``built``), so neither a batch nor finish has to read the earlier ones back.
+        built = AnalyticExpressions() if cp["done"] == 0 else None
+        return {"g": g, "roots": expand_roots, "batches": batches, "cp": cp, "built": built,
+                "existing": {}}
 
     def remaining(self, ctx: dict[str, Any]) -> range:
         return range(ctx["cp"]["done"], len(ctx["batches"]))
@@ -235,14 +243,19 @@ class ExpandInBatches:
         if "expander" not in ctx:
             ctx["expander"] = Expander(ctx["g"], cp["budget"])
         part = ctx["expander"].expand(set(ctx["batches"][b]))
-        av = t.AnalyticVariable.__table__
-        existing = {
-            r.graph_code: r.code
-            for r in s.execute(select(av.c.code, av.c.graph_code).where(
-                av.c.expressions_id == eid, av.c.kind != MAIN))
-        }
-        top = int(s.execute(select(func.max(av.c.code)).where(
-            av.c.expressions_id == eid)).scalar() or 0)
+        built: AnalyticExpressions | None = ctx["built"]
+        existing: dict[int | None, int] = ctx["existing"]
+        if built is not None:
+            top = max(built.variables, default=0)
+        else:
+            av = t.AnalyticVariable.__table__
+            existing = {
+                r.graph_code: r.code
+                for r in s.execute(select(av.c.code, av.c.graph_code).where(
+                    av.c.expressions_id == eid, av.c.kind != MAIN))
+            }
+            top = int(s.execute(select(func.max(av.c.code)).where(
+                av.c.expressions_id == eid)).scalar() or 0)
         remap: dict[int, int] = {}
         fresh = AnalyticExpressions()
         for code in sorted(part.variables):
@@ -258,6 +271,11 @@ class ExpandInBatches:
                 tuple(sorted((remap[f], d) for f, d in mono)): k for mono, k in expr.items()
             }
         store.write_expressions(s, eid, fresh)
+        if built is not None:
+            built.variables.update(fresh.variables)
+            built.expressions.update(fresh.expressions)
+            existing.update((v.graph_code, c) for c, v in fresh.variables.items()
+                            if v.kind != MAIN)
         cp["done"] = b + 1
         _save_state(s, info.graph_id, self.KEY, cp)
 
@@ -281,7 +299,9 @@ class ExpandInBatches:
         _save_state(s, info.graph_id, SHADOW_KEY, shadows)
         s.execute(delete(t.PassCheckpoint).where(t.PassCheckpoint.graph_id == info.graph_id,
                                                  t.PassCheckpoint.pass_name == self.KEY))
-        a = store.load_expressions(s, cp["expressions_id"])
+        built = ctx.get("built")
+        stored = None if built is None else in_stored_order(built)
+        a = stored if stored is not None else ctx["cache"].load(s, cp["expressions_id"])
         by = g.by_code()
         opaque = sum(1 for v in a.variables.values()
                      if v.kind != MAIN and v.graph_code is not None
@@ -290,14 +310,14 @@ class ExpandInBatches:
         return StepOutcome(
             f"{len(a.expressions)} expressions, {terms} addends, {opaque} opaque elementary "
             f"variables (budget {cp['budget']}), {len(ctx['batches'])} batches",
-            model_cost(g, a))
+            model_cost(g, a), stored=a)
 
 
 def _graph_and_expressions(c: StepContext) -> tuple[CalculatingGraph, AnalyticExpressions]:
     if c.info.expressions_id is None:
         raise InputError("the model has no analytic expressions; run 'robosym expand' first")
     return (store.load_graph(c.session, c.info.graph_id),
-            store.load_expressions(c.session, c.info.expressions_id))
+            c.cache.load(c.session, c.info.expressions_id))
 
 
 def trig(c: StepContext) -> StepOutcome:
