@@ -322,6 +322,7 @@ def _graph_and_expressions(c: StepContext) -> tuple[CalculatingGraph, AnalyticEx
 
 def trig(c: StepContext) -> StepOutcome:
     """trigonometric_ident: C² = 1 − S², sum angles as new graph variables."""
+    from robosym.passes.cost_gate import EARLY_STOP_FACTOR, cannot_pay, without
     from robosym.passes.trigonometric_ident import apply_trig
 
     g, a = _graph_and_expressions(c)
@@ -331,9 +332,18 @@ def trig(c: StepContext) -> StepOutcome:
     for ad in new_adds:
         by.setdefault(ad.code, []).append(ad)
     after = sum(len(e) for e in a2.expressions.values())
+    note = f"{before} -> {after} addends, {len(new_vars)} sum-angle variables"
+    # Stop early for a quantity that cannot pay: its expressions are dropped here and keep
+    # their recursive form (the gate would throw them away after dedupe, divide, extract).
+    shadows = {int(k): v for k, v in (_load_state(c.session, c.info.graph_id, SHADOW_KEY)
+                                      or {}).items()}
+    hopeless = cannot_pay(g, a2, shadows)
+    if hopeless:
+        a2 = without(a2, g, set(hopeless))
+        note += "; kept recursive, cannot pay: " + ", ".join(
+            f"{q} ({x} > {EARLY_STOP_FACTOR} x {r})" for q, (x, r) in hopeless.items())
     edit = GraphEdit(new_variables=list(new_vars), rewritten=by, expressions=a2)
-    return StepOutcome(f"{before} -> {after} addends, {len(new_vars)} sum-angle variables",
-                       edit=edit, graph=g)
+    return StepOutcome(note, edit=edit, graph=g)
 
 
 def dedupe(c: StepContext) -> StepOutcome:

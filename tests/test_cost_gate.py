@@ -218,3 +218,31 @@ def test_whole_reduce_leaves_no_quantity_costlier_than_reducing_it_alone(make, t
             m.reduce(quantities=[q])
             alone = per_quantity(m)[q]
         assert whole[q] <= alone, (q, whole[q], alone)
+
+
+def test_a_quantity_that_cannot_pay_is_dropped_after_trig_and_stays_recursive() -> None:
+    """cannot_pay / without: a quantity whose expressions cost more than EARLY_STOP_FACTOR
+    times its recursive form loses its main expressions (and main variables, so no step
+    reads them as zero) and keeps its graph definition; the others are untouched."""
+    from robosym.analytic import ELEMENTARY, MAIN, AnalyticExpressions, AnalyticVariable
+    from robosym.passes.cost_gate import EARLY_STOP_FACTOR, cannot_pay, without
+
+    g = CalculatingGraph(
+        [Variable(1, "x", PARAMETER), Variable(2, "y", PARAMETER),
+         Variable(3, "H11", COMPUTED, 1),
+         Variable(4, "G1", COMPUTED, 1)],
+        [Addend(3, 2.0, (1, 2)), Addend(4, 1.0, (1,)), Addend(4, 1.0, (2,))],
+        [Element("H", 0, 0, None, 3), Element("G", 0, None, None, 4)])
+    big = {((1, d), (2, 1)): 1.5 + d for d in range(1, 40)}  # costs far more than 40 × 2 (2·x·y)
+    a = AnalyticExpressions(
+        {10: AnalyticVariable(10, MAIN, "H[1,1]", 3), 11: AnalyticVariable(11, MAIN, "G[1]", 4),
+         12: AnalyticVariable(12, ELEMENTARY, "x", 1),
+         13: AnalyticVariable(13, ELEMENTARY, "y", 2)},
+        {10: big, 11: {((12, 1),): 1.0, ((13, 1),): 1.0}})
+    found = cannot_pay(g, a, {})
+    assert set(found) == {"H"}
+    assert found["H"][1] == graph_cost(g, [3]).total == 2
+    assert found["H"][0] > EARLY_STOP_FACTOR * found["H"][1]
+    rest = without(a, g, set(found))
+    assert 10 not in rest.variables and 10 not in rest.expressions
+    assert rest.expressions[11] == a.expressions[11] and 10 in a.expressions

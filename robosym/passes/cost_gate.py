@@ -23,11 +23,18 @@ from __future__ import annotations
 from collections import defaultdict
 from collections.abc import Sequence
 
+from robosym.analytic import MAIN, AnalyticExpressions
 from robosym.graph import COMPUTED, Addend, CalculatingGraph, Element, Variable, reachable_order
-from robosym.opcount import graph_cost
+from robosym.opcount import expression_cost, graph_cost
 from robosym.passes.extraction_of_monomes import graph_levels
 
 EXPANDED, RECURSIVE = "expanded", "recursive"
+
+# A quantity whose expressions after trigonometric_ident cost more than this many times its
+# recursive form is not reduced further (see cannot_pay).  Measured, trig -> extraction:
+# the expressions of a quantity that the gate kept expanded shrank at most 12.7 times
+# (arm7's C; PUMA, UR5, z1: 3-8 times), those the gate threw away needed 16-50 times.
+EARLY_STOP_FACTOR = 40
 
 
 def _roots(g: CalculatingGraph, quantity: str) -> list[int]:
@@ -127,3 +134,44 @@ def gate(
     """:func:`choose_forms` then :func:`final_graph`."""
     choice = choose_forms(old, new, quantities)
     return final_graph(old, new, choice), choice
+
+
+def cannot_pay(g: CalculatingGraph, a: AnalyticExpressions, recursive_of: dict[int, int],
+               factor: float = EARLY_STOP_FACTOR) -> dict[str, tuple[int, int]]:
+    """The quantities whose analytic expressions cost more than ``factor`` times their
+    recursive form: {quantity: (expressions' count, recursive count)}.
+
+    ``recursive_of``: {top variable: the variable that keeps its recursive form} (the
+    shadows of exp_form; a top variable not in it is its own recursive form).  The
+    expressions' count is that of the quantity's main expressions alone (the opaque graph
+    part they use is left out, so the test errs on the side of reducing).  The divide and
+    extraction steps after trigonometric_ident never shrank a kept quantity's expressions by
+    a factor near EARLY_STOP_FACTOR, and the gate keeps the recursive form of any quantity
+    that does not come out cheaper, so such a quantity would be thrown away at the end."""
+    main_of = {v.graph_code: c for c, v in a.variables.items()
+               if v.kind == MAIN and v.graph_code is not None and c in a.expressions}
+    out: dict[str, tuple[int, int]] = {}
+    for q in sorted({e.quantity for e in g.elements}):
+        roots = {e.code for e in g.elements if e.quantity == q}
+        mains = [main_of[r] for r in sorted(roots) if r in main_of]
+        if not mains:
+            continue
+        expanded = sum(expression_cost(a.expressions[c]).total for c in mains)
+        rec = graph_cost(g, [recursive_of.get(r, r) for r in sorted(roots)]).total
+        if expanded > factor * rec:
+            out[q] = (expanded, rec)
+    return out
+
+
+def without(a: AnalyticExpressions, g: CalculatingGraph, quantities: set[str]
+            ) -> AnalyticExpressions:
+    """``a`` without the main expressions (and main variables) of the top variables that
+    belong to ``quantities`` only: those keep their graph definition, the recursive form.
+    ``a`` is not modified."""
+    keep = {e.code for e in g.elements if e.quantity not in quantities}
+    gone = {e.code for e in g.elements if e.quantity in quantities} - keep
+    drop = {c for c, v in a.variables.items() if v.kind == MAIN and v.graph_code in gone}
+    return AnalyticExpressions(
+        variables={c: v for c, v in a.variables.items() if c not in drop},
+        expressions={c: e for c, e in a.expressions.items() if c not in drop},
+    )
