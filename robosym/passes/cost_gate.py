@@ -31,10 +31,11 @@ from robosym.passes.extraction_of_monomes import graph_levels
 EXPANDED, RECURSIVE = "expanded", "recursive"
 
 # A quantity whose expressions after trigonometric_ident cost more than this many times its
-# recursive form is not reduced further (see cannot_pay).  Measured, trig -> extraction:
-# the expressions of a quantity that the gate kept expanded shrank at most 12.7 times
-# (arm7's C; PUMA, UR5, z1: 3-8 times), those the gate threw away needed 16-50 times.
-EARLY_STOP_FACTOR = 40
+# recursive form is not reduced further (see cannot_pay).  Measured, trig -> gate: the
+# expressions of a quantity the gate kept expanded shrank at most 12 times (arm7's C; PUMA,
+# UR5, z1: 3-8 times); those it threw away were 11.6 (kinova C), 16 (xarm7 C), 20 (kinova
+# H), 36.5 (arm7's P in the P round) and 45 (xarm7 H) times their recursive form.
+EARLY_STOP_FACTOR = 30
 
 
 def _roots(g: CalculatingGraph, quantity: str) -> list[int]:
