@@ -5,71 +5,37 @@ the phase transition, its help text, its options and the function that runs it. 
 guard (:mod:`robosym.phases`), the runner (:meth:`robosym.model.Model.step`) and the click
 commands (:mod:`robosym.cli`) are derived from it.
 
-A step's function takes a :class:`StepContext` (session, model info, options, the operation
-count before) and returns a :class:`StepOutcome`: the pass-log note, the operation count of
-the state it leaves, and the :class:`~robosym.edits.GraphEdit` that the runner applies with
+A step's function takes a :class:`~robosym.step_context.StepContext` (session, model info,
+options, the operation count before) and returns a :class:`~robosym.step_context.StepOutcome`:
+the pass-log note, the operation count of the state it leaves, and the
+:class:`~robosym.edits.GraphEdit` that the runner applies with
 :func:`robosym.edits.apply_edit`.  The methods themselves are pure modules in
 :mod:`robosym.passes`; this module only loads what a pass needs and hands back its result.
-Only ``exp_form`` writes in checkpointed batches (:class:`ExpandInBatches`).
+Only ``exp_form`` writes in checkpointed batches
+(:class:`robosym.expand_batches.ExpandInBatches`).
 """
 
 from __future__ import annotations
 
 import json
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
 
-from sqlalchemy import delete, func, insert, select, text, update
+from sqlalchemy import delete, text, update
 from sqlalchemy.orm import Session
 
 from robosym import phases as ph
-from robosym import quantities as qty
 from robosym import schema as t
 from robosym import store
-from robosym.analytic import MAIN, AnalyticExpressions, AnalyticVariable
-from robosym.edits import GraphEdit, apply_edit
+from robosym.analytic import AnalyticExpressions
+from robosym.edits import GraphEdit
 from robosym.errors import InputError, PhaseError
-from robosym.expression_cache import ExpressionCache, in_stored_order
-from robosym.graph import COMPUTED, Addend, CalculatingGraph, Variable, with_levels
+from robosym.expand_batches import ExpandInBatches
+from robosym.expression_cache import ExpressionCache
+from robosym.graph import Addend, CalculatingGraph, Variable, with_levels
 from robosym.opcount import OpCount, graph_cost, model_cost
+from robosym.step_context import SHADOW_KEY, StepContext, StepOutcome, load_checkpoint
 from robosym.store import ModelInfo
-
-
-@dataclass
-class StepContext:
-    """What a step's function gets: the open session (the runner owns the transaction), the
-    stored model, the options the user gave and the operation count before the step."""
-
-    session: Session
-    info: ModelInfo
-    options: Mapping[str, Any]
-    before: OpCount
-    cache: ExpressionCache = field(default_factory=ExpressionCache)
-
-
-@dataclass
-class StepOutcome:
-    """What every step returns: the note for the pass log, the edit of the calculating graph
-    / analytic expressions (None when the step wrote its rows itself) with ``graph``, the
-    stored graph in memory the edit applies to, and the operation count of the state the
-    step leaves (None: the runner counts the edited graph and expressions)."""
-
-    note: str
-    after: OpCount | None = None
-    edit: GraphEdit | None = None
-    graph: CalculatingGraph | None = None
-    stored: AnalyticExpressions | None = None  # the expressions as stored (for the cache)
-
-    def apply(self, s: Session, info: ModelInfo) -> OpCount:
-        """Write the edit and return the operation count of the state it leaves."""
-        if self.edit is not None:
-            apply_edit(s, info, self.graph, self.edit)
-        if self.after is not None:
-            return self.after
-        if self.graph is None:
-            raise ValueError("a step that reports no count must hand over its graph")
-        return model_cost(self.graph, None if self.edit is None else self.edit.expressions)
 
 
 @dataclass(frozen=True)
@@ -160,158 +126,7 @@ def choose(c: StepContext) -> StepOutcome:
 
 
 # -- exp_form ... extraction_of_monomes ---------------------------------------------------
-#
-# While the analytic expressions exist, the marked top variables (roots) keep their recursive
-# form in *shadow* variables: exp_form copies each root's addends to a new variable (named
-# "<root>~recursive"), so reconnect_ident and connect_prod may rewrite the roots, and the
-# cost gate of extraction_of_monomes can still compare both forms.  The shadows are dropped
-# (unreachable) when the graph is reduced again.
-
-SHADOW_KEY = "recursive_forms"
-
-
-def _roots(s: Session, graph_id: int) -> set[int]:
-    return set(s.execute(select(t.GraphVariable.code).where(
-        t.GraphVariable.graph_id == graph_id, t.GraphVariable.marked == 2)).scalars())
-
-
-def _save_state(s: Session, graph_id: int, key: str, state: Any) -> None:
-    s.execute(delete(t.PassCheckpoint).where(t.PassCheckpoint.graph_id == graph_id,
-                                             t.PassCheckpoint.pass_name == key))
-    s.execute(insert(t.PassCheckpoint).values(graph_id=graph_id, pass_name=key,
-                                              state=json.dumps(state)))
-
-
-def _load_state(s: Session, graph_id: int, key: str) -> Any:
-    raw = s.execute(select(t.PassCheckpoint.state).where(
-        t.PassCheckpoint.graph_id == graph_id, t.PassCheckpoint.pass_name == key)).scalar()
-    return json.loads(raw) if raw else None
-
-
-class ExpandInBatches:
-    """exp_form, written in checkpointed batches of top variables.
-
-    Each batch of roots (in increasing code) is expanded and its expressions are written in
-    their own committed transaction, together with the checkpoint (how many batches are
-    done); the analytic expressions stay in phase 0 ("no expressions") until the last
-    transaction, which adds the shadows, moves the phase and writes the pass log.  A run that
-    is killed is resumed by running `robosym expand` (or `reduce`) again: finished batches
-    are kept, and since batches are fixed by the roots alone, the result is the same as an
-    uninterrupted run.  Elementary variables are shared between batches by graph code, and
-    so are the developments (one :class:`~robosym.passes.exp_form.Expander` per run).
-    """
-
-    KEY = "exp_form"
-    BATCH_ROOTS = 16
-
-    def start(self, s: Session, info: ModelInfo, options: Mapping[str, Any],
-              before: OpCount, rows_before: int) -> dict[str, Any]:
-        from robosym.passes.exp_form import DEFAULT_BUDGET
-
-        g = store.load_graph(s, info.graph_id)
-        roots = _roots(s, info.graph_id)
-        # P_i = Σ H_ij q̈_j + ... (or its recursive form) and Cm_ij = Σ_k C_ijk q̇_k stay over
-        # the other top variables rather than being expanded through them.
-        p_codes = {e.code for e in g.elements if not qty.spec(e.quantity).expand}
-        others = roots - p_codes
-        expand_roots = sorted(others if others else roots)
-        cp = _load_state(s, info.graph_id, self.KEY)
-        if cp is None:
-            eid = store.insert_id(s, insert(t.AnalyticExpressions).values(
-                graph_id=info.graph_id, phase=ph.NO_EXPRESSIONS))
-            cp = {"expressions_id": int(eid), "done": 0,
-                  "budget": int(options.get("budget") or DEFAULT_BUDGET),
-                  "before": before.as_dict(), "rows_before": rows_before}
-            _save_state(s, info.graph_id, self.KEY, cp)
-        batches = [expand_roots[i:i + self.BATCH_ROOTS]
-                   for i in range(0, len(expand_roots), self.BATCH_ROOTS)]
-        # Started from the first batch, the run holds every batch it writes in memory too
-        # (``built``), so neither a batch nor finish has to read the earlier ones back.
-        built = AnalyticExpressions() if cp["done"] == 0 else None
-        return {"g": g, "roots": expand_roots, "batches": batches, "cp": cp, "built": built,
-                "existing": {}}
-
-    def remaining(self, ctx: dict[str, Any]) -> range:
-        return range(ctx["cp"]["done"], len(ctx["batches"]))
-
-    def step(self, s: Session, info: ModelInfo, ctx: dict[str, Any], b: int) -> None:
-        from robosym.passes.exp_form import Expander
-
-        cp = ctx["cp"]
-        eid = cp["expressions_id"]
-        # One Expander for all the batches of this run: developments shared between batches
-        # are computed once (the result is that of a fresh expansion of each batch).
-        if "expander" not in ctx:
-            ctx["expander"] = Expander(ctx["g"], cp["budget"])
-        part = ctx["expander"].expand(set(ctx["batches"][b]))
-        built: AnalyticExpressions | None = ctx["built"]
-        existing: dict[int | None, int] = ctx["existing"]
-        if built is not None:
-            top = max(built.variables, default=0)
-        else:
-            av = t.AnalyticVariable.__table__
-            existing = {
-                r.graph_code: r.code
-                for r in s.execute(select(av.c.code, av.c.graph_code).where(
-                    av.c.expressions_id == eid, av.c.kind != MAIN))
-            }
-            top = int(s.execute(select(func.max(av.c.code)).where(
-                av.c.expressions_id == eid)).scalar() or 0)
-        remap: dict[int, int] = {}
-        fresh = AnalyticExpressions()
-        for code in sorted(part.variables):
-            v = part.variables[code]
-            if v.kind != MAIN and v.graph_code in existing:
-                remap[code] = existing[v.graph_code]
-                continue
-            top += 1
-            remap[code] = top
-            fresh.variables[top] = AnalyticVariable(top, v.kind, v.name, v.graph_code)
-        for code, expr in part.expressions.items():
-            fresh.expressions[remap[code]] = {
-                tuple(sorted((remap[f], d) for f, d in mono)): k for mono, k in expr.items()
-            }
-        store.write_expressions(s, eid, fresh)
-        if built is not None:
-            built.variables.update(fresh.variables)
-            built.expressions.update(fresh.expressions)
-            existing.update((v.graph_code, c) for c, v in fresh.variables.items()
-                            if v.kind != MAIN)
-        cp["done"] = b + 1
-        _save_state(s, info.graph_id, self.KEY, cp)
-
-    def finish(self, s: Session, info: ModelInfo, ctx: dict[str, Any]) -> StepOutcome:
-        g: CalculatingGraph = ctx["g"]
-        cp = ctx["cp"]
-        # Shadows: the recursive form of every root, for the cost gate of extraction.
-        top = max(v.code for v in g.variables)
-        shadows: dict[str, int] = {}
-        new_vars, new_adds = [], {}
-        names = {v.code: v.name for v in g.variables}
-        by_lhs: dict[int, list[Addend]] = {}
-        for ad in g.addends:
-            by_lhs.setdefault(ad.code, []).append(ad)
-        for r in ctx["roots"]:
-            top += 1
-            shadows[str(r)] = top
-            new_vars.append(Variable(top, f"{names[r]}~recursive", COMPUTED))
-            new_adds[top] = [Addend(top, ad.value, ad.factors) for ad in by_lhs.get(r, [])]
-        apply_edit(s, info, g, GraphEdit(new_variables=new_vars, rewritten=new_adds))
-        _save_state(s, info.graph_id, SHADOW_KEY, shadows)
-        s.execute(delete(t.PassCheckpoint).where(t.PassCheckpoint.graph_id == info.graph_id,
-                                                 t.PassCheckpoint.pass_name == self.KEY))
-        built = ctx.get("built")
-        stored = None if built is None else in_stored_order(built)
-        a = stored if stored is not None else ctx["cache"].load(s, cp["expressions_id"])
-        by = g.by_code()
-        opaque = sum(1 for v in a.variables.values()
-                     if v.kind != MAIN and v.graph_code is not None
-                     and by[v.graph_code].type == COMPUTED)
-        terms = sum(len(e) for e in a.expressions.values())
-        return StepOutcome(
-            f"{len(a.expressions)} expressions, {terms} addends, {opaque} opaque elementary "
-            f"variables (budget {cp['budget']}), {len(ctx['batches'])} batches",
-            model_cost(g, a), stored=a)
+# (exp_form: robosym.expand_batches; the shadows of the recursive forms: robosym.step_context)
 
 
 def _graph_and_expressions(c: StepContext) -> tuple[CalculatingGraph, AnalyticExpressions]:
@@ -336,7 +151,7 @@ def trig(c: StepContext) -> StepOutcome:
     note = f"{before} -> {after} addends, {len(new_vars)} sum-angle variables"
     # Stop early for a quantity that cannot pay: its expressions are dropped here and keep
     # their recursive form (the gate would throw them away after dedupe, divide, extract).
-    shadows = {int(k): v for k, v in (_load_state(c.session, c.info.graph_id, SHADOW_KEY)
+    shadows = {int(k): v for k, v in (load_checkpoint(c.session, c.info.graph_id, SHADOW_KEY)
                                       or {}).items()}
     hopeless = cannot_pay(g, a2, shadows)
     if hopeless:
@@ -395,7 +210,7 @@ def extract(c: StepContext) -> StepOutcome:
         list(g.elements),
     )
     with_levels(new)
-    shadows = {int(k): v for k, v in (_load_state(s, info.graph_id, SHADOW_KEY) or {}).items()}
+    shadows = {int(k): v for k, v in (load_checkpoint(s, info.graph_id, SHADOW_KEY) or {}).items()}
     shadow_of = {sh: r for r, sh in shadows.items()}
     old = CalculatingGraph(list(g.variables), [
         ad for ad in g.addends if ad.code not in shadows

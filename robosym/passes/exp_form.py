@@ -150,7 +150,7 @@ def element_names(g: CalculatingGraph) -> dict[int, str]:
 
 class Expander:
     """exp_form over one graph, for several sets of roots (the checkpointed batches of
-    :class:`robosym.steps.ExpandInBatches`): the developments are memoised across calls, so
+    :class:`robosym.expand_batches.ExpandInBatches`): the developments are memoised across calls, so
     a sub-expression shared by roots of different batches is developed once.
 
     The memo holds polynomials over *graph* codes (an elementary variable is named by its
