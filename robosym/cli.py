@@ -222,6 +222,7 @@ def reduce(db: str, model: str | None, quantity: tuple[str, ...], element: tuple
                            before_step=out.set)
         if not quiet:
             reports.reduce_table(results, "(before)", quantities, out)
+            out.echo(reports.quantity_line(m.status()))
 
 
 # -- eval ------------------------------------------------------------------------------------
@@ -432,6 +433,7 @@ def run(mechanism: str, db: str, model: str | None, lang: str, output: str | Non
             if r.form is not None:
                 reports.print_warnings(r.form, out)
             reports.print_run(r, lang, out)
+            out.echo(reports.quantity_line(m.status()))
         if output is None and sys.stdout.isatty():
             output = (r.form.name if r.form else m.info().name) + SUFFIX[lang]
         if output is None or output == "-":

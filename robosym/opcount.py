@@ -15,8 +15,9 @@ Only variables reachable from the given roots (the model's elements) are counted
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
+from typing import Any
 
 from robosym.analytic import MAIN, AnalyticExpressions, Expression
 from robosym.graph import COMPUTED, CalculatingGraph, reachable
@@ -67,6 +68,15 @@ def graph_cost(graph: CalculatingGraph, roots: Iterable[int] | None = None) -> O
         if c in by_code and by_code[c].type != COMPUTED and by_code[c].input_kind in TRIG_KINDS
     )
     return OpCount(mul, add, fn)
+
+
+def quantity_costs(graph: CalculatingGraph, order: Callable[[str], Any]) -> dict[str, OpCount]:
+    """The operation count of each quantity's elements alone (a variable two quantities
+    share is counted in each), in the order ``order`` gives the quantity names."""
+    roots: dict[str, list[int]] = {}
+    for e in graph.elements:
+        roots.setdefault(e.quantity, []).append(e.code)
+    return {q: graph_cost(graph, roots[q]) for q in sorted(roots, key=order)}
 
 
 def expression_cost(expr: Expression) -> OpCount:

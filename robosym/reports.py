@@ -70,6 +70,12 @@ def reduce_table(results: list[StepResult], first_label: str, quantities: list[s
         out.echo(f"{r.method:40} {a.mul:7d} {a.add:7d} {a.fn:4d} {a.total:7d}")
 
 
+def quantity_line(st: Status) -> str:
+    """Each quantity's operation count alone, one line (a shared variable counts in each)."""
+    return ("operations by quantity (each alone; a variable they share counts in each): " + ", ".join(
+        f"{q} {c['total']}" for q, c in st.operations_by_quantity.items()))
+
+
 def fmt_matrix(a: np.ndarray) -> str:
     return "\n".join("  " + " ".join(f"{x:13.6g}" for x in row) for row in np.atleast_2d(a))
 
@@ -136,6 +142,8 @@ def print_status(st: Status) -> None:
     click.echo(f"phase: {ph['graph']} / {ph['expressions']}; next: {st.next}")
     ops = st.operations
     click.echo(f"operations: {ops['mul']} mul, {ops['add']} add, {ops['fn']} fn = {ops['total']}")
+    if st.operations_by_quantity:
+        click.echo(quantity_line(st))
     for q, e in st.elements.items():
         form = st.forms.get(q, "")
         click.echo(f"  {q}: {e['stored']} of {e['distinct']} distinct elements stored, "

@@ -61,6 +61,8 @@ class Status:
     elements: dict[str, dict[str, int]] = field(default_factory=dict)
     forms: dict[str, str] = field(default_factory=dict)
     operations: dict[str, int] = field(default_factory=dict)
+    # each quantity's count alone (shared variables in each), when there are no expressions
+    operations_by_quantity: dict[str, dict[str, int]] = field(default_factory=dict)
     options: dict[str, Any] = field(default_factory=dict)
     parameters: dict[str, float] = field(default_factory=dict)
     identification: dict[str, Any] | None = None  # standard parameters, b, relations

@@ -83,11 +83,23 @@ def read_status(s: Session, db: str, model: str | None = None) -> Status:
                   for q in expected if expected[q]},
         forms=store.element_forms(s, info.graph_id),
         operations=steps.load_cost(s, info).as_dict(),
+        operations_by_quantity=_by_quantity(s, info),
         options={k2: v for k2, v in info.options.items() if k2 != "parameters"},
         parameters=info.options.get("parameters", {}),
         identification=_identification(info.n, base) if info.options.get("identification")
         else None,
     )
+
+
+def _by_quantity(s: Session, info: store.ModelInfo) -> dict[str, dict[str, int]]:
+    """Each quantity's operation count alone, while the model is its calculating graph only
+    (no analytic expressions: formed, or reduced); {} during a reduction."""
+    from robosym.opcount import quantity_costs
+
+    if info.expressions_id is not None and info.expr_phase != ph.NO_EXPRESSIONS:
+        return {}
+    g = store.load_graph(s, info.graph_id)
+    return {q: c.as_dict() for q, c in quantity_costs(g, qty.order_key).items()}
 
 
 def _identification(n: int, base: list[tuple[str, str, list[tuple[str, float]]]]

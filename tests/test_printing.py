@@ -542,3 +542,23 @@ def test_unknown_language_and_quantity(models: dict[str, str]) -> None:
         print_graph(graph, info, "c", ["B"])
     with pytest.raises(InputError):
         print_graph(graph, info, "c", ["Q"])
+
+
+def test_reduce_reports_each_quantity_alone_as_its_printed_code_counts(tmp_path: Path) -> None:
+    """reduce prints each quantity's operation count alone; each is the number of operators
+    in the printed C of that quantity (counted in the code, not by robosym), and status
+    shows the same line."""
+    db = f"sqlite:///{tmp_path / 'q.db'}"
+    run = CliRunner().invoke
+    assert run(cli, ["form", str(EXAMPLES / "puma560.yaml"), "--db", db,
+                     "--coriolis-matrix"]).exit_code == 0
+    res = run(cli, ["reduce", "--db", db])
+    assert res.exit_code == 0, res.output
+    line = next(x for x in res.output.splitlines() if x.startswith("operations by quantity"))
+    got = dict(item.rsplit(" ", 1) for item in line.split(": ", 1)[1].split(", "))
+    assert list(got) == ["H", "C", "G", "P", "Cm"]
+    with Model(db) as m:
+        for q, total in got.items():
+            assert count_operators(m.print("c", [q])).total == int(total), q
+    status = run(cli, ["status", "--db", db])
+    assert line in status.output
