@@ -29,6 +29,8 @@ from .graph_builder import (
 from .kinematics import Kinematics, body_inertia
 from .mechanism import Mechanism
 
+_XYZ = "xyz"
+
 
 def recursive_tau(b: GraphBuilder, mech: Mechanism, kin: Kinematics, qd: list[int],
                    qdd: list[int] | None, grav: np.ndarray, symbolic_inertia: bool,
@@ -62,18 +64,17 @@ def recursive_tau(b: GraphBuilder, mech: Mechanism, kin: Kinematics, qd: list[in
         nm = str(i + 1)
         if parent < 0 and base is not None:
             w_p, wd_p, vd_p = base
+            pnm = "0"
         elif parent < 0:
             w_p, wd_p, vd_p = Z, Z, cvec(grav)
+            pnm = "0"
         else:
             w_p, wd_p, vd_p = W[parent], WD[parent], VD[parent]
-        # X = v̇ₚ + ω̇ₚ × r + ωₚ × (ωₚ × r) in the parent's axes.
+            pnm = str(parent + 1)
+        # X = v̇ₚ + ω̇ₚ × r + ωₚ × (ωₚ × r) = v̇ₚ + Uₚ r in the parent's axes.
         X: list[Poly] = [dict(vd_p[c]) for c in range(3)]
         if nonzero(r):
-            cross_into(X, wd_p, r)
-            if nonzero(w_p):
-                u: list[Poly] = [{}, {}, {}]
-                cross_into(u, w_p, r)
-                cross_into(X, w_p, vnode(b, u, f"wr{nm}"))
+            matvec_into(X, u_matrix(b, w_p, wd_p, pnm), r, False)
         Xn = vnode(b, X, f"X{nm}")
         rot = kin.rot[i]
         wq = rot.apply(b, w_p, f"wp{nm}", True)
@@ -125,9 +126,41 @@ def recursive_tau(b: GraphBuilder, mech: Mechanism, kin: Kinematics, qd: list[in
     return tau
 
 
+def omega_products(b: GraphBuilder, w: Vec3, nm: str) -> dict[tuple[int, int], Poly]:
+    """The products ωₐω_b (a ≤ b) of the nonzero components of ω, as atoms ``ww{nm}ab``."""
+    return {(a, c): b.node(P.mul(w[a], w[c]), f"ww{nm}{_XYZ[a]}{_XYZ[c]}")
+            for a in range(3) for c in range(a, 3) if w[a] and w[c]}
+
+
+def u_matrix(b: GraphBuilder, w: Vec3, wd: Vec3, nm: str) -> Mat3:
+    """U = [ω̇]× + [ω]×[ω]× = [ω̇]× + ωωᵀ − |ω|²1 as atoms ``U{nm}rc`` (Khalil): U r is
+    ω̇ × r + ω × (ω × r) for any r, with the six products ωₐω_b shared by every r."""
+    p = omega_products(b, w, nm)
+    wdx: list[list[Poly]] = [[{}, P.scale(wd[2], -1.0), dict(wd[1])],
+                             [dict(wd[2]), {}, P.scale(wd[0], -1.0)],
+                             [P.scale(wd[1], -1.0), dict(wd[0]), {}]]
+    U: list[list[Poly]] = [[{}, {}, {}] for _ in range(3)]
+    for r in range(3):
+        for c in range(3):
+            e = wdx[r][c]
+            if r == c:
+                for k in range(3):
+                    if k != r and (k, k) in p:
+                        P.add_into(e, p[(k, k)], -1.0)
+            elif (min(r, c), max(r, c)) in p:
+                P.add_into(e, p[(min(r, c), max(r, c))])
+            U[r][c] = b.node(e, f"U{nm}{_XYZ[r]}{_XYZ[c]}") if e else {}
+    return tuple(tuple(row) for row in U)  # type: ignore[return-value]
+
+
 def _body_wrench(b: GraphBuilder, inertia: tuple[Poly, Vec3, Mat3], w_i: Vec3, wd_i: Vec3,
                  vd_i: Vec3, nm: str) -> tuple[list[Poly], list[Poly]]:
-    """Fᵢ = m v̇ᵢ + ω̇ᵢ × h + ωᵢ × (ωᵢ × h),  Nᵢ = I_O ω̇ᵢ + ωᵢ × (I_O ωᵢ) + h × v̇ᵢ."""
+    """Fᵢ = m v̇ᵢ + U h,  Nᵢ = I_O ω̇ᵢ + ωᵢ × (I_O ωᵢ) + h × v̇ᵢ (U of :func:`u_matrix`).
+
+    With (c, i, j) cyclic and pₐ_b = ωₐω_b, the rotational part is, per component,
+        (I ω̇ + ω × I ω)_c = I_cc ω̇_c − I_ci U_jc + I_cj U_ic + I_ij (p_ii − p_jj)
+                             + (I_jj − I_ii) p_ij
+    (5 mul + 4 add with a general numeric I, against 8 mul + 6 add for I ω̇ + ω × (I ω))."""
     m, h, I = inertia
     F: list[Poly] = [{}, {}, {}]
     N: list[Poly] = [{}, {}, {}]
@@ -135,18 +168,25 @@ def _body_wrench(b: GraphBuilder, inertia: tuple[Poly, Vec3, Mat3], w_i: Vec3, w
         for c in range(3):
             if vd_i[c]:
                 P.mul_into(F[c], m, vd_i[c])
-    cross_into(F, wd_i, h)
-    if nonzero(h) and nonzero(w_i):
-        u: list[Poly] = [{}, {}, {}]
-        cross_into(u, w_i, h)
-        cross_into(F, w_i, vnode(b, u, f"wh{nm}"))
+    U = u_matrix(b, w_i, wd_i, nm)
+    matvec_into(F, U, h, False)
     cross_into(N, h, vd_i)
-    matvec_into(N, I, wd_i, False)
-    if nonzero(w_i):
-        Iw: list[Poly] = [{}, {}, {}]
-        matvec_into(Iw, I, w_i, False)
-        if nonzero(Iw):
-            cross_into(N, w_i, vnode(b, Iw, f"Iw{nm}"))
+    p = omega_products(b, w_i, nm)
+    for c in range(3):
+        i, j = (c + 1) % 3, (c + 2) % 3
+        acc = N[c]
+        if I[c][c] and wd_i[c]:
+            P.mul_into(acc, I[c][c], wd_i[c])
+        if I[c][i] and U[j][c]:
+            P.mul_into(acc, I[c][i], U[j][c], -1.0)
+        if I[c][j] and U[i][c]:
+            P.mul_into(acc, I[c][j], U[i][c])
+        d = P.sub(p.get((i, i), {}), p.get((j, j), {}))
+        if I[i][j] and d:
+            P.mul_into(acc, I[i][j], b.node(d, f"D{nm}{_XYZ[c]}"))
+        dI = P.sub(I[j][j], I[i][i])
+        if dI and (min(i, j), max(i, j)) in p:
+            P.mul_into(acc, dI, p[(min(i, j), max(i, j))])
     return F, N
 
 
