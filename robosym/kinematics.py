@@ -18,6 +18,7 @@ from . import poly as P
 from .errors import InputError
 from .floating import RootInputs
 from .graph_builder import GraphBuilder, Mat3, Poly, Vec3, cross_into, vnode
+from .inertia_grouping import grouped_inertia
 from .joint_rotation import Rotation, constant_rotation, revolute_z_rotation
 from .mechanism import Base, Body, Lin, Mechanism, snap_array
 from .numeric import skew
@@ -187,7 +188,13 @@ def body_inertia(b: GraphBuilder, mech: Mechanism, i: int, symbolic: bool
 
         m, h, I = inertial_polys(body, lin)
     else:
-        m, h, I = inertial_polys(body, lambda x: b.lin(x, params))
+        grouped = grouped_inertia(mech)
+        if grouped is not None:  # numbers: Khalil's grouping (robosym.inertia_grouping)
+            gm, gh, gJ = grouped[i]
+            m, h = P.const(gm), [P.const(float(x)) for x in gh]
+            I = [[P.const(float(gJ[r, c])) for c in range(3)] for r in range(3)]
+        else:
+            m, h, I = inertial_polys(body, lambda x: b.lin(x, params))
 
         def atom(p: Poly, name: str) -> Poly:
             return b.node(p, f"{name}{i + 1}")
