@@ -122,8 +122,8 @@ def test_joint_rotation_apply_and_congruence_are_the_matrix_products(seed: int) 
 
 @pytest.mark.parametrize("n", [4, 6, 8, 10])
 def test_recursive_p_is_below_the_generic_newton_euler_count(n: int) -> None:
-    """Issue 14 target 2: P of a random general-axis serial arm at most 130n − 68
-    multiplications + 101n − 56 additions (the generic recursive Newton–Euler count)."""
+    """Issue 14 target 2: P of a random general-axis serial arm at most 0.7× the generic
+    recursive Newton–Euler count 130n − 68 multiplications + 101n − 56 additions."""
     graph = form_graph(samples.random_mechanism(1, n, tree=False))
     cost = graph_cost(graph, [e.code for e in graph.elements if e.quantity == "P"])
-    assert cost.total <= (130 * n - 68) + (101 * n - 56)
+    assert cost.total <= 0.7 * ((130 * n - 68) + (101 * n - 56))
