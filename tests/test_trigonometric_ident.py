@@ -185,7 +185,11 @@ def test_form_graph_models(seed: int, n: int, tree: bool) -> None:
 
 
 def puma_gravity() -> tuple[CalculatingGraph, AnalyticExpressions]:
-    g = reduce_graph(form_graph(load_mechanism("examples/puma560.yaml")))
+    # G read off the Newton–Euler torques: expanded it has products of sines and cosines that
+    # only the sum-angle and C² = 1 − S² rules collapse (G from the composites is already
+    # compact before trig)
+    g = reduce_graph(form_graph(load_mechanism("examples/puma560.yaml"),
+                                h_form="newton_euler"))
     return g, expand(g, select_roots(g, {"G"}, None, 6))
 
 
