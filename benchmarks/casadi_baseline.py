@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import datetime
 import json
 import os
@@ -65,6 +66,7 @@ import bench_eval_speed as bes  # noqa: E402
 
 import robosym  # noqa: E402
 from robosym.loaders import load_mechanism  # noqa: E402
+from robosym.mechanism import Lin, Mechanism  # noqa: E402
 
 EPS = 1e-12
 DEFAULT = ["examples/puma560.yaml", "examples/arm7.urdf"]
@@ -431,6 +433,13 @@ def sx(v: Any) -> ca.SX:
     return ca.SX(v) if is_num(v) else v
 
 
+def without_friction(mech: Mechanism) -> Mechanism:
+    """The mechanism with no joint friction (viscous, Coulomb, offset), the rest unchanged."""
+    return dataclasses.replace(mech, bodies=[
+        dataclasses.replace(b, viscous=Lin(), coulomb=Lin(), friction_offset=Lin())
+        for b in mech.bodies])
+
+
 def casadi_functions(model: pin.Model) -> tuple[ca.Function, ca.Function]:
     n = model.nv
     if model.nq != n or model.njoints - 1 != n:
@@ -506,7 +515,9 @@ def measure(path: Path, args: argparse.Namespace, work: Path) -> dict[str, Any]:
     log(f"  {path.name}: robosym form + reduce + print ...")
     t0 = time.perf_counter()
     with robosym.Model(str(work / "model.db")) as m:
-        m.form(str(path), replace=True)
+        # the textbook RNEA/CRBA has no joint friction: the URDF's <dynamics> is left out so
+        # that both sides compute the same P (robosym's P would add F = Fv q̇ + Fc sign q̇)
+        m.form(without_friction(load_mechanism(str(path))), replace=True)
         m.reduce()
         rs_p = m.print("c", ["P"])
         rs_hg = m.print("c", ["H", "G"])
