@@ -339,8 +339,7 @@ def test_run_many_a_killed_worker_and_a_rerun(tmp_path: Path, any_db: str) -> No
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(not os.environ.get("ROBOSYM_SLOW"), reason="about a minute per case: "
-                    "set ROBOSYM_SLOW=1 (the four-model case above runs in CI)")
+@pytest.mark.full_run("about a minute per case (the four-model case above runs in CI)")
 @pytest.mark.parametrize("workers", [2, 4])
 def test_run_many_twenty_models_a_killed_worker(tmp_path: Path, any_db: str,
                                                 workers: int) -> None:
