@@ -6,15 +6,20 @@ the test fails on a URDF that is in neither list (a new file of a new example-ro
 The reference is ``pin.buildModelFromUrdf(path, mimic=True)`` for files with mimic joints
 (robosym's default, the independent coordinates); where Pinocchio 4.1 refuses that (a mimic
 whose source joint comes later in its order, PIN_MIMIC_REFUSES) it is Jᵀ H J, Jᵀ G, Jᵀ P of
-Pinocchio's model without mimic at q_f = J q + offsets.  The largest files (forming > 1 s
-here) are marked slow; the rest keep the default run well under a minute.
+Pinocchio's model without mimic at q_f = J q + offsets.
 
 The legged, humanoid and flying robots (FLOATING) are also formed with a floating base
 (robosym.floating, ``form --floating``) and compared with
 ``pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer(), mimic=...)`` at random unit
-quaternions: all marked slow (solo12, anymal_c and talos_reduced run in the default set in
-tests/test_floating.py).  A URDF without a moving joint loads and is refused by formation
-with a fixed base; with a floating base it is a free body."""
+quaternions (solo12, anymal_c and talos_reduced also run in tests/test_floating.py).  A URDF
+without a moving joint loads and is refused by formation with a fixed base; with a floating
+base it is a free body.
+
+The default run (CI) takes every file of at most 24 joints (every arm, hand, quadruped and
+flying robot, the mimic files baxter and panda, both free bodies) and romeo.urdf, the
+smallest file that needs the J path (55 joints, 22 mimics); the humanoids and mobile
+manipulators of 25 to 101 joints (LARGE) run, with and without a floating base, only with
+ROBOSYM_SLOW=1: they check nothing the others do not but size, and take 4/5 of the time."""
 
 from __future__ import annotations
 
@@ -59,13 +64,34 @@ PIN_MIMIC_REFUSES = {
     "talos_data/robots/talos_full_v2.urdf",
     "talos_data/robots/talos_full_v2_box.urdf",
 }
-SLOW = {
+# the files of more than 24 joints, but romeo.urdf (the J path): only with ROBOSYM_SLOW=1
+LARGE = {
+    "centauro_description/urdf/centauro.urdf",
+    "g1_description/urdf/g1_29dof_rev_1_0.urdf",
     "g1_description/urdf/g1_29dof_with_hand_rev_1_0.urdf",
+    "human_description/robots/human.urdf",
+    "icub_description/robots/icub.urdf",
+    "icub_description/robots/icub_reduced.urdf",
+    "pr2_description/urdf/pr2.urdf",
+    "romeo_description/urdf/romeo_small.urdf",
+    "simple_humanoid_description/urdf/simple_humanoid.urdf",
+    "simple_humanoid_description/urdf/simple_humanoid_classical.urdf",
     "talos_data/robots/talos_full_v2.urdf",
     "talos_data/robots/talos_full_v2_box.urdf",
+    "talos_data/robots/talos_reduced.urdf",
+    "talos_data/robots/talos_reduced_box.urdf",
+    "talos_data/robots/talos_reduced_corrected.urdf",
     "tiago_description/robots/tiago.urdf",
     "tiago_description/robots/tiago_dual.urdf",
+    "tiago_pro_description/robots/tiago_pro.urdf",
 }
+MAX_CI_JOINTS = 24
+_large = pytest.mark.full_run("a file of more than 24 joints (the corpus subset runs in CI)")
+
+
+def _params(robots: list[str]) -> list[object]:
+    return [pytest.param(r, marks=[pytest.mark.slow, _large]) if r in LARGE else r
+            for r in robots]
 
 ALL = sorted(str(p.relative_to(ROBOTS)) for p in ROBOTS.rglob("*.urdf")) \
     if ROBOTS.is_dir() else []
@@ -102,8 +128,9 @@ def reference(model: pin.Model, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray
 
 @needs_erd
 def test_the_lists_name_shipped_files() -> None:
-    for name in [*REFUSED, *PIN_MIMIC_REFUSES, *SLOW]:
+    for name in [*REFUSED, *PIN_MIMIC_REFUSES, *LARGE]:
         assert name in ALL, name
+    assert PIN_MIMIC_REFUSES - LARGE, "the default run needs a file of the J path"
 
 
 @needs_erd
@@ -114,12 +141,12 @@ def test_refused_for_the_stated_reason(robot: str) -> None:
 
 
 @needs_erd
-@pytest.mark.parametrize("robot", [
-    pytest.param(r, marks=pytest.mark.slow) if r in SLOW else r
-    for r in ALL if r not in REFUSED])
+@pytest.mark.parametrize("robot", _params([r for r in ALL if r not in REFUSED]))
 def test_matches_pinocchio(robot: str) -> None:
     path = str(ROBOTS / robot)
     mech = load_mechanism(path)
+    # LARGE is the rule above: a new file of more than 24 joints is to be listed there
+    assert (mech.n > MAX_CI_JOINTS) == (robot in LARGE or robot in PIN_MIMIC_REFUSES), mech.n
     graph = form_graph(mech)
     n = mech.n_coordinates
     via_jacobian = robot in PIN_MIMIC_REFUSES
@@ -168,8 +195,7 @@ def test_the_floating_list_is_not_empty() -> None:
 
 
 @needs_erd
-@pytest.mark.slow
-@pytest.mark.parametrize("robot", FLOATING)
+@pytest.mark.parametrize("robot", _params(FLOATING))
 def test_floating_matches_pinocchio(robot: str) -> None:
     """H, G, P and q̇ᵀCq̇ in Pinocchio's free-flyer coordinates (q: position, quaternion
     x y z w, joints), 2 random states, relative 1e-9; via Jᵀ·J with the base rows the
