@@ -35,6 +35,20 @@ def _pg_admin():  # type: ignore[no-untyped-def]
     return sa.create_engine(PG_URL, isolation_level="AUTOCOMMIT")
 
 
+def copy_db(src: str | Path, dst: str | Path) -> str:
+    """A consistent copy of SQLite file ``src`` (WAL checkpointed first); no -wal / -shm left
+    beside ``dst``.  Tests copy a formed or reduced model instead of forming it again."""
+    import sqlite3
+
+    con = sqlite3.connect(str(src))
+    con.execute("PRAGMA wal_checkpoint(TRUNCATE)")
+    con.close()
+    for suffix in ("", "-wal", "-shm"):
+        Path(f"{dst}{suffix}").unlink(missing_ok=True)
+    shutil.copyfile(src, dst)
+    return str(dst)
+
+
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     """Without ROBOSYM_SLOW=1, the tests marked ``full_run`` are skipped, with their reason."""
     if SLOW:

@@ -39,7 +39,7 @@ import pytest
 from robosym import phases as ph
 from robosym import steps
 from robosym.model import Model
-from tests.conftest import EXAMPLES, ROOT
+from tests.conftest import EXAMPLES, ROOT, copy_db
 
 ENV = {k: v for k, v in os.environ.items() if k not in ("ROBOSYM_DB", "ROBOSYM_BUSY_TIMEOUT")}
 ENV.update({"PYTHONPATH": str(ROOT), "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"})
@@ -116,17 +116,6 @@ def assert_valid_phase(db: str | Path) -> tuple[int, int]:
     g, e = phases_of(db)
     assert g in ph.GRAPH_PHASE_NAMES and e in ph.EXPRESSION_PHASE_NAMES, (g, e)
     return g, e
-
-
-def copy_db(src: str | Path, dst: str | Path) -> str:
-    """A consistent copy (WAL checkpointed first); no -wal / -shm left beside ``dst``."""
-    con = sqlite3.connect(str(src))
-    con.execute("PRAGMA wal_checkpoint(TRUNCATE)")
-    con.close()
-    for suffix in ("", "-wal", "-shm"):
-        Path(f"{dst}{suffix}").unlink(missing_ok=True)
-    shutil.copyfile(src, dst)
-    return str(dst)
 
 
 def writer_active(db: str | Path) -> bool:

@@ -15,14 +15,16 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from click.testing import CliRunner
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from robosym import phases as ph
 from robosym import steps
+from robosym.cli import cli
 from robosym.evaluate import Plan, make_state
 from robosym.model import Model
-from tests.conftest import EXAMPLES, PG_URL, ROOT, new_database_url
+from tests.conftest import EXAMPLES, PG_URL, ROOT, copy_db, new_database_url
 
 MECHANISMS = ["puma560.yaml", "torso_two_arms.yaml", "fourbar.yaml", "planar_2r.yaml"]
 
@@ -125,20 +127,37 @@ def _fingerprint(db: str) -> tuple:
     return rows
 
 
+@pytest.fixture(scope="module")
+def puma(tmp_path_factory: pytest.TempPathFactory) -> tuple[str, str]:
+    """puma560.yaml formed, and formed and reduced (the uninterrupted run), on SQLite, once
+    for the module: the tests copy the formed file instead of forming it again."""
+    tmp = tmp_path_factory.mktemp("puma")
+    formed, reduced = str(tmp / "formed.db"), str(tmp / "reduced.db")
+    with Model(formed) as m:
+        m.form(str(EXAMPLES / "puma560.yaml"))
+    with Model(copy_db(formed, reduced)) as m:
+        m.reduce()
+    return formed, reduced
+
+
+def _cli(*args: str) -> str:
+    res = CliRunner().invoke(cli, list(args), catch_exceptions=False)
+    assert res.exit_code == 0, res.output
+    return res.stdout
+
+
 @pytest.mark.slow
-def test_sigkill_during_reduce_then_rerun_gives_the_same_model(tmp_path: Path) -> None:
+def test_sigkill_during_reduce_then_rerun_gives_the_same_model(
+        puma: tuple[str, str], tmp_path: Path) -> None:
+    """`reduce` (a real process) SIGKILLed at four moments; the database is consistent, in a
+    valid phase, and `reduce` run again gives exactly the uninterrupted run's model."""
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     cmd = [sys.executable, "-m", "robosym"]
-    ref_db = str(tmp_path / "ref.db")
-    subprocess.run([*cmd, "form", str(EXAMPLES / "puma560.yaml"), "--db", ref_db, "-q"],
-                   check=True, env=env)
-    subprocess.run([*cmd, "reduce", "--db", ref_db, "-q"], check=True, env=env)
+    formed, ref_db = puma
     reference = _fingerprint(ref_db)
     kills = 0
     for delay in (0.6, 1.2, 1.8, 2.4):
-        db = str(tmp_path / f"k{delay}.db")
-        subprocess.run([*cmd, "form", str(EXAMPLES / "puma560.yaml"), "--db", db, "-q"],
-                       check=True, env=env)
+        db = copy_db(formed, tmp_path / f"k{delay}.db")
         proc = subprocess.Popen([*cmd, "reduce", "--db", db, "-q"], env=env)
         time.sleep(delay)
         if proc.poll() is None:
@@ -150,23 +169,19 @@ def test_sigkill_during_reduce_then_rerun_gives_the_same_model(tmp_path: Path) -
         phase = con.execute("select phase from calculating_graph").fetchone()[0]
         con.close()
         assert phase in ph.GRAPH_PHASE_NAMES
-        st_json = json.loads(subprocess.run([*cmd, "status", "--db", db, "--json"], check=True,
-                                            env=env, capture_output=True, text=True).stdout)
+        st_json = json.loads(_cli("status", "--db", db, "--json"))
         if st_json["phase"]["graph"] != "Reduced graph" or any(
                 r["pass"] == "graph_choice" for r in st_json["pass_log"]) is False:
-            subprocess.run([*cmd, "reduce", "--db", db, "-q"], check=True, env=env)
+            _cli("reduce", "--db", db, "-q")
         assert _fingerprint(db) == reference
     assert kills >= 1
 
 
 def test_expand_interrupted_between_batches_resumes_where_it_stopped(
-        backend_url: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+        backend_url: str, puma: tuple[str, str], monkeypatch: pytest.MonkeyPatch) -> None:
     """exp_form writes checkpointed batches: interrupted after two batches, the rerun does
     only the remaining ones and the model equals an uninterrupted run's."""
-    ref_db = str(tmp_path / "ref.db")
-    with Model(ref_db) as ref:
-        ref.form(str(EXAMPLES / "puma560.yaml"))
-        ref.reduce()
+    ref_db = puma[1]
     db = backend_url
     m = Model(db)
     m.form(str(EXAMPLES / "puma560.yaml"))
