@@ -231,10 +231,11 @@ def test_a_step_that_finds_the_model_moved_says_another_process_works_on_it(
 
 def test_two_reduce_commands_at_once(tmp_path: Path) -> None:
     """The loser either waits in vain for the lock (busy) or finds the phase moved; both
-    messages say another process works on the model and name its last finished step."""
+    messages say another process works on the model and name its last finished step.
+    (puma560: its reduce lasts seconds, far longer than the 0.3 s between the two starts.)"""
     db = str(tmp_path / "m.db")
     with Model(db) as m:
-        m.form(str(EXAMPLES / "arm7.urdf"))
+        m.form(PUMA)
     env = {**ENV, "ROBOSYM_BUSY_TIMEOUT": "2"}
     a = subprocess.Popen([*CMD, "reduce", "--db", db, "-q"], env=env,
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
