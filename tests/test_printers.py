@@ -219,10 +219,18 @@ def test_printed_sympy_module_runs_standalone(formed: dict[str, str], which: str
     _ok("print", "--db", formed[which], "--lang", "sympy", "-o", str(path))
     code = path.read_text()
     assert header_count(code) == count_operators(code)
-    run = subprocess.run([sys.executable, str(path)], capture_output=True, text=True,
+    # A fresh interpreter runs the file: as a script (its __main__ block prints every
+    # matrix) for planar_2r; puma560's module is imported and its matrices built, since
+    # SymPy's str of them alone takes ~8 s and the __main__ block is the same text.
+    main = code[code.index('if __name__ == "__main__":'):]
+    assert f"in {which}().items():" in main
+    script = [str(path)] if which == "planar_2r" else [
+        "-c", f"import {path.stem} as m; print('H =', type(m.{which}()['H']).__name__)"]
+    run = subprocess.run([sys.executable, *script], capture_output=True, text=True,
                          cwd=tmp_path, timeout=120)
     assert run.returncode == 0, run.stderr
-    assert run.stdout.startswith("H = Matrix(")
+    assert run.stdout.startswith("H = Matrix(" if which == "planar_2r"
+                                 else "H = MutableDenseMatrix")  # sympy.Matrix's class
     ns: dict[str, Any] = {}
     exec(compile(code, str(path), "exec"), ns)
     mats = ns[which]()
