@@ -182,7 +182,7 @@ def test_free_flyer_cm_reduced_and_printed(tmp_path: Path) -> None:
 
     import yaml
 
-    from robosym.evaluate import State
+    from robosym.states import State
     from tests.pin_document import build_model
     from tests.test_printing import c_parameters, compile_c, run_python
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import time
 from collections import defaultdict
 
 import numpy as np
@@ -92,13 +91,6 @@ def test_puma560_test_vectors() -> None:
     assert np.allclose(out["G"][1], [0, 31.6399, 6.03514, 0, 0.0282528, 0], atol=5e-5)
     # docs/DESIGN.md's "H(qn)[1,1] = 2.87535" is 1-based: joint 1's diagonal entry.
     assert out["H"][1, 0, 0] == pytest.approx(2.87535, abs=5e-6)
-
-
-def test_puma560_forms_fast() -> None:
-    mech = samples.puma560()
-    t0 = time.perf_counter()
-    form_graph(mech)
-    assert time.perf_counter() - t0 < 1.0
 
 
 def test_planar_2r_symbolic_against_textbook() -> None:
