@@ -29,7 +29,7 @@ from robosym.opcount import expression_cost, graph_cost
 from robosym.passes import cost_gate, trigonometric_ident
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_issue14 import ROBOTS, fixed_fingers  # noqa: E402
+from bench_issue14 import ROBOTS, fixed_fingers
 
 STOP = "--stop" in sys.argv
 args = [a for a in sys.argv[1:] if not a.startswith("--")]
@@ -50,7 +50,8 @@ def per_quantity(g, a) -> dict[str, int]:
 
 
 orig_trig = trigonometric_ident.apply_trig
-orig_cannot = cost_gate.cannot_pay
+orig_costs = cost_gate.trig_costs
+orig_factor = cost_gate.stop_factor
 
 
 def apply_trig(a, g):
@@ -61,14 +62,17 @@ def apply_trig(a, g):
     return r
 
 
-def cannot_pay(g, a, recursive_of, factor=cost_gate.EARLY_STOP_FACTOR):
-    allq = orig_cannot(g, a, recursive_of, 0.0)
-    rounds[-1]["rec"] = {q: r for q, (_, r) in allq.items()}
-    return orig_cannot(g, a, recursive_of, factor) if STOP else {}
+def trig_costs(g, a, recursive_of):
+    out = orig_costs(g, a, recursive_of)
+    rounds[-1]["rec"] = {q: r for q, (_, r) in out.items()}
+    return out
 
 
 trigonometric_ident.apply_trig = apply_trig
-cost_gate.cannot_pay = cannot_pay
+cost_gate.trig_costs = trig_costs
+if not STOP:
+    cost_gate.stop_factor = lambda q: float("inf")
+    cost_gate.SECOND_ROUND_SKIP_RATIO = float("inf")
 
 for case in cases:
     rounds.clear()

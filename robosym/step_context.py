@@ -66,6 +66,8 @@ class StepOutcome:
 # (unreachable) when the graph is reduced again.
 
 SHADOW_KEY = "recursive_forms"
+# trigonometric_ident's whole-round ratio (cost_gate.whole_ratio), read by extraction.
+TRIG_RATIO_KEY = "trig_ratio"
 
 
 def marked_roots(s: Session, graph_id: int) -> set[int]:

@@ -34,7 +34,14 @@ from robosym.expand_batches import ExpandInBatches
 from robosym.expression_cache import ExpressionCache
 from robosym.graph import Addend, CalculatingGraph, Variable, with_levels
 from robosym.opcount import OpCount, graph_cost, model_cost
-from robosym.step_context import SHADOW_KEY, StepContext, StepOutcome, load_checkpoint
+from robosym.step_context import (
+    SHADOW_KEY,
+    TRIG_RATIO_KEY,
+    StepContext,
+    StepOutcome,
+    load_checkpoint,
+    save_checkpoint,
+)
 from robosym.store import ModelInfo
 
 
@@ -138,7 +145,7 @@ def _graph_and_expressions(c: StepContext) -> tuple[CalculatingGraph, AnalyticEx
 
 def trig(c: StepContext) -> StepOutcome:
     """trigonometric_ident: C² = 1 − S², sum angles as new graph variables."""
-    from robosym.passes.cost_gate import EARLY_STOP_FACTOR, cannot_pay, without
+    from robosym.passes.cost_gate import stop_factor, trig_costs, whole_ratio, without
     from robosym.passes.trigonometric_ident import apply_trig
 
     g, a = _graph_and_expressions(c)
@@ -153,11 +160,14 @@ def trig(c: StepContext) -> StepOutcome:
     # their recursive form (the gate would throw them away after dedupe, divide, extract).
     shadows = {int(k): v for k, v in (load_checkpoint(c.session, c.info.graph_id, SHADOW_KEY)
                                       or {}).items()}
-    hopeless = cannot_pay(g, a2, shadows)
+    costs = trig_costs(g, a2, shadows)
+    # For extract: whether the second round of a whole-model reduce can pay (Model.reduce).
+    save_checkpoint(c.session, c.info.graph_id, TRIG_RATIO_KEY, whole_ratio(costs))
+    hopeless = {q: xr for q, xr in costs.items() if xr[0] > stop_factor(q) * xr[1]}
     if hopeless:
         a2 = without(a2, g, set(hopeless))
         note += "; kept recursive, cannot pay: " + ", ".join(
-            f"{q} ({x} > {EARLY_STOP_FACTOR} x {r})" for q, (x, r) in hopeless.items())
+            f"{q} ({x} > {stop_factor(q):g} x {r})" for q, (x, r) in hopeless.items())
     edit = GraphEdit(new_variables=list(new_vars), rewritten=by, expressions=a2)
     return StepOutcome(note, edit=edit, graph=g)
 
@@ -195,7 +205,7 @@ def extract(c: StepContext) -> StepOutcome:
     cheaper of the recursive and the reduced form, and if the whole model came out costlier
     than its recursive form (sharing across quantities can do that) the recursive form is
     kept whole."""
-    from robosym.passes.cost_gate import gate
+    from robosym.passes.cost_gate import SECOND_ROUND_SKIP_RATIO, SECOND_ROUND_SKIPPED, gate
     from robosym.passes.extraction_of_monomes import extract_monomials
     from robosym.passes.redundant_operations import reduce_graph
 
@@ -225,13 +235,20 @@ def extract(c: StepContext) -> StepOutcome:
     if graph_cost(final).total > graph_cost(recursive).total:
         with_levels(recursive)
         final, choice = recursive, {q: "recursive" for q in choice}
+    ratio = load_checkpoint(s, info.graph_id, TRIG_RATIO_KEY)
     s.execute(delete(t.PassCheckpoint).where(t.PassCheckpoint.graph_id == info.graph_id))
+    chosen = info.options.get("chosen") or {}
+    skip = ""
+    if ratio is not None and ratio > SECOND_ROUND_SKIP_RATIO and not chosen.get("quantities") \
+            and not chosen.get("elements") and any(e.quantity == "P" for e in g.elements):
+        skip = (f"; {SECOND_ROUND_SKIPPED}: after trig the expanded quantities cost "
+                f"{ratio:.1f} x their recursive form (> {SECOND_ROUND_SKIP_RATIO:g})")
     # "recursive" in the gate's choice is the form the quantity had before this reduction.
     forms = store.element_forms(s, info.graph_id)
     changed = {q: f for q, f in choice.items() if f != "recursive"}
     edit = GraphEdit(graph=final, forms=changed, destroy_expressions=True)
     return StepOutcome("kept " + ", ".join(
-        f"{q}: {changed.get(q, forms.get(q, 'recursive'))}" for q in sorted(choice)),
+        f"{q}: {changed.get(q, forms.get(q, 'recursive'))}" for q in sorted(choice)) + skip,
         graph_cost(final), edit)
 
 

@@ -30,12 +30,28 @@ from robosym.passes.extraction_of_monomes import graph_levels
 
 EXPANDED, RECURSIVE = "expanded", "recursive"
 
-# A quantity whose expressions after trigonometric_ident cost more than this many times its
-# recursive form is not reduced further (see cannot_pay).  Measured, trig -> gate: the
-# expressions of a quantity the gate kept expanded shrank at most 12 times (arm7's C; PUMA,
-# UR5, z1: 3-8 times); those it threw away were 11.6 (kinova C), 16 (xarm7 C), 20 (kinova
-# H), 36.5 (arm7's P in the P round) and 45 (xarm7 H) times their recursive form.
+# A quantity whose expressions after trigonometric_ident cost more than its factor times its
+# recursive form is not reduced further (see cannot_pay).  Evidence: BENCHMARKS.md, "Issue
+# 14", subsection "Per-quantity costs after exp_form and trig" (benchmarks/
+# issue14_quantities.py, 19 robots, early stop off).  Largest trig / recursive ratio of a
+# quantity the gate then kept reduced: C 7.2 (z1; 12 for arm7's C before the customised
+# frames), H 1.5 (Stanford), G 2.1 (z1), P 0.5 (scara).  The factors leave a margin of 1.5 on
+# C (11 / 7.2) and of 2.4 on H, G, P (5 / 2.1); a quantity not measured keeps the old 30.
 EARLY_STOP_FACTOR = 30
+STOP_FACTORS: dict[str, float] = {"C": 11.0, "H": 5.0, "G": 5.0, "P": 5.0}
+
+# The second round of a whole-model reduce (P alone, Model.reduce) is skipped when, after
+# trig in the first round, the expanded quantities together cost more than this many times
+# their recursive form: P's own ratio after trig in its round was at least 1.15 times that
+# whole-round ratio on every case measured (panda; 2-6 times elsewhere), so it would be over
+# P's factor 5 by a margin of 8 x 1.15 / 5 = 1.8 and be stopped after expanding it anyway.
+SECOND_ROUND_SKIP_RATIO = 8.0
+SECOND_ROUND_SKIPPED = "second round over P skipped"
+
+
+def stop_factor(quantity: str) -> float:
+    """The early-stop factor of ``quantity`` (STOP_FACTORS, else EARLY_STOP_FACTOR)."""
+    return STOP_FACTORS.get(quantity, EARLY_STOP_FACTOR)
 
 
 def _roots(g: CalculatingGraph, quantity: str) -> list[int]:
@@ -137,18 +153,15 @@ def gate(
     return final_graph(old, new, choice), choice
 
 
-def cannot_pay(g: CalculatingGraph, a: AnalyticExpressions, recursive_of: dict[int, int],
-               factor: float = EARLY_STOP_FACTOR) -> dict[str, tuple[int, int]]:
-    """The quantities whose analytic expressions cost more than ``factor`` times their
-    recursive form: {quantity: (expressions' count, recursive count)}.
+def trig_costs(g: CalculatingGraph, a: AnalyticExpressions, recursive_of: dict[int, int]
+               ) -> dict[str, tuple[int, int]]:
+    """{quantity: (its main expressions' count, its recursive count)} for every quantity with
+    main expressions in ``a``.
 
     ``recursive_of``: {top variable: the variable that keeps its recursive form} (the
     shadows of exp_form; a top variable not in it is its own recursive form).  The
     expressions' count is that of the quantity's main expressions alone (the opaque graph
-    part they use is left out, so the test errs on the side of reducing).  The divide and
-    extraction steps after trigonometric_ident never shrank a kept quantity's expressions by
-    a factor near EARLY_STOP_FACTOR, and the gate keeps the recursive form of any quantity
-    that does not come out cheaper, so such a quantity would be thrown away at the end."""
+    part they use is left out, so a test on it errs on the side of reducing)."""
     main_of = {v.graph_code: c for c, v in a.variables.items()
                if v.kind == MAIN and v.graph_code is not None and c in a.expressions}
     out: dict[str, tuple[int, int]] = {}
@@ -159,9 +172,27 @@ def cannot_pay(g: CalculatingGraph, a: AnalyticExpressions, recursive_of: dict[i
             continue
         expanded = sum(expression_cost(a.expressions[c]).total for c in mains)
         rec = graph_cost(g, [recursive_of.get(r, r) for r in sorted(roots)]).total
-        if expanded > factor * rec:
-            out[q] = (expanded, rec)
+        out[q] = (expanded, rec)
     return out
+
+
+def cannot_pay(g: CalculatingGraph, a: AnalyticExpressions, recursive_of: dict[int, int],
+               factor: float | None = None) -> dict[str, tuple[int, int]]:
+    """The quantities whose analytic expressions cost more than ``factor`` (default: the
+    quantity's :func:`stop_factor`) times their recursive form: {quantity: (expressions'
+    count, recursive count)} (see :func:`trig_costs`).  The divide and extraction steps
+    after trigonometric_ident never shrank a kept quantity's expressions by its factor, and
+    the gate keeps the recursive form of any quantity that does not come out cheaper, so
+    such a quantity would be thrown away at the end."""
+    return {q: (x, r) for q, (x, r) in trig_costs(g, a, recursive_of).items()
+            if x > (stop_factor(q) if factor is None else factor) * r}
+
+
+def whole_ratio(costs: dict[str, tuple[int, int]]) -> float:
+    """Σ expressions' count / Σ recursive count over the quantities of :func:`trig_costs`
+    (0 when there is none)."""
+    rec = sum(r for _, r in costs.values())
+    return sum(x for x, _ in costs.values()) / rec if rec else 0.0
 
 
 def without(a: AnalyticExpressions, g: CalculatingGraph, quantities: set[str]
