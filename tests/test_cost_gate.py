@@ -246,3 +246,48 @@ def test_a_quantity_that_cannot_pay_is_dropped_after_trig_and_stays_recursive() 
     rest = without(a, g, set(found))
     assert 10 not in rest.variables and 10 not in rest.expressions
     assert rest.expressions[11] == a.expressions[11] and 10 in a.expressions
+
+
+def test_second_round_over_p_is_skipped_when_the_first_cannot_pay_and_the_log_says_so(
+        tmp_path, monkeypatch):
+    """Model.reduce leaves P out of its second round when extraction found the first
+    round's expanded quantities over SECOND_ROUND_SKIP_RATIO x their recursive form after
+    trig (forced here by a ratio of 0 on the PUMA, whose ratio is about 1.4): one round
+    only, the pass log says why, P keeps its formed (recursive) count and equals
+    Pinocchio's rnea; with the real ratio the PUMA runs its second round."""
+    import numpy as np
+    import pinocchio as pin
+
+    from robosym import Model
+    from robosym.loaders import load_mechanism
+    from robosym.passes import cost_gate
+    from tests.pinref import model_from_mechanism
+
+    def run(db: str) -> tuple[list, dict[str, int], dict[str, int], Model]:
+        m = Model(str(tmp_path / db))
+        m.form("examples/puma560.yaml")
+        g0 = m.graph()
+        formed = {q: graph_cost(g0, [e.code for e in g0.elements if e.quantity == q]).total
+                  for q in ("P",)}
+        res = m.reduce()
+        g = m.graph()
+        return res, formed, {"P": graph_cost(g, [e.code for e in g.elements
+                                                  if e.quantity == "P"]).total}, m
+
+    res, _, _, m = run("real.db")
+    m.close()
+    assert [r.method for r in res].count("graph_choice") == 2
+    assert not any(cost_gate.SECOND_ROUND_SKIPPED in r.note for r in res)
+
+    monkeypatch.setattr(cost_gate, "SECOND_ROUND_SKIP_RATIO", 0.0)
+    res, formed, after, m = run("skip.db")
+    assert [r.method for r in res].count("graph_choice") == 1
+    note = res[-1].note
+    assert cost_gate.SECOND_ROUND_SKIPPED in note and "x their recursive form (> 0)" in note
+    assert after["P"] <= formed["P"]
+    rng = np.random.default_rng(3)
+    q, qd, qdd = (rng.uniform(-1, 1, 6) for _ in range(3))
+    ref = model_from_mechanism(load_mechanism("examples/puma560.yaml"))
+    tau = pin.rnea(ref, ref.createData(), q, qd, qdd)
+    assert np.allclose(m.evaluate(q, qd, qdd, quantities=["P"])["P"], tau, atol=1e-9)
+    m.close()

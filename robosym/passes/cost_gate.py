@@ -42,10 +42,13 @@ STOP_FACTORS: dict[str, float] = {"C": 11.0, "H": 5.0, "G": 5.0, "P": 5.0}
 
 # The second round of a whole-model reduce (P alone, Model.reduce) is skipped when, after
 # trig in the first round, the expanded quantities together cost more than this many times
-# their recursive form: P's own ratio after trig in its round was at least 1.15 times that
-# whole-round ratio on every case measured (panda; 2-6 times elsewhere), so it would be over
-# P's factor 5 by a margin of 8 x 1.15 / 5 = 1.8 and be stopped after expanding it anyway.
-SECOND_ROUND_SKIP_RATIO = 8.0
+# their recursive form (whole_ratio).  Measured (same subsection): P's own ratio after trig
+# in its round was at least 1.15 times that whole-round ratio on every case (panda; 2-6
+# times elsewhere), so it would be at least 3.45, while the only P that the second round
+# reduced and that paid had 0.5 (scara; P ratios of 3.6 and above all ended recursive): a
+# margin of 6.9.  The cases this skips measured 3.2 (ur5) to 15.8 (arm7), all ending P
+# recursive.
+SECOND_ROUND_SKIP_RATIO = 3.0
 SECOND_ROUND_SKIPPED = "second round over P skipped"
 
 
