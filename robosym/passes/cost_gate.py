@@ -33,7 +33,7 @@ EXPANDED, RECURSIVE = "expanded", "recursive"
 # A quantity whose expressions after trigonometric_ident cost more than its factor times its
 # recursive form is not reduced further (see cannot_pay).  Evidence: BENCHMARKS.md, "Issue
 # 14", subsection "Per-quantity costs after exp_form and trig" (benchmarks/
-# issue14_quantities.py, 19 robots, early stop off).  Largest trig / recursive ratio of a
+# issue14_quantities.py, 17 cases, early stop off).  Largest trig / recursive ratio of a
 # quantity the gate then kept reduced: C 7.2 (z1; 12 for arm7's C before the customised
 # frames), H 1.5 (Stanford), G 2.1 (z1), P 0.5 (scara).  The factors leave a margin of 1.5 on
 # C (11 / 7.2) and of 2.4 on H, G, P (5 / 2.1); a quantity not measured keeps the old 30.
@@ -43,11 +43,11 @@ STOP_FACTORS: dict[str, float] = {"C": 11.0, "H": 5.0, "G": 5.0, "P": 5.0}
 # The second round of a whole-model reduce (P alone, Model.reduce) is skipped when, after
 # trig in the first round, the expanded quantities together cost more than this many times
 # their recursive form (whole_ratio).  Measured (same subsection): P's own ratio after trig
-# in its round was at least 1.15 times that whole-round ratio on every case (panda; 2-6
-# times elsewhere), so it would be at least 3.45, while the only P that the second round
-# reduced and that paid had 0.5 (scara; P ratios of 3.6 and above all ended recursive): a
-# margin of 6.9.  The cases this skips measured 3.2 (ur5) to 15.8 (arm7), all ending P
-# recursive.
+# in its round was at least 0.73 times that whole-round ratio on every case (xarm7; r:8
+# 1.0, 1.15-7 elsewhere), so it would be at least 2.2, while the only P that the second
+# round reduced and that paid had 0.5 (scara; every P ratio of 3.6 and above ended
+# recursive): a margin of 4.4.  The cases this skips measured 3.2 (ur5) to 18.3 (xarm7),
+# all ending P recursive.
 SECOND_ROUND_SKIP_RATIO = 3.0
 SECOND_ROUND_SKIPPED = "second round over P skipped"
 
