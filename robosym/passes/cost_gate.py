@@ -49,7 +49,7 @@ STOP_FACTORS: dict[str, float] = {"C": 11.0, "H": 5.0, "G": 5.0, "P": 5.0}
 # recursive): a margin of 4.4.  The cases this skips measured 3.2 (ur5) to 18.3 (xarm7),
 # all ending P recursive.
 SECOND_ROUND_SKIP_RATIO = 3.0
-SECOND_ROUND_SKIPPED = "second round over P skipped"
+SECOND_ROUND_SKIPPED = "a second round over P cannot pay, reduce skips it"
 
 
 def stop_factor(quantity: str) -> float:
