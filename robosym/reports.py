@@ -72,8 +72,8 @@ def reduce_table(results: list[StepResult], first_label: str, quantities: list[s
 
 def quantity_line(st: Status) -> str:
     """Each quantity's operation count alone, one line (a shared variable counts in each)."""
-    return ("operations by quantity (each alone; a variable they share counts in each): " + ", ".join(
-        f"{q} {c['total']}" for q, c in st.operations_by_quantity.items()))
+    counts = ", ".join(f"{q} {c['total']}" for q, c in st.operations_by_quantity.items())
+    return f"operations by quantity (each alone; a variable they share counts in each): {counts}"
 
 
 def fmt_matrix(a: np.ndarray) -> str:
