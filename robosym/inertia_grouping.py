@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .mechanism import Base, Body, Lin, Mechanism, snap, snap_array
+from .mechanism import Base, Body, Lin, Mechanism, snap
 
 Inertia = tuple[float, np.ndarray, np.ndarray]  # m, h (3), J about the origin (3×3)
 _CACHE: dict[int, tuple[Mechanism, dict[int, Inertia] | None]] = {}
@@ -98,8 +98,18 @@ def group(mech: Mechanism) -> dict[int, Inertia] | None:
         mm, hm, Jm = shift(moved, np.asarray(body.origin_rotation, dtype=float), r)
         mp, hp, Jp = out[p]
         out[p] = (mp + mm, hp + hm, Jp + Jm)
-    return {k: (snap(m), snap_array(h), snap_array((J + J.T) / 2.0))
+    return {k: (_clean(m), np.vectorize(_clean)(h), np.vectorize(_clean)((J + J.T) / 2.0))
             for k, (m, h, J) in out.items()}
+
+
+def _clean(x: float) -> float:
+    """``x`` without the round-off of the sums that grouped it: snapped to 0 and ±1
+    (:func:`robosym.mechanism.snap`), and to its 12 significant digits when they are within
+    1e-13 of it relatively (the PUMA 560's 0.000299999999999995 → 0.0003; any other value is
+    kept as computed), so that the printed constants carry no round-off noise."""
+    x = snap(float(x))
+    short = float(f"{x:.12g}")
+    return short if abs(short - x) <= 1e-13 * abs(x) else x
 
 
 def grouped_inertia(mech: Mechanism) -> dict[int, Inertia] | None:
