@@ -32,11 +32,13 @@ EXPANDED, RECURSIVE = "expanded", "recursive"
 
 # A quantity whose expressions after trigonometric_ident cost more than its factor times its
 # recursive form is not reduced further (see cannot_pay).  Evidence: BENCHMARKS.md, "Issue
-# 14", subsection "Per-quantity costs after exp_form and trig" (benchmarks/
-# issue14_quantities.py, 17 cases, early stop off).  Largest trig / recursive ratio of a
-# quantity the gate then kept reduced: C 7.2 (z1; 12 for arm7's C before the customised
-# frames), H 1.5 (Stanford), G 2.1 (z1), P 0.5 (scara).  The factors leave a margin of 1.5 on
-# C (11 / 7.2) and of 2.4 on H, G, P (5 / 2.1); a quantity not measured keeps the old 30.
+# 14", subsections "Per-quantity costs after exp_form and trig" and "Final figures"
+# (benchmarks/issue14_quantities.py, 17 cases, early stop off).  On the final formation
+# (customised frames, grouped inertia) the largest trig / recursive ratio of a quantity the
+# gate then kept reduced is C 8.9 (z1: 4,118 -> 3,318), H 1.5 (Stanford), G 2.1 (z1), P 0.75
+# (scara): margins 1.24 on C (11 / 8.9), 2.3 on H, G, P (5 / 2.15).  Random serial n = 6..8
+# have C at 12.3-13.7 and lose the one operation (of 5,206-12,652) that going on saves.  A
+# quantity not measured keeps the old 30.
 EARLY_STOP_FACTOR = 30
 STOP_FACTORS: dict[str, float] = {"C": 11.0, "H": 5.0, "G": 5.0, "P": 5.0}
 
