@@ -45,7 +45,6 @@ from robosym.graph import CalculatingGraph
 from robosym.mechanism import Mechanism
 from robosym.opcount import OpCount, graph_cost
 from robosym.options import form_choices, form_options, prepare_mechanism
-from robosym.passes import cost_gate
 from robosym.results import BaseResult, FormResult, ModelSummary, RunResult, Status, StepResult
 
 # -- the model -----------------------------------------------------------------------------
@@ -320,8 +319,8 @@ class Model:
             # its cost gate never raises the count.
             present = self.quantities()
             rest = [q for q in present if not qty.spec(q).expand]
-            if results and cost_gate.SECOND_ROUND_SKIPPED in results[-1].note:
-                rest = [q for q in rest if q != "P"]  # P cannot pay: extract's note says why
+            if results:  # what extraction found cannot pay (its pass-log note says why)
+                rest = [q for q in rest if q not in results[-1].cannot_pay]
             if rest and len(rest) < len(present):
                 results += self.reduce(quantities=rest, progress=progress,
                                        before_step=before_step)

@@ -37,6 +37,7 @@ class StepResult:
     after: OpCount
     seconds: float
     note: str
+    cannot_pay: tuple[str, ...] = ()  # quantities a further round cannot pay for (extract)
 
 
 @dataclass

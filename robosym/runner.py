@@ -76,7 +76,8 @@ def run_step(open_session: OpenSession, model: str | None, command: str,
                          rows_before, rows_after, before, after, outcome.note)
     if entry is not None:
         cache.put(entry)  # committed: the next step need not read them back
-    return StepResult(command, st.method, frm, to, before, after, seconds, outcome.note)
+    return StepResult(command, st.method, frm, to, before, after, seconds, outcome.note,
+                      outcome.cannot_pay)
 
 
 def check(s: Session, model: str | None, st: steps.Step, expect: tuple[int, int] | None

@@ -40,13 +40,15 @@ class StepOutcome:
     """What every step returns: the note for the pass log, the edit of the calculating graph
     / analytic expressions (None when the step wrote its rows itself) with ``graph``, the
     stored graph in memory the edit applies to, and the operation count of the state the
-    step leaves (None: the runner counts the edited graph and expressions)."""
+    step leaves (None: the runner counts the edited graph and expressions).  ``cannot_pay``:
+    the quantities the step found a further round of reduction cannot pay for."""
 
     note: str
     after: OpCount | None = None
     edit: GraphEdit | None = None
     graph: CalculatingGraph | None = None
     stored: AnalyticExpressions | None = None  # the expressions as stored (for the cache)
+    cannot_pay: tuple[str, ...] = ()
 
     def apply(self, s: Session, info: ModelInfo) -> OpCount:
         """Write the edit and return the operation count of the state it leaves."""

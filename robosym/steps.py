@@ -249,7 +249,7 @@ def extract(c: StepContext) -> StepOutcome:
     edit = GraphEdit(graph=final, forms=changed, destroy_expressions=True)
     return StepOutcome("kept " + ", ".join(
         f"{q}: {changed.get(q, forms.get(q, 'recursive'))}" for q in sorted(choice)) + skip,
-        graph_cost(final), edit)
+        graph_cost(final), edit, cannot_pay=("P",) if skip else ())
 
 
 # -- the registry --------------------------------------------------------------------------
