@@ -378,13 +378,9 @@ def num_values(session: Session, info: ModelInfo, st: State,
 # -- a stored model's evaluation (the bodies of Model.evaluate and Model.evaluate_batches) ------
 
 
-def checked_inputs(session: OpenSession, model: str | None, q: Any, qd: Any, qdd: Any, sigma: Any,
-                   wanted: Sequence[str] | None, tau: Any = None
-                   ) -> tuple[State, list[str] | None]:
-    """The checked state of the stored model ``model`` and the outputs asked for (None: all)."""
-    with session() as s:
-        info = require_model(s, model)
-        elements = load_elements(s, info.graph_id) if wanted else []
+def _checked(info: ModelInfo, elements: list[Element], q: Any, qd: Any, qdd: Any, sigma: Any,
+             wanted: Sequence[str] | None, tau: Any) -> tuple[State, list[str] | None]:
+    """The checked state of the stored model and the outputs asked for (None: all)."""
     st = model_state(info, q, qd, qdd, sigma, tau)
     return st, select_outputs(wanted or (), elements, info.n_constraints, st, info.floating)
 
@@ -397,12 +393,12 @@ def evaluate_batches(session: OpenSession, model: str | None, q: Any, qd: Any = 
     """The batch path in pieces: the inputs are checked and the plan compiled now (only what
     ``wanted`` needs), then each step of the returned iterator evaluates the next ``chunk``
     states and gives their arrays (leading axis: those states)."""
-    st, want = checked_inputs(session, model, q, qd, qdd, sigma, wanted, tau)
     with session() as s:
         info = require_model(s, model)
+        elements = load_elements(s, info.graph_id)
+        st, want = _checked(info, elements, q, qd, qdd, sigma, wanted, tau)
         steps.check_read("eval", info.graph_phase)
-        stored = {e.quantity for e in load_elements(s, info.graph_id)}
-        plan = batch_plan(s, info, needed_quantities(want, stored))
+        plan = batch_plan(s, info, needed_quantities(want, {e.quantity for e in elements}))
     n, k = info.n, info.n_constraints
     parameter_values(plan.graph, params, plan.nominal)  # a bad --param: refused now
 
@@ -427,7 +423,10 @@ def evaluate_model(session: OpenSession, model: str | None, q: Any, qd: Any = No
                                       tau=tau))
         out = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
     else:
-        st, want = checked_inputs(session, model, q, qd, qdd, sigma, wanted, tau)
+        with session() as s:  # bad input is refused before waiting for the writer's lock
+            info = require_model(s, model)
+            elements = load_elements(s, info.graph_id) if wanted else []
+        st, want = _checked(info, elements, q, qd, qdd, sigma, wanted, tau)
         with session(write=True) as s:
             info = require_model(s, model)
             steps.check_read("eval", info.graph_phase)

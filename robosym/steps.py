@@ -145,7 +145,7 @@ def _graph_and_expressions(c: StepContext) -> tuple[CalculatingGraph, AnalyticEx
 
 def trig(c: StepContext) -> StepOutcome:
     """trigonometric_ident: C² = 1 − S², sum angles as new graph variables."""
-    from robosym.passes.cost_gate import stop_factor, trig_costs, whole_ratio, without
+    from robosym.passes.cost_gate import over_factor, stop_factor, trig_costs, whole_ratio, without
     from robosym.passes.trigonometric_ident import apply_trig
 
     g, a = _graph_and_expressions(c)
@@ -163,7 +163,7 @@ def trig(c: StepContext) -> StepOutcome:
     costs = trig_costs(g, a2, shadows)
     # For extract: whether the second round of a whole-model reduce can pay (Model.reduce).
     save_checkpoint(c.session, c.info.graph_id, TRIG_RATIO_KEY, whole_ratio(costs))
-    hopeless = {q: xr for q, xr in costs.items() if xr[0] > stop_factor(q) * xr[1]}
+    hopeless = over_factor(costs)
     if hopeless:
         a2 = without(a2, g, set(hopeless))
         note += "; kept recursive, cannot pay: " + ", ".join(

@@ -189,7 +189,14 @@ def cannot_pay(g: CalculatingGraph, a: AnalyticExpressions, recursive_of: dict[i
     after trigonometric_ident never shrank a kept quantity's expressions by its factor, and
     the gate keeps the recursive form of any quantity that does not come out cheaper, so
     such a quantity would be thrown away at the end."""
-    return {q: (x, r) for q, (x, r) in trig_costs(g, a, recursive_of).items()
+    return over_factor(trig_costs(g, a, recursive_of), factor)
+
+
+def over_factor(costs: dict[str, tuple[int, int]], factor: float | None = None
+                ) -> dict[str, tuple[int, int]]:
+    """The entries of :func:`trig_costs` whose expressions' count is above ``factor``
+    (default: the quantity's :func:`stop_factor`) times the recursive count."""
+    return {q: (x, r) for q, (x, r) in costs.items()
             if x > (stop_factor(q) if factor is None else factor) * r}
 
 
