@@ -14,6 +14,7 @@ from robosym import phases as ph
 from robosym import quantities as qty
 from robosym import records, steps, store
 from robosym import schema as t
+from robosym.graph import CalculatingGraph
 from robosym.results import ModelSummary, Status
 
 TABLES = (t.Mechanism, t.CalculatingGraph, t.GraphVariable, t.GraphAddend, t.GraphFactor,
@@ -56,6 +57,7 @@ def read_status(s: Session, db: str, model: str | None = None) -> Status:
                        "expressions": ph.EXPRESSION_PHASE_NAMES[0]},
                       steps.next_command(0, 0))
     log = records.pass_log(s, info.graph_id)
+    graph = store.load_graph(s, info.graph_id)
     reduced = any(r["pass"].startswith("extraction_of_monomes") for r in log)
     by_type_level: dict[str, dict[str, int]] = {}
     for typ, lvl, cnt in s.execute(variables_by_type_level(info.graph_id)):
@@ -82,8 +84,8 @@ def read_status(s: Session, db: str, model: str | None = None) -> Status:
                       "structurally_zero": expected[q] - stored.get(q, 0)}
                   for q in expected if expected[q]},
         forms=store.element_forms(s, info.graph_id),
-        operations=steps.load_cost(s, info).as_dict(),
-        operations_by_quantity=_by_quantity(s, info),
+        operations=steps.load_cost(s, info, graph=graph).as_dict(),
+        operations_by_quantity=_by_quantity(info, graph),
         options={k2: v for k2, v in info.options.items() if k2 != "parameters"},
         parameters=info.options.get("parameters", {}),
         identification=_identification(info.n, base) if info.options.get("identification")
@@ -91,14 +93,13 @@ def read_status(s: Session, db: str, model: str | None = None) -> Status:
     )
 
 
-def _by_quantity(s: Session, info: store.ModelInfo) -> dict[str, dict[str, int]]:
+def _by_quantity(info: store.ModelInfo, g: CalculatingGraph) -> dict[str, dict[str, int]]:
     """Each quantity's operation count alone, while the model is its calculating graph only
     (no analytic expressions: formed, or reduced); {} during a reduction."""
     from robosym.opcount import quantity_costs
 
     if info.expressions_id is not None and info.expr_phase != ph.NO_EXPRESSIONS:
         return {}
-    g = store.load_graph(s, info.graph_id)
     return {q: c.as_dict() for q, c in quantity_costs(g, qty.order_key).items()}
 
 

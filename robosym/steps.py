@@ -68,9 +68,11 @@ class Step:
     options: tuple[Option, ...] = field(default_factory=tuple)
 
 
-def load_cost(s: Session, info: ModelInfo, cache: ExpressionCache | None = None) -> OpCount:
-    """Operation count of the model as stored now (see :func:`robosym.opcount.model_cost`)."""
-    g = store.load_graph(s, info.graph_id)
+def load_cost(s: Session, info: ModelInfo, cache: ExpressionCache | None = None,
+              graph: CalculatingGraph | None = None) -> OpCount:
+    """Operation count of the model as stored now (see :func:`robosym.opcount.model_cost`);
+    ``graph``: its calculating graph, when the caller has just loaded it."""
+    g = graph if graph is not None else store.load_graph(s, info.graph_id)
     if info.expressions_id is None or info.expr_phase == ph.NO_EXPRESSIONS:
         return graph_cost(g)  # no expressions, or exp_form still writing its batches
     a = (cache or ExpressionCache()).load(s, info.expressions_id)
