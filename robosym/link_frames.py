@@ -28,6 +28,7 @@ import numpy as np
 
 from .joint_rotation import elementary, zxz
 from .mechanism import Body, Closure, Lin, Mechanism, lin_matvec, lin_rotate_tensor, snap_array
+from .numeric import skew
 
 _EPS = 1e-9
 _W_ORIGIN = 2  # an origin component costs more than a centre-of-mass one (X, r × f, CRBA)
@@ -53,8 +54,7 @@ def _to_z(a: np.ndarray) -> np.ndarray:
         return np.diag([1.0, -1.0, -1.0])
     k = np.cross([0.0, 0.0, 1.0], a)
     s = float(np.linalg.norm(k))
-    k = k / s
-    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    K = skew(k / s)
     c = float(a[2])
     U: np.ndarray = np.eye(3) + s * K + (1.0 - c) * (K @ K)
     return U

@@ -27,7 +27,7 @@ import numpy as np
 
 from robosym.errors import InputError
 from robosym.mechanism import Lin, Mechanism, lin_matvec, snap_array
-from robosym.numeric import FloatVector
+from robosym.numeric import FloatVector, skew
 
 MAX_LINKS = 1000
 MAX_BYTES = 10 * 1024 * 1024
@@ -71,8 +71,7 @@ def rpy_matrix(rpy: FloatVector) -> np.ndarray:
 
 def axis_angle_matrix(axis: np.ndarray, t: float) -> np.ndarray:
     """Rotation by ``t`` about the unit vector ``axis`` (Rodrigues)."""
-    k = np.asarray(axis, dtype=float)
-    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    K = skew(np.asarray(axis, dtype=float))
     return snap_array(np.eye(3) + math.sin(t) * K + (1.0 - math.cos(t)) * (K @ K))
 
 
