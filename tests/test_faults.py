@@ -650,30 +650,35 @@ def test_readers_work_while_reduce_writes(arm7_reference: tuple[list[Step], byte
     states of the uninterrupted run."""
     steps, _ref_c, _tmp = arm7_reference
     by_name = {st.name: st for st in steps}
-    db = copy_db(by_name["trig"].before, tmp_path / "m.db")
     states = _states_file(tmp_path, 7)
-    writer = subprocess.Popen([*CMD, "reduce", "--db", db, "-q"], env=ENV,
-                              stderr=subprocess.PIPE, text=True)
-    assert wait_for_writer(writer, db), "reduce never held the write lock"
     overlapped = {"status": 0, "eval": 0, "print": 0}
     readers = (("status", ["status", "--json"]),
                ("eval", ["eval", "--states", states, "--json"]),
                ("print", ["print", "--lang", "text"]))
-    try:
-        while writer.poll() is None and min(overlapped.values()) < 1:
-            for name, args in readers:
-                locked_at_start = writer_active(db)
-                p = rs(*args, "--db", db, env={"ROBOSYM_BUSY_TIMEOUT": "1"})
-                if name == "print" and p.returncode == 2:
-                    # Mid-reduction the committed phase is not printable: a phase error.
-                    assert_clean_error(p, "phase")
-                else:
-                    assert p.returncode == 0, (name, p.stderr)
-                if locked_at_start and writer_active(db):
-                    overlapped[name] += 1
-    finally:
-        writer.send_signal(signal.SIGKILL)
-        writer.communicate(timeout=60)
+    # The early stops made this reduce short (seconds): a writer that finishes before every
+    # reader has overlapped it is started again from the same copy, up to five times.
+    for attempt in range(5):
+        db = copy_db(by_name["trig"].before, tmp_path / f"m{attempt}.db")
+        writer = subprocess.Popen([*CMD, "reduce", "--db", db, "-q"], env=ENV,
+                                  stderr=subprocess.PIPE, text=True)
+        assert wait_for_writer(writer, db), "reduce never held the write lock"
+        try:
+            while writer.poll() is None and min(overlapped.values()) < 1:
+                for name, args in readers:
+                    locked_at_start = writer_active(db)
+                    p = rs(*args, "--db", db, env={"ROBOSYM_BUSY_TIMEOUT": "1"})
+                    if name == "print" and p.returncode == 2:
+                        # Mid-reduction the committed phase is not printable: a phase error.
+                        assert_clean_error(p, "phase")
+                    else:
+                        assert p.returncode == 0, (name, p.stderr)
+                    if locked_at_start and writer_active(db):
+                        overlapped[name] += 1
+        finally:
+            writer.send_signal(signal.SIGKILL)
+            writer.communicate(timeout=60)
+        if min(overlapped.values()) >= 1:
+            break
     assert min(overlapped.values()) >= 1, overlapped
     states_of_the_run = [fingerprint(st.after) for st in steps[4:8]]
     assert fingerprint(db) in [fingerprint(by_name["trig"].before), *states_of_the_run]
