@@ -147,29 +147,42 @@ def _graph_and_expressions(c: StepContext) -> tuple[CalculatingGraph, AnalyticEx
 
 def trig(c: StepContext) -> StepOutcome:
     """trigonometric_ident: C² = 1 − S², sum angles as new graph variables."""
-    from robosym.passes.cost_gate import over_factor, stop_factor, trig_costs, whole_ratio, without
+    from robosym.passes.cost_gate import (
+        StallWatch,
+        over_factor,
+        stop_factor,
+        trig_costs,
+        whole_ratio,
+        without,
+    )
     from robosym.passes.trigonometric_ident import apply_trig
 
     g, a = _graph_and_expressions(c)
     before = sum(len(e) for e in a.expressions.values())
-    a2, new_vars, new_adds = apply_trig(a, g)
+    # Stop early for a quantity that cannot pay: its expressions are dropped (in the
+    # sum-angle rounds, or after them) and keep their recursive form (the gate would throw
+    # them away after dedupe, divide, extract).
+    shadows = {int(k): v for k, v in (load_checkpoint(c.session, c.info.graph_id, SHADOW_KEY)
+                                      or {}).items()}
+    watch = StallWatch(g, a, shadows)
+    a2, new_vars, new_adds = apply_trig(a, g, stop=watch)
     by: dict[int, list[Addend]] = {}
     for ad in new_adds:
         by.setdefault(ad.code, []).append(ad)
     after = sum(len(e) for e in a2.expressions.values())
     note = f"{before} -> {after} addends, {len(new_vars)} sum-angle variables"
-    # Stop early for a quantity that cannot pay: its expressions are dropped here and keep
-    # their recursive form (the gate would throw them away after dedupe, divide, extract).
-    shadows = {int(k): v for k, v in (load_checkpoint(c.session, c.info.graph_id, SHADOW_KEY)
-                                      or {}).items()}
     costs = trig_costs(g, a2, shadows)
+    costs.update({q: (x, r) for q, (x, r, _) in watch.stalled.items()})
     # For extract: whether the second round of a whole-model reduce can pay (Model.reduce).
     save_checkpoint(c.session, c.info.graph_id, TRIG_RATIO_KEY, whole_ratio(costs))
     hopeless = over_factor(costs)
     if hopeless:
         a2 = without(a2, g, set(hopeless))
         note += "; kept recursive, cannot pay: " + ", ".join(
-            f"{q} ({x} > {stop_factor(q):g} x {r})" for q, (x, r) in hopeless.items())
+            f"{q} ({x} > {stop_factor(q):g} x {r}"
+            + (f", the next sum angle saves at most {watch.stalled[q][2]}"
+               if q in watch.stalled else "") + ")"
+            for q, (x, r) in sorted(hopeless.items()))
     edit = GraphEdit(new_variables=list(new_vars), rewritten=by, expressions=a2)
     return StepOutcome(note, edit=edit, graph=g)
 

@@ -20,6 +20,7 @@ from robosym.graph import (
 from robosym.opcount import graph_cost
 from robosym.passes.cost_gate import EXPANDED, RECURSIVE, choose_forms, final_graph, gate
 from tests.analytic_eval_helper import eval_graph
+from tests.test_corpus import ROBOTS
 
 
 def _inputs() -> list[Variable]:
@@ -293,3 +294,67 @@ def test_second_round_over_p_is_skipped_when_the_first_cannot_pay_and_the_log_sa
     tau = pin.rnea(ref, ref.createData(), q, qd, qdd)
     assert np.allclose(m.evaluate(q, qd, qdd, quantities=["P"])["P"], tau, atol=1e-9)
     m.close()
+
+
+def test_stall_watch_drops_a_quantity_over_its_factor_that_no_next_step_can_help() -> None:
+    """StallWatch: a quantity over its stop factor whose best next sum-angle step offers less
+    than STALL_GAIN of its cost is named (its sole main codes) and recorded; offered more,
+    or under its factor, it goes on."""
+    from robosym.analytic import ELEMENTARY, MAIN, AnalyticExpressions, AnalyticVariable
+    from robosym.passes.cost_gate import STALL_GAIN, StallWatch, stop_factor
+
+    g = CalculatingGraph(
+        [Variable(1, "x", PARAMETER), Variable(2, "y", PARAMETER),
+         Variable(3, "H11", COMPUTED, 1), Variable(4, "G1", COMPUTED, 1)],
+        [Addend(3, 2.0, (1, 2)), Addend(4, 1.0, (1,)), Addend(4, 1.0, (2,))],
+        [Element("H", 0, 0, None, 3), Element("G", 0, None, None, 4)])
+    a = AnalyticExpressions(
+        {10: AnalyticVariable(10, MAIN, "H[1,1]", 3), 11: AnalyticVariable(11, MAIN, "G[1]", 4),
+         12: AnalyticVariable(12, ELEMENTARY, "x", 1),
+         13: AnalyticVariable(13, ELEMENTARY, "y", 2)},
+        {10: {((12, 1),): 1.0}, 11: {((12, 1),): 1.0}})
+    rec_h = graph_cost(g, [3]).total
+    big = int(stop_factor("H") * rec_h) + 40
+    watch = StallWatch(g, a, {})
+    offered = int(STALL_GAIN * big) + 1
+    assert watch({10: big, 11: 1}, {10: offered}) == []
+    assert watch({10: big, 11: 1}, {10: offered - 2}) == [10]
+    assert watch.stalled == {"H": (big, rec_h, offered - 2)}
+    assert watch({10: big, 11: 1}, {}) == []  # recorded once
+    small = StallWatch(g, a, {})
+    assert small({10: int(stop_factor("H") * rec_h), 11: 1}, {}) == []
+
+
+@pytest.mark.skipif(not (ROBOTS / "kinova_description/robots/kinova.urdf").exists(),
+                    reason="example-robot-data not installed")
+def test_kinova_stalls_in_the_sum_angle_rounds_and_still_equals_pinocchio(tmp_path) -> None:
+    """On the Kinova arm C, G and H are over their stop factors after Pythagoras and no sum
+    angle offers them 14 %: trig drops them in its first round and says so; the reduced model
+    still equals Pinocchio (crba, rnea) and costs what it was formed with."""
+    import numpy as np
+    import pinocchio as pin
+
+    from robosym import Model
+    from robosym.loaders import load_mechanism
+    from tests.pinref import urdf_friction
+    from tests.test_corpus import reference
+
+    path = str(ROBOTS / "kinova_description/robots/kinova.urdf")
+    with Model(str(tmp_path / "k.db")) as m:
+        m.form(path)
+        formed = graph_cost(m.graph()).total
+        res = m.reduce()
+        note = next(r.note for r in res if r.method == "trigonometric_ident")
+        for q in ("C", "G", "H"):
+            assert f"{q} (" in note.split("cannot pay: ")[1], note
+        assert note.count("the next sum angle saves at most") == 3, note
+        assert graph_cost(m.graph()).total <= formed
+        model = pin.buildModelFromUrdf(path)
+        mech = load_mechanism(path)
+        rng = np.random.default_rng(4)
+        q, qd, qdd = (rng.uniform(-1, 1, mech.n_coordinates) for _ in range(3))
+        out = m.evaluate(q, qd, qdd, quantities=["H", "G", "P"])
+    ref = reference(model, q, qd, qdd)
+    want = {"H": ref["H"], "G": ref["G"], "P": ref["P"] + urdf_friction(path, mech, qd)}
+    for key, value in want.items():
+        assert np.allclose(np.asarray(out[key]).reshape(value.shape), value, atol=1e-9), key

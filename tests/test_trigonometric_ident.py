@@ -277,3 +277,30 @@ def test_same_result_whatever_the_hash_seed() -> None:
         for seed in ("1", "2", "3")
     }
     assert len(runs) == 1
+
+
+def test_stop_leaves_out_what_it_names_and_keeps_the_values_of_the_rest() -> None:
+    """apply_trig(stop=...): stop sees every live expression's count and the largest saving
+    one sum-angle candidate offers it; the expressions it names are absent from the result,
+    the others keep their values and are reduced as far as without a stop (the PUMA's G,
+    where every round offers something)."""
+    g, a = puma_gravity()
+    first = min(a.expressions)
+    calls: list[tuple[dict[int, int], dict[int, int]]] = []
+
+    def stop(costs, gains):  # type: ignore[no-untyped-def]
+        calls.append((dict(costs), dict(gains)))
+        return [first] if len(calls) == 1 else []
+
+    out, nv, na = apply_trig(a, g, stop=stop)
+    costs0, gains0 = calls[0]
+    assert set(costs0) == set(a.expressions)
+    assert gains0 and all(v > 0 for v in gains0.values()) and set(gains0) <= set(costs0)
+    assert all(first not in c for c, _ in calls[1:])
+    assert first not in out.expressions and first in out.variables
+    assert set(out.expressions) == set(a.expressions) - {first}
+    rest = AnalyticExpressions(dict(a.variables),
+                               {c: e for c, e in a.expressions.items() if c != first})
+    check_values(g, rest, out, nv, na, random.Random(5))
+    alone, _, _ = apply_trig(rest, g)
+    assert total_cost(out) <= total_cost(alone) + 3 * len(nv)

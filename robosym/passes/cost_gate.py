@@ -21,7 +21,7 @@ the graph that defines it (the new one first).
 from __future__ import annotations
 
 from collections import defaultdict
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 from robosym.analytic import MAIN, AnalyticExpressions
 from robosym.graph import COMPUTED, Addend, CalculatingGraph, Element, Variable, reachable_order
@@ -51,6 +51,10 @@ STOP_FACTORS: dict[str, float] = {"C": 11.0, "H": 5.0, "G": 5.0, "P": 5.0}
 # recursive): a margin of 4.4.  The cases this skips measured 3.2 (ur5) to 18.3 (xarm7),
 # all ending P recursive.
 SECOND_ROUND_SKIP_RATIO = 3.0
+
+# StallWatch: the share of its cost the best next sum-angle step must offer a quantity over
+# its stop factor for the search to go on with it (evidence in StallWatch's docstring).
+STALL_GAIN = 0.14
 SECOND_ROUND_SKIPPED = "a second round over P cannot pay, reduce skips it"
 
 
@@ -158,6 +162,29 @@ def gate(
     return final_graph(old, new, choice), choice
 
 
+def _mains(g: CalculatingGraph, a: AnalyticExpressions) -> dict[str, list[int]]:
+    """{quantity: the main codes of its top variables that have an expression in ``a``}."""
+    main_of = {v.graph_code: c for c, v in a.variables.items()
+               if v.kind == MAIN and v.graph_code is not None and c in a.expressions}
+    out: dict[str, list[int]] = {}
+    for q in sorted({e.quantity for e in g.elements}):
+        roots = {e.code for e in g.elements if e.quantity == q}
+        mains = [main_of[r] for r in sorted(roots) if r in main_of]
+        if mains:
+            out[q] = mains
+    return out
+
+
+def recursive_costs(g: CalculatingGraph, recursive_of: dict[int, int]) -> dict[str, int]:
+    """{quantity: the operation count of its recursive form} (``recursive_of``: see
+    :func:`trig_costs`)."""
+    out: dict[str, int] = {}
+    for q in sorted({e.quantity for e in g.elements}):
+        roots = sorted({e.code for e in g.elements if e.quantity == q})
+        out[q] = graph_cost(g, [recursive_of.get(r, r) for r in roots]).total
+    return out
+
+
 def trig_costs(g: CalculatingGraph, a: AnalyticExpressions, recursive_of: dict[int, int]
                ) -> dict[str, tuple[int, int]]:
     """{quantity: (its main expressions' count, its recursive count)} for every quantity with
@@ -167,18 +194,10 @@ def trig_costs(g: CalculatingGraph, a: AnalyticExpressions, recursive_of: dict[i
     shadows of exp_form; a top variable not in it is its own recursive form).  The
     expressions' count is that of the quantity's main expressions alone (the opaque graph
     part they use is left out, so a test on it errs on the side of reducing)."""
-    main_of = {v.graph_code: c for c, v in a.variables.items()
-               if v.kind == MAIN and v.graph_code is not None and c in a.expressions}
-    out: dict[str, tuple[int, int]] = {}
-    for q in sorted({e.quantity for e in g.elements}):
-        roots = {e.code for e in g.elements if e.quantity == q}
-        mains = [main_of[r] for r in sorted(roots) if r in main_of]
-        if not mains:
-            continue
-        expanded = sum(expression_cost(a.expressions[c]).total for c in mains)
-        rec = graph_cost(g, [recursive_of.get(r, r) for r in sorted(roots)]).total
-        out[q] = (expanded, rec)
-    return out
+    mains = _mains(g, a)
+    rec = recursive_costs(g, recursive_of)
+    return {q: (sum(expression_cost(a.expressions[c]).total for c in codes), rec[q])
+            for q, codes in mains.items()}
 
 
 def cannot_pay(g: CalculatingGraph, a: AnalyticExpressions, recursive_of: dict[int, int],
@@ -207,15 +226,56 @@ def whole_ratio(costs: dict[str, tuple[int, int]]) -> float:
     return sum(x for x, _ in costs.values()) / rec if rec else 0.0
 
 
+def _sole(g: CalculatingGraph, a: AnalyticExpressions, quantities: set[str]) -> set[int]:
+    """The main codes of the top variables that belong to ``quantities`` only."""
+    keep = {e.code for e in g.elements if e.quantity not in quantities}
+    gone = {e.code for e in g.elements if e.quantity in quantities} - keep
+    return {c for c, v in a.variables.items() if v.kind == MAIN and v.graph_code in gone}
+
+
 def without(a: AnalyticExpressions, g: CalculatingGraph, quantities: set[str]
             ) -> AnalyticExpressions:
     """``a`` without the main expressions (and main variables) of the top variables that
     belong to ``quantities`` only: those keep their graph definition, the recursive form.
     ``a`` is not modified."""
-    keep = {e.code for e in g.elements if e.quantity not in quantities}
-    gone = {e.code for e in g.elements if e.quantity in quantities} - keep
-    drop = {c for c, v in a.variables.items() if v.kind == MAIN and v.graph_code in gone}
+    drop = _sole(g, a, quantities)
     return AnalyticExpressions(
         variables={c: v for c, v in a.variables.items() if c not in drop},
         expressions={c: e for c, e in a.expressions.items() if c not in drop},
     )
+
+
+class StallWatch:
+    """The ``stop`` of :func:`robosym.passes.trigonometric_ident.apply_trig`: in a sum-angle
+    round, a quantity whose main expressions cost more than its :func:`stop_factor` times
+    its recursive form, and to which the best one-step offers (the sum over its expressions
+    of the largest saving one candidate offers each, an upper bound of what the next
+    substitution can save it) less than ``STALL_GAIN`` of that cost, is left out of the
+    search: its expressions are dropped there, as :func:`cannot_pay` would drop them after
+    trig (``stalled`` records {quantity: (count, recursive count, best-step saving)}).
+
+    A heuristic, like the stop factors.  Evidence (BENCHMARKS.md, "Issue 14: the stall in
+    trig's sum-angle rounds"): the quantities over their factor that went on to pay (z1's
+    C, ur5's C, z1's G) were offered 19-31 % in each round while over it; those that did not
+    (xarm7, kinova, panda, talos_left_arm: C, G, H) at most 10 %."""
+
+    def __init__(self, g: CalculatingGraph, a: AnalyticExpressions,
+                 recursive_of: dict[int, int]) -> None:
+        self.mains = _mains(g, a)
+        self.recursive = recursive_costs(g, recursive_of)
+        self.sole = {q: _sole(g, a, {q}) for q in self.mains}
+        self.stalled: dict[str, tuple[int, int, int]] = {}
+
+    def __call__(self, costs: Mapping[int, int], gains: Mapping[int, int]) -> list[int]:
+        gone: list[int] = []
+        for q, codes in self.mains.items():
+            if q in self.stalled:
+                continue
+            live = [c for c in codes if c in costs]
+            cost = sum(costs[c] for c in live)
+            gain = sum(gains.get(c, 0) for c in live)
+            rec = self.recursive[q]
+            if live and cost > stop_factor(q) * rec and gain < STALL_GAIN * cost:
+                self.stalled[q] = (cost, rec, gain)
+                gone.extend(sorted(self.sole[q]))
+        return gone

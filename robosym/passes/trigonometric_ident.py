@@ -34,10 +34,17 @@ all of S_A, C_A, S_B, C_B, only on their monomials with both factors of the firs
 and its saving is computed without building the new expression; savings are cached per
 expression version, so a round re-evaluates only the expressions the last step changed.
 Pythagoras looks at an angle only in the expressions where its sine or cosine is squared.
+
+Stop (optional ``stop``): in every sum-angle round, once the candidates are evaluated, the
+caller is shown each expression's operation count and the largest saving any one candidate
+offers it; the expressions it names are left out from then on (not searched, not returned).
+:mod:`robosym.passes.cost_gate` uses it to drop a quantity that cannot pay
+(:class:`~robosym.passes.cost_gate.StallWatch`).
 """
 from __future__ import annotations
 
 import builtins
+from collections.abc import Callable, Collection, Mapping
 
 from robosym.analytic import (
     ELEMENTARY,
@@ -63,7 +70,11 @@ from robosym.passes.trig_identities import (
     _sum_saving,
 )
 
-__all__ = ["Angle", "apply_trig"]
+__all__ = ["Angle", "Stop", "apply_trig"]
+
+# stop(costs, gains) -> codes to leave out: {main code: operation count} and {main code:
+# the largest saving one sum-angle candidate offers it (absent: none saves)}.
+Stop = Callable[[Mapping[int, int], Mapping[int, int]], Collection[int]]
 
 
 class _Indexed:
@@ -110,6 +121,17 @@ class _Indexed:
         self.loose[c] = loose
         self._index.pop(c, None)
 
+    def drop(self, c: int) -> None:
+        """Leave expression ``c`` out of every search from now on."""
+        for v in self.codes.pop(c, set()):
+            self.users[v].discard(c)
+        self.mul.pop(c, None)
+        self.cost.pop(c, None)
+        self.squared.pop(c, None)
+        self.loose.pop(c, None)
+        self._index.pop(c, None)
+        del self.expressions[c]
+
     def set(self, c: int, e: Expression) -> None:
         self.expressions[c] = e
         self._update(c)
@@ -140,9 +162,12 @@ class _Indexed:
         return sorted(common)
 
 
-def apply_trig(a: AnalyticExpressions, g: CalculatingGraph
+def apply_trig(a: AnalyticExpressions, g: CalculatingGraph, stop: Stop | None = None
                ) -> tuple[AnalyticExpressions, list[Variable], list[Addend]]:
     """Reduce every expression of ``a`` with the trigonometric identities.
+
+    ``stop``: see the module docstring; the expressions it names are absent from the
+    result (their variables stay).
 
     Returns the new expressions (``a`` is not modified), the new type-3 graph variables of
     the sum angles and their addends (the caller inserts both into the graph; their codes
@@ -241,6 +266,7 @@ def apply_trig(a: AnalyticExpressions, g: CalculatingGraph
         full.sort(key=lambda x: sorted(x.joints))
         best: tuple[int, tuple[Angle, Angle, SumKind, int | None, list[int]]] | None = None
         placeholder = -1  # analytic code of a not yet existing target
+        top: dict[int, int] = {}  # expression -> the largest saving one candidate offers
         for i, x in enumerate(full):
             for y in full[i + 1:]:
                 if x.joints & y.joints:
@@ -263,9 +289,18 @@ def apply_trig(a: AnalyticExpressions, g: CalculatingGraph
                         if sv is not None and sv > 0:
                             saving += sv
                             changes.append(c)
+                            if sv > top.get(c, 0):
+                                top[c] = sv
                     net = saving - (0 if target is not None else SUM_ANGLE_DEFINITION_COST)
                     if changes and net > 0 and (best is None or net > best[0]):
                         best = (net, (x, y, kind, target, changes))
+        if stop is not None:
+            gone = [c for c in stop(ix.cost, top) if c in ix.cost]
+            if gone:
+                for c in gone:
+                    ix.drop(c)
+                    touched.discard(c)
+                return True  # choose again among the expressions left
         if best is None:
             return False
         x, y, kind, target, codes = best[1]
