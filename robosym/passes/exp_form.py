@@ -99,7 +99,7 @@ def _finish(sums: dict[K, float], scale: dict[K, float]) -> dict[K, float]:
 def _mul(a: FlatPoly, b: FlatPoly, limit: int | None) -> FlatPoly:
     """a·b with the cancellation rule; BudgetExceeded beyond ``limit`` terms.
 
-    (The hot loop of the pass: Accumulator.add is inlined.)"""
+    (The hot loop of the pass: Accumulator.add is inlined, |k| written out.)"""
     if len(a) < len(b):
         a, b = b, a
     cap = limit if limit is not None else -1
@@ -108,19 +108,35 @@ def _mul(a: FlatPoly, b: FlatPoly, limit: int | None) -> FlatPoly:
     get = sums.get
     for mb, kb in b.items():
         for ma, ka in a.items():
-            mono = tuple(sorted(ma + mb)) if ma and mb else (ma or mb)
+            mono = (tuple(sorted(ma + mb)) if ma else mb) if mb else ma
             k = ka * kb
+            ak = k if k >= 0.0 else -k
             old = get(mono)
             if old is None:
                 sums[mono] = k
-                scale[mono] = abs(k)
+                scale[mono] = ak
                 if len(sums) == cap + 1:
                     raise BudgetExceeded
             else:
                 sums[mono] = old + k
-                if abs(k) > scale[mono]:
-                    scale[mono] = abs(k)
+                if ak > scale[mono]:
+                    scale[mono] = ak
     return _finish(sums, scale)
+
+
+def _scaled(p: FlatPoly, k: float) -> FlatPoly:
+    """k·p with the rule of :func:`_mul` (each term its own contribution: a term is dropped
+    only if it is exactly 0, sums within the tolerance of ±1 snap)."""
+    out: FlatPoly = {}
+    for m, c in p.items():
+        v = c * k
+        a = abs(v)
+        if a <= CANCEL_TOLERANCE * a:
+            continue
+        if abs(a - 1.0) <= CANCEL_TOLERANCE:
+            v = 1.0 if v > 0 else -1.0
+        out[m] = v
+    return out
 
 
 def to_expression(p: Mapping[Flat, float]) -> Expression:
@@ -187,20 +203,26 @@ class Expander:
         scale: FlatPoly = {}
         get = sums.get
         for k, factors in self.defs.get(code, ()):
-            term: FlatPoly = {(): float(k)}
-            for f in factors:
-                term = _mul(term, memo[f], limit)
-                if not term:
-                    break
+            if factors:
+                # k times the first factor's development: _mul({(): k}, ·) without the
+                # generic product loop (1·p is p itself: a development is collected)
+                term = memo[factors[0]] if k == 1.0 else _scaled(memo[factors[0]], float(k))
+                for f in factors[1:]:
+                    if not term:
+                        break
+                    term = _mul(term, memo[f], limit)
+            else:
+                term = {(): float(k)}
             for m, c in term.items():
                 old = get(m)
+                ac = c if c >= 0.0 else -c
                 if old is None:
                     sums[m] = c
-                    scale[m] = abs(c)
+                    scale[m] = ac
                 else:
                     sums[m] = old + c
-                    if abs(c) > scale[m]:
-                        scale[m] = abs(c)
+                    if ac > scale[m]:
+                        scale[m] = ac
             if len(sums) > limit:
                 raise BudgetExceeded
         return _finish(sums, scale)
