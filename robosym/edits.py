@@ -65,12 +65,7 @@ def _rewrite(session: Session, graph_id: int, g: CalculatingGraph,
     for adds in new_addends.values():
         g.addends.extend(adds)
     levels = compute_levels(g)
-    store.bulk_insert(session, t.GraphVariable.__table__, [
-        {"graph_id": graph_id, "code": v.code, "name": v.name, "type": v.type,
-         "level": levels[v.code], "value": v.value, "input_kind": v.input_kind,
-         "input_index": v.input_index, "marked": 1}
-        for v in new_vars
-    ])
+    store.insert_variables(session, graph_id, new_vars, levels, marked=1)
     codes = list(new_addends)
     for i in range(0, len(codes), 500):
         chunk = codes[i:i + 500]

@@ -73,23 +73,23 @@ def save_base_parameters(session: Session, graph_id: int, names: Sequence[str],
     session.execute(delete(t.BaseRelation).where(t.BaseRelation.graph_id == graph_id))
     session.execute(delete(t.BaseParameter).where(t.BaseParameter.graph_id == graph_id))
     session.execute(delete(me).where(me.graph_id == graph_id, me.quantity == "Yb"))
-    bulk_insert(session, t.BaseParameter.__table__, [
-        {"graph_id": graph_id, "position": a, "name": name, "standard": std}
-        for a, (name, std) in enumerate(zip(names, standards, strict=True))])
-    bulk_insert(session, t.BaseRelation.__table__, [
-        {"graph_id": graph_id, "position": a, "standard": std, "coefficient": k}
-        for a, terms in enumerate(relations) for std, k in terms])
+    bulk_insert(session, t.BaseParameter.__table__, ("graph_id", "position", "name", "standard"),
+                [(graph_id, a, name, std)
+                 for a, (name, std) in enumerate(zip(names, standards, strict=True))])
+    bulk_insert(session, t.BaseRelation.__table__,
+                ("graph_id", "position", "standard", "coefficient"),
+                [(graph_id, a, std, k) for a, terms in enumerate(relations) for std, k in terms])
     b = len(base_columns)
     where = {c: a for a, c in enumerate(base_columns)}
     rows = [
-        {"graph_id": graph_id, "quantity": "Yb", "i": r.i, "j": where[r.j], "k": b,
-         "variable_code": r.variable_code, "form": r.form}
+        (graph_id, "Yb", r.i, where[r.j], b, r.variable_code, r.form)
         for r in session.execute(
             select(me.i, me.j, me.variable_code, me.form)
             .where(me.graph_id == graph_id, me.quantity == "Y"))
         if r.j in where
     ]
-    bulk_insert(session, me.__table__, rows)
+    bulk_insert(session, me.__table__,
+                ("graph_id", "quantity", "i", "j", "k", "variable_code", "form"), rows)
     return len(rows)
 
 

@@ -1,8 +1,8 @@
 """Reading and writing the in-memory model containers to the tables, in bulk.
 
-Writes are Core ``insert()`` statements with lists of rows (executemany), never one ORM object
-per row; deletes are set-based.  Functions take a session and never commit: the caller owns
-the transaction (:func:`robosym.database.transaction`).
+Many rows are written by :func:`bulk_insert` (tuples: multi-row INSERTs, COPY on PostgreSQL),
+never one ORM object per row; deletes are set-based.  Functions take a session and never
+commit: the caller owns the transaction (:func:`robosym.database.transaction`).
 
 A database holds any number of models, each a mechanism and its calculating graph, named
 by ``calculating_graph.name`` (unique; by default the mechanism's name).  Which model a
@@ -15,12 +15,16 @@ import json
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from datetime import UTC, datetime
-from typing import Any
+from functools import lru_cache
+from itertools import chain
+from typing import Any, cast
 
 from sqlalchemy import (
+    Connection,
     CursorResult,
     Executable,
     Select,
+    Table,
     delete,
     func,
     insert,
@@ -28,6 +32,7 @@ from sqlalchemy import (
     text,
     update,
 )
+from sqlalchemy.exc import DBAPIError
 from sqlalchemy.orm import Session
 
 from robosym import schema as t
@@ -43,8 +48,6 @@ from robosym.graph import (
 )
 from robosym.mechanism import Mechanism
 from robosym.phases import NO_EXPRESSIONS, NO_GRAPH
-
-BATCH = 20_000
 
 
 def now() -> datetime:
@@ -78,15 +81,53 @@ class ModelInfo:
         return self.n + 1 if self.floating else self.n
 
 
-def _chunks(rows: Sequence[dict[str, Any]],
-            size: int = BATCH) -> Iterable[Sequence[dict[str, Any]]]:
-    for i in range(0, len(rows), size):
-        yield rows[i : i + size]
+def bulk_insert(session: Session, table: Any, columns: Sequence[str],
+                rows: Sequence[Sequence[Any]]) -> None:
+    """THE way many rows are written: ``rows``, tuples of the values of ``columns`` (every
+    column with a Python-side default among them), into ``table``; the values as SQLAlchemy
+    would send them (through the column types' bind processors), without its per-row work:
+    one COPY on PostgreSQL (psycopg), else INSERTs of as many rows as the parameter limit lets."""
+    tab: Table = table
+    conn, cols = session.connection(), [tab.c[c] for c in columns]
+    dialect, w = conn.dialect, len(cols)
+    if missing := [c.name for c in tab.c if c.default is not None and c.name not in columns]:
+        raise ValueError(f"bulk_insert into {tab.name} needs the columns {missing}")
+    if not rows:
+        return
+    procs = [c.type.dialect_impl(dialect).bind_processor(dialect) for c in cols]
+    q = dialect.identifier_preparer
+    head = f"{q.format_table(tab)} ({', '.join(q.quote(c.name) for c in cols)})"
+    if dialect.name == "postgresql" and dialect.driver == "psycopg":
+        _copy(conn, f"COPY {head} FROM STDIN", rows if not any(procs) else (
+            [v if p is None else p(v) for p, v in zip(procs, r, strict=True)] for r in rows))
+        return
+    per = max(1, dialect.insertmanyvalues_max_parameters // w)
+    for i in range(0, len(rows), per):
+        chunk = rows[i:i + per]
+        if set(map(len, chunk)) != {w}:
+            raise ValueError(f"bulk_insert into {tab.name}: a row has not {w} values")
+        flat = list(chain.from_iterable(chunk))
+        for k, p in enumerate(procs):
+            if p is not None:
+                flat[k::w] = list(map(p, flat[k::w]))
+        conn.exec_driver_sql(_insert_sql(head, dialect.paramstyle, w, len(chunk)), tuple(flat))
 
 
-def bulk_insert(session: Session, table: Any, rows: Sequence[dict[str, Any]]) -> None:
-    for chunk in _chunks(rows):
-        session.execute(insert(table), list(chunk))
+@lru_cache(maxsize=64)
+def _insert_sql(head: str, paramstyle: str, width: int, n: int) -> str:
+    mark = {"qmark": "?", "format": "%s", "pyformat": "%s"}[paramstyle]  # positional styles
+    return f"INSERT INTO {head} VALUES " + ", ".join(["(" + ", ".join([mark] * width) + ")"] * n)
+
+
+def _copy(conn: Connection, sql: str, rows: Iterable[Sequence[Any]]) -> None:
+    """COPY ``rows`` in; a driver error is raised as SQLAlchemy's, like any statement's."""
+    error, raw = conn.dialect.loaded_dbapi.Error, conn.connection.driver_connection
+    try:
+        with cast(Any, raw).cursor() as cur, cur.copy(sql) as copy:
+            for r in rows:
+                copy.write_row(r)
+    except error as exc:
+        raise DBAPIError.instance(sql, None, exc, error) from exc
 
 
 def insert_id(session: Session, stmt: Executable) -> int:
@@ -235,20 +276,22 @@ def save_model(
 
 def write_graph(session: Session, graph_id: int, graph: CalculatingGraph) -> None:
     """Insert every variable, addend, factor and element of ``graph`` (bulk)."""
-    bulk_insert(session, t.GraphVariable.__table__, [
-        {
-            "graph_id": graph_id, "code": v.code, "name": v.name, "type": v.type,
-            "level": v.level, "value": v.value, "input_kind": v.input_kind,
-            "input_index": v.input_index, "marked": 0,
-        }
-        for v in graph.variables
-    ])
+    insert_variables(session, graph_id, graph.variables, {}, marked=0)
     insert_addends(session, graph_id, graph.addends)
-    bulk_insert(session, t.ModelElement.__table__, [
-        {"graph_id": graph_id, "quantity": e.quantity, "i": e.i, "j": e.j, "k": e.k,
-         "variable_code": e.code, "form": "recursive"}
-        for e in graph.elements
-    ])
+    bulk_insert(session, t.ModelElement.__table__,
+                ("graph_id", "quantity", "i", "j", "k", "variable_code", "form"),
+                [(graph_id, e.quantity, e.i, e.j, e.k, e.code, "recursive")
+                 for e in graph.elements])
+
+
+def insert_variables(session: Session, graph_id: int, variables: Iterable[Variable],
+                     levels: dict[int, int], marked: int) -> None:
+    """Insert graph variables, at ``levels[code]`` where given (else their own level)."""
+    bulk_insert(session, t.GraphVariable.__table__,
+                ("graph_id", "code", "name", "type", "level", "value", "input_kind",
+                 "input_index", "marked"),
+                [(graph_id, v.code, v.name, v.type, levels.get(v.code, v.level), v.value,
+                  v.input_kind, v.input_index, marked) for v in variables])
 
 
 def new_ids(session: Session, table: Any, n: int) -> list[int]:
@@ -269,16 +312,12 @@ def new_ids(session: Session, table: Any, n: int) -> list[int]:
 def insert_addends(session: Session, graph_id: int, addends: Sequence[Addend]) -> None:
     """Insert graph addends and their factor rows, assigning addend ids in one go."""
     ids = new_ids(session, t.GraphAddend, len(addends))
-    rows = []
-    frows = []
-    for aid, a in zip(ids, addends, strict=True):
-        rows.append({"id": aid, "graph_id": graph_id, "code": a.code, "value": a.value})
-        for pos, f in enumerate(a.factors):
-            frows.append(
-                {"addend_id": aid, "position": pos, "graph_id": graph_id, "variable_code": f}
-            )
-    bulk_insert(session, t.GraphAddend.__table__, rows)
-    bulk_insert(session, t.GraphFactor.__table__, frows)
+    bulk_insert(session, t.GraphAddend.__table__, ("id", "graph_id", "code", "value"),
+                [(aid, graph_id, a.code, a.value) for aid, a in zip(ids, addends, strict=True)])
+    bulk_insert(session, t.GraphFactor.__table__,
+                ("addend_id", "position", "graph_id", "variable_code"),
+                [(aid, pos, graph_id, f) for aid, a in zip(ids, addends, strict=True)
+                 for pos, f in enumerate(a.factors)])
 
 
 # Stored integer -> VariableType (a tuple index: the graph has up to ~10⁵ variables).
@@ -395,23 +434,20 @@ def save_expressions(session: Session, graph_id: int, a: AnalyticExpressions, ph
 
 
 def write_expressions(session: Session, expressions_id: int, a: AnalyticExpressions) -> None:
-    bulk_insert(session, t.AnalyticVariable.__table__, [
-        {"expressions_id": expressions_id, "code": v.code, "kind": v.kind, "name": v.name,
-         "value": None, "graph_code": v.graph_code}
-        for v in a.variables.values()
-    ])
-    ids = iter(new_ids(session, t.AnalyticAddend,
-                       sum(len(expr) for expr in a.expressions.values())))
-    rows, frows = [], []
-    for code, expr in a.expressions.items():
-        for mono, coef in expr.items():
-            aid = next(ids)
-            rows.append({"id": aid, "expressions_id": expressions_id, "code": code, "value": coef})
-            for var, degree in mono:
-                frows.append({"addend_id": aid, "variable_code": var,
-                              "expressions_id": expressions_id, "degree": degree})
-    bulk_insert(session, t.AnalyticAddend.__table__, rows)
-    bulk_insert(session, t.Factor.__table__, frows)
+    bulk_insert(session, t.AnalyticVariable.__table__,
+                ("expressions_id", "code", "kind", "name", "value", "graph_code"),
+                [(expressions_id, v.code, v.kind, v.name, None, v.graph_code)
+                 for v in a.variables.values()])
+    ids = new_ids(session, t.AnalyticAddend, sum(len(expr) for expr in a.expressions.values()))
+    addends = [(code, mono, coef) for code, expr in a.expressions.items()
+               for mono, coef in expr.items()]
+    bulk_insert(session, t.AnalyticAddend.__table__, ("id", "expressions_id", "code", "value"),
+                [(aid, expressions_id, code, coef)
+                 for aid, (code, _, coef) in zip(ids, addends, strict=True)])
+    bulk_insert(session, t.Factor.__table__,
+                ("addend_id", "variable_code", "expressions_id", "degree"),
+                [(aid, var, expressions_id, degree)
+                 for aid, (_, mono, _) in zip(ids, addends, strict=True) for var, degree in mono])
 
 
 def load_expressions(session: Session, expressions_id: int) -> AnalyticExpressions:
