@@ -109,3 +109,49 @@ def test_migrations_agree_with_models_on_every_backend(any_db: str) -> None:
 def test_init_refuses_a_database_that_holds_a_model(any_db: str) -> None:
     with pytest.raises(DatabaseError, match="already"):
         init_database(any_db)
+
+
+def test_bulk_insert_writes_exactly_the_rows_given(any_db: str) -> None:
+    """bulk_insert (multi-row INSERTs; COPY on PostgreSQL) stores every row as given, past
+    one statement's parameter limit, text with quotes, tabs, backslashes and non-ASCII
+    intact, floats to the bit and an int in a Float column as that float (as SQLAlchemy's
+    own INSERT would); a missing defaulted column is refused, and a driver error is
+    SQLAlchemy's, so the transaction maps it to a DatabaseError and rolls back whole."""
+    from sqlalchemy import insert, select
+
+    from robosym import schema as t
+    from robosym.database import transaction
+    from robosym.store import bulk_insert, insert_id, now
+
+    gv = t.GraphVariable.__table__
+    cols = ("graph_id", "code", "name", "type", "level", "value", "input_kind",
+            "input_index", "marked")
+    n = 10_000  # over 32700 // 9 rows: three statements on SQLite
+    engine = open_engine(any_db, write=True)
+    try:
+        with transaction(engine) as s:
+            mid = insert_id(s, insert(t.Mechanism).values(
+                name="m", source_format="yaml", source_document="", joint_names="[]",
+                joint_kinds="[]", n_joints=0, options="{}", created_at=now()))
+            gid = insert_id(s, insert(t.CalculatingGraph).values(
+                name="m", mechanism_id=mid, phase=0, updated_at=now()))
+            rows = [(gid, c, f"x{c} 'q'\t\\n é", 0 if c % 3 else 3, 0 if c % 3 else 2,
+                     None if c % 7 == 0 else (c if c % 2 else 0.1 * c + 1e-300),
+                     "q" if c % 5 == 0 else None, c % 5 if c % 5 == 0 else None, c % 2)
+                    for c in range(n)]
+            bulk_insert(s, gv, cols, rows)
+            with pytest.raises(ValueError, match="marked"):
+                bulk_insert(s, gv, cols[:-1], [r[:-1] for r in rows[:1]])
+        with transaction(engine) as s:
+            back = [tuple(r) for r in s.execute(
+                select(*(gv.c[c] for c in cols)).order_by(gv.c.code))]
+        assert back == [(*r[:5], None if r[5] is None else float(r[5]), *r[6:])
+                        for r in rows]
+        assert all(type(r[5]) is float for r in back if r[5] is not None)
+        with pytest.raises(DatabaseError, match=r"(?i)foreign key"), transaction(engine) as s:
+            bulk_insert(s, gv, cols, [(gid, n, "y", 0, 0, None, None, None, 0),
+                                      (gid + 1, 0, "z", 0, 0, None, None, None, 0)])
+        with transaction(engine) as s:  # nothing of the failed transaction was kept
+            assert s.execute(select(gv.c.code).where(gv.c.code == n)).first() is None
+    finally:
+        engine.dispose()
