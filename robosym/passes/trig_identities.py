@@ -10,6 +10,7 @@ Pure functions.
 
 from __future__ import annotations
 
+from bisect import bisect_left
 from dataclasses import dataclass
 from typing import Literal
 
@@ -195,57 +196,85 @@ def _pythagoras(expr: Expression, angle: Angle) -> Expression | None:
 # --- step 2: sum angles -------------------------------------------------------------------
 
 
-def _divide(mono: AnalyticMonomial, x: int, y: int) -> AnalyticMonomial | None:
-    """mono / (x·y), or None if x·y does not divide mono."""
-    d = dict(mono)
-    for v in (x, y):
-        e = d.get(v, 0)
-        if e < 1:
-            return None
-        if e == 1:
-            del d[v]
+@dataclass(slots=True)
+class MonoIndex:
+    """What the sum-angle search needs of one expression: code -> the monomials that contain
+    it, each monomial's weight Σ degree·_code_hash(code) and weight -> coefficient (for the
+    weights of one monomial only; those of several are ``shared``).  A monomial's partner is
+    ruled out before it is built when its weight is absent or names one monomial whose
+    coefficient does not match; every remaining pair is checked on the monomials."""
+
+    by_code: dict[int, set[AnalyticMonomial]]
+    weight: dict[AnalyticMonomial, int]
+    coefficient: dict[int, float]
+    shared: set[int]
+
+
+def _code_hash(code: int) -> int:
+    return hash((code, 0x243F6A8885A308D3))
+
+
+def _index(expr: Expression) -> MonoIndex:
+    by_code: dict[int, set[AnalyticMonomial]] = {}
+    weight: dict[AnalyticMonomial, int] = {}
+    coefficient: dict[int, float] = {}
+    shared: set[int] = set()
+    hashes: dict[int, int] = {}
+    for mono, k in expr.items():
+        w = 0
+        for v, d in mono:
+            h = hashes.get(v)
+            if h is None:
+                h = hashes[v] = _code_hash(v)
+            w += d * h
+            s = by_code.get(v)
+            if s is None:
+                by_code[v] = {mono}
+            else:
+                s.add(mono)
+        weight[mono] = w
+        if w in coefficient:
+            shared.add(w)
+        coefficient[w] = k
+    return MonoIndex(by_code, weight, coefficient, shared)
+
+
+def _divide(mono: AnalyticMonomial, x: int, y: int) -> AnalyticMonomial:
+    """mono / (x·y) for a monomial that contains both x and y (x ≠ y)."""
+    out = []
+    for f in mono:
+        v = f[0]
+        if v == x or v == y:
+            if f[1] > 1:
+                out.append((v, f[1] - 1))
         else:
-            d[v] = e - 1
-    return tuple(sorted(d.items()))
+            out.append(f)
+    return tuple(out)
 
 
 def _times(mono: AnalyticMonomial, *codes: int) -> AnalyticMonomial:
-    d = dict(mono)
+    """mono·Π codes (a monomial is sorted by code: each factor goes in its place)."""
+    out = list(mono)
     for v in codes:
-        d[v] = d.get(v, 0) + 1
-    return tuple(sorted(d.items()))
+        i = bisect_left(out, (v,))
+        if i < len(out) and out[i][0] == v:
+            out[i] = (v, out[i][1] + 1)
+        else:
+            out.insert(i, (v, 1))
+    return tuple(out)
 
 
-def _substitute_sum(expr: Expression, a: Angle, b: Angle, kind: SumKind, target: int
-                    ) -> Expression | None:
-    """``expr`` with the sum-angle pairs of (a, b, kind) replaced by ``target``, or None."""
-    sa, ca = a.pair()
-    sb, cb = b.pair()
-    if kind == "sin":
-        # k·r·S_A·C_B + k·r·C_A·S_B → k·r·S_AB
-        first, second, sign = (sa, cb), (ca, sb), 1.0
-    else:
-        # k·r·C_A·C_B − k·r·S_A·S_B → k·r·C_AB
-        first, second, sign = (ca, cb), (sa, sb), -1.0
-    used: set[AnalyticMonomial] = set()
-    acc = Accumulator()
-    for mono in sorted(expr):
-        if mono in used:
-            continue
-        r = _divide(mono, *first)
-        if r is None:
-            continue
-        partner = _times(r, *second)
-        if partner == mono or partner in used or partner not in expr:
-            continue
-        k = expr[mono]
-        if not _close(expr[partner], sign * k):
-            continue
-        used.add(mono)
-        used.add(partner)
-        acc.add(_times(r, target), k)
+def _substitute_sum(expr: Expression, a: Angle, b: Angle, kind: SumKind, target: int,
+                    index: MonoIndex | None = None) -> Expression | None:
+    """``expr`` with the sum-angle pairs of (a, b, kind) replaced by ``target``, or None.
+
+    ``index``: :func:`_index` of ``expr`` (built if not given)."""
+    used, found = _matches(expr, _index(expr) if index is None else index, a, b, kind)
     if not used:
         return None
+    acc = Accumulator()
+    for r, k in found:
+        acc.add(_times(r, target), k)
     for mono, k in expr.items():
         if mono not in used:
             acc.add(mono, k)
@@ -256,34 +285,47 @@ def _codes(expr: Expression) -> set[int]:
     return {c for m in expr for c, _ in m}
 
 
-def _matches(expr: Expression, index: dict[int, set[AnalyticMonomial]], a: Angle, b: Angle,
-             kind: SumKind) -> tuple[set[AnalyticMonomial], list[tuple[AnalyticMonomial, float]]]:
-    """The pairs :func:`_substitute_sum` would replace: (used monomials, [(r, k)]).
+def _matches(expr: Expression, index: MonoIndex, a: Angle, b: Angle, kind: SumKind
+             ) -> tuple[set[AnalyticMonomial], list[tuple[AnalyticMonomial, float]]]:
+    """The pairs of (a, b, kind) in ``expr``: (used monomials, [(r, k)]).
 
-    Exactly the loop of :func:`_substitute_sum`, restricted to the monomials that contain
-    both factors of the first product (``index``: code -> monomials of ``expr`` with it),
-    in the same sorted order."""
+    In the sorted order of the monomials m = k·r·P·Q with both factors P, Q of the first
+    product (S_A·C_B for sin, C_A·C_B for cos), each not yet used: m pairs with its partner
+    m' = r·(second product) if m' is in ``expr``, not yet used, with the coefficient k (sin)
+    or −k (cos); both are then used.  A monomial ruled out by the weights
+    (:class:`MonoIndex`) never pairs and is skipped before sorting."""
     sa, ca = a.pair()
     sb, cb = b.pair()
     if kind == "sin":
         p, q = sa, cb
-        second, sign = (ca, sb), 1.0
+        x, y, sign = ca, sb, 1.0
     else:
         p, q = ca, cb
-        second, sign = (sa, sb), -1.0
-    sp, sq = index.get(p), index.get(q)
+        x, y, sign = sa, sb, -1.0
+    sp, sq = index.by_code.get(p), index.by_code.get(q)
     used: set[AnalyticMonomial] = set()
     found: list[tuple[AnalyticMonomial, float]] = []
     if not sp or not sq:
         return used, found
-    cands = sp & sq if len(sp) <= len(sq) else sq & sp
-    for mono in sorted(cands):
+    weight, coefficient, shared = index.weight, index.coefficient, index.shared
+    delta = _code_hash(x) + _code_hash(y) - _code_hash(p) - _code_hash(q)
+    hits = []
+    for m in sp & sq if len(sp) <= len(sq) else sq & sp:
+        w = weight[m] + delta
+        kp = coefficient.get(w)
+        if kp is None:
+            continue
+        if w not in shared:  # _close(kp, sign·k), inlined
+            k = sign * expr[m]
+            if not abs(kp - k) <= CANCEL_TOLERANCE * max(abs(kp), abs(k)):
+                continue
+        hits.append(m)
+    hits.sort()
+    for mono in hits:
         if mono in used:
             continue
         r = _divide(mono, p, q)
-        if r is None:
-            raise RuntimeError(f"monomial {mono} indexed under codes {p} and {q} lacks one")
-        partner = _times(r, *second)
+        partner = _times(r, x, y)
         if partner == mono or partner in used:
             continue
         kp = expr.get(partner)
@@ -308,7 +350,7 @@ def _loose(k: float) -> bool:
     return k == 0.0 or (abs(k) != 1.0 and abs(abs(k) - 1.0) <= CANCEL_TOLERANCE)
 
 
-def _sum_saving(expr: Expression, index: dict[int, set[AnalyticMonomial]], mul: int,
+def _sum_saving(expr: Expression, index: MonoIndex, mul: int,
                 a: Angle, b: Angle, kind: SumKind, target: int,
                 loose: set[AnalyticMonomial] | None = None) -> int | None:
     """``_cost(expr) − _cost(_substitute_sum(expr, a, b, kind, target))`` without building

@@ -37,8 +37,6 @@ Pythagoras looks at an angle only in the expressions where its sine or cosine is
 """
 from __future__ import annotations
 
-import builtins
-
 from robosym.analytic import (
     ELEMENTARY,
     AnalyticExpressions,
@@ -53,10 +51,12 @@ from robosym.passes.trig_identities import (
     SUM_ANGLE_DEFINITION_COST,
     SUM_KINDS,
     Angle,
+    MonoIndex,
     SumKind,
     _angle_name,
     _cost,
     _degree,
+    _index,
     _loose,
     _pythagoras,
     _substitute_sum,
@@ -80,7 +80,7 @@ class _Indexed:
         self.squared: dict[int, set[int]] = {}
         self.loose: dict[int, set[AnalyticMonomial]] = {}
         self.users: dict[int, set[int]] = {}
-        self._index: dict[int, dict[int, set[AnalyticMonomial]]] = {}
+        self._index: dict[int, MonoIndex] = {}
         for c in sorted(expressions):
             self._update(c)
 
@@ -114,18 +114,10 @@ class _Indexed:
         self.expressions[c] = e
         self._update(c)
 
-    def index(self, c: int) -> dict[int, builtins.set[AnalyticMonomial]]:
+    def index(self, c: int) -> MonoIndex:
         idx = self._index.get(c)
         if idx is None:
-            idx = {}
-            for mono in self.expressions[c]:
-                for v, _ in mono:
-                    s = idx.get(v)
-                    if s is None:
-                        idx[v] = {mono}
-                    else:
-                        s.add(mono)
-            self._index[c] = idx
+            idx = self._index[c] = _index(self.expressions[c])
         return idx
 
     def with_all(self, codes: list[int]) -> list[int]:
@@ -293,7 +285,7 @@ def apply_trig(a: AnalyticExpressions, g: CalculatingGraph
             else:
                 ang.cos, ang.cos_graph = target, gcode
         for c in codes:
-            new = _substitute_sum(out.expressions[c], x, y, kind, target)
+            new = _substitute_sum(out.expressions[c], x, y, kind, target, ix.index(c))
             if new is None:
                 raise RuntimeError(f"sum angle {sorted(union)} no longer applies to expression {c}")
             ix.set(c, new)
