@@ -10,13 +10,14 @@ Pure functions.
 
 from __future__ import annotations
 
+import functools
 from bisect import bisect_left
 from dataclasses import dataclass
 from typing import Literal
 
 from robosym.analytic import AnalyticMonomial, Expression
 from robosym.opcount import addend_cost, expression_cost
-from robosym.passes.exp_form import CANCEL_TOLERANCE, Accumulator
+from robosym.passes.exp_form import CANCEL_TOLERANCE, Accumulator, _finish
 
 # A small polynomial in (S, C) of one group: {(sin degree, cos degree): coefficient}.
 SCPoly = dict[tuple[int, int], float]
@@ -68,26 +69,40 @@ def _close(a: float, b: float) -> bool:
 # --- step 1: Pythagoras -------------------------------------------------------------------
 
 
-def _binomial_row(m: int) -> list[int]:
+@functools.cache
+def _signed_binomial_row(m: int) -> tuple[tuple[int, int], ...]:
+    """((t, (−1)^t·binom(m, t)) for t = 0..m): the expansion of (1 − X)^m."""
     row = [1]
     for i in range(m):
         row.append(row[-1] * (m - i) // (i + 1))
-    return row
+    return tuple((t, -b if t % 2 else b) for t, b in enumerate(row))
 
 
 def _reduce_full(p: SCPoly, swap: bool) -> SCPoly:
-    """Every C^(2m+e) → C^e (1 − S²)^m (swap: the same with S and C exchanged)."""
-    acc = Accumulator()
+    """Every C^(2m+e) → C^e (1 − S²)^m (swap: the same with S and C exchanged).
+
+    The sums of an :class:`Accumulator`, inlined: the same terms in the same order, each
+    ``k·b`` with b = ±binom(m, t) an int, so the same floats."""
+    sums: SCPoly = {}
+    scale: SCPoly = {}
     for (s, c), k in p.items():
         if swap:
             s, c = c, s
-        m, e = divmod(c, 2)
-        for t, b in enumerate(_binomial_row(m)):
-            key = (s + 2 * t, e)
-            if swap:
-                key = (key[1], key[0])
-            acc.add(key, k * b * (-1 if t % 2 else 1))
-    return acc.result()
+        for t, b in _signed_binomial_row(c >> 1):
+            v = k * b
+            if v == 0.0:
+                continue
+            key = (c & 1, s + 2 * t) if swap else (s + 2 * t, c & 1)
+            old = sums.get(key)
+            if old is None:
+                sums[key] = v
+                scale[key] = abs(v)
+            else:
+                sums[key] = old + v
+                a = abs(v)
+                if a > scale[key]:
+                    scale[key] = a
+    return _finish(sums, scale)
 
 
 def _reduce_pairs(p: SCPoly) -> SCPoly:
@@ -116,29 +131,74 @@ def _reduce_pairs(p: SCPoly) -> SCPoly:
 
 def _group_cost(p: SCPoly, rest_degree: int) -> tuple[int, int]:
     """(addend costs + one addition per term, number of terms) of r·p(S, C)."""
-    cost = sum(addend_cost(k, rest_degree + s + c) for (s, c), k in p.items()) + len(p)
+    cost = len(p)
+    for (s, c), k in p.items():
+        cost += addend_cost(k, rest_degree + s + c)
     return cost, len(p)
+
+
+def _best_group(p: SCPoly, rdeg: int) -> SCPoly | None:
+    """The cheapest rewriting of a group r·p with S² or C² (``rdeg``: the degree of r), or
+    None if it is p as it is.
+
+    A rewriting that cannot apply (no C² for (b), no S² for (c), not both for (d)) would
+    leave p as it is (collected) and is not tried.  Nor is any for one term k·S^s·C^c whose
+    k the collection keeps (not :func:`_loose`): (b) and (c) give it two terms or more, one
+    of them ±k·S^s'·C^c' of the same degree (the same addend cost), and (d) leaves it."""
+    if len(p) == 1:
+        for k in p.values():
+            if not _loose(k):
+                return None
+    has_c = has_s = False
+    for (s, c), k in p.items():
+        if c >= 2:
+            has_c = True
+        if s >= 2:
+            has_s = True
+        if _loose(k):  # (b), (c) would collect it: try both
+            has_c = has_s = True
+    best: SCPoly | None = None
+    best_key = _group_cost(p, rdeg)
+    if has_c:
+        q = _reduce_full(p, False)
+        key = _group_cost(q, rdeg)
+        if key < best_key:
+            best, best_key = q, key
+    if has_s:
+        q = _reduce_full(p, True)
+        key = _group_cost(q, rdeg)
+        if key < best_key:
+            best, best_key = q, key
+    if has_c and has_s:
+        q = _reduce_pairs(p)
+        key = _group_cost(q, rdeg)
+        if key < best_key:
+            best = q
+    return best
 
 
 def _pythagoras(expr: Expression, angle: Angle) -> Expression | None:
     """``expr`` with the cheapest Pythagorean rewriting of each group, or None if unchanged.
 
-    A rewriting that cannot apply to a group (no C² for (b), no S² for (c), not both for
-    (d)) would leave it as it is (collected) and is not tried; a group kept as it is keeps
-    its monomials."""
+    Only the groups with S² or C² can change (:func:`_best_group`); the others, and a
+    group kept as it is, keep their monomials."""
     sa, ca = angle.pair()
     groups: dict[AnalyticMonomial, SCPoly] = {}
     originals: dict[AnalyticMonomial, list[AnalyticMonomial]] = {}
     reducible: set[AnalyticMonomial] = set()
     for mono, k in expr.items():
         s = c = 0
-        for code, d in mono:
+        rest = []
+        for f in mono:
+            code = f[0]
             if code == sa:
-                s = d
+                s = f[1]
             elif code == ca:
-                c = d
+                c = f[1]
+            else:
+                rest.append(f)
         if s or c:
-            r = tuple(x for x in mono if x[0] != sa and x[0] != ca)
+            r = tuple(rest)
             if s >= 2 or c >= 2:
                 reducible.add(r)
         else:
@@ -150,39 +210,23 @@ def _pythagoras(expr: Expression, angle: Angle) -> Expression | None:
         else:
             g[(s, c)] = k
             originals[r].append(mono)
-    if not reducible:
+    best_of: dict[AnalyticMonomial, SCPoly] = {}
+    for r in reducible:
+        rdeg = 0
+        for f in r:
+            rdeg += f[1]
+        best = _best_group(groups[r], rdeg)
+        if best is not None:
+            best_of[r] = best
+    if not best_of:
         return None
-    changed = False
     out: Expression = {}
-    for r, p in groups.items():
-        best = p
-        if r in reducible:
-            has_c = has_s = False
-            for (s, c), k in p.items():
-                if c >= 2:
-                    has_c = True
-                if s >= 2:
-                    has_s = True
-                if _loose(k):  # (b), (c) would collect it: try both
-                    has_c = has_s = True
-            rdeg = sum(d for _, d in r)
-            best_key = _group_cost(p, rdeg)
-            tries = []
-            if has_c:
-                tries.append(_reduce_full(p, False))
-            if has_s:
-                tries.append(_reduce_full(p, True))
-            if has_c and has_s:
-                tries.append(_reduce_pairs(p))
-            for q in tries:
-                key = _group_cost(q, rdeg)
-                if key < best_key:
-                    best, best_key = q, key
-        if best is p:
+    for r in groups:
+        best = best_of.get(r)
+        if best is None:
             for mono in originals[r]:
                 out[mono] = expr[mono]
             continue
-        changed = True
         for (s, c), k in best.items():
             factors = list(r)
             if s:
@@ -190,7 +234,7 @@ def _pythagoras(expr: Expression, angle: Angle) -> Expression | None:
             if c:
                 factors.append((ca, c))
             out[tuple(sorted(factors))] = k
-    return out if changed else None
+    return out
 
 
 # --- step 2: sum angles -------------------------------------------------------------------
