@@ -242,45 +242,61 @@ def _pythagoras(expr: Expression, angle: Angle) -> Expression | None:
 
 @dataclass(slots=True)
 class MonoIndex:
-    """What the sum-angle search needs of one expression: code -> the monomials that contain
-    it, each monomial's weight Σ degree·_code_hash(code) and weight -> coefficient (for the
-    weights of one monomial only; those of several are ``shared``).  A monomial's partner is
-    ruled out before it is built when its weight is absent or names one monomial whose
-    coefficient does not match; every remaining pair is checked on the monomials."""
+    """What the sum-angle search needs of one expression, keyed by the weight of a monomial
+    (Σ degree·_code_hash(code), linear: the weight of m·x·y/(p·q) follows from m's).
 
-    by_code: dict[int, set[AnalyticMonomial]]
-    weight: dict[AnalyticMonomial, int]
+    ``by_code``: code -> the weights of the monomials that contain it; ``mono`` and
+    ``coefficient``: weight -> the monomial and its coefficient, for a weight of one monomial;
+    ``shared``: weight -> the monomials, for a weight of several (a hash collision, never
+    ruled out).  A weight is only a filter: every pair it lets through is checked on the
+    monomials."""
+
+    by_code: dict[int, set[int]]
+    mono: dict[int, AnalyticMonomial]
     coefficient: dict[int, float]
-    shared: set[int]
+    shared: dict[int, list[AnalyticMonomial]]
 
 
+@functools.cache
 def _code_hash(code: int) -> int:
-    return hash((code, 0x243F6A8885A308D3))
+    """A well mixed 64-bit hash of a code (splitmix64): sums of them rarely coincide."""
+    z = (code + 0x9E3779B97F4A7C15) & 0xFFFFFFFFFFFFFFFF
+    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & 0xFFFFFFFFFFFFFFFF
+    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & 0xFFFFFFFFFFFFFFFF
+    return z ^ (z >> 31)
 
 
 def _index(expr: Expression) -> MonoIndex:
-    by_code: dict[int, set[AnalyticMonomial]] = {}
-    weight: dict[AnalyticMonomial, int] = {}
+    by_code: dict[int, set[int]] = {}
+    mono_of: dict[int, AnalyticMonomial] = {}
     coefficient: dict[int, float] = {}
-    shared: set[int] = set()
-    hashes: dict[int, int] = {}
+    shared: dict[int, list[AnalyticMonomial]] = {}
     for mono, k in expr.items():
         w = 0
         for v, d in mono:
-            h = hashes.get(v)
-            if h is None:
-                h = hashes[v] = _code_hash(v)
-            w += d * h
+            w += d * _code_hash(v)
+        for v, _ in mono:
             s = by_code.get(v)
             if s is None:
-                by_code[v] = {mono}
+                by_code[v] = {w}
             else:
-                s.add(mono)
-        weight[mono] = w
-        if w in coefficient:
-            shared.add(w)
-        coefficient[w] = k
-    return MonoIndex(by_code, weight, coefficient, shared)
+                s.add(w)
+        if w in shared:
+            shared[w].append(mono)
+        elif w in mono_of:
+            shared[w] = [mono_of.pop(w), mono]
+            del coefficient[w]
+        else:
+            mono_of[w] = mono
+            coefficient[w] = k
+    return MonoIndex(by_code, mono_of, coefficient, shared)
+
+
+def _has(mono: AnalyticMonomial, code: int) -> bool:
+    for v, _ in mono:
+        if v == code:
+            return True
+    return False
 
 
 def _divide(mono: AnalyticMonomial, x: int, y: int) -> AnalyticMonomial:
@@ -346,21 +362,25 @@ def _matches(expr: Expression, index: MonoIndex, a: Angle, b: Angle, kind: SumKi
     else:
         p, q = ca, cb
         x, y, sign = sa, sb, -1.0
-    sp, sq = index.by_code.get(p), index.by_code.get(q)
+    wp, wq = index.by_code.get(p), index.by_code.get(q)
     used: set[AnalyticMonomial] = set()
     found: list[tuple[AnalyticMonomial, float]] = []
-    if not sp or not sq:
+    if not wp or not wq:
         return used, found
-    weight, coefficient, shared = index.weight, index.coefficient, index.shared
+    mono_of, coefficient, shared = index.mono, index.coefficient, index.shared
     delta = _code_hash(x) + _code_hash(y) - _code_hash(p) - _code_hash(q)
     hits = []
-    for m in sp & sq if len(sp) <= len(sq) else sq & sp:
-        w = weight[m] + delta
-        kp = coefficient.get(w)
-        if kp is None:
+    for w in wp & wq:
+        m = mono_of.get(w)
+        if m is None:  # a shared weight: its monomials with both factors
+            hits.extend(n for n in shared[w] if _has(n, p) and _has(n, q))
             continue
-        if w not in shared:  # _close(kp, sign·k), inlined
-            k = sign * expr[m]
+        kp = coefficient.get(w + delta)
+        if kp is None:
+            if w + delta not in shared:
+                continue
+        else:  # not _close(kp, sign·k), inlined
+            k = sign * coefficient[w]
             if not abs(kp - k) <= CANCEL_TOLERANCE * max(abs(kp), abs(k)):
                 continue
         hits.append(m)

@@ -55,7 +55,6 @@ from robosym.passes.trig_identities import (
     SumKind,
     _angle_name,
     _cost,
-    _degree,
     _index,
     _loose,
     _pythagoras,
@@ -92,13 +91,15 @@ class _Indexed:
         squared: set[int] = set()
         loose: set[AnalyticMonomial] = set()
         for mono, k in e.items():
-            mul += addend_cost(k, _degree(mono))
-            if _loose(k):
-                loose.add(mono)
+            n = 0
             for v, d in mono:
+                n += d
                 codes.add(v)
                 if d >= 2:
                     squared.add(v)
+            mul += addend_cost(k, n)
+            if k != 1.0 and k != -1.0 and _loose(k):  # ±1 is never loose
+                loose.add(mono)
         self.mul[c] = mul
         self.cost[c] = mul + max(len(e) - 1, 0)
         for v in self.codes.get(c, set()) - codes:
