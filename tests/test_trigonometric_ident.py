@@ -253,6 +253,37 @@ def test_sum_saving_is_the_cost_drop_of_the_substitution(seed: int) -> None:
                         assert sv == _cost(e) - _cost(new)
 
 
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**32 - 1))
+def test_sum_angle_pairs_do_not_depend_on_the_monomial_weights(seed: int) -> None:
+    """The weights of MonoIndex only filter: with every weight equal (all monomials share
+    one, nothing can be ruled out) the pairs, their order and the substituted expression are
+    those of the real weights."""
+    import robosym.passes.trig_identities as ti
+
+    rng = random.Random(seed)
+    g = base_graph()
+    e = random_expression(rng, g)
+    angles = [ti.Angle(frozenset([j - 1]), code(g, f"S{j}"), code(g, f"C{j}"))
+              for j in range(1, N_JOINTS + 1)]
+    cases = [(x, y, kind) for x in angles for y in angles if x is not y
+             for kind in ("sin", "cos")]
+
+    def run() -> list:  # type: ignore[type-arg]
+        index = ti._index(e)
+        return [(ti._matches(e, index, x, y, kind),
+                 ti._substitute_sum(e, x, y, kind, code(g, "qd1"), index)) for x, y, kind in cases]
+
+    real = run()
+    hashed = ti._code_hash
+    ti._code_hash = lambda c: 0  # type: ignore[assignment]
+    try:
+        assert run() == real
+        assert all(len(ms) == len(e) for ms in ti._index(e).shared.values())
+    finally:
+        ti._code_hash = hashed
+
+
 def test_same_result_whatever_the_hash_seed() -> None:
     """apply_trig is deterministic: two interpreters with different PYTHONHASHSEED agree."""
     import os

@@ -37,6 +37,8 @@ Pythagoras looks at an angle only in the expressions where its sine or cosine is
 """
 from __future__ import annotations
 
+import builtins
+
 from robosym.analytic import (
     ELEMENTARY,
     AnalyticExpressions,
@@ -54,7 +56,6 @@ from robosym.passes.trig_identities import (
     MonoIndex,
     SumKind,
     _angle_name,
-    _cost,
     _index,
     _loose,
     _pythagoras,
@@ -68,7 +69,8 @@ __all__ = ["Angle", "apply_trig"]
 class _Indexed:
     """The expressions of one run with what the searches need, kept up to date per change:
     the operation count, the codes (and the expressions that use each code), the codes of
-    degree >= 2 and, built on demand, code -> monomials that contain it."""
+    degree >= 2 (and the expressions where each has degree >= 2) and, built on demand, the
+    :class:`~robosym.passes.trig_identities.MonoIndex` of an expression."""
 
     def __init__(self, expressions: dict[int, Expression]) -> None:
         self.expressions = expressions
@@ -79,6 +81,7 @@ class _Indexed:
         self.squared: dict[int, set[int]] = {}
         self.loose: dict[int, set[AnalyticMonomial]] = {}
         self.users: dict[int, set[int]] = {}
+        self.squared_users: dict[int, set[int]] = {}
         self._index: dict[int, MonoIndex] = {}
         for c in sorted(expressions):
             self._update(c)
@@ -106,6 +109,10 @@ class _Indexed:
             self.users[v].discard(c)
         for v in codes:
             self.users.setdefault(v, set()).add(c)
+        for v in self.squared.get(c, set()) - squared:
+            self.squared_users[v].discard(c)
+        for v in squared:
+            self.squared_users.setdefault(v, set()).add(c)
         self.codes[c] = codes
         self.squared[c] = squared
         self.loose[c] = loose
@@ -120,6 +127,12 @@ class _Indexed:
         if idx is None:
             idx = self._index[c] = _index(self.expressions[c])
         return idx
+
+    def squaring(self, sin: int, cos: int, among: builtins.set[int]) -> list[int]:
+        """The expressions of ``among`` with ``sin`` or ``cos`` of degree >= 2, in increasing
+        main code."""
+        su = self.squared_users
+        return sorted((su.get(sin, set()) | su.get(cos, set())) & among)
 
     def with_all(self, codes: list[int]) -> list[int]:
         """The expressions that use every code of ``codes``, in increasing main code."""
@@ -194,17 +207,18 @@ def apply_trig(a: AnalyticExpressions, g: CalculatingGraph
             for ang in list(angles.values()):
                 if ang.sin is None or ang.cos is None:
                     continue
-                for code in sorted(dirty):
-                    sq = ix.squared[code]
-                    if ang.sin not in sq and ang.cos not in sq:
-                        continue
+                # (only the expression visited changes: the list holds while it is walked)
+                for code in ix.squaring(ang.sin, ang.cos, dirty):
                     expr = out.expressions[code]
                     new = _pythagoras(expr, ang)
                     if new is None or new == expr:
                         continue
-                    if _cost(new) <= ix.cost[code]:
-                        ix.set(code, new)
+                    cost = ix.cost[code]
+                    ix.set(code, new)
+                    if ix.cost[code] <= cost:
                         changed.add(code)
+                    else:  # never: no group's rewriting costs more
+                        ix.set(code, expr)
             if not changed:
                 break
             dirty = changed
