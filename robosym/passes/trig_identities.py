@@ -177,11 +177,18 @@ def _best_group(p: SCPoly, rdeg: int) -> SCPoly | None:
     return best
 
 
-def _pythagoras(expr: Expression, angle: Angle) -> Expression | None:
+# (coefficients, rest degree) of a group -> its rewriting (:func:`_best_group`), for one run.
+GroupMemo = dict[tuple[tuple[tuple[tuple[int, int], float], ...], int], SCPoly | None]
+
+
+def _pythagoras(expr: Expression, angle: Angle, memo: GroupMemo | None = None
+                ) -> Expression | None:
     """``expr`` with the cheapest Pythagorean rewriting of each group, or None if unchanged.
 
     Only the groups with S² or C² can change (:func:`_best_group`); the others, and a
-    group kept as it is, keep their monomials."""
+    group kept as it is, keep their monomials.  ``memo`` keeps the rewriting of each group
+    met (the result is a function of its terms in order and the rest degree; a group with
+    a zero coefficient is not kept, 0.0 and −0.0 being equal keys)."""
     sa, ca = angle.pair()
     groups: dict[AnalyticMonomial, SCPoly] = {}
     originals: dict[AnalyticMonomial, list[AnalyticMonomial]] = {}
@@ -215,7 +222,15 @@ def _pythagoras(expr: Expression, angle: Angle) -> Expression | None:
         rdeg = 0
         for f in r:
             rdeg += f[1]
-        best = _best_group(groups[r], rdeg)
+        p = groups[r]
+        if memo is None or 0.0 in p.values():
+            best = _best_group(p, rdeg)
+        else:
+            key = (tuple(p.items()), rdeg)
+            if key in memo:
+                best = memo[key]
+            else:
+                best = memo[key] = _best_group(p, rdeg)
         if best is not None:
             best_of[r] = best
     if not best_of:

@@ -53,6 +53,7 @@ from robosym.passes.trig_identities import (
     SUM_ANGLE_DEFINITION_COST,
     SUM_KINDS,
     Angle,
+    GroupMemo,
     MonoIndex,
     SumKind,
     _angle_name,
@@ -198,6 +199,8 @@ def apply_trig(a: AnalyticExpressions, g: CalculatingGraph
 
     ix = _Indexed(out.expressions)
 
+    memo: GroupMemo = {}  # the groups Pythagoras has rewritten (or kept) in this run
+
     def pythagoras_all(dirty: set[int]) -> None:
         """Pythagoras over every angle until nothing changes; only the expressions changed
         since they were last reduced (``dirty``) can change, and only an angle with a
@@ -210,7 +213,7 @@ def apply_trig(a: AnalyticExpressions, g: CalculatingGraph
                 # (only the expression visited changes: the list holds while it is walked)
                 for code in ix.squaring(ang.sin, ang.cos, dirty):
                     expr = out.expressions[code]
-                    new = _pythagoras(expr, ang)
+                    new = _pythagoras(expr, ang, memo)
                     if new is None or new == expr:
                         continue
                     cost = ix.cost[code]
