@@ -308,10 +308,7 @@ def _index(expr: Expression) -> MonoIndex:
 
 
 def _has(mono: AnalyticMonomial, code: int) -> bool:
-    for v, _ in mono:
-        if v == code:
-            return True
-    return False
+    return any(v == code for v, _ in mono)
 
 
 def _divide(mono: AnalyticMonomial, x: int, y: int) -> AnalyticMonomial:
@@ -319,7 +316,7 @@ def _divide(mono: AnalyticMonomial, x: int, y: int) -> AnalyticMonomial:
     out = []
     for f in mono:
         v = f[0]
-        if v == x or v == y:
+        if v in (x, y):
             if f[1] > 1:
                 out.append((v, f[1] - 1))
         else:
@@ -384,7 +381,7 @@ def _matches(expr: Expression, index: MonoIndex, a: Angle, b: Angle, kind: SumKi
         return used, found
     mono_of, coefficient, shared = index.mono, index.coefficient, index.shared
     delta = _code_hash(x) + _code_hash(y) - _code_hash(p) - _code_hash(q)
-    hits = []
+    hits: list[AnalyticMonomial] = []
     for w in wp & wq:
         m = mono_of.get(w)
         if m is None:  # a shared weight: its monomials with both factors

@@ -28,12 +28,15 @@ variables: S_i = sin qᵢ and C_i = cos qᵢ of the graph's type-2 variables (``
 3. Steps 1 and 2 alternate until neither changes anything (S23² + C23² = 1 is step 1 again).
 
 Speed (the same choices as a full rescan, in the same order): every expression keeps its
-count, its codes, its squared codes and (on demand) code -> monomials; the expressions that
-use a code are indexed.  A candidate (A, B, kind) is evaluated only on the expressions with
-all of S_A, C_A, S_B, C_B, only on their monomials with both factors of the first product,
-and its saving is computed without building the new expression; savings are cached per
-expression version, so a round re-evaluates only the expressions the last step changed.
-Pythagoras looks at an angle only in the expressions where its sine or cosine is squared.
+count, its codes, its squared codes and (on demand) a MonoIndex: code -> monomials and a
+linear 64-bit weight per monomial; the expressions that use a code, and those where it is
+squared, are indexed.  A candidate (A, B, kind) is evaluated only on the expressions with
+all of S_A, C_A, S_B, C_B, only on their monomials with both factors of the first product
+whose partner the weights do not rule out (absent, or another coefficient), and its saving
+is computed without building the new expression; savings are cached per expression
+version, so a round re-evaluates only the expressions the last step changed.  Pythagoras
+looks at an angle only in the expressions where its sine or cosine is squared, and
+remembers the rewriting of every group it has met in the run.
 
 Stop (optional ``stop``): in every sum-angle round, once the candidates are evaluated, the
 caller is shown each expression's operation count and the largest saving any one candidate
@@ -136,7 +139,8 @@ class _Indexed:
             self.users[v].discard(c)
         self.mul.pop(c, None)
         self.cost.pop(c, None)
-        self.squared.pop(c, None)
+        for v in self.squared.pop(c, set()):
+            self.squared_users[v].discard(c)
         self.loose.pop(c, None)
         self._index.pop(c, None)
         del self.expressions[c]
