@@ -155,7 +155,7 @@ def _best_group(p: SCPoly, rdeg: int) -> SCPoly | None:
             has_c = True
         if s >= 2:
             has_s = True
-        if _loose(k):  # (b), (c) would collect it: try both
+        if k != 1.0 and k != -1.0 and _loose(k):  # (b), (c) would collect it: try both
             has_c = has_s = True
     best: SCPoly | None = None
     best_key = _group_cost(p, rdeg)
