@@ -382,20 +382,28 @@ def _matches(expr: Expression, index: MonoIndex, a: Angle, b: Angle, kind: SumKi
     mono_of, coefficient, shared = index.mono, index.coefficient, index.shared
     delta = _code_hash(x) + _code_hash(y) - _code_hash(p) - _code_hash(q)
     hits: list[AnalyticMonomial] = []
-    for w in wp & wq:
-        m = mono_of.get(w)
-        if m is None:  # a shared weight: its monomials with both factors
-            hits.extend(n for n in shared[w] if _has(n, p) and _has(n, q))
-            continue
-        kp = coefficient.get(w + delta)
-        if kp is None:
-            if w + delta not in shared:
+    if not shared:  # (the usual case) every weight names one monomial
+        for w in wp & wq:
+            kp = coefficient.get(w + delta)
+            if kp is not None:  # _close(kp, sign·k), inlined
+                k = sign * coefficient[w]
+                if abs(kp - k) <= CANCEL_TOLERANCE * max(abs(kp), abs(k)):
+                    hits.append(mono_of[w])
+    else:
+        for w in wp & wq:
+            m = mono_of.get(w)
+            if m is None:  # a shared weight: its monomials with both factors
+                hits.extend(n for n in shared[w] if _has(n, p) and _has(n, q))
                 continue
-        else:  # not _close(kp, sign·k), inlined
-            k = sign * coefficient[w]
-            if not abs(kp - k) <= CANCEL_TOLERANCE * max(abs(kp), abs(k)):
-                continue
-        hits.append(m)
+            kp = coefficient.get(w + delta)
+            if kp is None:
+                if w + delta not in shared:
+                    continue
+            else:  # not _close(kp, sign·k), inlined
+                k = sign * coefficient[w]
+                if not abs(kp - k) <= CANCEL_TOLERANCE * max(abs(kp), abs(k)):
+                    continue
+            hits.append(m)
     hits.sort()
     for mono in hits:
         if mono in used:
