@@ -10,12 +10,14 @@ Pure functions.
 
 from __future__ import annotations
 
+import functools
+from bisect import bisect_left
 from dataclasses import dataclass
 from typing import Literal
 
 from robosym.analytic import AnalyticMonomial, Expression
 from robosym.opcount import addend_cost, expression_cost
-from robosym.passes.exp_form import CANCEL_TOLERANCE, Accumulator
+from robosym.passes.exp_form import CANCEL_TOLERANCE, Accumulator, _finish
 
 # A small polynomial in (S, C) of one group: {(sin degree, cos degree): coefficient}.
 SCPoly = dict[tuple[int, int], float]
@@ -67,26 +69,40 @@ def _close(a: float, b: float) -> bool:
 # --- step 1: Pythagoras -------------------------------------------------------------------
 
 
-def _binomial_row(m: int) -> list[int]:
+@functools.cache
+def _signed_binomial_row(m: int) -> tuple[tuple[int, int], ...]:
+    """((t, (−1)^t·binom(m, t)) for t = 0..m): the expansion of (1 − X)^m."""
     row = [1]
     for i in range(m):
         row.append(row[-1] * (m - i) // (i + 1))
-    return row
+    return tuple((t, -b if t % 2 else b) for t, b in enumerate(row))
 
 
 def _reduce_full(p: SCPoly, swap: bool) -> SCPoly:
-    """Every C^(2m+e) → C^e (1 − S²)^m (swap: the same with S and C exchanged)."""
-    acc = Accumulator()
+    """Every C^(2m+e) → C^e (1 − S²)^m (swap: the same with S and C exchanged).
+
+    The sums of an :class:`Accumulator`, inlined: the same terms in the same order, each
+    ``k·b`` with b = ±binom(m, t) an int, so the same floats."""
+    sums: SCPoly = {}
+    scale: SCPoly = {}
     for (s, c), k in p.items():
         if swap:
             s, c = c, s
-        m, e = divmod(c, 2)
-        for t, b in enumerate(_binomial_row(m)):
-            key = (s + 2 * t, e)
-            if swap:
-                key = (key[1], key[0])
-            acc.add(key, k * b * (-1 if t % 2 else 1))
-    return acc.result()
+        for t, b in _signed_binomial_row(c >> 1):
+            v = k * b
+            if v == 0.0:
+                continue
+            key = (c & 1, s + 2 * t) if swap else (s + 2 * t, c & 1)
+            old = sums.get(key)
+            if old is None:
+                sums[key] = v
+                scale[key] = abs(v)
+            else:
+                sums[key] = old + v
+                a = abs(v)
+                if a > scale[key]:
+                    scale[key] = a
+    return _finish(sums, scale)
 
 
 def _reduce_pairs(p: SCPoly) -> SCPoly:
@@ -115,29 +131,81 @@ def _reduce_pairs(p: SCPoly) -> SCPoly:
 
 def _group_cost(p: SCPoly, rest_degree: int) -> tuple[int, int]:
     """(addend costs + one addition per term, number of terms) of r·p(S, C)."""
-    cost = sum(addend_cost(k, rest_degree + s + c) for (s, c), k in p.items()) + len(p)
+    cost = len(p)
+    for (s, c), k in p.items():
+        cost += addend_cost(k, rest_degree + s + c)
     return cost, len(p)
 
 
-def _pythagoras(expr: Expression, angle: Angle) -> Expression | None:
+def _best_group(p: SCPoly, rdeg: int) -> SCPoly | None:
+    """The cheapest rewriting of a group r·p with S² or C² (``rdeg``: the degree of r), or
+    None if it is p as it is.
+
+    A rewriting that cannot apply (no C² for (b), no S² for (c), not both for (d)) would
+    leave p as it is (collected) and is not tried.  Nor is any for one term k·S^s·C^c whose
+    k the collection keeps (not :func:`_loose`): (b) and (c) give it two terms or more, one
+    of them ±k·S^s'·C^c' of the same degree (the same addend cost), and (d) leaves it."""
+    if len(p) == 1:
+        for k in p.values():
+            if not _loose(k):
+                return None
+    has_c = has_s = False
+    for (s, c), k in p.items():
+        if c >= 2:
+            has_c = True
+        if s >= 2:
+            has_s = True
+        if k != 1.0 and k != -1.0 and _loose(k):  # (b), (c) would collect it: try both
+            has_c = has_s = True
+    best: SCPoly | None = None
+    best_key = _group_cost(p, rdeg)
+    if has_c:
+        q = _reduce_full(p, False)
+        key = _group_cost(q, rdeg)
+        if key < best_key:
+            best, best_key = q, key
+    if has_s:
+        q = _reduce_full(p, True)
+        key = _group_cost(q, rdeg)
+        if key < best_key:
+            best, best_key = q, key
+    if has_c and has_s:
+        q = _reduce_pairs(p)
+        key = _group_cost(q, rdeg)
+        if key < best_key:
+            best = q
+    return best
+
+
+# (coefficients, rest degree) of a group -> its rewriting (:func:`_best_group`), for one run.
+GroupMemo = dict[tuple[tuple[tuple[tuple[int, int], float], ...], int], SCPoly | None]
+
+
+def _pythagoras(expr: Expression, angle: Angle, memo: GroupMemo | None = None
+                ) -> Expression | None:
     """``expr`` with the cheapest Pythagorean rewriting of each group, or None if unchanged.
 
-    A rewriting that cannot apply to a group (no C² for (b), no S² for (c), not both for
-    (d)) would leave it as it is (collected) and is not tried; a group kept as it is keeps
-    its monomials."""
+    Only the groups with S² or C² can change (:func:`_best_group`); the others, and a
+    group kept as it is, keep their monomials.  ``memo`` keeps the rewriting of each group
+    met (the result is a function of its terms in order and the rest degree; a group with
+    a zero coefficient is not kept, 0.0 and −0.0 being equal keys)."""
     sa, ca = angle.pair()
     groups: dict[AnalyticMonomial, SCPoly] = {}
     originals: dict[AnalyticMonomial, list[AnalyticMonomial]] = {}
     reducible: set[AnalyticMonomial] = set()
     for mono, k in expr.items():
         s = c = 0
-        for code, d in mono:
+        rest = []
+        for f in mono:
+            code = f[0]
             if code == sa:
-                s = d
+                s = f[1]
             elif code == ca:
-                c = d
+                c = f[1]
+            else:
+                rest.append(f)
         if s or c:
-            r = tuple(x for x in mono if x[0] != sa and x[0] != ca)
+            r = tuple(rest)
             if s >= 2 or c >= 2:
                 reducible.add(r)
         else:
@@ -149,39 +217,31 @@ def _pythagoras(expr: Expression, angle: Angle) -> Expression | None:
         else:
             g[(s, c)] = k
             originals[r].append(mono)
-    if not reducible:
+    best_of: dict[AnalyticMonomial, SCPoly] = {}
+    for r in reducible:
+        rdeg = 0
+        for f in r:
+            rdeg += f[1]
+        p = groups[r]
+        if memo is None or 0.0 in p.values():
+            best = _best_group(p, rdeg)
+        else:
+            key = (tuple(p.items()), rdeg)
+            if key in memo:
+                best = memo[key]
+            else:
+                best = memo[key] = _best_group(p, rdeg)
+        if best is not None:
+            best_of[r] = best
+    if not best_of:
         return None
-    changed = False
     out: Expression = {}
-    for r, p in groups.items():
-        best = p
-        if r in reducible:
-            has_c = has_s = False
-            for (s, c), k in p.items():
-                if c >= 2:
-                    has_c = True
-                if s >= 2:
-                    has_s = True
-                if _loose(k):  # (b), (c) would collect it: try both
-                    has_c = has_s = True
-            rdeg = sum(d for _, d in r)
-            best_key = _group_cost(p, rdeg)
-            tries = []
-            if has_c:
-                tries.append(_reduce_full(p, False))
-            if has_s:
-                tries.append(_reduce_full(p, True))
-            if has_c and has_s:
-                tries.append(_reduce_pairs(p))
-            for q in tries:
-                key = _group_cost(q, rdeg)
-                if key < best_key:
-                    best, best_key = q, key
-        if best is p:
+    for r in groups:
+        best = best_of.get(r)
+        if best is None:
             for mono in originals[r]:
                 out[mono] = expr[mono]
             continue
-        changed = True
         for (s, c), k in best.items():
             factors = list(r)
             if s:
@@ -189,63 +249,104 @@ def _pythagoras(expr: Expression, angle: Angle) -> Expression | None:
             if c:
                 factors.append((ca, c))
             out[tuple(sorted(factors))] = k
-    return out if changed else None
+    return out
 
 
 # --- step 2: sum angles -------------------------------------------------------------------
 
 
-def _divide(mono: AnalyticMonomial, x: int, y: int) -> AnalyticMonomial | None:
-    """mono / (x·y), or None if x·y does not divide mono."""
-    d = dict(mono)
-    for v in (x, y):
-        e = d.get(v, 0)
-        if e < 1:
-            return None
-        if e == 1:
-            del d[v]
+@dataclass(slots=True)
+class MonoIndex:
+    """What the sum-angle search needs of one expression, keyed by the weight of a monomial
+    (Σ degree·_code_hash(code), linear: the weight of m·x·y/(p·q) follows from m's).
+
+    ``by_code``: code -> the weights of the monomials that contain it; ``mono`` and
+    ``coefficient``: weight -> the monomial and its coefficient, for a weight of one monomial;
+    ``shared``: weight -> the monomials, for a weight of several (a hash collision, never
+    ruled out).  A weight is only a filter: every pair it lets through is checked on the
+    monomials."""
+
+    by_code: dict[int, set[int]]
+    mono: dict[int, AnalyticMonomial]
+    coefficient: dict[int, float]
+    shared: dict[int, list[AnalyticMonomial]]
+
+
+@functools.cache
+def _code_hash(code: int) -> int:
+    """A well mixed 64-bit hash of a code (splitmix64): sums of them rarely coincide."""
+    z = (code + 0x9E3779B97F4A7C15) & 0xFFFFFFFFFFFFFFFF
+    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & 0xFFFFFFFFFFFFFFFF
+    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & 0xFFFFFFFFFFFFFFFF
+    return z ^ (z >> 31)
+
+
+def _index(expr: Expression) -> MonoIndex:
+    by_code: dict[int, set[int]] = {}
+    mono_of: dict[int, AnalyticMonomial] = {}
+    coefficient: dict[int, float] = {}
+    shared: dict[int, list[AnalyticMonomial]] = {}
+    for mono, k in expr.items():
+        w = 0
+        for v, d in mono:
+            w += d * _code_hash(v)
+        for v, _ in mono:
+            s = by_code.get(v)
+            if s is None:
+                by_code[v] = {w}
+            else:
+                s.add(w)
+        if w in shared:
+            shared[w].append(mono)
+        elif w in mono_of:
+            shared[w] = [mono_of.pop(w), mono]
+            del coefficient[w]
         else:
-            d[v] = e - 1
-    return tuple(sorted(d.items()))
+            mono_of[w] = mono
+            coefficient[w] = k
+    return MonoIndex(by_code, mono_of, coefficient, shared)
+
+
+def _has(mono: AnalyticMonomial, code: int) -> bool:
+    return any(v == code for v, _ in mono)
+
+
+def _divide(mono: AnalyticMonomial, x: int, y: int) -> AnalyticMonomial:
+    """mono / (x·y) for a monomial that contains both x and y (x ≠ y)."""
+    out = []
+    for f in mono:
+        v = f[0]
+        if v in (x, y):
+            if f[1] > 1:
+                out.append((v, f[1] - 1))
+        else:
+            out.append(f)
+    return tuple(out)
 
 
 def _times(mono: AnalyticMonomial, *codes: int) -> AnalyticMonomial:
-    d = dict(mono)
+    """mono·Π codes (a monomial is sorted by code: each factor goes in its place)."""
+    out = list(mono)
     for v in codes:
-        d[v] = d.get(v, 0) + 1
-    return tuple(sorted(d.items()))
+        i = bisect_left(out, (v,))
+        if i < len(out) and out[i][0] == v:
+            out[i] = (v, out[i][1] + 1)
+        else:
+            out.insert(i, (v, 1))
+    return tuple(out)
 
 
-def _substitute_sum(expr: Expression, a: Angle, b: Angle, kind: SumKind, target: int
-                    ) -> Expression | None:
-    """``expr`` with the sum-angle pairs of (a, b, kind) replaced by ``target``, or None."""
-    sa, ca = a.pair()
-    sb, cb = b.pair()
-    if kind == "sin":
-        # k·r·S_A·C_B + k·r·C_A·S_B → k·r·S_AB
-        first, second, sign = (sa, cb), (ca, sb), 1.0
-    else:
-        # k·r·C_A·C_B − k·r·S_A·S_B → k·r·C_AB
-        first, second, sign = (ca, cb), (sa, sb), -1.0
-    used: set[AnalyticMonomial] = set()
-    acc = Accumulator()
-    for mono in sorted(expr):
-        if mono in used:
-            continue
-        r = _divide(mono, *first)
-        if r is None:
-            continue
-        partner = _times(r, *second)
-        if partner == mono or partner in used or partner not in expr:
-            continue
-        k = expr[mono]
-        if not _close(expr[partner], sign * k):
-            continue
-        used.add(mono)
-        used.add(partner)
-        acc.add(_times(r, target), k)
+def _substitute_sum(expr: Expression, a: Angle, b: Angle, kind: SumKind, target: int,
+                    index: MonoIndex | None = None) -> Expression | None:
+    """``expr`` with the sum-angle pairs of (a, b, kind) replaced by ``target``, or None.
+
+    ``index``: :func:`_index` of ``expr`` (built if not given)."""
+    used, found = _matches(expr, _index(expr) if index is None else index, a, b, kind)
     if not used:
         return None
+    acc = Accumulator()
+    for r, k in found:
+        acc.add(_times(r, target), k)
     for mono, k in expr.items():
         if mono not in used:
             acc.add(mono, k)
@@ -256,34 +357,59 @@ def _codes(expr: Expression) -> set[int]:
     return {c for m in expr for c, _ in m}
 
 
-def _matches(expr: Expression, index: dict[int, set[AnalyticMonomial]], a: Angle, b: Angle,
-             kind: SumKind) -> tuple[set[AnalyticMonomial], list[tuple[AnalyticMonomial, float]]]:
-    """The pairs :func:`_substitute_sum` would replace: (used monomials, [(r, k)]).
+def _matches(expr: Expression, index: MonoIndex, a: Angle, b: Angle, kind: SumKind
+             ) -> tuple[set[AnalyticMonomial], list[tuple[AnalyticMonomial, float]]]:
+    """The pairs of (a, b, kind) in ``expr``: (used monomials, [(r, k)]).
 
-    Exactly the loop of :func:`_substitute_sum`, restricted to the monomials that contain
-    both factors of the first product (``index``: code -> monomials of ``expr`` with it),
-    in the same sorted order."""
+    In the sorted order of the monomials m = k·r·P·Q with both factors P, Q of the first
+    product (S_A·C_B for sin, C_A·C_B for cos), each not yet used: m pairs with its partner
+    m' = r·(second product) if m' is in ``expr``, not yet used, with the coefficient k (sin)
+    or −k (cos); both are then used.  A monomial ruled out by the weights
+    (:class:`MonoIndex`) never pairs and is skipped before sorting."""
     sa, ca = a.pair()
     sb, cb = b.pair()
     if kind == "sin":
         p, q = sa, cb
-        second, sign = (ca, sb), 1.0
+        x, y, sign = ca, sb, 1.0
     else:
         p, q = ca, cb
-        second, sign = (sa, sb), -1.0
-    sp, sq = index.get(p), index.get(q)
+        x, y, sign = sa, sb, -1.0
+    wp, wq = index.by_code.get(p), index.by_code.get(q)
     used: set[AnalyticMonomial] = set()
     found: list[tuple[AnalyticMonomial, float]] = []
-    if not sp or not sq:
+    if not wp or not wq:
         return used, found
-    cands = sp & sq if len(sp) <= len(sq) else sq & sp
-    for mono in sorted(cands):
+    mono_of, coefficient, shared = index.mono, index.coefficient, index.shared
+    delta = _code_hash(x) + _code_hash(y) - _code_hash(p) - _code_hash(q)
+    hits: list[AnalyticMonomial] = []
+    if not shared:  # (the usual case) every weight names one monomial
+        for w in wp & wq:
+            kp = coefficient.get(w + delta)
+            if kp is not None:  # _close(kp, sign·k), inlined
+                k = sign * coefficient[w]
+                if abs(kp - k) <= CANCEL_TOLERANCE * max(abs(kp), abs(k)):
+                    hits.append(mono_of[w])
+    else:
+        for w in wp & wq:
+            m = mono_of.get(w)
+            if m is None:  # a shared weight: its monomials with both factors
+                hits.extend(n for n in shared[w] if _has(n, p) and _has(n, q))
+                continue
+            kp = coefficient.get(w + delta)
+            if kp is None:
+                if w + delta not in shared:
+                    continue
+            else:  # not _close(kp, sign·k), inlined
+                k = sign * coefficient[w]
+                if not abs(kp - k) <= CANCEL_TOLERANCE * max(abs(kp), abs(k)):
+                    continue
+            hits.append(m)
+    hits.sort()
+    for mono in hits:
         if mono in used:
             continue
         r = _divide(mono, p, q)
-        if r is None:
-            raise RuntimeError(f"monomial {mono} indexed under codes {p} and {q} lacks one")
-        partner = _times(r, *second)
+        partner = _times(r, x, y)
         if partner == mono or partner in used:
             continue
         kp = expr.get(partner)
@@ -308,7 +434,7 @@ def _loose(k: float) -> bool:
     return k == 0.0 or (abs(k) != 1.0 and abs(abs(k) - 1.0) <= CANCEL_TOLERANCE)
 
 
-def _sum_saving(expr: Expression, index: dict[int, set[AnalyticMonomial]], mul: int,
+def _sum_saving(expr: Expression, index: MonoIndex, mul: int,
                 a: Angle, b: Angle, kind: SumKind, target: int,
                 loose: set[AnalyticMonomial] | None = None) -> int | None:
     """``_cost(expr) − _cost(_substitute_sum(expr, a, b, kind, target))`` without building

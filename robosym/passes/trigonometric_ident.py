@@ -28,12 +28,15 @@ variables: S_i = sin qᵢ and C_i = cos qᵢ of the graph's type-2 variables (``
 3. Steps 1 and 2 alternate until neither changes anything (S23² + C23² = 1 is step 1 again).
 
 Speed (the same choices as a full rescan, in the same order): every expression keeps its
-count, its codes, its squared codes and (on demand) code -> monomials; the expressions that
-use a code are indexed.  A candidate (A, B, kind) is evaluated only on the expressions with
-all of S_A, C_A, S_B, C_B, only on their monomials with both factors of the first product,
-and its saving is computed without building the new expression; savings are cached per
-expression version, so a round re-evaluates only the expressions the last step changed.
-Pythagoras looks at an angle only in the expressions where its sine or cosine is squared.
+count, its codes, its squared codes and (on demand) a MonoIndex: code -> monomials and a
+linear 64-bit weight per monomial; the expressions that use a code, and those where it is
+squared, are indexed.  A candidate (A, B, kind) is evaluated only on the expressions with
+all of S_A, C_A, S_B, C_B, only on their monomials with both factors of the first product
+whose partner the weights do not rule out (absent, or another coefficient), and its saving
+is computed without building the new expression; savings are cached per expression
+version, so a round re-evaluates only the expressions the last step changed.  Pythagoras
+looks at an angle only in the expressions where its sine or cosine is squared, and
+remembers the rewriting of every group it has met in the run.
 
 Stop (optional ``stop``): in every sum-angle round, once the candidates are evaluated, the
 caller is shown each expression's operation count and the largest saving any one candidate
@@ -60,10 +63,11 @@ from robosym.passes.trig_identities import (
     SUM_ANGLE_DEFINITION_COST,
     SUM_KINDS,
     Angle,
+    GroupMemo,
+    MonoIndex,
     SumKind,
     _angle_name,
-    _cost,
-    _degree,
+    _index,
     _loose,
     _pythagoras,
     _substitute_sum,
@@ -80,7 +84,8 @@ Stop = Callable[[Mapping[int, int], Mapping[int, int]], Collection[int]]
 class _Indexed:
     """The expressions of one run with what the searches need, kept up to date per change:
     the operation count, the codes (and the expressions that use each code), the codes of
-    degree >= 2 and, built on demand, code -> monomials that contain it."""
+    degree >= 2 (and the expressions where each has degree >= 2) and, built on demand, the
+    :class:`~robosym.passes.trig_identities.MonoIndex` of an expression."""
 
     def __init__(self, expressions: dict[int, Expression]) -> None:
         self.expressions = expressions
@@ -91,7 +96,8 @@ class _Indexed:
         self.squared: dict[int, set[int]] = {}
         self.loose: dict[int, set[AnalyticMonomial]] = {}
         self.users: dict[int, set[int]] = {}
-        self._index: dict[int, dict[int, set[AnalyticMonomial]]] = {}
+        self.squared_users: dict[int, set[int]] = {}
+        self._index: dict[int, MonoIndex] = {}
         for c in sorted(expressions):
             self._update(c)
 
@@ -103,19 +109,25 @@ class _Indexed:
         squared: set[int] = set()
         loose: set[AnalyticMonomial] = set()
         for mono, k in e.items():
-            mul += addend_cost(k, _degree(mono))
-            if _loose(k):
-                loose.add(mono)
+            n = 0
             for v, d in mono:
+                n += d
                 codes.add(v)
                 if d >= 2:
                     squared.add(v)
+            mul += addend_cost(k, n)
+            if k != 1.0 and k != -1.0 and _loose(k):  # ±1 is never loose
+                loose.add(mono)
         self.mul[c] = mul
         self.cost[c] = mul + max(len(e) - 1, 0)
         for v in self.codes.get(c, set()) - codes:
             self.users[v].discard(c)
         for v in codes:
             self.users.setdefault(v, set()).add(c)
+        for v in self.squared.get(c, set()) - squared:
+            self.squared_users[v].discard(c)
+        for v in squared:
+            self.squared_users.setdefault(v, set()).add(c)
         self.codes[c] = codes
         self.squared[c] = squared
         self.loose[c] = loose
@@ -127,7 +139,8 @@ class _Indexed:
             self.users[v].discard(c)
         self.mul.pop(c, None)
         self.cost.pop(c, None)
-        self.squared.pop(c, None)
+        for v in self.squared.pop(c, set()):
+            self.squared_users[v].discard(c)
         self.loose.pop(c, None)
         self._index.pop(c, None)
         del self.expressions[c]
@@ -136,19 +149,17 @@ class _Indexed:
         self.expressions[c] = e
         self._update(c)
 
-    def index(self, c: int) -> dict[int, builtins.set[AnalyticMonomial]]:
+    def index(self, c: int) -> MonoIndex:
         idx = self._index.get(c)
         if idx is None:
-            idx = {}
-            for mono in self.expressions[c]:
-                for v, _ in mono:
-                    s = idx.get(v)
-                    if s is None:
-                        idx[v] = {mono}
-                    else:
-                        s.add(mono)
-            self._index[c] = idx
+            idx = self._index[c] = _index(self.expressions[c])
         return idx
+
+    def squaring(self, sin: int, cos: int, among: builtins.set[int]) -> list[int]:
+        """The expressions of ``among`` with ``sin`` or ``cos`` of degree >= 2, in increasing
+        main code."""
+        su = self.squared_users
+        return sorted((su.get(sin, set()) | su.get(cos, set())) & among)
 
     def with_all(self, codes: list[int]) -> list[int]:
         """The expressions that use every code of ``codes``, in increasing main code."""
@@ -217,6 +228,8 @@ def apply_trig(a: AnalyticExpressions, g: CalculatingGraph, stop: Stop | None = 
 
     ix = _Indexed(out.expressions)
 
+    memo: GroupMemo = {}  # the groups Pythagoras has rewritten (or kept) in this run
+
     def pythagoras_all(dirty: set[int]) -> None:
         """Pythagoras over every angle until nothing changes; only the expressions changed
         since they were last reduced (``dirty``) can change, and only an angle with a
@@ -226,17 +239,18 @@ def apply_trig(a: AnalyticExpressions, g: CalculatingGraph, stop: Stop | None = 
             for ang in list(angles.values()):
                 if ang.sin is None or ang.cos is None:
                     continue
-                for code in sorted(dirty):
-                    sq = ix.squared[code]
-                    if ang.sin not in sq and ang.cos not in sq:
-                        continue
+                # (only the expression visited changes: the list holds while it is walked)
+                for code in ix.squaring(ang.sin, ang.cos, dirty):
                     expr = out.expressions[code]
-                    new = _pythagoras(expr, ang)
+                    new = _pythagoras(expr, ang, memo)
                     if new is None or new == expr:
                         continue
-                    if _cost(new) <= ix.cost[code]:
-                        ix.set(code, new)
+                    cost = ix.cost[code]
+                    ix.set(code, new)
+                    if ix.cost[code] <= cost:
                         changed.add(code)
+                    else:  # never: no group's rewriting costs more
+                        ix.set(code, expr)
             if not changed:
                 break
             dirty = changed
@@ -328,7 +342,7 @@ def apply_trig(a: AnalyticExpressions, g: CalculatingGraph, stop: Stop | None = 
             else:
                 ang.cos, ang.cos_graph = target, gcode
         for c in codes:
-            new = _substitute_sum(out.expressions[c], x, y, kind, target)
+            new = _substitute_sum(out.expressions[c], x, y, kind, target, ix.index(c))
             if new is None:
                 raise RuntimeError(f"sum angle {sorted(union)} no longer applies to expression {c}")
             ix.set(c, new)
