@@ -19,8 +19,9 @@ from sqlalchemy import (
 from sqlalchemy.orm import Session
 
 from robosym import schema as t
+from robosym.bulk import bulk_insert
 from robosym.opcount import OpCount
-from robosym.store import bulk_insert, now
+from robosym.store import now
 
 
 def log_pass(s: Session, graph_id: int | None, name: str, started: Any, seconds: float,

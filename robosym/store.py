@@ -1,8 +1,9 @@
 """Reading and writing the in-memory model containers to the tables, in bulk.
 
-Many rows are written by :func:`bulk_insert` (tuples: multi-row INSERTs, COPY on PostgreSQL),
-never one ORM object per row; deletes are set-based.  Functions take a session and never
-commit: the caller owns the transaction (:func:`robosym.database.transaction`).
+Many rows are written by :func:`robosym.bulk.bulk_insert` (tuples: multi-row INSERTs, COPY
+on PostgreSQL), never one ORM object per row; deletes are set-based.  Functions take a
+session and never commit: the caller owns the transaction
+(:func:`robosym.database.transaction`).
 
 A database holds any number of models, each a mechanism and its calculating graph, named
 by ``calculating_graph.name`` (unique; by default the mechanism's name).  Which model a
@@ -15,16 +16,12 @@ import json
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from datetime import UTC, datetime
-from functools import lru_cache
-from itertools import chain
-from typing import Any, cast
+from typing import Any
 
 from sqlalchemy import (
-    Connection,
     CursorResult,
     Executable,
     Select,
-    Table,
     delete,
     func,
     insert,
@@ -32,11 +29,11 @@ from sqlalchemy import (
     text,
     update,
 )
-from sqlalchemy.exc import DBAPIError
 from sqlalchemy.orm import Session
 
 from robosym import schema as t
 from robosym.analytic import AnalyticExpressions, AnalyticVariable
+from robosym.bulk import bulk_insert
 from robosym.errors import DatabaseError, InputError, PhaseError
 from robosym.graph import (
     PARAMETER,
@@ -79,55 +76,6 @@ class ModelInfo:
     @property
     def nq(self) -> int:
         return self.n + 1 if self.floating else self.n
-
-
-def bulk_insert(session: Session, table: Any, columns: Sequence[str],
-                rows: Sequence[Sequence[Any]]) -> None:
-    """THE way many rows are written: ``rows``, tuples of the values of ``columns`` (every
-    column with a Python-side default among them), into ``table``; the values as SQLAlchemy
-    would send them (through the column types' bind processors), without its per-row work:
-    one COPY on PostgreSQL (psycopg), else INSERTs of as many rows as the parameter limit lets."""
-    tab: Table = table
-    conn, cols = session.connection(), [tab.c[c] for c in columns]
-    dialect, w = conn.dialect, len(cols)
-    if missing := [c.name for c in tab.c if c.default is not None and c.name not in columns]:
-        raise ValueError(f"bulk_insert into {tab.name} needs the columns {missing}")
-    if not rows:
-        return
-    procs = [c.type.dialect_impl(dialect).bind_processor(dialect) for c in cols]
-    q = dialect.identifier_preparer
-    head = f"{q.format_table(tab)} ({', '.join(q.quote(c.name) for c in cols)})"
-    if dialect.name == "postgresql" and dialect.driver == "psycopg":
-        _copy(conn, f"COPY {head} FROM STDIN", rows if not any(procs) else (
-            [v if p is None else p(v) for p, v in zip(procs, r, strict=True)] for r in rows))
-        return
-    per = max(1, dialect.insertmanyvalues_max_parameters // w)
-    for i in range(0, len(rows), per):
-        chunk = rows[i:i + per]
-        if set(map(len, chunk)) != {w}:
-            raise ValueError(f"bulk_insert into {tab.name}: a row has not {w} values")
-        flat = list(chain.from_iterable(chunk))
-        for k, p in enumerate(procs):
-            if p is not None:
-                flat[k::w] = list(map(p, flat[k::w]))
-        conn.exec_driver_sql(_insert_sql(head, dialect.paramstyle, w, len(chunk)), tuple(flat))
-
-
-@lru_cache(maxsize=64)
-def _insert_sql(head: str, paramstyle: str, width: int, n: int) -> str:
-    mark = {"qmark": "?", "format": "%s", "pyformat": "%s"}[paramstyle]  # positional styles
-    return f"INSERT INTO {head} VALUES " + ", ".join(["(" + ", ".join([mark] * width) + ")"] * n)
-
-
-def _copy(conn: Connection, sql: str, rows: Iterable[Sequence[Any]]) -> None:
-    """COPY ``rows`` in; a driver error is raised as SQLAlchemy's, like any statement's."""
-    error, raw = conn.dialect.loaded_dbapi.Error, conn.connection.driver_connection
-    try:
-        with cast(Any, raw).cursor() as cur, cur.copy(sql) as copy:
-            for r in rows:
-                copy.write_row(r)
-    except error as exc:
-        raise DBAPIError.instance(sql, None, exc, error) from exc
 
 
 def insert_id(session: Session, stmt: Executable) -> int:

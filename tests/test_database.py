@@ -120,8 +120,9 @@ def test_bulk_insert_writes_exactly_the_rows_given(any_db: str) -> None:
     from sqlalchemy import insert, select
 
     from robosym import schema as t
+    from robosym.bulk import bulk_insert
     from robosym.database import transaction
-    from robosym.store import bulk_insert, insert_id, now
+    from robosym.store import insert_id, now
 
     gv = t.GraphVariable.__table__
     cols = ("graph_id", "code", "name", "type", "level", "value", "input_kind",
