@@ -48,6 +48,7 @@ from __future__ import annotations
 
 import builtins
 from collections.abc import Callable, Collection, Mapping
+from typing import cast
 
 from robosym.analytic import (
     ELEMENTARY,
@@ -233,27 +234,37 @@ def apply_trig(a: AnalyticExpressions, g: CalculatingGraph, stop: Stop | None = 
     def pythagoras_all(dirty: set[int]) -> None:
         """Pythagoras over every angle until nothing changes; only the expressions changed
         since they were last reduced (``dirty``) can change, and only an angle with a
-        squared sine or cosine in the expression."""
-        for _ in range(MAX_ROUNDS):
-            changed: set[int] = set()
-            for ang in list(angles.values()):
-                if ang.sin is None or ang.cos is None:
-                    continue
-                # (only the expression visited changes: the list holds while it is walked)
-                for code in ix.squaring(ang.sin, ang.cos, dirty):
-                    expr = out.expressions[code]
+        squared sine or cosine in the expression.
+
+        An expression's rewriting depends on that expression alone, so the sweep of every
+        angle over all the expressions, round after round for those the last round changed,
+        is done one expression at a time: its rounds, its angles in the same order, the
+        same results, and the index updated once per expression.  Which codes are squared
+        is followed as a superset: a rewriting by an angle changes the degrees of that
+        angle's sine and cosine only (the cofactors stay), so after it both are taken as
+        squared; an angle taken as squared that is not finds no group and changes nothing."""
+        full = [ang for ang in angles.values() if ang.sin is not None and ang.cos is not None]
+        for code in sorted(dirty):
+            start = expr = out.expressions[code]
+            sq = set(ix.squared[code])
+            for _ in range(MAX_ROUNDS):
+                changed = False
+                for ang in full:
+                    if ang.sin not in sq and ang.cos not in sq:
+                        continue
                     new = _pythagoras(expr, ang, memo)
                     if new is None or new == expr:
                         continue
-                    cost = ix.cost[code]
-                    ix.set(code, new)
-                    if ix.cost[code] <= cost:
-                        changed.add(code)
-                    else:  # never: no group's rewriting costs more
-                        ix.set(code, expr)
-            if not changed:
-                break
-            dirty = changed
+                    expr, changed = new, True
+                    sq.add(cast(int, ang.sin))
+                    sq.add(cast(int, ang.cos))
+                if not changed:
+                    break
+            if expr is not start:
+                cost = ix.cost[code]
+                ix.set(code, expr)
+                if ix.cost[code] > cost:  # never: no group's rewriting costs more
+                    ix.set(code, start)
 
     # Savings of the sum-angle substitutions per expression, valid while the expression's
     # version is unchanged: (code, A, B, kind, target) -> (version, saving or None).
