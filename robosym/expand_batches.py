@@ -15,7 +15,7 @@ from robosym import phases as ph
 from robosym import quantities as qty
 from robosym import schema as t
 from robosym import store
-from robosym.analytic import MAIN, AnalyticExpressions, AnalyticVariable
+from robosym.analytic import MAIN, AnalyticExpressions
 from robosym.edits import GraphEdit, apply_edit
 from robosym.expression_cache import in_stored_order
 from robosym.graph import COMPUTED, Addend, CalculatingGraph, Variable
@@ -85,7 +85,6 @@ class ExpandInBatches:
         # are computed once (the result is that of a fresh expansion of each batch).
         if "expander" not in ctx:
             ctx["expander"] = Expander(ctx["g"], cp["budget"])
-        part = ctx["expander"].expand(set(ctx["batches"][b]))
         built: AnalyticExpressions | None = ctx["built"]
         existing: dict[int | None, int] = ctx["existing"]
         if built is not None:
@@ -99,20 +98,11 @@ class ExpandInBatches:
             }
             top = int(s.execute(select(func.max(av.c.code)).where(
                 av.c.expressions_id == eid)).scalar() or 0)
-        remap: dict[int, int] = {}
-        fresh = AnalyticExpressions()
-        for code in sorted(part.variables):
-            v = part.variables[code]
-            if v.kind != MAIN and v.graph_code in existing:
-                remap[code] = existing[v.graph_code]
-                continue
-            top += 1
-            remap[code] = top
-            fresh.variables[top] = AnalyticVariable(top, v.kind, v.name, v.graph_code)
-        for code, expr in part.expressions.items():
-            fresh.expressions[remap[code]] = {
-                tuple(sorted((remap[f], d) for f, d in mono)): k for mono, k in expr.items()
-            }
+        # The batch's main variables take the codes after the stored ones; its elementary
+        # variables stored by an earlier batch keep their codes (shared by graph code).
+        fresh = ctx["expander"].expand(set(ctx["batches"][b]), first=top + 1,
+                                       known={gc: c for gc, c in existing.items()
+                                              if gc is not None})
         store.write_expressions(s, eid, fresh)
         if built is not None:
             built.variables.update(fresh.variables)

@@ -655,9 +655,11 @@ def test_readers_work_while_reduce_writes(arm7_reference: tuple[list[Step], byte
     readers = (("status", ["status", "--json"]),
                ("eval", ["eval", "--states", states, "--json"]),
                ("print", ["print", "--lang", "text"]))
-    # The early stops made this reduce short (seconds): a writer that finishes before every
-    # reader has overlapped it is started again from the same copy, up to five times.
-    for attempt in range(5):
+    # The early stops made this reduce short (about two seconds, a reader's start-up is
+    # about one): a writer that finishes before every reader has overlapped it is started
+    # again from the same copy, up to eight times, and only the readers that have not
+    # overlapped it yet run again.
+    for attempt in range(8):
         db = copy_db(by_name["trig"].before, tmp_path / f"m{attempt}.db")
         writer = subprocess.Popen([*CMD, "reduce", "--db", db, "-q"], env=ENV,
                                   stderr=subprocess.PIPE, text=True)
@@ -665,6 +667,8 @@ def test_readers_work_while_reduce_writes(arm7_reference: tuple[list[Step], byte
         try:
             while writer.poll() is None and min(overlapped.values()) < 1:
                 for name, args in readers:
+                    if overlapped[name]:
+                        continue
                     locked_at_start = writer_active(db)
                     p = rs(*args, "--db", db, env={"ROBOSYM_BUSY_TIMEOUT": "1"})
                     if name == "print" and p.returncode == 2:

@@ -227,24 +227,21 @@ class Expander:
                 raise BudgetExceeded
         return _finish(sums, scale)
 
-    def expand(self, roots: set[int]) -> AnalyticExpressions:
+    def expand(self, roots: set[int], first: int = 1,
+               known: Mapping[int, int] | None = None) -> AnalyticExpressions:
         """Fully developed analytic expressions of the graph variables ``roots`` (see
-        :func:`expand`)."""
+        :func:`expand`), the main variables numbered from ``first``.  ``known``: {graph
+        code: analytic code} of elementary variables that exist already (earlier batches):
+        their codes are used and they are not returned; the new ones take the codes after
+        the main variables, in the order they are met."""
         by_code, memo = self.by_code, self.memo
+        known = known or {}
         result = AnalyticExpressions()
         sorted_roots = sorted(roots)
-        for i, r in enumerate(sorted_roots, start=1):
+        for i, r in enumerate(sorted_roots, start=first):
             name = self.names.get(r) or (by_code[r].name if r in by_code else str(r))
             result.variables[i] = AnalyticVariable(i, MAIN, name, r)
-        elementary: dict[int, int] = {}  # graph code -> analytic code
-
-        def register(code: int) -> None:
-            if code not in elementary:
-                ac = result.next_code()
-                v = by_code.get(code)
-                result.variables[ac] = AnalyticVariable(ac, ELEMENTARY,
-                                                        v.name if v else str(code), code)
-                elementary[code] = ac
+        met: dict[int, None] = {}  # elementary graph codes in the order met
 
         for code in topological_order(self.deps, sorted_roots):
             v = by_code.get(code)
@@ -252,7 +249,7 @@ class Expander:
                 if code not in memo:
                     memo[code] = self._leaf(code)
                 if v is None or v.type != CONSTANT:
-                    register(code)
+                    met[code] = None
                 continue
             if code not in memo:
                 try:
@@ -261,12 +258,10 @@ class Expander:
                     self.over_budget.add(code)
                     memo[code] = {(code,): 1.0}
             if code in self.over_budget:
-                register(code)
+                met[code] = None
 
-        def analytic(p: FlatPoly) -> FlatPoly:
-            return {tuple(sorted(elementary[c] for c in m)): k for m, k in p.items()}
-
-        for i, r in enumerate(sorted_roots, start=1):
+        polys: list[FlatPoly] = []
+        for r in sorted_roots:
             p = memo[r]
             if r in self.over_budget:
                 # Root beyond the budget: its own definition over opaque computed factors.
@@ -278,17 +273,31 @@ class Expander:
                         fp: FlatPoly = {(f,): 1.0} if fv is not None and fv.type == COMPUTED \
                             else self._leaf(f)
                         if fv is not None and fv.type == COMPUTED:
-                            register(f)
+                            met.setdefault(f, None)
                         term = _mul(term, fp, None)
                     for m, c in term.items():
                         acc.add(m, c)
                 p = acc.result()
-            result.expressions[i] = to_expression(analytic(p))
-        # Drop elementary variables that no expression uses (an over-budget root's own one).
-        used = {c for e in result.expressions.values() for m in e for c, _ in m}
-        for ac in [c for c, v in result.variables.items() if v.kind == ELEMENTARY]:
-            if ac not in used:
-                del result.variables[ac]
+            polys.append(p)
+        # Codes for the elementary variables the expressions use (not an over-budget root's
+        # own one), in the order met.
+        used = {c for p in polys for m in p for c in m}
+        elementary: dict[int, int] = {}  # graph code -> analytic code
+        nxt = first + len(sorted_roots)
+        for code in met:
+            if code not in used:
+                continue
+            if code in known:
+                elementary[code] = known[code]
+                continue
+            v = by_code.get(code)
+            result.variables[nxt] = AnalyticVariable(nxt, ELEMENTARY,
+                                                     v.name if v else str(code), code)
+            elementary[code] = nxt
+            nxt += 1
+        for i, p in enumerate(polys, start=first):
+            result.expressions[i] = to_expression(
+                {tuple(sorted([elementary[c] for c in m])): k for m, k in p.items()})
         return result
 
 
