@@ -93,6 +93,19 @@ def fixed_fingers(src: Path, dst: Path) -> Path:
     return dst
 
 
+def case_mechanism(case: str, work: Path) -> object:
+    """The mechanism of a benchmark case: r:N / t:N a random serial robot / tree
+    (random_mechanism(1, N)), a name of ROBOTS (panda: fingers fixed, written into
+    ``work``) or a path."""
+    if case.startswith(("r:", "t:")):
+        from robosym.samples import random_mechanism
+        return random_mechanism(1, int(case[2:]), tree=case.startswith("t:"))
+    if case in ROBOTS:
+        return str(fixed_fingers(ROBOTS[case], work / "p.urdf") if case == "panda"
+                   else ROBOTS[case])
+    return case
+
+
 def log(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 

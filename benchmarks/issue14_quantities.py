@@ -29,7 +29,7 @@ from robosym.opcount import expression_cost, graph_cost
 from robosym.passes import cost_gate, trigonometric_ident
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_issue14 import ROBOTS, fixed_fingers
+from bench_issue14 import case_mechanism
 
 STOP = "--stop" in sys.argv
 args = [a for a in sys.argv[1:] if not a.startswith("--")]
@@ -77,14 +77,7 @@ if not STOP:
 for case in cases:
     rounds.clear()
     with tempfile.TemporaryDirectory() as d:
-        if case.startswith(("r:", "t:")):
-            from robosym.samples import random_mechanism
-            mech: object = random_mechanism(1, int(case[2:]), tree=case.startswith("t:"))
-        elif case in ROBOTS:
-            mech = str(fixed_fingers(ROBOTS[case], Path(d) / "p.urdf") if case == "panda"
-                       else ROBOTS[case])
-        else:
-            mech = case
+        mech = case_mechanism(case, Path(d))
         t0 = time.process_time()
         with robosym.Model(str(Path(d) / "m.db")) as m:
             m.form(mech, replace=True)

@@ -24,7 +24,7 @@ from robosym.opcount import graph_cost
 from robosym.passes import cost_gate
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_issue14 import ROBOTS, fixed_fingers
+from bench_issue14 import case_mechanism
 
 out_path, cases = Path(sys.argv[1]), sys.argv[2:]
 cost_gate.STALL_GAIN = 0.0  # see every round
@@ -51,14 +51,7 @@ print("|---|---|---:|---|---:|---|")
 for case in cases:
     log.clear()
     with tempfile.TemporaryDirectory() as d:
-        if case.startswith(("r:", "t:")):
-            from robosym.samples import random_mechanism
-            mech: object = random_mechanism(1, int(case[2:]), tree=case.startswith("t:"))
-        elif case in ROBOTS:
-            mech = str(fixed_fingers(ROBOTS[case], Path(d) / "p.urdf") if case == "panda"
-                       else ROBOTS[case])
-        else:
-            mech = case
+        mech = case_mechanism(case, Path(d))
         with robosym.Model(str(Path(d) / "m.db")) as m:
             m.form(mech, replace=True)
             g0 = m.graph()
