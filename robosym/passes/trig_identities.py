@@ -353,10 +353,6 @@ def _substitute_sum(expr: Expression, a: Angle, b: Angle, kind: SumKind, target:
     return acc.result()
 
 
-def _codes(expr: Expression) -> set[int]:
-    return {c for m in expr for c, _ in m}
-
-
 def _matches(expr: Expression, index: MonoIndex, a: Angle, b: Angle, kind: SumKind
              ) -> tuple[set[AnalyticMonomial], list[tuple[AnalyticMonomial, float]]]:
     """The pairs of (a, b, kind) in ``expr``: (used monomials, [(r, k)]).
