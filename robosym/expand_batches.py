@@ -69,9 +69,24 @@ class ExpandInBatches:
                    for i in range(0, len(expand_roots), self.BATCH_ROOTS)]
         # Started from the first batch, the run holds every batch it writes in memory too
         # (``built``), so neither a batch nor finish has to read the earlier ones back.
+        # ``top`` (the largest analytic code stored) and ``existing`` ({graph code: code} of
+        # the stored elementary variables) are kept up to date by each batch; a resumed run
+        # reads them once here.
         built = AnalyticExpressions() if cp["done"] == 0 else None
+        top, existing = 0, {}
+        if built is None:
+            av = t.AnalyticVariable.__table__
+            eid = cp["expressions_id"]
+            existing = {
+                r.graph_code: r.code
+                for r in s.execute(select(av.c.code, av.c.graph_code).where(
+                    av.c.expressions_id == eid, av.c.kind != MAIN))
+                if r.graph_code is not None
+            }
+            top = int(s.execute(select(func.max(av.c.code)).where(
+                av.c.expressions_id == eid)).scalar() or 0)
         return {"g": g, "roots": expand_roots, "batches": batches, "cp": cp, "built": built,
-                "existing": {}}
+                "top": top, "existing": existing}
 
     def remaining(self, ctx: dict[str, Any]) -> range:
         return range(ctx["cp"]["done"], len(ctx["batches"]))
@@ -85,30 +100,19 @@ class ExpandInBatches:
         # are computed once (the result is that of a fresh expansion of each batch).
         if "expander" not in ctx:
             ctx["expander"] = Expander(ctx["g"], cp["budget"])
-        built: AnalyticExpressions | None = ctx["built"]
-        existing: dict[int | None, int] = ctx["existing"]
-        if built is not None:
-            top = max(built.variables, default=0)
-        else:
-            av = t.AnalyticVariable.__table__
-            existing = {
-                r.graph_code: r.code
-                for r in s.execute(select(av.c.code, av.c.graph_code).where(
-                    av.c.expressions_id == eid, av.c.kind != MAIN))
-            }
-            top = int(s.execute(select(func.max(av.c.code)).where(
-                av.c.expressions_id == eid)).scalar() or 0)
+        existing: dict[int, int] = ctx["existing"]
         # The batch's main variables take the codes after the stored ones; its elementary
         # variables stored by an earlier batch keep their codes (shared by graph code).
-        fresh = ctx["expander"].expand(set(ctx["batches"][b]), first=top + 1,
-                                       known={gc: c for gc, c in existing.items()
-                                              if gc is not None})
+        fresh = ctx["expander"].expand(set(ctx["batches"][b]), first=ctx["top"] + 1,
+                                       known=existing)
         store.write_expressions(s, eid, fresh)
+        ctx["top"] = max(fresh.variables, default=ctx["top"])
+        existing.update((v.graph_code, c) for c, v in fresh.variables.items()
+                        if v.kind != MAIN and v.graph_code is not None)
+        built: AnalyticExpressions | None = ctx["built"]
         if built is not None:
             built.variables.update(fresh.variables)
             built.expressions.update(fresh.expressions)
-            existing.update((v.graph_code, c) for c, v in fresh.variables.items()
-                            if v.kind != MAIN)
         cp["done"] = b + 1
         save_checkpoint(s, info.graph_id, self.KEY, cp)
 

@@ -224,11 +224,12 @@ def test_whole_reduce_leaves_no_quantity_costlier_than_reducing_it_alone(make, t
 
 
 def test_a_quantity_that_cannot_pay_is_dropped_after_trig_and_stays_recursive() -> None:
-    """cannot_pay / without: a quantity whose expressions cost more than EARLY_STOP_FACTOR
-    times its recursive form loses its main expressions (and main variables, so no step
-    reads them as zero) and keeps its graph definition; the others are untouched."""
+    """over_factor of trig_costs, then without: a quantity whose expressions cost more than
+    EARLY_STOP_FACTOR times its recursive form loses its main expressions (and main
+    variables, so no step reads them as zero) and keeps its graph definition; the others
+    are untouched."""
     from robosym.analytic import ELEMENTARY, MAIN, AnalyticExpressions, AnalyticVariable
-    from robosym.passes.cost_gate import EARLY_STOP_FACTOR, cannot_pay, without
+    from robosym.passes.cost_gate import EARLY_STOP_FACTOR, over_factor, trig_costs, without
 
     g = CalculatingGraph(
         [Variable(1, "x", PARAMETER), Variable(2, "y", PARAMETER),
@@ -242,7 +243,7 @@ def test_a_quantity_that_cannot_pay_is_dropped_after_trig_and_stays_recursive() 
          12: AnalyticVariable(12, ELEMENTARY, "x", 1),
          13: AnalyticVariable(13, ELEMENTARY, "y", 2)},
         {10: big, 11: {((12, 1),): 1.0, ((13, 1),): 1.0}})
-    found = cannot_pay(g, a, {})
+    found = over_factor(trig_costs(g, a, {}))
     assert set(found) == {"H"}
     assert found["H"][1] == graph_cost(g, [3]).total == 2
     assert found["H"][0] > EARLY_STOP_FACTOR * found["H"][1]

@@ -31,14 +31,16 @@ from robosym.passes.extraction_of_monomes import graph_levels
 EXPANDED, RECURSIVE = "expanded", "recursive"
 
 # A quantity whose expressions after trigonometric_ident cost more than its factor times its
-# recursive form is not reduced further (see cannot_pay).  Evidence: BENCHMARKS.md, "Issue
-# 14", subsections "Per-quantity costs after exp_form and trig" and "Final figures"
-# (benchmarks/issue14_quantities.py, 17 cases, early stop off).  On the final formation
-# (customised frames, grouped inertia) the largest trig / recursive ratio of a quantity the
-# gate then kept reduced is C 8.9 (z1: 4,118 -> 3,318), H 1.5 (Stanford), G 2.1 (z1), P 0.75
-# (scara): margins 1.24 on C (11 / 8.9), 2.3 on H, G, P (5 / 2.15).  Random serial n = 6..8
-# have C at 12.3-13.7 and lose the one operation (of 5,206-12,652) that going on saves.  A
-# quantity not measured keeps the old 30.
+# recursive form is not reduced further (over_factor of trig_costs: the divide and
+# extraction steps never shrank a kept quantity's expressions by its factor, and the gate
+# keeps the recursive form of any quantity that does not come out cheaper).  Evidence:
+# BENCHMARKS.md, "Issue 14", subsections "Per-quantity costs after exp_form and trig" and
+# "Final figures" (benchmarks/issue14_quantities.py, 17 cases, early stop off).  On the final
+# formation (customised frames, grouped inertia) the largest trig / recursive ratio of a
+# quantity the gate then kept reduced is C 8.9 (z1: 4,118 -> 3,318), H 1.5 (Stanford), G 2.1
+# (z1), P 0.75 (scara): margins 1.24 on C (11 / 8.9), 2.3 on H, G, P (5 / 2.15).  Random
+# serial n = 6..8 have C at 12.3-13.7 and lose the one operation (of 5,206-12,652) that
+# going on saves.  A quantity not measured keeps the old 30.
 EARLY_STOP_FACTOR = 30
 STOP_FACTORS: dict[str, float] = {"C": 11.0, "H": 5.0, "G": 5.0, "P": 5.0}
 
@@ -51,11 +53,11 @@ STOP_FACTORS: dict[str, float] = {"C": 11.0, "H": 5.0, "G": 5.0, "P": 5.0}
 # recursive): a margin of 4.4.  The cases this skips measured 3.2 (ur5) to 18.3 (xarm7),
 # all ending P recursive.
 SECOND_ROUND_SKIP_RATIO = 3.0
+SECOND_ROUND_SKIPPED = "a second round over P cannot pay, reduce skips it"
 
 # StallWatch: the share of its cost the best next sum-angle step must offer a quantity over
 # its stop factor for the search to go on with it (evidence in StallWatch's docstring).
 STALL_GAIN = 0.14
-SECOND_ROUND_SKIPPED = "a second round over P cannot pay, reduce skips it"
 
 
 def stop_factor(quantity: str) -> float:
@@ -200,17 +202,6 @@ def trig_costs(g: CalculatingGraph, a: AnalyticExpressions, recursive_of: dict[i
             for q, codes in mains.items()}
 
 
-def cannot_pay(g: CalculatingGraph, a: AnalyticExpressions, recursive_of: dict[int, int],
-               factor: float | None = None) -> dict[str, tuple[int, int]]:
-    """The quantities whose analytic expressions cost more than ``factor`` (default: the
-    quantity's :func:`stop_factor`) times their recursive form: {quantity: (expressions'
-    count, recursive count)} (see :func:`trig_costs`).  The divide and extraction steps
-    after trigonometric_ident never shrank a kept quantity's expressions by its factor, and
-    the gate keeps the recursive form of any quantity that does not come out cheaper, so
-    such a quantity would be thrown away at the end."""
-    return over_factor(trig_costs(g, a, recursive_of), factor)
-
-
 def over_factor(costs: dict[str, tuple[int, int]], factor: float | None = None
                 ) -> dict[str, tuple[int, int]]:
     """The entries of :func:`trig_costs` whose expressions' count is above ``factor``
@@ -251,13 +242,15 @@ class StallWatch:
     its recursive form, and to which the best one-step offers (the sum over its expressions
     of the largest saving one candidate offers each, an upper bound of what the next
     substitution can save it) less than ``STALL_GAIN`` of that cost, is left out of the
-    search: its expressions are dropped there, as :func:`cannot_pay` would drop them after
-    trig (``stalled`` records {quantity: (count, recursive count, best-step saving)}).
+    search: its expressions are dropped there, as the test after trig (:func:`over_factor`
+    of :func:`trig_costs`) would drop them (``stalled`` records {quantity: (count,
+    recursive count, best-step saving)}).
 
     A heuristic, like the stop factors.  Evidence (BENCHMARKS.md, "Issue 14: the stall in
-    trig's sum-angle rounds"): the quantities over their factor that went on to pay (z1's
-    C, ur5's C, z1's G) were offered 19-31 % in each round while over it; those that did not
-    (xarm7, kinova, panda, talos_left_arm: C, G, H) at most 10 %."""
+    trig's sum-angle rounds", ``benchmarks/issue14_stall.py``, 17 cases): the quantities over
+    their factor that went on to pay (z1's C, ur5's C, z1's G) were offered 19.1-41.7 % in
+    each round while over it; those that did not (kinova, panda, talos_left_arm, xarm7: C,
+    G, H) at most 10.0 %."""
 
     def __init__(self, g: CalculatingGraph, a: AnalyticExpressions,
                  recursive_of: dict[int, int]) -> None:

@@ -125,15 +125,14 @@ def _mul(a: FlatPoly, b: FlatPoly, limit: int | None) -> FlatPoly:
 
 
 def _scaled(p: FlatPoly, k: float) -> FlatPoly:
-    """k·p with the rule of :func:`_mul` (each term its own contribution: a term is dropped
-    only if it is exactly 0, sums within the tolerance of ±1 snap)."""
+    """k·p with the rule of :func:`_finish`, each term being its own only contribution: a
+    term is dropped only if it is exactly 0, one within the tolerance of ±1 snaps."""
     out: FlatPoly = {}
     for m, c in p.items():
         v = c * k
-        a = abs(v)
-        if a <= CANCEL_TOLERANCE * a:
+        if v == 0.0:
             continue
-        if abs(a - 1.0) <= CANCEL_TOLERANCE:
+        if abs(abs(v) - 1.0) <= CANCEL_TOLERANCE:
             v = 1.0 if v > 0 else -1.0
         out[m] = v
     return out

@@ -157,23 +157,19 @@ def _best_group(p: SCPoly, rdeg: int) -> SCPoly | None:
             has_s = True
         if k != 1.0 and k != -1.0 and _loose(k):  # (b), (c) would collect it: try both
             has_c = has_s = True
+    tries = []
+    if has_c:
+        tries.append(_reduce_full(p, False))
+    if has_s:
+        tries.append(_reduce_full(p, True))
+    if has_c and has_s:
+        tries.append(_reduce_pairs(p))
     best: SCPoly | None = None
     best_key = _group_cost(p, rdeg)
-    if has_c:
-        q = _reduce_full(p, False)
+    for q in tries:
         key = _group_cost(q, rdeg)
         if key < best_key:
             best, best_key = q, key
-    if has_s:
-        q = _reduce_full(p, True)
-        key = _group_cost(q, rdeg)
-        if key < best_key:
-            best, best_key = q, key
-    if has_c and has_s:
-        q = _reduce_pairs(p)
-        key = _group_cost(q, rdeg)
-        if key < best_key:
-            best = q
     return best
 
 

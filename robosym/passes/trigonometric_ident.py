@@ -29,13 +29,13 @@ variables: S_i = sin qᵢ and C_i = cos qᵢ of the graph's type-2 variables (``
 
 Speed (the same choices as a full rescan, in the same order): every expression keeps its
 count, its codes, its squared codes and (on demand) a MonoIndex: code -> monomials and a
-linear 64-bit weight per monomial; the expressions that use a code, and those where it is
-squared, are indexed.  A candidate (A, B, kind) is evaluated only on the expressions with
-all of S_A, C_A, S_B, C_B, only on their monomials with both factors of the first product
-whose partner the weights do not rule out (absent, or another coefficient), and its saving
-is computed without building the new expression; savings are cached per expression
-version, so a round re-evaluates only the expressions the last step changed.  Pythagoras
-looks at an angle only in the expressions where its sine or cosine is squared, and
+linear 64-bit weight per monomial; the expressions that use a code are indexed.  A
+candidate (A, B, kind) is evaluated only on the expressions with all of S_A, C_A, S_B,
+C_B, only on their monomials with both factors of the first product whose partner the
+weights do not rule out (absent, or another coefficient), and its saving is computed
+without building the new expression; savings are cached per expression version, so a
+round re-evaluates only the expressions the last step changed.  Pythagoras runs one
+expression at a time, looks at an angle only where its sine or cosine is squared, and
 remembers the rewriting of every group it has met in the run.
 
 Stop (optional ``stop``): in every sum-angle round, once the candidates are evaluated, the
@@ -46,7 +46,6 @@ offers it; the expressions it names are left out from then on (not searched, not
 """
 from __future__ import annotations
 
-import builtins
 from collections.abc import Callable, Collection, Mapping
 from typing import cast
 
@@ -85,7 +84,7 @@ Stop = Callable[[Mapping[int, int], Mapping[int, int]], Collection[int]]
 class _Indexed:
     """The expressions of one run with what the searches need, kept up to date per change:
     the operation count, the codes (and the expressions that use each code), the codes of
-    degree >= 2 (and the expressions where each has degree >= 2) and, built on demand, the
+    degree >= 2 and, built on demand, the
     :class:`~robosym.passes.trig_identities.MonoIndex` of an expression."""
 
     def __init__(self, expressions: dict[int, Expression]) -> None:
@@ -97,7 +96,6 @@ class _Indexed:
         self.squared: dict[int, set[int]] = {}
         self.loose: dict[int, set[AnalyticMonomial]] = {}
         self.users: dict[int, set[int]] = {}
-        self.squared_users: dict[int, set[int]] = {}
         self._index: dict[int, MonoIndex] = {}
         for c in sorted(expressions):
             self._update(c)
@@ -125,10 +123,6 @@ class _Indexed:
             self.users[v].discard(c)
         for v in codes:
             self.users.setdefault(v, set()).add(c)
-        for v in self.squared.get(c, set()) - squared:
-            self.squared_users[v].discard(c)
-        for v in squared:
-            self.squared_users.setdefault(v, set()).add(c)
         self.codes[c] = codes
         self.squared[c] = squared
         self.loose[c] = loose
@@ -140,8 +134,7 @@ class _Indexed:
             self.users[v].discard(c)
         self.mul.pop(c, None)
         self.cost.pop(c, None)
-        for v in self.squared.pop(c, set()):
-            self.squared_users[v].discard(c)
+        self.squared.pop(c, None)
         self.loose.pop(c, None)
         self._index.pop(c, None)
         del self.expressions[c]
@@ -155,12 +148,6 @@ class _Indexed:
         if idx is None:
             idx = self._index[c] = _index(self.expressions[c])
         return idx
-
-    def squaring(self, sin: int, cos: int, among: builtins.set[int]) -> list[int]:
-        """The expressions of ``among`` with ``sin`` or ``cos`` of degree >= 2, in increasing
-        main code."""
-        su = self.squared_users
-        return sorted((su.get(sin, set()) | su.get(cos, set())) & among)
 
     def with_all(self, codes: list[int]) -> list[int]:
         """The expressions that use every code of ``codes``, in increasing main code."""
