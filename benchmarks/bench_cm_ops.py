@@ -19,9 +19,9 @@ EXAMPLES = ROOT / "examples"
 def main() -> None:
     import robosym
     from robosym import samples
+    from robosym.core.opcount import graph_cost
+    from robosym.formation.newton_euler import form_graph
     from robosym.loaders import load_mechanism
-    from robosym.newton_euler import form_graph
-    from robosym.opcount import graph_cost
 
     print(f"robosym from {Path(robosym.__file__).parent}", file=sys.stderr)
     mechs = {

@@ -7,7 +7,7 @@
 Each robot runs in a fresh subprocess on a fresh SQLite database: ``Model.form`` (form s:
 load + graph_form + write), then ``Model.reduce`` (every step) and ``Model.print('c')``
 (run s: form + reduce + print, as ``robosym run``).  ``ops`` are the model's operation count
-(robosym.opcount) after form and after reduce.  A robot whose subprocess passes
+(robosym.core.opcount) after form and after reduce.  A robot whose subprocess passes
 ``--timeout`` seconds is reported as skipped with its form figures when form finished; one
 whose form has more than ``--max-ops`` operations is only formed (the reduction of such a
 model takes longer than the timeout here: solo12 floating, 19,143 operations, takes 31 s).

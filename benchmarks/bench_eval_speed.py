@@ -17,7 +17,7 @@ For the PUMA 560 (default ``examples/puma560.yaml``), in one run:
 * the cross-check at state 0: H vs ``crba``, q̇ᵀCq̇ + G vs ``nonLinearEffects``, G vs
   ``computeGeneralizedGravity``, P vs ``rnea`` (max abs error);
 * in Python: the batch NumPy plan (``Model.evaluate(q, qd, qdd, batch=True)``, and a
-  :class:`robosym.evaluate.Plan` compiled once), the printed Python modules called on (N, n)
+  :class:`robosym.evaluation.evaluate.Plan` compiled once), the printed Python modules called on (N, n)
   arrays, and Pinocchio's Python API (``pin.crba``, ``pin.nonLinearEffects``, ``pin.rnea``)
   in a Python loop — all per state.
 
@@ -49,10 +49,10 @@ CPP = ROOT / "benchmarks" / "cpp"
 sys.path.insert(0, str(ROOT))
 
 import robosym  # noqa: E402
-from robosym.evaluate import Plan  # noqa: E402
+from robosym.core.mechanism import Mechanism  # noqa: E402
+from robosym.evaluation.evaluate import Plan  # noqa: E402
+from robosym.evaluation.states import make_state  # noqa: E402
 from robosym.loaders import load_mechanism  # noqa: E402
-from robosym.mechanism import Mechanism  # noqa: E402
-from robosym.states import make_state  # noqa: E402
 
 PREFIX = Path(sysconfig.get_paths()["purelib"]) / "cmeel.prefix"
 CFLAGS = ["-O3", "-march=native"]

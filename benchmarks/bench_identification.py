@@ -33,8 +33,8 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))
 
 from robosym import Model  # noqa: E402
+from robosym.formation.regressor import parameter_names  # noqa: E402
 from robosym.loaders import load_mechanism  # noqa: E402
-from robosym.regressor import parameter_names  # noqa: E402
 
 PIN_ORDER = {"M": 0, "MX": 1, "MY": 2, "MZ": 3, "XX": 4, "XY": 5, "YY": 6, "XZ": 7, "YZ": 8,
              "ZZ": 9}

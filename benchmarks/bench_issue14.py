@@ -49,7 +49,7 @@ ROBOTS = {
 CHILD = r"""
 import json, resource, sys, time
 import robosym
-from robosym.opcount import graph_cost
+from robosym.core.opcount import graph_cost
 db, spec = sys.argv[1], json.loads(sys.argv[2])
 if "n" in spec:
     from robosym.samples import random_mechanism

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import sqlalchemy as sa
 
-from robosym import batch
+from robosym.interface import batch
 
 ROOT = Path(__file__).resolve().parent.parent
 P2R = ROOT / "examples" / "planar_2r.yaml"

@@ -31,7 +31,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 import sympy_baseline as sb  # noqa: E402
 
 import robosym  # noqa: E402
-from robosym.opcount import OpCount, graph_cost  # noqa: E402
+from robosym.core.opcount import OpCount, graph_cost  # noqa: E402
 
 MECHANISMS = ["planar_2r.yaml", "scara.yaml", "puma560.yaml", "stanford_arm.yaml",
               "arm7.urdf", "torso_two_arms.yaml"]

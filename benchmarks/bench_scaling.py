@@ -37,10 +37,11 @@ SEED = 1
 FORM_CHILD = r"""
 import json, resource, sys, time
 import robosym
-from robosym import store, phases
-from robosym.database import init_database, open_engine, transaction
-from robosym.newton_euler import form_graph
-from robosym.opcount import graph_cost
+from robosym.db import store
+from robosym.core import phases
+from robosym.db.database import init_database, open_engine, transaction
+from robosym.formation.newton_euler import form_graph
+from robosym.core.opcount import graph_cost
 db, spec = sys.argv[1], json.loads(sys.argv[2])
 t0 = time.perf_counter()
 if spec["kind"] == "random":

@@ -65,8 +65,8 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 import bench_eval_speed as bes  # noqa: E402
 
 import robosym  # noqa: E402
+from robosym.core.mechanism import Lin, Mechanism  # noqa: E402
 from robosym.loaders import load_mechanism  # noqa: E402
-from robosym.mechanism import Lin, Mechanism  # noqa: E402
 
 EPS = 1e-12
 DEFAULT = ["examples/puma560.yaml", "examples/arm7.urdf"]

@@ -15,7 +15,7 @@ import robosym
 if os.environ.get("H_FORM"):
     import functools
 
-    import robosym.newton_euler as ne
+    import robosym.formation.newton_euler as ne
     ne.form_graph = functools.partial(ne.form_graph, h_form=os.environ["H_FORM"])
 from robosym.samples import random_mechanism
 
@@ -36,7 +36,7 @@ for c in cases:
         st = m.status()
         per = {}
         g = m.graph()
-        from robosym.opcount import graph_cost
+        from robosym.core.opcount import graph_cost
         for q in sorted({e.quantity for e in g.elements}):
             per[q] = graph_cost(g, [e.code for e in g.elements if e.quantity == q]).total
         res[c] = {"formed": f.cost.total, "reduced": st.operations["total"], "per": per, "cpu": round(dt, 1)}

@@ -12,9 +12,9 @@ import sys
 import sysconfig
 from pathlib import Path
 
+from robosym.core.opcount import graph_cost
+from robosym.formation.newton_euler import form_graph
 from robosym.loaders import load_mechanism
-from robosym.newton_euler import form_graph
-from robosym.opcount import graph_cost
 from robosym.samples import random_mechanism
 
 ERD = Path(sysconfig.get_paths()["purelib"]) / "cmeel.prefix/share/example-robot-data/robots"

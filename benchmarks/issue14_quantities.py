@@ -9,7 +9,7 @@ the default: the end figures are those the gate would see) or on (``--stop``).
 
 One line of JSON per case (appended to OUT.jsonl): for each round (the whole model, then P)
 {quantity: {"rec", "exp", "trig", "end", "kept"}} with "exp"/"trig" the summed operation
-count of the quantity's main expressions (robosym.opcount.expression_cost, the opaque graph
+count of the quantity's main expressions (robosym.core.opcount.expression_cost, the opaque graph
 part left out, as cost_gate.cannot_pay counts them) and "rec" its recursive count.  The
 expression costs are recorded by wrapping the pure passes the steps call; nothing stored
 changes.
@@ -24,8 +24,8 @@ import time
 from pathlib import Path
 
 import robosym
-from robosym.analytic import MAIN
-from robosym.opcount import expression_cost, graph_cost
+from robosym.core.analytic import MAIN
+from robosym.core.opcount import expression_cost, graph_cost
 from robosym.passes import cost_gate, trigonometric_ident
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))

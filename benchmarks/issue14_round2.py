@@ -8,7 +8,7 @@ import sys
 import time
 
 import robosym
-from robosym.opcount import graph_cost
+from robosym.core.opcount import graph_cost
 from robosym.samples import random_mechanism
 
 

@@ -20,7 +20,7 @@ import tempfile
 from pathlib import Path
 
 import robosym
-from robosym.opcount import graph_cost
+from robosym.core.opcount import graph_cost
 from robosym.passes import cost_gate
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))

@@ -2,7 +2,7 @@
 
     python benchmarks/sympy_baseline.py examples/puma560.yaml      # one mechanism, plain text
 
-From the same :class:`robosym.mechanism.Mechanism` objects robosym forms (made numeric):
+From the same :class:`robosym.core.mechanism.Mechanism` objects robosym forms (made numeric):
 
 * a symbolic recursive Newton–Euler in body frames (q, q̇, q̈ as SymPy symbols, sin/cos of
   each revolute joint angle as symbols S_i, C_i) giving the joint torques τ(q, q̇, q̈);
@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import sympy as sp
 
-from robosym.mechanism import Mechanism
+from robosym.core.mechanism import Mechanism
 
 CHOP = 1e-12
 

@@ -73,7 +73,7 @@ def trajectory(n: int, samples: int, seed: int) -> tuple[np.ndarray, ...]:
 def identify(noise: float = 0.05, samples: int = 1000, seed: int = 1,
              db: str | None = None) -> Identification:
     from robosym import Model
-    from robosym.regressor import parameter_names
+    from robosym.formation.regressor import parameter_names
 
     with tempfile.TemporaryDirectory() as tmp:
         mech_path = Path(tmp) / "planar_2r_friction.yaml"

@@ -1,6 +1,6 @@
 """Alembic environment for model.db.
 
-Configuration is built in code (robosym.database.alembic_config); a live connection is handed
+Configuration is built in code (robosym.db.database.alembic_config); a live connection is handed
 in through ``config.attributes["connection"]``, so no alembic.ini is needed at run time.
 ``render_as_batch`` makes SQLite ALTERs safe.
 """
@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from alembic import context
 
-from robosym.schema import Base
+from robosym.db.schema import Base
 
 config = context.config
 target_metadata = Base.metadata
@@ -18,7 +18,7 @@ target_metadata = Base.metadata
 def run_migrations_online() -> None:
     connection = config.attributes.get("connection")
     if connection is None:  # used by `alembic` from the command line during development
-        from robosym.database import make_engine
+        from robosym.db.database import make_engine
 
         engine = make_engine(config.get_main_option("sqlalchemy.url") or "model.db", write=True)
         with engine.begin() as conn:

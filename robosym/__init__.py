@@ -6,7 +6,7 @@ database (the calculating graph), reduced, evaluated and printed.
         m.reduce()
         H = m.evaluate(q=[0, 0.5, 0, 0, 0, 0])["H"]
 
-See :mod:`robosym.model` and docs/DESIGN.md.
+See :mod:`robosym.app.model` and docs/DESIGN.md.
 """
 
 from __future__ import annotations
@@ -16,9 +16,9 @@ from typing import TYPE_CHECKING, Any
 __version__ = "0.1.0"
 
 if TYPE_CHECKING:
+    from robosym.app.model import Model
+    from robosym.app.results import Status, StepResult
     from robosym.errors import DatabaseError, InputError, PhaseError, RobosymError
-    from robosym.model import Model
-    from robosym.results import Status, StepResult
 
 __all__ = ["DatabaseError", "InputError", "Model", "PhaseError", "RobosymError", "Status",
            "StepResult"]
@@ -27,11 +27,11 @@ __all__ = ["DatabaseError", "InputError", "Model", "PhaseError", "RobosymError",
 def __getattr__(name: str) -> Any:
     # Imported on first use: `robosym --help` and Ctrl-C handling stay fast.
     if name == "Model":
-        from robosym.model import Model
+        from robosym.app.model import Model
 
         return Model
     if name in ("Status", "StepResult", "FormResult", "RunResult"):
-        from robosym import results
+        from robosym.app import results
 
         return getattr(results, name)
     if name in ("DatabaseError", "InputError", "PhaseError", "RobosymError"):

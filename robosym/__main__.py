@@ -9,7 +9,7 @@ import sys
 
 def main() -> None:
     try:
-        from robosym.cli import main as cli_main
+        from robosym.interface.cli import main as cli_main
 
         cli_main()
     except KeyboardInterrupt:

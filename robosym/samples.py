@@ -11,7 +11,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from .mechanism import Body, Closure, CutKind, JointKind, Lin, Mechanism, lin_vector, snap_array
+from robosym.core.mechanism import (
+    Body,
+    Closure,
+    CutKind,
+    JointKind,
+    Lin,
+    Mechanism,
+    lin_vector,
+    snap_array,
+)
 
 _Z = np.array([0.0, 0.0, 1.0])
 
@@ -88,7 +97,9 @@ def random_closed_chain(seed: int, n: int, kind: CutKind = "spherical", *, body_
                         tree: bool = False) -> tuple[Mechanism, np.ndarray]:
     """A random chain with one cut joint between body ``body_a`` (-1: base) and the last body,
     placed so that the loop is closed at the returned configuration q0 (revolute joints only)."""
-    from .loop_closure import forward_kinematics  # loop_closure does not import samples
+    from robosym.formation.loop_closure import (
+        forward_kinematics,  # loop_closure does not import samples
+    )
 
     mech = random_mechanism(seed, n, tree=tree, prismatic_fraction=0.0)
     rng = np.random.default_rng(seed + 1000)

@@ -9,14 +9,14 @@ from __future__ import annotations
 
 import random
 
-from robosym.analytic import (
+from robosym.core.analytic import (
     ELEMENTARY,
     MAIN,
     AnalyticExpressions,
     AnalyticVariable,
     Expression,
 )
-from robosym.graph import COMPUTED, CalculatingGraph
+from robosym.core.graph import COMPUTED, CalculatingGraph
 
 
 def eval_analytic(a: AnalyticExpressions, point: dict[int, float]) -> dict[int, float]:

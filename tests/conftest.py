@@ -118,7 +118,7 @@ def any_db(backend: str, tmp_path: Path, request: pytest.FixtureRequest) -> Iter
 @pytest.fixture(scope="session")
 def initialised_sqlite(tmp_path_factory: pytest.TempPathFactory) -> str:
     """One SQLite file made by ``init_database`` (its WAL checkpointed into it, no -wal)."""
-    from robosym.database import init_database
+    from robosym.db.database import init_database
 
     path = str(tmp_path_factory.mktemp("initialised") / "model.db")
     init_database(path)
@@ -129,7 +129,7 @@ def initialised_sqlite(tmp_path_factory: pytest.TempPathFactory) -> str:
 def initialised_postgresql() -> Iterator[str]:
     """The name of one PostgreSQL database made by ``init_database``: the template of the
     tests' initialised databases (no connection to it stays open)."""
-    from robosym.database import init_database
+    from robosym.db.database import init_database
 
     gen = new_database_url("postgresql", Path())
     url = next(gen)

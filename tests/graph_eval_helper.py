@@ -12,8 +12,8 @@ from __future__ import annotations
 import math
 import random
 
-from robosym.analytic import ELEMENTARY, AnalyticExpressions
-from robosym.graph import (
+from robosym.core.analytic import ELEMENTARY, AnalyticExpressions
+from robosym.core.graph import (
     COMPUTED,
     CONSTANT,
     COORDINATE,

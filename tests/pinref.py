@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from robosym.mechanism import Lin, Mechanism
+from robosym.core.mechanism import Lin, Mechanism
 
 
 def _values(v: tuple[Lin, ...], params: dict[str, float]) -> np.ndarray:
@@ -70,9 +70,9 @@ def pin_configuration(model: pin.Model, q: np.ndarray) -> np.ndarray:
 
 def urdf_friction(path: str, mech: Mechanism, qd: np.ndarray) -> np.ndarray:
     """Jᵀ(damping·q̇_f + friction·sign(q̇_f)) in the model's coordinates, q̇_f = J q̇ (J of
-    :func:`robosym.mimic.jacobian`, identity without mimic joints), with damping and
+    :func:`robosym.formation.mimic.jacobian`, identity without mimic joints), with damping and
     friction as Pinocchio's URDF parser reads them (the model without mimic, by joint name)."""
-    from robosym.mimic import jacobian
+    from robosym.formation.mimic import jacobian
 
     full = pin.buildModelFromUrdf(path)
     J = np.zeros((mech.n, mech.n_coordinates))

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from robosym.cli import cli
+from robosym.interface.cli import cli
 from tests.conftest import EXAMPLES, ROOT
 
 README = (ROOT / "README.md").read_text()
@@ -55,7 +55,7 @@ def test_form_status_eval_roundtrip(backend_url: str) -> None:
     # num_values wrote the values into the database
     from sqlalchemy import text
 
-    from robosym.database import open_engine
+    from robosym.db.database import open_engine
 
     engine = open_engine(db, write=False)
     with engine.connect() as con:

@@ -21,8 +21,8 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from robosym import samples
-from robosym.cli import cli
-from robosym.model import Model
+from robosym.app.model import Model
+from robosym.interface.cli import cli
 from tests.conftest import EXAMPLES, ROOT
 
 ENV = {k: v for k, v in os.environ.items() if k not in ("ROBOSYM_DB",)}

@@ -6,11 +6,12 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from robosym import loop_closure, samples
+from robosym import samples
+from robosym.core.mechanism import Mechanism
 from robosym.errors import InputError
-from robosym.evaluate import evaluate_graph
-from robosym.mechanism import Mechanism
-from robosym.newton_euler import form_graph
+from robosym.evaluation.evaluate import evaluate_graph
+from robosym.formation import loop_closure
+from robosym.formation.newton_euler import form_graph
 from tests.pinref import constraint_dynamics, model_from_mechanism
 
 

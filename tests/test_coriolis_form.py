@@ -1,4 +1,4 @@
-"""Cm by the composite recursion (robosym.coriolis_form) against Pinocchio's
+"""Cm by the composite recursion (robosym.formation.coriolis_form) against Pinocchio's
 computeCoriolisMatrix, and the identities Cm q̇ = q̇ᵀCq̇ and Ḣ = Cm + Cmᵀ."""
 
 from __future__ import annotations
@@ -13,13 +13,13 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from robosym import samples
-from robosym.evaluate import evaluate_graph
-from robosym.graph import CalculatingGraph
+from robosym.app.model import Model
+from robosym.core.graph import CalculatingGraph
+from robosym.core.mechanism import Mechanism
+from robosym.core.opcount import graph_cost
+from robosym.evaluation.evaluate import evaluate_graph
+from robosym.formation.newton_euler import form_graph
 from robosym.loaders import load_mechanism
-from robosym.mechanism import Mechanism
-from robosym.model import Model
-from robosym.newton_euler import form_graph
-from robosym.opcount import graph_cost
 from tests.pinref import model_from_mechanism
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
@@ -163,7 +163,7 @@ def test_free_flyer_cm_matches_pinocchio(robot: str) -> None:
 
     if not ROBOTS.is_dir():
         pytest.skip("example-robot-data not installed")
-    from robosym.floating import floating
+    from robosym.formation.floating import floating
 
     path = str(ROBOTS / FLOATING_ROBOTS[robot])
     mech = floating(load_mechanism(path))
@@ -182,7 +182,7 @@ def test_free_flyer_cm_reduced_and_printed(tmp_path: Path) -> None:
 
     import yaml
 
-    from robosym.states import State
+    from robosym.evaluation.states import State
     from tests.pin_document import build_model
     from tests.test_printing import c_parameters, compile_c, run_python
 

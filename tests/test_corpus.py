@@ -9,7 +9,7 @@ whose source joint comes later in its order, PIN_MIMIC_REFUSES) it is Jᵀ H J, 
 Pinocchio's model without mimic at q_f = J q + offsets.
 
 The legged, humanoid and flying robots (FLOATING) are also formed with a floating base
-(robosym.floating, ``form --floating``) and compared with
+(robosym.formation.floating, ``form --floating``) and compared with
 ``pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer(), mimic=...)`` at random unit
 quaternions (solo12, anymal_c and talos_reduced also run in tests/test_floating.py).  A URDF
 without a moving joint loads and is refused by formation with a fixed base; with a floating
@@ -30,11 +30,11 @@ import pinocchio as pin
 import pytest
 
 from robosym.errors import InputError
-from robosym.evaluate import evaluate_graph
-from robosym.floating import floating
+from robosym.evaluation.evaluate import evaluate_graph
+from robosym.formation.floating import floating
+from robosym.formation.mimic import jacobian
+from robosym.formation.newton_euler import form_graph
 from robosym.loaders import load_mechanism
-from robosym.mimic import jacobian
-from robosym.newton_euler import form_graph
 from tests.pinref import urdf_friction
 
 ROBOTS = (Path(pin.__file__).resolve().parents[4] / "share" / "example-robot-data"
@@ -168,7 +168,7 @@ def test_matches_pinocchio(robot: str) -> None:
         q, qd, qdd = (rng.uniform(-1.0, 1.0, n) for _ in range(3))
         ours = evaluate_graph(graph, n, 0, q, qd, qdd)
         ref = reference(model, J @ q + offsets, J @ qd, J @ qdd)
-        # joint friction (URDF <dynamics>) is in P (robosym.friction), not in Pinocchio's rnea
+        # joint friction (URDF <dynamics>) is in P (robosym.formation.friction), not in Pinocchio's rnea
         expect = {"H": J.T @ ref["H"] @ J, "G": J.T @ ref["G"],
                   "P": J.T @ ref["P"] + urdf_friction(path, mech, qd)}
         for key, want in expect.items():
@@ -239,7 +239,7 @@ def test_floating_matches_pinocchio(robot: str) -> None:
                "V": np.einsum("ijk,j,k->i", ours["C"][0], qd, qd)}
         expect = {"H": J.T @ ref["H"] @ J, "G": J.T @ ref["G"], "P": J.T @ ref["P"],
                   "V": J.T @ ref["V"]}
-        # the joints' URDF <dynamics> friction enters P (robosym.friction)
+        # the joints' URDF <dynamics> friction enters P (robosym.formation.friction)
         expect["P"] = expect["P"] + np.r_[np.zeros(6), urdf_friction(path, fixed, qd[6:])]
         for key, want in expect.items():
             scale = max(1.0, float(np.abs(want).max()))

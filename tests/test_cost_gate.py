@@ -8,7 +8,7 @@ import random
 
 import pytest
 
-from robosym.graph import (
+from robosym.core.graph import (
     COMPUTED,
     COORDINATE,
     PARAMETER,
@@ -17,7 +17,7 @@ from robosym.graph import (
     Element,
     Variable,
 )
-from robosym.opcount import graph_cost
+from robosym.core.opcount import graph_cost
 from robosym.passes.cost_gate import EXPANDED, RECURSIVE, choose_forms, final_graph, gate
 from tests.analytic_eval_helper import eval_graph
 from tests.test_corpus import ROBOTS
@@ -130,7 +130,7 @@ def test_quantity_in_one_graph_only():
 
 def _reduce_puma(quantities: tuple[str, ...]):
     loaders = pytest.importorskip("robosym.loaders")
-    ne = pytest.importorskip("robosym.newton_euler")
+    ne = pytest.importorskip("robosym.formation.newton_euler")
     ro = pytest.importorskip("robosym.passes.redundant_operations")
     ef = pytest.importorskip("robosym.passes.exp_form")
     ti = pytest.importorskip("robosym.passes.trigonometric_ident")
@@ -174,7 +174,7 @@ def _puma_point(g: CalculatingGraph, seed: int) -> dict[int, float]:
 def test_puma_reduced_model_targets():
     old, new = _reduce_puma(("H", "C", "G"))
     fin, choice = gate(old, new, ["H", "C", "G"])
-    # With the grouped inertial parameters (robosym.inertia_grouping) the formed H (193) is
+    # With the grouped inertial parameters (robosym.formation.inertia_grouping) the formed H (193) is
     # cheaper than the expanded one (200), so the gate may keep either form of H.
     assert choice["C"] == choice["G"] == EXPANDED and choice["H"] in (EXPANDED, RECURSIVE)
 
@@ -228,7 +228,7 @@ def test_a_quantity_that_cannot_pay_is_dropped_after_trig_and_stays_recursive() 
     EARLY_STOP_FACTOR times its recursive form loses its main expressions (and main
     variables, so no step reads them as zero) and keeps its graph definition; the others
     are untouched."""
-    from robosym.analytic import ELEMENTARY, MAIN, AnalyticExpressions, AnalyticVariable
+    from robosym.core.analytic import ELEMENTARY, MAIN, AnalyticExpressions, AnalyticVariable
     from robosym.passes.cost_gate import EARLY_STOP_FACTOR, over_factor, trig_costs, without
 
     g = CalculatingGraph(
@@ -301,7 +301,7 @@ def test_stall_watch_drops_a_quantity_over_its_factor_that_no_next_step_can_help
     """StallWatch: a quantity over its stop factor whose best next sum-angle step offers less
     than STALL_GAIN of its cost is named (its sole main codes) and recorded; offered more,
     or under its factor, it goes on."""
-    from robosym.analytic import ELEMENTARY, MAIN, AnalyticExpressions, AnalyticVariable
+    from robosym.core.analytic import ELEMENTARY, MAIN, AnalyticExpressions, AnalyticVariable
     from robosym.passes.cost_gate import STALL_GAIN, StallWatch, stop_factor
 
     g = CalculatingGraph(

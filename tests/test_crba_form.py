@@ -1,4 +1,4 @@
-"""H by the composite-rigid-body recursion (robosym.crba_form) against Pinocchio's crba."""
+"""H by the composite-rigid-body recursion (robosym.formation.crba_form) against Pinocchio's crba."""
 
 from __future__ import annotations
 
@@ -9,12 +9,12 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from robosym import samples
+from robosym.core.mechanism import Mechanism
+from robosym.core.opcount import graph_cost
 from robosym.errors import InputError
-from robosym.evaluate import evaluate_graph
+from robosym.evaluation.evaluate import evaluate_graph
+from robosym.formation.newton_euler import form_graph
 from robosym.loaders import load_mechanism
-from robosym.mechanism import Mechanism
-from robosym.newton_euler import form_graph
-from robosym.opcount import graph_cost
 from tests.pinref import model_from_mechanism
 
 TOL = 1e-9

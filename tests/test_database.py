@@ -9,9 +9,9 @@ import pytest
 from alembic.autogenerate import compare_metadata
 from alembic.runtime.migration import MigrationContext
 
-from robosym.database import head_revision, init_database, open_engine
+from robosym.db.database import head_revision, init_database, open_engine
+from robosym.db.schema import Base
 from robosym.errors import DatabaseError
-from robosym.schema import Base
 
 
 def test_migrations_agree_with_models(db: str) -> None:
@@ -87,7 +87,7 @@ def test_newer_revision_refused(db: str) -> None:
 
 
 def test_older_revision_names_upgrade(db: str, monkeypatch: pytest.MonkeyPatch) -> None:
-    import robosym.database as database
+    import robosym.db.database as database
 
     monkeypatch.setattr(database, "head_revision", lambda: "9999")
     with pytest.raises(DatabaseError, match="robosym upgrade"):
@@ -119,10 +119,10 @@ def test_bulk_insert_writes_exactly_the_rows_given(any_db: str) -> None:
     SQLAlchemy's, so the transaction maps it to a DatabaseError and rolls back whole."""
     from sqlalchemy import insert, select
 
-    from robosym import schema as t
-    from robosym.bulk import bulk_insert
-    from robosym.database import transaction
-    from robosym.store import insert_id, now
+    from robosym.db import schema as t
+    from robosym.db.bulk import bulk_insert
+    from robosym.db.database import transaction
+    from robosym.db.store import insert_id, now
 
     gv = t.GraphVariable.__table__
     cols = ("graph_id", "code", "name", "type", "level", "value", "input_kind",

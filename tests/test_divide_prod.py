@@ -7,8 +7,8 @@ import random
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from robosym.analytic import ELEMENTARY, MAIN, AnalyticExpressions, AnalyticVariable
-from robosym.opcount import expression_cost
+from robosym.core.analytic import ELEMENTARY, MAIN, AnalyticExpressions, AnalyticVariable
+from robosym.core.opcount import expression_cost
 from robosym.passes.divide_prod import divide_products, expressions_cost
 from tests.analytic_eval_helper import (
     eval_analytic,
@@ -154,7 +154,7 @@ def _common_sums_reference(d, out):
     (the indexed version must take the same steps in the same order)."""
     from collections import defaultdict
 
-    from robosym.opcount import addend_cost
+    from robosym.core.opcount import addend_cost
     from robosym.passes.divide_prod import _add_term, _canonical, _degree, _key, _snap, _terms_cost
 
     while True:

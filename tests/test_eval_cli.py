@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 from click.testing import CliRunner
 
-from robosym.cli import cli
+from robosym.interface.cli import cli
 from tests.conftest import EXAMPLES
 
 
@@ -19,8 +19,8 @@ def _run(*args: str) -> tuple[int, str]:
 
 
 def test_complete_closes_the_fourbar(backend_url: str) -> None:
+    from robosym.formation.loop_closure import loop_residual
     from robosym.loaders import load_mechanism
-    from robosym.loop_closure import loop_residual
 
     db = backend_url
     assert _run("form", str(EXAMPLES / "fourbar.yaml"), "--db", db, "-q")[0] == 0
@@ -52,7 +52,7 @@ def test_second_writer_waits_then_reports_busy(backend_url: str, monkeypatch) ->
 
     import sqlalchemy as sa
 
-    from robosym.database import WRITER_LOCK
+    from robosym.db.database import WRITER_LOCK
 
     db = backend_url
     assert _run("form", str(EXAMPLES / "planar_2r.yaml"), "--db", db, "-q")[0] == 0
@@ -60,7 +60,7 @@ def test_second_writer_waits_then_reports_busy(backend_url: str, monkeypatch) ->
     if db.startswith("postgresql"):
         holder_engine = sa.create_engine(db)
         holder = holder_engine.connect()
-        # the lock of the model planar_2r (robosym.database.lock_model)
+        # the lock of the model planar_2r (robosym.db.database.lock_model)
         holder.exec_driver_sql(f"SELECT pg_advisory_lock({WRITER_LOCK}, hashtext('planar_2r'))")
     else:
         raw = sqlite3.connect(db, isolation_level=None)

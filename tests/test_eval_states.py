@@ -12,7 +12,7 @@ import pytest
 from click.testing import CliRunner
 
 from robosym import Model
-from robosym.cli import cli
+from robosym.interface.cli import cli
 from robosym.loaders import load_mechanism
 from tests.conftest import EXAMPLES
 from tests.pinref import model_from_mechanism

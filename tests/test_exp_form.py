@@ -18,11 +18,11 @@ from graph_eval_helper import (
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from robosym.analytic import ELEMENTARY, MAIN, AnalyticExpressions
-from robosym.evaluate import evaluate_graph
-from robosym.graph import COMPUTED, CONSTANT, Addend, CalculatingGraph, Element, Variable
+from robosym.core.analytic import ELEMENTARY, MAIN, AnalyticExpressions
+from robosym.core.graph import COMPUTED, CONSTANT, Addend, CalculatingGraph, Element, Variable
+from robosym.evaluation.evaluate import evaluate_graph
+from robosym.formation.newton_euler import form_graph
 from robosym.loaders import load_mechanism
-from robosym.newton_euler import form_graph
 from robosym.passes.exp_form import expand
 from robosym.passes.graph_choice import select_roots
 from robosym.passes.redundant_operations import reduce_graph

@@ -1,4 +1,4 @@
-"""The expressions a Model keeps in memory between its steps (robosym.expression_cache) are
+"""The expressions a Model keeps in memory between its steps (robosym.db.expression_cache) are
 the stored ones: after every step of a whole reduce they equal what store.load_expressions
 reads back (content and order), and rows changed behind the cache are read again."""
 
@@ -8,9 +8,10 @@ from pathlib import Path
 
 from sqlalchemy import update
 
-from robosym import Model, store
-from robosym import schema as t
-from robosym.expression_cache import ExpressionCache
+from robosym import Model
+from robosym.db import schema as t
+from robosym.db import store
+from robosym.db.expression_cache import ExpressionCache
 from robosym.samples import random_mechanism
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"

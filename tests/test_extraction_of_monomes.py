@@ -7,9 +7,9 @@ import random
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from robosym.analytic import ELEMENTARY, AnalyticExpressions
-from robosym.graph import COMPUTED, PARAMETER, Addend, CalculatingGraph, Element, Variable
-from robosym.opcount import graph_cost
+from robosym.core.analytic import ELEMENTARY, AnalyticExpressions
+from robosym.core.graph import COMPUTED, PARAMETER, Addend, CalculatingGraph, Element, Variable
+from robosym.core.opcount import graph_cost
 from robosym.passes.divide_prod import divide_products, expressions_cost
 from robosym.passes.extraction_of_monomes import extract_monomials, extract_pairs, graph_levels
 from tests.analytic_eval_helper import (

@@ -36,9 +36,9 @@ from typing import Any
 import numpy as np
 import pytest
 
-from robosym import phases as ph
-from robosym import steps
-from robosym.model import Model
+from robosym.app import steps
+from robosym.app.model import Model
+from robosym.core import phases as ph
 from tests.conftest import EXAMPLES, ROOT, copy_db
 
 ENV = {k: v for k, v in os.environ.items() if k not in ("ROBOSYM_DB", "ROBOSYM_BUSY_TIMEOUT")}
@@ -143,11 +143,11 @@ def wait_for_writer(proc: subprocess.Popen[Any], db: str, timeout: float = 60) -
 
 
 def graph_values(db: str, seed: int) -> dict[str, np.ndarray]:
-    """H, C, G (, P) of the stored graph at random states (robosym.evaluate.Plan)."""
-    from robosym import store
-    from robosym.database import open_engine, transaction
-    from robosym.evaluate import Plan
-    from robosym.states import make_state
+    """H, C, G (, P) of the stored graph at random states (robosym.evaluation.evaluate.Plan)."""
+    from robosym.db import store
+    from robosym.db.database import open_engine, transaction
+    from robosym.evaluation.evaluate import Plan
+    from robosym.evaluation.states import make_state
 
     engine = open_engine(db, write=False)
     try:
@@ -741,7 +741,7 @@ def test_damaged_foreign_or_newer_database(torso_src: str, tmp_path: Path, kind:
     """In-process through the CLI (fast): every command one line, exit 2, file unchanged."""
     from click.testing import CliRunner
 
-    from robosym.cli import cli
+    from robosym.interface.cli import cli
 
     db = tmp_path / "m.db"
     _damage(kind, torso_src, db)

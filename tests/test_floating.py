@@ -1,4 +1,4 @@
-"""Floating base (robosym.floating): the model in Pinocchio's free-flyer convention.
+"""Floating base (robosym.formation.floating): the model in Pinocchio's free-flyer convention.
 
 References: ``pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer(), mimic=...)`` for the
 example-robot-data robots, Pinocchio's own reading of a URDF with a ``floating`` root joint,
@@ -20,13 +20,13 @@ import yaml
 from click.testing import CliRunner
 
 from robosym import Model
-from robosym.cli import cli
 from robosym.errors import InputError
-from robosym.evaluate import evaluate_graph
-from robosym.floating import floating
+from robosym.evaluation.evaluate import evaluate_graph
+from robosym.evaluation.states import State
+from robosym.formation.floating import floating
+from robosym.formation.newton_euler import form_graph
+from robosym.interface.cli import cli
 from robosym.loaders import load_mechanism
-from robosym.newton_euler import form_graph
-from robosym.states import State
 from tests.conftest import EXAMPLES
 from tests.pin_document import build_model
 from tests.pinref import urdf_friction

@@ -17,11 +17,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from robosym import Model
-from robosym import forward_dynamics as fdyn
-from robosym.cli import cli
-from robosym.evaluate import evaluate_graph
+from robosym.evaluation.evaluate import evaluate_graph
+from robosym.formation import forward_dynamics as fdyn
+from robosym.formation.newton_euler import form_graph
+from robosym.interface.cli import cli
 from robosym.loaders import load_mechanism
-from robosym.newton_euler import form_graph
 from robosym.printing import PrintHeader, print_graph
 from tests import pinref
 from tests.conftest import EXAMPLES
@@ -203,7 +203,7 @@ CLOSED = {"fourbar.yaml": ([0], [0.5, 0.3, 1.5]), "fivebar.yaml": ([0, 2], [1.8,
 
 
 def _closed_state(name: str):  # type: ignore[no-untyped-def]
-    from robosym import loop_closure
+    from robosym.formation import loop_closure
 
     mech = load_mechanism(EXAMPLES / name)
     independent, q0 = CLOSED[name]
@@ -218,7 +218,7 @@ def test_constrained_fd_matches_constraint_dynamics(name: str) -> None:
     """q̈ and σ against pin.constraintDynamics (a CONTACT_3D at the cut, LOCAL: its λ is
     robosym's σ in the directions vx, vy, vz of frame_a, same sign and scale); γ against the
     numeric bias acceleration of the loop."""
-    from robosym import loop_closure
+    from robosym.formation import loop_closure
 
     mech, q, qd = _closed_state(name)
     g = form_graph(mech, forward_dynamics=True)
@@ -254,9 +254,9 @@ def test_constrained_fd_loop_drift() -> None:
     """RK4 of the four-bar's constrained FD for 0.2 s: the loop residual drifts only by the
     integration error (it falls ~h⁴ with the step: a wrong γ would drift ~t² whatever h),
     and the trajectory equals the same RK4 of pin.constraintDynamics."""
-    from robosym import loop_closure
-    from robosym.evaluate import Plan
-    from robosym.states import make_state
+    from robosym.evaluation.evaluate import Plan
+    from robosym.evaluation.states import make_state
+    from robosym.formation import loop_closure
 
     mech, q0, qd0 = _closed_state("fourbar.yaml")
     g = form_graph(mech, forward_dynamics=True)

@@ -1,11 +1,11 @@
-"""robosym.graph.reachable: the one reachability walk, against a brute-force closure."""
+"""robosym.core.graph.reachable: the one reachability walk, against a brute-force closure."""
 
 from __future__ import annotations
 
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from robosym.graph import Addend, CalculatingGraph, reachable, reachable_order
+from robosym.core.graph import Addend, CalculatingGraph, reachable, reachable_order
 
 # code -> the codes it uses (self-loops and cycles allowed: the walk must not care).
 deps_strategy = st.dictionaries(st.integers(0, 30), st.lists(st.integers(0, 40), max_size=5),

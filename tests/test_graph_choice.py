@@ -9,9 +9,9 @@ from graph_eval_helper import random_graph
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from robosym.core.graph import CalculatingGraph, Element
 from robosym.errors import InputError
-from robosym.graph import CalculatingGraph, Element
-from robosym.newton_euler import form_graph
+from robosym.formation.newton_euler import form_graph
 from robosym.passes.graph_choice import dependencies, parse_element, select_roots
 from robosym.samples import random_mechanism
 

@@ -24,8 +24,8 @@ from click.testing import CliRunner
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from robosym.cli import cli
 from robosym.errors import InputError
+from robosym.interface.cli import cli
 from robosym.loaders import load_mechanism
 from tests.conftest import EXAMPLES, ROOT
 
@@ -206,7 +206,7 @@ def test_mutated_examples_load_or_raise_input_error(case: tuple[str, bytes]) -> 
     name, data = case
     if _load_or_input_error(data, Path(name).suffix):
         # What loads must also form (or be refused in one line): no other exception.
-        from robosym.newton_euler import form_graph
+        from robosym.formation.newton_euler import form_graph
 
         mech = load_mechanism(_tmp / f"fuzz{Path(name).suffix}")
         if len(mech.bodies) <= 4:
@@ -247,7 +247,7 @@ RSS_PROBE = ("import atexit, sys\n"
              "        if line.startswith('VmHWM:'):\n"
              "            open(out, 'w').write(line.split()[1])\n"
              "atexit.register(hwm)\n"
-             "from robosym.cli import cli\n"
+             "from robosym.interface.cli import cli\n"
              "cli(sys.argv[1:], prog_name='robosym')\n")
 
 

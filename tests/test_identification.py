@@ -23,17 +23,17 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from robosym import samples
-from robosym.base_parameters import base_parameters, stacked
-from robosym.cli import cli
+from robosym.app.model import Model
+from robosym.core.graph import PARAMETER
 from robosym.errors import InputError
-from robosym.evaluate import evaluate_graph
-from robosym.graph import PARAMETER
+from robosym.evaluation.evaluate import evaluate_graph
+from robosym.evaluation.states import State
+from robosym.formation.base_parameters import base_parameters, stacked
+from robosym.formation.newton_euler import form_graph
+from robosym.formation.regressor import parameter_names
+from robosym.interface.cli import cli
 from robosym.loaders import load_mechanism, load_mechanism_text
-from robosym.model import Model
-from robosym.newton_euler import form_graph
 from robosym.printing import PrintHeader, print_graph
-from robosym.regressor import parameter_names
-from robosym.states import State
 from tests.pin_document import build_model
 from tests.pinref import model_from_mechanism, pin_configuration
 from tests.test_printing import GCC, c_parameters, c_signature, compile_c, run_python
@@ -470,7 +470,7 @@ def test_single_elements_of_F_and_Y_print_and_Yb_is_refused_in_one_line() -> Non
 def test_forward_dynamics_with_friction_and_armature_matches_aba() -> None:
     """FD = H⁻¹(τ − q̇ᵀCq̇ − hG − F) with the armature in H: pin.aba with model.armature set
     and the friction torques taken off τ (a joint at rest has no Coulomb torque)."""
-    from robosym.evaluate import evaluate_graph
+    from robosym.evaluation.evaluate import evaluate_graph
 
     doc = scara_with_friction()
     mech = load_mechanism_text(yaml.safe_dump(doc), "yaml", "scara_friction.yaml")

@@ -1,4 +1,4 @@
-"""Khalil's grouping of the inertial parameters (robosym.inertia_grouping): the grouped
+"""Khalil's grouping of the inertial parameters (robosym.formation.inertia_grouping): the grouped
 parameters give Pinocchio's torques through its own regressor, they have the zeros the
 grouping promises, symbolic data are never grouped, and the formed P gets cheaper."""
 
@@ -9,10 +9,10 @@ import pinocchio as pin
 import pytest
 
 from robosym import samples
-from robosym.inertia_grouping import group
-from robosym.link_frames import customised_frames
-from robosym.newton_euler import form_graph
-from robosym.opcount import graph_cost
+from robosym.core.opcount import graph_cost
+from robosym.formation.inertia_grouping import group
+from robosym.formation.link_frames import customised_frames
+from robosym.formation.newton_euler import form_graph
 from tests.pinref import model_from_mechanism
 
 MECHS = {

@@ -1,5 +1,5 @@
-"""Khalil's customised frames (robosym.link_frames) and joint rotations as products of turns
-(robosym.joint_rotation): the customised mechanism is the same mechanism for Pinocchio, the
+"""Khalil's customised frames (robosym.formation.link_frames) and joint rotations as products of turns
+(robosym.formation.joint_rotation): the customised mechanism is the same mechanism for Pinocchio, the
 turns are the rotation matrices, and the recursive P costs less than the generic recursive
 Newton–Euler count on random general-axis arms (issue 14, target 2)."""
 
@@ -11,19 +11,19 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from robosym import poly as P
 from robosym import samples
-from robosym.graph_builder import GraphBuilder
-from robosym.joint_rotation import (
+from robosym.core import poly as P
+from robosym.core.opcount import graph_cost
+from robosym.formation.graph_builder import GraphBuilder
+from robosym.formation.joint_rotation import (
     Rotation,
     constant_rotation,
     elementary,
     revolute_z_rotation,
     zxz,
 )
-from robosym.link_frames import customisable, customised_frames
-from robosym.newton_euler import form_graph
-from robosym.opcount import graph_cost
+from robosym.formation.link_frames import customisable, customised_frames
+from robosym.formation.newton_euler import form_graph
 from tests.pinref import model_from_mechanism
 
 CASES = {

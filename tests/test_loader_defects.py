@@ -13,10 +13,10 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from robosym.core.mechanism import Mechanism
 from robosym.errors import InputError
+from robosym.formation.newton_euler import form_graph
 from robosym.loaders import load_mechanism, load_mechanism_text
-from robosym.mechanism import Mechanism
-from robosym.newton_euler import form_graph
 from tests.pinref import model_from_mechanism, pin_configuration
 
 BAD = Path(__file__).resolve().parent / "bad_inputs"
@@ -327,8 +327,8 @@ def test_inertia_is_checked_after_merging_fixed_links() -> None:
 
 @pytest.mark.skipif(not TIAGO.is_file(), reason="example-robot-data not installed")
 def test_tiago_no_hand_loads_and_matches_pinocchio(capsys: pytest.CaptureFixture[str]) -> None:
-    from robosym.evaluate import evaluate_graph
-    from robosym.newton_euler import form_graph
+    from robosym.evaluation.evaluate import evaluate_graph
+    from robosym.formation.newton_euler import form_graph
 
     mech = load_mechanism(TIAGO)
     out = capsys.readouterr()

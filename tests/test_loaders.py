@@ -14,11 +14,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from robosym.core.mechanism import Lin, Mechanism
 from robosym.errors import InputError
 from robosym.loaders import load_mechanism, load_mechanism_text
 from robosym.loaders.common import MAX_BYTES, MAX_LINKS
 from robosym.loaders.document import parse_yaml
-from robosym.mechanism import Lin, Mechanism
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"

@@ -21,14 +21,15 @@ import pytest
 import sqlalchemy as sa
 from click.testing import CliRunner
 
-from robosym import batch, steps
-from robosym import phases as ph
-from robosym.cli import cli
-from robosym.database import alembic_config, make_engine, open_engine, upgrade_database
+from robosym.app import steps
+from robosym.app.model import Model
+from robosym.core import phases as ph
+from robosym.db.database import alembic_config, make_engine, open_engine, upgrade_database
+from robosym.db.schema import Base
 from robosym.errors import DatabaseError, InputError, PhaseError
+from robosym.interface import batch
+from robosym.interface.cli import cli
 from robosym.loaders import load_mechanism, load_mechanism_text
-from robosym.model import Model
-from robosym.schema import Base
 from tests.conftest import EXAMPLES, ROOT
 from tests.pinref import model_from_mechanism
 

@@ -1,4 +1,4 @@
-"""Mimic joints (robosym.mimic): the coupled model equals Pinocchio's
+"""Mimic joints (robosym.formation.mimic): the coupled model equals Pinocchio's
 ``buildModelFromUrdf(path, mimic=True)`` (H, C, G, P at random states), ``--mimic
 independent`` equals Pinocchio without mimic, chains are resolved, bad couplings are refused,
 and the printed Python and C (which compute the mimic inputs sin(k·q)) equal evaluate_graph.
@@ -15,15 +15,15 @@ import pinocchio as pin
 import pytest
 from click.testing import CliRunner
 
-from robosym.cli import cli
+from robosym.app.model import Model
 from robosym.errors import InputError
-from robosym.evaluate import evaluate_graph
+from robosym.evaluation.evaluate import evaluate_graph
+from robosym.evaluation.states import State
+from robosym.formation.mimic import independent, jacobian
+from robosym.formation.newton_euler import form_graph
+from robosym.interface.cli import cli
 from robosym.loaders import load_mechanism
-from robosym.mimic import independent, jacobian
-from robosym.model import Model
-from robosym.newton_euler import form_graph
 from robosym.printing import PrintHeader, print_graph
-from robosym.states import State
 from tests.pinref import urdf_friction
 from tests.test_printing import GCC, compile_c, run_c, run_python
 
@@ -106,7 +106,7 @@ def compare(path: str, mimic: str, states: int = 3, seed: int = 0) -> None:
         q, qd, qdd = (rng.uniform(-1.5, 1.5, n) for _ in range(3))
         ours = evaluate_graph(graph, n, 0, q, qd, qdd)
         ref = pin_reference(model, q, qd, qdd)
-        # joint friction (URDF <dynamics>) is in P (robosym.friction), not in Pinocchio's rnea
+        # joint friction (URDF <dynamics>) is in P (robosym.formation.friction), not in Pinocchio's rnea
         if mimic == "coupled":
             ref["P"] = ref["P"] + urdf_friction(path, mech, qd)
         else:

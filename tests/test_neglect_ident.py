@@ -7,9 +7,15 @@ import random
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from robosym.analytic import ELEMENTARY, MAIN, AnalyticExpressions, AnalyticVariable, Expression
-from robosym.newton_euler import form_graph
-from robosym.opcount import expression_cost
+from robosym.core.analytic import (
+    ELEMENTARY,
+    MAIN,
+    AnalyticExpressions,
+    AnalyticVariable,
+    Expression,
+)
+from robosym.core.opcount import expression_cost
+from robosym.formation.newton_euler import form_graph
 from robosym.passes.exp_form import expand
 from robosym.passes.graph_choice import select_roots
 from robosym.passes.neglect_ident import find_identical

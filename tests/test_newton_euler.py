@@ -9,10 +9,10 @@ import pinocchio as pin
 import pytest
 
 from robosym import samples
-from robosym.evaluate import evaluate_graph
-from robosym.graph import COMPUTED, COORDINATE, PARAMETER, CalculatingGraph
-from robosym.mechanism import Body, Lin, Mechanism, lin_vector
-from robosym.newton_euler import form_graph
+from robosym.core.graph import COMPUTED, COORDINATE, PARAMETER, CalculatingGraph
+from robosym.core.mechanism import Body, Lin, Mechanism, lin_vector
+from robosym.evaluation.evaluate import evaluate_graph
+from robosym.formation.newton_euler import form_graph
 from tests.pinref import model_from_mechanism
 
 TOL = 1e-9

@@ -7,12 +7,13 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from robosym import phases as ph
-from robosym import steps, store
-from robosym.cli import cli
-from robosym.database import open_engine, transaction
-from robosym.graph import Addend, CalculatingGraph, Element, Variable
-from robosym.mechanism import Body, Lin, Mechanism
+from robosym.app import steps
+from robosym.core import phases as ph
+from robosym.core.graph import Addend, CalculatingGraph, Element, Variable
+from robosym.core.mechanism import Body, Lin, Mechanism
+from robosym.db import store
+from robosym.db.database import open_engine, transaction
+from robosym.interface.cli import cli
 
 PASS_COMMANDS = [st.command for st in steps.STEPS]
 
@@ -32,7 +33,7 @@ def _tiny_model(db: str, graph_phase: int, expr_phase: int) -> None:
     with transaction(engine) as s:
         gid = store.save_model(s, mech, g, graph_phase, {})
         if expr_phase:
-            from robosym.analytic import AnalyticExpressions
+            from robosym.core.analytic import AnalyticExpressions
 
             store.save_expressions(s, gid, AnalyticExpressions(), expr_phase)
     engine.dispose()

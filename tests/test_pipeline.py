@@ -19,12 +19,12 @@ from click.testing import CliRunner
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from robosym import phases as ph
-from robosym import steps
-from robosym.cli import cli
-from robosym.evaluate import Plan
-from robosym.model import Model
-from robosym.states import make_state
+from robosym.app import steps
+from robosym.app.model import Model
+from robosym.core import phases as ph
+from robosym.evaluation.evaluate import Plan
+from robosym.evaluation.states import make_state
+from robosym.interface.cli import cli
 from tests.conftest import EXAMPLES, PG_URL, ROOT, copy_db, new_database_url
 
 MECHANISMS = ["puma560.yaml", "torso_two_arms.yaml", "fourbar.yaml", "planar_2r.yaml"]
@@ -87,7 +87,7 @@ def test_every_pass_preserves_values(pipeline, seed: int) -> None:  # type: igno
 
 
 def test_reduce_lowers_the_operation_count(pipeline) -> None:  # type: ignore[no-untyped-def]
-    from robosym.opcount import graph_cost
+    from robosym.core.opcount import graph_cost
 
     name, snaps = pipeline
     first = graph_cost(snaps[0][1][1]).total

@@ -1,4 +1,4 @@
-"""robosym.plot.plot_passes: a valid PNG, and a clear error without matplotlib."""
+"""robosym.interface.plot.plot_passes: a valid PNG, and a clear error without matplotlib."""
 
 from __future__ import annotations
 
@@ -8,10 +8,10 @@ from pathlib import Path
 
 import pytest
 
+from robosym.app.results import StepResult as PassResult
+from robosym.core.opcount import OpCount
 from robosym.errors import InputError
-from robosym.opcount import OpCount
-from robosym.plot import MISSING, plot_passes
-from robosym.results import StepResult as PassResult
+from robosym.interface.plot import MISSING, plot_passes
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 

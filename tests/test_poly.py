@@ -1,4 +1,4 @@
-"""Property tests of the polynomial algebra (robosym.poly) against direct evaluation."""
+"""Property tests of the polynomial algebra (robosym.core.poly) against direct evaluation."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import math
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from robosym import poly as P
+from robosym.core import poly as P
 
 CODES = st.integers(min_value=1, max_value=5)
 MONO = st.lists(CODES, max_size=3).map(lambda xs: tuple(sorted(xs)))

@@ -19,14 +19,14 @@ from hypothesis import given
 from hypothesis import strategies as hs
 
 from robosym import samples
-from robosym.cli import cli
-from robosym.database import init_database
+from robosym.db.database import init_database
 from robosym.errors import InputError
-from robosym.evaluate import Plan, evaluate_graph
+from robosym.evaluation.evaluate import Plan, evaluate_graph
+from robosym.evaluation.states import State, resolve_parameters
+from robosym.formation.newton_euler import form_graph
+from robosym.interface.cli import cli
 from robosym.loaders import load_mechanism
-from robosym.newton_euler import form_graph
 from robosym.printing import PrintHeader, format_constant, print_graph, split_selection
-from robosym.states import State, resolve_parameters
 from tests.conftest import EXAMPLES
 from tests.pinref import model_from_mechanism, pin_configuration
 from tests.test_printing import (
@@ -304,7 +304,7 @@ def _no_database(monkeypatch: pytest.MonkeyPatch) -> None:
         raise AssertionError("a database was opened")
 
     monkeypatch.setattr(sqlalchemy, "create_engine", refuse)
-    monkeypatch.setattr("robosym.database.open_engine", refuse)
+    monkeypatch.setattr("robosym.db.database.open_engine", refuse)
 
 
 def test_in_memory_graph_printed_and_evaluated_against_pinocchio(

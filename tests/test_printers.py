@@ -17,11 +17,11 @@ import pinocchio as pin
 import pytest
 from click.testing import CliRunner
 
-from robosym.cli import cli
+from robosym.app.model import Model
 from robosym.errors import InputError
+from robosym.formation.newton_euler import form_graph
+from robosym.interface.cli import cli
 from robosym.loaders import load_mechanism
-from robosym.model import Model
-from robosym.newton_euler import form_graph
 from robosym.printing import PrintHeader, print_graph
 from tests.conftest import EXAMPLES
 from tests.pinref import model_from_mechanism, pin_configuration
@@ -189,7 +189,7 @@ def test_sympy_diff_of_h_is_the_finite_difference_of_crba(formed: dict[str, str]
 def test_to_sympy_needs_no_database_and_chosen_elements() -> None:
     import sympy
 
-    from robosym.sympy_export import graph_to_sympy, parameter_values
+    from robosym.printing.sympy_export import graph_to_sympy, parameter_values
 
     mech = load_mechanism(EXAMPLES / "planar_2r.yaml")
     graph, header = form_graph(mech), PrintHeader.from_mechanism(mech)
@@ -400,7 +400,7 @@ def test_parameter_named_like_an_input_gets_its_own_symbol(tmp_path: Path) -> No
     """A parameter named q2 must not become the joint coordinate q2."""
     import sympy
 
-    from robosym.sympy_export import graph_to_sympy, parameter_values
+    from robosym.printing.sympy_export import graph_to_sympy, parameter_values
 
     text = (EXAMPLES / "planar_2r.yaml").read_text()
     path = tmp_path / "clash.yaml"

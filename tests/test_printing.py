@@ -1,5 +1,5 @@
 """model_print: the printed text, Python and C compute the model the graph computes, their
-headers state the operation count of robosym.opcount (which is the count of their operators),
+headers state the operation count of robosym.core.opcount (which is the count of their operators),
 and no name from a mechanism file can break or inject code."""
 
 from __future__ import annotations
@@ -21,20 +21,21 @@ import pinocchio as pin
 import pytest
 from click.testing import CliRunner
 
-from robosym import phases as ph
-from robosym import samples, store
-from robosym.cli import cli
-from robosym.database import init_database, open_engine, transaction
+from robosym import samples
+from robosym.app.model import Model
+from robosym.core import phases as ph
+from robosym.core.graph import CalculatingGraph
+from robosym.core.mechanism import Body, Lin, Mechanism, lin_vector
+from robosym.core.opcount import OpCount, graph_cost
+from robosym.db import store
+from robosym.db.database import init_database, open_engine, transaction
 from robosym.errors import InputError
-from robosym.evaluate import Plan
-from robosym.graph import CalculatingGraph
+from robosym.evaluation.evaluate import Plan
+from robosym.evaluation.states import State
+from robosym.formation.newton_euler import form_graph
+from robosym.interface.cli import cli
 from robosym.loaders import load_mechanism
-from robosym.mechanism import Body, Lin, Mechanism, lin_vector
-from robosym.model import Model
-from robosym.newton_euler import form_graph
-from robosym.opcount import OpCount, graph_cost
 from robosym.printing import Namer, comment_safe, print_graph
-from robosym.states import State
 from tests.conftest import EXAMPLES
 from tests.pinref import model_from_mechanism, pin_configuration
 

@@ -12,12 +12,12 @@ import pinocchio as pin
 import pytest
 from click.testing import CliRunner
 
-from robosym import quantities as Q
 from robosym import samples
-from robosym.cli import cli
+from robosym.core import quantities as Q
 from robosym.errors import InputError
-from robosym.evaluate import evaluate_graph
-from robosym.newton_euler import form_graph
+from robosym.evaluation.evaluate import evaluate_graph
+from robosym.formation.newton_euler import form_graph
+from robosym.interface.cli import cli
 from robosym.printing import PrintHeader, print_graph
 from tests.pinref import model_from_mechanism
 
@@ -228,7 +228,7 @@ def test_run_with_a_frame_reduces_and_matches_pinocchio(tmp_path: Path) -> None:
 
 
 def test_eval_gives_cm_from_c_without_the_formed_cm(tmp_path: Path) -> None:
-    from robosym.model import Model
+    from robosym.app.model import Model
 
     mech = samples.puma560()
     model = model_from_mechanism(mech)

@@ -10,10 +10,10 @@ from graph_eval_helper import close, element_scales, element_values, random_grap
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from robosym.evaluate import evaluate_graph
-from robosym.graph import COMPUTED, CONSTANT, Addend, CalculatingGraph, Element, Variable
-from robosym.newton_euler import form_graph
-from robosym.opcount import graph_cost
+from robosym.core.graph import COMPUTED, CONSTANT, Addend, CalculatingGraph, Element, Variable
+from robosym.core.opcount import graph_cost
+from robosym.evaluation.evaluate import evaluate_graph
+from robosym.formation.newton_euler import form_graph
 from robosym.passes.redundant_operations import reduce_graph
 from robosym.samples import random_mechanism
 
@@ -44,7 +44,7 @@ def check_no_redundancy(r: CalculatingGraph) -> None:
             assert not (len(adds) == 1 and len(a0.factors) <= 1) or (
                 len(a0.factors) == 1 and abs(a0.value) != 1.0)
     # every variable is needed, levels are right
-    from robosym.graph import reachable
+    from robosym.core.graph import reachable
     assert reachable(r, element_codes) == set(by_code)
     for v in r.variables:
         if v.type != COMPUTED:

@@ -10,10 +10,10 @@ import pinocchio as pin
 import pytest
 
 from robosym import samples
+from robosym.core.opcount import graph_cost
 from robosym.errors import InputError
-from robosym.evaluate import evaluate_graph
-from robosym.newton_euler import form_graph
-from robosym.opcount import graph_cost
+from robosym.evaluation.evaluate import evaluate_graph
+from robosym.formation.newton_euler import form_graph
 from tests.pinref import model_from_mechanism
 from tests.test_newton_euler import check_graph_form
 

@@ -21,9 +21,10 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from robosym import Model, serve
-from robosym.charts import chart_page
-from robosym.cli import cli
+from robosym import Model
+from robosym.interface import serve
+from robosym.interface.charts import chart_page
+from robosym.interface.cli import cli
 from robosym.loaders import load_mechanism
 from tests.conftest import EXAMPLES, ROOT
 

@@ -11,11 +11,17 @@ from graph_eval_helper import analytic_values, graph_values, random_point
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from robosym.analytic import ELEMENTARY, MAIN, AnalyticExpressions, AnalyticVariable, Expression
-from robosym.graph import COMPUTED, CalculatingGraph, Variable
+from robosym.core.analytic import (
+    ELEMENTARY,
+    MAIN,
+    AnalyticExpressions,
+    AnalyticVariable,
+    Expression,
+)
+from robosym.core.graph import COMPUTED, CalculatingGraph, Variable
+from robosym.core.opcount import expression_cost
+from robosym.formation.newton_euler import form_graph
 from robosym.loaders import load_mechanism
-from robosym.newton_euler import form_graph
-from robosym.opcount import expression_cost
 from robosym.passes.exp_form import expand
 from robosym.passes.graph_choice import select_roots
 from robosym.passes.redundant_operations import reduce_graph

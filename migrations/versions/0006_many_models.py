@@ -11,7 +11,7 @@ calculating_graph the batch way would, with SQLite's foreign keys on, cascade th
 old table to every graph_variable, model_element, ... row.
 
 On PostgreSQL graph_addend.id and analytic_addend.id are now drawn from their sequences
-(robosym.store.new_ids) instead of max(id) + 1, which two concurrent writers would both
+(robosym.db.store.new_ids) instead of max(id) + 1, which two concurrent writers would both
 take; the sequences are moved past the ids already used.
 
 Revision ID: 0006

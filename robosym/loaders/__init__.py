@@ -1,4 +1,5 @@
-"""Mechanism input: YAML / JSON documents and URDF files → :class:`robosym.mechanism.Mechanism`.
+"""Mechanism input: YAML / JSON documents and URDF files →
+:class:`robosym.core.mechanism.Mechanism`.
 
 ``load_mechanism(path)`` picks the format by extension (``.yaml``/``.yml``, ``.json``,
 ``.urdf``); ``load_mechanism_text(text, fmt, name)`` does the same for text already read.
@@ -14,11 +15,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from robosym.core.mechanism import Mechanism
 from robosym.errors import InputError
 from robosym.loaders.common import MAX_BYTES
 from robosym.loaders.document import load_json_text, load_yaml_text
 from robosym.loaders.urdf import load_urdf_text
-from robosym.mechanism import Mechanism
 
 __all__ = ["FORMATS", "format_of", "load_mechanism", "load_mechanism_text"]
 

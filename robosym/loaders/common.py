@@ -1,7 +1,7 @@
 """Geometry and validation shared by the document and URDF loaders.
 
 A *pose* here is a pair ``(R, p)``: a numeric, snapped 3×3 rotation and a translation of three
-:class:`~robosym.mechanism.Lin` values.  Composition is the usual
+:class:`~robosym.core.mechanism.Lin` values.  Composition is the usual
 ``(R1, p1)·(R2, p2) = (R1 R2, R1 p2 + p1)``; translations composed through numeric rotations
 stay linear in the parameters.
 
@@ -25,9 +25,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from robosym.core.mechanism import Lin, Mechanism, lin_matvec, snap_array
+from robosym.core.numeric import FloatVector, skew
 from robosym.errors import InputError
-from robosym.mechanism import Lin, Mechanism, lin_matvec, snap_array
-from robosym.numeric import FloatVector, skew
 
 MAX_LINKS = 1000
 MAX_BYTES = 10 * 1024 * 1024

@@ -1,7 +1,7 @@
 """YAML and JSON mechanism documents (``schemas/mechanism.schema.json``) → :class:`Mechanism`.
 
 The robosym body frame is the frame *after* the joint motion, and the pose of body ``i`` in its
-parent is ``T(origin)·J(q_i)`` (see :mod:`robosym.mechanism`).  Per geometry:
+parent is ``T(origin)·J(q_i)`` (see :mod:`robosym.core.mechanism`).  Per geometry:
 
 * ``dh`` (standard DH): ``T(i-1,i) = Rz(q+θ0) Tz(d) Tx(a) Rx(α) = [Tz(d) Rz(θ0)]·Rz(q)·F_i``
   with ``F_i = Tx(a_i) Rx(α_i)`` (prismatic: ``Tz(q+d0)`` in place of ``Tz(d)``; the two
@@ -33,6 +33,15 @@ from typing import Any
 
 import numpy as np
 
+from robosym.core.mechanism import (
+    Base,
+    Body,
+    Closure,
+    Lin,
+    Mechanism,
+    lin_matvec,
+    lin_rotate_tensor,
+)
 from robosym.errors import InputError
 from robosym.loaders.common import (
     ZERO_VEC,
@@ -62,7 +71,6 @@ from robosym.loaders.document_validation import (
     scan_values,
     validate_schema,
 )
-from robosym.mechanism import Base, Body, Closure, Lin, Mechanism, lin_matvec, lin_rotate_tensor
 
 # The reading and validation names stay importable from here.
 __all__ = [

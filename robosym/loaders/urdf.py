@@ -13,15 +13,15 @@ after the motion.
   it hang from that body with composed origins.  Links fixed to the root link belong to the
   base and their inertia is dropped, as Pinocchio does.
 * A ``floating`` joint from the root link makes its child the floating base
-  (:mod:`robosym.floating`, Pinocchio's free-flyer): the child link and the links fixed to it
-  are the base body; the root link and anything else fixed to it are the world, ignored as
+  (:mod:`robosym.formation.floating`, Pinocchio's free-flyer): the child link and the links fixed
+  to it are the base body; the root link and anything else fixed to it are the world, ignored as
   Pinocchio ignores them; the joint's origin rotation R_o turns gravity into
   R_oᵀ·(0, 0, −9.81), the frame the quaternion is measured in (its translation does not
   enter the dynamics).  A floating joint anywhere else, or next to a moving joint of the
   root link, is refused; ``planar`` joints are refused.
 * ``<mimic joint= multiplier= offset=>`` on a moving joint makes it follow its source joint,
-  q = multiplier·q_source + offset (defaults 1 and 0; :class:`~robosym.mechanism.Mimic`,
-  formed by :mod:`robosym.mimic`).  A chain (a mimic of a mimic) is resolved into one
+  q = multiplier·q_source + offset (defaults 1 and 0; :class:`~robosym.core.mechanism.Mimic`,
+  formed by :mod:`robosym.formation.mimic`).  A chain (a mimic of a mimic) is resolved into one
   coupling with the first independent joint, k = k₂k₁, offset = k₂o₁ + o₂; a cycle of mimics,
   an unknown source or a fixed source is refused.  A mimic tag on a fixed joint is ignored
   with a warning.
@@ -36,14 +36,14 @@ after the motion.
   limits are not part of the dynamic model and are ignored).  A joint whose subtree then
   carries no mass gets a warning that H is structurally singular.
 * A URDF with no moving joint loads; forming it with a fixed base is refused
-  (:func:`robosym.newton_euler.form_graph`: nothing to model), with a floating base it is a
-  free body.
+  (:func:`robosym.formation.newton_euler.form_graph`: nothing to model), with a floating base it is
+  a free body.
 * The inertia checks (positive semi-definite, up to round-off with a warning; triangle
   inequality) are made on each body's inertia *after* the fixed links are merged into it, the
   data Pinocchio uses; links merged into the base are not checked (their inertia is dropped).
   A negative mass is refused on any link.
 * ``<dynamics damping= friction=>`` of a moving joint: damping is the viscous friction Fv and
-  friction the Coulomb friction Fc of the joint (:mod:`robosym.friction`; the quantity F);
+  friction the Coulomb friction Fc of the joint (:mod:`robosym.formation.friction`; the quantity F);
   negative values are refused.  URDF has no armature (rotor inertia); give it in YAML.
 * URDF has no symbolic parameters; gravity is the default (0, 0, -9.81).
 * Messages name links and joints by their URDF names (an element without a name is counted
@@ -58,6 +58,7 @@ from xml.etree.ElementTree import Element
 
 import numpy as np
 
+from robosym.core.mechanism import Base, Body, Lin, Mechanism, Mimic, snap_array
 from robosym.errors import InputError
 from robosym.loaders.common import (
     MAX_LINKS,
@@ -78,7 +79,6 @@ from robosym.loaders.urdf_xml import (
     parse_xml,
     read_joint,
 )
-from robosym.mechanism import Base, Body, Lin, Mechanism, Mimic, snap_array
 
 
 def _summary(what: str, items: list[str]) -> str:

@@ -1,6 +1,6 @@
 """URDF XML → plain records: each ``<link>``'s inertial data (:class:`Inertial`) and each
 ``<joint>`` (:class:`UrdfJoint`), checked one element at a time; :mod:`robosym.loaders.urdf`
-builds the tree and the :class:`~robosym.mechanism.Mechanism` from them.
+builds the tree and the :class:`~robosym.core.mechanism.Mechanism` from them.
 
 Parsed with ``defusedxml`` (DTDs, entities and external references refused).  Messages name
 links and joints by their URDF names.
@@ -16,9 +16,9 @@ import defusedxml
 import defusedxml.ElementTree as DET
 import numpy as np
 
+from robosym.core.mechanism import snap_array
 from robosym.errors import InputError
 from robosym.loaders.common import check_finite, check_mass, rpy_matrix, unit_axis
-from robosym.mechanism import snap_array
 
 MOVING = {"revolute": "revolute", "continuous": "revolute", "prismatic": "prismatic"}
 REFUSED = {

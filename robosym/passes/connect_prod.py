@@ -10,8 +10,8 @@ addends (an analytic factor of degree e becomes e repeated factor rows):
 
 from __future__ import annotations
 
-from robosym.analytic import MAIN, AnalyticExpressions
-from robosym.graph import COMPUTED, Addend, CalculatingGraph, Variable
+from robosym.core.analytic import MAIN, AnalyticExpressions
+from robosym.core.graph import COMPUTED, Addend, CalculatingGraph, Variable
 
 
 def graph_addends(a: AnalyticExpressions, code: int) -> list[Addend]:

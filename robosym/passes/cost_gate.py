@@ -2,7 +2,7 @@
 
 Pure module.  docs/DESIGN.md section 6: expansion pays for H and hG, while for the velocity terms
 the recursive Newton–Euler graph is often cheaper.  For every quantity q (H, C, G, B, P: the
-``quantity`` of the graph's elements) the operation count (:func:`robosym.opcount.graph_cost`
+``quantity`` of the graph's elements) the operation count (:func:`robosym.core.opcount.graph_cost`
 with the elements of q as roots, multiplications + additions + function calls) of
 
 * the *recursive* form: the old calculating graph, and
@@ -23,9 +23,16 @@ from __future__ import annotations
 from collections import defaultdict
 from collections.abc import Mapping, Sequence
 
-from robosym.analytic import MAIN, AnalyticExpressions
-from robosym.graph import COMPUTED, Addend, CalculatingGraph, Element, Variable, reachable_order
-from robosym.opcount import expression_cost, graph_cost
+from robosym.core.analytic import MAIN, AnalyticExpressions
+from robosym.core.graph import (
+    COMPUTED,
+    Addend,
+    CalculatingGraph,
+    Element,
+    Variable,
+    reachable_order,
+)
+from robosym.core.opcount import expression_cost, graph_cost
 from robosym.passes.extraction_of_monomes import graph_levels
 
 EXPANDED, RECURSIVE = "expanded", "recursive"

@@ -12,7 +12,7 @@ and the coefficient matrix K_uv has rank one, K_uv = c·a_u·b_v, then
 
     E = c · (Σ a_u u) · (Σ b_v v) + R,        R = E − the |U|·|V| terms of the rectangle.
 
-The cost of a rectangle is measured with :mod:`robosym.opcount` (a term with f factors and
+The cost of a rectangle is measured with :mod:`robosym.core.opcount` (a term with f factors and
 coefficient k costs f − 1 multiplications, + 1 if |k| ≠ 1; N terms cost N − 1 additions):
 
     saved = Σ_uv cost(K_uv u v) + (|U||V| − 1)  −  cost(c · A · B)  −  cost(A)  −  cost(B)
@@ -51,16 +51,16 @@ import heapq
 import math
 from collections import defaultdict
 
-from robosym.analytic import (
+from robosym.core.analytic import (
     MAIN,
     AnalyticExpressions,
     AnalyticMonomial,
     AnalyticVariable,
     Expression,
 )
-from robosym.graph import reachable
-from robosym.opcount import OpCount, addend_cost, expression_cost
-from robosym.poly import add_term_into, snap_unit
+from robosym.core.graph import reachable
+from robosym.core.opcount import OpCount, addend_cost, expression_cost
+from robosym.core.poly import add_term_into, snap_unit
 
 
 def _key(x: float) -> str:

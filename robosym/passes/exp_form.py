@@ -24,7 +24,7 @@ term vanishes (docs/DESIGN.md §7; the pairwise rule |a+b| <= 1e-12·max(|a|,|b|
 two contributions).  Sums within 1e-12 of ±1 become ±1 exactly.
 
 Internally a monomial is a sorted tuple of analytic codes, repeated once per degree; it is
-turned into the ``(code, degree)`` pairs of :mod:`robosym.analytic` at the end.
+turned into the ``(code, degree)`` pairs of :mod:`robosym.core.analytic` at the end.
 """
 
 from __future__ import annotations
@@ -32,9 +32,15 @@ from __future__ import annotations
 from collections.abc import Hashable, Mapping
 from typing import Any, TypeVar
 
-from robosym.analytic import ELEMENTARY, MAIN, AnalyticExpressions, AnalyticVariable, Expression
-from robosym.graph import COMPUTED, CONSTANT, CalculatingGraph, topological_order
-from robosym.quantities import element_name
+from robosym.core.analytic import (
+    ELEMENTARY,
+    MAIN,
+    AnalyticExpressions,
+    AnalyticVariable,
+    Expression,
+)
+from robosym.core.graph import COMPUTED, CONSTANT, CalculatingGraph, topological_order
+from robosym.core.quantities import element_name
 
 CANCEL_TOLERANCE = 1e-12
 DEFAULT_BUDGET = 2000
@@ -154,7 +160,7 @@ def to_expression(p: Mapping[Flat, float]) -> Expression:
 
 def element_names(g: CalculatingGraph) -> dict[int, str]:
     """Readable 1-based name of the first Element of each graph code: 'H[1,2]', 'C[1][2][3]'
-    (:func:`robosym.quantities.element_name`)."""
+    (:func:`robosym.core.quantities.element_name`)."""
     names: dict[int, str] = {}
     for e in g.elements:
         if e.code in names:
@@ -165,8 +171,8 @@ def element_names(g: CalculatingGraph) -> dict[int, str]:
 
 class Expander:
     """exp_form over one graph, for several sets of roots (the checkpointed batches of
-    :class:`robosym.expand_batches.ExpandInBatches`): the developments are memoised across calls, so
-    a sub-expression shared by roots of different batches is developed once.
+    :class:`robosym.app.expand_batches.ExpandInBatches`): the developments are memoised across
+    calls, so a sub-expression shared by roots of different batches is developed once.
 
     The memo holds polynomials over *graph* codes (an elementary variable is named by its
     graph code); each call maps them to the analytic codes of its own result, created in

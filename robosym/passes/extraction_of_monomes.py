@@ -27,8 +27,8 @@ from __future__ import annotations
 import math
 from collections import defaultdict
 
-from robosym.analytic import MAIN, AnalyticExpressions
-from robosym.graph import COMPUTED, Addend, CalculatingGraph, Variable, levels_of
+from robosym.core.analytic import MAIN, AnalyticExpressions
+from robosym.core.graph import COMPUTED, Addend, CalculatingGraph, Variable, levels_of
 
 Pair = tuple[int, int]
 
@@ -105,7 +105,7 @@ def extract_pairs(
 
 
 def graph_levels(addends: list[Addend], known: dict[int, int]) -> dict[int, int]:
-    """Levels of the left-hand sides of ``addends`` (:func:`robosym.graph.levels_of`)."""
+    """Levels of the left-hand sides of ``addends`` (:func:`robosym.core.graph.levels_of`)."""
     deps: dict[int, set[int]] = defaultdict(set)
     for ad in addends:
         deps[ad.code].update(ad.factors)

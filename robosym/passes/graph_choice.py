@@ -12,7 +12,7 @@ Element names are written 1-based as people write them:
     H[i,j]  (H[j,i] is the same element)      C[i][j][k] or C[i,j,k]  (C[i][k][j] is the same)
     G[i] (also hG[i])     B[i,l]     P[i]     Cm[i,j]     T:<link>[r,c]     J:<link>[r,j]
 
-(the table of quantities is :mod:`robosym.quantities`; ``<link>`` may be the body's 1-based
+(the table of quantities is :mod:`robosym.core.quantities`; ``<link>`` may be the body's 1-based
 number).
 An element that is identically zero has no graph variable and marks nothing.
 """
@@ -22,9 +22,9 @@ from __future__ import annotations
 import re
 from collections.abc import Iterable, Mapping
 
-from robosym import quantities as Q
+from robosym.core import quantities as Q
+from robosym.core.graph import CalculatingGraph, reachable
 from robosym.errors import InputError
-from robosym.graph import CalculatingGraph, reachable
 
 ARITY = {kind: s.ndim for kind, s in Q.SPECS.items()}
 
@@ -41,7 +41,7 @@ def parse_element(name: str, n: int, frames: Mapping[str, int] | None = None
                   ) -> tuple[str, int, int, int]:
     """'H[2,1]' -> ('H', 0, 1, 0): quantity and canonical 0-based (i, j, k) of an Element.
 
-    ``frames`` (link name -> 0-based body index, :func:`robosym.quantities.frames_of`) is
+    ``frames`` (link name -> 0-based body index, :func:`robosym.core.quantities.frames_of`) is
     needed for T:<link>[r,c] and J:<link>[r,j]; their k is the body index.  Raises
     InputError for an unknown quantity, a wrong number of indices or an index out of
     range (1..n; the closure index of B only has to be >= 1; T: 1..3, 1..4; J: 1..6, 1..n).

@@ -19,8 +19,13 @@ The zero expression is identical to every other zero expression (factor 1).
 
 from __future__ import annotations
 
-from robosym.analytic import AnalyticExpressions, AnalyticMonomial, AnalyticVariable, Expression
-from robosym.opcount import expression_cost
+from robosym.core.analytic import (
+    AnalyticExpressions,
+    AnalyticMonomial,
+    AnalyticVariable,
+    Expression,
+)
+from robosym.core.opcount import expression_cost
 
 TOLERANCE = 1e-12
 HASH_DIGITS = 10

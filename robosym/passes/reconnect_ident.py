@@ -14,8 +14,8 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from robosym.analytic import AnalyticExpressions
-from robosym.graph import Addend
+from robosym.core.analytic import AnalyticExpressions
+from robosym.core.graph import Addend
 
 
 def reconnect(a: AnalyticExpressions,

@@ -32,7 +32,7 @@ Finally every variable no Element needs is dropped and levels are recomputed
 
 from __future__ import annotations
 
-from robosym.graph import (
+from robosym.core.graph import (
     COMPUTED,
     CONSTANT,
     Addend,
@@ -42,7 +42,7 @@ from robosym.graph import (
     reachable,
     topological_order,
 )
-from robosym.poly import CANCEL_TOLERANCE, snap_unit
+from robosym.core.poly import CANCEL_TOLERANCE, snap_unit
 
 Factors = tuple[int, ...]
 Terms = dict[Factors, float]

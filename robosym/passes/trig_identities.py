@@ -15,8 +15,8 @@ from bisect import bisect_left
 from dataclasses import dataclass
 from typing import Literal
 
-from robosym.analytic import AnalyticMonomial, Expression
-from robosym.opcount import addend_cost, expression_cost
+from robosym.core.analytic import AnalyticMonomial, Expression
+from robosym.core.opcount import addend_cost, expression_cost
 from robosym.passes.exp_form import CANCEL_TOLERANCE, Accumulator, _finish
 
 # A small polynomial in (S, C) of one group: {(sin degree, cos degree): coefficient}.

@@ -12,7 +12,7 @@ variables: S_i = sin qᵢ and C_i = cos qᵢ of the graph's type-2 variables (``
    groups never share a monomial, so each is rewritten on its own into the cheapest of
    (a) p_r as it is, (b) every C_U^(2m+e) → C_U^e (1 − S_U²)^m, (c) the same with S and C
    swapped, (d) pairs k·C_U²·Y + k·S_U²·Y → k·Y only — cheapest by the operation count
-   (robosym.opcount), then fewer terms.  This is at least as fine as a choice per
+   (robosym.core.opcount), then fewer terms.  This is at least as fine as a choice per
    expression and never raises the count.  Terms are re-collected with the cancellation
    rule against the largest contribution (|Σ| <= 1e-12·max|k|: a round-off residue never
    survives as a term).  Repeated over all angles until nothing changes.
@@ -49,15 +49,15 @@ from __future__ import annotations
 from collections.abc import Callable, Collection, Mapping
 from typing import cast
 
-from robosym.analytic import (
+from robosym.core.analytic import (
     ELEMENTARY,
     AnalyticExpressions,
     AnalyticMonomial,
     AnalyticVariable,
     Expression,
 )
-from robosym.graph import COMPUTED, Addend, CalculatingGraph, Variable
-from robosym.opcount import addend_cost
+from robosym.core.graph import COMPUTED, Addend, CalculatingGraph, Variable
+from robosym.core.opcount import addend_cost
 from robosym.passes.trig_identities import (
     MAX_ROUNDS,
     SUM_ANGLE_DEFINITION_COST,

@@ -13,7 +13,7 @@ The inputs are S1 = sin q1, C1 = cos q1, qᵢ of a prismatic joint, q̇ᵢ
 (``qd1``), q̈ᵢ (``qdd1``), σₗ (``sigma1``) and the parameters.
 
 Every expression is printed as the graph stores it, Y = Σ kᵢ · Π xⱼ, so that the printed
-operators are exactly the operation count of :func:`robosym.opcount.graph_cost` (docs/DESIGN.md
+operators are exactly the operation count of :func:`robosym.core.opcount.graph_cost` (docs/DESIGN.md
 section 5): one ``*`` per factor beyond the first, one more for a coefficient |k| ≠ 1, one
 ``+``/``-`` per addend beyond the first (a leading unary minus is free), one ``sin``/``cos``
 call per sin/cos input used.  The code between the ``begin computation`` and ``end
@@ -31,9 +31,9 @@ from collections.abc import Sequence
 
 from sqlalchemy.orm import Session
 
-from robosym import store
+from robosym.core.graph import CalculatingGraph
+from robosym.db import store
 from robosym.errors import InputError
-from robosym.graph import CalculatingGraph
 from robosym.printing.base import Printer, PrintHeader, _mirrors
 from robosym.printing.languages import (
     CppPrinter,

@@ -10,11 +10,8 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
-from robosym import forward_dynamics as fdyn
-from robosym import quantities as qty
-from robosym import store
-from robosym.errors import DatabaseError, InputError
-from robosym.graph import (
+from robosym.core import quantities as qty
+from robosym.core.graph import (
     COMPUTED,
     CONSTANT,
     PARAMETER,
@@ -23,7 +20,10 @@ from robosym.graph import (
     compute_levels,
     reachable,
 )
-from robosym.opcount import OpCount, graph_cost
+from robosym.core.opcount import OpCount, graph_cost
+from robosym.db import store
+from robosym.errors import DatabaseError, InputError
+from robosym.formation import forward_dynamics as fdyn
 from robosym.passes.graph_choice import parse_element
 from robosym.printing.names import (
     _INTERNAL,
@@ -78,8 +78,8 @@ class PrintHeader:
 
     @classmethod
     def from_mechanism(cls, mech: Any) -> PrintHeader:
-        """The header of a :class:`robosym.mechanism.Mechanism` formed in memory (its
-        coordinates: the joints less the mimic joints, :mod:`robosym.mimic`)."""
+        """The header of a :class:`robosym.core.mechanism.Mechanism` formed in memory (its
+        coordinates: the joints less the mimic joints, :mod:`robosym.formation.mimic`)."""
         return cls(mech.name, list(mech.coordinate_names), list(mech.coordinate_kinds),
                    mech.n_coordinates, mech.n_constraints, {}, mech.nq)
 
@@ -240,7 +240,7 @@ class Printer:
         self.per_code = per_code
         self.names: dict[int, str] = {}
         t = 0
-        mimic = 0  # mimic inputs SM1 = sin(k*q[i]), CM1 = cos(k*q[i]) (robosym.mimic)
+        mimic = 0  # mimic inputs SM1 = sin(k*q[i]), CM1 = cos(k*q[i]) (robosym.formation.mimic)
         for c in self.order:
             v = self.by_code[c]
             if v.type == PARAMETER:
@@ -336,7 +336,7 @@ class Printer:
 
     def fd_statements(self) -> list[Statement]:
         """The LTDL factorization H = LᵀDL in place and the solve of FD := H⁻¹ FD
-        (:func:`robosym.forward_dynamics.ltdl_program`)."""
+        (:func:`robosym.formation.forward_dynamics.ltdl_program`)."""
         return [Statement("temp" if kind == "temp" else "element", t, e)
                 for kind, t, e in fdyn.render(self.fd_ops, self.fd_ref)]
 

@@ -7,8 +7,8 @@ from __future__ import annotations
 import re
 from typing import ClassVar
 
-from robosym import quantities as qty
-from robosym.graph import (
+from robosym.core import quantities as qty
+from robosym.core.graph import (
     COMPUTED,
     CONSTANT,
     PARAMETER,

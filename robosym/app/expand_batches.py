@@ -1,0 +1,150 @@
+"""exp_form's database half: the expansion written in checkpointed batches of top variables
+(:class:`ExpandInBatches`), for the step registry (:data:`robosym.app.steps.STEPS`).  The pure
+method is :mod:`robosym.passes.exp_form`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+from sqlalchemy import delete, func, insert, select
+from sqlalchemy.orm import Session
+
+from robosym.app.step_context import (
+    SHADOW_KEY,
+    StepOutcome,
+    load_checkpoint,
+    marked_roots,
+    save_checkpoint,
+)
+from robosym.core import phases as ph
+from robosym.core import quantities as qty
+from robosym.core.analytic import MAIN, AnalyticExpressions
+from robosym.core.graph import COMPUTED, Addend, CalculatingGraph, Variable
+from robosym.core.opcount import OpCount, model_cost
+from robosym.db import schema as t
+from robosym.db import store
+from robosym.db.edits import GraphEdit, apply_edit
+from robosym.db.expression_cache import in_stored_order
+from robosym.db.store import ModelInfo
+
+
+class ExpandInBatches:
+    """exp_form, written in checkpointed batches of top variables.
+
+    Each batch of roots (in increasing code) is expanded and its expressions are written in
+    their own committed transaction, together with the checkpoint (how many batches are
+    done); the analytic expressions stay in phase 0 ("no expressions") until the last
+    transaction, which adds the shadows, moves the phase and writes the pass log.  A run that
+    is killed is resumed by running `robosym expand` (or `reduce`) again: finished batches
+    are kept, and since batches are fixed by the roots alone, the result is the same as an
+    uninterrupted run.  Elementary variables are shared between batches by graph code, and
+    so are the developments (one :class:`~robosym.passes.exp_form.Expander` per run).
+    """
+
+    KEY = "exp_form"
+    BATCH_ROOTS = 16
+
+    def start(self, s: Session, info: ModelInfo, options: Mapping[str, Any],
+              before: OpCount, rows_before: int) -> dict[str, Any]:
+        from robosym.passes.exp_form import DEFAULT_BUDGET
+
+        g = store.load_graph(s, info.graph_id)
+        roots = marked_roots(s, info.graph_id)
+        # P_i = Σ H_ij q̈_j + ... (or its recursive form) and Cm_ij = Σ_k C_ijk q̇_k stay over
+        # the other top variables rather than being expanded through them.
+        p_codes = {e.code for e in g.elements if not qty.spec(e.quantity).expand}
+        others = roots - p_codes
+        expand_roots = sorted(others if others else roots)
+        cp = load_checkpoint(s, info.graph_id, self.KEY)
+        if cp is None:
+            eid = store.insert_id(s, insert(t.AnalyticExpressions).values(
+                graph_id=info.graph_id, phase=ph.NO_EXPRESSIONS))
+            cp = {"expressions_id": int(eid), "done": 0,
+                  "budget": int(options.get("budget") or DEFAULT_BUDGET),
+                  "before": before.as_dict(), "rows_before": rows_before}
+            save_checkpoint(s, info.graph_id, self.KEY, cp)
+        batches = [expand_roots[i:i + self.BATCH_ROOTS]
+                   for i in range(0, len(expand_roots), self.BATCH_ROOTS)]
+        # Started from the first batch, the run holds every batch it writes in memory too
+        # (``built``), so neither a batch nor finish has to read the earlier ones back.
+        # ``top`` (the largest analytic code stored) and ``existing`` ({graph code: code} of
+        # the stored elementary variables) are kept up to date by each batch; a resumed run
+        # reads them once here.
+        built = AnalyticExpressions() if cp["done"] == 0 else None
+        top, existing = 0, {}
+        if built is None:
+            av = t.AnalyticVariable.__table__
+            eid = cp["expressions_id"]
+            existing = {
+                r.graph_code: r.code
+                for r in s.execute(select(av.c.code, av.c.graph_code).where(
+                    av.c.expressions_id == eid, av.c.kind != MAIN))
+                if r.graph_code is not None
+            }
+            top = int(s.execute(select(func.max(av.c.code)).where(
+                av.c.expressions_id == eid)).scalar() or 0)
+        return {"g": g, "roots": expand_roots, "batches": batches, "cp": cp, "built": built,
+                "top": top, "existing": existing}
+
+    def remaining(self, ctx: dict[str, Any]) -> range:
+        return range(ctx["cp"]["done"], len(ctx["batches"]))
+
+    def step(self, s: Session, info: ModelInfo, ctx: dict[str, Any], b: int) -> None:
+        from robosym.passes.exp_form import Expander
+
+        cp = ctx["cp"]
+        eid = cp["expressions_id"]
+        # One Expander for all the batches of this run: developments shared between batches
+        # are computed once (the result is that of a fresh expansion of each batch).
+        if "expander" not in ctx:
+            ctx["expander"] = Expander(ctx["g"], cp["budget"])
+        existing: dict[int, int] = ctx["existing"]
+        # The batch's main variables take the codes after the stored ones; its elementary
+        # variables stored by an earlier batch keep their codes (shared by graph code).
+        fresh = ctx["expander"].expand(set(ctx["batches"][b]), first=ctx["top"] + 1,
+                                       known=existing)
+        store.write_expressions(s, eid, fresh)
+        ctx["top"] = max(fresh.variables, default=ctx["top"])
+        existing.update((v.graph_code, c) for c, v in fresh.variables.items()
+                        if v.kind != MAIN and v.graph_code is not None)
+        built: AnalyticExpressions | None = ctx["built"]
+        if built is not None:
+            built.variables.update(fresh.variables)
+            built.expressions.update(fresh.expressions)
+        cp["done"] = b + 1
+        save_checkpoint(s, info.graph_id, self.KEY, cp)
+
+    def finish(self, s: Session, info: ModelInfo, ctx: dict[str, Any]) -> StepOutcome:
+        g: CalculatingGraph = ctx["g"]
+        cp = ctx["cp"]
+        # Shadows: the recursive form of every root, for the cost gate of extraction.
+        top = max(v.code for v in g.variables)
+        shadows: dict[str, int] = {}
+        new_vars, new_adds = [], {}
+        names = {v.code: v.name for v in g.variables}
+        by_lhs: dict[int, list[Addend]] = {}
+        for ad in g.addends:
+            by_lhs.setdefault(ad.code, []).append(ad)
+        for r in ctx["roots"]:
+            top += 1
+            shadows[str(r)] = top
+            new_vars.append(Variable(top, f"{names[r]}~recursive", COMPUTED))
+            new_adds[top] = [Addend(top, ad.value, ad.factors) for ad in by_lhs.get(r, [])]
+        apply_edit(s, info, g, GraphEdit(new_variables=new_vars, rewritten=new_adds))
+        save_checkpoint(s, info.graph_id, SHADOW_KEY, shadows)
+        s.execute(delete(t.PassCheckpoint).where(t.PassCheckpoint.graph_id == info.graph_id,
+                                                 t.PassCheckpoint.pass_name == self.KEY))
+        built = ctx.get("built")
+        stored = None if built is None else in_stored_order(built)
+        a = stored if stored is not None else ctx["cache"].load(s, cp["expressions_id"])
+        by = g.by_code()
+        opaque = sum(1 for v in a.variables.values()
+                     if v.kind != MAIN and v.graph_code is not None
+                     and by[v.graph_code].type == COMPUTED)
+        terms = sum(len(e) for e in a.expressions.values())
+        return StepOutcome(
+            f"{len(a.expressions)} expressions, {terms} addends, {opaque} opaque elementary "
+            f"variables (budget {cp['budget']}), {len(ctx['batches'])} batches",
+            model_cost(g, a), stored=a)

@@ -1,0 +1,287 @@
+"""The model's quantities, declared once: names, shapes, storage rules, how people write them.
+
+Pure module.  Every quantity of a model is a set of :class:`~robosym.core.graph.Element` rows
+``(quantity, i, j, k, code)`` (0-based).  This table says, per *kind* of quantity, its shape
+as a function of n (joints) and k (closure constraints), which stored element stands for
+which full-array positions (the symmetric storage rule), and how a person reads an element
+(1-based).  :mod:`robosym.evaluation.evaluate`, :mod:`robosym.printing`,
+:mod:`robosym.passes.graph_choice` and :class:`robosym.app.model.Model` read it.
+
+=========  ============  ==========================================  =====================
+kind       shape         stored                                      read as (1-based)
+=========  ============  ==========================================  =====================
+H          n × n         i <= j;  H[j,i] = H[i,j]                    H[i,j]
+C          n × n × n     j <= k;  C[i][k][j] = C[i][j][k]            C[i][j][k], C[i,j,k]
+G          n             every i (hG = G)                            G[i], hG[i]
+B          n × k         every (i, l)                                B[i,l]
+P          n             every i                                     P[i]
+Cm         n × n         every (i, j): Cmᵢⱼ = Σₖ Cᵢⱼₖ q̇ₖ              Cm[i,j]   (on request)
+T:<link>   3 × 4         (r, c, b): [R₀ᵦ | p₀ᵦ], b the body index     T:<link>[r,c]
+J:<link>   6 × n         (r, j, b): rows v (1–3) then ω (4–6)         J:<link>[r,j]
+F          n             every i: Fv q̇ + Fc sign(q̇) + Fo              F[i]  (friction)
+Y          n × 14n       every (i, c): ∂Pᵢ/∂π_c                      Y[i,c]  (identification)
+Yb         n × b         (i, a, b): the base regressor, b its width  Yb[i,a]  (robosym base)
+FD         n             (i, 0, λᵢ+1): b = τ − q̇ᵀCq̇ − hG; q̈ = H⁻¹b    FD[i]     (on request)
+FDsigma    k             no elements: σ of the constrained solve      FDsigma[l]
+gamma      k             every l: γ = (d/dt Bᵀ) q̇                     gamma[l]  (closed, FD)
+=========  ============  ==========================================  =====================
+
+Cm is Pinocchio's ``computeCoriolisMatrix``, formed by :mod:`robosym.formation.coriolis_form`; with
+a fixed base it equals Σₖ Cᵢⱼₖ q̇ₖ (with a floating base C's base rows are no Christoffel
+symbols, and only Cm v = vᵀCv holds).
+
+π is the standard parameter vector of :mod:`robosym.formation.regressor` (14 per joint), b the
+number of base parameters (:mod:`robosym.formation.base_parameters`).  Yb's elements carry b in
+``k`` (it is not an array index), as the frames' carry their body: its shape is known from
+its elements.
+
+Frame quantities.  ``T:<link>`` is the pose of body (link) ``<link>`` in the base frame,
+``[R | p]`` with R = ⁰R_b and p the body-frame origin in base axes; ``J:<link>`` is its
+Jacobian in Pinocchio's LOCAL_WORLD_ALIGNED convention: [v; ω] = J q̇ with v the velocity of
+the body-frame origin and ω the angular velocity, both in base axes.  ``<link>`` is the body's
+name as the mechanism names it; ``T:3`` / ``J:3`` (the 1-based body number) are aliases.
+Their elements carry the 0-based body index in ``k`` (it is not an array index), so the
+elements of one frame can be found without knowing its name.
+
+Forward dynamics.  ``FD`` is kept in factored form: its graph elements hold the right-hand side
+b = τ − q̇ᵀCq̇ − hG (τ an input), and its value q̈ = H⁻¹b is the sparse LTDL solve that
+evaluation and the printers apply after the graph (:mod:`robosym.formation.forward_dynamics`); the
+element's ``k`` is λᵢ + 1, the 1-based parent coordinate of joint i (0: the base).  For a
+closed chain the solve is the constrained one, [H B; Bᵀ 0][q̈; σ] = [b; −γ], with γ formed
+(``gamma``) and σ (``FDsigma``) an output of the solve only.
+
+Empty (structurally zero) elements are never stored.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass
+
+from robosym.errors import InputError
+
+
+@dataclass(frozen=True)
+class QuantitySpec:
+    """One kind of quantity.
+
+    ``shape(n, k, w)``: the full array's shape (w: the number its elements carry, Yb's
+    width); ``symmetric``: the pair of array axes whose swap gives the same element ("ij"
+    for H, "jk" for C, "" else); ``reads``: how a person writes an element; ``what``: one
+    line for people; ``default``: printed when no quantity is chosen; ``expand``: exp_form
+    develops it (False: it stays a combination of the other elements, as P does);
+    ``per_frame``: named ``KIND:<link>``; ``carries``: the k of its elements is a number
+    carried along (frames: the body; Yb: its width), not an array index."""
+
+    kind: str
+    shape: Callable[[int, int, int], tuple[int, ...]]
+    symmetric: str
+    reads: str
+    what: str
+    default: bool = True
+    expand: bool = True
+    per_frame: bool = False
+    carries: bool = False  # ``k`` of its elements is a number carried along, not an index
+
+    @property
+    def ndim(self) -> int:
+        return len(self.shape(1, 1, 1))
+
+
+SPECS: dict[str, QuantitySpec] = {s.kind: s for s in (
+    QuantitySpec("H", lambda n, k, w: (n, n), "ij", "H[i,j]", "inertia matrix"),
+    QuantitySpec("C", lambda n, k, w: (n, n, n), "jk", "C[i][j][k]",
+                 "Coriolis/centrifugal tensor (Christoffel symbols)"),
+    QuantitySpec("G", lambda n, k, w: (n,), "", "G[i]", "gravity vector hG"),
+    QuantitySpec("B", lambda n, k, w: (n, k), "", "B[i,l]", "chain closure matrix"),
+    QuantitySpec("P", lambda n, k, w: (n,), "", "P[i]", "joint torques/forces", expand=False),
+    QuantitySpec("Cm", lambda n, k, w: (n, n), "", "Cm[i,j]",
+                 "Coriolis matrix Cm = sum_k C[:, :, k] qd_k", expand=False),
+    QuantitySpec("T", lambda n, k, w: (3, 4), "", "T:<link>[r,c]",
+                 "pose [R | p] of the link in the base frame", per_frame=True, carries=True),
+    QuantitySpec("J", lambda n, k, w: (6, n), "", "J:<link>[r,j]",
+                 "Jacobian [v; w] of the link, LOCAL_WORLD_ALIGNED", per_frame=True,
+                 carries=True),
+    QuantitySpec("F", lambda n, k, w: (n,), "", "F[i]",
+                 "joint friction torques Fv qd + Fc sign(qd) + Fo"),
+    QuantitySpec("Y", lambda n, k, w: (n, 14 * n), "", "Y[i,c]",
+                 "regressor: P = Y pi (standard parameters)", default=False),
+    QuantitySpec("Yb", lambda n, k, w: (n, w), "", "Yb[i,a]",
+                 "base regressor: P = Yb beta (base parameters)", default=False,
+                 carries=True),
+    QuantitySpec("FD", lambda n, k, w: (n,), "", "FD[i]",
+                 "forward dynamics qdd = H^-1 (tau - qd'C qd - hG - F)", default=False,
+                 expand=False),
+    QuantitySpec("FDsigma", lambda n, k, w: (k,), "", "FDsigma[l]",
+                 "closure reactions sigma of the constrained forward dynamics", default=False,
+                 expand=False),
+    QuantitySpec("gamma", lambda n, k, w: (k,), "", "gamma[l]",
+                 "closure bias acceleration gamma = (d/dt B') qd", default=False,
+                 expand=False),
+)}
+
+BASE: tuple[str, ...] = ("H", "C", "G", "B", "P")  # the dynamic model (graph.QUANTITIES)
+ORDER: tuple[str, ...] = ("H", "C", "G", "B", "P", "Cm", "F", "FD", "FDsigma", "gamma", "Y", "Yb",
+                          "T", "J")
+
+
+def kind_of(name: str) -> str:
+    """'T:link3' -> 'T'; 'H' -> 'H'."""
+    return name.split(":", 1)[0] if ":" in name else name
+
+
+def link_of(name: str) -> str | None:
+    """'T:link3' -> 'link3'; None for a quantity that is no frame's."""
+    return name.split(":", 1)[1] if ":" in name else None
+
+
+def spec(name: str) -> QuantitySpec:
+    """The spec of a quantity name (InputError for an unknown one)."""
+    s = SPECS.get(kind_of(name))
+    if s is None or (s.per_frame != (":" in name)):
+        raise InputError(f"unknown quantity {name!r}")
+    return s
+
+
+def is_quantity(name: str) -> bool:
+    try:
+        spec(name)
+    except InputError:
+        return False
+    return True
+
+
+def frame_names(link: str) -> tuple[str, str]:
+    """The two quantities of one frame: ('T:<link>', 'J:<link>')."""
+    return f"T:{link}", f"J:{link}"
+
+
+def order_key(name: str) -> tuple[int, str]:
+    """Sort key: the order of ORDER (H, C, G, B, P, Cm, F, FD, …), the frames in name order."""
+    return ORDER.index(kind_of(name)), link_of(name) or ""
+
+
+def shape(name: str, n: int, k: int, carried: int = 0) -> tuple[int, ...]:
+    """The full array's shape (``carried``: the number the elements carry, Yb's width)."""
+    return spec(name).shape(n, k, carried)
+
+
+def carried(elements: Iterable[tuple[str, int]]) -> dict[str, int]:
+    """{quantity: the number its elements carry in k} over (quantity, k) pairs, for the
+    quantities that carry one (frames: the body; Yb: its width)."""
+    out: dict[str, int] = {}
+    for q, k in elements:
+        if is_quantity(q) and spec(q).carries:
+            out.setdefault(q, k)
+    return out
+
+
+def size(name: str, n: int, k: int, carried: int = 0) -> int:
+    out = 1
+    for d in shape(name, n, k, carried):
+        out *= d
+    return out
+
+
+def index(name: str, i: int, j: int, k: int) -> tuple[int, ...]:
+    """The array index of element position (i, j, k) (frames: (i, j); k is the body)."""
+    return (i, j, k)[:spec(name).ndim]
+
+
+def mirrors(name: str, i: int, j: int, k: int) -> list[tuple[int, int, int]]:
+    """Every position (i, j, k) the stored element stands for (H: (i,j), (j,i); C:
+    (i,j,k), (i,k,j); else itself)."""
+    sym = spec(name).symmetric
+    if sym == "ij":
+        return sorted({(i, j, 0), (j, i, 0)})
+    if sym == "jk":
+        return sorted({(i, j, k), (i, k, j)})
+    return [(i, j, k)]
+
+
+def canonical(name: str, i: int, j: int, k: int) -> tuple[int, int, int]:
+    """The stored position of (i, j, k): H with i <= j, C with j <= k."""
+    sym = spec(name).symmetric
+    if sym == "ij" and i > j:
+        i, j = j, i
+    if sym == "jk" and j > k:
+        j, k = k, j
+    return i, j, k
+
+
+def positions(name: str, n: int, k: int, body: int = 0) -> list[tuple[int, int, int]]:
+    """Every full-array position of the quantity as (i, j, k) (frames: k = ``body``; Yb:
+    k = ``body`` = its width)."""
+    shp = shape(name, n, k, body)
+    out: list[tuple[int, int, int]] = [()]  # type: ignore[list-item]
+    for d in shp:
+        out = [(*p, x) for p in out for x in range(d)]  # type: ignore[misc]
+    fill = (body,) if spec(name).carries else (0, 0, 0)
+    return [(*p, *fill)[:3] for p in out]
+
+
+def flat(name: str, i: int, j: int, k: int, n: int, nk: int) -> int:
+    """Row-major offset of position (i, j, k) in the quantity's array."""
+    idx = index(name, i, j, k)
+    shp = shape(name, n, nk, k)
+    off = 0
+    for x, d in zip(idx, shp, strict=True):
+        off = off * d + x
+    return off
+
+
+def expected_count(name: str, n: int, k: int, carried: int = 0) -> int:
+    """Number of distinct elements (stored ones plus structurally zero ones)."""
+    sym = spec(name).symmetric
+    if sym == "ij":
+        return n * (n + 1) // 2
+    if sym == "jk":
+        return n * n * (n + 1) // 2
+    return size(name, n, k, carried)
+
+
+def element_name(name: str, i: int, j: int, k: int) -> str:
+    """1-based name as people write it: H[1,2], C[1][2][3], G[1], Cm[1,2], T:link3[1,4]."""
+    s = spec(name)
+    if s.kind == "C":
+        return f"C[{i + 1}][{j + 1}][{k + 1}]"
+    idx = index(name, i, j, k)
+    return f"{name}[{','.join(str(x + 1) for x in idx)}]"
+
+
+def frames_of(names_and_bodies: Iterable[tuple[str, int]]) -> dict[str, int]:
+    """{link name: 0-based body index} of the frame quantities among (quantity, k) pairs
+    (the elements' quantity and k)."""
+    out: dict[str, int] = {}
+    for q, body in names_and_bodies:
+        link = link_of(q)
+        if link is not None:
+            out.setdefault(link, body)
+    return out
+
+
+def resolve(text: str, frames: Mapping[str, int]) -> str:
+    """The quantity a person named: 'h' -> 'H', 'cm' -> 'Cm', 'J:link3' or 'J:3' (the
+    1-based body number) -> 'J:link3' (``frames``: link name -> 0-based body index of the
+    model's frames).  InputError for anything else."""
+    t = str(text).strip()
+    if ":" not in t:
+        for kind in ORDER:
+            if not SPECS[kind].per_frame and t.upper() == kind.upper():
+                return kind
+        if t == "hG":
+            return "G"
+        raise InputError(f"unknown quantity {t!r}")
+    kind, link = t.split(":", 1)
+    kind = kind.strip().upper()
+    link = link.strip()
+    if kind not in SPECS or not SPECS[kind].per_frame:
+        raise InputError(f"unknown quantity {t!r}")
+    if link in frames:
+        return f"{kind}:{link}"
+    if link.isdigit():
+        for name, body in frames.items():
+            if body == int(link) - 1:
+                return f"{kind}:{name}"
+    have = ", ".join(sorted(frames)) or "none (form with --frame LINK)"
+    raise InputError(f"the model has no frame {link!r}; its frames are: {have}")

@@ -1,0 +1,435 @@
+"""num_values: numerical values of the model from the calculating graph.
+
+Two paths, one result:
+
+* :func:`num_values` navigates the database bottom-up as the paper does: the type-2 inputs
+  of the state are written into ``graph_variable.value``, then for each level one query reads
+  the addends of that level's variables with their factors' values, and one bulk UPDATE
+  writes the level's values.  One state at a time.  Type-1 parameters (given by ``params``
+  or nominal) are used from memory: their stored value is the nominal and is never changed.
+* :class:`Plan` is compiled once from the level-ordered rows into NumPy index arrays and
+  evaluates N states at once (no query per state): for each level and each number of factors
+  f, ``value[lhs] += k · x[f₁] ··· x[f_f]`` as array operations over (addends, states).
+
+Both return a dict of arrays with leading batch shape (N,):
+"H" (N, n, n) full symmetric, "C" (N, n, n, n) with C[i][j][k] = C[i][k][j], "G" (N, n),
+"B" (N, n, k) for closed chains, "P" (N, n) when q̇ and q̈ are given (σ defaults to 0),
+"Cm" (N, n, n) when q̇ is given, "T:<link>" (N, 3, 4) and "J:<link>" (N, 6, n) when formed
+(:mod:`robosym.core.quantities`), "F" (N, n) when formed and q̇ is given, "Y" (N, n, 14n) and
+"Yb" (N, n, b) when formed and q̇, q̈ are given, "FD" (N, n) = q̈ when τ is given and the
+forward dynamics was formed (with "FDsigma" (N, k) for a closed chain).  The input sign(q̇ᵢ)
+of the Coulomb friction (kind "sgn") is NumPy's sign: sign(0) = 0.
+Units: SI (rad, m, N·m, N).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Iterator, Mapping, Sequence
+from typing import Any, cast
+
+import numpy as np
+from sqlalchemy import Table, bindparam, select, update
+from sqlalchemy.orm import Session
+
+from robosym.app import steps
+from robosym.core import quantities
+from robosym.core.graph import COMPUTED, CONSTANT, PARAMETER, CalculatingGraph, Element, reachable
+from robosym.db import schema as t
+from robosym.db.database import OpenSession
+from robosym.db.store import ModelInfo, load_elements, load_graph, require_model
+from robosym.errors import InputError
+from robosym.evaluation.states import (
+    State,
+    chunks,
+    input_values,
+    make_state,
+    model_state,
+    parameter_values,
+    resolve_parameters,
+)
+from robosym.formation.forward_dynamics import forward_dynamics
+
+# What eval gives beside the stored quantities: V = q̇ᵀCq̇ (the velocity torques, given q̇),
+# and Cm (given q̇) from C when the model has no Cm elements.
+DERIVED = ("V",)
+
+
+def needed_quantities(want: Iterable[str] | None, stored: Iterable[str]) -> set[str] | None:
+    """The stored quantities to evaluate for the outputs ``want`` (None: all): V and a Cm
+    that is not stored come from C (V from a stored Cm when C is not wanted)."""
+    if want is None:
+        return None
+    want, stored = set(want), set(stored)
+    need = want - set(DERIVED)
+    if "Cm" in want and "Cm" not in stored:
+        need = (need - {"Cm"}) | {"C"}
+    if "V" in want and not need & {"C", "Cm"}:
+        need.add("Cm" if "Cm" in stored else "C")
+    return need
+
+
+def select_outputs(texts: Iterable[str], elements: Iterable[Element], n_constraints: int,
+                   st: State, floating: bool = False) -> list[str] | None:
+    """The outputs a person asked eval for (``--quantity``: H, C, G, B, P, V, Cm, T:<link>,
+    J:<link>, names as :func:`robosym.core.quantities.resolve` reads them), in output order;
+    None when none was named (all).  InputError for a single element, an unknown quantity,
+    B without a closure, P without q̇ and q̈, V or Cm without q̇, Cm of a floating base
+    formed without it (``floating``: Σₖ Cᵢⱼₖ q̇ₖ is not Christoffel-consistent there)."""
+    texts = list(texts)
+    if not texts:
+        return None
+    elements = list(elements)
+    stored = {e.quantity for e in elements}
+    frames = quantities.frames_of((e.quantity, e.k) for e in elements)
+    out: list[str] = []
+    for text in texts:
+        if "[" in text:
+            raise InputError(f"eval --quantity takes whole quantities (H, C, G, B, P, V, Cm, "
+                             f"T:LINK, J:LINK), not the element {text!r}")
+        name = "V" if text.strip().upper() == "V" else quantities.resolve(text, frames)
+        if name == "B" and not n_constraints:
+            raise InputError("--quantity B: the model has no closure (B is for closed chains)")
+        if name == "P" and (st.qd is None or st.qdd is None):
+            raise InputError("--quantity P needs qd and qdd (P = H q̈ + q̇ᵀCq̇ + hG + Bσ)")
+        if name in ("V", "Cm") and st.qd is None:
+            raise InputError(f"--quantity {name} needs qd (the velocity terms)")
+        if name == "Cm" and floating and "Cm" not in stored:
+            raise InputError("--quantity Cm: this floating-base model was formed without the "
+                             "Coriolis matrix (its C's base rows are not Christoffel symbols); "
+                             "form it with --coriolis-matrix")
+        if name in ("FD", "FDsigma") and st.tau is None:
+            raise InputError(f"--quantity {name} needs tau (the forward dynamics q̈ from τ)")
+        if name not in out:
+            out.append(name)
+    order = ("H", "C", "G", "B", "V", "P", "Cm")
+    return sorted(out, key=lambda q: (order.index(q), "") if q in order
+                  else (len(order), *quantities.order_key(q)[1:]))
+
+
+def with_derived(out: dict[str, np.ndarray], st: State, want: Sequence[str] | None,
+                 cm_from_c: bool = True) -> dict[str, np.ndarray]:
+    """Add the derived outputs to evaluated quantities: given q̇, V = q̇ᵀCq̇ (from C, or from
+    a stored Cm when C was not evaluated) and, when ``cm_from_c`` (a fixed base: C is the
+    Christoffel symbols), Cm = Σₖ Cᵢⱼₖ q̇ₖ for a model without Cm elements; then keep
+    ``want`` (None: all) in that order."""
+    if st.qd is not None:
+        if (want is None or "V" in want) and ("C" in out or "Cm" in out):
+            out["V"] = (np.einsum("nijk,nj,nk->ni", out["C"], st.qd, st.qd) if "C" in out
+                        else np.einsum("nij,nj->ni", out["Cm"], st.qd))
+        if cm_from_c and "Cm" not in out and "C" in out and (want is None or "Cm" in want):
+            out["Cm"] = np.einsum("nijk,nk->nij", out["C"], st.qd)
+    return out if want is None else {q: out[q] for q in want}
+
+
+class Plan:
+    """The calculating graph compiled into NumPy index arrays, for batch evaluation.
+    ``quantities``: compile only what the elements of those quantities reach (None: all)."""
+
+    def __init__(self, graph: CalculatingGraph,
+                 nominal: Mapping[str, float | None] | None = None,
+                 quantities: Iterable[str] | None = None) -> None:
+        self.only = None if quantities is None else set(quantities)
+        if self.only is not None:
+            # q̈ = H⁻¹·(the FD elements): the solve needs H (and B, γ for a closed chain)
+            need = self.only | ({"H", "B", "gamma", "FD"} if self.only & {"FD", "FDsigma"}
+                                else set())
+            elements = [e for e in graph.elements if e.quantity in need]
+            keep = reachable(graph, [e.code for e in elements])
+            graph = CalculatingGraph(graph.variables,
+                                     [a for a in graph.addends if a.code in keep], elements)
+        self.graph = graph
+        self.nominal = dict(nominal or {})
+        self.codes = [v.code for v in graph.variables]
+        self.index = {c: i for i, c in enumerate(self.codes)}
+        by_code = graph.by_code()
+        self.inputs = [
+            (self.index[v.code], v.input_kind, v.input_index, v.value)
+            for v in graph.variables if v.type not in (PARAMETER, CONSTANT, COMPUTED)
+        ]
+        self.constants = [(self.index[v.code], v.value or 0.0)
+                          for v in graph.variables if v.type == CONSTANT]
+        # steps[level] = list of (lhs index array, coef array, factor index matrix (m, f))
+        levels: dict[int, dict[int, list[tuple[int, float, tuple[int, ...]]]]] = {}
+        for a in graph.addends:
+            lvl = by_code[a.code].level
+            levels.setdefault(lvl, {}).setdefault(len(a.factors), []).append(
+                (self.index[a.code], a.value, tuple(self.index[f] for f in a.factors))
+            )
+        # Per level: the addends of every factor count f are computed as one array
+        # product each, then summed into their left-hand sides with one reduceat (addends
+        # sorted by left-hand side) — no per-row Python and no slow np.add.at.
+        self.steps = []
+        for lvl in sorted(levels):
+            rows = sorted(
+                (r for nf in sorted(levels[lvl]) for r in levels[lvl][nf]), key=lambda r: r[0]
+            )
+            lhs_all = np.array([r[0] for r in rows], dtype=np.int64)
+            starts = np.flatnonzero(np.r_[True, lhs_all[1:] != lhs_all[:-1]])
+            groups = []
+            for nf in sorted(levels[lvl]):
+                pos = np.array([i for i, r in enumerate(rows) if len(r[2]) == nf], dtype=np.int64)
+                coef = np.array([rows[i][1] for i in pos], dtype=float)
+                fac = np.array([rows[i][2] for i in pos], dtype=np.int64).reshape(len(pos), nf)
+                groups.append((pos, coef, fac))
+            # Slot j holds the j-th addend of every left-hand side that has more than j:
+            # the sum is a first assignment plus one vectorised += per slot (faster than
+            # reduceat over many short segments).
+            counts = np.diff(np.r_[starts, len(rows)])
+            slots = []
+            for j in range(int(counts.max())):
+                has = np.flatnonzero(counts > j)
+                slots.append((lhs_all[starts[has]], starts[has] + j))
+            self.steps.append((len(rows), slots, groups))
+        self.elements = graph.elements
+
+    def values(self, st: State, params: Mapping[str, float] | None = None) -> np.ndarray:
+        """All variable values, shape (n_variables, N)."""
+        N = st.count
+        V = np.zeros((len(self.codes), N))
+        for idx, kind, i, k in self.inputs:
+            V[idx] = input_values(kind, i, st, k)
+        for idx, val in self.constants:
+            V[idx] = val
+        for code, val in parameter_values(self.graph, params, self.nominal).items():
+            V[self.index[code]] = val
+        for n_rows, slots, groups in self.steps:
+            terms = np.empty((n_rows, N))
+            for pos, coef, fac in groups:
+                if fac.shape[1] == 0:
+                    prod = np.repeat(coef[:, None], N, axis=1)
+                else:
+                    prod = V[fac[:, 0]] * coef[:, None]
+                    for j in range(1, fac.shape[1]):
+                        prod *= V[fac[:, j]]
+                terms[pos] = prod
+            targets, first = slots[0]
+            V[targets] = terms[first]
+            for targets, rows_j in slots[1:]:
+                V[targets] += terms[rows_j]
+        return V
+
+    def evaluate(self, n: int, k: int, st: State, params: Mapping[str, float] | None = None,
+                 chunk: int = 2048) -> dict[str, np.ndarray]:
+        """The model's quantities for every state (see the module docstring for shapes)."""
+        outs = []
+        for sub in chunks(st, chunk):
+            outs.append(self.evaluate_chunk(n, k, sub, params))
+        return {key: np.concatenate([o[key] for o in outs]) for key in outs[0]}
+
+    def evaluate_chunk(self, n: int, k: int, st: State,
+                       params: Mapping[str, float] | None = None) -> dict[str, np.ndarray]:
+        """The model's quantities (those compiled) for the states of ``st``, in one go."""
+        V = self.values(st, params)
+        return assemble(self.elements, lambda c: V[self.index[c]], n, k, st.count, st,
+                        self.only)
+
+
+def assemble(elements: list[Element], value_of, n: int, k: int, N: int,  # type: ignore[no-untyped-def]
+             st: State, only: set[str] | None = None) -> dict[str, np.ndarray]:
+    """Fill full arrays from the stored elements, every stored element into each position
+    it stands for (:func:`robosym.core.quantities.mirrors`: H symmetric, C symmetric in j, k).
+    H, C, G always; B for closed chains; P given q̇ and q̈; Cm given q̇; T:/J:<link> when
+    formed; FD = q̈ given τ (the sparse LTDL solve of its right-hand side elements,
+    :mod:`robosym.formation.forward_dynamics`).  ``only``: exactly those quantities instead."""
+    if only is not None and only & {"FD", "FDsigma"}:
+        full = assemble(elements, value_of, n, k, N, st)
+        return {q: full[q] for q in sorted(only & set(full), key=quantities.order_key)}
+    if only is not None:
+        chosen = {q: np.zeros((N, *quantities.shape(q, n, k))) for q in only}
+        for e in elements:
+            if e.quantity in chosen:
+                v = value_of(e.code)
+                for pos in quantities.mirrors(e.quantity, e.i, e.j, e.k):
+                    at: tuple[Any, ...] = (slice(None), *quantities.index(e.quantity, *pos))
+                    chosen[e.quantity][at] = v
+        return {q: chosen[q] for q in sorted(chosen, key=quantities.order_key)}
+    arrays = {q: np.zeros((N, *quantities.shape(q, n, k))) for q in quantities.BASE}
+    for e in elements:
+        a = arrays.get(e.quantity)
+        if a is None:
+            a = arrays[e.quantity] = np.zeros((N, *quantities.shape(e.quantity, n, k, e.k)))
+        v = value_of(e.code)
+        for pos in quantities.mirrors(e.quantity, e.i, e.j, e.k):
+            where: tuple[Any, ...] = (slice(None), *quantities.index(e.quantity, *pos))
+            a[where] = v
+    out = {q: arrays[q] for q in ("H", "C", "G")}
+    if k:
+        out["B"] = arrays["B"]
+    if st.qd is not None and st.qdd is not None:
+        out["P"] = arrays["P"]
+    for q in sorted(set(arrays) - set(quantities.BASE), key=quantities.order_key):
+        if q in ("Y", "Yb"):
+            if st.qd is not None and st.qdd is not None:
+                out[q] = arrays[q]
+        elif q == "FD":
+            if st.tau is not None:
+                out.update(forward_dynamics(arrays, elements, n))
+        elif q == "gamma":
+            if st.qd is not None:
+                out[q] = arrays[q]
+        elif q not in ("Cm", "F") or st.qd is not None:
+            out[q] = arrays[q]
+    return out
+
+
+def evaluate_graph(graph: CalculatingGraph, n: int, n_constraints: int, q: object,
+                   qd: object = None, qdd: object = None, sigma: object = None,
+                   params: Mapping[str, float] | None = None, tau: object = None,
+                   nq: int | None = None) -> dict[str, np.ndarray]:
+    """Batch evaluation of an in-memory graph (compiles a :class:`Plan`): q (N, nq) or (nq,)
+    (nq = n unless given: n + 1 for a floating base); q̇, q̈ default to zeros and σ to
+    zeros, so "P" is always in the result ("FD" given τ).  Parameters the graph does not use
+    (a link length that drops out of the dynamics) are ignored."""
+    qa = np.atleast_2d(np.asarray(q, dtype=float))
+    if params is not None:
+        used = {v.name for v in graph.variables if v.type == PARAMETER}
+        params = {k: v for k, v in params.items() if k in used}
+    zeros = np.zeros((qa.shape[0], n))
+    st = make_state(n, n_constraints, qa, zeros if qd is None else qd,
+                    zeros if qdd is None else qdd,
+                    (np.zeros((qa.shape[0], n_constraints)) if sigma is None else sigma)
+                    if n_constraints else None, tau=tau, nq=nq)
+    return Plan(graph).evaluate(n, n_constraints, st, params)
+
+
+def batch_plan(session: Session, info: ModelInfo,
+               quantities: Iterable[str] | None = None) -> Plan:
+    """The batch path's plan, compiled from the stored graph (only what ``quantities``
+    reach, when given)."""
+    return Plan(load_graph(session, info.graph_id), info.options.get("parameters"), quantities)
+
+
+def num_values(session: Session, info: ModelInfo, st: State,
+               params: Mapping[str, float] | None = None) -> dict[str, np.ndarray]:
+    """The paper's num_values for one state: bottom-up, one query per level, values written
+    into ``graph_variable.value``.  Returns arrays with a leading axis of length 1."""
+    if st.count != 1:
+        raise InputError("num_values evaluates one state; use the batch path for many")
+    gid = info.graph_id
+    gv = cast(Table, t.GraphVariable.__table__)
+    ga = t.GraphAddend.__table__
+    gf = t.GraphFactor.__table__
+    values: dict[int, float] = {}
+    # Inputs: parameters (given or nominal) and the state's coordinate quantities.  The
+    # parameters' values are kept in memory only: a --param acts on this evaluation, the
+    # stored graph_variable.value of a type-1 variable stays its nominal value.
+    param_rows = session.execute(
+        select(gv.c.code, gv.c.name, gv.c.value)
+        .where(gv.c.graph_id == gid, gv.c.type == PARAMETER)
+    ).all()
+    values.update(resolve_parameters(param_rows, params, info.options.get("parameters")))
+    param_codes = {r.code for r in param_rows}
+    inputs: dict[int, float] = {}
+    mimic_inputs: dict[int, float] = {}  # their stored value is the multiplier: kept
+    for code, kind, idx, stored in session.execute(
+        select(gv.c.code, gv.c.input_kind, gv.c.input_index, gv.c.value)
+        .where(gv.c.graph_id == gid, gv.c.type == 2)
+    ):
+        target = mimic_inputs if kind in ("msin", "mcos") else inputs
+        target[code] = float(input_values(kind, idx, st, stored)[0])
+    values.update(inputs)
+    values.update(mimic_inputs)
+    for code, val in session.execute(
+        select(gv.c.code, gv.c.value).where(gv.c.graph_id == gid, gv.c.type == CONSTANT)
+    ):
+        values[code] = float(val or 0.0)
+    upd = (
+        update(gv)
+        .where(gv.c.graph_id == bindparam("g"), gv.c.code == bindparam("c"))
+        .values(value=bindparam("v"))
+    )
+    if inputs:
+        session.execute(upd, [{"g": gid, "c": c, "v": v} for c, v in inputs.items()])
+    max_level = session.execute(
+        select(gv.c.level).where(gv.c.graph_id == gid).order_by(gv.c.level.desc()).limit(1)
+    ).scalar() or 0
+    fv = gv.alias("fv")
+    for level in range(1, max_level + 1):
+        # One query: this level's addends, each with its factors' values (NULL: no factor).
+        rows = session.execute(
+            select(ga.c.code, ga.c.id, ga.c.value, gf.c.variable_code, fv.c.value)
+            .select_from(
+                ga.join(gv, (gv.c.graph_id == ga.c.graph_id) & (gv.c.code == ga.c.code))
+                .outerjoin(gf, gf.c.addend_id == ga.c.id)
+                .outerjoin(fv, (fv.c.graph_id == gf.c.graph_id) & (fv.c.code == gf.c.variable_code))
+            )
+            .where(gv.c.graph_id == gid, gv.c.level == level)
+            .order_by(ga.c.id)
+        ).all()
+        level_vals: dict[int, float] = {}
+        prods: dict[int, list[float]] = {}
+        for code, aid, coef, fcode, fval in rows:
+            p = prods.get(aid)
+            if p is None:
+                p = prods[aid] = [code, coef]
+            if fcode in param_codes or fcode in mimic_inputs:
+                # the given or nominal value, or the mimic input's: not the stored one
+                p[1] *= values[fcode]
+            elif fval is not None:
+                p[1] *= fval
+        for code, prod in prods.values():
+            level_vals[int(code)] = level_vals.get(int(code), 0.0) + prod
+        if level_vals:
+            session.execute(upd, [{"g": gid, "c": c, "v": v} for c, v in level_vals.items()])
+            values.update(level_vals)
+    return assemble(load_elements(session, gid), lambda c: values.get(c, 0.0), info.n,
+                    info.n_constraints, 1, st)
+
+
+# -- a stored model's evaluation (the bodies of Model.evaluate and Model.evaluate_batches) ------
+
+
+def _checked(info: ModelInfo, elements: list[Element], q: Any, qd: Any, qdd: Any, sigma: Any,
+             wanted: Sequence[str] | None, tau: Any) -> tuple[State, list[str] | None]:
+    """The checked state of the stored model and the outputs asked for (None: all)."""
+    st = model_state(info, q, qd, qdd, sigma, tau)
+    return st, select_outputs(wanted or (), elements, info.n_constraints, st, info.floating)
+
+
+def evaluate_batches(session: OpenSession, model: str | None, q: Any, qd: Any = None,
+                     qdd: Any = None, sigma: Any = None,
+                     params: Mapping[str, float] | None = None,
+                     wanted: Sequence[str] | None = None, chunk: int = 4096,
+                     tau: Any = None) -> Iterator[dict[str, np.ndarray]]:
+    """The batch path in pieces: the inputs are checked and the plan compiled now (only what
+    ``wanted`` needs), then each step of the returned iterator evaluates the next ``chunk``
+    states and gives their arrays (leading axis: those states)."""
+    with session() as s:
+        info = require_model(s, model)
+        elements = load_elements(s, info.graph_id)
+        st, want = _checked(info, elements, q, qd, qdd, sigma, wanted, tau)
+        steps.check_read("eval", info.graph_phase)
+        plan = batch_plan(s, info, needed_quantities(want, {e.quantity for e in elements}))
+    n, k = info.n, info.n_constraints
+    parameter_values(plan.graph, params, plan.nominal)  # a bad --param: refused now
+
+    def pieces() -> Iterator[dict[str, np.ndarray]]:
+        for sub in chunks(st, chunk):
+            yield with_derived(plan.evaluate_chunk(n, k, sub, params), sub, want,
+                               not info.floating)
+
+    return pieces()
+
+
+def evaluate_model(session: OpenSession, model: str | None, q: Any, qd: Any = None,
+                   qdd: Any = None, sigma: Any = None,
+                   params: Mapping[str, float] | None = None, batch: bool | None = None,
+                   wanted: Sequence[str] | None = None,
+                   tau: Any = None) -> dict[str, np.ndarray]:
+    """One state (q of shape (n,)) by :func:`num_values` (unless ``batch``), many (N, n) by
+    the plan; the arrays have no batch axis for one state."""
+    single = np.ndim(q) == 1
+    if (not single) if batch is None else batch:
+        parts = list(evaluate_batches(session, model, q, qd, qdd, sigma, params, wanted,
+                                      tau=tau))
+        out = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+    else:
+        with session() as s:  # bad input is refused before waiting for the writer's lock
+            info = require_model(s, model)
+            elements = load_elements(s, info.graph_id) if wanted else []
+        st, want = _checked(info, elements, q, qd, qdd, sigma, wanted, tau)
+        with session(write=True) as s:
+            info = require_model(s, model)
+            steps.check_read("eval", info.graph_phase)
+            out = with_derived(num_values(s, info, st, params), st, want, not info.floating)
+    return {k: v[0] for k, v in out.items()} if single else out

@@ -1,0 +1,374 @@
+"""Forward dynamics q̈ = H⁻¹(τ − q̇ᵀCq̇ − hG): the right-hand side in the graph, the sparse
+LTDL solve after it.
+
+Pure module.  Three parts, one method:
+
+* **Formation** (:func:`form_FD`, ``form_graph(forward_dynamics=True)``): the joint torques
+  τᵢ become graph inputs (type 2, input kind ``"tau"``) and the elements ``FD`` (i, 0, λᵢ+1)
+  hold the right-hand side
+
+      bᵢ = τᵢ − biasᵢ,      bias = q̇ᵀCq̇ + hG = the recursive Newton–Euler torques at q̈ = 0
+
+  (:func:`robosym.formation.rnea_form.recursive_tau` with no q̈: O(n), not the n³ tensor C).  The
+  bias is formed by one function, :func:`bias`, so that a further term (friction F) is one
+  line there.  The element's ``k`` carries λᵢ + 1, the 1-based parent coordinate of joint i
+  (0: the base), so the solve needs nothing but the elements.
+* **The solve**: q̈ = H⁻¹b by Featherstone's LTDL factorization H = LᵀDL (RBDA §6.5),
+  which exploits the branch-induced sparsity of H: Hᵢⱼ ≠ 0 only if j is an ancestor of i
+  (or i of j), and the factorization's fill-in stays inside the parent chain λ.  In place,
+  for k = n…1, for i on k's chain: a = Hₖᵢ/Hₖₖ; Hᵢⱼ −= a·Hₖⱼ for j on i's chain (i itself
+  included); Hₖᵢ = a.  Then b is solved through Lᵀ, D and L walking the same chains.
+  :func:`solve` does it in NumPy for evaluation; :func:`ltdl_program` unrolls it for the
+  printers (structurally zero entries of H — absent elements — are skipped, so the printed
+  program has only the operations the sparsity needs).
+* The graph itself stays polynomial (docs/DESIGN.md §1): the division lives in the solve,
+  after the graph, not in graph variables.  So every reduction pass treats ``FD`` as it
+  treats P (a combination of graph variables, ``expand=False``).
+
+Mechanisms with coupled mimic joints (H' = JᵀHJ loses the tree sparsity) are refused.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from robosym.core import poly as P
+from robosym.core.graph import Element
+from robosym.core.mechanism import Mechanism
+from robosym.core.opcount import OpCount
+from robosym.errors import InputError
+from robosym.formation.graph_builder import GraphBuilder, Poly
+from robosym.formation.kinematics import JointInputs, Kinematics
+from robosym.formation.rnea_form import recursive_tau
+
+
+# ---- formation ----------------------------------------------------------------------------
+def bias(b: GraphBuilder, mech: Mechanism, kin: Kinematics, inputs: JointInputs,
+         grav: np.ndarray, symbolic_inertia: bool) -> list[Poly]:
+    """q̇ᵀCq̇ + hG per joint: the recursive Newton–Euler torques with q̈ = 0 (the one place
+    the forward dynamics' bias is formed)."""
+    return recursive_tau(b, mech, kin, inputs.qd, None, grav, symbolic_inertia)
+
+
+def time_derivative(b: GraphBuilder, inputs: JointInputs) -> Callable[[Poly], Poly]:
+    """d/dt of polynomials of the builder along the motion: dSᵢ/dt = Cᵢq̇ᵢ, dCᵢ/dt = −Sᵢq̇ᵢ,
+    dqᵢ/dt = q̇ᵢ (prismatic), parameters and constants 0; a computed variable's derivative
+    is formed once (memoised) from its definition, so the result shares the graph."""
+    rate: dict[int, Poly] = {}
+    for i, sc in enumerate(inputs.sc):
+        if isinstance(sc, tuple):
+            S, C = sc
+            rate[S] = {tuple(sorted((C, inputs.qd[i]))): 1.0}
+            rate[C] = {tuple(sorted((S, inputs.qd[i]))): -1.0}
+        else:
+            rate[sc] = P.var(inputs.qd[i])
+    memo: dict[int, Poly] = {}
+
+    def of_code(x: int) -> Poly:
+        if x in rate:
+            return rate[x]
+        if x not in b.expr:
+            return {}  # a parameter or a constant
+        if x not in memo:
+            # children first (iteratively: the definitions are deep)
+            stack = [x]
+            while stack:
+                c = stack[-1]
+                todo = [f for m in b.expr[c] for f in m
+                        if f in b.expr and f not in memo and f not in rate]
+                if todo:
+                    stack.extend(todo)
+                    continue
+                stack.pop()
+                if c not in memo:
+                    memo[c] = b.node(poly(b.expr[c]), f"d{b.variables[c].name}")
+        return memo[x]
+
+    def poly(p: Poly) -> Poly:
+        out: Poly = {}
+        for mono, k in p.items():
+            for pos, f in enumerate(mono):
+                d = of_code(f)
+                if d:
+                    P.mul_into(out, {mono[:pos] + mono[pos + 1:]: k}, d)
+        return out
+
+    return poly
+
+
+def form_gamma(b: GraphBuilder, inputs: JointInputs, B_code: Mapping[tuple[int, int], int],
+               elements: list[Element]) -> None:
+    """γₗ = Σᵢ (dBᵢₗ/dt) q̇ᵢ, the elements gamma (l, 0, 0): with Bᵀq̇ = 0 along the motion,
+    Bᵀq̈ = −γ (Bᵀq̇ is the relative velocity at the cut, so γ is its velocity-product
+    acceleration)."""
+
+    ddt = time_derivative(b, inputs)
+    acc: dict[int, Poly] = {}
+    for (i, l), code in sorted(B_code.items()):
+        d = ddt(P.var(code))
+        if d:
+            P.mul_into(acc.setdefault(l, {}), d, P.var(inputs.qd[i]))
+    for l, p in sorted(acc.items()):
+        if p:
+            b.element(elements, "gamma", (l, 0, 0), p, f"gamma{l + 1}", f"gamma{l + 1}")
+
+
+def form_FD(b: GraphBuilder, mech: Mechanism, kin: Kinematics, inputs: JointInputs,
+            grav: np.ndarray, symbolic_inertia: bool, elements: list[Element],
+            B_code: Mapping[tuple[int, int], int] | None = None,
+            F_code: Mapping[int, int] | None = None) -> None:
+    """Inputs tau{i} and the elements FD (i, 0, λᵢ + 1) = τᵢ − biasᵢ − Fᵢ (``F_code``: the
+    friction elements of :mod:`robosym.formation.friction`; the armature is in H already); for a
+    closed chain (``B_code``: the B element codes) also gamma (:func:`form_gamma`)."""
+
+    if mech.mimics:
+        raise InputError("the forward dynamics is not formed for a mechanism with coupled "
+                         "mimic joints yet; use --mimic independent")
+    tau = [b.input("tau", i, f"tau{i + 1}") for i in range(mech.n)]
+    rhs = bias(b, mech, kin, inputs, grav, symbolic_inertia)
+    for i in range(mech.n):
+        p = P.sub(P.var(tau[i]), rhs[i])
+        if F_code and i in F_code:
+            P.add_term_into(p, (F_code[i],), -1.0)
+        name = f"FDb{i + 1}"
+        b.element(elements, "FD", (i, 0, mech.bodies[i].parent + 1), p, name, name)
+    if mech.n_constraints and B_code:
+        form_gamma(b, inputs, B_code, elements)
+
+
+# ---- the parent chains --------------------------------------------------------------------
+def parents(elements: Sequence[Element], n: int) -> list[int]:
+    """λ (0-based parents, −1 for the base) of the coordinates, read from the FD elements'
+    ``k`` (λᵢ + 1).  InputError when the model has no forward dynamics."""
+    lam: dict[int, int] = {e.i: e.k - 1 for e in elements if e.quantity == "FD"}
+    if len(lam) != n:
+        raise InputError("the model has no forward dynamics; form it with "
+                         "--forward-dynamics")
+    out = [lam[i] for i in range(n)]
+    if any(not -1 <= p < i for i, p in enumerate(out)):
+        raise InputError("the forward-dynamics elements name a parent after its child")
+    return out
+
+
+def chain(lam: Sequence[int], i: int) -> list[int]:
+    """i's ancestors, nearest first (i itself not included)."""
+    out = []
+    j = lam[i]
+    while j >= 0:
+        out.append(j)
+        j = lam[j]
+    return out
+
+
+# ---- numeric solve (evaluation) -----------------------------------------------------------
+def solve(H: np.ndarray, b: np.ndarray, lam: Sequence[int]) -> np.ndarray:
+    """x = H⁻¹b for every state by the sparse LTDL factorization (H: (N, n, n) symmetric,
+    b: (N, n)); H and b are not changed."""
+    H = np.array(H, dtype=float, copy=True)
+    x = np.array(b, dtype=float, copy=True)
+    n = H.shape[-1]
+    for k in reversed(range(n)):
+        for i in chain(lam, k):
+            a = H[:, k, i] / H[:, k, k]
+            for j in [i, *chain(lam, i)]:
+                H[:, i, j] -= a * H[:, k, j]
+            H[:, k, i] = a
+    for i in reversed(range(n)):          # Lᵀ y = b
+        for j in chain(lam, i):
+            x[:, j] -= H[:, i, j] * x[:, i]
+    for i in range(n):                    # D z = y
+        x[:, i] /= H[:, i, i]
+    for i in range(n):                    # L x = z
+        for j in chain(lam, i):
+            x[:, i] -= H[:, i, j] * x[:, j]
+    return x
+
+
+def constrained(H: np.ndarray, b: np.ndarray, B: np.ndarray, gamma: np.ndarray,
+                lam: Sequence[int], columns: Sequence[int]) -> tuple[np.ndarray, np.ndarray]:
+    """(q̈, σ) of [H B; Bᵀ 0][q̈; σ] = [b; −γ] for every state, through the Schur complement
+    S = BᵀH⁻¹B over the ``columns`` of B that are not structurally zero (the others carry no
+    reaction: σ = 0 there, as Pinocchio's proximal solution gives):
+    x₀ = H⁻¹b, Y = H⁻¹B, S σ = Bᵀx₀ + γ, q̈ = x₀ − Yσ."""
+    N = b.shape[0]
+    sigma = np.zeros((N, B.shape[-1]))
+    x0 = solve(H, b, lam)
+    cols = list(columns)
+    if not cols:
+        return x0, sigma
+    Bc = B[:, :, cols]
+    Y = np.stack([solve(H, Bc[:, :, c], lam) for c in range(len(cols))], axis=-1)
+    S = np.einsum("nic,nid->ncd", Bc, Y)
+    r = np.einsum("nic,ni->nc", Bc, x0) + gamma[:, cols]
+    s = np.linalg.solve(S, r[..., None])[..., 0]
+    sigma[:, cols] = s
+    return x0 - np.einsum("nic,nc->ni", Y, s), sigma
+
+
+def forward_dynamics(arrays: Mapping[str, np.ndarray], elements: Sequence[Element], n: int
+                     ) -> dict[str, np.ndarray]:
+    """{"FD": q̈ (N, n)} from the evaluated H (N, n, n) and right-hand side ``arrays["FD"]``;
+    for a closed chain (B in ``arrays``) the constrained solve, and "FDsigma" (N, k)."""
+    lam = parents(elements, n)
+    if "B" not in arrays or not arrays["B"].shape[-1]:
+        return {"FD": solve(arrays["H"], arrays["FD"], lam)}
+    k = arrays["B"].shape[-1]
+    gamma = arrays.get("gamma", np.zeros((arrays["FD"].shape[0], k)))
+    cols = sorted({e.j for e in elements if e.quantity == "B"})
+    qdd, sigma = constrained(arrays["H"], arrays["FD"], arrays["B"], gamma, lam, cols)
+    return {"FD": qdd, "FDsigma": sigma}
+
+
+# ---- the unrolled solve (printing) --------------------------------------------------------
+@dataclass(frozen=True)
+class Op:
+    """One line of the unrolled solve.  ``kind``: "ratio" (temp = x / y, or x = y with one
+    operand), "update" (x = x − y·z), "fill" (x = −y·z: fill-in of an entry that was
+    structurally zero), "scale" (x = x / y), "set" (x = y), "zero" (x = 0), "product"
+    (x = y·z), "accumulate" (x = x + y·z).  Operands: ("H", i, j) (i >= j: the lower
+    triangle holds L after the factorization), ("FD", i, 0), ("temp", k, i), and for the
+    constrained solve ("B", i, l), ("gamma", l, 0), ("FDsigma", l, 0) and the local arrays
+    ("Y", i, l) (n × k) and ("S", l, m) (k × k)."""
+
+    kind: str
+    target: tuple[str, int, int]
+    args: tuple[tuple[str, int, int], ...]
+
+
+Ref = tuple[str, int, int]
+
+
+def _factor(n: int, lam: Sequence[int], nz: set[tuple[int, int]], mat: str,
+            idx: Sequence[int]) -> list[Op]:
+    """H = LᵀDL in place over the lower entries ``nz`` of matrix ``mat`` (positions 0…n−1,
+    written at the indices ``idx``); ``nz`` gains the fill-in."""
+    ops: list[Op] = []
+    for k in reversed(range(n)):
+        for i in chain(lam, k):
+            if (k, i) not in nz:
+                continue
+            a: Ref = ("temp" if mat == "H" else f"temp{mat}", idx[k], idx[i])
+            ops.append(Op("ratio", a, ((mat, idx[k], idx[i]), (mat, idx[k], idx[k]))))
+            for j in [i, *chain(lam, i)]:
+                if (k, j) in nz:
+                    # fill-in inside the chain: an entry that was zero is set, not updated
+                    ops.append(Op("update" if (i, j) in nz else "fill", (mat, idx[i], idx[j]),
+                                  (a, (mat, idx[k], idx[j]))))
+                    nz.add((i, j))
+            ops.append(Op("ratio", (mat, idx[k], idx[i]), (a,)))
+    return ops
+
+
+def _solve(n: int, lam: Sequence[int], nz: set[tuple[int, int]], mat: str, idx: Sequence[int],
+           vec: Callable[[int], Ref]) -> list[Op]:
+    """x := (LᵀDL)⁻¹x for the vector whose entry i is ``vec(i)``, over the factored ``mat``."""
+    ops: list[Op] = []
+    for i in reversed(range(n)):
+        for j in chain(lam, i):
+            if (i, j) in nz:
+                ops.append(Op("update", vec(j), ((mat, idx[i], idx[j]), vec(i))))
+    for i in range(n):
+        ops.append(Op("scale", vec(i), ((mat, idx[i], idx[i]),)))
+    for i in range(n):
+        for j in chain(lam, i):
+            if (i, j) in nz:
+                ops.append(Op("update", vec(i), ((mat, idx[i], idx[j]), vec(j))))
+    return ops
+
+
+def ltdl_program(n: int, lam: Sequence[int], nonzero: set[tuple[int, int]]) -> list[Op]:
+    """The LTDL factorization and solve unrolled over the structurally nonzero entries
+    ``nonzero`` of H (pairs (i, j), either order; the diagonal is taken as nonzero)."""
+    nz = {(max(i, j), min(i, j)) for i, j in nonzero} | {(i, i) for i in range(n)}
+    ident = list(range(n))
+    ops = _factor(n, lam, nz, "H", ident)
+    return ops + _solve(n, lam, nz, "H", ident, lambda i: ("FD", i, 0))
+
+
+def _column(name: str, c: int) -> Callable[[int], Ref]:
+    """i -> (name, i, c): the entries of column c of a local array."""
+    return lambda i: (name, i, c)
+
+
+def constrained_program(n: int, lam: Sequence[int], nonzero: set[tuple[int, int]],
+                        B_nz: set[tuple[int, int]], gamma_nz: set[int]) -> list[Op]:
+    """The constrained solve of :func:`constrained` unrolled: the LTDL of H, x₀ = H⁻¹b (in
+    FD), Y = H⁻¹B column by column (local array "Y", n × k), S = BᵀY and σ's right-hand
+    side Bᵀx₀ + γ (S: local k × k, σ: FDsigma), the dense LTDL of S and its solve, and
+    q̈ = x₀ − Yσ — over the columns of B with an entry (the others keep σ = 0)."""
+    nz = {(max(i, j), min(i, j)) for i, j in nonzero} | {(i, i) for i in range(n)}
+    ident = list(range(n))
+    ops = _factor(n, lam, nz, "H", ident)
+    ops += _solve(n, lam, nz, "H", ident, lambda i: ("FD", i, 0))
+    cols = sorted({l for _, l in B_nz})
+    for c in cols:
+        for i in range(n):
+            ops.append(Op("set", ("Y", i, c), (("B", i, c),)) if (i, c) in B_nz
+                       else Op("zero", ("Y", i, c), ()))
+        ops += _solve(n, lam, nz, "H", ident, _column("Y", c))
+    for a, c in enumerate(cols):
+        rows = [i for i in range(n) if (i, c) in B_nz]
+        for d in cols[:a + 1]:
+            ops.append(Op("product", ("S", c, d), (("B", rows[0], c), ("Y", rows[0], d))))
+            ops += [Op("accumulate", ("S", c, d), (("B", i, c), ("Y", i, d))) for i in rows[1:]]
+        if c in gamma_nz:
+            ops.append(Op("set", ("FDsigma", c, 0), (("gamma", c, 0),)))
+            first = rows
+        else:
+            ops.append(Op("product", ("FDsigma", c, 0), (("B", rows[0], c), ("FD", rows[0], 0))))
+            first = rows[1:]
+        ops += [Op("accumulate", ("FDsigma", c, 0), (("B", i, c), ("FD", i, 0))) for i in first]
+    m = len(cols)
+    serial = [i - 1 for i in range(m)]
+    dense = {(i, j) for i in range(m) for j in range(i + 1)}
+    ops += _factor(m, serial, dense, "S", cols)
+    ops += _solve(m, serial, dense, "S", cols, lambda a: ("FDsigma", cols[a], 0))
+    for c in cols:
+        for i in range(n):
+            ops.append(Op("update", ("FD", i, 0), (("Y", i, c), ("FDsigma", c, 0))))
+    return ops
+
+
+def program_cost(ops: Sequence[Op]) -> OpCount:
+    """Operations of the unrolled solve, in the count of docs/DESIGN.md §5: a division
+    counts as one multiplication; x ∓ y·z is one multiplication and one addition, ±y·z one
+    multiplication; copies (Hₖᵢ = a, Y = B) and zeros are free."""
+    mul = add = 0
+    for op in ops:
+        if op.kind in ("update", "accumulate"):
+            mul += 1
+            add += 1
+        elif op.kind in ("fill", "product", "scale") or (op.kind == "ratio"
+                                                         and len(op.args) == 2):
+            mul += 1
+    return OpCount(mul, add, 0)
+
+
+def render(ops: Sequence[Op], ref: Callable[[tuple[str, int, int]], str]
+           ) -> list[tuple[str, str, str]]:
+    """(kind, target, expr) per op — kind "temp" for a new temporary, else "assign" —
+    with the operands written by ``ref`` (the language's element and temporary names)."""
+    out = []
+    for op in ops:
+        t = ref(op.target)
+        a = [ref(x) for x in op.args]
+        if op.kind == "update":
+            out.append(("assign", t, f"{t} - {a[0]}*{a[1]}"))
+        elif op.kind == "fill":
+            out.append(("assign", t, f"-{a[0]}*{a[1]}"))
+        elif op.kind == "accumulate":
+            out.append(("assign", t, f"{t} + {a[0]}*{a[1]}"))
+        elif op.kind == "product":
+            out.append(("assign", t, f"{a[0]}*{a[1]}"))
+        elif op.kind == "zero":
+            out.append(("assign", t, "0.0"))
+        elif op.kind == "scale":
+            out.append(("assign", t, f"{t} / {a[0]}"))
+        elif len(a) == 2:
+            out.append(("temp", t, f"{a[0]} / {a[1]}"))
+        else:
+            out.append(("assign", t, a[0]))
+    return out

@@ -1,0 +1,107 @@
+"""The identification model: the standard parameter vector π and the regressor Y, P = Y π.
+
+Pure module; one hook in :func:`robosym.formation.newton_euler.form_graph` (``identification``).
+
+The standard parameters, 14 per joint j (numbered from 1), in this order (Khalil's
+notation; the inertia tensor about the **link frame origin**, h = m·c the first moments):
+
+    XXj XYj XZj YYj YZj ZZj  MXj MYj MZj Mj  Iaj Fvj Fcj Foj
+
+so π = (π₁, …, πₙ), πⱼ the 14 of joint j, p = 14 n.  :func:`parameter_names` lists them.
+With them type-1 parameters, P = H q̈ + q̇ᵀCq̇ + hG + F is linear in π (the kinematics do not
+depend on π), and Y(q, q̇, q̈) = ∂P/∂π (n × p) exactly.
+
+How Y is formed (docs/DESIGN.md §6): by forward-mode differentiation of the calculating graph
+that forms P, with respect to each parameter variable.  Variables are visited in creation
+order (which is topological); for a variable x = Σ k·Πf, ∂x/∂π = Σ k·Σⱼ (Π_{l≠j} f_l)·∂fⱼ/∂π
+over the factors that depend on π, each derivative an atom (a variable of the builder,
+hash-consed).  Applied to the recursive Newton–Euler P this is the per-link Newton–Euler
+regressor: the derivative of link k's wrench is the body's 6 × 10 linear map of (ω, ω̇, v̇),
+and of a parent's wrench the child's rotated and carried over, so no second formation is
+needed and one mechanism of the graph serves both.  Y's elements are computed variables of
+the same graph, reduced, evaluated and printed like the others.
+
+Closed chains are refused (P holds Bσ with unknown reactions σ); so are coupled mimic joints
+(form with ``--mimic independent``).
+"""
+
+from __future__ import annotations
+
+from robosym.core.graph import PARAMETER, Element
+from robosym.core.mechanism import Mechanism
+from robosym.errors import InputError
+from robosym.formation.graph_builder import GraphBuilder, Poly, is_atom
+
+INERTIAL_PARAMETERS: tuple[str, ...] = ("XX", "XY", "XZ", "YY", "YZ", "ZZ",
+                                         "MX", "MY", "MZ", "M")
+JOINT_PARAMETERS: tuple[str, ...] = ("Ia", "Fv", "Fc", "Fo")
+PER_JOINT = len(INERTIAL_PARAMETERS) + len(JOINT_PARAMETERS)  # 14
+
+
+def parameter_names(n: int) -> list[str]:
+    """π's names in order: XX1 … M1 Ia1 Fv1 Fc1 Fo1, XX2, …"""
+    return [f"{k}{j + 1}" for j in range(n) for k in INERTIAL_PARAMETERS + JOINT_PARAMETERS]
+
+
+def check_identifiable(mech: Mechanism) -> None:
+    """Refuse what the identification model is not formed for: closures, coupled mimics."""
+    if mech.closures:
+        raise InputError("--identification is not formed for a closed chain: its torques hold "
+                         "the closure reactions sigma, unknown in an experiment (identify the "
+                         "tree without the closure, or the chain's actuated equivalent)")
+    if mech.mimics:
+        raise InputError("--identification is not formed with coupled mimic joints yet; use "
+                         "--mimic independent")
+
+
+def _mul_atoms(factors: list[Poly]) -> Poly:
+    out: Poly = {(): 1.0}
+    for f in factors:
+        nxt: Poly = {}
+        for m1, k1 in out.items():
+            for m2, k2 in f.items():
+                mono = tuple(sorted(m1 + m2))
+                nxt[mono] = nxt.get(mono, 0.0) + k1 * k2
+        out = {m: k for m, k in nxt.items() if k != 0.0}
+    return out
+
+
+def form_Y(b: GraphBuilder, mech: Mechanism, elements: list[Element]) -> None:
+    """Append the elements Y[i, c] = ∂Pᵢ/∂π_c (structural zeros not stored)."""
+    by_name = {v.name: c for c, v in b.variables.items() if v.type == PARAMETER}
+    names = parameter_names(mech.n)
+    missing = [x for x in names if x not in by_name]
+    if missing:
+        raise RuntimeError(f"identification parameters not formed: {missing[:3]}")
+    col = {by_name[x]: c for c, x in enumerate(names)}
+    # Derivatives D[x] = {column: atom}, for every variable that depends on π.
+    D: dict[int, dict[int, Poly]] = {code: {c: {(): 1.0}} for code, c in col.items()}
+    for code in sorted(b.expr):
+        expr = b.expr[code]
+        acc: dict[int, Poly] = {}
+        for mono, k in expr.items():
+            dep = [j for j, f in enumerate(mono) if f in D]
+            for j in dep:
+                rest: list[Poly] = [{(f,): 1.0} for l, f in enumerate(mono) if l != j]
+                for c, d in D[mono[j]].items():
+                    term = _mul_atoms([*rest, d])
+                    tgt = acc.setdefault(c, {})
+                    for m, v in term.items():
+                        s = tgt.get(m, 0.0) + k * v
+                        if s == 0.0:
+                            tgt.pop(m, None)
+                        else:
+                            tgt[m] = s
+        if not acc:
+            continue
+        out: dict[int, Poly] = {}
+        vname = b.variables[code].name
+        for c, p in acc.items():
+            if p:
+                out[c] = p if is_atom(p) else b.node(p, f"d{vname}_{names[c]}")
+        if out:
+            D[code] = out
+    for e in [e for e in elements if e.quantity == "P"]:
+        for c, p in sorted(D.get(e.code, {}).items()):
+            label = f"Y{e.i + 1}_{c + 1}"
+            b.element(elements, "Y", (e.i, c, 0), p, label)
