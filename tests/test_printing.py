@@ -26,6 +26,7 @@ from robosym.app.model import Model
 from robosym.core import phases as ph
 from robosym.core.graph import CalculatingGraph
 from robosym.core.mechanism import Body, Lin, Mechanism, lin_vector
+from robosym.core.model_info import ModelInfo
 from robosym.core.opcount import OpCount, graph_cost
 from robosym.db import store
 from robosym.db.database import init_database, open_engine, transaction
@@ -83,7 +84,7 @@ def _save(db: str, mech: Mechanism) -> None:
         engine.dispose()
 
 
-def _load(db: str) -> tuple[store.ModelInfo, CalculatingGraph]:
+def _load(db: str) -> tuple[ModelInfo, CalculatingGraph]:
     engine = open_engine(db, write=False)
     try:
         with transaction(engine) as s:

@@ -22,12 +22,12 @@ from robosym.core import phases as ph
 from robosym.core import quantities as qty
 from robosym.core.analytic import MAIN, AnalyticExpressions
 from robosym.core.graph import COMPUTED, Addend, CalculatingGraph, Variable
+from robosym.core.model_info import ModelInfo
 from robosym.core.opcount import OpCount, model_cost
 from robosym.db import schema as t
 from robosym.db import store
 from robosym.db.edits import GraphEdit, apply_edit
 from robosym.db.expression_cache import in_stored_order
-from robosym.db.store import ModelInfo
 
 
 class ExpandInBatches:

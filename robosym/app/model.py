@@ -35,6 +35,7 @@ from robosym.core import phases as ph
 from robosym.core import quantities as qty
 from robosym.core.graph import CalculatingGraph
 from robosym.core.mechanism import Mechanism
+from robosym.core.model_info import ModelInfo
 from robosym.core.opcount import OpCount, graph_cost
 from robosym.db import records, store
 from robosym.db.database import (
@@ -141,7 +142,7 @@ class Model:
         self.close()
         return upgrade_database(self.db)
 
-    def info(self) -> store.ModelInfo:
+    def info(self) -> ModelInfo:
         """The stored model (PhaseError if the database holds none)."""
         with self.session() as s:
             return store.require_model(s, self.selected)
@@ -163,7 +164,7 @@ class Model:
         with self.session() as s:
             return store.model_info(s, self.selected) is not None
 
-    def _find(self, name: str) -> store.ModelInfo | None:
+    def _find(self, name: str) -> ModelInfo | None:
         """The model ``name`` if the database exists and holds it."""
         from robosym.db.database import is_uninitialised
 
@@ -237,7 +238,7 @@ class Model:
             list(mech.warnings), cost, mech.floating,
         )
 
-    def _refuse_replace(self, info: store.ModelInfo) -> None:
+    def _refuse_replace(self, info: ModelInfo) -> None:
         named = f" named '{info.model}'" if info.model != info.name else ""
         raise PhaseError(
             f"the database {self.db} already holds the model of '{info.name}'{named} (phase "
@@ -354,7 +355,7 @@ class Model:
         'T:LINK', 'J:LINK', F, Y, Yb, FD; the batch path then computes only what they need).
         Given ``tau`` (the joint torques; q̇ defaults to 0) a model formed with
         ``forward_dynamics`` gives FD = q̈ = H⁻¹(τ − q̇ᵀCq̇ − hG − F) (n)."""
-        from robosym.evaluation.evaluate import evaluate_model
+        from robosym.app.num_values import evaluate_model
 
         return evaluate_model(self.session, self.selected, q, qd, qdd, sigma, params, batch,
                               quantities, tau)
@@ -368,7 +369,7 @@ class Model:
         compiled now (only what ``quantities`` need), then each step of the returned iterator
         evaluates the next ``chunk`` states and gives their arrays (leading axis: those
         states), so that a caller can write them out without holding all."""
-        from robosym.evaluation.evaluate import evaluate_batches
+        from robosym.app.num_values import evaluate_batches
 
         return evaluate_batches(self.session, self.selected, q, qd, qdd, sigma, params,
                                 quantities, chunk, tau)
@@ -392,17 +393,18 @@ class Model:
               name: str | None = None) -> str:
         """model_print: the chosen quantities (default: all) as text, Python, C, a SymPy
         module, MATLAB/Octave or C++/Eigen (``lang``: text, python, c, sympy, matlab, cpp)."""
-        from robosym.printing import print_model
+        from robosym.printing import PrintHeader, print_graph
 
         with self.session() as s:
             info = store.require_model(s, self.selected)
             steps.check_read("print", info.graph_phase, ph.PRINT_PHASES)
-            return print_model(s, info, lang, list(quantities), name=name)
+            graph = store.load_graph(s, info.graph_id)
+        return print_graph(graph, PrintHeader.from_info(info), lang, list(quantities), name=name)
 
     def to_sympy(self, quantities: Sequence[str] = ()) -> dict[str, Any]:
         """The chosen quantities (default: all) as SymPy matrices of the symbols q1..qn,
-        qd1.., qdd1.., sigma1.. and the parameters (see :mod:`robosym.printing.sympy_export`); needs
-        the optional sympy (InputError if it is missing)."""
+        qd1.., qdd1.., sigma1.. and the parameters (see :mod:`robosym.printing.sympy_export`);
+        needs the optional sympy (InputError if it is missing)."""
         from robosym.printing import PrintHeader
         from robosym.printing.sympy_export import graph_to_sympy, require_sympy
 

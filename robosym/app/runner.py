@@ -20,6 +20,7 @@ from sqlalchemy.orm import Session
 from robosym.app import steps
 from robosym.app.results import BaseResult, StepResult
 from robosym.core import phases as ph
+from robosym.core.model_info import ModelInfo
 from robosym.core.opcount import OpCount
 from robosym.db import records, store
 from robosym.db.database import OpenSession
@@ -82,7 +83,7 @@ def run_step(open_session: OpenSession, model: str | None, command: str,
 
 
 def check(s: Session, model: str | None, st: steps.Step, expect: tuple[int, int] | None
-          ) -> store.ModelInfo:
+          ) -> ModelInfo:
     """The model, if the step may run in its phase and nobody else moved it meanwhile."""
     info = store.require_model(s, model)
     state = (info.graph_phase, info.expr_phase)
@@ -97,7 +98,7 @@ def check(s: Session, model: str | None, st: steps.Step, expect: tuple[int, int]
     return info
 
 
-def move_phase(s: Session, info: store.ModelInfo, tr: ph.Transition) -> None:
+def move_phase(s: Session, info: ModelInfo, tr: ph.Transition) -> None:
     """The transition's target phases, by compare-and-set from the phases found now."""
     now = store.require_model(s, info.model)
     if now.graph_phase != tr.graph_to:

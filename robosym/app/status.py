@@ -15,6 +15,7 @@ from robosym.app.results import ModelSummary, Status
 from robosym.core import phases as ph
 from robosym.core import quantities as qty
 from robosym.core.graph import CalculatingGraph
+from robosym.core.model_info import ModelInfo
 from robosym.db import records, store
 from robosym.db import schema as t
 
@@ -32,7 +33,7 @@ def variables_by_type_level(graph_id: int | ColumnElement[int]) -> Select[int, i
             .order_by(gv.type, gv.level))
 
 
-def _rows(s: Session, tbl: Any, info: store.ModelInfo | None) -> int:
+def _rows(s: Session, tbl: Any, info: ModelInfo | None) -> int:
     """Rows of ``tbl`` that belong to the model (the whole table when there is none)."""
     q = select(func.count()).select_from(tbl)
     if info is not None:
@@ -94,7 +95,7 @@ def read_status(s: Session, db: str, model: str | None = None) -> Status:
     )
 
 
-def _by_quantity(info: store.ModelInfo, g: CalculatingGraph) -> dict[str, dict[str, int]]:
+def _by_quantity(info: ModelInfo, g: CalculatingGraph) -> dict[str, dict[str, int]]:
     """Each quantity's operation count alone, while the model is its calculating graph only
     (no analytic expressions: formed, or reduced); {} during a reduction."""
     from robosym.core.opcount import quantity_costs

@@ -16,11 +16,11 @@ from sqlalchemy.orm import Session
 
 from robosym.core.analytic import AnalyticExpressions
 from robosym.core.graph import CalculatingGraph
+from robosym.core.model_info import ModelInfo
 from robosym.core.opcount import OpCount, model_cost
 from robosym.db import schema as t
 from robosym.db.edits import GraphEdit, apply_edit
 from robosym.db.expression_cache import ExpressionCache
-from robosym.db.store import ModelInfo
 
 
 @dataclass

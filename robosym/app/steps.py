@@ -36,12 +36,12 @@ from robosym.app.step_context import (
 from robosym.core import phases as ph
 from robosym.core.analytic import AnalyticExpressions
 from robosym.core.graph import Addend, CalculatingGraph, Variable, with_levels
+from robosym.core.model_info import ModelInfo
 from robosym.core.opcount import OpCount, graph_cost, model_cost
 from robosym.db import schema as t
 from robosym.db import store
 from robosym.db.edits import GraphEdit
 from robosym.db.expression_cache import ExpressionCache
-from robosym.db.store import ModelInfo
 from robosym.errors import InputError, PhaseError
 
 

@@ -15,9 +15,9 @@ from sqlalchemy.orm import Session
 
 from robosym.core.analytic import AnalyticExpressions
 from robosym.core.graph import Addend, CalculatingGraph, Variable, compute_levels
+from robosym.core.model_info import ModelInfo
 from robosym.db import schema as t
 from robosym.db import store
-from robosym.db.store import ModelInfo
 
 
 @dataclass

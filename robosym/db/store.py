@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import json
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
 from datetime import UTC, datetime
 from typing import Any
 
@@ -41,6 +40,7 @@ from robosym.core.graph import (
     VariableType,
 )
 from robosym.core.mechanism import Mechanism
+from robosym.core.model_info import ModelInfo
 from robosym.core.phases import NO_EXPRESSIONS, NO_GRAPH
 from robosym.db import schema as t
 from robosym.db.bulk import bulk_insert
@@ -49,33 +49,6 @@ from robosym.errors import DatabaseError, InputError, PhaseError
 
 def now() -> datetime:
     return datetime.now(UTC).replace(tzinfo=None)
-
-
-@dataclass
-class ModelInfo:
-    """What every command needs to know of the stored model."""
-
-    mechanism_id: int
-    graph_id: int
-    name: str
-    joint_names: list[str]
-    joint_kinds: list[str]
-    n: int
-    n_constraints: int
-    graph_phase: int
-    expressions_id: int | None
-    expr_phase: int
-    options: dict[str, Any]
-    model: str = ""  # the model's name (calculating_graph.name); ``name`` is the mechanism's
-
-    @property
-    def floating(self) -> bool:
-        """The base floats (robosym.formation.floating): q has n + 1 entries (the quaternion)."""
-        return bool(self.options.get("floating"))
-
-    @property
-    def nq(self) -> int:
-        return self.n + 1 if self.floating else self.n
 
 
 def insert_id(session: Session, stmt: Executable) -> int:

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from robosym.core.graph import PARAMETER, CalculatingGraph
-from robosym.db.store import ModelInfo
+from robosym.core.model_info import ModelInfo
 from robosym.errors import InputError
 
 

@@ -29,10 +29,8 @@ from __future__ import annotations
 import re
 from collections.abc import Sequence
 
-from sqlalchemy.orm import Session
-
 from robosym.core.graph import CalculatingGraph
-from robosym.db import store
+from robosym.core.model_info import ModelInfo
 from robosym.errors import InputError
 from robosym.printing.base import Printer, PrintHeader, _mirrors
 from robosym.printing.languages import (
@@ -56,7 +54,7 @@ PRINTERS: dict[str, type[Printer]] = {"text": TextPrinter, "python": PythonPrint
                                       "matlab": MatlabPrinter, "cpp": CppPrinter}
 
 
-def print_graph(graph: CalculatingGraph, header: PrintHeader | store.ModelInfo, lang: str,
+def print_graph(graph: CalculatingGraph, header: PrintHeader | ModelInfo, lang: str,
                 quantities: Sequence[str] = (), name: str | None = None) -> str:
     """The in-memory graph printed in ``lang`` (text, python, c, sympy, matlab or cpp); no
     database.
@@ -71,12 +69,6 @@ def print_graph(graph: CalculatingGraph, header: PrintHeader | store.ModelInfo, 
     return PRINTERS[lang](graph, header, quantities, name).print()
 
 
-def print_model(session: Session, info: store.ModelInfo, lang: str,
-                quantities: Sequence[str], name: str | None = None) -> str:
-    """model_print: the stored model's chosen quantities (empty: all it has) in ``lang``."""
-    return print_graph(store.load_graph(session, info.graph_id), PrintHeader.from_info(info),
-                       lang, quantities, name)
-
 
 def split_selection(values: Sequence[str]) -> list[str]:
     """Command-line values split on the commas outside brackets: ``'G,H[1,2]'`` ->
@@ -90,4 +82,4 @@ def split_selection(values: Sequence[str]) -> list[str]:
 __all__ = ["LANGUAGES", "PRINTERS", "CPrinter", "CppPrinter", "MatlabPrinter", "Namer",
            "PrintHeader", "Printer", "PythonPrinter", "SympyPrinter", "TextPrinter",
            "_mirrors", "comment_safe", "format_constant", "function_name", "print_graph",
-           "print_model", "split_selection"]
+           "split_selection"]

@@ -20,8 +20,8 @@ from robosym.core.graph import (
     compute_levels,
     reachable,
 )
+from robosym.core.model_info import ModelInfo
 from robosym.core.opcount import OpCount, graph_cost
-from robosym.db import store
 from robosym.errors import DatabaseError, InputError
 from robosym.formation import forward_dynamics as fdyn
 from robosym.passes.graph_choice import parse_element
@@ -72,7 +72,7 @@ class PrintHeader:
     nq: int | None = None  # length of q when not n (a floating base: n + 1)
 
     @classmethod
-    def from_info(cls, info: store.ModelInfo) -> PrintHeader:
+    def from_info(cls, info: ModelInfo) -> PrintHeader:
         return cls(info.name, list(info.joint_names), list(info.joint_kinds), info.n,
                    info.n_constraints, dict(info.options.get("parameters", {})), info.nq)
 
