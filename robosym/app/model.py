@@ -29,7 +29,7 @@ from sqlalchemy.engine import Engine
 from sqlalchemy.orm import Session
 
 from robosym.app import runner, steps
-from robosym.app.options import form_choices, form_options, prepare_mechanism
+from robosym.app.options import prepare_mechanism
 from robosym.app.results import BaseResult, FormResult, ModelSummary, RunResult, Status, StepResult
 from robosym.core import phases as ph
 from robosym.core import quantities as qty
@@ -37,6 +37,7 @@ from robosym.core.graph import CalculatingGraph
 from robosym.core.mechanism import Mechanism
 from robosym.core.model_info import ModelInfo
 from robosym.core.opcount import OpCount, graph_cost
+from robosym.core.options import FormOptions
 from robosym.db import records, store
 from robosym.db.database import (
     ensure_database,
@@ -176,15 +177,14 @@ class Model:
     # graph_form ----------------------------------------------------------------------------
 
     def form(self, mechanism: str | Mechanism, *, replace: bool = False,
-             numeric: bool = False, symbolic_inertia: bool = False,
-             mimic: str = "coupled", frames: Sequence[str] = (),
-             coriolis_matrix: bool = False, identification: bool = False,
-             forward_dynamics: bool = False, floating: bool = False) -> FormResult:
+             options: FormOptions | None = None, **choices: Any) -> FormResult:
         """graph_form: load the mechanism (a YAML, JSON or URDF path, or a
         :class:`~robosym.core.mechanism.Mechanism`), form its model by Newton–Euler into the
         calculating graph (phase Starting graph), as the model named ``model`` (default: the
         mechanism's name).  Refuses to replace a stored model of that name unless
-        ``replace``; other models are left as they are.  ``mimic``: "coupled" (mimic joints
+        ``replace``; other models are left as they are.  The formation choices are
+        ``options`` (:class:`~robosym.core.options.FormOptions`) or its fields as keywords
+        (``Model.form(path, coriolis_matrix=True)``).  ``mimic``: "coupled" (mimic joints
         follow their source, the model is in the independent coordinates) or "independent"
         (each mimic joint is a coordinate);
         see :mod:`robosym.formation.mimic`.  ``frames``: links (body names or 1-based numbers) whose
@@ -200,15 +200,14 @@ class Model:
         from robosym.formation.newton_euler import form_graph
 
         t0 = time.perf_counter()
-        mech = prepare_mechanism(mechanism, numeric, mimic, floating)  # before the database
+        opts = FormOptions.of(options, **choices)
+        mech = prepare_mechanism(mechanism, opts)  # before the database
         name = self.model or mech.name
         if not replace:
             found = self._find(name)
             if found is not None:
                 self._refuse_replace(found)
-        graph = form_graph(mech, symbolic_inertia=symbolic_inertia, frames=frames,
-                           coriolis_matrix=coriolis_matrix, identification=identification,
-                           forward_dynamics=forward_dynamics)
+        graph = form_graph(mech, opts)
         ensure_database(self.db)
         self.activity = ("form", ph.FORM.target)
         with self.session(write=True, lock=name) as s:
@@ -218,12 +217,9 @@ class Model:
                     self._refuse_replace(info)
                 store.delete_model(s, info)
             started = store.now()
-            options = form_options(numeric=numeric, symbolic_inertia=symbolic_inertia,
-                                   identification=identification, mimic=mimic, frames=frames,
-                                   floating=mech.floating, coriolis_matrix=coriolis_matrix,
-                                   forward_dynamics=forward_dynamics)
-            options["source_path"] = mechanism if isinstance(mechanism, str) else None
-            gid = store.save_model(s, mech, graph, ph.STARTING_GRAPH, options, name=name)
+            stored = FormOptions.of(opts, floating=mech.floating).stored()
+            stored["source_path"] = mechanism if isinstance(mechanism, str) else None
+            gid = store.save_model(s, mech, graph, ph.STARTING_GRAPH, stored, name=name)
             cost = graph_cost(graph)
             rows = store.count_rows(s, gid)
             records.log_pass(s, gid, "graph_form", started, time.perf_counter() - t0,
@@ -447,17 +443,15 @@ class Model:
     # the main job --------------------------------------------------------------------------
 
     def run(self, mechanism: str | Mechanism, *, lang: str = "c", replace: bool = False,
-            name: str | None = None, frames: Sequence[str] = (),
-            coriolis_matrix: bool = False, forward_dynamics: bool = False,
+            name: str | None = None,
             before_step: Callable[[str], None] | None = None,
             progress: Callable[[StepResult], None] | None = None,
-            mimic: str = "coupled", floating: bool = False,
-            numeric: bool = False) -> RunResult:
+            options: FormOptions | None = None, **choices: Any) -> RunResult:
         """form + reduce + print the model named ``model`` (default: the mechanism's name).
         A model of that name and of the same mechanism already in the database is resumed
         where it stopped (a reduced one is only printed); a different one is refused unless
-        ``replace``.  ``mimic``, ``floating``, ``numeric``: as for :meth:`form` (a model
-        formed with the other choice is another model)."""
+        ``replace``.  ``options`` / ``choices``: as for :meth:`form` (a model formed with
+        other choices is another model)."""
         from robosym.loaders import load_mechanism
 
         mech = mechanism if isinstance(mechanism, Mechanism) else load_mechanism(mechanism)
@@ -466,13 +460,12 @@ class Model:
         target = self.model or mech.name
         info = None if replace else self._find(target)
         if info is not None:
-            wanted = form_options(numeric=numeric, mimic=mimic, frames=frames,
-                                  floating=floating or mech.floating,
-                                  coriolis_matrix=coriolis_matrix,
-                                  forward_dynamics=forward_dynamics)
+            wanted = FormOptions.of(options, **choices)
+            wanted = FormOptions.of(wanted, floating=wanted.floating or mech.floating)
             with self.session() as s:
                 document = store.stored_source(s, info)[0]
-            if document != mech.source_text or form_choices(info.options) != form_choices(wanted):
+            if (document != mech.source_text
+                    or FormOptions.from_stored(info.options).choices() != wanted.choices()):
                 self._refuse_replace(info)
             resumed = ph.describe(info.graph_phase, info.expr_phase)
             if self.model is None:
@@ -480,10 +473,7 @@ class Model:
         if resumed is None:
             if before_step:
                 before_step("graph_form")
-            formed = self.form(mechanism, replace=replace, mimic=mimic, frames=frames,
-                               coriolis_matrix=coriolis_matrix,
-                               forward_dynamics=forward_dynamics, floating=floating,
-                               numeric=numeric)
+            formed = self.form(mechanism, replace=replace, options=options, **choices)
         start = self.status()
         done: list[StepResult] = []
         if not (resumed and start.reduced and start.phase["graph_code"] == ph.REDUCED_GRAPH):

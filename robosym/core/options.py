@@ -48,26 +48,26 @@ class FormOptions:
     symbolic_inertia: bool = field(default=False, metadata=option(
         "--symbolic-inertia", "make every link's M, MX.., XX.. symbolic (model linear in them)",
         commands=(FORM,), stored_always=True))
+    mimic: str = field(default="coupled", metadata=option(
+        "--mimic", "URDF mimic joints: follow their source (model in the independent "
+        "coordinates) or each its own coordinate", choices=MIMIC_MODES, stored_always=True))
     identification: bool = field(default=False, metadata=option(
         "--identification", "the ten inertial parameters of every link and Ia, Fv, Fc, Fo of "
         "every joint symbolic, and the regressor Y (P = Y pi); then 'robosym base'",
         commands=(FORM,)))
-    mimic: str = field(default="coupled", metadata=option(
-        "--mimic", "URDF mimic joints: follow their source (model in the independent "
-        "coordinates) or each its own coordinate", choices=MIMIC_MODES, stored_always=True))
     frames: tuple[str, ...] = field(default=(), metadata=option(
         "--frame", "also form the pose T:LINK and Jacobian J:LINK of this link (body name or "
         "1-based number; repeatable)", multiple=True))
+    floating: bool = field(default=False, metadata=option(
+        "--floating", "the root link floats (Pinocchio's free-flyer joint): q = base position, "
+        "quaternion x y z w, joints; v = base twist in the base frame (linear, angular), joint "
+        "rates"))
     coriolis_matrix: bool = field(default=False, metadata=option(
         "--coriolis-matrix", "also form the Coriolis matrix Cm (Cm q̇ = q̇ᵀCq̇); eval gives Cm "
         "from C without it"))
     forward_dynamics: bool = field(default=False, metadata=option(
         "--forward-dynamics", "also form the forward dynamics FD (qdd from tau; eval --tau, "
         "print FD)"))
-    floating: bool = field(default=False, metadata=option(
-        "--floating", "the root link floats (Pinocchio's free-flyer joint): q = base position, "
-        "quaternion x y z w, joints; v = base twist in the base frame (linear, angular), joint "
-        "rates"))
 
     def __post_init__(self) -> None:
         if self.mimic not in MIMIC_MODES:
@@ -92,8 +92,9 @@ class FormOptions:
         """The options of a stored model (``mechanism.options``); keys that are no option
         (the source path, the parameters) are ignored."""
         names = {f.name for f in fields(cls)}
-        return cls(**{k: (tuple(v) if k == "frames" else v) for k, v in stored.items()
-                      if k in names})
+        given: dict[str, Any] = {k: (tuple(v) if k == "frames" else v)
+                                 for k, v in stored.items() if k in names}
+        return cls(**given)
 
     def stored(self) -> dict[str, Any]:
         """The JSON object stored as ``mechanism.options``: the options marked

@@ -71,7 +71,9 @@ class QuantitySpec:
     line for people; ``default``: printed when no quantity is chosen; ``expand``: exp_form
     develops it (False: it stays a combination of the other elements, as P does);
     ``per_frame``: named ``KIND:<link>``; ``carries``: the k of its elements is a number
-    carried along (frames: the body; Yb: its width), not an array index."""
+    carried along (frames: the body; Yb: its width), not an array index; ``option``: the
+    :class:`~robosym.core.options.FormOptions` field that asks for it (its former:
+    :mod:`robosym.formation.formers`; "": formed whenever the mechanism has it)."""
 
     kind: str
     shape: Callable[[int, int, int], tuple[int, ...]]
@@ -82,6 +84,7 @@ class QuantitySpec:
     expand: bool = True
     per_frame: bool = False
     carries: bool = False  # ``k`` of its elements is a number carried along, not an index
+    option: str = ""  # the FormOptions field that asks for it ("": formed whenever it exists)
 
     @property
     def ndim(self) -> int:
@@ -96,28 +99,31 @@ SPECS: dict[str, QuantitySpec] = {s.kind: s for s in (
     QuantitySpec("B", lambda n, k, w: (n, k), "", "B[i,l]", "chain closure matrix"),
     QuantitySpec("P", lambda n, k, w: (n,), "", "P[i]", "joint torques/forces", expand=False),
     QuantitySpec("Cm", lambda n, k, w: (n, n), "", "Cm[i,j]",
-                 "Coriolis matrix Cm = sum_k C[:, :, k] qd_k", expand=False),
+                 "Coriolis matrix Cm = sum_k C[:, :, k] qd_k", expand=False,
+                 option="coriolis_matrix"),
     QuantitySpec("T", lambda n, k, w: (3, 4), "", "T:<link>[r,c]",
-                 "pose [R | p] of the link in the base frame", per_frame=True, carries=True),
+                 "pose [R | p] of the link in the base frame", per_frame=True, carries=True,
+                 option="frames"),
     QuantitySpec("J", lambda n, k, w: (6, n), "", "J:<link>[r,j]",
                  "Jacobian [v; w] of the link, LOCAL_WORLD_ALIGNED", per_frame=True,
-                 carries=True),
+                 carries=True, option="frames"),
     QuantitySpec("F", lambda n, k, w: (n,), "", "F[i]",
                  "joint friction torques Fv qd + Fc sign(qd) + Fo"),
     QuantitySpec("Y", lambda n, k, w: (n, 14 * n), "", "Y[i,c]",
-                 "regressor: P = Y pi (standard parameters)", default=False),
+                 "regressor: P = Y pi (standard parameters)", default=False,
+                 option="identification"),
     QuantitySpec("Yb", lambda n, k, w: (n, w), "", "Yb[i,a]",
                  "base regressor: P = Yb beta (base parameters)", default=False,
                  carries=True),
     QuantitySpec("FD", lambda n, k, w: (n,), "", "FD[i]",
                  "forward dynamics qdd = H^-1 (tau - qd'C qd - hG - F)", default=False,
-                 expand=False),
+                 expand=False, option="forward_dynamics"),
     QuantitySpec("FDsigma", lambda n, k, w: (k,), "", "FDsigma[l]",
                  "closure reactions sigma of the constrained forward dynamics", default=False,
-                 expand=False),
+                 expand=False, option="forward_dynamics"),
     QuantitySpec("gamma", lambda n, k, w: (k,), "", "gamma[l]",
                  "closure bias acceleration gamma = (d/dt B') qd", default=False,
-                 expand=False),
+                 expand=False, option="forward_dynamics"),
 )}
 
 BASE: tuple[str, ...] = ("H", "C", "G", "B", "P")  # the dynamic model (graph.QUANTITIES)

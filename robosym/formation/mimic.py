@@ -43,7 +43,6 @@ from robosym.core.mechanism import Mechanism, snap
 from robosym.formation.graph_builder import GraphBuilder, Poly
 from robosym.formation.kinematics import JointInputs
 
-MIMIC_MODES = ("coupled", "independent")
 MIMIC_KINDS = ("msin", "mcos")  # sin(k·q[index]), cos(k·q[index]); k = the variable's value
 
 

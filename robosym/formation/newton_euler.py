@@ -60,15 +60,16 @@ variables that no element reaches are pruned and codes renumbered 1…N in creat
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
 from robosym.core import poly as P
 from robosym.core.graph import CalculatingGraph, Element
 from robosym.core.mechanism import Mechanism, snap_array
+from robosym.core.options import FormOptions
 from robosym.errors import InputError
-from robosym.formation import coriolis_form, friction
+from robosym.formation import friction
 from robosym.formation.basis import (
     GRAVITY,
     BasisAcc,
@@ -84,8 +85,7 @@ from robosym.formation.basis import (
 from robosym.formation.closure import form_closure_matrix
 from robosym.formation.crba_form import crba_H
 from robosym.formation.floating import RootInputs, gravity_in_base, root_inputs, unit
-from robosym.formation.forward_dynamics import form_FD
-from robosym.formation.frame_kinematics import form_frames
+from robosym.formation.formers import Formation, chosen
 from robosym.formation.graph_builder import (
     GraphBuilder,
     Poly,
@@ -100,8 +100,7 @@ from robosym.formation.kinematics import (
     joint_kinematics,
 )
 from robosym.formation.link_frames import customised_frames
-from robosym.formation.mimic import MIMIC_MODES, couple_elements, independent, mimic_inputs
-from robosym.formation.regressor import check_identifiable, form_Y
+from robosym.formation.mimic import couple_elements, independent, mimic_inputs
 from robosym.formation.rnea_form import recursive_tau
 
 # the codes of the H (i, j), C (i, j, k), G (i) and B (i, l) element variables
@@ -385,11 +384,9 @@ P_FORMS = ("recursive", "formula")
 H_FORMS = ("crba", "newton_euler")
 
 
-def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
-               p_form: str = "recursive", mimic: str = "coupled",
-               frames: Sequence[str | int] = (),
-               coriolis_matrix: bool = False, identification: bool = False,
-               forward_dynamics: bool = False, h_form: str = "crba") -> CalculatingGraph:
+def form_graph(mech: Mechanism, options: FormOptions | None = None, *,
+               p_form: str = "recursive", h_form: str = "crba", **choices: Any
+               ) -> CalculatingGraph:
     """Form P = H q̈ + q̇ᵀC q̇ + hG + Bσ of ``mech`` into a calculating graph.
 
     Type-2 inputs: S{i}, C{i} (revolute) or q{i} (prismatic), qd{i}, qdd{i}, sigma{l}.
@@ -413,7 +410,12 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
     :func:`~robosym.formation.mimic.couple_elements` last: H' = JᵀHJ, C', G' = JᵀG, B' = JᵀB,
     P' = JᵀP); "independent" keeps every mimic joint a coordinate.
 
-    Formed on request: the Coriolis matrix Cm (:func:`robosym.formation.coriolis_form.form_Cm`, with
+    ``options`` (:class:`~robosym.core.options.FormOptions`, or its fields as keywords
+    ``choices``): the formation choices; ``numeric`` and ``floating`` act on the mechanism
+    before it comes here (:func:`robosym.app.options.prepare_mechanism`).
+
+    Formed on request, by the formers of :mod:`robosym.formation.formers` in their order:
+    the Coriolis matrix Cm (:func:`robosym.formation.coriolis_form.form_Cm`, with
     ``coriolis_matrix``; off by default so that the printed model, its signature and its
     operation count stay those of P = H q̈ + q̇ᵀC q̇ + hG + Bσ) and, for the links ``frames``
     (body names or 1-based numbers), their pose T:<link> and Jacobian J:<link>
@@ -434,32 +436,29 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
     Pinocchio's free-flyer coordinates (H is (6+n)×(6+n)); Cm's base is the root body of its
     recursion.  Frames, closures, the regressor and FD are refused for it.
     """
+    opts = FormOptions.of(options, **choices)
     if p_form not in P_FORMS:
         raise InputError(f"p_form must be one of {P_FORMS}, not {p_form!r}")
-    if mimic not in MIMIC_MODES:
-        raise InputError(f"mimic must be one of {MIMIC_MODES}, not {mimic!r}")
     if h_form not in H_FORMS:
         raise InputError(f"h_form must be one of {H_FORMS}, not {h_form!r}")
-    if mimic == "independent":
+    if opts.mimic == "independent":
         mech = independent(mech)
-    if identification:
-        check_identifiable(mech)
-        symbolic_inertia = True
+    symbolic_inertia = opts.symbolic_inertia
     if not mech.bodies and not mech.floating:
         below = f" below the root link {mech.base.name!r}" if mech.base else ""
         raise InputError(f"no moving joint (revolute, continuous or prismatic){below}: a fixed "
                          "base has nothing to model; form it with --floating to model the "
                          "root link as a free body")
-    if mech.floating and (frames or mech.closures or identification or forward_dynamics):
-        raise InputError("frame poses/Jacobians, closed chains, the regressor and the "
-                         "forward dynamics are not formed for a floating base yet")
+    if mech.floating and mech.closures:
+        raise InputError("closed chains are not formed for a floating base yet")
+    formers = chosen(mech, opts)  # every refusal before anything is formed
     b = GraphBuilder()
     root = root_inputs(b) if mech.floating else None
     inputs = mimic_inputs(b, mech) if mech.mimics else joint_inputs(b, mech)
     inputs.root = root
-    # Formation in Khalil's customised frames (robosym.formation.link_frames): z along each joint
-    # axis, x along the common normal; the torques do not depend on the frames, the poses
-    # and Jacobians of the links (form_frames) do, so those keep the given frames.
+    # Formation in Khalil's customised frames (robosym.formation.link_frames): z along each
+    # joint axis, x along the common normal; the torques do not depend on the frames, the
+    # poses and Jacobians of the links (form_frames) do, so those keep the given frames.
     given = mech
     if not symbolic_inertia:
         mech = customised_frames(mech)
@@ -467,11 +466,11 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
     grav = snap_array(-np.asarray(mech.gravity, dtype=float))
     W, WD, VD = forward_recursion(b, mech, kin, grav, root)
     tau = backward_recursion(b, mech, kin, W, WD, VD, symbolic_inertia, root, grav)
-    joint = friction.joint_terms(b, mech, identification)
+    joint = friction.joint_terms(b, mech, opts.identification)
     add_armature(tau, joint, mech.v_offset)
     elements: list[Element] = []
-    # H by the composite-rigid-body recursion (robosym.formation.crba_form); a floating base's H is
-    # read off the Newton–Euler torques (the CRBA's root stage is not written)
+    # H by the composite-rigid-body recursion (robosym.formation.crba_form); a floating base's
+    # H is read off the Newton–Euler torques (the CRBA's root stage is not written)
     crba, crba_g = (crba_H(b, mech, kin, symbolic_inertia, grav)
                     if h_form == "crba" and not mech.floating else (None, None))
     if crba is not None:  # the armature on H's diagonal (add_armature put it in the torques)
@@ -487,18 +486,9 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
     extra += friction.p_terms(inputs, joint, {j - off: c for j, c in F_code.items()},
                               p_form == "recursive")
     form_P(b, mech, kin, inputs, grav, codes, symbolic_inertia, p_form, elements, extra)
-    if identification:
-        form_Y(b, mech, elements)
-    if mech.mimics and (coriolis_matrix or frames):
-        raise InputError("the Coriolis matrix and frame poses/Jacobians are not formed for "
-                         "a mechanism with coupled mimic joints yet; use --mimic independent")
-    if coriolis_matrix:
-        coriolis_form.form_Cm(b, mech, kin, inputs, symbolic_inertia, elements)
-    if frames:
-        form_frames(b, given, kin if given is mech else joint_kinematics(b, given, inputs.sc),
-                    frames, elements)
-    if forward_dynamics:
-        form_FD(b, mech, kin, inputs, grav, symbolic_inertia, elements, codes[3], F_code)
+    formation = Formation(b, mech, given, kin, inputs, grav, opts, elements, codes[3], F_code)
+    for former in formers:
+        former.form(formation)
     if mech.mimics:
         elements = couple_elements(b, mech, elements)
     return b.graph(elements)

@@ -20,8 +20,8 @@ import click
 
 from robosym.app import steps
 from robosym.app.model import Model
+from robosym.core.options import FORM, RUN, option_fields
 from robosym.errors import InputError, RobosymError
-from robosym.formation.mimic import MIMIC_MODES
 from robosym.interface import reports
 from robosym.interface.terminal import (
     ARRAY_SUFFIXES,
@@ -76,25 +76,27 @@ def name_option(f: Callable[..., Any]) -> Callable[..., Any]:
                         "model's name)")(f)
 
 
-def formation_options(f: Callable[..., Any]) -> Callable[..., Any]:
-    """The formation choices of form and run (each makes another model when it differs)."""
-    options = [
-        click.option("--mimic", type=click.Choice(MIMIC_MODES), default="coupled",
-                     show_default=True, help="URDF mimic joints: follow their source (model "
-                     "in the independent coordinates) or each its own coordinate"),
-        click.option("--frame", "frames", multiple=True, help="also form the pose T:LINK and "
-                     "Jacobian J:LINK of this link (body name or 1-based number; repeatable)"),
-        click.option("--coriolis-matrix", is_flag=True, help="also form the Coriolis matrix "
-                     "Cm (Cm q̇ = q̇ᵀCq̇); eval gives Cm from C without it"),
-        click.option("--forward-dynamics", is_flag=True, help="also form the forward "
-                     "dynamics FD (qdd from tau; eval --tau, print FD)"),
-        click.option("--floating", is_flag=True, help="the root link floats (Pinocchio's "
-                     "free-flyer joint): q = base position, quaternion x y z w, joints; v = "
-                     "base twist in the base frame (linear, angular), joint rates"),
-    ]
-    for option in reversed(options):
-        f = option(f)
-    return f
+def formation_options(command: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+    """The formation choices ``command`` offers, one click option per field of
+    :class:`~robosym.core.options.FormOptions` (its metadata: flag, help, choices); each makes
+    another model when it differs.  The command receives them as keywords named as the
+    fields (:meth:`FormOptions.of` takes them)."""
+
+    def decorate(f: Callable[..., Any]) -> Callable[..., Any]:
+        for fld in reversed(option_fields(command)):
+            meta = fld.metadata
+            if "choices" in meta:
+                opt = click.option(meta["flag"], fld.name, type=click.Choice(meta["choices"]),
+                                   default=fld.default, show_default=True, help=meta["help"])
+            elif meta.get("multiple"):
+                opt = click.option(meta["flag"], fld.name, multiple=True, help=meta["help"])
+            else:
+                opt = click.option(meta["flag"], fld.name, is_flag=True, default=fld.default,
+                                   help=meta["help"])
+            f = opt(f)
+        return f
+
+    return decorate
 
 
 def reports_errors(f: Callable[..., Any]) -> Callable[..., Any]:
@@ -154,27 +156,15 @@ def upgrade(db: str) -> None:
 @db_option
 @model_option
 @click.option("--replace", is_flag=True, help="overwrite the model of that name")
-@click.option("--numeric", is_flag=True, help="substitute nominal values for named parameters")
-@click.option("--symbolic-inertia", is_flag=True,
-              help="make every link's M, MX.., XX.. symbolic (model linear in them)")
-@click.option("--identification", is_flag=True,
-              help="the ten inertial parameters of every link and Ia, Fv, Fc, Fo of every "
-              "joint symbolic, and the regressor Y (P = Y pi); then 'robosym base'")
-@formation_options
+@formation_options(FORM)
 @quiet_option
 @reports_errors
-def form(mechanism: str, db: str, model: str | None, replace: bool, numeric: bool,
-         symbolic_inertia: bool, identification: bool, mimic: str, frames: tuple[str, ...],
-         coriolis_matrix: bool, forward_dynamics: bool, floating: bool,
-         quiet: bool) -> None:
+def form(mechanism: str, db: str, model: str | None, replace: bool, quiet: bool,
+         **choices: Any) -> None:
     """graph_form: form the Newton–Euler model of MECHANISM (YAML, JSON or URDF)."""
     with Progress(quiet) as out:
         out.set("graph_form")
-        r = open_model(db, model).form(mechanism, replace=replace, numeric=numeric,
-                                symbolic_inertia=symbolic_inertia, mimic=mimic,
-                                frames=frames, coriolis_matrix=coriolis_matrix,
-                                identification=identification,
-                                forward_dynamics=forward_dynamics, floating=floating)
+        r = open_model(db, model).form(mechanism, replace=replace, **choices)
         if not quiet:
             reports.print_warnings(r, out)
             reports.print_form(r, out)
@@ -407,12 +397,11 @@ def list_(db: str, as_json: bool) -> None:
               "mechanism (or other options)")
 @name_option
 @click.option("--plot", type=click.Path(dir_okay=False), help="PNG of operations per pass")
-@formation_options
+@formation_options(RUN)
 @quiet_option
 @reports_errors
 def run(mechanism: str, db: str, model: str | None, lang: str, output: str | None, replace: bool,
-        name: str | None, plot: str | None, mimic: str, frames: tuple[str, ...],
-        coriolis_matrix: bool, forward_dynamics: bool, floating: bool, quiet: bool) -> None:
+        name: str | None, plot: str | None, quiet: bool, **choices: Any) -> None:
     """The main job: form, reduce and print the model of MECHANISM.
 
     A model of the same name and MECHANISM already in --db is resumed where it stopped; a
@@ -427,8 +416,7 @@ def run(mechanism: str, db: str, model: str | None, lang: str, output: str | Non
     m = open_model(db, model)
     with Progress(quiet) as out:
         r = m.run(mechanism, lang=lang, replace=replace, name=name, before_step=out.set,
-                  mimic=mimic, frames=frames, coriolis_matrix=coriolis_matrix,
-                  forward_dynamics=forward_dynamics, floating=floating)
+                  **choices)
         out.set("")
         if not quiet:
             if r.form is not None:
