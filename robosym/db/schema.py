@@ -155,12 +155,12 @@ class GraphFactor(Base):
     variable_code: Mapped[int] = mapped_column(Integer)
 
 
-# model_element.quantity: H, C, G, B, P, Cm, F, Y, Yb, FD, FDsigma, gamma, or a frame's
-# "T:<link>" / "J:<link>" (a link name has at most 200 characters; see robosym.core.quantities).
-# Revisions 0002 and 0003.
+# model_element.quantity: a name of the table of quantities (robosym.core.quantities: H, C,
+# G, B, P, Cm, F, Y, Yb, FD, …, or a frame's "T:<link>" / "J:<link>"; a link name has at
+# most 200 characters), checked when elements are written (store.write_elements), not by a
+# CHECK list, so that a new quantity needs no migration (revision 0007).
 QUANTITY_WIDTH = 210
-QUANTITY_CHECK = ("quantity IN ('H','C','G','B','P','Cm','F','Y','Yb','FD','FDsigma','gamma') "
-                  "OR quantity LIKE 'T:_%' OR quantity LIKE 'J:_%'")
+QUANTITY_CHECK = "length(quantity) > 0"
 
 
 class ModelElement(Base):

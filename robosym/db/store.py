@@ -30,6 +30,7 @@ from sqlalchemy import (
 )
 from sqlalchemy.orm import Session
 
+from robosym.core import quantities as qty
 from robosym.core.analytic import AnalyticExpressions, AnalyticVariable
 from robosym.core.graph import (
     PARAMETER,
@@ -196,7 +197,12 @@ def save_model(
 
 
 def write_graph(session: Session, graph_id: int, graph: CalculatingGraph) -> None:
-    """Insert every variable, addend, factor and element of ``graph`` (bulk)."""
+    """Insert every variable, addend, factor and element of ``graph`` (bulk).  An element of
+    a quantity that is not in the table of quantities is a DatabaseError (nothing written)."""
+    for name in {e.quantity for e in graph.elements}:
+        if not qty.is_quantity(name) or len(name) > t.QUANTITY_WIDTH:
+            raise DatabaseError(f"an element of {name!r}, a name not in the table of "
+                                "quantities (robosym.core.quantities), cannot be stored")
     insert_variables(session, graph_id, graph.variables, {}, marked=0)
     insert_addends(session, graph_id, graph.addends)
     bulk_insert(session, t.ModelElement.__table__,

@@ -48,11 +48,10 @@ from typing import Any
 
 import yaml
 
+from robosym import printing
 from robosym.db.database import ensure_database
 from robosym.errors import InputError, RobosymError
 
-SUFFIX = {"text": ".txt", "python": ".py", "c": ".c", "sympy": ".py", "matlab": ".m",
-          "cpp": ".hpp"}
 WORKER_BUSY_TIMEOUT = "600"
 
 
@@ -259,7 +258,8 @@ def run_task(db: str, task: Task, lang: str, out_dir: str | None) -> ModelRun:
                 st.operations["total"]
             if out_dir is not None:
                 safe = task.name.replace(os.sep, "_").replace("/", "_")
-                r.output = write_output(str(Path(out_dir) / (safe + SUFFIX[lang])), res.code)
+                path = Path(out_dir) / (safe + printing.suffix(lang))
+                r.output = write_output(str(path), res.code)
     except RobosymError as exc:
         r.status, r.error = "failed", str(exc)
     except Exception as exc:  # a bug in one model must not stop the batch: report it
@@ -301,7 +301,7 @@ def run_batch(db: str, tasks: Sequence[Task], *, workers: int = 1, lang: str = "
     handed to a worker and ("done", ModelRun, pid) when it has finished or failed."""
     if workers < 1:
         raise InputError(f"--workers must be at least 1, not {workers}")
-    if lang not in SUFFIX:
+    if lang not in printing.PRINTERS:
         raise InputError(f"unknown language {lang!r}")
     if out_dir is not None:
         try:

@@ -18,6 +18,7 @@ from typing import Any
 
 import click
 
+from robosym import printing
 from robosym.app import steps
 from robosym.app.model import Model
 from robosym.core.options import FORM, RUN, option_fields
@@ -37,8 +38,6 @@ from robosym.printing import LANGUAGES, split_selection
 
 DB_HELP = "model database: a path (SQLite) or a SQLAlchemy URL [default: $ROBOSYM_DB or model.db]"
 LANGS = list(LANGUAGES)
-SUFFIX = {"text": ".txt", "python": ".py", "c": ".c", "sympy": ".py", "matlab": ".m",
-          "cpp": ".hpp"}
 
 # The model the running command works on, so that Ctrl-C can say where it left it.
 _ACTIVE: list[Model] = []
@@ -424,7 +423,7 @@ def run(mechanism: str, db: str, model: str | None, lang: str, output: str | Non
             reports.print_run(r, lang, out)
             out.echo(reports.quantity_line(m.status()))
         if output is None and sys.stdout.isatty():
-            output = (r.form.name if r.form else m.info().name) + SUFFIX[lang]
+            output = (r.form.name if r.form else m.info().name) + printing.suffix(lang)
         if output is None or output == "-":
             out.clear()
             click.echo(r.code, nl=False)

@@ -28,7 +28,13 @@ from robosym.errors import InputError
 
 ARITY = {kind: s.ndim for kind, s in Q.SPECS.items()}
 
-_NAME = re.compile(r"^\s*(hG|Cm|[HCGBPFY]|[TJ]:[^\[\]]+?)\s*((?:\[[^\[\]]*\]\s*)+)$")
+# An element's name, from the table of quantities: a kind (longest first, so FDsigma is not
+# read as FD), hG for G, or KIND:<link> of a frame kind; then its [indices].
+_KINDS = sorted((k for k, s in Q.SPECS.items() if not s.per_frame), key=len, reverse=True)
+_FRAME_KINDS = [k for k, s in Q.SPECS.items() if s.per_frame]
+_NAME = re.compile(r"^\s*(hG|" + "|".join(map(re.escape, _KINDS)) + r"|(?:"
+                   + "|".join(map(re.escape, _FRAME_KINDS)) + r"):[^\[\]]+?)\s*"
+                   r"((?:\[[^\[\]]*\]\s*)+)$")
 _INDEX = re.compile(r"^\s*(\d+)\s*$")
 
 

@@ -42,16 +42,22 @@ from robosym.printing.languages import (
     TextPrinter,
 )
 from robosym.printing.names import (
-    LANGUAGES,
     Namer,
     comment_safe,
     format_constant,
     function_name,
 )
 
-PRINTERS: dict[str, type[Printer]] = {"text": TextPrinter, "python": PythonPrinter,
-                                      "c": CPrinter, "sympy": SympyPrinter,
-                                      "matlab": MatlabPrinter, "cpp": CppPrinter}
+#: THE table of printer languages: name (``Printer.lang``) -> printer class (which carries
+#: its file ``suffix``); --lang, the default output names and LANGUAGES come from it.
+PRINTERS: dict[str, type[Printer]] = {p.lang: p for p in (
+    TextPrinter, PythonPrinter, CPrinter, SympyPrinter, MatlabPrinter, CppPrinter)}
+LANGUAGES: tuple[str, ...] = tuple(PRINTERS)
+
+
+def suffix(lang: str) -> str:
+    """The printed file's suffix in ``lang`` (".c", ".py", ...)."""
+    return PRINTERS[lang].suffix
 
 
 def print_graph(graph: CalculatingGraph, header: PrintHeader | ModelInfo, lang: str,
@@ -79,7 +85,23 @@ def split_selection(values: Sequence[str]) -> list[str]:
     return out
 
 
-__all__ = ["LANGUAGES", "PRINTERS", "CPrinter", "CppPrinter", "MatlabPrinter", "Namer",
-           "PrintHeader", "Printer", "PythonPrinter", "SympyPrinter", "TextPrinter",
-           "_mirrors", "comment_safe", "format_constant", "function_name", "print_graph",
-           "split_selection"]
+__all__ = [
+    "LANGUAGES",
+    "PRINTERS",
+    "CPrinter",
+    "CppPrinter",
+    "MatlabPrinter",
+    "Namer",
+    "PrintHeader",
+    "Printer",
+    "PythonPrinter",
+    "SympyPrinter",
+    "TextPrinter",
+    "_mirrors",
+    "comment_safe",
+    "format_constant",
+    "function_name",
+    "print_graph",
+    "split_selection",
+    "suffix",
+]

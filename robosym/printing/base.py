@@ -100,7 +100,8 @@ class Printer:
     and every expression with exactly the operators of the operation count.  Subclasses set
     the language's details as class attributes and write the frame around the body."""
 
-    lang: ClassVar[str] = ""
+    lang: ClassVar[str] = ""  # the language's name (--lang)
+    suffix: ClassVar[str] = ""  # the printed file's suffix (run -o default: MODEL + suffix)
     comment: ClassVar[str] = "# {}"
     statement: ClassVar[str] = "{target} = {expr}"
     temp_statement: ClassVar[str] = "{target} = {expr}"

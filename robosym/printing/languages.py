@@ -21,6 +21,7 @@ class TextPrinter(Printer):
     """The model as the paper prints it: assignments in level order, 1-based elements."""
 
     lang = "text"
+    suffix = ".txt"
     print_mirrors = False
     prints_fd = True
 
@@ -49,6 +50,7 @@ class PythonPrinter(Printer):
     """A module that needs only NumPy; the function is vectorised over leading batch axes."""
 
     lang = "python"
+    suffix = ".py"
     indent = "    "
     sin, cos = "np.sin", "np.cos"
     q_input = "q[..., {i}]"
@@ -152,6 +154,7 @@ class CPrinter(Printer):
     """One self-contained C99 function; arrays row-major, outputs filled entirely."""
 
     lang = "c"
+    suffix = ".c"
     comment = " * {}"
     line_comment = "/* {} */"
     statement = "{target} = {expr};"
@@ -231,6 +234,7 @@ class SympyPrinter(Printer):
     (sin/cos of them), qd1.., qdd1.., sigma1.. and the parameters (by their names)."""
 
     lang = "sympy"
+    suffix = ".py"
     indent = "    "
     sin, cos = "sympy.sin", "sympy.cos"
 
@@ -310,6 +314,7 @@ class MatlabPrinter(Printer):
     n x n x n array."""
 
     lang = "matlab"
+    suffix = ".m"
     comment = "% {}"
     line_comment = "% {}"
     statement = "{target} = {expr};"
@@ -380,6 +385,7 @@ class CppPrinter(CPrinter):
     std::array of n matrices (C[i](j, k))."""
 
     lang = "cpp"
+    suffix = ".hpp"
     comment = "// {}"
     line_comment = "// {}"
     sin, cos = "std::sin", "std::cos"

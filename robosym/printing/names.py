@@ -12,8 +12,6 @@ import unicodedata
 
 from robosym.errors import InputError
 
-LANGUAGES = ("text", "python", "c", "sympy", "matlab", "cpp")
-
 
 def _words(text: str) -> list[str]:
     return text.split()
