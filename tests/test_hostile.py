@@ -152,7 +152,6 @@ TOKENS = [b"&a ", b"*a", b"<<: *a", b"!!python/object/apply:os.system [ls]", b"<
 FUZZ = settings(max_examples=int(os.environ.get("ROBOSYM_FUZZ_EXAMPLES", "150")),
                 deadline=None, suppress_health_check=[HealthCheck.too_slow])
 _tmp = Path(tempfile.mkdtemp(prefix="robosym_fuzz_"))
-FUZZ_COUNT = {"bytes": 0, "mutations": 0, "loaded": 0, "refused": 0}
 
 
 def _load_or_input_error(data: bytes, suffix: str) -> bool:
@@ -164,16 +163,13 @@ def _load_or_input_error(data: bytes, suffix: str) -> bool:
     except InputError as e:
         msg = str(e)
         assert "\n" not in msg and msg.startswith(path.name), msg
-        FUZZ_COUNT["refused"] += 1
         return False
-    FUZZ_COUNT["loaded"] += 1
     return True
 
 
 @FUZZ
 @given(data=st.binary(max_size=2000), suffix=st.sampled_from([".yaml", ".json", ".urdf"]))
 def test_random_bytes_load_or_raise_input_error(data: bytes, suffix: str) -> None:
-    FUZZ_COUNT["bytes"] += 1
     _load_or_input_error(data, suffix)
 
 
@@ -202,7 +198,6 @@ def mutated_example(draw):  # type: ignore[no-untyped-def]
 @FUZZ
 @given(case=mutated_example())
 def test_mutated_examples_load_or_raise_input_error(case: tuple[str, bytes]) -> None:
-    FUZZ_COUNT["mutations"] += 1
     name, data = case
     if _load_or_input_error(data, Path(name).suffix):
         # What loads must also form (or be refused in one line): no other exception.
@@ -230,10 +225,6 @@ def test_mutated_examples_through_the_cli(case: tuple[str, bytes], tmp_path: Pat
         assert db.exists()
     else:
         _one_line_exit_2(res, db)
-
-
-def test_zz_fuzz_counts() -> None:
-    print(f"\nfuzz inputs: {FUZZ_COUNT}")
 
 
 # -- size limits -----------------------------------------------------------------------------

@@ -161,10 +161,6 @@ class Model:
             info = store.require_model(s, self.selected)
             return sorted({e.quantity for e in store.load_elements(s, info.graph_id)})
 
-    def has_model(self) -> bool:
-        with self.session() as s:
-            return store.model_info(s, self.selected) is not None
-
     def _find(self, name: str) -> ModelInfo | None:
         """The model ``name`` if the database exists and holds it."""
         from robosym.db.database import is_uninitialised

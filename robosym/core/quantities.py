@@ -126,7 +126,7 @@ SPECS: dict[str, QuantitySpec] = {s.kind: s for s in (
                  expand=False, option="forward_dynamics"),
 )}
 
-BASE: tuple[str, ...] = ("H", "C", "G", "B", "P")  # the dynamic model (graph.QUANTITIES)
+BASE: tuple[str, ...] = ("H", "C", "G", "B", "P")  # the dynamic model, P = H q̈ + q̇ᵀCq̇ + hG + Bσ
 ORDER: tuple[str, ...] = ("H", "C", "G", "B", "P", "Cm", "F", "FD", "FDsigma", "gamma", "Y", "Yb",
                           "T", "J")
 
@@ -155,11 +155,6 @@ def is_quantity(name: str) -> bool:
     except InputError:
         return False
     return True
-
-
-def frame_names(link: str) -> tuple[str, str]:
-    """The two quantities of one frame: ('T:<link>', 'J:<link>')."""
-    return f"T:{link}", f"J:{link}"
 
 
 def order_key(name: str) -> tuple[int, str]:

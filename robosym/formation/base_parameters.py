@@ -118,15 +118,6 @@ def stacked(regressor: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray
     return np.asarray(Y.reshape(-1, Y.shape[-1]))
 
 
-def numerical_rank(W: np.ndarray) -> int:
-    """The number of |Rₖₖ| > RANK_TOL·|R₀₀| of W's QR decomposition with column pivoting."""
-    _, R, _ = scipy.linalg.qr(W, mode="economic", pivoting=True)
-    d = np.abs(np.diag(R))
-    if d.size == 0 or d[0] == 0.0:
-        return 0
-    return int(np.sum(d > RANK_TOL * d[0]))
-
-
 def base_parameters(W: np.ndarray, names: Sequence[str], states: int = 0, seed: int = 0
                     ) -> BaseParameters:
     """The base parameters of the stacked regressor W (columns ordered as ``names``)."""

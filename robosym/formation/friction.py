@@ -52,10 +52,6 @@ def joint_terms(b: GraphBuilder, mech: Mechanism, symbolic: bool) -> list[JointT
     return out
 
 
-def has_joint_terms(terms: list[JointTerms]) -> bool:
-    return any(any(t) for t in terms)
-
-
 def form_F(b: GraphBuilder, mech: Mechanism, inputs: JointInputs, terms: list[JointTerms],
            elements: list[Element], offset: int = 0) -> dict[int, int]:
     """The elements Fᵢ = Fvᵢ q̇ᵢ + Fcᵢ sign(q̇ᵢ) + Foᵢ over the bodies' joints (structural
