@@ -312,12 +312,11 @@ def num_values(session: Session, info: ModelInfo, st: State,
     # Inputs: parameters (given or nominal) and the state's coordinate quantities.  The
     # parameters' values are kept in memory only: a --param acts on this evaluation, the
     # stored graph_variable.value of a type-1 variable stays its nominal value.
-    param_rows = session.execute(
+    param_rows = [(r.code, r.name, r.value) for r in session.execute(
         select(gv.c.code, gv.c.name, gv.c.value)
-        .where(gv.c.graph_id == gid, gv.c.type == PARAMETER)
-    ).all()
+        .where(gv.c.graph_id == gid, gv.c.type == PARAMETER))]
     values.update(resolve_parameters(param_rows, params, info.options.get("parameters")))
-    param_codes = {r.code for r in param_rows}
+    param_codes = {code for code, _, _ in param_rows}
     inputs: dict[int, float] = {}
     mimic_inputs: dict[int, float] = {}  # their stored value is the multiplier: kept
     for code, kind, idx, stored in session.execute(

@@ -54,6 +54,7 @@ Empty (structurally zero) elements are never stored.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 
@@ -211,12 +212,12 @@ def canonical(name: str, i: int, j: int, k: int) -> tuple[int, int, int]:
 def positions(name: str, n: int, k: int, body: int = 0) -> list[tuple[int, int, int]]:
     """Every full-array position of the quantity as (i, j, k) (frames: k = ``body``; Yb:
     k = ``body`` = its width)."""
-    shp = shape(name, n, k, body)
-    out: list[tuple[int, int, int]] = [()]  # type: ignore[list-item]
-    for d in shp:
-        out = [(*p, x) for p in out for x in range(d)]  # type: ignore[misc]
     fill = (body,) if spec(name).carries else (0, 0, 0)
-    return [(*p, *fill)[:3] for p in out]
+    out = []
+    for idx in itertools.product(*map(range, shape(name, n, k, body))):
+        a, b, c = (*idx, *fill)[:3]
+        out.append((a, b, c))
+    return out
 
 
 def flat(name: str, i: int, j: int, k: int, n: int, nk: int) -> int:

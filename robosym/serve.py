@@ -67,6 +67,13 @@ def to_sql(stmt: Select[Any]) -> str:
     return str(stmt.compile(dialect=sqlite.dialect(), compile_kwargs={"literal_binds": True}))
 
 
+def _select(*columns: Any) -> Select[Any]:
+    """``select(*columns)`` with its row type left open: ``Select[Any]`` on SQLAlchemy 2.0 and
+    2.1 alike (2.1 types ``select(a, b)`` by its columns as ``Select[A, B]``, which its
+    ``Select[Any]``, one column, does not accept; ``select`` of a list is open on both)."""
+    return select(*list(columns))
+
+
 def param(name: str) -> ColumnElement[Any]:
     """A canned query's parameter ``:name`` (Datasette shows a form field for it; an empty
     field is the empty string)."""
@@ -171,17 +178,17 @@ def pass_log_query() -> Select[Any]:
 def levels_query() -> Select[Any]:
     """Variables by type and level, with the type's name (the status report's query)."""
     sub = variables_by_type_level(_graph()).subquery()
-    return select(sub.c.type, _type_name(sub.c.type).label("type_name"), sub.c.level,
-                  sub.c.variables).order_by(sub.c.type, sub.c.level)
+    return _select(sub.c.type, _type_name(sub.c.type).label("type_name"), sub.c.level,
+                   sub.c.variables).order_by(sub.c.type, sub.c.level)
 
 
 def elements_query() -> Select[Any]:
     gv, ga, _gf, me = _tables()
-    return (select(_element_label(me).label("element"), me.c.quantity, me.c.form,
-                   gv.c.name.label("variable"), gv.c.code, gv.c.level,
-                   select(func.count()).where(ga.c.graph_id == gv.c.graph_id,
-                                              ga.c.code == gv.c.code)
-                   .scalar_subquery().label("addends"))
+    return (_select(_element_label(me).label("element"), me.c.quantity, me.c.form,
+                    gv.c.name.label("variable"), gv.c.code, gv.c.level,
+                    select(func.count()).where(ga.c.graph_id == gv.c.graph_id,
+                                               ga.c.code == gv.c.code)
+                    .scalar_subquery().label("addends"))
             .select_from(me.join(gv, and_(gv.c.graph_id == me.c.graph_id,
                                           gv.c.code == me.c.variable_code)))
             .where(me.c.graph_id == _graph(),
@@ -210,8 +217,8 @@ def analytic_query() -> Select[Any]:
     n_addends = (select(func.count()).where(aa.c.expressions_id == av.c.expressions_id,
                                             aa.c.code == av.c.code).scalar_subquery())
     expr_id = select(func.min(ae.c.id)).where(ae.c.graph_id == _graph()).scalar_subquery()
-    return (select(_element_label(me).label("element"), av.c.name.label("variable"),
-                   av.c.graph_code, n_addends.label("addends"), expression.label("expression"))
+    return (_select(_element_label(me).label("element"), av.c.name.label("variable"),
+                    av.c.graph_code, n_addends.label("addends"), expression.label("expression"))
             .select_from(av.outerjoin(me, and_(me.c.graph_id == _graph(),
                                                me.c.variable_code == av.c.graph_code)))
             .where(av.c.expressions_id == expr_id, av.c.kind == "main")

@@ -22,11 +22,15 @@ TABLES = (t.Mechanism, t.CalculatingGraph, t.GraphVariable, t.GraphAddend, t.Gra
           t.Factor, t.PassLog, t.BaseParameter, t.BaseRelation)
 
 
-def variables_by_type_level(graph_id: int | ColumnElement[int]) -> Select[int, int, int]:
+def variables_by_type_level(graph_id: int | ColumnElement[int]) -> Select[Any]:
     """(type, level, variables) of one graph, ordered: the status report's and the browser
     view's query (:mod:`robosym.serve`; ``graph_id`` a number or a SQL expression)."""
     gv = t.GraphVariable
-    return (select(gv.type, gv.level, func.count().label("variables"))
+    # select of a list: Select[Any] on SQLAlchemy 2.0 and 2.1 alike (2.1 types select(a, b, c)
+    # as Select[int, int, int], which 2.0's Select, of one argument, refuses; 2.1 reads
+    # Select[Any] as one column, so the rows are read by name)
+    columns: list[Any] = [gv.type, gv.level, func.count().label("variables")]
+    return (select(*columns)
             .where(gv.graph_id == graph_id).group_by(gv.type, gv.level)
             .order_by(gv.type, gv.level))
 
@@ -60,8 +64,8 @@ def read_status(s: Session, db: str, model: str | None = None) -> Status:
     graph = store.load_graph(s, info.graph_id)
     reduced = any(r["pass"].startswith("extraction_of_monomes") for r in log)
     by_type_level: dict[str, dict[str, int]] = {}
-    for typ, lvl, cnt in s.execute(variables_by_type_level(info.graph_id)):
-        by_type_level.setdefault(str(typ), {})[str(lvl)] = cnt
+    for r in s.execute(variables_by_type_level(info.graph_id)):
+        by_type_level.setdefault(str(r.type), {})[str(r.level)] = r.variables
     me = t.ModelElement
     stored = {q: c for q, c in s.execute(
         select(me.quantity, func.count()).where(me.graph_id == info.graph_id)
