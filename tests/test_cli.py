@@ -26,9 +26,10 @@ def test_every_command_has_help_and_a_readme_entry(name: str) -> None:
 def test_readme_opens_with_the_two_commands() -> None:
     blocks = README.split("```sh")[1:3]
     assert "robosym run examples/puma560.yaml" in blocks[0]
-    assert "pip install -e '.[test]' && python -m pytest" in blocks[1]
+    command_2 = "pip install -e '.[test]' -c requirements/ci.txt && python -m pytest"
+    assert command_2 in blocks[1]
     ci = (ROOT / ".ci" / "run").read_text()
-    assert "pip install -e '.[test]' && python -m pytest" in ci
+    assert command_2 in ci
 
 
 def _run(*args: str) -> tuple[int, str]:
