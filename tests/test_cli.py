@@ -148,12 +148,13 @@ def test_run_is_the_main_job(tmp_path: Path) -> None:
     for step in ("graph_form", "redundant_operations", "exp_form", "extraction_of_monomes"):
         assert step in out
     assert Path(png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    if shutil.which("gcc"):
-        subprocess.run(["gcc", "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic",
-                        "-c", c_file, "-o", str(tmp_path / "m.o")], check=True)
     st = json.loads(_run("status", "--db", db, "--json")[1])
     assert st["phase"]["graph"] == "Reduced graph"
     assert f"operations: mul {st['operations']['mul']}" in Path(c_file).read_text()
+    if shutil.which("gcc") is None:
+        pytest.skip("gcc not on PATH (.ci/run installs it): the printed C is not compiled")
+    subprocess.run(["gcc", "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic",
+                    "-c", c_file, "-o", str(tmp_path / "m.o")], check=True)
 
 
 def test_readme_library_example_runs(tmp_path, monkeypatch) -> None:  # type: ignore[no-untyped-def]

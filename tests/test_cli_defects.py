@@ -229,24 +229,37 @@ def test_a_step_that_finds_the_model_moved_says_another_process_works_on_it(
     assert "redundant_operations" in msg and "'Reduced graph'" in msg
 
 
+def _steps_logged(db: str) -> int:
+    """Rows of the pass log (graph_form and the steps finished so far), read without a lock."""
+    try:
+        with sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=0.1) as c:
+            return int(c.execute("SELECT count(*) FROM pass_log").fetchone()[0])
+    except sqlite3.Error:
+        return 0
+
+
 def test_two_reduce_commands_at_once(tmp_path: Path) -> None:
     """The loser either waits in vain for the lock (busy) or finds the phase moved; both
-    messages say another process works on the model and name its last finished step.
-    (puma560: its reduce lasts seconds, far longer than the 0.3 s between the two starts.)"""
-    db = str(tmp_path / "m.db")
-    with Model(db) as m:
-        m.form(PUMA)
+    messages say another process works on the model and name its last finished step.  The
+    second reduce starts once the first has finished a step of its own, so the two overlap
+    (arm7's reduce takes several seconds after that; if the first one still finishes before
+    the second has started, the pair is run again from a fresh model, up to five times)."""
     env = {**ENV, "ROBOSYM_BUSY_TIMEOUT": "2"}
-    a = subprocess.Popen([*CMD, "reduce", "--db", db, "-q"], env=env,
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(0.3)
-    b = subprocess.Popen([*CMD, "reduce", "--db", db, "-q"], env=env,
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    ra, rb = a.communicate(timeout=300), b.communicate(timeout=300)
-    codes = sorted([a.returncode, b.returncode])
-    if codes == [0, 0]:
-        pytest.skip("the two reductions did not overlap")
-    assert codes == [0, 2], (ra, rb)
+    for attempt in range(5):
+        db = str(tmp_path / f"m{attempt}.db")
+        with Model(db) as m:
+            m.form(str(EXAMPLES / "arm7.urdf"))
+        a = subprocess.Popen([*CMD, "reduce", "--db", db, "-q"], env=env,
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        deadline = time.monotonic() + 120
+        while _steps_logged(db) < 2 and a.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.05)
+        b = subprocess.Popen([*CMD, "reduce", "--db", db, "-q"], env=env,
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        ra, rb = a.communicate(timeout=300), b.communicate(timeout=300)
+        if sorted([a.returncode, b.returncode]) != [0, 0]:
+            break
+    assert sorted([a.returncode, b.returncode]) == [0, 2], (ra, rb)
     loser = ra[1] if a.returncode else rb[1]
     assert "another robosym process is working on this model" in loser, loser
     assert "last finished step is" in loser, loser

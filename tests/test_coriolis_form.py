@@ -199,7 +199,7 @@ def test_free_flyer_cm_reduced_and_printed(tmp_path: Path) -> None:
     got = run_python(py, State(q, v, np.zeros_like(v)))
     assert _rel(got["Cm"], out["Cm"]) <= 1e-12
     if shutil.which("gcc") is None:
-        return
+        pytest.skip("gcc not on PATH (.ci/run installs it): the printed C is not compiled")
     fn = compile_c(c, tmp_path, "cm_floating").floating_biped
     fn.restype = None
     ptr = ctypes.POINTER(ctypes.c_double)

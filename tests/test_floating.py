@@ -199,7 +199,7 @@ def _reduced_and_printed(tmp_path: Path, path: str, model: pin.Model) -> None:
                        ("sympy", "floating base")):
         assert size in m.print(lang), lang
     if GCC is None:
-        return
+        pytest.skip("gcc not on PATH (.ci/run installs it): the printed C is not compiled")
     code = m.print("c")
     assert f"q[{model.nq}]" in code  # the array lengths line: q has nq = nv + 1 entries
     out = run_c(code, compile_c(code, tmp_path, "floating"), model.nv, 0, st)

@@ -36,7 +36,14 @@ from robosym.loaders import load_mechanism, load_mechanism_text
 from robosym.printing import PrintHeader, print_graph
 from tests.pin_document import build_model
 from tests.pinref import model_from_mechanism, pin_configuration
-from tests.test_printing import GCC, c_parameters, c_signature, compile_c, run_python
+from tests.test_printing import (
+    GCC,
+    c_parameters,
+    c_signature,
+    compile_c,
+    require_gcc,
+    run_python,
+)
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLES = ROOT / "examples"
@@ -392,9 +399,9 @@ def test_cli_form_base_reduce_print_eval_status(tmp_path: Path) -> None:
     assert rel_err(got["Y"], ref_Y) <= TOL and rel_err(got["Yb"], ref_Y[:, :, base]) <= TOL
     assert rel_err(one["Yb"], ref_Y[0][:, base]) <= TOL
     assert rel_err(run_python(code, State(q, qd, qdd))["Yb"], ref_Y[:, :, base]) <= TOL
-    if GCC is not None:
-        out_c = run_printed_c(c, tmp_path, {"Yb": (2, 13)}, State(q, qd, qdd))
-        assert rel_err(out_c["Yb"], ref_Y[:, :, base]) <= TOL
+    require_gcc()
+    out_c = run_printed_c(c, tmp_path, {"Yb": (2, 13)}, State(q, qd, qdd))
+    assert rel_err(out_c["Yb"], ref_Y[:, :, base]) <= TOL
     cli_ok("destroy", "--db", db)
     con = sqlite3.connect(db)
     assert con.execute("SELECT count(*) FROM base_parameter").fetchone() == (0,)

@@ -254,7 +254,7 @@ def test_printed_python_and_c_compute_the_mimic_inputs(tmp_path: Path) -> None:
     for key in "HCGP":
         np.testing.assert_allclose(py[key], ref[key], atol=1e-12)
     if GCC is None:
-        return
+        pytest.skip("gcc not on PATH (.ci/run installs it): the printed C is not compiled")
     ccode = print_graph(graph, header, "c")
     assert "sin((-1.7)*q[0])" in ccode
     cres = run_c(ccode, compile_c(ccode, tmp_path, "mimic"), n, 0, st)

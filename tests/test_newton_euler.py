@@ -230,10 +230,9 @@ def test_examples_puma560_yaml_matches_sample() -> None:
     """The example file (loaders, another module) describes the same robot as samples."""
     from pathlib import Path
 
-    loaders = pytest.importorskip("robosym.loaders")
+    from robosym import loaders
+
     path = Path(__file__).resolve().parent.parent / "examples" / "puma560.yaml"
-    if not path.exists():
-        pytest.skip("examples/puma560.yaml not written yet")
     q, qd, qdd = states(6, 3, 9)
     a = evaluate_graph(form_graph(loaders.load_mechanism(str(path))), 6, 0, q, qd, qdd)
     b = evaluate_graph(form_graph(samples.puma560()), 6, 0, q, qd, qdd)

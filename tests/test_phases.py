@@ -60,11 +60,13 @@ STATES = [(g, e) for g in (ph.STARTING_GRAPH, ph.REDUCED_GRAPH, ph.MARKED_GRAPH,
           or (g, e) in {st.transition.target for st in steps.STEPS}]
 
 
-@pytest.mark.parametrize("state", STATES)
-@pytest.mark.parametrize("command", PASS_COMMANDS)
+# every (state, command) pair but those where the command is the step the state allows
+OUT_OF_ORDER = [(s, c) for c in PASS_COMMANDS for s in STATES
+                if steps.get(c).transition.source != s]
+
+
+@pytest.mark.parametrize(("state", "command"), OUT_OF_ORDER)
 def test_guard_refuses_out_of_order(any_db: str, state: tuple[int, int], command: str) -> None:
-    if steps.get(command).transition.source == state:
-        pytest.skip("in order")
     db = any_db
     _tiny_model(db, *state)
     before = _snapshot(db)

@@ -45,7 +45,13 @@ GCC = shutil.which("gcc")
 STRICT = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic"]
 ORDER = ["q", "qd", "qdd", "sigma", "param", "H", "C", "G", "B", "P"]
 PY_SIGNATURE = ["q", "qd", "qdd", "sigma", "params"]
-needs_gcc = pytest.mark.skipif(GCC is None, reason="gcc not on PATH")
+needs_gcc = pytest.mark.skipif(GCC is None, reason="gcc not on PATH (.ci/run installs it)")
+
+
+def require_gcc() -> None:
+    """Skip the rest of the test, visibly, where there is no C compiler."""
+    if GCC is None:
+        pytest.skip("gcc not on PATH (.ci/run installs it): the printed C is not compiled")
 
 
 def print_db(db: str, lang: str, quantities, name=None) -> str:  # type: ignore[no-untyped-def]
@@ -298,8 +304,7 @@ def _check_all_languages(db: str, tmp: Path, quantities: list[str], seed: int,
         if lang == "python":
             got = run_python(code, st)
         elif lang == "c":
-            if GCC is None:
-                continue
+            require_gcc()
             got = run_c(code, compile_c(code, tmp, f"m{seed}"), n, k, st)
         else:
             got = run_text(code, n, st)
@@ -351,9 +356,9 @@ def test_printed_code_matches_pinocchio(models: dict[str, str], which: str,
     db = models[which]
     py = run_python(print_db(db, "python", []), st)
     outs = [py]
-    if GCC is not None:
-        code = print_db(db, "c", [])
-        outs.append(run_c(code, compile_c(code, tmp_path, which), n, 0, st))
+    require_gcc()
+    code = print_db(db, "c", [])
+    outs.append(run_c(code, compile_c(code, tmp_path, which), n, 0, st))
     for out in outs:
         for s in range(st.count):
             qp = pin_configuration(model, st.q[s])
@@ -391,13 +396,13 @@ def test_python_is_vectorised_and_takes_parameters(models: dict[str, str],
     assert rel_err(one["P"], one["G"]) <= TOL
     with pytest.raises(ValueError, match="unknown parameter"):
         fn(q, params={"nope": 1.0})
-    if GCC is not None:
-        c = print_db(db, "c", [])
-        assert [p for p, _ in c_parameters(c)] == [v.name for v in graph.variables
-                                                    if v.type == 1]
-        got = run_c(c, compile_c(c, tmp_path, "p2r"), 2, 0, st, params)
-        for key in "HCGP":
-            assert rel_err(got[key], ref[key]) <= TOL
+    require_gcc()
+    c = print_db(db, "c", [])
+    assert [p for p, _ in c_parameters(c)] == [v.name for v in graph.variables
+                                                if v.type == 1]
+    got = run_c(c, compile_c(c, tmp_path, "p2r"), 2, 0, st, params)
+    for key in "HCGP":
+        assert rel_err(got[key], ref[key]) <= TOL
 
 
 def test_c_layout(models: dict[str, str]) -> None:
@@ -430,8 +435,8 @@ def test_cli_print_writes_the_file(models: dict[str, str], tmp_path: Path) -> No
                              catch_exceptions=False)
     assert res.exit_code == 0, res.output
     assert out.read_text() == print_db(db, "c", [])
-    if GCC is not None:
-        compile_c(out.read_text(), tmp_path, "cli")
+    require_gcc()
+    compile_c(out.read_text(), tmp_path, "cli")
     res = CliRunner().invoke(cli, ["print", "--db", db, "--quantity", "G,H"],
                              catch_exceptions=False)
     assert res.exit_code == 0 and "G[1] = " in res.output and "P[1]" not in res.output
@@ -497,8 +502,7 @@ def test_hostile_names(tmp_path: Path) -> None:
             # exactly one comment open and one close per comment
             assert code.count("/*") == code.count("*/") == len(comments)
             assert re.findall(r"^[ \t]*#.*$", code, re.M) == ["#include <math.h>"]
-            if GCC is None:
-                continue
+            require_gcc()
             name, _args = c_signature(code)
             assert re.fullmatch(r"[A-Za-z][A-Za-z0-9_]*", name)
             lib = compile_c(code, tmp_path, "hostile")

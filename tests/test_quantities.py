@@ -160,7 +160,7 @@ def test_printed_python_and_c_of_t_and_j(which: str, tmp_path: Path) -> None:
     for key in chosen:
         assert rel(got[key], ref[key]) <= 1e-12, key
     if GCC is None:
-        return
+        pytest.skip("gcc not on PATH (.ci/run installs it): the printed C is not compiled")
     import ctypes
 
     c = print_graph(graph, header, "c", chosen)
