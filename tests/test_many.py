@@ -375,3 +375,23 @@ def test_run_many_the_whole_batch_killed_and_rerun(tmp_path: Path) -> None:
     res = json.loads(p.stdout)
     assert res["counts"].get("complete", 0) >= 3 and "failed" not in res["counts"]
     check_batch(db, batch.expand_inputs([sweep]))
+
+
+def test_run_many_takes_the_formation_options(tmp_path: Path) -> None:
+    """run-many forms every model with the formation flags it is given (the same flags as
+    run, from FormOptions): here the forward dynamics, which then equals Pinocchio's aba."""
+    db = str(tmp_path / "m.db")
+    code, out, err = invoke("run-many", P2R, str(EXAMPLES / "scara.yaml"), "--db", db,
+                            "--forward-dynamics", "-q")
+    assert code == 0, (out, err)
+    for path in (P2R, str(EXAMPLES / "scara.yaml")):
+        mech = load_mechanism(path)
+        with Model(db, model=mech.name) as m:
+            assert m.info().options.get("forward_dynamics") is True
+            model = model_from_mechanism(mech)
+            data = model.createData()
+            rng = np.random.default_rng(5)
+            q, qd, tau = (rng.uniform(-1, 1, model.nv) for _ in range(3))
+            got = m.evaluate(q, qd, tau=tau, quantities=["FD"])["FD"]
+        ref = pin.aba(model, data, q, qd, tau)
+        assert np.max(np.abs(got - ref)) <= 1e-9 * max(1.0, np.max(np.abs(ref)))

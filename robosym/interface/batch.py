@@ -49,6 +49,7 @@ from typing import Any
 import yaml
 
 from robosym import printing
+from robosym.core.options import FormOptions
 from robosym.db.database import ensure_database
 from robosym.errors import InputError, RobosymError
 
@@ -229,8 +230,10 @@ def expand_inputs(inputs: Sequence[str]) -> list[Task]:
 # -- one model (in a worker) -----------------------------------------------------------------
 
 
-def run_task(db: str, task: Task, lang: str, out_dir: str | None) -> ModelRun:
-    """Form, reduce and print one model (resuming it if it is in the database already)."""
+def run_task(db: str, task: Task, lang: str, out_dir: str | None,
+             options: FormOptions | None = None) -> ModelRun:
+    """Form, reduce and print one model (resuming it if it is in the database already), with
+    the formation ``options`` (a sweep's variant: numeric)."""
     from robosym.app.model import Model
     from robosym.interface.terminal import write_output
     from robosym.loaders import load_mechanism_text
@@ -242,7 +245,8 @@ def run_task(db: str, task: Task, lang: str, out_dir: str | None) -> ModelRun:
             mech: Any = task.path
             if task.text is not None:
                 mech = load_mechanism_text(task.text, task.fmt, task.source)
-            res = m.run(mech, lang=lang, numeric=task.numeric)
+            res = m.run(mech, lang=lang,
+                        options=FormOptions.of(options, numeric=task.numeric))
             if res.form is not None:
                 r.status, r.form_seconds = "formed", res.form.seconds
                 r.joints = len(res.form.joints)
@@ -268,7 +272,8 @@ def run_task(db: str, task: Task, lang: str, out_dir: str | None) -> ModelRun:
     return r
 
 
-def _serve(conn: Connection, db: str, lang: str, out_dir: str | None) -> None:
+def _serve(conn: Connection, db: str, lang: str, out_dir: str | None,
+           options: FormOptions | None = None) -> None:
     """A worker process: run the tasks the parent sends until it sends None."""
     os.environ.setdefault("ROBOSYM_BUSY_TIMEOUT", WORKER_BUSY_TIMEOUT)
     while True:
@@ -278,7 +283,7 @@ def _serve(conn: Connection, db: str, lang: str, out_dir: str | None) -> None:
             return
         if task is None:
             return
-        conn.send(run_task(db, task, lang, out_dir))
+        conn.send(run_task(db, task, lang, out_dir, options))
 
 
 # -- the batch (in the parent) ---------------------------------------------------------------
@@ -295,8 +300,10 @@ Event = Callable[[str, ModelRun | Task, int], None]
 
 
 def run_batch(db: str, tasks: Sequence[Task], *, workers: int = 1, lang: str = "c",
-              out_dir: str | None = None, on_event: Event | None = None) -> BatchResult:
-    """Run ``tasks`` with ``workers`` processes against ``db``.  ``on_event(kind, what,
+              out_dir: str | None = None, on_event: Event | None = None,
+              options: FormOptions | None = None) -> BatchResult:
+    """Run ``tasks`` with ``workers`` processes against ``db``, each model formed with
+    ``options`` (:class:`~robosym.core.options.FormOptions`).  ``on_event(kind, what,
     pid)`` is called in this process with ("start", task, worker pid) when a model is
     handed to a worker and ("done", ModelRun, pid) when it has finished or failed."""
     if workers < 1:
@@ -324,7 +331,7 @@ def run_batch(db: str, tasks: Sequence[Task], *, workers: int = 1, lang: str = "
 
     def start() -> None:
         parent, child = ctx.Pipe()
-        p = ctx.Process(target=_serve, args=(child, db, lang, out_dir), daemon=True)
+        p = ctx.Process(target=_serve, args=(child, db, lang, out_dir, options), daemon=True)
         p.start()
         child.close()
         pool.append(_Worker(p, parent))

@@ -21,7 +21,7 @@ import click
 from robosym import printing
 from robosym.app import steps
 from robosym.app.model import Model
-from robosym.core.options import FORM, RUN, option_fields
+from robosym.core.options import FORM, RUN, RUN_MANY, FormOptions, option_fields
 from robosym.errors import InputError, RobosymError
 from robosym.interface import reports
 from robosym.interface.terminal import (
@@ -453,10 +453,11 @@ def run(mechanism: str, db: str, model: str | None, lang: str, output: str | Non
 @click.option("-o", "--output", "out_dir", type=click.Path(file_okay=False),
               help="folder for the printed code, one file per model (MODEL.c / .py / ...)")
 @click.option("--json", "as_json", is_flag=True, help="print the summary as JSON")
+@formation_options(RUN_MANY)
 @quiet_option
 @reports_errors
 def run_many(mechanisms: tuple[str, ...], db: str, workers: int, lang: str,
-             out_dir: str | None, as_json: bool, quiet: bool) -> None:
+             out_dir: str | None, as_json: bool, quiet: bool, **choices: Any) -> None:
     """Form, reduce and print many models into one database with N worker processes.
 
     MECHANISMS are files, globs or sweep files (a YAML naming one mechanism and its
@@ -473,7 +474,7 @@ def run_many(mechanisms: tuple[str, ...], db: str, workers: int, lang: str,
                                                         else ""), err=True)
 
     result = batch.run_batch(db, tasks, workers=workers, lang=lang, out_dir=out_dir,
-                             on_event=event)
+                             on_event=event, options=FormOptions.of(**choices))
     click.echo(batch.to_json(result) if as_json else batch.format_table(result))
     if result.failed:
         click.echo(f"robosym: {len(result.failed)} of {len(result.models)} models failed "
