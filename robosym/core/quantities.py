@@ -24,6 +24,11 @@ Yb         n × b         (i, a, b): the base regressor, b its width  Yb[i,a]  (
 FD         n             (i, 0, λᵢ+1): b = τ − q̇ᵀCq̇ − hG; q̈ = H⁻¹b    FD[i]     (on request)
 FDsigma    k             no elements: σ of the constrained solve      FDsigma[l]
 gamma      k             every l: γ = (d/dt Bᵀ) q̇                     gamma[l]  (closed, FD)
+dP_dq      n × n         every (i, j): ∂Pᵢ/∂qⱼ                        dP_dq[i,j] (derivatives)
+dP_dqd     n × n         every (i, j): ∂Pᵢ/∂q̇ⱼ                        dP_dqd[i,j]
+dFD_dq     n × n         (i, j): −∂Pᵢ/∂qⱼ over q̈; value H⁻¹(·) at q̈=FD  dFD_dq[i,j] (FD, deriv.)
+dFD_dqd    n × n         (i, j): −∂Pᵢ/∂q̇ⱼ; value H⁻¹(·)               dFD_dqd[i,j]
+dFD_dtau   n × n         (i, i): the constant 1; value H⁻¹               dFD_dtau[i,j]
 =========  ============  ==========================================  =====================
 
 Cm is Pinocchio's ``computeCoriolisMatrix``, formed by :mod:`robosym.formation.coriolis_form`; with
@@ -49,6 +54,13 @@ evaluation and the printers apply after the graph (:mod:`robosym.formation.forwa
 element's ``k`` is λᵢ + 1, the 1-based parent coordinate of joint i (0: the base).  For a
 closed chain the solve is the constrained one, [H B; Bᵀ 0][q̈; σ] = [b; −γ], with γ formed
 (``gamma``) and σ (``FDsigma``) an output of the solve only.
+
+Derivatives (:mod:`robosym.formation.derivatives`).  ``dP_dq``, ``dP_dqd``: row i, column j
+= ∂Pᵢ/∂qⱼ, ∂Pᵢ/∂q̇ⱼ (Pinocchio's ``dtau_dq``, ``dtau_dv``).  ``dFD_dq``, ``dFD_dqd``,
+``dFD_dtau`` (``ddq_dq``, ``ddq_dv``, ``Minv``) are kept in factored form as FD is: their
+elements are right-hand sides (−∂P/∂q over the q̈ inputs, −∂P/∂q̇, the identity) and their
+value is H⁻¹ times them, column by column, with q̈ := FD in dFD_dq's (a second stage of the
+evaluation after the solve).
 
 Empty (structurally zero) elements are never stored.
 """
@@ -118,11 +130,28 @@ SPECS: dict[str, QuantitySpec] = {s.kind: s for s in (
     QuantitySpec("gamma", lambda n, k, w: (k,), "", "gamma[l]",
                  "closure bias acceleration gamma = (d/dt B') qd", default=False,
                  expand=False),
+    QuantitySpec("dP_dq", lambda n, k, w: (n, n), "", "dP_dq[i,j]",
+                 "derivative of the joint torques dP_i/dq_j", expand=False),
+    QuantitySpec("dP_dqd", lambda n, k, w: (n, n), "", "dP_dqd[i,j]",
+                 "derivative of the joint torques dP_i/dqd_j", expand=False),
+    QuantitySpec("dFD_dq", lambda n, k, w: (n, n), "", "dFD_dq[i,j]",
+                 "derivative of the forward dynamics dqdd_i/dq_j = -H^-1 dP/dq at qdd = FD",
+                 default=False, expand=False),
+    QuantitySpec("dFD_dqd", lambda n, k, w: (n, n), "", "dFD_dqd[i,j]",
+                 "derivative of the forward dynamics dqdd_i/dqd_j = -H^-1 dP/dqd",
+                 default=False, expand=False),
+    QuantitySpec("dFD_dtau", lambda n, k, w: (n, n), "", "dFD_dtau[i,j]",
+                 "derivative of the forward dynamics dqdd_i/dtau_j = H^-1", default=False,
+                 expand=False),
 )}
 
 BASE: tuple[str, ...] = ("H", "C", "G", "B", "P")  # the dynamic model (graph.QUANTITIES)
-ORDER: tuple[str, ...] = ("H", "C", "G", "B", "P", "Cm", "F", "FD", "FDsigma", "gamma", "Y", "Yb",
+ORDER: tuple[str, ...] = ("H", "C", "G", "B", "P", "Cm", "F", "FD", "FDsigma", "gamma",
+                          "dP_dq", "dP_dqd", "dFD_dq", "dFD_dqd", "dFD_dtau", "Y", "Yb",
                           "T", "J")
+# the forward-dynamics family: values by the solve after the graph (their elements are
+# right-hand sides; docs/DESIGN.md §6)
+FD_FAMILY: tuple[str, ...] = ("FD", "FDsigma", "dFD_dq", "dFD_dqd", "dFD_dtau")
 
 
 def kind_of(name: str) -> str:

@@ -83,6 +83,7 @@ from robosym.formation.basis import (
 )
 from robosym.formation.closure import form_closure_matrix
 from robosym.formation.crba_form import crba_H
+from robosym.formation.derivatives import check_derivatives, form_derivatives
 from robosym.formation.floating import RootInputs, gravity_in_base, root_inputs, unit
 from robosym.formation.forward_dynamics import form_FD
 from robosym.formation.frame_kinematics import form_frames
@@ -389,7 +390,8 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
                p_form: str = "recursive", mimic: str = "coupled",
                frames: Sequence[str | int] = (),
                coriolis_matrix: bool = False, identification: bool = False,
-               forward_dynamics: bool = False, h_form: str = "crba") -> CalculatingGraph:
+               forward_dynamics: bool = False, h_form: str = "crba",
+               derivatives: bool = False) -> CalculatingGraph:
     """Form P = H q̈ + q̇ᵀC q̇ + hG + Bσ of ``mech`` into a calculating graph.
 
     Type-2 inputs: S{i}, C{i} (revolute) or q{i} (prismatic), qd{i}, qdd{i}, sigma{l}.
@@ -433,6 +435,10 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
     (:func:`root_motion`) and the base wrench (:func:`root_tau`); the model is then in
     Pinocchio's free-flyer coordinates (H is (6+n)×(6+n)); Cm's base is the root body of its
     recursion.  Frames, closures, the regressor and FD are refused for it.
+
+    ``derivatives``: dP_dq, dP_dqd (and with ``forward_dynamics`` dFD_dq, dFD_dqd,
+    dFD_dtau) by forward-mode differentiation of the graph
+    (:func:`robosym.formation.derivatives.form_derivatives`).
     """
     if p_form not in P_FORMS:
         raise InputError(f"p_form must be one of {P_FORMS}, not {p_form!r}")
@@ -453,6 +459,8 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
     if mech.floating and (frames or mech.closures or identification or forward_dynamics):
         raise InputError("frame poses/Jacobians, closed chains, the regressor and the "
                          "forward dynamics are not formed for a floating base yet")
+    if derivatives:
+        check_derivatives(mech, forward_dynamics)
     b = GraphBuilder()
     root = root_inputs(b) if mech.floating else None
     inputs = mimic_inputs(b, mech) if mech.mimics else joint_inputs(b, mech)
@@ -499,6 +507,8 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
                     frames, elements)
     if forward_dynamics:
         form_FD(b, mech, kin, inputs, grav, symbolic_inertia, elements, codes[3], F_code)
+    if derivatives:
+        form_derivatives(b, mech, inputs, elements, forward_dynamics)
     if mech.mimics:
         elements = couple_elements(b, mech, elements)
     return b.graph(elements)

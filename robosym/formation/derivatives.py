@@ -1,0 +1,178 @@
+"""Derivatives of the dynamics: ∂P/∂q, ∂P/∂q̇ and, with the forward dynamics, ∂FD/∂q, ∂FD/∂q̇,
+∂FD/∂τ, as elements of the calculating graph (``form --derivatives``).
+
+Pure module; one hook in :func:`robosym.formation.newton_euler.form_graph` (``derivatives``),
+called after P (and FD) are formed.
+
+The quantities (n × n, row i = output i, column j = input j, the model's coordinate order;
+Pinocchio's ``computeRNEADerivatives`` → ``dtau_dq``, ``dtau_dv`` and
+``computeABADerivatives`` → ``ddq_dq``, ``ddq_dv``, ``Minv``):
+
+* ``dP_dq`` = ∂P/∂q, ``dP_dqd`` = ∂P/∂q̇ (∂P/∂q̈ is H, not repeated);
+* ``dFD_dq``, ``dFD_dqd``, ``dFD_dtau`` of q̈ = FD(q, q̇, τ) = H⁻¹(τ − bias(q, q̇)).
+  Differentiating H(q) q̈ + bias(q, q̇) = τ along the solution:
+
+      ∂q̈/∂q = −H⁻¹ ∂P/∂q |_{q̈ = FD},   ∂q̈/∂q̇ = −H⁻¹ ∂P/∂q̇,   ∂q̈/∂τ = H⁻¹.
+
+  As ``FD`` itself, they are kept in factored form (docs/DESIGN.md §6): the graph holds the
+  right-hand sides, −∂P/∂q (over the q̈ inputs), −∂P/∂q̇ and the identity (its diagonal
+  constants 1), and evaluation and the printers apply H⁻¹ column by column after the
+  graph, with the q̈ inputs of the dFD_dq right-hand side set to the solved FD (a two-stage
+  evaluation: the graph part that does not read q̈, the LTDL solve, q̈ := FD, the part that
+  reads q̈, the column solves).
+
+How (the method of :func:`robosym.formation.regressor.form_Y`): forward-mode
+differentiation of the graph that forms P, over the builder's variables in creation
+(topological) order, restricted to what the P elements reach.  Seeds: ∂Sⱼ/∂qⱼ = Cⱼ,
+∂Cⱼ/∂qⱼ = −Sⱼ, ∂qⱼ/∂qⱼ = 1 (prismatic), ∂q̇ⱼ/∂q̇ⱼ = 1; for x = Σ k·Πf,
+∂x/∂u = Σ k Σⱼ (Π_{l≠j} f_l) ∂fⱼ/∂u over the factors that depend on u, each derivative
+hash-consed into a variable; zero derivatives are never created.  On the recursive
+Newton–Euler P this is the forward-mode RNEA derivative (O(n) per direction, O(n²) in all,
+as Pinocchio's analytic derivatives).  The friction F = Fv q̇ + Fc sign(q̇) + Fo is
+differentiated with it: ∂/∂q̇ of Fc·sign(q̇) is taken as 0 (true away from q̇ = 0, where it
+is not differentiable), so ∂F/∂q̇ = Fv; the armature Ia q̈ has no q, q̇ derivative.
+
+Floating base (Pinocchio's convention, the tangent space of the free-flyer): column j of the
+base is ∂/∂vⱼ f(integrate(q, v)) at v = 0; the position does not enter P (zero columns), the
+orientation quaternion u moves as u ⊗ (1, δω/2), so ∂u/∂ωₖ = ½ u ⊗ (eₖ, 0), a linear
+polynomial of the quaternion inputs; ∂/∂q̇ of the base is ∂/∂v (the twist inputs).
+
+Refused (one line, :func:`check_derivatives`): coupled mimic joints (form with
+``--mimic independent``); the dFD quantities of a closed chain (the constrained solve is not
+differentiated).  ``dP_dq``/``dP_dqd`` of a closed chain are the partial derivatives of
+P(q, q̇, q̈, σ) at fixed σ.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+
+from robosym.core import poly as P
+from robosym.core.graph import Element, reachable
+from robosym.core.mechanism import Mechanism
+from robosym.errors import InputError
+from robosym.formation.graph_builder import GraphBuilder, Poly, is_atom
+from robosym.formation.kinematics import JointInputs
+
+P_QUANTITIES = ("dP_dq", "dP_dqd")
+FD_QUANTITIES = ("dFD_dq", "dFD_dqd", "dFD_dtau")
+QUANTITIES = P_QUANTITIES + FD_QUANTITIES
+
+
+def check_derivatives(mech: Mechanism, forward_dynamics: bool) -> None:
+    """Refuse what the derivatives are not formed for, before anything is formed."""
+    if mech.mimics:
+        raise InputError("--derivatives is not formed for a mechanism with coupled mimic "
+                         "joints yet; use --mimic independent")
+    if forward_dynamics and mech.closures:
+        raise InputError("--derivatives with --forward-dynamics is not formed for a closed "
+                         "chain yet (the constrained solve is not differentiated); form "
+                         "--derivatives alone for dP_dq, dP_dqd")
+
+
+def _seeds(b: GraphBuilder, mech: Mechanism, inputs: JointInputs) -> dict[int, dict[int, Poly]]:
+    """D[input] = {column: ∂input/∂u_column}: columns 0…nv−1 are q (tangent), nv…2nv−1 q̇."""
+    off = mech.v_offset
+    nv = off + mech.n
+    D: dict[int, dict[int, Poly]] = {}
+    for i, sc in enumerate(inputs.sc):
+        j = off + i
+        if isinstance(sc, tuple):
+            S, C = sc
+            D[S] = {j: P.var(C)}
+            D[C] = {j: P.var(S, -1.0)}
+        else:
+            D[sc] = {j: P.const(1.0)}
+    for i, code in enumerate(inputs.qd):
+        D[code] = {nv + off + i: P.const(1.0)}
+    root = inputs.root
+    if root is not None:
+        x, y, z, w = root.quat
+        u = (x, y, z)
+        for k in range(3):  # ∂u/∂ω_k = ½ (w e_k + u × e_k), ∂w/∂ω_k = −½ u_k
+            col = 3 + k
+            for r in range(3):
+                d: Poly = {}
+                if r == k:
+                    P.add_term_into(d, (w,), 0.5)
+                # (u × e_k)_r = ε_{r a k} u_a
+                a = ({0, 1, 2} - {r, k})
+                if r != k:
+                    (a_,) = a
+                    sign = 1.0 if (r, a_, k) in ((0, 1, 2), (1, 2, 0), (2, 0, 1)) else -1.0
+                    P.add_term_into(d, (u[a_],), 0.5 * sign)
+                if d:
+                    D.setdefault(u[r], {})[col] = d
+            D.setdefault(w, {})[col] = P.var(u[k], -0.5)
+        for k, code in enumerate(root.qd):
+            D[code] = {nv + k: P.const(1.0)}
+    return D
+
+
+def differentiate(b: GraphBuilder, seeds: Mapping[int, Mapping[int, Poly]],
+                  roots: Iterable[int], names: Mapping[int, str]) -> dict[int, dict[int, Poly]]:
+    """Forward-mode derivatives of the builder's variables that ``roots`` reach:
+    {code: {column: atom}} (zero derivatives absent), from the ``seeds`` of the inputs;
+    ``names``: the suffix of each column in the names of the new variables."""
+    deps = {c: [x for mono in e for x in mono] for c, e in b.expr.items()}
+    live = reachable(deps, list(roots))
+    D: dict[int, dict[int, Poly]] = {c: dict(d) for c, d in seeds.items()}
+    for code in sorted(live):
+        expr = b.expr.get(code)
+        if expr is None:
+            continue
+        acc: dict[int, Poly] = {}
+        for mono, k in expr.items():
+            for j, f in enumerate(mono):
+                df = D.get(f)
+                if not df:
+                    continue
+                rest = mono[:j] + mono[j + 1:]
+                for c, d in df.items():
+                    tgt = acc.setdefault(c, {})
+                    for m2, k2 in d.items():
+                        P.add_term_into(tgt, tuple(sorted(rest + m2)), k * k2)
+        if not acc:
+            continue
+        out: dict[int, Poly] = {}
+        vname = b.variables[code].name
+        for c, p in acc.items():
+            if p:
+                out[c] = p if is_atom(p) else b.node(p, f"d{vname}_{names[c]}")
+        if out:
+            D[code] = out
+    return D
+
+
+def form_derivatives(b: GraphBuilder, mech: Mechanism, inputs: JointInputs,
+                     elements: list[Element], forward_dynamics: bool = False) -> None:
+    """Append the elements dP_dq, dP_dqd (i, j, 0) = ∂Pᵢ/∂qⱼ, ∂Pᵢ/∂q̇ⱼ, and with
+    ``forward_dynamics`` the right-hand sides of dFD_dq, dFD_dqd (−∂Pᵢ/∂qⱼ, −∂Pᵢ/∂q̇ⱼ) and
+    dFD_dtau (the diagonal constants 1); structural zeros are not stored."""
+    check_derivatives(mech, forward_dynamics)
+    nv = mech.v_offset + mech.n
+    P_code = {e.i: e.code for e in elements if e.quantity == "P"}
+    names = {j: f"q{j + 1}" for j in range(nv)} | {nv + j: f"qd{j + 1}" for j in range(nv)}
+    D = differentiate(b, _seeds(b, mech, inputs), P_code.values(), names)
+    parts = (("dP_dq", 0, "dq"), ("dP_dqd", nv, "dqd"))
+    for q, off, suffix in parts:
+        for i in sorted(P_code):
+            d = D.get(P_code[i], {})
+            for j in range(nv):
+                p = d.get(off + j)
+                if p:
+                    name = f"dP{i + 1}_{suffix}{j + 1}"
+                    b.element(elements, q, (i, j, 0), p, name, name)
+    if not forward_dynamics:
+        return
+    for q, off, suffix in (("dFD_dq", 0, "dq"), ("dFD_dqd", nv, "dqd")):
+        for i in sorted(P_code):
+            d = D.get(P_code[i], {})
+            for j in range(nv):
+                p = d.get(off + j)
+                if p:
+                    name = f"dFDb{i + 1}_{suffix}{j + 1}"
+                    b.element(elements, q, (i, j, 0), P.scale(p, -1.0), name, name)
+    one = b.constant(1.0)
+    for i in range(nv):
+        elements.append(Element("dFD_dtau", i, i, 0, one))
