@@ -16,7 +16,7 @@ are described in :mod:`robosym.evaluation.evaluate`.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from typing import Any, cast
 
 import numpy as np
@@ -99,6 +99,8 @@ def num_values(session: Session, info: ModelInfo, st: State,
         select(gv.c.level).where(gv.c.graph_id == gid).order_by(gv.c.level.desc()).limit(1)
     ).scalar() or 0
     fv = gv.alias("fv")
+    # each level's addends (code, id, coefficient, factor), kept for the second stage
+    kept: list[list[tuple[int, int, float, int | None]]] = []
     for level in range(1, max_level + 1):
         # One query: this level's addends, each with its factors' values (NULL: no factor).
         rows = session.execute(
@@ -113,6 +115,7 @@ def num_values(session: Session, info: ModelInfo, st: State,
         ).all()
         level_vals: dict[int, float] = {}
         prods: dict[int, list[float]] = {}
+        kept.append([(code, aid, coef, fcode) for code, aid, coef, fcode, _ in rows])
         for code, aid, coef, fcode, fval in rows:
             p = prods.get(aid)
             if p is None:
@@ -127,8 +130,31 @@ def num_values(session: Session, info: ModelInfo, st: State,
         if level_vals:
             session.execute(upd, [{"g": gid, "c": c, "v": v} for c, v in level_vals.items()])
             values.update(level_vals)
+    qdd_codes = {code: idx for code, kind, idx in session.execute(
+        select(gv.c.code, gv.c.input_kind, gv.c.input_index)
+        .where(gv.c.graph_id == gid, gv.c.type == 2, gv.c.input_kind == "qdd"))}
+
+    def second(qdd: np.ndarray) -> Callable[[int], float]:
+        """The forward dynamics' second stage, in memory over the rows read above: the
+        values at q̈ := ``qdd`` (nothing written)."""
+        vals = dict(values)
+        vals.update({c: float(qdd[0, i]) for c, i in qdd_codes.items()})
+        for rows2 in kept:
+            prods2: dict[int, list[float]] = {}
+            for code, aid, coef, fcode in rows2:
+                p = prods2.get(aid)
+                if p is None:
+                    p = prods2[aid] = [code, coef]
+                if fcode is not None:
+                    p[1] *= vals.get(fcode, 0.0)
+            level2: dict[int, float] = {}
+            for code, prod in prods2.values():
+                level2[int(code)] = level2.get(int(code), 0.0) + prod
+            vals.update(level2)
+        return lambda c: vals.get(c, 0.0)
+
     return assemble(load_elements(session, gid), lambda c: values.get(c, 0.0), info.n,
-                    info.n_constraints, 1, st)
+                    info.n_constraints, 1, st, None, second)
 
 
 # -- a stored model's evaluation (the bodies of Model.evaluate and Model.evaluate_batches) ------

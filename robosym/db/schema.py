@@ -155,11 +155,12 @@ class GraphFactor(Base):
     variable_code: Mapped[int] = mapped_column(Integer)
 
 
-# model_element.quantity: H, C, G, B, P, Cm, F, Y, Yb, FD, FDsigma, gamma, or a frame's
-# "T:<link>" / "J:<link>" (a link name has at most 200 characters; see robosym.core.quantities).
-# Revisions 0002 and 0003.
+# model_element.quantity: H, C, G, B, P, Cm, F, Y, Yb, FD, FDsigma, gamma, the derivatives
+# dP_dq, dP_dqd, dFD_dq, dFD_dqd, dFD_dtau, or a frame's "T:<link>" / "J:<link>" (a link
+# name has at most 200 characters; see robosym.core.quantities).  Revisions 0002, 0003, 0007.
 QUANTITY_WIDTH = 210
-QUANTITY_CHECK = ("quantity IN ('H','C','G','B','P','Cm','F','Y','Yb','FD','FDsigma','gamma') "
+QUANTITY_CHECK = ("quantity IN ('H','C','G','B','P','Cm','F','Y','Yb','FD','FDsigma','gamma',"
+                  "'dP_dq','dP_dqd','dFD_dq','dFD_dqd','dFD_dtau') "
                   "OR quantity LIKE 'T:_%' OR quantity LIKE 'J:_%'")
 
 

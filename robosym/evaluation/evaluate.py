@@ -19,12 +19,13 @@ Units: SI (rad, m, N·m, N).
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
 from robosym.core import quantities
+from robosym.core import quantities as quantities_
 from robosym.core.graph import COMPUTED, CONSTANT, PARAMETER, CalculatingGraph, Element, reachable
 from robosym.errors import InputError
 from robosym.evaluation.states import (
@@ -39,6 +40,7 @@ from robosym.formation.forward_dynamics import forward_dynamics
 # What eval gives beside the stored quantities: V = q̇ᵀCq̇ (the velocity torques, given q̇),
 # and Cm (given q̇) from C when the model has no Cm elements.
 DERIVED = ("V",)
+DERIVATIVES = ("dP_dq", "dP_dqd", "dFD_dq", "dFD_dqd", "dFD_dtau")
 
 
 def needed_quantities(want: Iterable[str] | None, stored: Iterable[str]) -> set[str] | None:
@@ -84,8 +86,15 @@ def select_outputs(texts: Iterable[str], elements: Iterable[Element], n_constrai
             raise InputError("--quantity Cm: this floating-base model was formed without the "
                              "Coriolis matrix (its C's base rows are not Christoffel symbols); "
                              "form it with --coriolis-matrix")
-        if name in ("FD", "FDsigma") and st.tau is None:
+        if name in DERIVATIVES and name not in stored:
+            fd = " --forward-dynamics" if name.startswith("dFD") else ""
+            raise InputError(f"--quantity {name}: the model was formed without the "
+                             f"derivatives; form it with --derivatives{fd}")
+        if name in quantities.FD_FAMILY and st.tau is None:
             raise InputError(f"--quantity {name} needs tau (the forward dynamics q̈ from τ)")
+        if name in ("dP_dq", "dP_dqd") and (st.qd is None or st.qdd is None):
+            raise InputError(f"--quantity {name} needs qd and qdd (the derivative of P = "
+                             "H q̈ + q̇ᵀCq̇ + hG + F at that state)")
         if name not in out:
             out.append(name)
     order = ("H", "C", "G", "B", "V", "P", "Cm")
@@ -118,8 +127,8 @@ class Plan:
         self.only = None if quantities is None else set(quantities)
         if self.only is not None:
             # q̈ = H⁻¹·(the FD elements): the solve needs H (and B, γ for a closed chain)
-            need = self.only | ({"H", "B", "gamma", "FD"} if self.only & {"FD", "FDsigma"}
-                                else set())
+            need = self.only | ({"H", "B", "gamma", "FD"}
+                                if self.only & set(quantities_.FD_FAMILY) else set())
             elements = [e for e in graph.elements if e.quantity in need]
             keep = reachable(graph, [e.code for e in elements])
             graph = CalculatingGraph(graph.variables,
@@ -207,19 +216,42 @@ class Plan:
                        params: Mapping[str, float] | None = None) -> dict[str, np.ndarray]:
         """The model's quantities (those compiled) for the states of ``st``, in one go."""
         V = self.values(st, params)
+
+        def second(qdd: np.ndarray) -> Callable[[int], np.ndarray]:
+            """The values at q̈ := ``qdd`` (the forward dynamics' second stage)."""
+            V2 = self.values(State(st.q, st.qd, qdd, st.sigma, st.tau), params)
+            return lambda c: V2[self.index[c]]
+
         return assemble(self.elements, lambda c: V[self.index[c]], n, k, st.count, st,
-                        self.only)
+                        self.only, second)
+
+
+def _fill(elements: Iterable[Element], q: str, value_of: Callable[[int], np.ndarray], n: int,
+          k: int, N: int) -> np.ndarray:
+    """The full array (N, shape) of quantity ``q`` from its stored elements."""
+    a = np.zeros((N, *quantities.shape(q, n, k)))
+    for e in elements:
+        if e.quantity == q:
+            v = value_of(e.code)
+            for pos in quantities.mirrors(q, e.i, e.j, e.k):
+                a[(slice(None), *quantities.index(q, *pos))] = v
+    return a
 
 
 def assemble(elements: list[Element], value_of, n: int, k: int, N: int,  # type: ignore[no-untyped-def]
-             st: State, only: set[str] | None = None) -> dict[str, np.ndarray]:
+             st: State, only: set[str] | None = None,
+             second: Callable[[np.ndarray], Callable[[int], np.ndarray]] | None = None
+             ) -> dict[str, np.ndarray]:
     """Fill full arrays from the stored elements, every stored element into each position
     it stands for (:func:`robosym.core.quantities.mirrors`: H symmetric, C symmetric in j, k).
     H, C, G always; B for closed chains; P given q̇ and q̈; Cm given q̇; T:/J:<link> when
     formed; FD = q̈ given τ (the sparse LTDL solve of its right-hand side elements,
-    :mod:`robosym.formation.forward_dynamics`).  ``only``: exactly those quantities instead."""
-    if only is not None and only & {"FD", "FDsigma"}:
-        full = assemble(elements, value_of, n, k, N, st)
+    :mod:`robosym.formation.forward_dynamics`) and, when formed, its derivatives dFD_dq,
+    dFD_dqd, dFD_dtau (``second(qdd)``: the values of the graph at q̈ := qdd, for dFD_dq's
+    right-hand side at q̈ = FD); dP_dq, dP_dqd given q̇ and q̈.  ``only``: exactly those
+    quantities instead."""
+    if only is not None and only & set(quantities.FD_FAMILY):
+        full = assemble(elements, value_of, n, k, N, st, None, second)
         return {q: full[q] for q in sorted(only & set(full), key=quantities.order_key)}
     if only is not None:
         chosen = {q: np.zeros((N, *quantities.shape(q, n, k))) for q in only}
@@ -245,12 +277,16 @@ def assemble(elements: list[Element], value_of, n: int, k: int, N: int,  # type:
     if st.qd is not None and st.qdd is not None:
         out["P"] = arrays["P"]
     for q in sorted(set(arrays) - set(quantities.BASE), key=quantities.order_key):
-        if q in ("Y", "Yb"):
+        if q in ("Y", "Yb", "dP_dq", "dP_dqd"):
             if st.qd is not None and st.qdd is not None:
                 out[q] = arrays[q]
         elif q == "FD":
             if st.tau is not None:
-                out.update(forward_dynamics(arrays, elements, n))
+                out.update(forward_dynamics(
+                    arrays, elements, n, None if second is None else
+                    lambda fd: _fill(elements, "dFD_dq", second(fd), n, k, N)))
+        elif q in quantities.FD_FAMILY:
+            continue  # values of the solve (FD's branch)
         elif q == "gamma":
             if st.qd is not None:
                 out[q] = arrays[q]

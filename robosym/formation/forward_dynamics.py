@@ -164,11 +164,10 @@ def chain(lam: Sequence[int], i: int) -> list[int]:
 
 
 # ---- numeric solve (evaluation) -----------------------------------------------------------
-def solve(H: np.ndarray, b: np.ndarray, lam: Sequence[int]) -> np.ndarray:
-    """x = H⁻¹b for every state by the sparse LTDL factorization (H: (N, n, n) symmetric,
-    b: (N, n)); H and b are not changed."""
+def factor(H: np.ndarray, lam: Sequence[int]) -> np.ndarray:
+    """H = LᵀDL in place of a copy, for every state (H: (N, n, n) symmetric): the lower
+    triangle of the result holds L (unit diagonal implied), the diagonal D."""
     H = np.array(H, dtype=float, copy=True)
-    x = np.array(b, dtype=float, copy=True)
     n = H.shape[-1]
     for k in reversed(range(n)):
         for i in chain(lam, k):
@@ -176,15 +175,30 @@ def solve(H: np.ndarray, b: np.ndarray, lam: Sequence[int]) -> np.ndarray:
             for j in [i, *chain(lam, i)]:
                 H[:, i, j] -= a * H[:, k, j]
             H[:, k, i] = a
+    return H
+
+
+def solve_factored(L: np.ndarray, b: np.ndarray, lam: Sequence[int]) -> np.ndarray:
+    """x = H⁻¹b over the factorization of :func:`factor`; b: (N, n) or (N, n, m) (m
+    right-hand sides at once)."""
+    x = np.array(b, dtype=float, copy=True)
+    n = L.shape[-1]
+    Lx = L if x.ndim == 2 else L[..., None]
     for i in reversed(range(n)):          # Lᵀ y = b
         for j in chain(lam, i):
-            x[:, j] -= H[:, i, j] * x[:, i]
+            x[:, j] -= Lx[:, i, j] * x[:, i]
     for i in range(n):                    # D z = y
-        x[:, i] /= H[:, i, i]
+        x[:, i] /= Lx[:, i, i]
     for i in range(n):                    # L x = z
         for j in chain(lam, i):
-            x[:, i] -= H[:, i, j] * x[:, j]
+            x[:, i] -= Lx[:, i, j] * x[:, j]
     return x
+
+
+def solve(H: np.ndarray, b: np.ndarray, lam: Sequence[int]) -> np.ndarray:
+    """x = H⁻¹b for every state by the sparse LTDL factorization (H: (N, n, n) symmetric,
+    b: (N, n) or (N, n, m)); H and b are not changed."""
+    return solve_factored(factor(H, lam), b, lam)
 
 
 def constrained(H: np.ndarray, b: np.ndarray, B: np.ndarray, gamma: np.ndarray,
@@ -208,13 +222,29 @@ def constrained(H: np.ndarray, b: np.ndarray, B: np.ndarray, gamma: np.ndarray,
     return x0 - np.einsum("nic,nc->ni", Y, s), sigma
 
 
-def forward_dynamics(arrays: Mapping[str, np.ndarray], elements: Sequence[Element], n: int
+def forward_dynamics(arrays: Mapping[str, np.ndarray], elements: Sequence[Element], n: int,
+                     second: Callable[[np.ndarray], np.ndarray] | None = None
                      ) -> dict[str, np.ndarray]:
     """{"FD": q̈ (N, n)} from the evaluated H (N, n, n) and right-hand side ``arrays["FD"]``;
-    for a closed chain (B in ``arrays``) the constrained solve, and "FDsigma" (N, k)."""
+    for a closed chain (B in ``arrays``) the constrained solve, and "FDsigma" (N, k).
+    The derivatives (:mod:`robosym.formation.derivatives`), when formed: "dFD_dqd",
+    "dFD_dtau" = H⁻¹ (their right-hand sides), and "dFD_dq" = H⁻¹ (its right-hand side
+    evaluated at q̈ = FD: ``second(FD)`` gives that array, (N, n, n))."""
     lam = parents(elements, n)
     if "B" not in arrays or not arrays["B"].shape[-1]:
-        return {"FD": solve(arrays["H"], arrays["FD"], lam)}
+        L = factor(arrays["H"], lam)
+        out = {"FD": solve_factored(L, arrays["FD"], lam)}
+        for q in ("dFD_dq", "dFD_dqd", "dFD_dtau"):
+            if q not in arrays:
+                continue
+            if q == "dFD_dq":
+                if second is None:
+                    raise RuntimeError("dFD_dq needs the graph evaluated at qdd = FD")
+                rhs = second(out["FD"])
+            else:
+                rhs = arrays[q]
+            out[q] = solve_factored(L, rhs, lam)
+        return out
     k = arrays["B"].shape[-1]
     gamma = arrays.get("gamma", np.zeros((arrays["FD"].shape[0], k)))
     cols = sorted({e.j for e in elements if e.quantity == "B"})
