@@ -86,7 +86,8 @@ def select_outputs(texts: Iterable[str], elements: Iterable[Element], n_constrai
             raise InputError("--quantity Cm: this floating-base model was formed without the "
                              "Coriolis matrix (its C's base rows are not Christoffel symbols); "
                              "form it with --coriolis-matrix")
-        if name in DERIVATIVES and name not in stored:
+        if name in DERIVATIVES and not stored & set(DERIVATIVES if name.startswith("dP")
+                                                    else ("dFD_dtau",)):
             fd = " --forward-dynamics" if name.startswith("dFD") else ""
             raise InputError(f"--quantity {name}: the model was formed without the "
                              f"derivatives; form it with --derivatives{fd}")
@@ -271,6 +272,9 @@ def assemble(elements: list[Element], value_of, n: int, k: int, N: int,  # type:
         for pos in quantities.mirrors(e.quantity, e.i, e.j, e.k):
             where: tuple[Any, ...] = (slice(None), *quantities.index(e.quantity, *pos))
             a[where] = v
+    if arrays.keys() & set(DERIVATIVES):  # a derivative that is structurally zero
+        for q in ("dP_dq", "dP_dqd", *(("dFD_dq", "dFD_dqd") if "dFD_dtau" in arrays else ())):
+            arrays.setdefault(q, np.zeros((N, *quantities.shape(q, n, k))))
     out = {q: arrays[q] for q in ("H", "C", "G")}
     if k:
         out["B"] = arrays["B"]

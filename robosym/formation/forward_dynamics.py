@@ -318,6 +318,45 @@ def ltdl_program(n: int, lam: Sequence[int], nonzero: set[tuple[int, int]]) -> l
     return ops + _solve(n, lam, nz, "H", ident, lambda i: ("FD", i, 0))
 
 
+def sparse_solve(n: int, lam: Sequence[int], nz: set[tuple[int, int]],
+                 vec: Callable[[int], Ref], present: set[int]) -> list[Op]:
+    """x := (LᵀDL)⁻¹x over the factored H (lower entries ``nz``, fill-in included) for a
+    vector whose structurally nonzero entries are ``present`` (the others hold 0): only
+    the operations on nonzero operands, an entry's first one a fill (x = −y·z)."""
+    ops: list[Op] = []
+    s = set(present)
+    for i in reversed(range(n)):          # Lᵀ y = b
+        if i not in s:
+            continue
+        for j in chain(lam, i):
+            if (i, j) in nz:
+                ops.append(Op("update" if j in s else "fill", vec(j), (("H", i, j), vec(i))))
+                s.add(j)
+    for i in range(n):                    # D z = y
+        if i in s:
+            ops.append(Op("scale", vec(i), (("H", i, i),)))
+    for i in range(n):                    # L x = z
+        for j in chain(lam, i):
+            if (i, j) in nz and j in s:
+                ops.append(Op("update" if i in s else "fill", vec(i), (("H", i, j), vec(j))))
+                s.add(i)
+    return ops
+
+
+def derivative_program(n: int, lam: Sequence[int], nonzero: set[tuple[int, int]],
+                       columns: Mapping[str, Mapping[int, set[int]]]) -> list[Op]:
+    """The column solves of the derivatives over H factored by :func:`ltdl_program` (run
+    after it): for each quantity q of ``columns`` (dFD_dq, dFD_dqd, dFD_dtau) and each of
+    its columns c, (q, ·, c) := H⁻¹ (q, ·, c), ``columns[q][c]`` the rows stored."""
+    nz = {(max(i, j), min(i, j)) for i, j in nonzero} | {(i, i) for i in range(n)}
+    _factor(n, lam, nz, "H", list(range(n)))  # the fill-in of the factorization
+    ops: list[Op] = []
+    for q, cols in columns.items():
+        for c in sorted(cols):
+            ops += sparse_solve(n, lam, nz, _column(q, c), set(cols[c]))
+    return ops
+
+
 def _column(name: str, c: int) -> Callable[[int], Ref]:
     """i -> (name, i, c): the entries of column c of a local array."""
     return lambda i: (name, i, c)

@@ -127,12 +127,16 @@ class Printer:
         self.quantities = self._choose(quantities)
         # The forward dynamics: FD's elements are its right-hand side; the function also
         # computes H (an internal array) and ends with the unrolled LTDL solve.
-        self.fd = "FD" in self.quantities
+        # Its derivatives dFD_dq, dFD_dqd, dFD_dtau (robosym.formation.derivatives): their
+        # elements are right-hand sides too, solved column by column after FD; dFD_dq's
+        # are computed in a second stage, after the solve, with qdd := FD.
+        self.fd = bool(set(self.quantities) & set(qty.FD_FAMILY))
         self.hidden: list[str] = []
         self.fd_ops: list[fdyn.Op] = []
+        self.fd_ops2: list[fdyn.Op] = []  # after the second stage (dFD_dq)
         if self.fd:
             self._check_fd()
-            self.hidden = ["H"]
+            self.hidden = ["H"] + ([] if "FD" in self.quantities else ["FD"])
             if self.nc:  # the constrained solve: σ is an output, B and γ are read
                 self.quantities = ["FD", "FDsigma"]
                 self.hidden += ["B", "gamma"]
@@ -151,7 +155,16 @@ class Printer:
                 fdyn.constrained_program(
                     self.n, lam, nz, {(e.i, e.j) for e in self.elements if e.quantity == "B"},
                     {e.i for e in self.elements if e.quantity == "gamma"})
-            self.cost = self.cost + fdyn.program_cost(self.fd_ops)
+            cols: dict[str, dict[int, set[int]]] = {}
+            for e in self.elements:
+                if e.quantity in ("dFD_dq", "dFD_dqd", "dFD_dtau"):
+                    cols.setdefault(e.quantity, {}).setdefault(e.j, set()).add(e.i)
+            first = {q: c for q, c in cols.items() if q != "dFD_dq"}
+            self.fd_ops += fdyn.derivative_program(self.n, lam, nz, first)
+            if "dFD_dq" in cols:
+                self.fd_ops2 = fdyn.derivative_program(self.n, lam, nz,
+                                                       {"dFD_dq": cols["dFD_dq"]})
+            self.cost = self.cost + fdyn.program_cost(self.fd_ops + self.fd_ops2)
         self.live = reachable(graph, roots)
         self.by_code = graph.by_code()
         self.addends: dict[int, list[tuple[float, tuple[int, ...]]]] = {}
@@ -160,6 +173,14 @@ class Printer:
                 self.addends.setdefault(a.code, []).append((a.value, a.factors))
         levels = compute_levels(graph)
         self.order = sorted(self.live, key=lambda c: (levels.get(c, 0), c))
+        # the second stage: what reads q̈ (dFD_dq's right-hand side, at q̈ := FD)
+        self.second: set[int] = set()
+        if self.fd_ops2:
+            for c in self.order:
+                v = self.by_code[c]
+                if v.input_kind == "qdd" or any(f in self.second for _, fs in
+                                                self.addends.get(c, ()) for f in fs):
+                    self.second.add(c)
         self.used_kinds = {self.by_code[c].input_kind for c in self.live
                            if c in self.by_code and self.by_code[c].type not in
                            (CONSTANT, PARAMETER, COMPUTED)}
@@ -204,12 +225,14 @@ class Printer:
                       key=qty.order_key)
 
     def _check_fd(self) -> None:
-        if set(self.quantities) - {"FD", "FDsigma"} or "FD" in self.partial:
+        if set(self.quantities) - set(qty.FD_FAMILY) or set(self.partial) & set(qty.FD_FAMILY):
             raise InputError("the forward dynamics FD is printed alone and whole (its "
-                             "function reads tau instead of qdd): print --quantity FD")
+                             "function reads tau instead of qdd): print --quantity FD "
+                             "(with its derivatives: --quantity FD,dFD_dq,dFD_dqd,dFD_dtau)")
         if not self.prints_fd:
-            raise InputError(f"the forward dynamics FD is printed in text, python and c, "
-                             f"not {self.lang}")
+            which = ", ".join(q for q in self.quantities if q in qty.FD_FAMILY)
+            raise InputError(f"the forward dynamics ({which}) is printed in text, python "
+                             f"and c, not {self.lang}")
 
     def _name_things(self) -> None:
         namer = Namer()
@@ -327,6 +350,8 @@ class Printer:
             return f"E_{kind[4:]}{i + 1}_{j + 1}"
         if kind in ("FD", "FDsigma", "gamma"):
             return self.element_target(kind, i, 0, 0)
+        if kind in ("dFD_dq", "dFD_dqd", "dFD_dtau"):
+            return self.element_target(kind, i, j, 0)
         if kind == "B":
             return self.element_target("B", i, j, 0)
         if kind in ("Y", "S"):  # the constrained solve's local arrays, n × k and k × k
@@ -334,11 +359,13 @@ class Printer:
         return self.element_target("H", i, j, 0) if self.print_mirrors else \
             self.element_target("H", j, i, 0)
 
-    def fd_statements(self) -> list[Statement]:
+    def fd_statements(self, ops: Sequence[fdyn.Op] | None = None) -> list[Statement]:
         """The LTDL factorization H = LᵀDL in place and the solve of FD := H⁻¹ FD
-        (:func:`robosym.formation.forward_dynamics.ltdl_program`)."""
+        (:func:`robosym.formation.forward_dynamics.ltdl_program`), then the derivatives'
+        column solves (``ops``: those lines instead)."""
         return [Statement("temp" if kind == "temp" else "element", t, e)
-                for kind, t, e in fdyn.render(self.fd_ops, self.fd_ref)]
+                for kind, t, e in fdyn.render(self.fd_ops if ops is None else ops,
+                                              self.fd_ref)]
 
     def local_arrays(self) -> list[tuple[str, int, int]]:
         """(name, rows, columns) of the local arrays of the constrained solve."""
@@ -353,17 +380,30 @@ class Printer:
     def element_target(self, q: str, i: int, j: int, k: int) -> str:
         raise NotImplementedError
 
-    def input_read(self, kind: str, index: int) -> str:
-        return self.inputs[kind].format(i=index, i1=index + 1)
-
     def frame(self, header: list[str], body: list[str]) -> str:
         raise NotImplementedError
 
     # -- the body --------------------------------------------------------------------------
 
     def statements(self) -> list[Statement]:
+        out = self.variable_statements([c for c in self.order if c not in self.second])
+        out += self.zero_statements()
+        if self.fd:
+            out.extend(self.fd_statements())
+        if self.second:  # q̈ := FD, the graph part that reads q̈, its column solves
+            out += self.variable_statements([c for c in self.order if c in self.second])
+            out.extend(self.fd_statements(self.fd_ops2))
+        return out
+
+    def input_read(self, kind: str, index: int) -> str:
+        if self.second and kind == "qdd":  # the forward dynamics' second stage
+            return self.element_target("FD", index, 0, 0)
+        return self.inputs[kind].format(i=index, i1=index + 1)
+
+    def variable_statements(self, codes: Sequence[int]) -> list[Statement]:
+        """The lines of the graph variables ``codes`` (level order)."""
         out: list[Statement] = []
-        for c in self.order:
+        for c in codes:
             v = self.by_code[c]
             if v.type == COMPUTED:
                 expr = self.expression(c)
@@ -383,7 +423,7 @@ class Printer:
                 arg = self.q_input.format(i=v.input_index, i1=v.input_index + 1)
                 k = self._constant(float(v.value if v.value is not None else 1.0))
                 out.append(Statement("fn", self.names[c], f"{fn}({k}*{arg})"))
-            elif v.type not in (CONSTANT, PARAMETER) and self.inputs:
+            elif v.type not in (CONSTANT, PARAMETER) and (self.inputs or c in self.second):
                 if v.input_kind is None or v.input_index is None:
                     raise DatabaseError(f"graph input {self.names[c]} has no kind or index")
                 out.append(Statement("input", self.names[c],
@@ -393,6 +433,11 @@ class Printer:
                     out.append(Statement("element", self.element_target(
                         e.quantity, e.i, e.j, e.k), self.names[c]))
                     out.extend(self._mirror_statements(e))
+        return out
+
+    def zero_statements(self) -> list[Statement]:
+        """The zero elements, written explicitly (``print_zeros``)."""
+        out: list[Statement] = []
         if self.print_zeros:
             # compared by array index: FD's k (the parent) and a frame's k (the body) are no
             # array positions
@@ -407,8 +452,6 @@ class Printer:
                 for pos in positions:
                     if (q, *qty.index(q, *pos)) not in written:
                         out.append(Statement("zero", self.element_target(q, *pos), "0.0"))
-        if self.fd:
-            out.extend(self.fd_statements())
         return out
 
     def _mirror_statements(self, e: Element) -> list[Statement]:
@@ -457,6 +500,12 @@ class Printer:
             lines.append("FD = qdd = H^-1 (tau - qd' C qd - G): the right-hand side from the "
                          "graph, then the LTDL factorization H = L'DL (sparse, in place) and "
                          f"the solve: {len(self.fd_ops)} lines")
+            derivs = [q for q in ("dFD_dq", "dFD_dqd", "dFD_dtau") if q in self.quantities]
+            if derivs:
+                lines.append("derivatives, column by column over the same factorization: "
+                             "dFD_dqd = -H^-1 dP/dqd, dFD_dtau = H^-1; dFD_dq = -H^-1 dP/dq "
+                             "with qdd := FD (its right-hand side computed after the solve): "
+                             + ", ".join(derivs))
             if self.nc:
                 lines.append("closed chain: [H B; B' 0] [qdd; FDsigma] = [tau - qd' C qd - G; "
                              "-gamma] by the Schur complement S = B' H^-1 B (E_Y = H^-1 B, "
