@@ -48,6 +48,7 @@ from robosym.db.database import (
 )
 from robosym.db.expression_cache import ExpressionCache
 from robosym.errors import DatabaseError, PhaseError, RobosymError
+from robosym.passes.cost_gate import SECOND_ROUND_LEFT_OUT
 
 # -- the model -----------------------------------------------------------------------------
 
@@ -323,7 +324,8 @@ class Model:
             # them alone reduces them as `reduce --quantity P` would (issue 14 target 6);
             # its cost gate never raises the count.
             present = self.quantities()
-            rest = [q for q in present if not qty.spec(q).expand]
+            rest = [q for q in present if not qty.spec(q).expand
+                    and q not in SECOND_ROUND_LEFT_OUT]
             if results:  # what extraction found cannot pay (its pass-log note says why)
                 rest = [q for q in rest if q not in results[-1].cannot_pay]
             if rest and len(rest) < len(present):

@@ -62,6 +62,15 @@ STOP_FACTORS: dict[str, float] = {"C": 11.0, "H": 5.0, "G": 5.0, "P": 5.0}
 SECOND_ROUND_SKIP_RATIO = 3.0
 SECOND_ROUND_SKIPPED = "a second round over P cannot pay, reduce skips it"
 
+# The derivatives of the dynamics (robosym.formation.derivatives: n² dense entries
+# differentiated from P's recursive graph) are left out of that second round; `reduce
+# --quantity dP_dq` still reduces them.  Measured (run --derivatives, this machine): on the
+# PUMA 560 the second round over P, dP_dq, dP_dqd took 11 s of passes (exp_form 162,644
+# operations, after trig 18,723, after divide 4,862) and the gate kept all three
+# recursive (2,842 before and after); on arm7.urdf 37 s (after trig 56-61 x their
+# recursive form), all kept recursive.
+SECOND_ROUND_LEFT_OUT: tuple[str, ...] = ("dP_dq", "dP_dqd", "dFD_dq", "dFD_dqd")
+
 # StallWatch: the share of its cost the best next sum-angle step must offer a quantity over
 # its stop factor for the search to go on with it (evidence in StallWatch's docstring).
 STALL_GAIN = 0.14
