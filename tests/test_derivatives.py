@@ -368,3 +368,18 @@ def test_reduce_quantity_dP_dq_and_status(tmp_path: Path) -> None:
     with Model(db) as m:
         out_ = m.evaluate(q, qd, qdd)
     check(out_, reference(pin_model(mech), q, qd, qdd, tau), RNEA)
+
+
+@pytest.mark.slow
+def test_mpc_step_example_short() -> None:
+    """examples/mpc_step.py, 3 steps: the printed derivatives' Gauss–Newton step equals
+    Pinocchio's and lowers the cost."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("mpc_step", EXAMPLES / "mpc_step.py")
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    res = mod.main(["--horizon", "3", "--no-reduce"])
+    assert res["diff"] <= 1e-9
+    assert res["cost_robosym"] < res["cost0"]
