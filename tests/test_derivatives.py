@@ -383,3 +383,31 @@ def test_mpc_step_example_short() -> None:
     res = mod.main(["--horizon", "3", "--no-reduce"])
     assert res["diff"] <= 1e-9
     assert res["cost_robosym"] < res["cost0"]
+
+
+@pytest.mark.parametrize("robot", ["arm7.urdf", "floating_biped.yaml"])
+def test_floating_base_tangent_space_equals_pinocchio(robot: str) -> None:
+    """A floating base: the columns of the base are Pinocchio's tangent directions,
+    ∂/∂v f(integrate(q, v)) at v = 0 (dP_dq, nv × nv), and ∂/∂v of the base twist."""
+    path = EXAMPLES / robot
+    if path.suffix == ".urdf":
+        from robosym.formation.floating import floating
+
+        mech = floating(load_mechanism(path))
+        model = pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer())
+    else:
+        mech = load_mechanism(path)
+        model = build_model(yaml.safe_load(path.read_text()))[0]
+    assert mech.floating and model.nq == model.nv + 1
+    g = form_graph(mech, derivatives=True)
+    data = model.createData()
+    rng = np.random.default_rng(4)
+    for _ in range(3):
+        quat = rng.normal(size=4)
+        quat /= np.linalg.norm(quat)
+        q = np.concatenate([rng.uniform(-1, 1, 3), quat, rng.uniform(-1, 1, model.nq - 7)])
+        v, a = rng.normal(size=model.nv), rng.normal(size=model.nv)
+        out = evaluate_graph(g, model.nv, 0, q, v, a, nq=model.nq)
+        pin.computeRNEADerivatives(model, data, q, v, a)
+        assert _rel(out["dP_dq"][0], data.dtau_dq) <= TOL
+        assert _rel(out["dP_dqd"][0], data.dtau_dv) <= TOL
