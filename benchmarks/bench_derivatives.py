@@ -216,10 +216,11 @@ def one(name: str, work: Path, main_obj: Path, N: int, repeats: int, seed: int) 
             "ca": ca_ops, "err": errs, **{k: v for k, v in r.items() if k.startswith("ns_")}}
 
 
-def cli_run(path: Path, work: Path, derivatives: bool) -> tuple[float, float, str]:
-    """(CPU s of the child, wall s, the printed header's operations) of ``robosym run``."""
-    db = work / f"run{int(derivatives)}.db"
-    out = work / f"run{int(derivatives)}.c"
+def cli_run(path: Path, work: Path, derivatives: bool, k: int) -> tuple[float, float, str]:
+    """(CPU s of the child, wall s, the printed header's operations) of ``robosym run`` into
+    a fresh database (``k``: its number; a database that holds the model would be resumed)."""
+    db = work / f"run{k}.db"
+    out = work / f"run{k}.c"
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     subprocess.run([sys.executable, "-m", "robosym", "run", str(path), "--db", str(db), "-o",
@@ -249,8 +250,9 @@ def main(argv: list[str] | None = None) -> None:
     if not args.no_run:
         with tempfile.TemporaryDirectory() as d:
             log("  robosym run arm7.urdf, with and without --derivatives ...")
-            for deriv in (False, True, False, True):
-                runs.append((deriv, *cli_run(ROOT / "examples" / "arm7.urdf", Path(d), deriv)))
+            for k, deriv in enumerate((False, True, False, True)):
+                runs.append((deriv, *cli_run(ROOT / "examples" / "arm7.urdf", Path(d), deriv,
+                                             k)))
     o: list[str] = []
     w = o.append
     w("### Derivatives of the dynamics: printed C vs CasADi (operations) and Pinocchio C++ "
