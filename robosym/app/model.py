@@ -49,6 +49,7 @@ from robosym.db.database import (
 )
 from robosym.db.expression_cache import ExpressionCache
 from robosym.errors import DatabaseError, PhaseError, RobosymError
+from robosym.passes.cost_gate import SECOND_ROUND_LEFT_OUT
 
 # -- the model -----------------------------------------------------------------------------
 
@@ -186,7 +187,9 @@ class Model:
         see :mod:`robosym.formation.mimic`.  ``frames``: links (body names or 1-based numbers) whose
         pose T:<link> and Jacobian J:<link> are formed too; ``coriolis_matrix``: the
         Coriolis matrix Cm is formed too; ``forward_dynamics``: the forward dynamics FD
-        (q̈ from τ, :mod:`robosym.formation.forward_dynamics`) is formed too.  ``identification``:
+        (q̈ from τ, :mod:`robosym.formation.forward_dynamics`) is formed too; ``derivatives``:
+        dP_dq, dP_dqd (and with the forward dynamics dFD_dq, dFD_dqd, dFD_dtau,
+        :mod:`robosym.formation.derivatives`) are formed too.  ``identification``:
         the ten standard inertial parameters of every link and Ia, Fv, Fc, Fo of every joint are
         symbolic (their order: :func:`robosym.formation.regressor.parameter_names`) and the
         regressor Y is formed (``symbolic_inertia`` is its inertial half alone); then :meth:`base`.
@@ -312,7 +315,8 @@ class Model:
             # them alone reduces them as `reduce --quantity P` would (issue 14 target 6);
             # its cost gate never raises the count.
             present = self.quantities()
-            rest = [q for q in present if not qty.spec(q).expand]
+            rest = [q for q in present if not qty.spec(q).expand
+                    and q not in SECOND_ROUND_LEFT_OUT]
             if results:  # what extraction found cannot pay (its pass-log note says why)
                 rest = [q for q in rest if q not in results[-1].cannot_pay]
             if rest and len(rest) < len(present):

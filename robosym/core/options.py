@@ -68,6 +68,10 @@ class FormOptions:
     forward_dynamics: bool = field(default=False, metadata=option(
         "--forward-dynamics", "also form the forward dynamics FD (qdd from tau; eval --tau, "
         "print FD)"))
+    derivatives: bool = field(default=False, metadata=option(
+        "--derivatives", "also form dP_dq, dP_dqd (and with --forward-dynamics dFD_dq, "
+        "dFD_dqd, dFD_dtau): the derivatives of the dynamics, Pinocchio's "
+        "computeRNEADerivatives/computeABADerivatives"))
 
     def __post_init__(self) -> None:
         if self.mimic not in MIMIC_MODES:

@@ -29,6 +29,7 @@ from robosym.core.graph import Element
 from robosym.core.mechanism import Mechanism
 from robosym.core.options import FormOptions
 from robosym.formation import coriolis_form
+from robosym.formation.derivatives import check_derivatives, form_derivatives
 from robosym.formation.forward_dynamics import form_FD
 from robosym.formation.frame_kinematics import form_frames
 from robosym.formation.graph_builder import GraphBuilder
@@ -120,6 +121,15 @@ def _form_FD(f: Formation) -> None:
             f.B_code, f.F_code)
 
 
+def _derivatives_needs(mech: Mechanism, options: FormOptions) -> str | None:
+    check_derivatives(mech, options.forward_dynamics)  # its own one-line refusals
+    return None
+
+
+def _form_derivatives(f: Formation) -> None:
+    form_derivatives(f.b, f.mech, f.inputs, f.elements, f.options.forward_dynamics)
+
+
 FORMERS: tuple[Former, ...] = (
     Former("identification", _form_Y, _regressor_needs),
     Former("coriolis_matrix", _form_Cm,
@@ -128,6 +138,7 @@ FORMERS: tuple[Former, ...] = (
            _no_coupled_mimic("frame poses/Jacobians are", _no_floating("frame poses/Jacobians "
                                                                        "are"))),
     Former("forward_dynamics", _form_FD, _no_floating("the forward dynamics is")),
+    Former("derivatives", _form_derivatives, _derivatives_needs),
 )
 
 

@@ -164,11 +164,10 @@ def chain(lam: Sequence[int], i: int) -> list[int]:
 
 
 # ---- numeric solve (evaluation) -----------------------------------------------------------
-def solve(H: np.ndarray, b: np.ndarray, lam: Sequence[int]) -> np.ndarray:
-    """x = H⁻¹b for every state by the sparse LTDL factorization (H: (N, n, n) symmetric,
-    b: (N, n)); H and b are not changed."""
+def factor(H: np.ndarray, lam: Sequence[int]) -> np.ndarray:
+    """H = LᵀDL in place of a copy, for every state (H: (N, n, n) symmetric): the lower
+    triangle of the result holds L (unit diagonal implied), the diagonal D."""
     H = np.array(H, dtype=float, copy=True)
-    x = np.array(b, dtype=float, copy=True)
     n = H.shape[-1]
     for k in reversed(range(n)):
         for i in chain(lam, k):
@@ -176,15 +175,30 @@ def solve(H: np.ndarray, b: np.ndarray, lam: Sequence[int]) -> np.ndarray:
             for j in [i, *chain(lam, i)]:
                 H[:, i, j] -= a * H[:, k, j]
             H[:, k, i] = a
+    return H
+
+
+def solve_factored(L: np.ndarray, b: np.ndarray, lam: Sequence[int]) -> np.ndarray:
+    """x = H⁻¹b over the factorization of :func:`factor`; b: (N, n) or (N, n, m) (m
+    right-hand sides at once)."""
+    x = np.array(b, dtype=float, copy=True)
+    n = L.shape[-1]
+    Lx = L if x.ndim == 2 else L[..., None]
     for i in reversed(range(n)):          # Lᵀ y = b
         for j in chain(lam, i):
-            x[:, j] -= H[:, i, j] * x[:, i]
+            x[:, j] -= Lx[:, i, j] * x[:, i]
     for i in range(n):                    # D z = y
-        x[:, i] /= H[:, i, i]
+        x[:, i] /= Lx[:, i, i]
     for i in range(n):                    # L x = z
         for j in chain(lam, i):
-            x[:, i] -= H[:, i, j] * x[:, j]
+            x[:, i] -= Lx[:, i, j] * x[:, j]
     return x
+
+
+def solve(H: np.ndarray, b: np.ndarray, lam: Sequence[int]) -> np.ndarray:
+    """x = H⁻¹b for every state by the sparse LTDL factorization (H: (N, n, n) symmetric,
+    b: (N, n) or (N, n, m)); H and b are not changed."""
+    return solve_factored(factor(H, lam), b, lam)
 
 
 def constrained(H: np.ndarray, b: np.ndarray, B: np.ndarray, gamma: np.ndarray,
@@ -208,13 +222,29 @@ def constrained(H: np.ndarray, b: np.ndarray, B: np.ndarray, gamma: np.ndarray,
     return x0 - np.einsum("nic,nc->ni", Y, s), sigma
 
 
-def forward_dynamics(arrays: Mapping[str, np.ndarray], elements: Sequence[Element], n: int
+def forward_dynamics(arrays: Mapping[str, np.ndarray], elements: Sequence[Element], n: int,
+                     second: Callable[[np.ndarray], np.ndarray] | None = None
                      ) -> dict[str, np.ndarray]:
     """{"FD": q̈ (N, n)} from the evaluated H (N, n, n) and right-hand side ``arrays["FD"]``;
-    for a closed chain (B in ``arrays``) the constrained solve, and "FDsigma" (N, k)."""
+    for a closed chain (B in ``arrays``) the constrained solve, and "FDsigma" (N, k).
+    The derivatives (:mod:`robosym.formation.derivatives`), when formed: "dFD_dqd",
+    "dFD_dtau" = H⁻¹ (their right-hand sides), and "dFD_dq" = H⁻¹ (its right-hand side
+    evaluated at q̈ = FD: ``second(FD)`` gives that array, (N, n, n))."""
     lam = parents(elements, n)
     if "B" not in arrays or not arrays["B"].shape[-1]:
-        return {"FD": solve(arrays["H"], arrays["FD"], lam)}
+        L = factor(arrays["H"], lam)
+        out = {"FD": solve_factored(L, arrays["FD"], lam)}
+        for q in ("dFD_dq", "dFD_dqd", "dFD_dtau"):
+            if q not in arrays:
+                continue
+            if q == "dFD_dq":
+                if second is None:
+                    raise RuntimeError("dFD_dq needs the graph evaluated at qdd = FD")
+                rhs = second(out["FD"])
+            else:
+                rhs = arrays[q]
+            out[q] = solve_factored(L, rhs, lam)
+        return out
     k = arrays["B"].shape[-1]
     gamma = arrays.get("gamma", np.zeros((arrays["FD"].shape[0], k)))
     cols = sorted({e.j for e in elements if e.quantity == "B"})
@@ -286,6 +316,45 @@ def ltdl_program(n: int, lam: Sequence[int], nonzero: set[tuple[int, int]]) -> l
     ident = list(range(n))
     ops = _factor(n, lam, nz, "H", ident)
     return ops + _solve(n, lam, nz, "H", ident, lambda i: ("FD", i, 0))
+
+
+def sparse_solve(n: int, lam: Sequence[int], nz: set[tuple[int, int]],
+                 vec: Callable[[int], Ref], present: set[int]) -> list[Op]:
+    """x := (LᵀDL)⁻¹x over the factored H (lower entries ``nz``, fill-in included) for a
+    vector whose structurally nonzero entries are ``present`` (the others hold 0): only
+    the operations on nonzero operands, an entry's first one a fill (x = −y·z)."""
+    ops: list[Op] = []
+    s = set(present)
+    for i in reversed(range(n)):          # Lᵀ y = b
+        if i not in s:
+            continue
+        for j in chain(lam, i):
+            if (i, j) in nz:
+                ops.append(Op("update" if j in s else "fill", vec(j), (("H", i, j), vec(i))))
+                s.add(j)
+    for i in range(n):                    # D z = y
+        if i in s:
+            ops.append(Op("scale", vec(i), (("H", i, i),)))
+    for i in range(n):                    # L x = z
+        for j in chain(lam, i):
+            if (i, j) in nz and j in s:
+                ops.append(Op("update" if i in s else "fill", vec(i), (("H", i, j), vec(j))))
+                s.add(i)
+    return ops
+
+
+def derivative_program(n: int, lam: Sequence[int], nonzero: set[tuple[int, int]],
+                       columns: Mapping[str, Mapping[int, set[int]]]) -> list[Op]:
+    """The column solves of the derivatives over H factored by :func:`ltdl_program` (run
+    after it): for each quantity q of ``columns`` (dFD_dq, dFD_dqd, dFD_dtau) and each of
+    its columns c, (q, ·, c) := H⁻¹ (q, ·, c), ``columns[q][c]`` the rows stored."""
+    nz = {(max(i, j), min(i, j)) for i, j in nonzero} | {(i, i) for i in range(n)}
+    _factor(n, lam, nz, "H", list(range(n)))  # the fill-in of the factorization
+    ops: list[Op] = []
+    for q, cols in columns.items():
+        for c in sorted(cols):
+            ops += sparse_solve(n, lam, nz, _column(q, c), set(cols[c]))
+    return ops
 
 
 def _column(name: str, c: int) -> Callable[[int], Ref]:

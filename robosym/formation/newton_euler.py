@@ -435,6 +435,10 @@ def form_graph(mech: Mechanism, options: FormOptions | None = None, *,
     (:func:`root_motion`) and the base wrench (:func:`root_tau`); the model is then in
     Pinocchio's free-flyer coordinates (H is (6+n)×(6+n)); Cm's base is the root body of its
     recursion.  Frames, closures, the regressor and FD are refused for it.
+
+    ``derivatives``: dP_dq, dP_dqd (and with ``forward_dynamics`` dFD_dq, dFD_dqd,
+    dFD_dtau) by forward-mode differentiation of the graph
+    (:func:`robosym.formation.derivatives.form_derivatives`).
     """
     opts = FormOptions.of(options, **choices)
     if p_form not in P_FORMS:
