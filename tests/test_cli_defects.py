@@ -375,9 +375,11 @@ def test_run_on_a_terminal_shows_progress_and_writes_the_code_to_a_file(tmp_path
     assert "…" not in quiet and quiet.strip() == ""
 
 
-def test_run_into_a_pipe_prints_the_code_and_no_progress(tmp_path: Path) -> None:
+def test_run_into_a_pipe_writes_the_code_to_a_file_and_no_progress(tmp_path: Path) -> None:
+    """In a pipe as on a terminal, the code goes to MODEL.c; stdout carries the report."""
     p = subprocess.run([*CMD, "run", P2R, "--db", str(tmp_path / "m.db")], env=ENV,
-                       capture_output=True, text=True, timeout=120)
+                       capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert p.returncode == 0, p.stderr
-    assert "void planar_2r" in p.stdout
+    assert "void planar_2r" in (tmp_path / "planar_2r.c").read_text()
+    assert "void planar_2r" not in p.stdout and "wrote the c code to planar_2r.c" in p.stdout
     assert "\r" not in p.stderr and "…" not in p.stderr

@@ -11,6 +11,7 @@ from __future__ import annotations
 import functools
 import json
 import logging
+import os
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -401,8 +402,9 @@ def list_(db: str, as_json: bool) -> None:
 @db_option
 @model_option
 @click.option("--lang", type=click.Choice(LANGS), default="c")
-@click.option("-o", "--output", help="file for the code ('-': standard output; default on a "
-              "terminal: MODEL.c / .py / .txt)")
+@click.option("-o", "--output", help="file for the code; '-' is standard output (the report "
+              "then goes to stderr) [default: MODEL.c, .py, .hpp, .m or .txt by --lang, in "
+              "the current directory]")
 @click.option("--replace", is_flag=True, help="overwrite a model of that name of another "
               "mechanism (or other options)")
 @name_option
@@ -425,7 +427,8 @@ def run(mechanism: str, db: str, model: str | None, lang: str, output: str | Non
         if importlib.util.find_spec("matplotlib") is None:
             raise InputError(MISSING)
     m = open_model(db, model)
-    with Progress(quiet) as out:
+    # stdout carries the product only: with -o - the code, and the report goes to stderr
+    with Progress(quiet, stdout_is_product=output == "-") as out:
         r = m.run(mechanism, lang=lang, replace=replace, name=name, before_step=out.set,
                   mimic=mimic, frames=frames, coriolis_matrix=coriolis_matrix,
                   forward_dynamics=forward_dynamics, floating=floating)
@@ -435,12 +438,12 @@ def run(mechanism: str, db: str, model: str | None, lang: str, output: str | Non
                 reports.print_warnings(r.form, out)
             reports.print_run(r, lang, out)
             out.echo(reports.quantity_line(m.status()))
-        if output is None and sys.stdout.isatty():
-            output = (r.form.name if r.form else m.info().name) + SUFFIX[lang]
-        if output is None or output == "-":
+        if output == "-":
             out.clear()
             click.echo(r.code, nl=False)
         else:
+            if output is None:  # MODEL.c in the current directory, on a terminal or not
+                output = default_output(m.info().model, lang)
             where = write_output(output, r.code)
             if not quiet:
                 out.echo(f"wrote the {lang} code to {where}")
@@ -451,10 +454,16 @@ def run(mechanism: str, db: str, model: str | None, lang: str, output: str | Non
                                 title=m.info().name)
             if not quiet:
                 out.echo(f"wrote the operations per pass to {drawn}")
-        if not quiet and output not in (None, "-"):
+        if not quiet and output != "-":
             sel = f" --model {m.selected}" if m.selected else ""
             out.echo(f"model database: {db} (inspect with 'robosym status --db {db}{sel}' or "
                      "sqlite3)")
+
+
+def default_output(model: str, lang: str) -> str:
+    """The file ``run`` writes without -o: the model's name (a path separator in it made
+    ``_``) and the language's suffix, in the current directory."""
+    return model.replace(os.sep, "_").replace("/", "_") + SUFFIX[lang]
 
 
 @cli.command(name="run-many")

@@ -28,10 +28,15 @@ class Progress:
     """One progress line on a terminal for a whole job: ``step … 12.3 s`` (the step running
     and the seconds since the job started), rewritten in place every half second, cleared
     before anything else is printed and at the end.  Silent when
-    stderr is not a terminal or with --quiet."""
+    stderr is not a terminal or with --quiet.
 
-    def __init__(self, quiet: bool) -> None:
+    ``stdout_is_product``: the command writes its product (the printed code) to standard
+    output, which then carries nothing else: every line :meth:`echo` prints (the report)
+    goes to stderr."""
+
+    def __init__(self, quiet: bool, stdout_is_product: bool = False) -> None:
         self.enabled = not quiet and sys.stderr.isatty()
+        self.stdout_is_product = stdout_is_product
         self.label = ""
         self.t0 = time.monotonic()
         self._shown = 0
@@ -64,9 +69,10 @@ class Progress:
                 self._shown = 0
 
     def echo(self, line: str = "", err: bool = False) -> None:
-        """Print a line (stdout, or stderr when ``err``) with the progress line cleared."""
+        """Print a line (stdout; stderr when ``err`` or when stdout carries the product) with
+        the progress line cleared."""
         self.clear()
-        click.echo(line, err=err)
+        click.echo(line, err=err or self.stdout_is_product)
 
     def _tick(self) -> None:
         while not self._done.wait(0.5):
