@@ -132,3 +132,175 @@ def test_print_and_eval_write_their_product_alone_on_stdout(tmp_path: Path) -> N
                cwd=tmp_path)
     assert ev.returncode == 0, ev.stderr
     assert np.allclose(json.loads(ev.stdout)["samples"][0]["P"], ref["P"], atol=1e-9)
+
+
+# -- 2. --no-friction: the textbook rigid-body P ---------------------------------------------
+
+Z1 = ROBOTS / "z1_description" / "urdf" / "z1.urdf"  # <dynamics damping friction> on 7 joints
+needs_z1 = pytest.mark.skipif(not Z1.exists(), reason="example-robot-data's z1.urdf is missing")
+
+
+def random_states(n: int, count: int, seed: int) -> list[dict[str, list[float]]]:
+    rng = np.random.default_rng(seed)
+    return [{"q": rng.uniform(-2, 2, n).tolist(), "qd": rng.normal(size=n).tolist(),
+             "qdd": rng.normal(size=n).tolist()} for _ in range(count)]
+
+
+def eval_states(db: str, states: list[dict[str, list[float]]], tmp_path: Path,
+                *extra: str) -> list[dict[str, list]]:
+    f = tmp_path / "states.json"
+    f.write_text(json.dumps(states))
+    code, out, err = invoke("eval", "--db", db, "--states", str(f), "--json", *extra)
+    assert code == 0, err
+    return json.loads(out)["samples"]
+
+
+@needs_z1
+def test_no_friction_gives_pinocchio_rnea_and_the_default_adds_the_file_friction(
+        tmp_path: Path) -> None:
+    db = str(tmp_path / "z1.db")
+    code, out, err = invoke("form", str(Z1), "--db", db)
+    assert code == 0, err
+    assert "friction: 7 of 7 joints carry friction from the file (--no-friction leaves it " \
+           "out)" in out
+    code, out, err = invoke("form", str(Z1), "--db", db, "--model", "rigid", "--no-friction")
+    assert code == 0, err
+    assert "friction: left out (--no-friction); 7 of 7 joints" in out
+    model = pin.buildModelFromUrdf(str(Z1))
+    data = model.createData()
+    assert np.all(model.damping > 0) and np.all(model.friction > 0)
+    states = random_states(7, 3, seed=21)
+    with_f = eval_states(db, states, tmp_path, "--model", "z1_description")
+    rigid = eval_states(db, states, tmp_path, "--model", "rigid")
+    for s, a, b in zip(states, with_f, rigid, strict=True):
+        q, qd, qdd = (np.array(s[k]) for k in ("q", "qd", "qdd"))
+        rnea = pin.rnea(model, data, q, qd, qdd)
+        assert np.allclose(b["P"], rnea, atol=1e-9)
+        assert np.allclose(a["P"], rnea + model.damping * qd + model.friction * np.sign(qd),
+                           atol=1e-9)
+        assert "F" not in b and np.allclose(b["H"], a["H"], atol=1e-12)
+    from robosym.app.model import Model
+
+    with Model(db, model="rigid") as m:  # the library's friction=False, reopened
+        assert m.info().options.get("no_friction") is True
+        assert {e.quantity for e in m.graph().elements} == {"H", "C", "G", "P"}
+    with Model(str(tmp_path / "lib.db")) as m:
+        r = m.form(str(Z1), friction=False)
+        assert (r.friction_joints, r.file_joints, r.friction) == (7, 7, False)
+
+
+ARM = """\
+name: rubbing_arm
+geometry: frame
+gravity: [0, 0, -9.81]
+links:
+  - {name: l1, joint: q1, xyz: [0, 0, 0.3], axis: [0, 0, 1], mass: 2.0, com: [0.1, 0, 0.05],
+     inertia: {xx: 0.02, yy: 0.03, zz: 0.025}, armature: 0.4,
+     friction: {viscous: 0.8, coulomb: 0.5, offset: 0.1}}
+  - {name: l2, joint: q2, xyz: [0.4, 0, 0], axis: [0, 1, 0], mass: 1.5, com: [0.2, 0, 0],
+     inertia: {xx: 0.01, yy: 0.02, zz: 0.02}, armature: 0.3}
+"""
+
+
+def arm_reference(path: Path, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+    model = model_from_mechanism(load_mechanism(path, accept_invalid_inertia=True))
+    model.armature = np.array([0.4, 0.3])
+    return pin.rnea(model, model.createData(), q, qd, qdd)
+
+
+def arm_friction(qd: np.ndarray) -> np.ndarray:
+    """F of ARM: Fv q̇ + Fc sign(q̇) + Fo on joint 1, none on joint 2."""
+    return np.array([0.8 * qd[0] + 0.5 * np.sign(qd[0]) + 0.1, 0.0])
+
+
+def test_run_no_friction_is_another_model_and_keeps_the_armature(tmp_path: Path) -> None:
+    arm = tmp_path / "arm.yaml"
+    arm.write_text(ARM)
+    db = str(tmp_path / "m.db")
+    code, out, err = invoke("run", str(arm), "--db", db, "--lang", "python",
+                            "-o", str(tmp_path / "with.py"))
+    assert code == 0, err
+    assert "friction: 1 of 2 joints carries friction from the file" in out
+    code, _, err = invoke("run", str(arm), "--db", db, "--lang", "python", "--no-friction",
+                          "-o", str(tmp_path / "rigid.py"))
+    assert code == 2 and "already holds the model of 'rubbing_arm'" in err  # another model
+    assert not (tmp_path / "rigid.py").exists()
+    code, out, err = invoke("run", str(arm), "--db", db, "--lang", "python", "--no-friction",
+                            "--model", "rigid", "-o", str(tmp_path / "rigid.py"))
+    assert code == 0, err
+    code, out, err = invoke("run", str(arm), "--db", db, "--lang", "python",
+                            "--no-friction", "--model", "rigid", "-o", "-")
+    assert code == 0 and "the model was already reduced" in err  # the same choice resumes
+    rng = np.random.default_rng(5)
+    for _ in range(3):
+        q, qd, qdd = rng.uniform(-2, 2, 2), rng.normal(size=2), rng.normal(size=2)
+        ref = arm_reference(arm, q, qd, qdd)  # with the armature
+        rigid = load_module(tmp_path / "rigid.py").rubbing_arm(q, qd, qdd)["P"]
+        full = load_module(tmp_path / "with.py").rubbing_arm(q, qd, qdd)["P"]
+        assert np.allclose(rigid, ref, atol=1e-9)
+        assert np.allclose(full, ref + arm_friction(qd), atol=1e-9)
+    out_dir = tmp_path / "many"
+    code, out, err = invoke("run-many", str(arm), "--db", str(tmp_path / "many.db"),
+                            "--no-friction", "--lang", "python", "-o", str(out_dir))
+    assert code == 0, err
+    q, qd, qdd = rng.uniform(-2, 2, 2), rng.normal(size=2), rng.normal(size=2)
+    many = load_module(out_dir / "rubbing_arm.py").rubbing_arm(q, qd, qdd)["P"]
+    assert np.allclose(many, arm_reference(arm, q, qd, qdd), atol=1e-9)
+
+
+# -- 3. --accept-invalid-inertia ---------------------------------------------------------------
+
+ROMEO = ROBOTS / "romeo_description" / "urdf" / "romeo_laas_small.urdf"
+
+
+@pytest.mark.skipif(not ROMEO.exists(), reason="example-robot-data's romeo is missing")
+def test_accept_invalid_inertia_loads_what_pinocchio_loads(tmp_path: Path) -> None:
+    db = str(tmp_path / "r.db")
+    code, out, err = invoke("form", str(ROMEO), "--db", db)
+    assert code == 2 and err.count("\n") == 1
+    assert "not positive semi-definite" in err and "--accept-invalid-inertia" in err
+    assert not Path(db).exists()
+    code, out, err = invoke("form", str(ROMEO), "--db", db, "--accept-invalid-inertia")
+    assert code == 0, err
+    lines = [ln for ln in err.splitlines() if "not positive semi-definite" in ln]
+    assert len(lines) == 1 and lines[0].startswith("warning: 2 inertia tensors")
+    model = pin.buildModelFromUrdf(str(ROMEO))
+    data = model.createData()
+    from robosym.app.model import Model
+
+    with Model(db) as m:
+        names = m.info().joint_names
+    assert names == list(model.names)[1:]
+    states = random_states(model.nv, 2, seed=8)
+    for s, got in zip(states, eval_states(db, states, tmp_path, "--quantity", "H,G,P"),
+                      strict=True):
+        q, qd, qdd = (np.array(s[k]) for k in ("q", "qd", "qdd"))
+        H = pin.crba(model, data, q)
+        assert np.allclose(got["H"], np.triu(H) + np.triu(H, 1).T, atol=1e-9)
+        assert np.allclose(got["G"], pin.computeGeneralizedGravity(model, data, q), atol=1e-9)
+        assert np.allclose(got["P"], pin.rnea(model, data, q, qd, qdd), atol=1e-9)
+
+
+BAD_ARM = ARM.replace("inertia: {xx: 0.01, yy: 0.02, zz: 0.02}",
+                      "inertia: {xx: 0.01, yy: 0.02, zz: 0.02, xy: 0.05}")
+
+
+def test_run_and_run_many_accept_invalid_inertia(tmp_path: Path) -> None:
+    arm = tmp_path / "arm.yaml"
+    arm.write_text(BAD_ARM)
+    code, _, err = invoke("run", str(arm), "--db", str(tmp_path / "a.db"), "-o", "-")
+    assert code == 2 and "--accept-invalid-inertia" in err
+    code, out, err = invoke("run", str(arm), "--db", str(tmp_path / "a.db"), "--lang",
+                            "python", "-o", str(tmp_path / "a.py"), "--accept-invalid-inertia")
+    assert code == 0, err
+    assert sum("not positive semi-definite" in ln for ln in err.splitlines()) == 1
+    code, out, err = invoke("run-many", str(arm), "--db", str(tmp_path / "m.db"))
+    assert code == 1 and "--accept-invalid-inertia" in out
+    code, out, err = invoke("run-many", str(arm), "--db", str(tmp_path / "m.db"), "--lang",
+                            "python", "-o", str(tmp_path / "many"), "--accept-invalid-inertia")
+    assert code == 0, out + err
+    rng = np.random.default_rng(9)
+    q, qd, qdd = rng.uniform(-2, 2, 2), rng.normal(size=2), rng.normal(size=2)
+    ref = arm_reference(arm, q, qd, qdd) + arm_friction(qd)
+    for printed in (tmp_path / "a.py", tmp_path / "many" / "rubbing_arm.py"):
+        assert np.allclose(load_module(printed).rubbing_arm(q, qd, qdd)["P"], ref, atol=1e-9)

@@ -47,7 +47,7 @@ from robosym.db.database import (
     upgrade_database,
 )
 from robosym.db.expression_cache import ExpressionCache
-from robosym.errors import DatabaseError, PhaseError, RobosymError
+from robosym.errors import DatabaseError, InputError, PhaseError, RobosymError
 
 # -- the model -----------------------------------------------------------------------------
 
@@ -179,7 +179,8 @@ class Model:
              numeric: bool = False, symbolic_inertia: bool = False,
              mimic: str = "coupled", frames: Sequence[str] = (),
              coriolis_matrix: bool = False, identification: bool = False,
-             forward_dynamics: bool = False, floating: bool = False) -> FormResult:
+             forward_dynamics: bool = False, floating: bool = False,
+             friction: bool = True, accept_invalid_inertia: bool = False) -> FormResult:
         """graph_form: load the mechanism (a YAML, JSON or URDF path, or a
         :class:`~robosym.core.mechanism.Mechanism`), form its model by Newton–Euler into the
         calculating graph (phase Starting graph), as the model named ``model`` (default: the
@@ -196,11 +197,27 @@ class Model:
         regressor Y is formed (``symbolic_inertia`` is its inertial half alone); then :meth:`base`.
         ``floating``: the root link floats, moved by Pinocchio's free-flyer joint
         (:mod:`robosym.formation.floating`: q has 7 + n entries, v and H 6 + n); a document or URDF
-        may declare a floating base itself."""
+        may declare a floating base itself.  ``friction=False`` leaves the joint friction
+        of the file out (URDF ``<dynamics damping friction>``, YAML ``friction``: P is the
+        textbook rigid-body model); the armature stays (it is rotor inertia, part of H).
+        Either way :attr:`FormResult.friction_joints` says how many joints carry friction in
+        the file.  ``accept_invalid_inertia``: a file's inertia tensors that are not positive
+        semi-definite are loaded as given (as Pinocchio loads them, with one warning)
+        instead of refused."""
         from robosym.formation.newton_euler import form_graph
+        from robosym.loaders import load_mechanism
 
         t0 = time.perf_counter()
-        mech = prepare_mechanism(mechanism, numeric, mimic, floating)  # before the database
+        loaded = mechanism if isinstance(mechanism, Mechanism) else \
+            load_mechanism(mechanism, accept_invalid_inertia)
+        mech = prepare_mechanism(loaded, numeric, mimic, floating)  # before the database
+        friction_joints = mech.friction_joints()
+        if not friction:
+            if identification:
+                raise InputError("--no-friction and --identification: the identification "
+                                 "model's regressor has the friction parameters Fv, Fc, Fo "
+                                 "of every joint; leave one of them out")
+            mech = mech.without_friction()
         name = self.model or mech.name
         if not replace:
             found = self._find(name)
@@ -221,8 +238,10 @@ class Model:
             options = form_options(numeric=numeric, symbolic_inertia=symbolic_inertia,
                                    identification=identification, mimic=mimic, frames=frames,
                                    floating=mech.floating, coriolis_matrix=coriolis_matrix,
-                                   forward_dynamics=forward_dynamics)
+                                   forward_dynamics=forward_dynamics, friction=friction)
             options["source_path"] = mechanism if isinstance(mechanism, str) else None
+            if accept_invalid_inertia:  # to read the stored document again (eval --complete)
+                options["accept_invalid_inertia"] = True
             gid = store.save_model(s, mech, graph, ph.STARTING_GRAPH, options, name=name)
             cost = graph_cost(graph)
             rows = store.count_rows(s, gid)
@@ -235,7 +254,7 @@ class Model:
         return FormResult(
             mech.name, mech.coordinate_names, len(graph.variables), len(graph.addends),
             sum(len(a.factors) for a in graph.addends), time.perf_counter() - t0,
-            list(mech.warnings), cost, mech.floating,
+            list(mech.warnings), cost, mech.floating, friction_joints, mech.n, friction,
         )
 
     def _refuse_replace(self, info: ModelInfo) -> None:
@@ -384,7 +403,8 @@ class Model:
         with self.session() as s:
             info = store.require_model(s, self.selected)
             source = store.stored_source(s, info)
-        return complete_checked(load_mechanism_text(*source), info.n_constraints, q,
+        accept = bool(info.options.get("accept_invalid_inertia"))
+        return complete_checked(load_mechanism_text(*source, accept), info.n_constraints, q,
                                 independent, params)
 
     # model_print ---------------------------------------------------------------------------
@@ -452,15 +472,18 @@ class Model:
             before_step: Callable[[str], None] | None = None,
             progress: Callable[[StepResult], None] | None = None,
             mimic: str = "coupled", floating: bool = False,
-            numeric: bool = False) -> RunResult:
+            numeric: bool = False, friction: bool = True,
+            accept_invalid_inertia: bool = False) -> RunResult:
         """form + reduce + print the model named ``model`` (default: the mechanism's name).
         A model of that name and of the same mechanism already in the database is resumed
         where it stopped (a reduced one is only printed); a different one is refused unless
-        ``replace``.  ``mimic``, ``floating``, ``numeric``: as for :meth:`form` (a model
-        formed with the other choice is another model)."""
+        ``replace``.  ``mimic``, ``floating``, ``numeric``, ``friction``: as for
+        :meth:`form` (a model formed with the other choice is another model);
+        ``accept_invalid_inertia``: as for :meth:`form`."""
         from robosym.loaders import load_mechanism
 
-        mech = mechanism if isinstance(mechanism, Mechanism) else load_mechanism(mechanism)
+        mech = mechanism if isinstance(mechanism, Mechanism) else \
+            load_mechanism(mechanism, accept_invalid_inertia)
         formed: FormResult | None = None
         resumed: str | None = None
         target = self.model or mech.name
@@ -469,7 +492,7 @@ class Model:
             wanted = form_options(numeric=numeric, mimic=mimic, frames=frames,
                                   floating=floating or mech.floating,
                                   coriolis_matrix=coriolis_matrix,
-                                  forward_dynamics=forward_dynamics)
+                                  forward_dynamics=forward_dynamics, friction=friction)
             with self.session() as s:
                 document = store.stored_source(s, info)[0]
             if document != mech.source_text or form_choices(info.options) != form_choices(wanted):
@@ -483,7 +506,8 @@ class Model:
             formed = self.form(mechanism, replace=replace, mimic=mimic, frames=frames,
                                coriolis_matrix=coriolis_matrix,
                                forward_dynamics=forward_dynamics, floating=floating,
-                               numeric=numeric)
+                               numeric=numeric, friction=friction,
+                               accept_invalid_inertia=accept_invalid_inertia)
         start = self.status()
         done: list[StepResult] = []
         if not (resumed and start.reduced and start.phase["graph_code"] == ph.REDUCED_GRAPH):

@@ -23,6 +23,9 @@ class FormResult:
     warnings: list[str] = field(default_factory=list)
     cost: OpCount = field(default_factory=OpCount)
     floating: bool = False  # the root link is a free body (robosym.formation.floating)
+    friction_joints: int = 0  # joints whose friction the file gives (kept or not) ...
+    file_joints: int = 0  # ... of this many moving joints (mimic joints included)
+    friction: bool = True  # that friction is in the model (False: form --no-friction)
 
 
 @dataclass

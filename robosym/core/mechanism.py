@@ -298,6 +298,20 @@ class Mechanism:
         """Number of columns of B (constrained directions over all closures)."""
         return sum(len(constrained_directions(c.kind)) for c in self.closures)
 
+    def friction_joints(self) -> int:
+        """The number of joints whose friction (viscous, Coulomb or offset) is not
+        structurally zero: the friction the file gives."""
+        return sum(1 for b in self.bodies
+                   if not (b.viscous.is_zero and b.coulomb.is_zero and b.friction_offset.is_zero))
+
+    def without_friction(self) -> Mechanism:
+        """A copy without joint friction (``form --no-friction``): every joint's Fv, Fc and
+        Fo are 0, so P is the textbook rigid-body model.  The armature Ia (rotor inertia,
+        part of H) is no friction and stays."""
+        bodies = [replace(b, viscous=Lin(), coulomb=Lin(), friction_offset=Lin())
+                  for b in self.bodies]
+        return replace(self, bodies=bodies)
+
     def numeric(self) -> Mechanism:
         """A copy with every parameter replaced by its nominal value (``form --numeric``)."""
         p = self.parameters

@@ -68,6 +68,8 @@ class Task:
     fmt: str = "yaml"
     numeric: bool = False
     error: str | None = None
+    friction: bool = True  # the file's joint friction (False: run-many --no-friction)
+    accept_invalid_inertia: bool = False
 
 
 @dataclass
@@ -190,19 +192,22 @@ def _sweep_tasks(path: Path, sweep: dict[str, Any]) -> list[Task]:
     return tasks
 
 
-def _file_task(path: Path) -> Task:
+def _file_task(path: Path, accept_invalid_inertia: bool = False) -> Task:
     from robosym.loaders import load_mechanism
 
     try:
-        mech = load_mechanism(path)
+        mech = load_mechanism(path, accept_invalid_inertia)
     except RobosymError as exc:
         return Task(name=path.stem, source=str(path), path=str(path), error=str(exc))
     return Task(name=mech.name, source=str(path), path=str(path))
 
 
-def expand_inputs(inputs: Sequence[str]) -> list[Task]:
+def expand_inputs(inputs: Sequence[str], friction: bool = True,
+                  accept_invalid_inertia: bool = False) -> list[Task]:
     """The batch's models from mechanism files, globs and sweep files, in the order given
-    (a glob's matches sorted).  A model name given twice: the second is refused."""
+    (a glob's matches sorted).  A model name given twice: the second is refused.
+    ``friction``, ``accept_invalid_inertia``: the choices of :meth:`Model.form
+    <robosym.app.model.Model.form>` for every model."""
     if not inputs:
         raise InputError("run-many needs at least one MECHANISM (a file, a glob or a sweep)")
     tasks: list[Task] = []
@@ -217,13 +222,15 @@ def expand_inputs(inputs: Sequence[str]) -> list[Task]:
             paths = [arg]
         for p in map(Path, paths):
             sweep = _read_sweep(p)
-            tasks.extend(_sweep_tasks(p, sweep) if sweep is not None else [_file_task(p)])
+            tasks.extend(_sweep_tasks(p, sweep) if sweep is not None
+                         else [_file_task(p, accept_invalid_inertia)])
     seen: dict[str, str] = {}
     for task in tasks:
         if task.error is None and task.name in seen:
             task.error = (f"model name {task.name!r} is already taken in this batch by "
                           f"{seen[task.name]}")
         seen.setdefault(task.name, task.source)
+        task.friction, task.accept_invalid_inertia = friction, accept_invalid_inertia
     return tasks
 
 
@@ -242,8 +249,10 @@ def run_task(db: str, task: Task, lang: str, out_dir: str | None) -> ModelRun:
         with Model(db, model=task.name) as m:
             mech: Any = task.path
             if task.text is not None:
-                mech = load_mechanism_text(task.text, task.fmt, task.source)
-            res = m.run(mech, lang=lang, numeric=task.numeric)
+                mech = load_mechanism_text(task.text, task.fmt, task.source,
+                                           task.accept_invalid_inertia)
+            res = m.run(mech, lang=lang, numeric=task.numeric, friction=task.friction,
+                        accept_invalid_inertia=task.accept_invalid_inertia)
             if res.form is not None:
                 r.status, r.form_seconds = "formed", res.form.seconds
                 r.joints = len(res.form.joints)

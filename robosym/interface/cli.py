@@ -77,6 +77,19 @@ def name_option(f: Callable[..., Any]) -> Callable[..., Any]:
                         "model's name)")(f)
 
 
+no_friction_option = click.option(
+    "--no-friction", is_flag=True, help="leave the joint friction of the file out (URDF "
+    "<dynamics damping friction>, YAML friction): P is the textbook rigid-body model, "
+    "Pinocchio's rnea; the armature (rotor inertia, in H) is no friction and stays "
+    "[default: the file's friction is in P and F]")
+
+
+accept_inertia_option = click.option(
+    "--accept-invalid-inertia", is_flag=True, help="load inertia tensors that are not "
+    "positive semi-definite as given (as Pinocchio does), with one warning, instead of "
+    "refusing the file")
+
+
 def formation_options(f: Callable[..., Any]) -> Callable[..., Any]:
     """The formation choices of form and run (each makes another model when it differs)."""
     options = [
@@ -92,6 +105,8 @@ def formation_options(f: Callable[..., Any]) -> Callable[..., Any]:
         click.option("--floating", is_flag=True, help="the root link floats (Pinocchio's "
                      "free-flyer joint): q = base position, quaternion x y z w, joints; v = "
                      "base twist in the base frame (linear, angular), joint rates"),
+        no_friction_option,
+        accept_inertia_option,
     ]
     for option in reversed(options):
         f = option(f)
@@ -166,8 +181,8 @@ def upgrade(db: str) -> None:
 @reports_errors
 def form(mechanism: str, db: str, model: str | None, replace: bool, numeric: bool,
          symbolic_inertia: bool, identification: bool, mimic: str, frames: tuple[str, ...],
-         coriolis_matrix: bool, forward_dynamics: bool, floating: bool,
-         quiet: bool) -> None:
+         coriolis_matrix: bool, forward_dynamics: bool, floating: bool, no_friction: bool,
+         accept_invalid_inertia: bool, quiet: bool) -> None:
     """graph_form: form the Newton–Euler model of MECHANISM (YAML, JSON or URDF)."""
     with Progress(quiet) as out:
         out.set("graph_form")
@@ -175,7 +190,9 @@ def form(mechanism: str, db: str, model: str | None, replace: bool, numeric: boo
                                 symbolic_inertia=symbolic_inertia, mimic=mimic,
                                 frames=frames, coriolis_matrix=coriolis_matrix,
                                 identification=identification,
-                                forward_dynamics=forward_dynamics, floating=floating)
+                                forward_dynamics=forward_dynamics, floating=floating,
+                                friction=not no_friction,
+                                accept_invalid_inertia=accept_invalid_inertia)
         if not quiet:
             reports.print_warnings(r, out)
             reports.print_form(r, out)
@@ -414,7 +431,8 @@ def list_(db: str, as_json: bool) -> None:
 @reports_errors
 def run(mechanism: str, db: str, model: str | None, lang: str, output: str | None, replace: bool,
         name: str | None, plot: str | None, mimic: str, frames: tuple[str, ...],
-        coriolis_matrix: bool, forward_dynamics: bool, floating: bool, quiet: bool) -> None:
+        coriolis_matrix: bool, forward_dynamics: bool, floating: bool, no_friction: bool,
+        accept_invalid_inertia: bool, quiet: bool) -> None:
     """The main job: form, reduce and print the model of MECHANISM.
 
     A model of the same name and MECHANISM already in --db is resumed where it stopped; a
@@ -431,7 +449,8 @@ def run(mechanism: str, db: str, model: str | None, lang: str, output: str | Non
     with Progress(quiet, stdout_is_product=output == "-") as out:
         r = m.run(mechanism, lang=lang, replace=replace, name=name, before_step=out.set,
                   mimic=mimic, frames=frames, coriolis_matrix=coriolis_matrix,
-                  forward_dynamics=forward_dynamics, floating=floating)
+                  forward_dynamics=forward_dynamics, floating=floating,
+                  friction=not no_friction, accept_invalid_inertia=accept_invalid_inertia)
         out.set("")
         if not quiet:
             if r.form is not None:
@@ -475,10 +494,13 @@ def default_output(model: str, lang: str) -> str:
 @click.option("-o", "--output", "out_dir", type=click.Path(file_okay=False),
               help="folder for the printed code, one file per model (MODEL.c / .py / ...)")
 @click.option("--json", "as_json", is_flag=True, help="print the summary as JSON")
+@no_friction_option
+@accept_inertia_option
 @quiet_option
 @reports_errors
 def run_many(mechanisms: tuple[str, ...], db: str, workers: int, lang: str,
-             out_dir: str | None, as_json: bool, quiet: bool) -> None:
+             out_dir: str | None, as_json: bool, no_friction: bool,
+             accept_invalid_inertia: bool, quiet: bool) -> None:
     """Form, reduce and print many models into one database with N worker processes.
 
     MECHANISMS are files, globs or sweep files (a YAML naming one mechanism and its
@@ -487,7 +509,8 @@ def run_many(mechanisms: tuple[str, ...], db: str, workers: int, lang: str,
     left; a model that fails is reported and the others go on (exit status 1)."""
     from robosym.interface import batch
 
-    tasks = batch.expand_inputs(mechanisms)
+    tasks = batch.expand_inputs(mechanisms, friction=not no_friction,
+                                accept_invalid_inertia=accept_invalid_inertia)
 
     def event(kind: str, what: Any, pid: int) -> None:
         if not quiet and not as_json and kind == "done":

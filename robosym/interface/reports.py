@@ -39,10 +39,24 @@ def print_form(r: FormResult, out: Progress) -> None:
     out.echo("  base: floating (Pinocchio's free-flyer: q = position, quaternion x y z w, "
              "joints)" if r.floating else
              "  base: fixed to the world (--floating for a free-flying base)")
+    line = friction_line(r)
+    if line:
+        out.echo(f"  {line}")
     out.echo(f"  {r.variables} graph variables, {r.addends} addends, {r.factors} factors "
              f"in {r.seconds:.2f} s")
     c = r.cost
     out.echo(f"  operations: {c.mul} mul, {c.add} add, {c.fn} fn = {c.total}")
+
+
+def friction_line(r: FormResult) -> str | None:
+    """One line on the file's joint friction and whether the model has it (None when the
+    file gives no friction)."""
+    k = r.friction_joints
+    if not k:
+        return None
+    carry = f"{k} of {r.file_joints} joints carr{'ies' if k == 1 else 'y'} friction from the file"
+    return (f"friction: {carry} (--no-friction leaves it out)" if r.friction else
+            f"friction: left out (--no-friction); {carry}")
 
 
 def print_warnings(r: FormResult, out: Progress) -> None:
@@ -184,6 +198,9 @@ def print_run(r: RunResult, lang: str, out: Progress) -> None:
     if r.form is not None:
         f = r.form
         out.echo(f"{f.name}: {len(f.joints)} joints ({', '.join(f.joints)})")
+        line = friction_line(f)
+        if line:
+            out.echo(line)
     elif r.resumed_from:
         out.echo(f"resumed the model already in the database (it was in phase "
                  f"'{r.resumed_from}')")

@@ -44,8 +44,10 @@ def format_of(path: str | Path) -> str:
     return FORMATS[suffix]
 
 
-def load_mechanism(path: str | Path) -> Mechanism:
-    """Read and convert a mechanism file (format chosen by extension)."""
+def load_mechanism(path: str | Path, accept_invalid_inertia: bool = False) -> Mechanism:
+    """Read and convert a mechanism file (format chosen by extension).
+    ``accept_invalid_inertia``: inertia tensors that are not positive semi-definite are
+    loaded as given, with one warning (as Pinocchio loads them), instead of refused."""
     p = Path(path)
     if p.is_dir():
         raise InputError(f"{p} is a directory, not a mechanism file")
@@ -63,18 +65,20 @@ def load_mechanism(path: str | Path) -> Mechanism:
         raise InputError(f"{p.name}: not UTF-8 text") from None
     except OSError as e:
         raise InputError(f"{p.name}: cannot read ({e.strerror or e})") from None
-    return load_mechanism_text(text, fmt, p.name)
+    return load_mechanism_text(text, fmt, p.name, accept_invalid_inertia)
 
 
-def load_mechanism_text(text: str, fmt: str, name: str) -> Mechanism:
+def load_mechanism_text(text: str, fmt: str, name: str,
+                        accept_invalid_inertia: bool = False) -> Mechanism:
     """Convert ``text`` in format ``fmt`` ('yaml', 'json' or 'urdf'); ``name`` (usually the
-    file name) starts every error message."""
+    file name) starts every error message.  ``accept_invalid_inertia``: as for
+    :func:`load_mechanism`."""
     if fmt not in _LOADERS:
         raise InputError(f"{name}: unknown mechanism format {fmt!r}; expected yaml, json or urdf")
     if len(text.encode("utf-8", errors="replace")) > MAX_BYTES:
         raise InputError(f"{name}: document larger than the limit of {MAX_BYTES} bytes")
     try:
-        return _LOADERS[fmt](text)
+        return _LOADERS[fmt](text, accept_invalid_inertia)
     except InputError as e:
         raise InputError(_one_line(f"{name}: {e}")) from None
     except _INPUT_FAILURES as e:

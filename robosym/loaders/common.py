@@ -12,8 +12,10 @@ Checks on inertial data (applied to nominal values when a quantity is symbolic):
 inertia tensor symmetric and positive semi-definite.  A tensor that is positive semi-definite
 only up to round-off (smallest eigenvalue λmin < 0 but λmin ≥ −1e-6 λmax or λmin ≥ −1e-9
 kg m², as in published URDFs) is loaded as given with a warning, as Pinocchio loads it; a
-clearly indefinite one is refused.  Triangle inequalities of the principal moments
-(Ixx + Iyy ≥ Izz, ...) are only warned about, because the published PUMA 560 data break them.
+clearly indefinite one is refused, unless the caller accepts it (``--accept-invalid-inertia``:
+the loaders then collect every such tensor and warn once, :func:`invalid_inertia_warning`).
+Triangle inequalities of the principal moments (Ixx + Iyy ≥ Izz, ...) are only warned about,
+because the published PUMA 560 data break them.
 A joint whose subtree carries structurally no mass (prismatic) or no mass and no inertia
 (revolute) gives a structurally zero row of H: warned about by :func:`structural_warnings`.
 """
@@ -130,8 +132,13 @@ def check_mass(m: float, where: str) -> None:
         raise InputError(f"{where}: mass {m:g} is negative")
 
 
-def check_inertia(I: np.ndarray, where: str) -> list[str]:
-    """Refuse a non-symmetric or indefinite tensor; return triangle-inequality warnings."""
+ACCEPT_OPTION = "--accept-invalid-inertia"
+
+
+def check_inertia(I: np.ndarray, where: str, invalid: list[str] | None = None) -> list[str]:
+    """Refuse a non-symmetric or indefinite tensor; return triangle-inequality warnings.
+    ``invalid`` (the caller accepts indefinite tensors): an indefinite tensor is appended to
+    it, to be loaded as given, instead of refused (and not checked further)."""
     scale = max(1.0, float(np.max(np.abs(I))))
     tol = INERTIA_TOLERANCE * scale
     if float(np.max(np.abs(I - I.T))) > tol:
@@ -145,10 +152,14 @@ def check_inertia(I: np.ndarray, where: str) -> list[str]:
                 f"{where}: inertia tensor is positive semi-definite only up to round-off "
                 f"(smallest eigenvalue {low:.6g}, largest {high:.6g}); loaded as given"
             )
+        elif invalid is not None:
+            invalid.append(f"{where} (smallest eigenvalue {low:.6g}, largest {high:.6g})")
+            return warnings
         else:
             raise InputError(
                 f"{where}: inertia tensor is not positive semi-definite "
-                f"(smallest eigenvalue {low:.6g}, largest {high:.6g})"
+                f"(smallest eigenvalue {low:.6g}, largest {high:.6g}); {ACCEPT_OPTION} "
+                "loads it as given, as Pinocchio does"
             )
     a, b, c = (float(e) for e in eig)
     if a + b < c - tol:
@@ -157,6 +168,19 @@ def check_inertia(I: np.ndarray, where: str) -> list[str]:
             "inequality (not physically consistent)"
         )
     return warnings
+
+
+def invalid_inertia_warning(invalid: Sequence[str]) -> list[str]:
+    """The one warning line on the indefinite inertia tensors loaded as given (none: no
+    line)."""
+    if not invalid:
+        return []
+    shown = "; ".join(invalid[:3]) + (f"; and {len(invalid) - 3} more" if len(invalid) > 3
+                                      else "")
+    k = len(invalid)
+    return [f"{k} inertia tensor{'s are' if k > 1 else ' is'} not positive semi-definite, "
+            f"loaded as given ({ACCEPT_OPTION}; Pinocchio loads {'them' if k > 1 else 'it'} "
+            f"too, but no physical body has {'them' if k > 1 else 'it'}): {shown}"]
 
 
 def _subtree_masses(mech: Mechanism) -> list[tuple[bool, bool]]:

@@ -52,6 +52,7 @@ from robosym.loaders.common import (
     check_inertia,
     check_mass,
     compose,
+    invalid_inertia_warning,
     rot_x,
     rot_z,
     rotation,
@@ -99,9 +100,11 @@ _REFERENCE = re.compile(
 
 @dataclass(frozen=True)
 class _Context:
-    """What turning a document value into a Lin needs: the declared parameters."""
+    """What turning a document value into a Lin needs: the declared parameters; and where
+    the indefinite inertia tensors accepted as given go (None: they are refused)."""
 
     parameters: Mapping[str, float]
+    invalid_inertia: list[str] | None = None
 
     def quantity(self, value: Any, where: str) -> Lin:
         """A number or a parameter reference ``[sign] [factor *] name`` as a Lin."""
@@ -333,7 +336,8 @@ def _body(link: _Link, place: _Placement, ctx: _Context, warnings: list[str]) ->
     check_mass(ctx.nominal(mass), f"{w}.mass")
     com = ctx.vector(d.get("com"), f"{w}.com")
     inertia = ctx.tensor(d.get("inertia"), f"{w}.inertia")
-    warnings.extend(check_inertia(ctx.numeric_tensor(inertia), f"{w}.inertia"))
+    warnings.extend(check_inertia(ctx.numeric_tensor(inertia), f"{w}.inertia",
+                                  ctx.invalid_inertia))
     R_F, p_F = place.link_frame
     R0, p0 = place.origin
     fr = d.get("friction") or {}
@@ -422,22 +426,26 @@ def _used_parameters(bodies: Sequence[Body], closures: Sequence[Closure]) -> set
     return {name for x in lins() for name, _ in x.terms}
 
 
-def mechanism_from_document(doc: Any, source_format: str, source_text: str) -> Mechanism:
+def mechanism_from_document(doc: Any, source_format: str, source_text: str,
+                            accept_invalid_inertia: bool = False) -> Mechanism:
     """Validate a parsed document and convert it (see the module docstring).  Messages and
-    warnings count links and closures from 1 (:func:`human_path`)."""
+    warnings count links and closures from 1 (:func:`human_path`).  ``accept_invalid_inertia``:
+    indefinite inertia tensors are loaded as given, with one warning."""
     try:
-        mech = _mechanism_from_document(doc, source_format, source_text)
+        mech = _mechanism_from_document(doc, source_format, source_text,
+                                        accept_invalid_inertia)
     except InputError as e:
         raise InputError(humanize(str(e), doc)) from None
     mech.warnings[:] = [humanize(w, doc) for w in mech.warnings]
     return mech
 
 
-def _mechanism_from_document(doc: Any, source_format: str, source_text: str) -> Mechanism:
+def _mechanism_from_document(doc: Any, source_format: str, source_text: str,
+                             accept_invalid_inertia: bool = False) -> Mechanism:
     scan_values(doc)
     validate_schema(doc)
     parameters = {str(k): float(v) for k, v in doc.get("parameters", {}).items()}
-    ctx = _Context(parameters)
+    ctx = _Context(parameters, [] if accept_invalid_inertia else None)
     links = _resolve_links(doc["links"])
     places = _placements(doc["geometry"], links, ctx)
     warnings: list[str] = []
@@ -445,6 +453,7 @@ def _mechanism_from_document(doc: Any, source_format: str, source_text: str) -> 
     closures = _closures(doc.get("closures", []), links, places, ctx)
     base_doc = doc.get("base", {})
     base = _base(base_doc, ctx, warnings)
+    warnings.extend(invalid_inertia_warning(ctx.invalid_inertia or []))
     used = _used_parameters(bodies, closures)
     if base_doc.get("floating"):
         used |= {n for x in (base.mass, *base.com, *(y for r in base.inertia for y in r))
@@ -476,13 +485,14 @@ def _base(d: Mapping[str, Any], ctx: _Context, warnings: list[str]) -> Base:
     check_mass(ctx.nominal(mass), "base.mass")
     inertia = ctx.tensor(d.get("inertia"), "base.inertia")
     if d.get("floating"):
-        warnings.extend(check_inertia(ctx.numeric_tensor(inertia), "base.inertia"))
+        warnings.extend(check_inertia(ctx.numeric_tensor(inertia), "base.inertia",
+                                      ctx.invalid_inertia))
     return Base("base", mass, ctx.vector(d.get("com"), "base.com"), inertia)
 
 
-def load_yaml_text(text: str) -> Mechanism:
-    return mechanism_from_document(parse_yaml(text), "yaml", text)
+def load_yaml_text(text: str, accept_invalid_inertia: bool = False) -> Mechanism:
+    return mechanism_from_document(parse_yaml(text), "yaml", text, accept_invalid_inertia)
 
 
-def load_json_text(text: str) -> Mechanism:
-    return mechanism_from_document(parse_json(text), "json", text)
+def load_json_text(text: str, accept_invalid_inertia: bool = False) -> Mechanism:
+    return mechanism_from_document(parse_json(text), "json", text, accept_invalid_inertia)

@@ -65,6 +65,7 @@ from robosym.loaders.common import (
     Pose,
     check_inertia,
     compose,
+    invalid_inertia_warning,
     numeric_tensor,
     rotation,
     structural_warnings,
@@ -164,7 +165,8 @@ def _numeric_pose(pose: Pose) -> tuple[np.ndarray, np.ndarray]:
     return R, np.array([x.const for x in p])
 
 
-def mechanism_from_urdf(root_el: Element, text: str) -> Mechanism:
+def mechanism_from_urdf(root_el: Element, text: str,
+                        accept_invalid_inertia: bool = False) -> Mechanism:
     if root_el.tag != "robot":
         raise InputError(f"the root element is <{root_el.tag}>, not <robot>")
     name = root_el.get("name") or "robot"
@@ -216,7 +218,9 @@ def mechanism_from_urdf(root_el: Element, text: str) -> Mechanism:
         warnings.append(_summary(
             f"<limit> of {_count(len(limited), 'joint')} ignored (position, velocity and "
             "effort limits are not part of the dynamic model)", limited))
-    finished = [_finish(b, _combine(p), warnings) for b, p in zip(bodies, parts, strict=True)]
+    invalid: list[str] | None = [] if accept_invalid_inertia else None
+    finished = [_finish(b, _combine(p), warnings, invalid)
+                for b, p in zip(bodies, parts, strict=True)]
     mech = Mechanism(
         name=name,
         bodies=finished,
@@ -230,7 +234,8 @@ def mechanism_from_urdf(root_el: Element, text: str) -> Mechanism:
     )
     if free is not None:
         warnings.extend(check_inertia(_combine(base_parts).inertia,
-                                      f"base link {root!r} inertia"))
+                                      f"base link {root!r} inertia", invalid))
+    warnings.extend(invalid_inertia_warning(invalid or []))
     warnings.extend(structural_warnings(mech))
     return mech
 
@@ -345,11 +350,12 @@ def _walk(
     return bodies, parts, (base_links, base_parts)
 
 
-def _finish(draft: _Draft, inertial: Inertial, warnings: list[str]) -> Body:
+def _finish(draft: _Draft, inertial: Inertial, warnings: list[str],
+            invalid: list[str] | None = None) -> Body:
     where = f"link {draft.name!r}"
     if len(draft.links) > 1:
         where += " (with the fixed links " + ", ".join(map(repr, draft.links[1:])) + " merged)"
-    warnings.extend(check_inertia(inertial.inertia, f"{where} inertia"))
+    warnings.extend(check_inertia(inertial.inertia, f"{where} inertia", invalid))
     R, p = draft.origin
     return Body(
         name=draft.name,
@@ -378,5 +384,5 @@ def _base(name: str, inertial: Inertial) -> Base:
         Lin.of(float(inertial.com[2]))), numeric_tensor(snap_array(inertial.inertia)))
 
 
-def load_urdf_text(text: str) -> Mechanism:
-    return mechanism_from_urdf(parse_xml(text), text)
+def load_urdf_text(text: str, accept_invalid_inertia: bool = False) -> Mechanism:
+    return mechanism_from_urdf(parse_xml(text), text, accept_invalid_inertia)
