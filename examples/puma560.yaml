@@ -1,6 +1,8 @@
 # PUMA 560, standard Denavit-Hartenberg, roboticstoolbox-python's Puma560 model
 # (kinematics and dynamics after Corke & Armstrong-Helouvry 1994), without motor inertia
 # and friction.  Inertial data of link i are in DH frame i.  All numeric.
+# Loading it warns that links 1 and 3 violate the triangle inequality: expected, these are
+# the published values (examples/README.md, "Why puma560.yaml warns").
 name: puma560
 description: Unimation PUMA 560, 6R, standard DH
 source: roboticstoolbox-python models/DH/Puma560.py (Corke & Armstrong-Helouvry 1994)

@@ -304,3 +304,29 @@ def test_run_and_run_many_accept_invalid_inertia(tmp_path: Path) -> None:
     ref = arm_reference(arm, q, qd, qdd) + arm_friction(qd)
     for printed in (tmp_path / "a.py", tmp_path / "many" / "rubbing_arm.py"):
         assert np.allclose(load_module(printed).rubbing_arm(q, qd, qdd)["P"], ref, atol=1e-9)
+
+
+# -- 4. the PUMA's two warnings, explained ---------------------------------------------------
+
+
+def test_puma_warnings_are_the_two_examples_readme_explains(tmp_path: Path) -> None:
+    """The warnings `form examples/puma560.yaml` gives are the ones examples/README.md
+    quotes; and what it says of link 1 holds: only I_yy of link 1 enters the dynamics, so a
+    triangle-consistent inertia diag(0.2, 0.35, 0.15) there gives Pinocchio's torques of the file."""
+    code, _, err = invoke("form", PUMA, "--db", str(tmp_path / "p.db"))
+    assert code == 0
+    warnings = [ln for ln in err.splitlines() if ln.startswith("warning:")]
+    readme = (EXAMPLES / "README.md").read_text()
+    assert len(warnings) == 2 and all(w in readme for w in warnings)
+    assert "link 1" in warnings[0] and "link 3" in warnings[1]
+    physical = tmp_path / "puma_physical.yaml"
+    physical.write_text((EXAMPLES / "puma560.yaml").read_text().replace(
+        "inertia: {xx: 0, yy: 0.35, zz: 0}", "inertia: {xx: 0.2, yy: 0.35, zz: 0.15}", 1))
+    db = str(tmp_path / "q.db")
+    code, _, err = invoke("form", str(physical), "--db", db)
+    assert code == 0 and "link 1" not in err and "link 3" in err
+    states = random_states(6, 3, seed=4)
+    for s, got in zip(states, eval_states(db, states, tmp_path), strict=True):
+        ref = puma_reference(*(np.array(s[k]) for k in ("q", "qd", "qdd")))
+        for key in ("H", "G", "V", "P"):
+            assert np.allclose(got[key], ref[key], atol=1e-9), key
