@@ -330,3 +330,226 @@ def test_puma_warnings_are_the_two_examples_readme_explains(tmp_path: Path) -> N
         ref = puma_reference(*(np.array(s[k]) for k in ("q", "qd", "qdd")))
         for key in ("H", "G", "V", "P"):
             assert np.allclose(got[key], ref[key], atol=1e-9), key
+
+
+# -- 5. V, the velocity torques, printed in every language ---------------------------------
+
+GXX = shutil.which("g++")
+GCC = shutil.which("gcc")
+OCTAVE = shutil.which("octave-cli")
+V_MODELS = ["puma560", "planar_2r", "fourbar", "rubbing_arm"]
+
+
+@pytest.fixture(scope="module")
+def v_models(tmp_path_factory: pytest.TempPathFactory) -> dict[str, tuple[str, Path]]:
+    """(database, mechanism file) of: the PUMA reduced (run), planar_2r (symbolic
+    parameters), the four-bar (a closed chain) and ARM (friction) formed."""
+    tmp = tmp_path_factory.mktemp("v")
+    (tmp / "rubbing_arm.yaml").write_text(ARM)
+    out = {}
+    for which in V_MODELS:
+        path = tmp / "rubbing_arm.yaml" if which == "rubbing_arm" else EXAMPLES / f"{which}.yaml"
+        db = str(tmp / f"{which}.db")
+        args = ["run", str(path), "-o", str(tmp / f"{which}.c")] if which == "puma560" \
+            else ["form", str(path)]
+        code, _, err = invoke(*args, "--db", db, "-q")
+        assert code == 0, err
+        out[which] = (db, path)
+    return out
+
+
+def v_reference(path: Path, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+    """Pinocchio's nonLinearEffects − computeGeneralizedGravity (of the spanning tree)."""
+    model = model_from_mechanism(load_mechanism(path))
+    data = model.createData()
+    return pin.nonLinearEffects(model, data, q, qd) - pin.computeGeneralizedGravity(
+        model, data, q)
+
+
+def printed(db: str, lang: str, tmp_path: Path, *quantity: str) -> str:
+    target = tmp_path / f"v_{lang}.{ {'c': 'c', 'cpp': 'hpp', 'matlab': 'm'}.get(lang, 'py')}"
+    code, out, err = invoke("print", "--db", db, "--lang", lang, "--quantity",
+                            ",".join(quantity or ("V",)), "-o", str(target))
+    assert code == 0, err
+    return target.read_text()
+
+
+def nominal_parameters(code: str) -> list[float]:
+    """The param vector's nominal values, from the C/C++ header lines `param[0] = x (nominal
+    1.5)`."""
+    import re
+
+    return [float(v) for v in re.findall(r"param[\[(]\d+[\])] = \w+ \(nominal ([^;)\s]+)",
+                                         code)]
+
+
+def run_text_v(code: str, n: int, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+    import re
+
+    ns: dict[str, object] = {"sin": np.sin, "cos": np.cos, "V": {}}
+    line = re.search(r"^# parameters: (.*)$", code, re.M)
+    if line:
+        ns.update({k: float(v) for k, v in re.findall(r"(\w+) = (\S+?)(?:,|$)", line[1])})
+    for i in range(n):
+        ns[f"q{i + 1}"], ns[f"qd{i + 1}"], ns[f"qdd{i + 1}"] = q[i], qd[i], 0.0
+    exec(code, ns)
+    V = np.zeros(n)
+    for i, v in ns["V"].items():  # type: ignore[attr-defined]
+        V[i - 1] = v
+    return V
+
+
+def run_sympy_v(code: str, name: str, n: int, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+    import sympy
+
+    ns: dict[str, object] = {}
+    exec(code, ns)
+    V = ns[name]()["V"]  # type: ignore[operator]
+    subs = {sympy.Symbol(k, real=True): v for k, v in ns["PARAMETERS"].items()}  # type: ignore[attr-defined]
+    subs.update({sympy.Symbol(f"q{i + 1}", real=True): q[i] for i in range(n)})
+    subs.update({sympy.Symbol(f"qd{i + 1}", real=True): qd[i] for i in range(n)})
+    return np.array([float(x) for x in V.subs(subs)])
+
+
+def run_c_v(code: str, name: str, n: int, k: int, states: list[tuple[np.ndarray, np.ndarray]],
+            tmp_path: Path) -> list[np.ndarray]:
+    import ctypes
+
+    from tests.test_printing import compile_c
+
+    fn = getattr(compile_c(code, tmp_path, name), name)
+    fn.restype = None
+    ptr = ctypes.POINTER(ctypes.c_double)
+    param = np.array(nominal_parameters(code) or [0.0])
+    out = []
+    for q, qd in states:
+        V = np.full(n, np.nan)  # every entry must be written
+        args = [q, qd, np.zeros(n), np.zeros(max(k, 1)), param, V]
+        fn(*[np.ascontiguousarray(a).ctypes.data_as(ptr) for a in args[:5]],
+           V.ctypes.data_as(ptr))
+        out.append(V)
+    return out
+
+
+def run_cpp_v(code: str, name: str, n: int, k: int, states: list[tuple[np.ndarray, np.ndarray]],
+              tmp_path: Path) -> list[np.ndarray]:
+    from tests.test_printers import EIGEN
+
+    (tmp_path / f"{name}.hpp").write_text(code)
+    par = nominal_parameters(code)
+    vec = ", ".join
+    calls = "\n".join(
+        f"    {{ Vn q; q << {vec(repr(float(x)) for x in q)}; Vn qd; qd << "
+        f"{vec(repr(float(x)) for x in qd)}; {name}(q, qd, Vn::Zero(), sigma, param, V); "
+        f"for (int i = 0; i < {n}; ++i) std::printf(\"%.17g \", V(i)); std::printf(\"\\n\"); }}"
+        for q, qd in states)
+    main = f"""#include "{name}.hpp"
+#include <cstdio>
+typedef Eigen::Matrix<double, {n}, 1> Vn;
+int main()
+{{
+    Eigen::Matrix<double, {k}, 1> sigma = Eigen::Matrix<double, {k}, 1>::Zero();
+    Eigen::Matrix<double, {len(par)}, 1> param;
+    {"param << " + vec(repr(x) for x in par) + ";" if par else ""}
+    Vn V;
+{calls}
+    return 0;
+}}
+"""
+    (tmp_path / "main.cpp").write_text(main)
+    assert GXX is not None and EIGEN is not None
+    subprocess.run([GXX, "-std=c++17", "-Wall", "-Wextra", "-Werror", "-isystem", str(EIGEN),
+                    "-I", str(tmp_path), str(tmp_path / "main.cpp"), "-o",
+                    str(tmp_path / "main")], check=True, capture_output=True, timeout=300)
+    run = subprocess.run([str(tmp_path / "main")], capture_output=True, text=True, check=True)
+    return [np.array([float(x) for x in line.split()]) for line in run.stdout.splitlines()]
+
+
+@pytest.mark.parametrize("which", V_MODELS)
+def test_printed_V_is_pinocchios_velocity_torques_in_every_language(
+        v_models: dict[str, tuple[str, Path]], which: str, tmp_path: Path) -> None:
+    from tests.test_printers import EIGEN
+    from tests.test_printing import count_operators, header_count
+
+    db, path = v_models[which]
+    mech = load_mechanism(path)
+    n, k = mech.n, mech.n_constraints
+    rng = np.random.default_rng(31)
+    states = [(rng.uniform(-3, 3, n), rng.normal(size=n)) for _ in range(3)]
+    refs = [v_reference(path, q, qd) for q, qd in states]
+    for lang in ("text", "python", "c", "sympy", "cpp", "matlab"):
+        code = printed(db, lang, tmp_path)
+        assert "V = qd' C qd, the velocity torques" in code
+        if lang in ("text", "python", "c"):
+            assert count_operators(code) == header_count(code), lang
+        if lang == "text":
+            got = [run_text_v(code, n, q, qd) for q, qd in states]
+        elif lang == "python":
+            mod_path = tmp_path / f"{which}_v.py"
+            mod_path.write_text(code)
+            fn = getattr(load_module(mod_path), which)
+            got = [fn(q, qd)["V"] for q, qd in states]
+            assert list(fn(*states[0])) == ["V"]
+        elif lang == "sympy":
+            got = [run_sympy_v(code, which, n, q, qd) for q, qd in states]
+        elif lang == "c":
+            if GCC is None:
+                continue
+            got = run_c_v(code, which, n, k, states, tmp_path)
+        elif lang == "cpp":
+            if GXX is None or EIGEN is None:
+                continue
+            got = run_cpp_v(code, which, n, k, states, tmp_path)
+        else:
+            assert code.startswith(f"function [V] = {which}(q, qd, qdd, sigma, param)")
+            if OCTAVE is None:
+                continue
+            got = refs  # run below, in the Octave test
+        for g, r in zip(got, refs, strict=True):
+            assert np.allclose(g, r, atol=1e-9), (lang, g, r)
+    if GCC is None or GXX is None:
+        pytest.skip("gcc or g++ not installed: the printed C or C++ V was not run")
+
+
+@pytest.mark.skipif(OCTAVE is None, reason="octave-cli not on PATH (.ci/run installs it)")
+def test_printed_V_in_octave(v_models: dict[str, tuple[str, Path]], tmp_path: Path) -> None:
+    db, path = v_models["puma560"]
+    (tmp_path / "puma560.m").write_text(printed(db, "matlab", tmp_path))
+    rng = np.random.default_rng(32)
+    q, qd = rng.uniform(-3, 3, 6), rng.normal(size=6)
+    m = "[" + ", ".join(repr(float(x)) for x in q) + "]", \
+        "[" + ", ".join(repr(float(x)) for x in qd) + "]"
+    assert OCTAVE is not None
+    res = subprocess.run([OCTAVE, "--no-gui", "--quiet", "--no-init-file", "--eval",
+                          f"V = puma560({m[0]}, {m[1]}, zeros(1, 6)); printf('%.17g ', V)"],
+                         capture_output=True, text=True, cwd=tmp_path, timeout=300, check=True)
+    assert np.allclose([float(x) for x in res.stdout.split()], v_reference(path, q, qd),
+                       atol=1e-9)
+
+
+def test_V_beside_the_other_quantities_and_eval_quantity_V(
+        v_models: dict[str, tuple[str, Path]], tmp_path: Path) -> None:
+    db, path = v_models["puma560"]
+    code = printed(db, "python", tmp_path, "H", "C", "G", "V", "P")
+    (tmp_path / "all.py").write_text(code)
+    fn = load_module(tmp_path / "all.py").puma560
+    states = random_states(6, 3, seed=33)
+    for s in states:
+        q, qd, qdd = (np.array(s[k]) for k in ("q", "qd", "qdd"))
+        out, ref = fn(q, qd, qdd), puma_reference(q, qd, qdd)
+        assert list(out) == ["H", "C", "G", "V", "P"]
+        for key in ("H", "G", "V", "P"):
+            assert np.allclose(out[key], ref[key], atol=1e-9), key
+        assert np.allclose(np.einsum("ijk,j,k->i", out["C"], qd, qd), ref["V"], atol=1e-9)
+    f = tmp_path / "states.json"
+    f.write_text(json.dumps(states))
+    code, out, err = invoke("eval", "--db", db, "--states", str(f), "--quantity", "V",
+                            "-o", str(tmp_path / "V.npy"))
+    assert code == 0, err
+    V = np.load(tmp_path / "V.npy")
+    for s, v in zip(states, V, strict=True):
+        assert np.allclose(v, puma_reference(*(np.array(s[k]) for k in ("q", "qd", "qdd")))["V"],
+                           atol=1e-9)
+    code, _, err = invoke("print", "--db", db, "--quantity", "W")
+    assert code == 2 and "unknown quantity 'W'" in err and "_W_" not in err
+    assert "H, C, G, V, P" in err

@@ -15,6 +15,7 @@ C          n × n × n     j <= k;  C[i][k][j] = C[i][j][k]            C[i][j][k
 G          n             every i (hG = G)                            G[i], hG[i]
 B          n × k         every (i, l)                                B[i,l]
 P          n             every i                                     P[i]
+V          n             no elements: q̇ᵀCq̇, derived                  V[i]      (eval, print)
 Cm         n × n         every (i, j): Cmᵢⱼ = Σₖ Cᵢⱼₖ q̇ₖ              Cm[i,j]   (on request)
 T:<link>   3 × 4         (r, c, b): [R₀ᵦ | p₀ᵦ], b the body index     T:<link>[r,c]
 J:<link>   6 × n         (r, j, b): rows v (1–3) then ω (4–6)         J:<link>[r,j]
@@ -49,6 +50,10 @@ evaluation and the printers apply after the graph (:mod:`robosym.formation.forwa
 element's ``k`` is λᵢ + 1, the 1-based parent coordinate of joint i (0: the base).  For a
 closed chain the solve is the constrained one, [H B; Bᵀ 0][q̈; σ] = [b; −γ], with γ formed
 (``gamma``) and σ (``FDsigma``) an output of the solve only.
+
+Velocity torques.  ``V`` = q̇ᵀCq̇ (Pinocchio's ``nonLinearEffects − computeGeneralizedGravity``:
+no gravity, no friction) is never stored: evaluation computes it from C (or Cm), the printers
+from variables they add to the graph in memory (:mod:`robosym.printing.velocity`).
 
 Empty (structurally zero) elements are never stored.
 """
@@ -94,6 +99,9 @@ SPECS: dict[str, QuantitySpec] = {s.kind: s for s in (
                  "Coriolis/centrifugal tensor (Christoffel symbols)"),
     QuantitySpec("G", lambda n, k, w: (n,), "", "G[i]", "gravity vector hG"),
     QuantitySpec("B", lambda n, k, w: (n, k), "", "B[i,l]", "chain closure matrix"),
+    QuantitySpec("V", lambda n, k, w: (n,), "", "V[i]",
+                 "velocity torques qd' C qd (no gravity, no friction)", default=False,
+                 expand=False),
     QuantitySpec("P", lambda n, k, w: (n,), "", "P[i]", "joint torques/forces", expand=False),
     QuantitySpec("Cm", lambda n, k, w: (n, n), "", "Cm[i,j]",
                  "Coriolis matrix Cm = sum_k C[:, :, k] qd_k", expand=False),
@@ -121,8 +129,8 @@ SPECS: dict[str, QuantitySpec] = {s.kind: s for s in (
 )}
 
 BASE: tuple[str, ...] = ("H", "C", "G", "B", "P")  # the dynamic model (graph.QUANTITIES)
-ORDER: tuple[str, ...] = ("H", "C", "G", "B", "P", "Cm", "F", "FD", "FDsigma", "gamma", "Y", "Yb",
-                          "T", "J")
+ORDER: tuple[str, ...] = ("H", "C", "G", "B", "V", "P", "Cm", "F", "FD", "FDsigma", "gamma",
+                          "Y", "Yb", "T", "J")
 
 
 def kind_of(name: str) -> str:
@@ -157,7 +165,8 @@ def frame_names(link: str) -> tuple[str, str]:
 
 
 def order_key(name: str) -> tuple[int, str]:
-    """Sort key: the order of ORDER (H, C, G, B, P, Cm, F, FD, …), the frames in name order."""
+    """Sort key: the order of ORDER (H, C, G, B, V, P, Cm, F, FD, …), the frames in name
+    order."""
     return ORDER.index(kind_of(name)), link_of(name) or ""
 
 

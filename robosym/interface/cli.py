@@ -323,7 +323,9 @@ def eval_(db: str, model: str | None, q: str | None, qd: str | None, qdd: str | 
 @model_option
 @click.option("--lang", type=click.Choice(LANGS), default="text")
 @click.option("--quantity", multiple=True, help="quantities or single elements to print "
-              "(H, C, G, B, P, Cm, 'T:LINK', 'J:LINK', 'H[1,2]'; default: all)")
+              "(H, C, G, B, P, V = qd'C qd the velocity torques, Cm, F, 'T:LINK', 'J:LINK', "
+              "Y, Yb, FD, 'H[1,2]'; repeatable or comma-separated) [default: H, C, G, P and a "
+              "closed chain's B]")
 @click.option("--element", multiple=True, help="one element to print, e.g. 'H[1,2]' "
               "(repeatable)")
 @name_option

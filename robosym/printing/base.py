@@ -25,12 +25,14 @@ from robosym.core.opcount import OpCount, graph_cost
 from robosym.errors import DatabaseError, InputError
 from robosym.formation import forward_dynamics as fdyn
 from robosym.passes.graph_choice import parse_element
+from robosym.printing import velocity
 from robosym.printing.names import (
     _INTERNAL,
     Namer,
     comment_safe,
     format_constant,
     function_name,
+    message_safe,
 )
 
 
@@ -125,10 +127,18 @@ class Printer:
         self.frames = qty.frames_of((e.quantity, e.k) for e in graph.elements)
         self.carried = qty.carried((e.quantity, e.k) for e in graph.elements)
         self.quantities = self._choose(quantities)
+        # The velocity torques V are no stored quantity: their variables are added to the
+        # graph in memory (robosym.printing.velocity), by the cheapest way beside the rest.
+        self.derived: set[int] = set()
+        self.v_way: str | None = None
+        self.hidden: list[str] = []
+        if "V" in self.quantities or "V" in self.partial:
+            others = [e.code for e in graph.elements if self._prints(e)]
+            v = velocity.with_velocity_torques(graph, self.n, others)
+            graph, self.graph, self.derived, self.v_way = v.graph, v.graph, v.codes, v.way
         # The forward dynamics: FD's elements are its right-hand side; the function also
         # computes H (an internal array) and ends with the unrolled LTDL solve.
         self.fd = "FD" in self.quantities
-        self.hidden: list[str] = []
         self.fd_ops: list[fdyn.Op] = []
         if self.fd:
             self._check_fd()
@@ -136,12 +146,8 @@ class Printer:
             if self.nc:  # the constrained solve: σ is an output, B and γ are read
                 self.quantities = ["FD", "FDsigma"]
                 self.hidden += ["B", "gamma"]
-        self.elements = sorted(
-            (e for e in graph.elements if (e.quantity in self.quantities
-                                           or e.quantity in self.hidden)
-             and (e.quantity not in self.partial
-                  or (e.i, e.j, e.k) in self.partial[e.quantity])),
-            key=lambda e: (qty.order_key(e.quantity), e.i, e.j, e.k))
+        self.elements = sorted((e for e in graph.elements if self._prints(e)),
+                               key=lambda e: (qty.order_key(e.quantity), e.i, e.j, e.k))
         roots = [e.code for e in self.elements]
         self.cost: OpCount = graph_cost(graph, roots)
         if self.fd:
@@ -167,12 +173,18 @@ class Printer:
 
     # -- choosing and naming ---------------------------------------------------------------
 
+    def _prints(self, e: Element) -> bool:
+        """Element ``e`` is printed (or computed for the forward dynamics)."""
+        return (e.quantity in self.quantities or e.quantity in self.hidden) and (
+            e.quantity not in self.partial or (e.i, e.j, e.k) in self.partial[e.quantity])
+
     def _choose(self, chosen: Sequence[str]) -> list[str]:
         """Whole quantities (``H``) and single elements (``H[1,2]``, as graph_choice reads
         them); an element's quantity is printed with only its chosen elements."""
         have = [q for q in qty.BASE if q != "B" or self.nc]
-        have += sorted({e.quantity for e in self.graph.elements} - set(have),
-                       key=qty.order_key)
+        if velocity.derivable(self.graph.elements):
+            have.append("V")
+        have = sorted({*have, *(e.quantity for e in self.graph.elements)}, key=qty.order_key)
         if not chosen:  # all the model has
             return [q for q in have if qty.spec(q).default]
         full: list[str] = []
@@ -187,7 +199,7 @@ class Printer:
                 try:
                     Q = qty.resolve(text, self.frames)
                 except InputError as exc:
-                    raise InputError(f"{comment_safe(str(exc), 200)}; choose from "
+                    raise InputError(f"{message_safe(str(exc))}; choose from "
                                      + ", ".join(comment_safe(q, 40) for q in have)
                                      + " or an element such as H[1,2]") from None
             if Q not in have:
@@ -271,6 +283,8 @@ class Printer:
 
     def note(self, code: int) -> str:
         v = self.by_code[code]
+        if code in self.derived:
+            return f"{comment_safe(v.name, 40)} (derived for V, not stored)"
         return f"{comment_safe(v.name, 40)} (code {code})"
 
     @staticmethod
@@ -453,6 +467,11 @@ class Printer:
                 comment_safe(_element_name(q, *key), 80) for key in
                                                     sorted(self.partial[q]))
                          + " (and mirrors) are computed; the other entries are not written")
+        if self.v_way is not None:
+            lines.append("V = qd' C qd, the velocity torques (Pinocchio's nonLinearEffects - "
+                         "G: no gravity, no friction), from "
+                         f"{velocity.WAYS[self.v_way]}; its lines marked 'derived for V' are "
+                         "not in the database")
         if self.fd:
             lines.append("FD = qdd = H^-1 (tau - qd' C qd - G): the right-hand side from the "
                          "graph, then the LTDL factorization H = L'DL (sparse, in place) and "

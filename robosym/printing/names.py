@@ -100,6 +100,13 @@ def comment_safe(text: str, limit: int = 80) -> str:
     return s[:limit]
 
 
+def message_safe(text: str, limit: int = 200) -> str:
+    """Text for a one-line error message: printable ASCII (quotes kept, unlike
+    :func:`comment_safe`), no line breaks or control characters."""
+    s = unicodedata.normalize("NFKD", str(text)).encode("ascii", "ignore").decode("ascii")
+    return re.sub(r"[^\x20-\x7e]", "_", s)[:limit]
+
+
 def format_constant(x: float) -> str:
     """The shortest decimal literal within 1e-14 relative of ``x`` (0.18 for
     0.18000000000000002, 0.0001 for 9.999999999997511e-05), valid in Python and C, never
