@@ -5,9 +5,11 @@ and prints FD as a Python function qdd = f(q, qd, tau).  This script integrates
 q̈ = FD(q, q̇, τ) with a fixed-step RK4 from rest at q0 under gravity, with the joints
 lightly damped (τ = −d·q̇), and does the same integration with ``pinocchio.aba``; it prints
 the largest difference between the two trajectories and, when matplotlib is there, plots the
-joint angles into a PNG.
+joint angles into a PNG: out/simulate_puma560.png in the repository (out/ is ignored by git)
+unless --png names another file.
 
     PYTHONPATH=. python examples/simulate.py                      # 2 s, h = 1 ms
+    PYTHONPATH=. python examples/simulate.py --png /tmp/puma.png
     PYTHONPATH=. python examples/simulate.py --duration 0.05 --png none
 """
 
@@ -24,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
+DEFAULT_PNG = HERE.parent / "out" / "simulate_puma560.png"  # out/ is in .gitignore
 Rhs = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 
 
@@ -120,8 +123,9 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
     ap.add_argument("--duration", type=float, default=2.0, help="seconds (default 2)")
     ap.add_argument("--step", type=float, default=1e-3, help="RK4 step h in s (default 1e-3)")
     ap.add_argument("--damping", type=float, default=1e-3, help="joint damping d in N·m·s/rad (the wrist inertias are 1e-4: keep it small for h)")
-    ap.add_argument("--png", default="simulate_puma560.png",
-                    help="plot file ('none': no plot)")
+    ap.add_argument("--png", default=str(DEFAULT_PNG),
+                    help="plot file ('none': no plot; default: out/simulate_puma560.png in "
+                    "the repository)")
     args = ap.parse_args(argv)
     q0 = np.array([0.0, -0.3, 0.4, 0.5, 0.6, 0.7])
     with tempfile.TemporaryDirectory() as tmp:
@@ -138,7 +142,9 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
           f"final q = {np.round(q[-1], 4).tolist()}")
     if args.png != "none":
         t = np.arange(len(q)) * args.step
-        if plot(t, q, q_ref, Path(args.png)):
+        png = Path(args.png)
+        png.parent.mkdir(parents=True, exist_ok=True)
+        if plot(t, q, q_ref, png):
             print(f"plot: {args.png}")
         else:
             print("matplotlib is not installed: no plot")

@@ -23,6 +23,44 @@ def test_every_command_has_help_and_a_readme_entry(name: str) -> None:
     assert f"`robosym {name}" in README
 
 
+COMMON = ("db", "model", "quiet", "help")  # described once, above the README's table
+
+
+def _table_rows(name: str) -> str:
+    """The first cells of README's CLI table rows of ``robosym NAME``."""
+    import re
+
+    return " ".join(line.split(" | ")[0] for line in README.splitlines()
+                    if re.match(rf"\| `robosym {re.escape(name)}( |`)", line))
+
+
+@pytest.mark.parametrize("name", sorted(cli.commands))
+def test_every_option_has_help_and_a_place_in_the_readme_table(name: str) -> None:
+    """Each option of each command says what it does in --help, and its row of the
+    README's table names it (--db, --model, -q are described once above the table)."""
+    import re
+
+    import click
+
+    cmd = cli.commands[name]
+    row = _table_rows(name)
+    assert row, name
+    for p in cmd.params:
+        if not isinstance(p, click.Option):
+            continue
+        assert p.help and p.help.strip(), (name, p.opts)
+        if p.name in COMMON:
+            continue
+        assert any(re.search(rf"(?<![\w-]){re.escape(o)}(?![\w-])", row) for o in p.opts), \
+            (name, p.opts, "not in README's table")
+    shown = CliRunner().invoke(cli, [name, "--help"], catch_exceptions=False).output
+    for p in cmd.params:
+        given = isinstance(p.default, str | int | float)  # (unset: click's sentinel)
+        if isinstance(p, click.Option) and given and not p.is_flag and p.name not in COMMON:
+            assert "default" in p.help or p.show_default, (name, p.opts, "default not shown")
+    assert "Show this message and exit." in shown
+
+
 def test_readme_opens_with_the_two_commands() -> None:
     blocks = README.split("```sh")[1:3]
     assert "robosym run examples/puma560.yaml" in blocks[0]

@@ -553,3 +553,51 @@ def test_V_beside_the_other_quantities_and_eval_quantity_V(
     code, _, err = invoke("print", "--db", db, "--quantity", "W")
     assert code == 2 and "unknown quantity 'W'" in err and "_W_" not in err
     assert "H, C, G, V, P" in err
+
+
+# -- 6. help texts, the simulation's plot, where the URDF files are ---------------------------
+
+
+def test_help_names_the_six_languages_and_the_defaults() -> None:
+    top = shell("--help", cwd=ROOT)
+    assert top.returncode == 0
+    line = " ".join(top.stdout.split("\n  print ", 1)[1].split("\n  reduce ")[0].split())
+    assert all(x in line for x in ("text", "Python", "C,", "C++", "MATLAB", "SymPy")), line
+    run = " ".join(shell("run", "--help", cwd=ROOT).stdout.split())
+    lang = run.split("--lang [text|python|c|sympy|matlab|cpp]", 1)[1].split(" -o,", 1)[0]
+    assert "the printed language" in lang and "[default: c]" in lang
+    assert "MODEL.c" in run and "--no-friction" in run and "--accept-invalid-inertia" in run
+    assert "armature" in run  # --no-friction says the armature stays
+
+
+def test_simulate_writes_its_plot_where_it_is_told_or_into_out(tmp_path: Path) -> None:
+    """examples/simulate.py, run from another directory, leaves nothing there: its plot goes
+    to --png FILE (its folder made), by default to out/ of the repository, which git
+    ignores; the trajectory it prints matches pinocchio.aba's."""
+    spec = importlib.util.spec_from_file_location("simulate", EXAMPLES / "simulate.py")
+    assert spec is not None and spec.loader is not None
+    sim = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(sim)
+    assert sim.DEFAULT_PNG == ROOT / "out" / "simulate_puma560.png"
+    assert "/out/" in (ROOT / ".gitignore").read_text().split()
+    png = tmp_path / "plots" / "q.png"
+    p = subprocess.run([sys.executable, str(EXAMPLES / "simulate.py"), "--duration", "0.01",
+                        "--png", str(png)], env=ENV, cwd=tmp_path, capture_output=True,
+                       text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    diff = float(p.stdout.split("max |q - q_pin| = ")[1].split()[0])
+    assert diff < 1e-10
+    left = sorted(x.name for x in tmp_path.iterdir())
+    if importlib.util.find_spec("matplotlib") is None:
+        assert left == [] or left == ["plots"]
+        pytest.skip("matplotlib is not installed: no plot was drawn")
+    assert left == ["plots"] and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_readme_says_where_the_example_robot_data_urdfs_are() -> None:
+    readme = (ROOT / "README.md").read_text()
+    assert "site-packages/cmeel.prefix/share/example-robot-data/robots" in readme
+    line = next(ln for ln in readme.splitlines() if ln.startswith('python -c "import pinocchio'))
+    p = subprocess.run(line, shell=True, capture_output=True, text=True, env=ENV, cwd=ROOT)
+    robots = Path(p.stdout.strip())
+    assert robots == ROBOTS and (robots / "ur_description/urdf/ur5_robot.urdf").is_file()

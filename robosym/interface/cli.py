@@ -38,6 +38,9 @@ from robosym.printing import LANGUAGES, split_selection
 
 DB_HELP = "model database: a path (SQLite) or a SQLAlchemy URL [default: $ROBOSYM_DB or model.db]"
 LANGS = list(LANGUAGES)
+LANG_HELP = ("the printed language: text (the assignments), python (a NumPy module), c (one "
+             "C99 function), sympy (a SymPy module), matlab (a MATLAB/Octave function), cpp "
+             "(a C++/Eigen header)")
 SUFFIX = {"text": ".txt", "python": ".py", "c": ".c", "sympy": ".py", "matlab": ".m",
           "cpp": ".hpp"}
 
@@ -318,10 +321,12 @@ def eval_(db: str, model: str | None, q: str | None, qd: str | None, qdd: str | 
 # -- print, status, destroy ------------------------------------------------------------------
 
 
-@cli.command(name="print")
+@cli.command(name="print", short_help="model_print: the model as text, Python, C, C++/Eigen, "
+             "MATLAB/Octave or SymPy code.")
 @db_option
 @model_option
-@click.option("--lang", type=click.Choice(LANGS), default="text")
+@click.option("--lang", type=click.Choice(LANGS), default="text", show_default=True,
+              help=LANG_HELP)
 @click.option("--quantity", multiple=True, help="quantities or single elements to print "
               "(H, C, G, B, P, V = qd'C qd the velocity torques, Cm, F, 'T:LINK', 'J:LINK', "
               "Y, Yb, FD, 'H[1,2]'; repeatable or comma-separated) [default: H, C, G, P and a "
@@ -334,7 +339,8 @@ def eval_(db: str, model: str | None, q: str | None, qd: str | None, qdd: str | 
 def print_(db: str, model: str | None, lang: str, quantity: tuple[str, ...],
            element: tuple[str, ...],
            name: str | None, output: str | None) -> None:
-    """model_print: the model as expressions, Python or C."""
+    """model_print: the model as text, Python (NumPy), C, C++/Eigen, MATLAB/Octave or
+    SymPy."""
     code = open_model(db, model).print(lang, split_selection(quantity) + list(element), name=name)
     if output and output != "-":
         click.echo(f"wrote {write_output(output, code)}")
@@ -378,7 +384,8 @@ def base(db: str, model: str | None, states: int | None, seed: int, as_json: boo
 @cli.command()
 @click.argument("database", required=False)
 @db_option
-@click.option("--port", type=int, default=8001, show_default=True)
+@click.option("--port", type=int, default=8001, show_default=True,
+              help="the TCP port to serve on")
 @click.option("--host", default="127.0.0.1", show_default=True,
               help="a loopback address (127.0.0.1, ::1, localhost)")
 @reports_errors
@@ -420,7 +427,8 @@ def list_(db: str, as_json: bool) -> None:
 @click.argument("mechanism")
 @db_option
 @model_option
-@click.option("--lang", type=click.Choice(LANGS), default="c")
+@click.option("--lang", type=click.Choice(LANGS), default="c", show_default=True,
+              help=LANG_HELP + "; the suffix of the file")
 @click.option("-o", "--output", help="file for the code; '-' is standard output (the report "
               "then goes to stderr) [default: MODEL.c, .py, .hpp, .m or .txt by --lang, in "
               "the current directory]")
@@ -437,8 +445,10 @@ def run(mechanism: str, db: str, model: str | None, lang: str, output: str | Non
         accept_invalid_inertia: bool, quiet: bool) -> None:
     """The main job: form, reduce and print the model of MECHANISM.
 
-    A model of the same name and MECHANISM already in --db is resumed where it stopped; a
-    model of that name of another mechanism is refused unless --replace."""
+    The code goes to MODEL.c (.py, .hpp, .m, .txt by --lang) in the current directory, or to
+    -o FILE, whether stdout is a terminal or not; -o - writes it to stdout and the report to
+    stderr.  A model of the same name and MECHANISM already in --db is resumed where it
+    stopped; a model of that name of another mechanism is refused unless --replace."""
     if plot:  # fail before the long work if matplotlib is missing
         import importlib.util
 
@@ -492,7 +502,8 @@ def default_output(model: str, lang: str) -> str:
 @db_option
 @click.option("--workers", "-j", type=int, default=1, show_default=True,
               help="worker processes (each with its own engine)")
-@click.option("--lang", type=click.Choice(LANGS), default="c")
+@click.option("--lang", type=click.Choice(LANGS), default="c", show_default=True,
+              help=LANG_HELP + "; the suffix of each file")
 @click.option("-o", "--output", "out_dir", type=click.Path(file_okay=False),
               help="folder for the printed code, one file per model (MODEL.c / .py / ...)")
 @click.option("--json", "as_json", is_flag=True, help="print the summary as JSON")
