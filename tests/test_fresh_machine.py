@@ -187,6 +187,9 @@ def test_no_friction_gives_pinocchio_rnea_and_the_default_adds_the_file_friction
     with Model(str(tmp_path / "lib.db")) as m:
         r = m.form(str(Z1), friction=False)
         assert (r.friction_joints, r.file_joints, r.friction) == (7, 7, False)
+    code, _, err = invoke("form", str(Z1), "--db", str(tmp_path / "id.db"), "--no-friction",
+                          "--identification")
+    assert code == 2 and err.count("\n") == 1 and "--identification" in err
 
 
 ARM = """\
