@@ -48,7 +48,7 @@ from robosym.db.database import (
     upgrade_database,
 )
 from robosym.db.expression_cache import ExpressionCache
-from robosym.errors import DatabaseError, PhaseError, RobosymError
+from robosym.errors import DatabaseError, InputError, PhaseError, RobosymError
 from robosym.passes.cost_gate import SECOND_ROUND_LEFT_OUT
 
 # -- the model -----------------------------------------------------------------------------
@@ -195,12 +195,28 @@ class Model:
         regressor Y is formed (``symbolic_inertia`` is its inertial half alone); then :meth:`base`.
         ``floating``: the root link floats, moved by Pinocchio's free-flyer joint
         (:mod:`robosym.formation.floating`: q has 7 + n entries, v and H 6 + n); a document or URDF
-        may declare a floating base itself."""
+        may declare a floating base itself.  ``friction=False`` leaves the joint friction
+        of the file out (URDF ``<dynamics damping friction>``, YAML ``friction``: P is the
+        textbook rigid-body model); the armature stays (it is rotor inertia, part of H).
+        Either way :attr:`FormResult.friction_joints` says how many joints carry friction in
+        the file.  ``accept_invalid_inertia``: a file's inertia tensors that are not positive
+        semi-definite are loaded as given (as Pinocchio loads them, with one warning)
+        instead of refused."""
         from robosym.formation.newton_euler import form_graph
+        from robosym.loaders import load_mechanism
 
         t0 = time.perf_counter()
         opts = FormOptions.of(options, **choices)
-        mech = prepare_mechanism(mechanism, opts)  # before the database
+        loaded = mechanism if isinstance(mechanism, Mechanism) else \
+            load_mechanism(mechanism, opts.accept_invalid_inertia)
+        mech = prepare_mechanism(loaded, opts)  # before the database
+        friction_joints = mech.friction_joints()
+        if not opts.friction:
+            if opts.identification:
+                raise InputError("--no-friction and --identification: the identification "
+                                 "model's regressor has the friction parameters Fv, Fc, Fo "
+                                 "of every joint; leave one of them out")
+            mech = mech.without_friction()
         name = self.model or mech.name
         if not replace:
             found = self._find(name)
@@ -230,7 +246,7 @@ class Model:
         return FormResult(
             mech.name, mech.coordinate_names, len(graph.variables), len(graph.addends),
             sum(len(a.factors) for a in graph.addends), time.perf_counter() - t0,
-            list(mech.warnings), cost, mech.floating,
+            list(mech.warnings), cost, mech.floating, friction_joints, mech.n, opts.friction,
         )
 
     def _refuse_replace(self, info: ModelInfo) -> None:
@@ -380,7 +396,8 @@ class Model:
         with self.session() as s:
             info = store.require_model(s, self.selected)
             source = store.stored_source(s, info)
-        return complete_checked(load_mechanism_text(*source), info.n_constraints, q,
+        accept = bool(info.options.get("accept_invalid_inertia"))
+        return complete_checked(load_mechanism_text(*source, accept), info.n_constraints, q,
                                 independent, params)
 
     # model_print ---------------------------------------------------------------------------
@@ -454,14 +471,15 @@ class Model:
         other choices is another model)."""
         from robosym.loaders import load_mechanism
 
-        mech = mechanism if isinstance(mechanism, Mechanism) else load_mechanism(mechanism)
+        asked = FormOptions.of(options, **choices)
+        mech = mechanism if isinstance(mechanism, Mechanism) else \
+            load_mechanism(mechanism, asked.accept_invalid_inertia)
         formed: FormResult | None = None
         resumed: str | None = None
         target = self.model or mech.name
         info = None if replace else self._find(target)
         if info is not None:
-            wanted = FormOptions.of(options, **choices)
-            wanted = FormOptions.of(wanted, floating=wanted.floating or mech.floating)
+            wanted = FormOptions.of(asked, floating=asked.floating or mech.floating)
             with self.session() as s:
                 document = store.stored_source(s, info)[0]
             if (document != mech.source_text

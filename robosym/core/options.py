@@ -28,14 +28,16 @@ MIMIC_MODES = ("coupled", "independent")
 
 
 def option(flag: str, help: str, *, commands: Sequence[str] = ALL_COMMANDS,
-           stored_always: bool = False, **extra: Any) -> dict[str, Any]:
+           stored_always: bool = False, another_model: bool = True,
+           **extra: Any) -> dict[str, Any]:
     """The metadata of one formation option: its CLI ``flag`` (``--x`` for a switch,
     ``--x/--no-x`` for a default-on switch, a ``choices`` tuple or ``multiple`` for the others),
     its ``help``, the ``commands`` that offer it, and whether it is always written into the
     stored options (``stored_always``; the others only when they differ from the default, so
-    that the options of older models read the same)."""
+    that the options of older models read the same), and whether a model formed with
+    another value is another model (``another_model``: False for how a file is read)."""
     return {"flag": flag, "help": help, "commands": tuple(commands),
-            "stored_always": stored_always, **extra}
+            "stored_always": stored_always, "another_model": another_model, **extra}
 
 
 @dataclass(frozen=True)
@@ -72,6 +74,15 @@ class FormOptions:
         "--derivatives", "also form dP_dq, dP_dqd (and with --forward-dynamics dFD_dq, "
         "dFD_dqd, dFD_dtau): the derivatives of the dynamics, Pinocchio's "
         "computeRNEADerivatives/computeABADerivatives"))
+    friction: bool = field(default=True, metadata=option(
+        "--no-friction", "leave the joint friction of the file out (URDF <dynamics damping "
+        "friction>, YAML friction): P is the textbook rigid-body model, Pinocchio's rnea; the "
+        "armature (rotor inertia, in H) is no friction and stays [default: the file's "
+        "friction is in P and F]"))
+    accept_invalid_inertia: bool = field(default=False, metadata=option(
+        "--accept-invalid-inertia", "load inertia tensors that are not positive "
+        "semi-definite as given (as Pinocchio does), with one warning, instead of refusing "
+        "the file", another_model=False))
 
     def __post_init__(self) -> None:
         if self.mimic not in MIMIC_MODES:
@@ -111,8 +122,10 @@ class FormOptions:
         return out
 
     def choices(self) -> tuple[Any, ...]:
-        """What makes another model when it differs: every option."""
-        return tuple(getattr(self, f.name) for f in fields(self))
+        """What makes another model when it differs: every option but how the file is read
+        (``another_model=False``)."""
+        return tuple(getattr(self, f.name) for f in fields(self)
+                     if f.metadata["another_model"])
 
     def on(self, command: str) -> dict[str, Any]:
         """The options that ``command`` offers, as keywords (for a model that command

@@ -15,6 +15,7 @@ C          n × n × n     j <= k;  C[i][k][j] = C[i][j][k]            C[i][j][k
 G          n             every i (hG = G)                            G[i], hG[i]
 B          n × k         every (i, l)                                B[i,l]
 P          n             every i                                     P[i]
+V          n             no elements: q̇ᵀCq̇, derived                  V[i]      (eval, print)
 Cm         n × n         every (i, j): Cmᵢⱼ = Σₖ Cᵢⱼₖ q̇ₖ              Cm[i,j]   (on request)
 T:<link>   3 × 4         (r, c, b): [R₀ᵦ | p₀ᵦ], b the body index     T:<link>[r,c]
 J:<link>   6 × n         (r, j, b): rows v (1–3) then ω (4–6)         J:<link>[r,j]
@@ -61,6 +62,10 @@ Derivatives (:mod:`robosym.formation.derivatives`).  ``dP_dq``, ``dP_dqd``: row 
 elements are right-hand sides (−∂P/∂q over the q̈ inputs, −∂P/∂q̇, the identity) and their
 value is H⁻¹ times them, column by column, with q̈ := FD in dFD_dq's (a second stage of the
 evaluation after the solve).
+
+Velocity torques.  ``V`` = q̇ᵀCq̇ (Pinocchio's ``nonLinearEffects − computeGeneralizedGravity``:
+no gravity, no friction) is never stored: evaluation computes it from C (or Cm), the printers
+from variables they add to the graph in memory (:mod:`robosym.printing.velocity`).
 
 Empty (structurally zero) elements are never stored.
 """
@@ -110,6 +115,9 @@ SPECS: dict[str, QuantitySpec] = {s.kind: s for s in (
                  "Coriolis/centrifugal tensor (Christoffel symbols)"),
     QuantitySpec("G", lambda n, k, w: (n,), "", "G[i]", "gravity vector hG"),
     QuantitySpec("B", lambda n, k, w: (n, k), "", "B[i,l]", "chain closure matrix"),
+    QuantitySpec("V", lambda n, k, w: (n,), "", "V[i]",
+                 "velocity torques qd' C qd (no gravity, no friction)", default=False,
+                 expand=False),
     QuantitySpec("P", lambda n, k, w: (n,), "", "P[i]", "joint torques/forces", expand=False),
     QuantitySpec("Cm", lambda n, k, w: (n, n), "", "Cm[i,j]",
                  "Coriolis matrix Cm = sum_k C[:, :, k] qd_k", expand=False,
@@ -155,7 +163,7 @@ SPECS: dict[str, QuantitySpec] = {s.kind: s for s in (
 )}
 
 BASE: tuple[str, ...] = ("H", "C", "G", "B", "P")  # the dynamic model, P = H q̈ + q̇ᵀCq̇ + hG + Bσ
-ORDER: tuple[str, ...] = ("H", "C", "G", "B", "P", "Cm", "F", "FD", "FDsigma", "gamma",
+ORDER: tuple[str, ...] = ("H", "C", "G", "B", "V", "P", "Cm", "F", "FD", "FDsigma", "gamma",
                           "dP_dq", "dP_dqd", "dFD_dq", "dFD_dqd", "dFD_dtau", "Y", "Yb",
                           "T", "J")
 # the forward-dynamics family: values by the solve after the graph (their elements are
@@ -190,7 +198,8 @@ def is_quantity(name: str) -> bool:
 
 
 def order_key(name: str) -> tuple[int, str]:
-    """Sort key: the order of ORDER (H, C, G, B, P, Cm, F, FD, …), the frames in name order."""
+    """Sort key: the order of ORDER (H, C, G, B, V, P, Cm, F, FD, …), the frames in name
+    order."""
     return ORDER.index(kind_of(name)), link_of(name) or ""
 
 

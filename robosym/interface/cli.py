@@ -11,6 +11,7 @@ from __future__ import annotations
 import functools
 import json
 import logging
+import os
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -38,6 +39,9 @@ from robosym.printing import LANGUAGES, split_selection
 
 DB_HELP = "model database: a path (SQLite) or a SQLAlchemy URL [default: $ROBOSYM_DB or model.db]"
 LANGS = list(LANGUAGES)
+LANG_HELP = ("the printed language: text (the assignments), python (a NumPy module), c (one "
+             "C99 function), sympy (a SymPy module), matlab (a MATLAB/Octave function), cpp "
+             "(a C++/Eigen header)")
 
 # The model the running command works on, so that Ctrl-C can say where it left it.
 _ACTIVE: list[Model] = []
@@ -89,6 +93,9 @@ def formation_options(command: str) -> Callable[[Callable[..., Any]], Callable[.
                                    default=fld.default, show_default=True, help=meta["help"])
             elif meta.get("multiple"):
                 opt = click.option(meta["flag"], fld.name, multiple=True, help=meta["help"])
+            elif fld.default is True:  # a switch that leaves something out: --no-X
+                opt = click.option(meta["flag"], fld.name, flag_value=False, default=True,
+                                   help=meta["help"])
             else:
                 opt = click.option(meta["flag"], fld.name, is_flag=True, default=fld.default,
                                    help=meta["help"])
@@ -289,12 +296,16 @@ def eval_(db: str, model: str | None, q: str | None, qd: str | None, qdd: str | 
 # -- print, status, destroy ------------------------------------------------------------------
 
 
-@cli.command(name="print")
+@cli.command(name="print", short_help="model_print: the model as text, Python, C, C++/Eigen, "
+             "MATLAB/Octave or SymPy code.")
 @db_option
 @model_option
-@click.option("--lang", type=click.Choice(LANGS), default="text")
+@click.option("--lang", type=click.Choice(LANGS), default="text", show_default=True,
+              help=LANG_HELP)
 @click.option("--quantity", multiple=True, help="quantities or single elements to print "
-              "(H, C, G, B, P, Cm, 'T:LINK', 'J:LINK', 'H[1,2]'; default: all)")
+              "(H, C, G, B, P, V = qd'C qd the velocity torques, Cm, F, 'T:LINK', 'J:LINK', "
+              "Y, Yb, FD, 'H[1,2]'; repeatable or comma-separated) [default: H, C, G, P and a "
+              "closed chain's B]")
 @click.option("--element", multiple=True, help="one element to print, e.g. 'H[1,2]' "
               "(repeatable)")
 @name_option
@@ -303,7 +314,8 @@ def eval_(db: str, model: str | None, q: str | None, qd: str | None, qdd: str | 
 def print_(db: str, model: str | None, lang: str, quantity: tuple[str, ...],
            element: tuple[str, ...],
            name: str | None, output: str | None) -> None:
-    """model_print: the model as expressions, Python or C."""
+    """model_print: the model as text, Python (NumPy), C, C++/Eigen, MATLAB/Octave or
+    SymPy."""
     code = open_model(db, model).print(lang, split_selection(quantity) + list(element), name=name)
     if output and output != "-":
         click.echo(f"wrote {write_output(output, code)}")
@@ -347,7 +359,8 @@ def base(db: str, model: str | None, states: int | None, seed: int, as_json: boo
 @cli.command()
 @click.argument("database", required=False)
 @db_option
-@click.option("--port", type=int, default=8001, show_default=True)
+@click.option("--port", type=int, default=8001, show_default=True,
+              help="the TCP port to serve on")
 @click.option("--host", default="127.0.0.1", show_default=True,
               help="a loopback address (127.0.0.1, ::1, localhost)")
 @reports_errors
@@ -389,9 +402,11 @@ def list_(db: str, as_json: bool) -> None:
 @click.argument("mechanism")
 @db_option
 @model_option
-@click.option("--lang", type=click.Choice(LANGS), default="c")
-@click.option("-o", "--output", help="file for the code ('-': standard output; default on a "
-              "terminal: MODEL.c / .py / .txt)")
+@click.option("--lang", type=click.Choice(LANGS), default="c", show_default=True,
+              help=LANG_HELP + "; the suffix of the file")
+@click.option("-o", "--output", help="file for the code; '-' is standard output (the report "
+              "then goes to stderr) [default: MODEL.c, .py, .hpp, .m or .txt by --lang, in "
+              "the current directory]")
 @click.option("--replace", is_flag=True, help="overwrite a model of that name of another "
               "mechanism (or other options)")
 @name_option
@@ -403,8 +418,10 @@ def run(mechanism: str, db: str, model: str | None, lang: str, output: str | Non
         name: str | None, plot: str | None, quiet: bool, **choices: Any) -> None:
     """The main job: form, reduce and print the model of MECHANISM.
 
-    A model of the same name and MECHANISM already in --db is resumed where it stopped; a
-    model of that name of another mechanism is refused unless --replace."""
+    The code goes to MODEL.c (.py, .hpp, .m, .txt by --lang) in the current directory, or to
+    -o FILE, whether stdout is a terminal or not; -o - writes it to stdout and the report to
+    stderr.  A model of the same name and MECHANISM already in --db is resumed where it
+    stopped; a model of that name of another mechanism is refused unless --replace."""
     if plot:  # fail before the long work if matplotlib is missing
         import importlib.util
 
@@ -413,7 +430,8 @@ def run(mechanism: str, db: str, model: str | None, lang: str, output: str | Non
         if importlib.util.find_spec("matplotlib") is None:
             raise InputError(MISSING)
     m = open_model(db, model)
-    with Progress(quiet) as out:
+    # stdout carries the product only: with -o - the code, and the report goes to stderr
+    with Progress(quiet, stdout_is_product=output == "-") as out:
         r = m.run(mechanism, lang=lang, replace=replace, name=name, before_step=out.set,
                   **choices)
         out.set("")
@@ -428,6 +446,8 @@ def run(mechanism: str, db: str, model: str | None, lang: str, output: str | Non
             out.clear()
             click.echo(r.code, nl=False)
         else:
+            if output is None:  # MODEL.c in the current directory, on a terminal or not
+                output = default_output(m.info().model, lang)
             where = write_output(output, r.code)
             if not quiet:
                 out.echo(f"wrote the {lang} code to {where}")
@@ -438,10 +458,16 @@ def run(mechanism: str, db: str, model: str | None, lang: str, output: str | Non
                                 title=m.info().name)
             if not quiet:
                 out.echo(f"wrote the operations per pass to {drawn}")
-        if not quiet and output not in (None, "-"):
+        if not quiet and output != "-":
             sel = f" --model {m.selected}" if m.selected else ""
             out.echo(f"model database: {db} (inspect with 'robosym status --db {db}{sel}' or "
                      "sqlite3)")
+
+
+def default_output(model: str, lang: str) -> str:
+    """The file ``run`` writes without -o: the model's name (a path separator in it made
+    ``_``) and the language's suffix, in the current directory."""
+    return model.replace(os.sep, "_").replace("/", "_") + printing.suffix(lang)
 
 
 @cli.command(name="run-many")
@@ -449,7 +475,8 @@ def run(mechanism: str, db: str, model: str | None, lang: str, output: str | Non
 @db_option
 @click.option("--workers", "-j", type=int, default=1, show_default=True,
               help="worker processes (each with its own engine)")
-@click.option("--lang", type=click.Choice(LANGS), default="c")
+@click.option("--lang", type=click.Choice(LANGS), default="c", show_default=True,
+              help=LANG_HELP + "; the suffix of each file")
 @click.option("-o", "--output", "out_dir", type=click.Path(file_okay=False),
               help="folder for the printed code, one file per model (MODEL.c / .py / ...)")
 @click.option("--json", "as_json", is_flag=True, help="print the summary as JSON")
@@ -466,7 +493,8 @@ def run_many(mechanisms: tuple[str, ...], db: str, workers: int, lang: str,
     left; a model that fails is reported and the others go on (exit status 1)."""
     from robosym.interface import batch
 
-    tasks = batch.expand_inputs(mechanisms)
+    options = FormOptions.of(**choices)
+    tasks = batch.expand_inputs(mechanisms, options.accept_invalid_inertia)
 
     def event(kind: str, what: Any, pid: int) -> None:
         if not quiet and not as_json and kind == "done":
@@ -474,7 +502,7 @@ def run_many(mechanisms: tuple[str, ...], db: str, workers: int, lang: str,
                                                         else ""), err=True)
 
     result = batch.run_batch(db, tasks, workers=workers, lang=lang, out_dir=out_dir,
-                             on_event=event, options=FormOptions.of(**choices))
+                             on_event=event, options=options)
     click.echo(batch.to_json(result) if as_json else batch.format_table(result))
     if result.failed:
         click.echo(f"robosym: {len(result.failed)} of {len(result.models)} models failed "
