@@ -440,9 +440,7 @@ def run(mechanism: str, db: str, model: str | None, lang: str, output: str | Non
                 reports.print_warnings(r.form, out)
             reports.print_run(r, lang, out)
             out.echo(reports.quantity_line(m.status()))
-        if output is None and sys.stdout.isatty():
-            output = (r.form.name if r.form else m.info().name) + printing.suffix(lang)
-        if output is None or output == "-":
+        if output == "-":
             out.clear()
             click.echo(r.code, nl=False)
         else:
