@@ -1,7 +1,9 @@
-"""Mechanism input: YAML / JSON documents and URDF files → :class:`robosym.mechanism.Mechanism`.
+"""Mechanism input: YAML / JSON documents, URDF and MJCF files → :class:`robosym.mechanism.Mechanism`.
 
 ``load_mechanism(path)`` picks the format by extension (``.yaml``/``.yml``, ``.json``,
-``.urdf``); ``load_mechanism_text(text, fmt, name)`` does the same for text already read.
+``.urdf``, ``.mjcf``; a ``.xml`` file by its root element: ``<mujoco>`` is MJCF, read by
+MuJoCo's compiler (:mod:`robosym.loaders.mjcf`), ``<robot>`` URDF);
+``load_mechanism_text(text, fmt, name)`` does the same for text already read.
 Every failure is a :class:`robosym.errors.InputError` whose message is one line starting
 with the source name, e.g. ``puma.yaml: link 3 ('l3'): mass: -1 is less than the minimum of
 0`` (links, joints and closures are counted from 1 in every message).  Warnings (nothing is
@@ -22,8 +24,10 @@ from robosym.mechanism import Mechanism
 
 __all__ = ["FORMATS", "format_of", "load_mechanism", "load_mechanism_text"]
 
-FORMATS = {".yaml": "yaml", ".yml": "yaml", ".json": "json", ".urdf": "urdf"}
+FORMATS = {".yaml": "yaml", ".yml": "yaml", ".json": "json", ".urdf": "urdf", ".xml": "xml",
+           ".mjcf": "mjcf"}
 _LOADERS = {"yaml": load_yaml_text, "json": load_json_text, "urdf": load_urdf_text}
+_XML_FORMATS = ("xml", "mjcf")  # read by robosym.loaders.mjcf (a .xml file may be URDF)
 # Failures of the parsers and of our own conversion that mean "bad input", never a traceback.
 _INPUT_FAILURES = (ValueError, TypeError, KeyError, IndexError, ArithmeticError, RecursionError)
 
@@ -33,12 +37,13 @@ def _one_line(message: str) -> str:
 
 
 def format_of(path: str | Path) -> str:
-    """'yaml', 'json' or 'urdf' from the file extension."""
+    """'yaml', 'json', 'urdf', 'mjcf' or 'xml' (MJCF or URDF by its root element) from the
+    file extension."""
     suffix = Path(path).suffix.lower()
     if suffix not in FORMATS:
         raise InputError(
             f"{Path(path).name}: unknown mechanism format {suffix or '(no extension)'!r}; "
-            "expected .yaml, .yml, .json or .urdf"
+            "expected .yaml, .yml, .json, .urdf, .xml or .mjcf"
         )
     return FORMATS[suffix]
 
@@ -62,16 +67,38 @@ def load_mechanism(path: str | Path) -> Mechanism:
         raise InputError(f"{p.name}: not UTF-8 text") from None
     except OSError as e:
         raise InputError(f"{p.name}: cannot read ({e.strerror or e})") from None
+    if fmt in _XML_FORMATS:
+        return _load_xml(text, fmt, p.name, p)
     return load_mechanism_text(text, fmt, p.name)
 
 
+def _load_xml(text: str, fmt: str, name: str, path: Path | None) -> Mechanism:
+    """A .xml (MJCF or URDF by its root element) or .mjcf document; MJCF from ``path`` when
+    given (MuJoCo reads its includes and meshes beside it), else from the text."""
+    from robosym.loaders import mjcf
+
+    try:
+        if fmt == "xml" and mjcf.xml_format(text) == "urdf":
+            return load_mechanism_text(text, "urdf", name)
+        return mjcf.load_mjcf(path, text) if path is not None else mjcf.load_mjcf_text(text, name)
+    except InputError as e:
+        msg = _one_line(str(e))
+        raise InputError(msg if msg.startswith(f"{name}: ") else f"{name}: {msg}") from None
+    except _INPUT_FAILURES as e:
+        raise InputError(
+            _one_line(f"{name}: invalid MJCF input ({type(e).__name__}: {e})")) from None
+
+
 def load_mechanism_text(text: str, fmt: str, name: str) -> Mechanism:
-    """Convert ``text`` in format ``fmt`` ('yaml', 'json' or 'urdf'); ``name`` (usually the
-    file name) starts every error message."""
-    if fmt not in _LOADERS:
-        raise InputError(f"{name}: unknown mechanism format {fmt!r}; expected yaml, json or urdf")
+    """Convert ``text`` in format ``fmt`` ('yaml', 'json', 'urdf', 'mjcf' or 'xml'); ``name``
+    (usually the file name) starts every error message."""
+    if fmt not in _LOADERS and fmt not in _XML_FORMATS:
+        raise InputError(f"{name}: unknown mechanism format {fmt!r}; expected yaml, json, urdf "
+                         "or mjcf")
     if len(text.encode("utf-8", errors="replace")) > MAX_BYTES:
         raise InputError(f"{name}: document larger than the limit of {MAX_BYTES} bytes")
+    if fmt in _XML_FORMATS:
+        return _load_xml(text, fmt, name, None)
     try:
         return _LOADERS[fmt](text)
     except InputError as e:
