@@ -74,7 +74,13 @@ from typing import Any
 import numpy as np
 
 from robosym.errors import InputError
-from robosym.loaders.common import MAX_LINKS, check_inertia, numeric_tensor, structural_warnings
+from robosym.loaders.common import (
+    MAX_ABS,
+    MAX_LINKS,
+    check_inertia,
+    numeric_tensor,
+    structural_warnings,
+)
 from robosym.loaders.urdf import _combine, _move
 from robosym.loaders.urdf_xml import Inertial
 from robosym.mechanism import Base, Body, Lin, Mechanism, snap_array
@@ -348,11 +354,36 @@ def _body_inertial(model: Any, b: int, pose: NumPose) -> Inertial:
     return _move(local, pose[0], pose[1])
 
 
+# The compiled arrays read, with the kind of object their rows belong to.
+_READ = (("body_pos", OBJ_BODY), ("body_quat", OBJ_BODY), ("body_mass", OBJ_BODY),
+         ("body_ipos", OBJ_BODY), ("body_iquat", OBJ_BODY), ("body_inertia", OBJ_BODY),
+         ("jnt_pos", OBJ_JOINT), ("jnt_axis", OBJ_JOINT), ("dof_armature", None),
+         ("dof_damping", None), ("dof_frictionloss", None), ("qpos0", None))
+
+
+def _check_numbers(model: Any, plan: _Plan) -> None:
+    """Refuse NaN, infinities and magnitudes over the loaders' limit (1e12) in what is read."""
+    arrays = [(name, kind, np.asarray(getattr(model, name), dtype=float))
+              for name, kind in _READ]
+    arrays.append(("gravity", None, np.asarray(model.opt.gravity, dtype=float)))
+    for name, kind, a in arrays:
+        bad = ~np.isfinite(a) | (np.abs(np.nan_to_num(a)) > MAX_ABS)
+        if bad.any():
+            row = int(np.argwhere(bad)[0][0]) if a.ndim else 0
+            value = float(a.reshape(-1)[int(np.argmax(bad.reshape(-1)))])
+            who = ("" if kind is None else
+                   f"body {plan.names[0][row]!r}: " if kind == OBJ_BODY else
+                   f"joint {plan.names[1][row]!r}: ")
+            raise InputError(f"{who}{name} holds {value:g}, not a finite number within "
+                             f"{MAX_ABS:g}")
+
+
 def mechanism_from_model(model: Any, name: str, text: str,
                          warnings: Sequence[str] = ()) -> Mechanism:
     """The mechanism of a compiled ``mujoco.MjModel`` (``text``: the source kept with it)."""
     warn = list(warnings)
     plan = _plan(model)
+    _check_numbers(model, plan)
     bodies_n, joints_n = plan.names
     drafts: list[_Draft] = []
     base_parts: list[Inertial] = []
