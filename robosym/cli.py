@@ -166,7 +166,7 @@ def form(mechanism: str, db: str, model: str | None, replace: bool, numeric: boo
          symbolic_inertia: bool, identification: bool, mimic: str, frames: tuple[str, ...],
          coriolis_matrix: bool, forward_dynamics: bool, floating: bool,
          quiet: bool) -> None:
-    """graph_form: form the Newton–Euler model of MECHANISM (YAML, JSON or URDF)."""
+    """graph_form: form the Newton–Euler model of MECHANISM (YAML, JSON, URDF or MJCF)."""
     with Progress(quiet) as out:
         out.set("graph_form")
         r = open_model(db, model).form(mechanism, replace=replace, numeric=numeric,

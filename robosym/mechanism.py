@@ -229,7 +229,8 @@ class Mechanism:
     """A serial chain, tree or closed chain ready for formation.
 
     ``parameters`` maps every symbolic parameter name used in any :class:`Lin` to its nominal
-    value.  ``source_format`` is 'yaml', 'json' or 'urdf'; ``source_text`` the document as read.
+    value.  ``source_format`` is 'yaml', 'json', 'urdf' or 'mjcf'; ``source_text`` the
+    document as read.
     ``mimics``: the joints that follow another (see :mod:`robosym.mimic`); the model is then
     in the independent coordinates, the joints that are no mimic in body order.
     """

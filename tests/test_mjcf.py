@@ -83,23 +83,27 @@ def test_zero_dof_corpus_models_are_refused_in_one_line() -> None:
 
 
 def _cmu_and_dog() -> list:  # type: ignore[type-arg]
-    return [pytest.param(p, id=p.stem) for p in (mc.CMU_HUMANOID, mc.DOG)
+    dog = pytest.mark.full_run("dog.xml: 20-24 s of CPU to form, over 30 s with the check")
+    return [pytest.param(p, id=p.stem, marks=marks)
+            for p, marks in ((mc.CMU_HUMANOID, ()), (mc.DOG, (dog,)))
             if p is not None and p.is_file()]
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("path", _cmu_and_dog())
 def test_large_model_forms_in_30_s_and_matches_mujoco(path: Path) -> None:
-    """humanoid_CMU.xml (62 dofs, 8.5 s here) and dog.xml (79 of its 85 dofs: the ball is left
-    out, 19 s here)."""
+    """humanoid_CMU.xml (62 dofs, about 9 s of CPU to load and form) and dog.xml (79 of its
+    85 dofs: the ball is left out; about 20-24 s).  CPU time is asserted, the machine may be
+    shared."""
     from robosym.newton_euler import form_graph
 
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     mech = load_mechanism(path)
     graph = form_graph(mech)
-    seconds = time.perf_counter() - t0
+    seconds = time.process_time() - t0
     assert seconds <= 30.0, seconds
     model = mc.compile_quietly(path)
+    assert mech.n_coordinates == model.nv - (6 if path.stem == "dog" else 0)
     mc.compare(mech, graph, model, mc.random_states(model, 2, seed=5))
 
 

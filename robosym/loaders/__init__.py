@@ -1,4 +1,5 @@
-"""Mechanism input: YAML / JSON documents, URDF and MJCF files → :class:`robosym.mechanism.Mechanism`.
+"""Mechanism input: YAML / JSON documents, URDF and MJCF files →
+:class:`robosym.mechanism.Mechanism`.
 
 ``load_mechanism(path)`` picks the format by extension (``.yaml``/``.yml``, ``.json``,
 ``.urdf``, ``.mjcf``; a ``.xml`` file by its root element: ``<mujoco>`` is MJCF, read by

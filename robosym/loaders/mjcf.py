@@ -199,7 +199,7 @@ def _check_root(text: str) -> None:
 # Reading the compiled model
 
 
-def quat_matrix(q: Sequence[float]) -> np.ndarray:
+def quat_matrix(q: Sequence[float] | np.ndarray) -> np.ndarray:
     """Rotation matrix of the quaternion (w, x, y, z) (MuJoCo's order), normalized first."""
     w, x, y, z = (float(v) for v in q)
     s = math.sqrt(w * w + x * x + y * y + z * z)
@@ -215,7 +215,8 @@ def quat_matrix(q: Sequence[float]) -> np.ndarray:
 
 def _axis_rotation(a: np.ndarray, t: float) -> np.ndarray:
     K = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
-    return np.eye(3) + math.sin(t) * K + (1.0 - math.cos(t)) * (K @ K)
+    R: np.ndarray = np.eye(3) + math.sin(t) * K + (1.0 - math.cos(t)) * (K @ K)
+    return R
 
 
 def _then(a: NumPose, b: NumPose) -> NumPose:
@@ -319,7 +320,7 @@ def _plan(model: Any) -> _Plan:
     free = [t for t in moving if t.free is not None]
     if len(free) > 1:
         raise InputError(
-            "several free joints (" + ", ".join(repr(joints[t.free]) for t in free  # type: ignore[index]
+            "several free joints (" + ", ".join(repr(joints[t.free]) for t in free
                                                  if t.free is not None)
             + "): one floating base is formed, a second free body is not supported")
     if free and len(moving) > 1:
@@ -500,8 +501,8 @@ def _notes(model: Any, plan: _Plan, drafts: list[_Draft], base_welded: list[str]
         springs = [repr(plan.names[1][j]) for j in kept_joints
                    if float(model.jnt_stiffness[j]) != 0.0]
         if springs:
-            warn.append(f"the joint springs (stiffness, springref) of {_count(len(springs), 'joint')}"
-                        f" are left out: {_summary(springs)}")
+            warn.append(f"the joint springs (stiffness, springref) of "
+                        f"{_count(len(springs), 'joint')} are left out: {_summary(springs)}")
     if plan.free is not None:
         d = int(model.jnt_dofadr[plan.free])
         data = [name for name, arr in (("armature", model.dof_armature),
@@ -602,11 +603,13 @@ class Coordinates:
     def mass_matrix(self, qpos: np.ndarray, H: np.ndarray) -> np.ndarray:
         """MuJoCo's mass matrix (rows and columns ``dofs``) from robosym's H: TᵀHT."""
         T = self.transform(qpos)
-        return T.T @ np.asarray(H) @ T
+        M: np.ndarray = T.T @ np.asarray(H) @ T
+        return M
 
     def force(self, qpos: np.ndarray, f: np.ndarray) -> np.ndarray:
         """A generalized force of robosym's in MuJoCo's coordinates: Tᵀf."""
-        return self.transform(qpos).T @ np.asarray(f)
+        out: np.ndarray = self.transform(qpos).T @ np.asarray(f)
+        return out
 
     def bias(self, qpos: np.ndarray, qvel: np.ndarray, H: np.ndarray, V: np.ndarray,
              G: np.ndarray) -> np.ndarray:
