@@ -273,6 +273,16 @@ def test_warnings_name_what_is_left_out(tmp_path: Path) -> None:
         assert what in left
 
 
+def test_a_mocap_body_carrying_a_tree_is_welded_to_the_world(tmp_path: Path) -> None:
+    text = """<mujoco><worldbody><body mocap="true" name="hand" pos="0 0.2 1" euler="0 0 1">
+      <body name="f" pos="0.1 0 0"><joint name="j"/><geom size=".1" pos=".1 0 0"/></body>
+      </body></worldbody></mujoco>"""
+    path = _write(tmp_path, text)
+    mech = load_mechanism(path)
+    assert any(w.startswith("mocap body 'hand' with moving bodies below") for w in mech.warnings)
+    _check(path, states=2)
+
+
 def test_disabled_gravity_damper_and_frictionloss() -> None:
     text = """<mujoco><option><flag gravity="disable" damper="disable"
       frictionloss="disable"/></option><worldbody><body><joint damping="2" frictionloss="1"/>
@@ -323,20 +333,29 @@ def test_model_form_and_evaluate_through_the_database(tmp_path: Path) -> None:
         assert m.info().n == 8
 
 
+PENDULUM = """<mujoco><worldbody><body name="upper"><joint name="shoulder" axis="0 1 0"/>
+  <geom type="capsule" fromto="0 0 0 0 0 -0.3" size="0.03"/>
+  <body name="lower" pos="0 0 -0.3"><joint name="elbow" axis="0 1 0" damping="0.1"/>
+  <geom type="capsule" fromto="0 0 0 0 0 -0.3" size="0.03"/></body></body></worldbody>
+</mujoco>"""
+
+
 def test_cli_form_run_and_run_many(tmp_path: Path) -> None:
-    a = _write(tmp_path, FREE_BASE, "free.xml")
+    a = _write(tmp_path, PENDULUM, "pendulum.xml")
     b = _write(tmp_path, FEATURES, "features.xml")
     db = tmp_path / "m.db"
     res = CliRunner().invoke(cli, ["form", str(b), "--db", str(db)])
     assert res.exit_code == 0, res.output
     assert "a1, a_joint2, a3, b1, s" in res.stdout
     res = CliRunner().invoke(cli, ["run", str(a), "--db", str(db), "--lang", "python",
-                                   "-o", str(tmp_path / "free.py"), "-q"])
+                                   "-o", str(tmp_path / "pendulum.py"), "-q"])
     assert res.exit_code == 0, res.output
-    assert "def free" in (tmp_path / "free.py").read_text()
-    res = CliRunner().invoke(cli, ["run-many", str(a), str(b), "--db",
+    assert "def pendulum" in (tmp_path / "pendulum.py").read_text()
+    c = _write(tmp_path, PENDULUM.replace("shoulder", "hip"), "leg.mjcf")
+    res = CliRunner().invoke(cli, ["run-many", str(a), str(c), "--db",
                                    str(tmp_path / "many.db"), "--workers", "1", "--json"])
     assert res.exit_code == 0, res.output
+    assert '"pendulum"' in res.stdout and '"leg"' in res.stdout
 
 
 def _refused(tmp_path: Path, text: str, word: str) -> str:

@@ -491,6 +491,12 @@ def _notes(model: Any, plan: _Plan, drafts: list[_Draft], base_welded: list[str]
         warn.append(f"free body {bodies_n[t.root]!r} (free joint {joints_n[t.free]!r}, nothing "
                     "moving below it, uncoupled from the rest in H, C, G) is left out: its six "
                     "coordinates are not in the model")
+    mocap = [repr(bodies_n[b]) for b in sorted(plan.kept)
+             if int(model.body_parentid[b]) == 0 and int(model.body_mocapid[b]) >= 0]
+    if mocap:
+        warn.append(f"{'mocap body' if len(mocap) == 1 else 'mocap bodies'} "
+                    f"{_summary(mocap)} with moving bodies below: welded to the world at the "
+                    "pose in the file (MuJoCo moves mocap bodies by mocap_pos, mocap_quat)")
     welded = [f"{w!r} into {d.name!r}" for d in drafts for w in d.welded]
     welded += [f"{w!r} into the base" for w in base_welded]
     if welded:
