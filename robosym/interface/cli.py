@@ -167,7 +167,7 @@ def upgrade(db: str) -> None:
 @reports_errors
 def form(mechanism: str, db: str, model: str | None, replace: bool, quiet: bool,
          **choices: Any) -> None:
-    """graph_form: form the Newton–Euler model of MECHANISM (YAML, JSON or URDF)."""
+    """graph_form: form the Newton–Euler model of MECHANISM (YAML, JSON, URDF or MJCF)."""
     with Progress(quiet) as out:
         out.set("graph_form")
         r = open_model(db, model).form(mechanism, replace=replace, **choices)
