@@ -1,4 +1,4 @@
-"""PUMA 560 form + reduce on SQLite beside PostgreSQL (issue 6), same run.
+"""PUMA 560 form + reduce on SQLite beside PostgreSQL same run.
 
     ROBOSYM_TEST_PG=$(bash .ci/postgres.sh) python benchmarks/bench_backends.py
 

@@ -1,5 +1,5 @@
 """Operation counts of the Coriolis matrix Cm alone after ``form --coriolis-matrix``
-(issue 13): ``graph_cost`` over the Cm elements (the printed headers' definition).
+: ``graph_cost`` over the Cm elements (the printed headers' definition).
 
     PYTHONPATH=$PWD python benchmarks/bench_cm_ops.py
 

@@ -3,6 +3,7 @@
     PYTHONPATH=$PWD python benchmarks/bench_corpus.py                  # every URDF, fixed base
     PYTHONPATH=$PWD python benchmarks/bench_corpus.py --floating       # the floating robots too
     PYTHONPATH=$PWD python benchmarks/bench_corpus.py --only solo --floating --timeout 120
+    PYTHONPATH=$PWD python benchmarks/bench_corpus.py --only ur5_robot,solo12 --floating
 
 Each robot runs in a fresh subprocess on a fresh SQLite database: ``Model.form`` (form s:
 load + graph_form + write), then ``Model.reduce`` (every step) and ``Model.print('c')``
@@ -68,7 +69,8 @@ def main() -> None:
     ap.add_argument("--max-ops", type=int, default=40000)
     ap.add_argument("--floating", action="store_true", help="add the floating-base rows")
     ap.add_argument("--floating-only", action="store_true")
-    ap.add_argument("--only", help="robots whose path contains this text")
+    ap.add_argument("--only", help="robots whose path contains this text (or one of these "
+                    "texts, comma-separated)")
     ap.add_argument("--one", help=argparse.SUPPRESS)
     ap.add_argument("--progress", help=argparse.SUPPRESS)
     a = ap.parse_args()
@@ -77,7 +79,7 @@ def main() -> None:
         return
     robots = sorted(str(p.relative_to(ROBOTS)) for p in ROBOTS.rglob("*.urdf"))
     if a.only:
-        robots = [r for r in robots if a.only in r]
+        robots = [r for r in robots if any(t in r for t in a.only.split(","))]
     cases = [] if a.floating_only else [(r, False) for r in robots]
     if a.floating or a.floating_only:
         cases += [(r, True) for r in robots if any(r.startswith(f) for f in FLOATING)]
@@ -102,7 +104,7 @@ def main() -> None:
         if not note and "run_s" not in data and "ops_form" in data:
             note = f"reduce skipped: over {a.max_ops} operations after form"
 
-        def cell(key: str, fmt: str) -> str:
+        def cell(key: str, fmt: str, data: dict = data) -> str:  # type: ignore[type-arg]
             return format(data[key], fmt) if key in data else "–"
 
         print(f"| {robot} | {'floating' if floating else 'fixed'} | {cell('dof', 'd')} | "

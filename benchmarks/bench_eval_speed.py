@@ -1,4 +1,4 @@
-"""Evaluation speed of the printed model against Pinocchio (issue 5), C/C++ and Python.
+"""Evaluation speed of the printed model against Pinocchio, C/C++ and Python.
 
     python benchmarks/bench_eval_speed.py [MECHANISM] [--states N] [--repeats R]
 

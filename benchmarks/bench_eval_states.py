@@ -1,5 +1,5 @@
 """`robosym eval --states` of many PUMA 560 states against a Pinocchio loop writing the same
-thing (issue 14, target 7: within 2x in time and in peak memory).
+thing: time and peak memory.
 
     python benchmarks/bench_eval_states.py [--states 100000] [--before REV] [--keep]
 
@@ -122,12 +122,12 @@ def main() -> None:
     loop.write_text(PIN_LOOP)
     rs = [sys.executable, "-m", "robosym", "eval", "--db", str(db), "--states", str(states)]
     cases = [
-        ("all (H, C, G, V, P, Cm)", "JSON", rs + ["--json", "-o", str(tmp / "r.json")],
+        ("all (H, C, G, V, P, Cm)", "JSON", [*rs, "--json", "-o", str(tmp / "r.json")],
          "all", "p.json"),
-        ("H, G", "JSON", rs + ["--quantity", "H,G", "--json", "-o", str(tmp / "rhg.json")],
+        ("H, G", "JSON", [*rs, "--quantity", "H,G", "--json", "-o", str(tmp / "rhg.json")],
          "HG", "phg.json"),
-        ("all (H, C, G, V, P, Cm)", ".npz", rs + ["-o", str(tmp / "r.npz")], "all", "p.npz"),
-        ("H, G", ".npz", rs + ["--quantity", "H,G", "-o", str(tmp / "rhg.npz")], "HG",
+        ("all (H, C, G, V, P, Cm)", ".npz", [*rs, "-o", str(tmp / "r.npz")], "all", "p.npz"),
+        ("H, G", ".npz", [*rs, "--quantity", "H,G", "-o", str(tmp / "rhg.npz")], "HG",
          "phg.npz"),
     ]
     rows = []

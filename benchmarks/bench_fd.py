@@ -1,5 +1,5 @@
 """Forward dynamics, Coriolis matrix and frame Jacobian as printed C against Pinocchio C++
-(issue 13), side by side in one program.
+side by side in one program.
 
     python benchmarks/bench_fd.py [MECHANISM ...] [--states N] [--repeats R]
 
@@ -154,7 +154,7 @@ def main(argv: list[str] | None = None) -> None:
       f"{args.states:,} random states (q uniform in [−π, π], q̇ standard normal, τ normal "
       f"with σ = 5, seed {args.seed}); one program, the six candidates interleaved in each of "
       f"{args.repeats} passes, ns per state = best pass / N; `{' '.join(CFLAGS)}` on both "
-      "sides.  Ratio = printed / Pinocchio (targets: FD ≤ 0.5, Cm and J ≤ 0.3).")
+      "sides.  Ratio = printed / Pinocchio.")
     w("")
     w("| robot (n) | printed FD | `aba` | ratio | printed Cm | `computeCoriolisMatrix` | ratio "
       "| printed J | `computeFrameJacobian` | ratio |")

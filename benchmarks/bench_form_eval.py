@@ -1,4 +1,4 @@
-"""Benchmark of graph_form and num_values (issue 3, section 4).
+"""Benchmark of graph_form and num_values.
 
     python benchmarks/bench_form_eval.py            # PUMA 560 and the 32-DOF Talos tree
     python benchmarks/bench_form_eval.py --puma-only --states 1000   # the quick check

@@ -1,6 +1,6 @@
 """Generation time of H, hG and the C tensor: robosym (form + reduce of H, C, G) against the
-SymPy baseline of docs/DESIGN.md §8 (recursive Newton–Euler, coefficients by differentiation, one
-`cse`), side by side in one run (issue 5).
+SymPy baseline (benchmarks/sympy_baseline.py: recursive Newton–Euler, coefficients by differentiation, one
+`cse`), side by side in one run.
 
     python benchmarks/bench_generation.py [MECHANISM ...]   # default: examples/puma560.yaml
 """

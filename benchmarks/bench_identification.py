@@ -1,4 +1,4 @@
-"""Identification figures (issue 12): the regressor Y and the base regressor Yb.
+"""Identification figures: the regressor Y and the base regressor Yb.
 
     PYTHONPATH=. python benchmarks/bench_identification.py [ROBOT ...]
 

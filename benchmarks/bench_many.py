@@ -1,4 +1,4 @@
-"""run-many throughput (issue 15): models per minute with 1 and 2 worker processes, on SQLite
+"""run-many throughput: models per minute with 1 and 2 worker processes, on SQLite
 and on PostgreSQL, same run, same models: a sweep of N numeric planar_2r variants.
 
     ROBOSYM_TEST_PG=$(bash .ci/postgres.sh) python benchmarks/bench_many.py [N]

@@ -1,4 +1,4 @@
-"""Benchmark of the reduction pipeline against the SymPy baseline (docs/DESIGN.md sections 5, 8).
+"""Benchmark of the reduction pipeline against the SymPy baseline (docs/DESIGN.md section 5).
 
     python benchmarks/bench_reduce.py > /tmp/bench_reduce.md
     python benchmarks/bench_reduce.py puma560.yaml      # only some of examples/
@@ -9,8 +9,8 @@ H + C + hG and P in the recursive graph after form and in the graph after reduce
 baseline (benchmarks/sympy_baseline.py) measured in the same run, each of its two variants
 in a child process limited to 180 s (*expanded*: every NE quantity expanded, coefficients
 split by monomial, one cse; *recursive*: unexpanded NE, coefficients by differentiation, one
-cse, close to docs/DESIGN.md section 8's 2,777); the ratios of generation times (SymPy NE +
-extraction + cse of H + hG + C over robosym form + reduce); and the PUMA 560 targets table.
+cse, close to the published 2,777 operations); the ratios of generation times (SymPy NE +
+extraction + cse of H + hG + C over robosym form + reduce); and the PUMA 560 against the published figures.
 Prints Markdown.
 """
 
@@ -120,7 +120,7 @@ def main(argv: list[str] | None = None) -> None:
         p(f"| {m} | {g('hG')} | {g('H')} | {g('hG pyth')} | {g('H pyth')} | {g('H+C+hG')} | "
           f"{g('H+Cqq+hG')} | {g('P')} | {gen} |")
     p("")
-    p("Recursive variant (closer to docs/DESIGN.md §8): the unexpanded recursive NE τ, coefficients "
+    p("Recursive variant (closer to the published 2,777 operations): the unexpanded recursive NE τ, coefficients "
       "by differentiation (H_ij = ∂τ_i/∂q̈_j, hG_i = τ_i at q̇ = q̈ = 0, "
       "C_ijk = ½ ∂²τ_i/∂q̇_j∂q̇_k), then ONE `sympy.cse` over all of H, hG, C; no C²=1−S².")
     p("")
@@ -166,9 +166,9 @@ def main(argv: list[str] | None = None) -> None:
     c = puma["reduced"]
     t_red = puma["reduce_s"]
     ok = lambda b: "met" if b else "missed"  # noqa: E731
-    p("### PUMA 560 targets (docs/DESIGN.md §8)")
+    p("### PUMA 560 against the published figures")
     p("")
-    p("| target | robosym | result |")
+    p("| published figure | robosym | result |")
     p("|---|---|---|")
     p(f"| hG ≤ 35 mul / 13 add | {c['hG'].mul} mul / {c['hG'].add} add | "
       f"{ok(c['hG'].mul <= 35 and c['hG'].add <= 13)} |")

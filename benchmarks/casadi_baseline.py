@@ -1,4 +1,4 @@
-"""CasADi baseline (issue 14): textbook RNEA and CRBA in ``casadi.SX`` beside robosym's
+"""CasADi baseline: textbook RNEA and CRBA in ``casadi.SX`` beside robosym's
 printed C and Pinocchio C++, operation counts and ns per call, side by side in one run.
 
     python benchmarks/casadi_baseline.py [MECHANISM ...] [--states N] [--repeats R] [--rounds K]
@@ -600,7 +600,7 @@ def main(argv: list[str] | None = None) -> None:
     argstr = " ".join(sys.argv[1:] if argv is None else argv)
     o: list[str] = []
     w = o.append
-    w("### CasADi baseline: operation counts and ns per call (issue 14)")
+    w("### CasADi baseline: operation counts and ns per call")
     w("")
     w(f"Run {datetime.datetime.now().isoformat(timespec='seconds')} on {platform.node()} "
       f"({os.cpu_count()} CPUs, {platform.machine()}), Python {platform.python_version()}, "
@@ -624,7 +624,7 @@ def main(argv: list[str] | None = None) -> None:
               f"{p[pk]:.1f} ({pin_what}) | {ops[ck]['total'] / ops[rk]['total']:.2f} | "
               f"{c['ns_' + ck] / c['ns_' + rk]:.2f} |")
     w("")
-    w("H, G and the velocity terms (issue 14 target 5): Pinocchio's `crba` + "
+    w("H, G and the velocity terms: Pinocchio's `crba` + "
       "`nonLinearEffects` gives H and C(q, q̇)q̇ + G; the generated codes give the same from "
       "their H, G function plus their P function (P(q, q̇, q̈) − H q̈ = q̇ᵀCq̇ + G; P does the "
       "q̈ terms as well, so the sum over-states what H + V + G costs).  Same run, same states:")

@@ -1,4 +1,4 @@
-"""The SymPy baseline of docs/DESIGN.md section 8, measured on this machine.
+"""The SymPy baseline: the symbolic Newton–Euler model by SymPy, for comparison with robosym.
 
     python benchmarks/sympy_baseline.py examples/puma560.yaml      # one mechanism, plain text
 
@@ -18,7 +18,7 @@ From the same :class:`robosym.core.mechanism.Mechanism` objects robosym forms (m
 Variants: H + hG + C (tensor), H + hG + C q̇q̇ (Coriolis vector Σ_{j<=k} c_ijk q̇_j q̇_k),
 P = τ alone (the recursive, unexpanded Newton–Euler + cse), hG alone, H alone.
 
-The *recursive* variant (closer to docs/DESIGN.md section 8's 2,777 ops): the recursive,
+The *recursive* variant (closer to the published PUMA 560 figure, 2,777 ops): the recursive,
 unexpanded Newton–Euler τ, the coefficients taken by differentiation without expanding
 (H_ij = ∂τ_i/∂q̈_j at q̇ = 0, hG_i = τ_i at q̇ = q̈ = 0, C_ijk = ½ ∂²τ_i/∂q̇_j∂q̇_k at q̈ = 0),
 then ONE ``sympy.cse`` over all of H, hG and C.  Neither variant applies C² = 1 − S² to C.

@@ -1,18 +1,20 @@
-"""Issue 14, early stop: per quantity, the cost of its expressions after exp_form and after
-trigonometric_ident against its recursive (formed) form, and its cost at the end of `run`
-(form + the whole reduce + its P round), with the early stop switched off (``--no-stop``,
-the default: the end figures are those the gate would see) or on (``--stop``).
+"""The evidence for the early stop after trigonometric_ident (cost_gate.STOP_FACTORS): per
+quantity, the cost of its expressions after exp_form and after trigonometric_ident against
+its recursive (formed) form, and its cost at the end of `run` (form + the whole reduce +
+its P round), with the early stop switched off (the default: the end figures are those the
+gate would see) or on (``--stop``).
 
-    PYTHONPATH=$PWD python benchmarks/issue14_quantities.py OUT.jsonl CASE ...
-    # CASE: r:N random serial (random_mechanism(1, N), as bench_issue14.py), t:N random
-    # tree, a name of bench_issue14.ROBOTS (panda: fingers fixed) or a path
+    PYTHONPATH=$PWD python benchmarks/bench_quantity_costs.py OUT.jsonl CASE ...
+    # CASE as benchmarks/bench_run_time.py: r:N random serial (random_mechanism(1, N)), t:N
+    # random tree, a name of bench_run_time.ROBOTS (panda: fingers fixed) or a path
 
-One line of JSON per case (appended to OUT.jsonl): for each round (the whole model, then P)
-{quantity: {"rec", "exp", "trig", "end", "kept"}} with "exp"/"trig" the summed operation
-count of the quantity's main expressions (robosym.core.opcount.expression_cost, the opaque graph
-part left out, as cost_gate.cannot_pay counts them) and "rec" its recursive count.  The
-expression costs are recorded by wrapping the pure passes the steps call; nothing stored
-changes.
+Prints a Markdown row per case and quantity (the round in which the quantity was expanded:
+the whole model, or the second round over P), and appends one line of JSON per case to
+OUT.jsonl: for each round {"exp", "trig", "rec"}: {quantity: count}, with "exp"/"trig" the
+summed operation count of the quantity's main expressions (robosym.core.opcount.
+expression_cost, the opaque graph part left out, as cost_gate.trig_costs counts them) and
+"rec" its recursive count.  The expression costs are recorded by wrapping the pure passes
+the steps call; nothing stored changes.
 """
 from __future__ import annotations
 
@@ -29,7 +31,7 @@ from robosym.core.opcount import expression_cost, graph_cost
 from robosym.passes import cost_gate, trigonometric_ident
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_issue14 import case_mechanism
+from bench_run_time import case_mechanism
 
 STOP = "--stop" in sys.argv
 args = [a for a in sys.argv[1:] if not a.startswith("--")]
@@ -54,9 +56,9 @@ orig_costs = cost_gate.trig_costs
 orig_factor = cost_gate.stop_factor
 
 
-def apply_trig(a, g):
+def apply_trig(a, g, **kw):  # type: ignore[no-untyped-def]
     t0 = time.process_time()
-    r = orig_trig(a, g)
+    r = orig_trig(a, g, **kw)
     rounds.append({"exp": per_quantity(g, a), "trig": per_quantity(g, r[0]),
                    "trig_cpu": time.process_time() - t0})
     return r
@@ -73,7 +75,11 @@ cost_gate.trig_costs = trig_costs
 if not STOP:
     cost_gate.stop_factor = lambda q: float("inf")
     cost_gate.SECOND_ROUND_SKIP_RATIO = float("inf")
+    cost_gate.STALL_GAIN = 0.0  # the stall in trig's sum-angle rounds off too
 
+print("| case | CPU s | q | recursive | after exp_form (× rec) | after trig (× rec) "
+      "| end of run (formed) | kept |")
+print("|---|---:|---|---:|---:|---:|---:|---|")
 for case in cases:
     rounds.clear()
     with tempfile.TemporaryDirectory() as d:
@@ -96,4 +102,12 @@ for case in cases:
            "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
     with out_path.open("a") as f:
         f.write(json.dumps(row) + "\n")
-    print(case, row["cpu"], formed, end, flush=True)
+    for q in formed:
+        seen = [r for r in rounds if q in r.get("exp", {}) and r.get("rec", {}).get(q)]
+        if not seen:
+            continue
+        r = seen[-1]
+        rec, x, t = r["rec"][q], r["exp"][q], r["trig"].get(q, 0)
+        kept = "**reduced, pays**" if end[q] < formed[q] else "recursive"
+        print(f"| {Path(case).name} | {row['cpu']} | {q} | {rec:,} | {x:,} ({x / rec:.1f}) | "
+              f"{t:,} ({t / rec:.1f}) | {end[q]:,} ({formed[q]:,}) | {kept} |", flush=True)

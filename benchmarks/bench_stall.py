@@ -1,12 +1,12 @@
-"""Issue 14, the stall in trigonometric_ident's sum-angle rounds (cost_gate.StallWatch):
+"""The evidence for the stall in trigonometric_ident's sum-angle rounds (cost_gate.StallWatch):
 per case and per round, each quantity's main-expression count against its recursive form
 and what the best next sum-angle step offers it (the sum over its expressions of the
 largest saving one candidate offers each, as a share of its count), with the stall
 switched off (STALL_GAIN = 0, so every round is seen), and whether the quantity then ended
 below its formed count at the end of `run`.
 
-    PYTHONPATH=$PWD python benchmarks/issue14_stall.py OUT.jsonl CASE ...
-    # CASE as benchmarks/issue14_quantities.py: r:N, t:N, a name of bench_issue14.ROBOTS
+    PYTHONPATH=$PWD python benchmarks/bench_stall.py OUT.jsonl CASE ...
+    # CASE as benchmarks/bench_run_time.py: r:N, t:N, a name of bench_run_time.ROBOTS
     # (panda: fingers fixed) or a path
 
 One line of JSON per case (appended to OUT.jsonl) and a Markdown row per quantity on
@@ -24,7 +24,7 @@ from robosym.core.opcount import graph_cost
 from robosym.passes import cost_gate
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_issue14 import case_mechanism
+from bench_run_time import case_mechanism
 
 out_path, cases = Path(sys.argv[1]), sys.argv[2:]
 cost_gate.STALL_GAIN = 0.0  # see every round

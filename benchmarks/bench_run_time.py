@@ -1,9 +1,12 @@
-"""Issue 14: CPU time, peak memory and operation counts of `robosym run` (form + reduce +
-print C) on random serial robots with general axes and on real arms.
+"""CPU time, peak memory and operation counts of `robosym run` (form + reduce + print C) on
+random serial robots with general axes and on real arms.
 
-    python benchmarks/bench_issue14.py sweep [--n 3,4,...,12] [--cap 900] [--png FILE]
-    python benchmarks/bench_issue14.py robots [NAME ...]     # ur5 z1 kinova arm7 panda ...
-    python benchmarks/bench_issue14.py panda-urdf DST.urdf    # the Panda with fingers fixed
+    python benchmarks/bench_run_time.py sweep [--n 3,4,...,12] [--cap 900] [--png FILE]
+    python benchmarks/bench_run_time.py robots [CASE ...]   # ur5 z1 kinova arm7 panda ...
+    python benchmarks/bench_run_time.py panda-urdf DST.urdf  # the Panda with fingers fixed
+
+A CASE of ``robots`` is a name of ROBOTS, a path, or r:N / t:N (a random serial robot /
+tree, ``random_mechanism(1, N)``).
 
 Each case runs in a fresh subprocess (CPU time = its user + system time from
 ``resource.getrusage(RUSAGE_SELF)``, peak memory = its ``ru_maxrss``) doing what ``robosym
@@ -14,8 +17,8 @@ docs/DESIGN.md §5 counts of each quantity's reachable subgraph (``graph_cost`` 
 quantity's elements as roots) and of the whole model.  ``sweep`` fits log(CPU s) against
 log n by least squares and writes the picture; both print Markdown.
 
-The generic recursive Newton–Euler count the issue compares P with is 130n − 68
-multiplications + 101n − 56 additions.
+The generic recursive Newton–Euler count P is compared with is 130n − 68 multiplications +
+101n − 56 additions.
 """
 
 from __future__ import annotations
@@ -53,7 +56,7 @@ from robosym.core.opcount import graph_cost
 db, spec = sys.argv[1], json.loads(sys.argv[2])
 if "n" in spec:
     from robosym.samples import random_mechanism
-    mech = random_mechanism(1, spec["n"], tree=False)
+    mech = random_mechanism(1, spec["n"], tree=spec.get("tree", False))
 else:
     mech = spec["path"]
 t0 = time.perf_counter()
@@ -79,7 +82,7 @@ print(json.dumps({"n": f.joints and len(f.joints), "cpu": ru.ru_utime + ru.ru_st
 
 def fixed_fingers(src: Path, dst: Path) -> Path:
     """The URDF with its finger joints (names containing 'finger') made fixed: the 7-DOF
-    Panda arm of the issue (Pinocchio and CasADi's script have no mimic coupling)."""
+    Panda arm (Pinocchio and CasADi's script have no mimic coupling)."""
     import xml.etree.ElementTree as ET  # a trusted benchmark input
 
     tree = ET.parse(src)
@@ -131,8 +134,8 @@ def generic(n: int) -> int:
 
 def header(cmd: str) -> list[str]:
     return [f"Run {datetime.datetime.now().isoformat(timespec='seconds')} on "
-            f"{platform.node()} ({os.cpu_count()} CPUs shared with other jobs, "
-            f"{platform.machine()}), Python {platform.python_version()}.  Command: `{cmd}`.", ""]
+            f"{platform.node()} ({os.cpu_count()} CPUs, {platform.machine()}), Python "
+            f"{platform.python_version()}.  Command: `{cmd}`.", ""]
 
 
 def sweep(args: argparse.Namespace) -> None:
@@ -158,7 +161,7 @@ def sweep(args: argparse.Namespace) -> None:
             k2, _ = np.polyfit([a for a, _ in k6], [b for _, b in k6], 1)
             fit += f"; over n ≥ 6 only: {k2:.2f}"
         fit += "."
-    out = header("python benchmarks/bench_issue14.py sweep " + " ".join(sys.argv[2:]))
+    out = header("python benchmarks/bench_run_time.py sweep " + " ".join(sys.argv[2:]))
     out += ["| n | CPU s | wall s | peak MB | ops formed | ops after run | P ops | generic RNEA "
             "130n−68 + 101n−56 | P / generic | H ops | H,G ops | slowest pass (s) |",
             "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
@@ -183,7 +186,7 @@ def sweep(args: argparse.Namespace) -> None:
         a1.loglog(n_ok, [r["cpu"] for _, r in ok], "o-", label="robosym run (CPU s)")
         if len(ok) >= 2:
             c0 = ok[0][1]["cpu"] / ok[0][0] ** 2.5
-            a1.loglog(n_ok, [c0 * n ** 2.5 for n in n_ok], "k:", label="∝ n^2.5 (target)")
+            a1.loglog(n_ok, [c0 * n ** 2.5 for n in n_ok], "k:", label="∝ n^2.5")
         a1.set_xlabel("joints n")
         a1.set_ylabel("CPU seconds")
         a1.set_title("run time, random serial, general axes")
@@ -207,13 +210,14 @@ def robots(args: argparse.Namespace) -> None:
     with tempfile.TemporaryDirectory() as d:
         for name in names:
             log(f"  {name} ...")
-            path = ROBOTS[name]
-            if name == "panda":
-                path = fixed_fingers(path, Path(d) / "panda_arm.urdf")
-            r = child({"path": str(path)}, Path(d), args.cap)
+            if name.startswith(("r:", "t:")):
+                spec = {"n": int(name[2:]), "tree": name.startswith("t:")}
+            else:
+                spec = {"path": str(case_mechanism(name, Path(d)))}
+            r = child(spec, Path(d), args.cap)
             rows.append((name, r))
             log(f"    {json.dumps(r)}")
-    out = header("python benchmarks/bench_issue14.py robots " + " ".join(sys.argv[2:]))
+    out = header("python benchmarks/bench_run_time.py robots " + " ".join(sys.argv[2:]))
     out += ["| robot | n | CPU s | wall s | peak MB | ops formed | ops after run | P | H | H,G "
             "| C | slowest pass (s) |", "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
     for name, r in rows:
