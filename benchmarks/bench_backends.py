@@ -1,15 +1,16 @@
 """PUMA 560 form + reduce on SQLite beside PostgreSQL same run.
 
-    ROBOSYM_TEST_PG=$(bash .ci/postgres.sh) python benchmarks/bench_backends.py
+    ROBOSYM_TEST_PG=$(bash .ci/postgres.sh) python benchmarks/bench_backends.py [RUNS]
 
 ROBOSYM_TEST_PG is the URL of a maintenance database on the server; a scratch database is
-created and dropped.  Prints a Markdown table (best of three runs each).
+created and dropped.  Prints a Markdown table (best of RUNS runs each, default 3).
 """
 
 from __future__ import annotations
 
 import os
 import platform
+import sys
 import tempfile
 import time
 import uuid
@@ -35,9 +36,10 @@ def once(db: str) -> tuple[float, float, int]:
 
 def main() -> None:
     pg = os.environ.get("ROBOSYM_TEST_PG")
+    runs = int(sys.argv[1]) if len(sys.argv) > 1 else 3
     rows = []
     tmp = Path(tempfile.mkdtemp())
-    best = min((once(str(tmp / f"puma{i}.db")) for i in range(3)), key=lambda r: r[0] + r[1])
+    best = min((once(str(tmp / f"puma{i}.db")) for i in range(runs)), key=lambda r: r[0] + r[1])
     rows.append(("SQLite (file, WAL)", best))
     if pg:
         admin = sa.create_engine(pg, isolation_level="AUTOCOMMIT")
@@ -46,7 +48,7 @@ def main() -> None:
             c.exec_driver_sql(f'CREATE DATABASE "{name}"')
         url = sa.engine.make_url(pg).set(database=name).render_as_string(hide_password=False)
         try:
-            best = min((once(url) for _ in range(3)), key=lambda r: r[0] + r[1])
+            best = min((once(url) for _ in range(runs)), key=lambda r: r[0] + r[1])
             rows.append(("PostgreSQL (localhost)", best))
         finally:
             with admin.connect() as c:
