@@ -55,7 +55,7 @@ class Section:
     steps: list[Step]
 
 
-ARMS_QUICK = ["ur5", "puma560", "z1", "arm7"]
+ARMS_QUICK = ["ur5", "puma560", "z1", "arm7", "xarm7", "talos_reduced"]
 ARMS = ["ur5", "puma560", "z1", "kinova", "arm7", "panda", "talos_left_arm", "xarm7"]
 GATE_QUICK = ["examples/scara.yaml", "examples/puma560.yaml", "examples/stanford_arm.yaml",
               "r:4", "ur5", "z1", "arm7"]
@@ -96,7 +96,7 @@ SECTIONS: dict[str, Section] = {
                                   "stanford_arm.yaml", "torso_two_arms.yaml"], [],
               note="(arm7.urdf is in the full run: its SymPy baseline takes over 180 s.)"),
          Step("bench_generation.py", []),
-         Step("bench_run_time.py", ["robots", *ARMS_QUICK, "--cap", "300"],
+         Step("bench_run_time.py", ["robots", *ARMS_QUICK, "--cap", "400"],
               ["robots", *ARMS, "talos_reduced", "--cap", "900"]),
          Step("bench_run_time.py", ["sweep", "--n", "3,4,5,6,7,8", "--cap", "300"],
               ["sweep", "--cap", "900"],

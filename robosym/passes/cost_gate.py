@@ -41,8 +41,8 @@ EXPANDED, RECURSIVE = "expanded", "recursive"
 # recursive form is not reduced further (over_factor of trig_costs: the divide and
 # extraction steps never shrank a kept quantity's expressions by its factor, and the gate
 # keeps the recursive form of any quantity that does not come out cheaper).  Evidence:
-# BENCHMARKS.md, "Issue 14", subsections "Per-quantity costs after exp_form and trig" and
-# "Final figures" (benchmarks/issue14_quantities.py, 17 cases, early stop off).  On the final
+# BENCHMARKS.md, "The early stops of the reduction: their evidence"
+# (benchmarks/bench_quantity_costs.py, 17 cases in its full run, early stop off).  On the final
 # formation (customised frames, grouped inertia) the largest trig / recursive ratio of a
 # quantity the gate then kept reduced is C 8.9 (z1: 4,118 -> 3,318), H 1.5 (Stanford), G 2.1
 # (z1), P 0.75 (scara): margins 1.24 on C (11 / 8.9), 2.3 on H, G, P (5 / 2.15).  Random
@@ -253,8 +253,8 @@ class StallWatch:
     of :func:`trig_costs`) would drop them (``stalled`` records {quantity: (count,
     recursive count, best-step saving)}).
 
-    A heuristic, like the stop factors.  Evidence (BENCHMARKS.md, "Issue 14: the stall in
-    trig's sum-angle rounds", ``benchmarks/issue14_stall.py``, 17 cases): the quantities over
+    A heuristic, like the stop factors.  Evidence (BENCHMARKS.md, "The early stops of the reduction:
+    their evidence", ``benchmarks/bench_stall.py``, 17 cases in its full run): the quantities over
     their factor that went on to pay (z1's C, ur5's C, z1's G) were offered 19.1-41.7 % in
     each round while over it; those that did not (kinova, panda, talos_left_arm, xarm7: C,
     G, H) at most 10.0 %."""
