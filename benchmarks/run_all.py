@@ -237,8 +237,8 @@ def header(quick: bool) -> str:
 # Benchmarks
 
 What robosym's figures are on one machine, and how to measure them again.  Every table
-below was produced by one command, `python benchmarks/run_all.py --quick` (about 15
-minutes; `--section NAME` for one section, without `--quick` the full sizes, hours), from
+below was produced by one command, `python benchmarks/run_all.py --quick` (a quarter
+to half an hour on two shared cores; `--section NAME` for one section, without `--quick` the full sizes, hours), from
 the repository root after `pip install -e '.[bench]'`; the PostgreSQL rows need
 `export ROBOSYM_TEST_PG=$(bash .ci/postgres.sh)`.
 
