@@ -2,7 +2,7 @@
 
     PYTHONPATH=$PWD python benchmarks/bench_mjcf.py                      # the whole corpus
     PYTHONPATH=$PWD python benchmarks/bench_mjcf.py --only dm_control/walker --timeout 600
-    PYTHONPATH=$PWD python benchmarks/bench_mjcf.py --max-ops 60000 -o benchmarks/mjcf_table.md
+    PYTHONPATH=$PWD python benchmarks/bench_mjcf.py --max-ops 60000 -o /tmp/mjcf_table.md
 
 The corpus is tests/mjcf_corpus.py's (every ``*.xml`` of gymnasium's ``envs/mujoco/assets``
 and dm_control's ``suite`` that MuJoCo compiles; dm_control's ``humanoid_CMU.xml`` and
