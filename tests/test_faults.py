@@ -1,4 +1,4 @@
-"""Faults around the database (issue 6): SIGKILL at random moments of every step and a rerun,
+"""Faults around the database: SIGKILL at random moments of every step and a rerun,
 Ctrl-C, a full disk, a read-only database, a second writer, and damaged / foreign / newer
 database files.
 

@@ -1,4 +1,4 @@
-"""Forward dynamics FD (issue 13): q̈ = H⁻¹(τ − q̇ᵀCq̇ − hG) against Pinocchio's aba, formed,
+"""Forward dynamics FD: q̈ = H⁻¹(τ − q̇ᵀCq̇ − hG) against Pinocchio's aba, formed,
 reduced, evaluated and printed (Python, C); the sparse LTDL solve against a dense solve."""
 
 from __future__ import annotations

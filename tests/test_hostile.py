@@ -1,4 +1,4 @@
-"""Hostile input (issue 6): every mechanism file either loads or is refused with one
+"""Hostile input: every mechanism file either loads or is refused with one
 robosym.errors.InputError line — through the CLI exit 2, no traceback, no database written.
 
 The corpus is tests/hostile/ (billion laughs, external entities, DTDs, YAML python tags, alias

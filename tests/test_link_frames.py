@@ -1,7 +1,7 @@
 """Khalil's customised frames (robosym.formation.link_frames) and joint rotations as products of turns
 (robosym.formation.joint_rotation): the customised mechanism is the same mechanism for Pinocchio, the
 turns are the rotation matrices, and the recursive P costs less than the generic recursive
-Newton–Euler count on random general-axis arms (issue 14, target 2)."""
+Newton–Euler count on random general-axis arms."""
 
 from __future__ import annotations
 

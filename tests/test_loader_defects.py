@@ -1,4 +1,4 @@
-"""Loader defects of issue 9 (items 9.10, 9.16, 9.17, 9.18) and issue 11 item 2.
+"""Loader defects found in use, each at the level where a user meets it.
 
 Bad input is one clear line (an InputError), every message counts links, joints and closures
 from 1, and every warning is collected in ``Mechanism.warnings`` (nothing is printed).
@@ -333,7 +333,7 @@ def test_tiago_no_hand_loads_and_matches_pinocchio(capsys: pytest.CaptureFixture
     mech = load_mechanism(TIAGO)
     out = capsys.readouterr()
     assert out.out == "" and out.err == ""  # 9.16: warnings are collected, never printed
-    # issue 12: <dynamics damping=1.0 friction=1.0> is the joint friction, no warning
+    # <dynamics damping=1.0 friction=1.0> is the joint friction, no warning
     assert not any("dynamics" in w for w in mech.warnings)
     assert any(b.viscous.const == 1.0 and b.coulomb.const == 1.0 for b in mech.bodies)
     reference = pin.buildModelFromUrdf(str(TIAGO))

@@ -1,4 +1,4 @@
-"""Many models in one database (issue 15): names and selection, destroy of one, list,
+"""Many models in one database: names and selection, destroy of one, list,
 migration 0006 of a one-model database, per-model writer locks on PostgreSQL, and
 ``run-many`` with worker processes (a killed worker, a rerun), on SQLite and PostgreSQL.
 Results are checked against Pinocchio."""

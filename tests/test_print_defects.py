@@ -1,4 +1,4 @@
-"""Issue 9 (printing and eval defects) and issue 10 item 7: each defect at the level where the
+"""Printing and eval defects, and printing in memory: each defect at the level where the
 user meets it (the CLI), plus printing and evaluating a graph formed in memory, no database."""
 
 from __future__ import annotations
@@ -294,7 +294,7 @@ def test_print_single_elements(p2r: str, tmp_path: Path) -> None:
         assert code == 2 and len(out.strip().splitlines()) == 1, (bad, out)
 
 
-# -- issue 10 item 7: in memory, no database ----------------------------------------------
+# -- in memory, no database -------------------------------------------------------------
 
 
 def _no_database(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -328,7 +328,7 @@ class Model:
                 and not chosen.get("elements"):
             # The whole model was reduced in one round, where P (and Cm) stay combinations
             # of the other quantities or keep their recursive form.  A second round over
-            # them alone reduces them as `reduce --quantity P` would (issue 14 target 6);
+            # them alone reduces them as `reduce --quantity P` would;
             # its cost gate never raises the count.
             present = self.quantities()
             rest = [q for q in present if not qty.spec(q).expand

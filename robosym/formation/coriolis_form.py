@@ -1,4 +1,4 @@
-"""The Coriolis matrix Cm(q, q̇) by a recursion over the composite inertias (issue 13).
+"""The Coriolis matrix Cm(q, q̇) by a recursion over the composite inertias.
 
 Pure module.  :func:`form_Cm` forms Cmᵢⱼ = Σₖ Cᵢⱼₖ q̇ₖ (C the Christoffel symbols of the
 first kind of H, so Cm q̇ = q̇ᵀCq̇ and Ḣ − 2Cm is skew-symmetric) by the algorithm of
