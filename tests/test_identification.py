@@ -470,7 +470,7 @@ def test_single_elements_of_F_and_Y_print_and_Yb_is_refused_in_one_line() -> Non
     graph, header = form_graph(mech, identification=True), PrintHeader.from_mechanism(mech)
     text = print_graph(graph, header, "text", ["Y[1,6]", "F[2]"])
     assert "Y[1,6] = qdd1" in text and "F[2] = " in text  # ∂P1/∂ZZ1 = q̈1
-    with pytest.raises(InputError, match="bad element name 'Yb"):
+    with pytest.raises(InputError, match=r"has no Yb \(robosym base forms it"):
         print_graph(graph, header, "text", ["Yb[1,2]"])
 
 

@@ -171,6 +171,26 @@ ORDER: tuple[str, ...] = ("H", "C", "G", "B", "V", "P", "Cm", "F", "FD", "FDsigm
 FD_FAMILY: tuple[str, ...] = ("FD", "FDsigma", "dFD_dq", "dFD_dqd", "dFD_dtau")
 
 
+def how_to_form(name: str) -> str:
+    """What forms a quantity a model lacks, in a few words for a message ("form it with
+    --coriolis-matrix"; Yb: "robosym base forms it"; B: "it has no closure")."""
+    from robosym.core.options import FormOptions
+
+    kind = kind_of(name)
+    if kind == "Yb":
+        return "robosym base forms it, from a model formed with --identification"
+    if kind in ("B", "gamma", "FDsigma"):
+        return "it has no closure"
+    option = SPECS[kind].option if kind in SPECS else ""
+    flags = {f.name: f.metadata["flag"] for f in FormOptions.__dataclass_fields__.values()}
+    if option in flags:
+        extra = " --forward-dynamics" if kind.startswith("dFD") else ""
+        return f"form it with {flags[option]}{extra}"
+    if kind == "F":
+        return "its joints have no friction"
+    return "formed before it existed"
+
+
 def kind_of(name: str) -> str:
     """'T:link3' -> 'T'; 'H' -> 'H'."""
     return name.split(":", 1)[0] if ":" in name else name

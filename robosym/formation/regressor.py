@@ -30,7 +30,8 @@ from __future__ import annotations
 from robosym.core.graph import PARAMETER, Element
 from robosym.core.mechanism import Mechanism
 from robosym.errors import InputError
-from robosym.formation.graph_builder import GraphBuilder, Poly, is_atom
+from robosym.formation.derivatives import differentiate
+from robosym.formation.graph_builder import GraphBuilder
 
 INERTIAL_PARAMETERS: tuple[str, ...] = ("XX", "XY", "XZ", "YY", "YZ", "ZZ",
                                          "MX", "MY", "MZ", "M")
@@ -54,18 +55,6 @@ def check_identifiable(mech: Mechanism) -> None:
                          "--mimic independent")
 
 
-def _mul_atoms(factors: list[Poly]) -> Poly:
-    out: Poly = {(): 1.0}
-    for f in factors:
-        nxt: Poly = {}
-        for m1, k1 in out.items():
-            for m2, k2 in f.items():
-                mono = tuple(sorted(m1 + m2))
-                nxt[mono] = nxt.get(mono, 0.0) + k1 * k2
-        out = {m: k for m, k in nxt.items() if k != 0.0}
-    return out
-
-
 def form_Y(b: GraphBuilder, mech: Mechanism, elements: list[Element]) -> None:
     """Append the elements Y[i, c] = ∂Pᵢ/∂π_c (structural zeros not stored)."""
     by_name = {v.name: c for c, v in b.variables.items() if v.type == PARAMETER}
@@ -74,33 +63,11 @@ def form_Y(b: GraphBuilder, mech: Mechanism, elements: list[Element]) -> None:
     if missing:
         raise RuntimeError(f"identification parameters not formed: {missing[:3]}")
     col = {by_name[x]: c for c, x in enumerate(names)}
-    # Derivatives D[x] = {column: atom}, for every variable that depends on π.
-    D: dict[int, dict[int, Poly]] = {code: {c: {(): 1.0}} for code, c in col.items()}
-    for code in sorted(b.expr):
-        expr = b.expr[code]
-        acc: dict[int, Poly] = {}
-        for mono, k in expr.items():
-            dep = [j for j, f in enumerate(mono) if f in D]
-            for j in dep:
-                rest: list[Poly] = [{(f,): 1.0} for l, f in enumerate(mono) if l != j]
-                for c, d in D[mono[j]].items():
-                    term = _mul_atoms([*rest, d])
-                    tgt = acc.setdefault(c, {})
-                    for m, v in term.items():
-                        s = tgt.get(m, 0.0) + k * v
-                        if s == 0.0:
-                            tgt.pop(m, None)
-                        else:
-                            tgt[m] = s
-        if not acc:
-            continue
-        out: dict[int, Poly] = {}
-        vname = b.variables[code].name
-        for c, p in acc.items():
-            if p:
-                out[c] = p if is_atom(p) else b.node(p, f"d{vname}_{names[c]}")
-        if out:
-            D[code] = out
+    # Derivatives D[x] = {column: atom}, for every variable P depends on through π
+    # (robosym.formation.derivatives: the one forward-mode differentiation of the graph).
+    P_codes = [e.code for e in elements if e.quantity == "P"]
+    D = differentiate(b, {code: {c: {(): 1.0}} for code, c in col.items()}, P_codes,
+                      dict(enumerate(names)))
     for e in [e for e in elements if e.quantity == "P"]:
         for c, p in sorted(D.get(e.code, {}).items()):
             label = f"Y{e.i + 1}_{c + 1}"

@@ -225,7 +225,7 @@ class Printer:
                                      + ", ".join(comment_safe(q, 40) for q in have)
                                      + " or an element such as H[1,2]") from None
             if Q not in have:
-                why = "it has no closure" if Q == "B" else "formed before it existed"
+                why = qty.how_to_form(Q)
                 raise InputError(f"the model of {comment_safe(self.info.name)} has no "
                                  f"{comment_safe(Q)} ({why})")
             if "[" in text:
