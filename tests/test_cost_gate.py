@@ -329,9 +329,11 @@ def test_stall_watch_drops_a_quantity_over_its_factor_that_no_next_step_can_help
 @pytest.mark.skipif(not (ROBOTS / "kinova_description/robots/kinova.urdf").exists(),
                     reason="example-robot-data not installed")
 def test_kinova_stalls_in_the_sum_angle_rounds_and_still_equals_pinocchio(tmp_path) -> None:
-    """On the Kinova arm C, G and H are over their stop factors after Pythagoras and no sum
-    angle offers them 14 %: trig drops them in its first round and says so; the reduced model
-    still equals Pinocchio (crba, rnea) and costs what it was formed with."""
+    """On the Kinova arm H's development is over its budget before expansion (30 x its
+    recursive form, factor 25: exp_form does not expand it and says so); C and G are over
+    their stop factors after Pythagoras and no sum angle offers them 14 %: trig drops them
+    in its first round and says so; the reduced model still equals Pinocchio (crba, rnea)
+    and costs what it was formed with."""
     import numpy as np
     import pinocchio as pin
 
@@ -346,9 +348,12 @@ def test_kinova_stalls_in_the_sum_angle_rounds_and_still_equals_pinocchio(tmp_pa
         formed = graph_cost(m.graph()).total
         res = m.reduce()
         note = next(r.note for r in res if r.method == "trigonometric_ident")
-        for q in ("C", "G", "H"):
+        for q in ("C", "G"):
             assert f"{q} (" in note.split("cannot pay: ")[1], note
-        assert note.count("the next sum angle saves at most") == 3, note
+        assert note.count("the next sum angle saves at most") == 2, note
+        exp = next(r for r in res if r.method == "exp_form")
+        assert [q for q, _ in exp.skipped] == ["H"], exp.note
+        assert "not expanded, cannot pay: H (" in exp.note and "> 25 x" in exp.note
         assert graph_cost(m.graph()).total <= formed
         model = pin.buildModelFromUrdf(path)
         mech = load_mechanism(path)

@@ -12,6 +12,7 @@ from sqlalchemy import delete, func, insert, select
 from sqlalchemy.orm import Session
 
 from robosym.app.step_context import (
+    EXPAND_SKIP_KEY,
     SHADOW_KEY,
     StepOutcome,
     load_checkpoint,
@@ -28,6 +29,7 @@ from robosym.db import schema as t
 from robosym.db import store
 from robosym.db.edits import GraphEdit, apply_edit
 from robosym.db.expression_cache import in_stored_order
+from robosym.passes.cost_gate import MAX_SHRINK, NOT_EXPANDED
 
 
 class ExpandInBatches:
@@ -58,13 +60,26 @@ class ExpandInBatches:
         others = roots - p_codes
         expand_roots = sorted(others if others else roots)
         cp = load_checkpoint(s, info.graph_id, self.KEY)
+        expander = None
         if cp is None:
             eid = store.insert_id(s, insert(t.AnalyticExpressions).values(
                 graph_id=info.graph_id, phase=ph.NO_EXPRESSIONS))
             cp = {"expressions_id": int(eid), "done": 0,
                   "budget": int(options.get("budget") or DEFAULT_BUDGET),
                   "before": before.as_dict(), "rows_before": rows_before}
+            # The budget before expansion: the quantities that cannot pay are decided here,
+            # in memory, before any row is written (kept in the checkpoint, so a resumed
+            # run takes the same batches).
+            from robosym.passes.exp_form import Expander
+
+            expander = Expander(g, cp["budget"])
+            cp["sum_angles"] = _sum_angles(s, info)
+            cp["skipped"] = over_expand_budget(g, expander, expand_roots, cp["sum_angles"])
             save_checkpoint(s, info.graph_id, self.KEY, cp)
+        skipped = cp.get("skipped") or {}
+        if skipped:
+            keep = {e.code for e in g.elements if e.quantity not in skipped}
+            expand_roots = [r for r in expand_roots if r in keep]
         batches = [expand_roots[i:i + self.BATCH_ROOTS]
                    for i in range(0, len(expand_roots), self.BATCH_ROOTS)]
         # Started from the first batch, the run holds every batch it writes in memory too
@@ -85,8 +100,11 @@ class ExpandInBatches:
             }
             top = int(s.execute(select(func.max(av.c.code)).where(
                 av.c.expressions_id == eid)).scalar() or 0)
-        return {"g": g, "roots": expand_roots, "batches": batches, "cp": cp, "built": built,
-                "top": top, "existing": existing}
+        ctx = {"g": g, "roots": expand_roots, "batches": batches, "cp": cp, "built": built,
+               "top": top, "existing": existing}
+        if expander is not None:
+            ctx["expander"] = expander  # its memo holds what the budget developed
+        return ctx
 
     def remaining(self, ctx: dict[str, Any]) -> range:
         return range(ctx["cp"]["done"], len(ctx["batches"]))
@@ -144,7 +162,61 @@ class ExpandInBatches:
                      if v.kind != MAIN and v.graph_code is not None
                      and by[v.graph_code].type == COMPUTED)
         terms = sum(len(e) for e in a.expressions.values())
-        return StepOutcome(
-            f"{len(a.expressions)} expressions, {terms} addends, {opaque} opaque elementary "
-            f"variables (budget {cp['budget']}), {len(ctx['batches'])} batches",
-            model_cost(g, a), stored=a)
+        skipped = cp.get("skipped") or {}
+        save_checkpoint(s, info.graph_id, EXPAND_SKIP_KEY, skipped)
+        note = (f"{len(a.expressions)} expressions, {terms} addends, {opaque} opaque elementary "
+                f"variables (budget {cp['budget']}), {len(ctx['batches'])} batches")
+        why = {q: skipped_reason(q, x, r, f, cp.get("sum_angles", True))
+               for q, (x, r, f) in sorted(skipped.items())}
+        if why:
+            note += f"; {NOT_EXPANDED}: " + ", ".join(f"{q} ({w})" for q, w in why.items())
+        return StepOutcome(note, model_cost(g, a), stored=a,
+                           skipped=tuple((q, f"not expanded: {w}") for q, w in why.items()))
+
+
+def skipped_reason(q: str, x: int, r: int, factor: float, sum_angles: bool) -> str:
+    """Why quantity ``q`` was not expanded, for the pass log and run's table."""
+    return (f"its development reached {x} > {factor:g} x {r}, its recursive form, before "
+            f"trig; " + ("a sum angle can form" if sum_angles else "no sum angle can form")
+            + f", and trig has shrunk {q} at most {MAX_SHRINK[sum_angles][q]:g} x")
+
+
+def over_expand_budget(g: CalculatingGraph, expander: Any, roots: list[int],
+                       sum_angles: bool) -> dict[str, list[float]]:
+    """{quantity: [its development's count (stopped past the limit), its recursive count,
+    its factor]} of the quantities among ``roots`` whose main expressions would cost more
+    than :func:`robosym.passes.cost_gate.expand_factor` times their recursive form
+    (developed in ``expander``'s memo, nothing written)."""
+    from robosym.core.opcount import graph_cost
+    from robosym.passes.cost_gate import expand_factor
+
+    wanted = set(roots)
+    by_q: dict[str, list[int]] = {}
+    for e in g.elements:
+        if e.code in wanted:
+            by_q.setdefault(e.quantity, []).append(e.code)
+    out: dict[str, list[float]] = {}
+    for q in sorted(by_q, key=lambda q: len(by_q[q])):  # the small ones first
+        factor = expand_factor(q, sum_angles)
+        if factor is None:
+            continue
+        rec = graph_cost(g, by_q[q]).total
+        limit = factor * rec
+        x = expander.development_cost(sorted(set(by_q[q])), limit)
+        if x > limit:
+            out[q] = [x, rec, factor]
+    return out
+
+
+def _sum_angles(s: Session, info: ModelInfo) -> bool:
+    """Whether the model's mechanism has a pair of revolute joints where a sum angle can form
+    (:func:`robosym.passes.cost_gate.sum_angle_pairs`); True when it cannot be told."""
+    from robosym.errors import RobosymError
+    from robosym.loaders import load_mechanism_text
+    from robosym.passes.cost_gate import sum_angle_pairs
+
+    try:
+        mech = load_mechanism_text(*store.stored_source(s, info))
+    except RobosymError:
+        return True
+    return bool(sum_angle_pairs(mech))

@@ -38,6 +38,7 @@ class StepResult:
     seconds: float
     note: str
     cannot_pay: tuple[str, ...] = ()  # quantities a further round cannot pay for (extract)
+    skipped: tuple[tuple[str, str], ...] = ()  # (quantity, the steps skipped for it and why)
 
 
 @dataclass

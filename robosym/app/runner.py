@@ -79,7 +79,7 @@ def run_step(open_session: OpenSession, model: str | None, command: str,
     if entry is not None:
         cache.put(entry)  # committed: the next step need not read them back
     return StepResult(command, st.method, frm, to, before, after, seconds, outcome.note,
-                      outcome.cannot_pay)
+                      outcome.cannot_pay, outcome.skipped)
 
 
 def check(s: Session, model: str | None, st: steps.Step, expect: tuple[int, int] | None

@@ -49,6 +49,8 @@ class StepOutcome:
     graph: CalculatingGraph | None = None
     stored: AnalyticExpressions | None = None  # the expressions as stored (for the cache)
     cannot_pay: tuple[str, ...] = ()
+    # (quantity, what was skipped for it and why), for run's table
+    skipped: tuple[tuple[str, str], ...] = ()
 
     def apply(self, s: Session, info: ModelInfo) -> OpCount:
         """Write the edit and return the operation count of the state it leaves."""
@@ -70,6 +72,9 @@ class StepOutcome:
 SHADOW_KEY = "recursive_forms"
 # trigonometric_ident's whole-round ratio (cost_gate.whole_ratio), read by extraction.
 TRIG_RATIO_KEY = "trig_ratio"
+# exp_form's budget before expansion: {quantity: [development count, recursive count, factor]}
+# of the quantities it did not expand, read by trig (cost_gate.whole_ratio).
+EXPAND_SKIP_KEY = "expand_skipped"
 
 
 def marked_roots(s: Session, graph_id: int) -> set[int]:

@@ -26,6 +26,7 @@ from sqlalchemy.orm import Session
 
 from robosym.app.expand_batches import ExpandInBatches
 from robosym.app.step_context import (
+    EXPAND_SKIP_KEY,
     SHADOW_KEY,
     TRIG_RATIO_KEY,
     StepContext,
@@ -174,18 +175,26 @@ def trig(c: StepContext) -> StepOutcome:
     note = f"{before} -> {after} addends, {len(new_vars)} sum-angle variables"
     costs = trig_costs(g, a2, shadows)
     costs.update({q: (x, r) for q, (x, r, _) in watch.stalled.items()})
+    hopeless = over_factor(costs)
+    # A quantity exp_form did not expand counts in the whole ratio with the least its
+    # expressions could have cost after trig (its development over the largest shrink
+    # measured: at least its stop factor times its recursive form).
+    not_expanded = load_checkpoint(c.session, c.info.graph_id, EXPAND_SKIP_KEY) or {}
+    for q, (x, r, f) in not_expanded.items():
+        costs.setdefault(q, (int(x * stop_factor(q) / f), int(r)))
     # For extract: whether the second round of a whole-model reduce can pay (Model.reduce).
     save_checkpoint(c.session, c.info.graph_id, TRIG_RATIO_KEY, whole_ratio(costs))
-    hopeless = over_factor(costs)
+    skipped: list[tuple[str, str]] = []
     if hopeless:
         a2 = without(a2, g, set(hopeless))
+        why = {q: f"{x} > {stop_factor(q):g} x {r}"
+               + (f", the next sum angle saves at most {watch.stalled[q][2]}"
+                  if q in watch.stalled else "") for q, (x, r) in sorted(hopeless.items())}
         note += "; kept recursive, cannot pay: " + ", ".join(
-            f"{q} ({x} > {stop_factor(q):g} x {r}"
-            + (f", the next sum angle saves at most {watch.stalled[q][2]}"
-               if q in watch.stalled else "") + ")"
-            for q, (x, r) in sorted(hopeless.items()))
+            f"{q} ({w})" for q, w in why.items())
+        skipped = [(q, f"dropped in trig, kept recursive: {w}") for q, w in why.items()]
     edit = GraphEdit(new_variables=list(new_vars), rewritten=by, expressions=a2)
-    return StepOutcome(note, edit=edit, graph=g)
+    return StepOutcome(note, edit=edit, graph=g, skipped=tuple(skipped))
 
 
 def dedupe(c: StepContext) -> StepOutcome:
@@ -265,7 +274,8 @@ def extract(c: StepContext) -> StepOutcome:
     edit = GraphEdit(graph=final, forms=changed, destroy_expressions=True)
     return StepOutcome("kept " + ", ".join(
         f"{q}: {changed.get(q, forms.get(q, 'recursive'))}" for q in sorted(choice)) + skip,
-        graph_cost(final), edit, cannot_pay=("P",) if skip else ())
+        graph_cost(final), edit, cannot_pay=("P",) if skip else (),
+        skipped=(("P", "second round skipped: " + skip[2:].split(": ", 1)[1]),) if skip else ())
 
 
 # -- the registry --------------------------------------------------------------------------

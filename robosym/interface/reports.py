@@ -70,6 +70,26 @@ def reduce_table(results: list[StepResult], first_label: str, quantities: list[s
         out.echo(f"{r.method:40} {a.mul:7d} {a.add:7d} {a.fn:4d} {a.total:7d}")
 
 
+# What a quantity skips after each kind of skip (the steps that did not run for it).
+_SKIPS = (("not expanded", "exp_form, trig, dedupe, divide and extract"),
+          ("dropped in trig", "dedupe, divide and extract"),
+          ("second round", "its second round"))
+
+
+def skipped_lines(results: list[StepResult], out: Progress) -> None:
+    """Per quantity, the steps skipped because they could not pay, and why (from the steps'
+    ``skipped``; the pass log holds the same in its notes)."""
+    lines = []
+    for r in results:
+        for q, why in r.skipped:
+            steps = next((s for key, s in _SKIPS if why.startswith(key)), r.method)
+            lines.append(f"  {q}: {steps} skipped ({why})")
+    if lines:
+        out.echo("skipped, cannot pay (the quantity keeps its recursive form):")
+        for line in lines:
+            out.echo(line)
+
+
 def quantity_line(st: Status) -> str:
     """Each quantity's operation count alone, one line (a shared variable counts in each)."""
     counts = ", ".join(f"{q} {c['total']}" for q, c in st.operations_by_quantity.items())
@@ -189,6 +209,7 @@ def print_run(r: RunResult, lang: str, out: Progress) -> None:
                  f"'{r.resumed_from}')")
     if r.steps:
         reduce_table(r.steps, "graph_form" if r.form else "(resumed)", r.quantities, out)
+        skipped_lines(r.steps, out)
     elif r.resumed_from:
         out.echo("the model was already reduced; nothing to do but print it")
 

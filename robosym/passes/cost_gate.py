@@ -23,6 +23,8 @@ from __future__ import annotations
 from collections import defaultdict
 from collections.abc import Mapping, Sequence
 
+import numpy as np
+
 from robosym.core.analytic import MAIN, AnalyticExpressions
 from robosym.core.graph import (
     COMPUTED,
@@ -32,6 +34,7 @@ from robosym.core.graph import (
     Variable,
     reachable_order,
 )
+from robosym.core.mechanism import Mechanism
 from robosym.core.opcount import expression_cost, graph_cost
 from robosym.passes.extraction_of_monomes import graph_levels
 
@@ -65,6 +68,63 @@ SECOND_ROUND_SKIPPED = "a second round over P cannot pay, reduce skips it"
 # StallWatch: the share of its cost the best next sum-angle step must offer a quantity over
 # its stop factor for the search to go on with it (evidence in StallWatch's docstring).
 STALL_GAIN = 0.14
+
+
+# The budget before expansion (exp_form, Expander.over_budget_quantities): a quantity whose
+# developed main expressions (before trig) cost more than its factor times its recursive form
+# is not expanded at all and keeps its recursive form, since trig has never been seen to
+# shrink a quantity's expressions enough to bring it under its stop factor.  The factor is
+# stop_factor x the largest shrink exp_form -> trig measured x a margin of 1.2, per class
+# of mechanism: with a pair of revolute joints whose axes are parallel (only prismatic
+# joints between: a sum angle can form, sum_angle_pairs) the sum angles shrink C up to
+# 10.7x (z1), H 4.15x (ur5), G 6.04x (z1), P 7.05x (ur5); without one, trig is (almost) only
+# Pythagoras and shrank C at most 4.35x (arm7), H 1.56x (r:5), G 1.51x (xarm7), P 3.03x
+# (r:4).  Evidence: BENCHMARKS.md, "per-quantity costs after exp_form and trig on the final
+# formation" (17 cases) and "the budget before expansion"
+# (benchmarks/bench_expansion_budget.py).  A quantity not listed is always expanded.
+EXPAND_MARGIN = 1.2
+MAX_SHRINK: dict[bool, dict[str, float]] = {
+    True: {"C": 10.7, "H": 4.15, "G": 6.04, "P": 7.05},    # a sum angle can form
+    False: {"C": 4.35, "H": 1.56, "G": 1.51, "P": 3.03},   # no parallel revolute pair
+}
+NOT_EXPANDED = "not expanded, cannot pay"
+
+
+def expand_factor(quantity: str, sum_angles: bool) -> float | None:
+    """The budget factor before expansion of ``quantity`` (None: no budget): its
+    :func:`stop_factor` x the largest shrink of trig measured on its class x the margin."""
+    shrink = MAX_SHRINK[sum_angles].get(quantity)
+    if shrink is None:
+        return None
+    return round(stop_factor(quantity) * shrink * EXPAND_MARGIN)
+
+
+def sum_angle_pairs(mech: Mechanism, tol: float = 1e-9) -> list[tuple[int, int]]:
+    """Pairs (i, j) of revolute joints (1-based, i an ancestor of j) with parallel axes and
+    only prismatic joints between them: where trig's sum angles (S_ij = S_i C_j + C_i S_j)
+    can form.  A prismatic joint does not turn the axes, so parallel at q = 0 is parallel
+    everywhere."""
+    out: list[tuple[int, int]] = []
+    bodies = mech.bodies
+    for j, b in enumerate(bodies):
+        if b.joint_kind != "revolute":
+            continue
+        a = np.asarray(b.axis, dtype=float)
+        p = b.parent
+        r = np.asarray(b.origin_rotation, dtype=float)
+        while p >= 0:
+            pb = bodies[p]
+            a_p = r @ a  # j's axis in p's frame
+            if pb.joint_kind == "revolute":
+                cos = float(np.dot(a_p, np.asarray(pb.axis, dtype=float)))
+                cos /= float(np.linalg.norm(a_p) * np.linalg.norm(pb.axis)) or 1.0
+                if abs(abs(cos) - 1.0) <= tol:
+                    out.append((p + 1, j + 1))
+                break
+            a = a_p
+            r = np.asarray(pb.origin_rotation, dtype=float)
+            p = pb.parent
+    return out
 
 
 def stop_factor(quantity: str) -> float:

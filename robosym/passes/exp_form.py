@@ -29,7 +29,7 @@ turned into the ``(code, degree)`` pairs of :mod:`robosym.core.analytic` at the 
 
 from __future__ import annotations
 
-from collections.abc import Hashable, Mapping
+from collections.abc import Collection, Hashable, Mapping
 from typing import Any, TypeVar
 
 from robosym.core.analytic import (
@@ -39,7 +39,13 @@ from robosym.core.analytic import (
     AnalyticVariable,
     Expression,
 )
-from robosym.core.graph import COMPUTED, CONSTANT, CalculatingGraph, topological_order
+from robosym.core.graph import (
+    COMPUTED,
+    CONSTANT,
+    CalculatingGraph,
+    Variable,
+    topological_order,
+)
 from robosym.core.quantities import element_name
 
 CANCEL_TOLERANCE = 1e-12
@@ -144,6 +150,16 @@ def _scaled(p: FlatPoly, k: float) -> FlatPoly:
     return out
 
 
+def flat_cost(p: Mapping[Flat, float]) -> int:
+    """The operation count (mul + add, :func:`robosym.core.opcount.expression_cost`) of the
+    expression :func:`to_expression` makes of ``p``."""
+    mul = 0
+    for mono, k in p.items():
+        if mono:
+            mul += len(mono) - 1 + (1 if abs(k) != 1.0 else 0)
+    return mul + max(len(p) - 1, 0)
+
+
 def to_expression(p: Mapping[Flat, float]) -> Expression:
     """Repeated-code monomials -> sorted (code, degree) pairs."""
     out: Expression = {}
@@ -232,6 +248,55 @@ class Expander:
                 raise BudgetExceeded
         return _finish(sums, scale)
 
+    def _ensure(self, code: int, v: Variable | None) -> None:
+        """The development of ``code`` in the memo (computed from its factors' ones, which
+        must be there: topological order); a computed variable over the budget is opaque."""
+        memo = self.memo
+        if code in memo:
+            return
+        if v is None or v.type != COMPUTED:
+            memo[code] = self._leaf(code)
+            return
+        try:
+            memo[code] = self._develop(code)
+        except BudgetExceeded:
+            self.over_budget.add(code)
+            memo[code] = {(code,): 1.0}
+
+    def _root_poly(self, r: int) -> FlatPoly:
+        """The main expression of root ``r`` over graph codes: its development, or, beyond the
+        budget, its own definition over opaque computed factors."""
+        if r not in self.over_budget:
+            return self.memo[r]
+        by_code = self.by_code
+        acc = Accumulator()
+        for k, factors in self.defs.get(r, ()):
+            term: FlatPoly = {(): float(k)}
+            for f in factors:
+                fv = by_code.get(f)
+                fp: FlatPoly = {(f,): 1.0} if fv is not None and fv.type == COMPUTED \
+                    else self._leaf(f)
+                term = _mul(term, fp, None)
+            for m, c in term.items():
+                acc.add(m, c)
+        return acc.result()
+
+    def development_cost(self, roots: Collection[int], limit: float | None = None) -> int:
+        """The summed operation count (:func:`flat_cost`) of the main expressions
+        :meth:`expand` would write for ``roots``, computed in memory (the developments stay
+        in the memo for the batches) and nothing written; with ``limit``, the sum stops as
+        soon as it exceeds it (the roots in increasing code, as the batches take them)."""
+        by_code = self.by_code
+        wanted = set(roots)
+        total = 0
+        for code in topological_order(self.deps, sorted(wanted)):
+            self._ensure(code, by_code.get(code))
+            if code in wanted:
+                total += flat_cost(self._root_poly(code))
+                if limit is not None and total > limit:
+                    break
+        return total
+
     def expand(self, roots: set[int], first: int = 1,
                known: Mapping[int, int] | None = None) -> AnalyticExpressions:
         """Fully developed analytic expressions of the graph variables ``roots`` (see
@@ -239,7 +304,7 @@ class Expander:
         code: analytic code} of elementary variables that exist already (earlier batches):
         their codes are used and they are not returned; the new ones take the codes after
         the main variables, in the order they are met."""
-        by_code, memo = self.by_code, self.memo
+        by_code = self.by_code
         known = known or {}
         result = AnalyticExpressions()
         sorted_roots = sorted(roots)
@@ -250,40 +315,22 @@ class Expander:
 
         for code in topological_order(self.deps, sorted_roots):
             v = by_code.get(code)
+            self._ensure(code, v)
             if v is None or v.type != COMPUTED:
-                if code not in memo:
-                    memo[code] = self._leaf(code)
                 if v is None or v.type != CONSTANT:
                     met[code] = None
-                continue
-            if code not in memo:
-                try:
-                    memo[code] = self._develop(code)
-                except BudgetExceeded:
-                    self.over_budget.add(code)
-                    memo[code] = {(code,): 1.0}
-            if code in self.over_budget:
+            elif code in self.over_budget:
                 met[code] = None
 
         polys: list[FlatPoly] = []
         for r in sorted_roots:
-            p = memo[r]
             if r in self.over_budget:
-                # Root beyond the budget: its own definition over opaque computed factors.
-                acc = Accumulator()
-                for k, factors in self.defs.get(r, ()):
-                    term: FlatPoly = {(): float(k)}
+                for _, factors in self.defs.get(r, ()):
                     for f in factors:
                         fv = by_code.get(f)
-                        fp: FlatPoly = {(f,): 1.0} if fv is not None and fv.type == COMPUTED \
-                            else self._leaf(f)
                         if fv is not None and fv.type == COMPUTED:
                             met.setdefault(f, None)
-                        term = _mul(term, fp, None)
-                    for m, c in term.items():
-                        acc.add(m, c)
-                p = acc.result()
-            polys.append(p)
+            polys.append(self._root_poly(r))
         # Codes for the elementary variables the expressions use (not an over-budget root's
         # own one), in the order met.
         used = {c for p in polys for m in p for c in m}

@@ -1,0 +1,100 @@
+"""The budget before expansion (docs/DESIGN.md §6, exp_form): a quantity whose development
+would cost more than cost_gate.expand_factor times its recursive form is not expanded, keeps
+its recursive form, and the pass log and run's table say so."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from robosym.core.opcount import expression_cost, graph_cost
+from robosym.loaders import load_mechanism
+from robosym.passes import cost_gate
+from robosym.passes.exp_form import Expander, expand
+
+ARM7 = "examples/arm7.urdf"
+
+
+def test_sum_angle_pairs_are_parallel_revolute_joints_with_only_prismatic_between() -> None:
+    assert cost_gate.sum_angle_pairs(load_mechanism("examples/puma560.yaml")) == [(2, 3)]
+    assert cost_gate.sum_angle_pairs(load_mechanism("examples/scara.yaml")) == [(1, 2), (2, 4)]
+    assert cost_gate.sum_angle_pairs(load_mechanism(ARM7)) == []
+    assert cost_gate.sum_angle_pairs(load_mechanism("examples/stanford_arm.yaml")) == []
+
+
+def test_expand_factor_is_stop_factor_times_shrink_times_margin() -> None:
+    for sum_angles in (True, False):
+        for q, shrink in cost_gate.MAX_SHRINK[sum_angles].items():
+            f = cost_gate.expand_factor(q, sum_angles)
+            assert f == round(cost_gate.stop_factor(q) * shrink * cost_gate.EXPAND_MARGIN)
+            assert f is not None and f > cost_gate.stop_factor(q)
+    assert cost_gate.expand_factor("F", True) is None
+    assert cost_gate.expand_factor("C", False) < cost_gate.expand_factor("C", True)
+
+
+def test_development_cost_is_the_cost_of_what_expand_writes_and_stops_past_the_limit() -> None:
+    from robosym.formation.newton_euler import form_graph
+    from robosym.passes.redundant_operations import reduce_graph
+
+    g = reduce_graph(form_graph(load_mechanism("examples/puma560.yaml")))
+    roots = sorted({e.code for e in g.elements if e.quantity == "H"})
+    a = expand(g, set(roots))
+    want = sum(expression_cost(e).total for e in a.expressions.values())
+    ex = Expander(g)
+    assert ex.development_cost(roots) == want
+    stopped = ex.development_cost(roots, limit=want / 2)
+    assert want / 2 < stopped <= want
+    # the memo the budget filled gives the same expansion
+    assert ex.expand(set(roots)).expressions == a.expressions
+
+
+def test_a_quantity_not_expanded_still_equals_pinocchio_and_the_log_says_why(tmp_path) -> None:
+    """arm7.urdf has no parallel revolute axes: its C and H developments pass their budget
+    (57 and 9 x their recursive forms) and are not expanded; exp_form's pass-log note and
+    the run's skipped list name them with the ratio; the model costs what it was formed
+    with and equals Pinocchio's crba and rnea (H, G, P, and q̇ᵀCq̇)."""
+    pin = pytest.importorskip("pinocchio")
+    from robosym import Model
+
+    with Model(str(tmp_path / "a.db")) as m:
+        m.form(ARM7)
+        formed = graph_cost(m.graph()).total
+        res = m.reduce()
+        exp = next(r for r in res if r.method == "exp_form")
+        assert cost_gate.NOT_EXPANDED in exp.note
+        skipped = dict(exp.skipped)
+        assert set(skipped) == {"C", "H"}, exp.note
+        assert "> 57 x" in skipped["C"] and "no sum angle can form" in skipped["C"]
+        assert "> 9 x" in skipped["H"]
+        log = m.status().pass_log
+        assert any(cost_gate.NOT_EXPANDED + ": C (" in r["note"] for r in log)
+        assert graph_cost(m.graph()).total <= formed
+        rng = np.random.default_rng(5)
+        q, qd, qdd = (rng.uniform(-1, 1, 7) for _ in range(3))
+        out = m.evaluate(q, qd, qdd)
+    model = pin.buildModelFromUrdf(str(Path(ARM7).resolve()))
+    data = model.createData()
+    z = np.zeros(7)
+    H = pin.crba(model, data, q)
+    H = np.triu(H) + np.triu(H, 1).T
+    G = pin.rnea(model, model.createData(), q, z, z)
+    V = pin.rnea(model, model.createData(), q, qd, z) - G
+    P = pin.rnea(model, model.createData(), q, qd, qdd)
+    assert np.allclose(out["H"], H, atol=1e-9)
+    assert np.allclose(out["G"], G, atol=1e-9)
+    assert np.allclose(out["V"], V, atol=1e-9)
+    assert np.allclose(out["P"], P, atol=1e-9)
+
+
+def test_run_table_lists_what_was_skipped(tmp_path) -> None:
+    from click.testing import CliRunner
+
+    from robosym.interface.cli import cli
+
+    r = CliRunner().invoke(cli, ["run", ARM7, "--db", str(tmp_path / "r.db"),
+                                 "-o", str(tmp_path / "a.c")])
+    assert r.exit_code == 0, r.output
+    assert "skipped, cannot pay" in r.output
+    assert "C: exp_form, trig, dedupe, divide and extract skipped (not expanded:" in r.output
