@@ -98,3 +98,19 @@ def test_run_table_lists_what_was_skipped(tmp_path) -> None:
     assert r.exit_code == 0, r.output
     assert "skipped, cannot pay" in r.output
     assert "C: exp_form, trig, dedupe, divide and extract skipped (not expanded:" in r.output
+
+
+def test_form_stores_the_sum_angle_pairs_of_a_mechanism_built_in_memory(tmp_path) -> None:
+    """A random mechanism has no document to read back: Model.form stores its pairs, so the
+    budget takes its class (no parallel revolute pair) rather than the cautious one."""
+    from robosym import Model
+    from robosym.app.expand_batches import _sum_angles
+    from robosym.db import store
+    from robosym.samples import random_mechanism
+
+    with Model(str(tmp_path / "r.db")) as m:
+        m.form(random_mechanism(1, 4, tree=False))
+        with m.session() as s:
+            info = store.require_model(s, m.selected)
+            assert info.options["sum_angle_pairs"] == []
+            assert _sum_angles(s, info) is False

@@ -210,11 +210,15 @@ def over_expand_budget(g: CalculatingGraph, expander: Any, roots: list[int],
 
 def _sum_angles(s: Session, info: ModelInfo) -> bool:
     """Whether the model's mechanism has a pair of revolute joints where a sum angle can form
-    (:func:`robosym.passes.cost_gate.sum_angle_pairs`); True when it cannot be told."""
+    (:func:`robosym.passes.cost_gate.sum_angle_pairs`, stored by Model.form, else of the
+    stored document); True when it cannot be told."""
     from robosym.errors import RobosymError
     from robosym.loaders import load_mechanism_text
     from robosym.passes.cost_gate import sum_angle_pairs
 
+    pairs = info.options.get("sum_angle_pairs")
+    if pairs is not None:
+        return bool(pairs)
     try:
         mech = load_mechanism_text(*store.stored_source(s, info))
     except RobosymError:

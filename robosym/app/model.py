@@ -215,6 +215,10 @@ class Model:
             started = store.now()
             stored = FormOptions.of(opts, floating=mech.floating).stored()
             stored["source_path"] = mechanism if isinstance(mechanism, str) else None
+            # for exp_form's budget (a mechanism built in memory stores no document to read)
+            from robosym.passes.cost_gate import sum_angle_pairs
+
+            stored["sum_angle_pairs"] = [list(p) for p in sum_angle_pairs(mech)]
             gid = store.save_model(s, mech, graph, ph.STARTING_GRAPH, stored, name=name)
             cost = graph_cost(graph)
             rows = store.count_rows(s, gid)
