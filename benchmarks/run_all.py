@@ -202,21 +202,14 @@ TRIED_AND_DROPPED = """\
 - **An early stop on exp_form's figures.**  The ratio after exp_form does not separate what
   pays: ur5's C pays from 51× its recursive form, arm7's does not from 73×.  The stop is
   taken after trig.
-- **A stop within trig (largest expressions first).**  To reach 11× its recursive form,
-  arm7's C needs 74 % of its cost after trig: it would save at most a quarter of C's
-  Pythagoras.  The stall in the sum-angle rounds was kept instead.
-- **A lower stop factor for C (8.5).**  It would stop random serial n = 5..8 (C at 8.8–10.8×)
-  but leave a margin of only 1.2 over z1's C, which pays at 7.2×.
-- **The second round over P after a costly first round.**  P's ratio after trig in its own
-  round was at least 0.73 times the first round's whole ratio, and only a P of 0.5× ever
-  paid; above a whole ratio of 3 the round is skipped (arm7: 5.6 s CPU for nothing).
-- **Cm as Σₖ Cᵢⱼₖ q̇ₖ over the reduced C tensor.**  Cheaper on DH-like arms (PUMA 810
-  against 1,002 operations) but 7,828 against 1,793 on arm7 (0.76–0.98× Pinocchio); Cm is
-  formed by its own recursion.  The recursion is costlier on random general-axis trees
-  (3,550 against 2,900 after form, 8 joints).
+- **A stop within trig (largest expressions first).**  arm7's C needs 74 % of its cost after
+  trig to reach 11×; the stall in the sum-angle rounds was kept instead.
+- **Cm as Σₖ Cᵢⱼₖ q̇ₖ over the reduced C.**  PUMA 810 against 1,002, but arm7 7,828 against
+  1,793: Cm has its own recursion.
 - **A 6×6-congruence CRBA in the CasADi baseline.**  566 operations for the PUMA's H, G
-  against 357 with composite inertias as (mass, first moment, rotational inertia); the
-  baseline uses the leaner form, so the comparison is against CasADi's best.
+  against 357 with (mass, first moment, inertia) composites: the baseline uses the latter.
+- **The second round over P after a costly first round.**  Only a P of 0.5× its recursive
+  form ever paid; above a whole ratio of 3 the round is skipped (arm7: 5.6 s for nothing).
 """
 
 
