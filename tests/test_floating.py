@@ -246,7 +246,7 @@ def test_cli_floating_form_and_eval(tmp_path: Path) -> None:
 def test_refusals() -> None:
     mech = load_mechanism(str(EXAMPLES / "planar_2r.yaml"))
     with pytest.raises(InputError, match="not formed for a floating base yet"):
-        form_graph(floating(mech), forward_dynamics=True)
+        form_graph(floating(mech), identification=True)
     with pytest.raises(InputError, match="closed chains"):
         floating(load_mechanism(str(EXAMPLES / "fourbar.yaml")))
 

@@ -176,6 +176,19 @@ class Base:
         (Lin(), Lin(), Lin()), (Lin(), Lin(), Lin()), (Lin(), Lin(), Lin()))
 
 
+@dataclass(frozen=True)
+class Frame:
+    """A link that is no body of its own (fixed links, merged on input, and the root link):
+    rigidly attached to body ``body`` (0-based, -1 = the base), placed in that body's frame by
+    ``rotation`` (numeric 3×3) and ``translation`` (3 Lin).  ``Mechanism.frames`` keeps them by
+    link name, so their poses and Jacobians (``--frame``) can be formed although the link is
+    merged into its body."""
+
+    body: int
+    rotation: np.ndarray
+    translation: tuple[Lin, Lin, Lin]
+
+
 FREE_FLYER_NAMES = ("base_vx", "base_vy", "base_vz", "base_wx", "base_wy", "base_wz")
 
 
@@ -245,6 +258,8 @@ class Mechanism:
     mimics: list[Mimic] = field(default_factory=list)
     floating: bool = False
     base: Base | None = None
+    # links without a body of their own (fixed links, the root link): link name -> Frame
+    frames: dict[str, Frame] = field(default_factory=dict)
 
     @property
     def v_offset(self) -> int:
@@ -336,6 +351,7 @@ class Mechanism:
             self.name, bodies, self.gravity.copy(), {}, closures,
             self.source_format, self.source_text, list(self.warnings), list(self.mimics),
             self.floating, base,
+            {k: Frame(f.body, f.rotation, vec(f.translation)) for k, f in self.frames.items()},
         )
 
     def children(self, i: int) -> list[int]:

@@ -50,6 +50,15 @@ class RootInputs:
     quat: tuple[int, int, int, int]
     qd: list[int]
     qdd: list[int]
+    pos: list[int] = dataclasses.field(default_factory=list)  # q[0..2], on first use
+
+
+def base_position(b: GraphBuilder, root: RootInputs) -> list[int]:
+    """The inputs q[0..2] of the base position, created on first use (only the frames and
+    the centre of mass read them)."""
+    if not root.pos:
+        root.pos = [b.input("q", k, f"base_{c}") for k, c in enumerate("xyz")]
+    return root.pos
 
 
 def floating(mech: Mechanism) -> Mechanism:

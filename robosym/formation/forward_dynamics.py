@@ -50,7 +50,7 @@ def bias(b: GraphBuilder, mech: Mechanism, kin: Kinematics, inputs: JointInputs,
          grav: np.ndarray, symbolic_inertia: bool) -> list[Poly]:
     """q̇ᵀCq̇ + hG per joint: the recursive Newton–Euler torques with q̈ = 0 (the one place
     the forward dynamics' bias is formed)."""
-    return recursive_tau(b, mech, kin, inputs.qd, None, grav, symbolic_inertia)
+    return recursive_tau(b, mech, kin, inputs.qd, None, grav, symbolic_inertia, inputs.root)
 
 
 def time_derivative(b: GraphBuilder, inputs: JointInputs) -> Callable[[Poly], Poly]:
@@ -127,16 +127,29 @@ def form_FD(b: GraphBuilder, mech: Mechanism, kin: Kinematics, inputs: JointInpu
     if mech.mimics:
         raise InputError("the forward dynamics is not formed for a mechanism with coupled "
                          "mimic joints yet; use --mimic independent")
-    tau = [b.input("tau", i, f"tau{i + 1}") for i in range(mech.n)]
+    off = mech.v_offset  # a floating base: τ₀…τ₅ the base wrench, joint j at 6 + j
+    nv = off + mech.n
+    tau = [b.input("tau", i, f"tau{i + 1}") for i in range(nv)]
     rhs = bias(b, mech, kin, inputs, grav, symbolic_inertia)
-    for i in range(mech.n):
+    for i in range(nv):
         p = P.sub(P.var(tau[i]), rhs[i])
         if F_code and i in F_code:
             P.add_term_into(p, (F_code[i],), -1.0)
         name = f"FDb{i + 1}"
-        b.element(elements, "FD", (i, 0, mech.bodies[i].parent + 1), p, name, name)
+        b.element(elements, "FD", (i, 0, coordinate_parent(mech, i) + 1), p, name, name)
     if mech.n_constraints and B_code:
         form_gamma(b, inputs, B_code, elements)
+
+
+def coordinate_parent(mech: Mechanism, i: int) -> int:
+    """λᵢ, the 0-based parent coordinate of coordinate i (−1: none).  A floating base's six
+    coordinates are a chain 0 → 1 → … → 5 (its 6 × 6 block of H is dense), and a joint on
+    the base hangs from coordinate 5; joint j is coordinate 6 + j."""
+    off = mech.v_offset
+    if i < off:
+        return i - 1
+    p = mech.bodies[i - off].parent
+    return off + p if p >= 0 else off - 1
 
 
 # ---- the parent chains --------------------------------------------------------------------

@@ -450,9 +450,9 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
         raise InputError(f"no moving joint (revolute, continuous or prismatic){below}: a fixed "
                          "base has nothing to model; form it with --floating to model the "
                          "root link as a free body")
-    if mech.floating and (frames or mech.closures or identification or forward_dynamics):
-        raise InputError("frame poses/Jacobians, closed chains, the regressor and the "
-                         "forward dynamics are not formed for a floating base yet")
+    if mech.floating and (mech.closures or identification):
+        raise InputError("closed chains and the regressor are not formed for a floating "
+                         "base yet")
     b = GraphBuilder()
     root = root_inputs(b) if mech.floating else None
     inputs = mimic_inputs(b, mech) if mech.mimics else joint_inputs(b, mech)
@@ -496,7 +496,7 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
         coriolis_form.form_Cm(b, mech, kin, inputs, symbolic_inertia, elements)
     if frames:
         form_frames(b, given, kin if given is mech else joint_kinematics(b, given, inputs.sc),
-                    frames, elements)
+                    frames, elements, root)
     if forward_dynamics:
         form_FD(b, mech, kin, inputs, grav, symbolic_inertia, elements, codes[3], F_code)
     if mech.mimics:

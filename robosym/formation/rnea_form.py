@@ -53,7 +53,7 @@ def recursive_tau(b: GraphBuilder, mech: Mechanism, kin: Kinematics, qd: list[in
     """
     n = mech.n
     off = mech.v_offset
-    base = _root_motion(b, root, grav) if root is not None else None
+    base = _root_motion(b, root, grav, qdd is not None) if root is not None else None
     W: list[Vec3] = []
     WD: list[Vec3] = []
     VD: list[Vec3] = []
@@ -200,11 +200,14 @@ def _add_child(b: GraphBuilder, kin: Kinematics, F: list[Poly], N: list[Poly], c
     vadd_into(N, rot.apply(b, n_c, f"Qn{c + 1}_", False))
 
 
-def _root_motion(b: GraphBuilder, root: RootInputs, grav: np.ndarray) -> tuple[Vec3, Vec3, Vec3]:
-    """(ω₀, ω̇₀, v̇₀) of the floating base with the base twist as variables."""
+def _root_motion(b: GraphBuilder, root: RootInputs, grav: np.ndarray, accelerated: bool = True
+                 ) -> tuple[Vec3, Vec3, Vec3]:
+    """(ω₀, ω̇₀, v̇₀) of the floating base with the base twist as variables (``accelerated``
+    False: v̇ of the base = 0, the bias of the forward dynamics)."""
     w0: Vec3 = (P.var(root.qd[3]), P.var(root.qd[4]), P.var(root.qd[5]))
-    wd0: Vec3 = (P.var(root.qdd[3]), P.var(root.qdd[4]), P.var(root.qdd[5]))
-    vd: list[Poly] = [P.var(root.qdd[c]) for c in range(3)]
+    wd0: Vec3 = ((P.var(root.qdd[3]), P.var(root.qdd[4]), P.var(root.qdd[5])) if accelerated
+                 else ({}, {}, {}))
+    vd: list[Poly] = [P.var(root.qdd[c]) if accelerated else {} for c in range(3)]
     cross_into(vd, w0, (P.var(root.qd[0]), P.var(root.qd[1]), P.var(root.qd[2])))
     vadd_into(vd, gravity_in_base(b, root, grav))
     return w0, wd0, vnode(b, vd, "vd0")

@@ -58,7 +58,7 @@ from xml.etree.ElementTree import Element
 
 import numpy as np
 
-from robosym.core.mechanism import Base, Body, Lin, Mechanism, Mimic, snap_array
+from robosym.core.mechanism import Base, Body, Frame, Lin, Mechanism, Mimic, snap_array
 from robosym.errors import InputError
 from robosym.loaders.common import (
     MAX_LINKS,
@@ -195,7 +195,7 @@ def mechanism_from_urdf(root_el: Element, text: str) -> Mechanism:
     if free is not None:  # the child of the floating joint is the base; the root the world
         root = free.child
         gravity = snap_array(free.rotation.T @ gravity)
-    bodies, parts, (base_links, base_parts) = _walk(root, children, inertials)
+    bodies, parts, (base_links, base_parts), frames = _walk(root, children, inertials)
     massless = [f"{link!r} (moved by joint {b.joint.name!r})" for b in bodies
                 for link in b.links if not inertials[link].declared]
     if massless:
@@ -227,6 +227,7 @@ def mechanism_from_urdf(root_el: Element, text: str) -> Mechanism:
         base=_base(root, _combine(base_parts)),
         gravity=gravity,
         floating=free is not None,
+        frames=frames,
     )
     if free is not None:
         warnings.extend(check_inertia(_combine(base_parts).inertia,
@@ -310,10 +311,14 @@ class _Draft:
 
 def _walk(
     root: str, children: dict[str, list[UrdfJoint]], inertials: dict[str, Inertial]
-) -> tuple[list[_Draft], list[list[Inertial]], tuple[list[str], list[Inertial]]]:
+) -> tuple[list[_Draft], list[list[Inertial]], tuple[list[str], list[Inertial]],
+           dict[str, Frame]]:
     """Depth-first walk in Pinocchio's order; moving joints are numbered as they are reached,
-    fixed joints merge their child link into the body that carries their parent link."""
+    fixed joints merge their child link into the body that carries their parent link (its
+    placement in that body kept as a :class:`~robosym.core.mechanism.Frame`, as is the root
+    link's)."""
     identity: Pose = (np.eye(3), (Lin(), Lin(), Lin()))
+    frames: dict[str, Frame] = {root: Frame(-1, np.eye(3), identity[1])}
     bodies: list[_Draft] = []
     parts: list[list[Inertial]] = []
     base_parts: list[Inertial] = [inertials[root]]  # the root link and the links fixed to it
@@ -328,6 +333,7 @@ def _walk(
         jpose = compose(pose, translation(xyz), rotation(j.rotation))
         if j.kind == "fixed":
             child_body, child_pose = body, jpose
+            frames[j.child] = Frame(body, jpose[0], jpose[1])
         else:
             child_body, child_pose = len(bodies), identity
             bodies.append(_Draft(j.child, j, body, jpose))
@@ -342,7 +348,7 @@ def _walk(
         stack.extend((c, child_body, child_pose) for c in reversed(children.get(j.child, [])))
     if len(bodies) > MAX_LINKS:
         raise InputError(f"too many links ({len(bodies)} moving joints > {MAX_LINKS})")
-    return bodies, parts, (base_links, base_parts)
+    return bodies, parts, (base_links, base_parts), frames
 
 
 def _finish(draft: _Draft, inertial: Inertial, warnings: list[str]) -> Body:
