@@ -30,6 +30,7 @@ from robosym.core.graph import Element
 from robosym.core.mechanism import Frame, Lin, Mechanism
 from robosym.core.quantities import frame_names
 from robosym.errors import InputError
+from robosym.formation.floating import RootInputs, base_position, rotation_polys
 from robosym.formation.graph_builder import (
     GraphBuilder,
     Mat3,
@@ -39,7 +40,6 @@ from robosym.formation.graph_builder import (
     matvec,
     vnode,
 )
-from robosym.formation.floating import RootInputs, base_position, rotation_polys
 from robosym.formation.kinematics import Kinematics
 
 MAX_LINK_NAME = 200  # model_element.quantity holds "T:" + the name (String(210))
