@@ -95,7 +95,7 @@ def test_older_revision_names_upgrade(db: str, monkeypatch: pytest.MonkeyPatch) 
 
 
 def test_head_revision() -> None:
-    assert head_revision() == "0006"
+    assert head_revision() == "0007"
 
 
 def test_migrations_agree_with_models_on_every_backend(any_db: str) -> None:

@@ -201,7 +201,7 @@ def test_a_one_model_database_at_0003_upgrades_in_place(tmp_path: Path,
     with pytest.raises(DatabaseError, match="robosym upgrade"):
         Model(backend_url).info()
     frm, to = upgrade_database(backend_url)
-    assert frm == "0003" and to == "0006"
+    assert frm == "0003" and to == "0007"
     with Model(backend_url) as m:
         info = m.info()
         assert info.model == "planar_2r" and info.graph_id == gid

@@ -179,7 +179,8 @@ class Model:
              numeric: bool = False, symbolic_inertia: bool = False,
              mimic: str = "coupled", frames: Sequence[str] = (),
              coriolis_matrix: bool = False, identification: bool = False,
-             forward_dynamics: bool = False, floating: bool = False) -> FormResult:
+             forward_dynamics: bool = False, floating: bool = False,
+             centroidal: bool = False) -> FormResult:
         """graph_form: load the mechanism (a YAML, JSON or URDF path, or a
         :class:`~robosym.core.mechanism.Mechanism`), form its model by Newton–Euler into the
         calculating graph (phase Starting graph), as the model named ``model`` (default: the
@@ -190,7 +191,9 @@ class Model:
         see :mod:`robosym.formation.mimic`.  ``frames``: links (body names or 1-based numbers) whose
         pose T:<link> and Jacobian J:<link> are formed too; ``coriolis_matrix``: the
         Coriolis matrix Cm is formed too; ``forward_dynamics``: the forward dynamics FD
-        (q̈ from τ, :mod:`robosym.formation.forward_dynamics`) is formed too.  ``identification``:
+        (q̈ from τ, :mod:`robosym.formation.forward_dynamics`) is formed too; ``centroidal``: the
+        centre of mass com, its Jacobian Jcom and the centroidal momentum map Ag
+        (:mod:`robosym.formation.centroidal`).  ``identification``:
         the ten standard inertial parameters of every link and Ia, Fv, Fc, Fo of every joint are
         symbolic (their order: :func:`robosym.formation.regressor.parameter_names`) and the
         regressor Y is formed (``symbolic_inertia`` is its inertial half alone); then :meth:`base`.
@@ -208,7 +211,7 @@ class Model:
                 self._refuse_replace(found)
         graph = form_graph(mech, symbolic_inertia=symbolic_inertia, frames=frames,
                            coriolis_matrix=coriolis_matrix, identification=identification,
-                           forward_dynamics=forward_dynamics)
+                           forward_dynamics=forward_dynamics, centroidal=centroidal)
         ensure_database(self.db)
         self.activity = ("form", ph.FORM.target)
         with self.session(write=True, lock=name) as s:
@@ -221,7 +224,7 @@ class Model:
             options = form_options(numeric=numeric, symbolic_inertia=symbolic_inertia,
                                    identification=identification, mimic=mimic, frames=frames,
                                    floating=mech.floating, coriolis_matrix=coriolis_matrix,
-                                   forward_dynamics=forward_dynamics)
+                                   forward_dynamics=forward_dynamics, centroidal=centroidal)
             options["source_path"] = mechanism if isinstance(mechanism, str) else None
             gid = store.save_model(s, mech, graph, ph.STARTING_GRAPH, options, name=name)
             cost = graph_cost(graph)
@@ -452,7 +455,7 @@ class Model:
             before_step: Callable[[str], None] | None = None,
             progress: Callable[[StepResult], None] | None = None,
             mimic: str = "coupled", floating: bool = False,
-            numeric: bool = False) -> RunResult:
+            numeric: bool = False, centroidal: bool = False) -> RunResult:
         """form + reduce + print the model named ``model`` (default: the mechanism's name).
         A model of that name and of the same mechanism already in the database is resumed
         where it stopped (a reduced one is only printed); a different one is refused unless
@@ -469,7 +472,7 @@ class Model:
             wanted = form_options(numeric=numeric, mimic=mimic, frames=frames,
                                   floating=floating or mech.floating,
                                   coriolis_matrix=coriolis_matrix,
-                                  forward_dynamics=forward_dynamics)
+                                  forward_dynamics=forward_dynamics, centroidal=centroidal)
             with self.session() as s:
                 document = store.stored_source(s, info)[0]
             if document != mech.source_text or form_choices(info.options) != form_choices(wanted):
@@ -483,7 +486,7 @@ class Model:
             formed = self.form(mechanism, replace=replace, mimic=mimic, frames=frames,
                                coriolis_matrix=coriolis_matrix,
                                forward_dynamics=forward_dynamics, floating=floating,
-                               numeric=numeric)
+                               numeric=numeric, centroidal=centroidal)
         start = self.status()
         done: list[StepResult] = []
         if not (resumed and start.reduced and start.phase["graph_code"] == ph.REDUCED_GRAPH):

@@ -17,8 +17,8 @@ from robosym.errors import InputError
 def form_options(*, numeric: bool = False, symbolic_inertia: bool = False,
                  identification: bool = False, mimic: str = "coupled",
                  frames: Sequence[str | int] = (), floating: bool = False,
-                 coriolis_matrix: bool = False, forward_dynamics: bool = False
-                 ) -> dict[str, Any]:
+                 coriolis_matrix: bool = False, forward_dynamics: bool = False,
+                 centroidal: bool = False) -> dict[str, Any]:
     """The formation choices as stored in ``mechanism.options`` (the on-request ones only
     when chosen)."""
     return {"numeric": numeric, "symbolic_inertia": symbolic_inertia or identification,
@@ -26,7 +26,8 @@ def form_options(*, numeric: bool = False, symbolic_inertia: bool = False,
             **({"frames": [str(f) for f in frames]} if frames else {}),
             **({"floating": True} if floating else {}),
             **({"coriolis_matrix": True} if coriolis_matrix else {}),
-            **({"forward_dynamics": True} if forward_dynamics else {})}
+            **({"forward_dynamics": True} if forward_dynamics else {}),
+            **({"centroidal": True} if centroidal else {})}
 
 
 def form_choices(options: Mapping[str, Any]) -> tuple[Any, ...]:
@@ -34,7 +35,8 @@ def form_choices(options: Mapping[str, Any]) -> tuple[Any, ...]:
     return (bool(options.get("numeric")), bool(options.get("symbolic_inertia")),
             bool(options.get("identification")), options.get("mimic", "coupled"),
             list(options.get("frames", [])), bool(options.get("floating")),
-            bool(options.get("coriolis_matrix")), bool(options.get("forward_dynamics")))
+            bool(options.get("coriolis_matrix")), bool(options.get("forward_dynamics")),
+            bool(options.get("centroidal")))
 
 
 def prepare_mechanism(mechanism: str | Mechanism, numeric: bool = False,

@@ -24,6 +24,9 @@ Yb         n × b         (i, a, b): the base regressor, b its width  Yb[i,a]  (
 FD         n             (i, 0, λᵢ+1): b = τ − q̇ᵀCq̇ − hG; q̈ = H⁻¹b    FD[i]     (on request)
 FDsigma    k             no elements: σ of the constrained solve      FDsigma[l]
 gamma      k             every l: γ = (d/dt Bᵀ) q̇                     gamma[l]  (closed, FD)
+com        3             every r: centre of mass, world frame         com[r]    (centroidal)
+Jcom       3 × n         every (r, j): d com/dt = Jcom q̇              Jcom[r,j] (centroidal)
+Ag         6 × n         (r, j): h_G = Ag q̇, linear rows first        Ag[r,j]   (centroidal)
 =========  ============  ==========================================  =====================
 
 Cm is Pinocchio's ``computeCoriolisMatrix``, formed by :mod:`robosym.formation.coriolis_form`; with
@@ -109,6 +112,13 @@ SPECS: dict[str, QuantitySpec] = {s.kind: s for s in (
     QuantitySpec("Yb", lambda n, k, w: (n, w), "", "Yb[i,a]",
                  "base regressor: P = Yb beta (base parameters)", default=False,
                  carries=True),
+    QuantitySpec("com", lambda n, k, w: (3,), "", "com[r]",
+                 "centre of mass in the world (base) frame", expand=False),
+    QuantitySpec("Jcom", lambda n, k, w: (3, n), "", "Jcom[r,j]",
+                 "Jacobian of the centre of mass: d com/dt = Jcom qd", expand=False),
+    QuantitySpec("Ag", lambda n, k, w: (6, n), "", "Ag[r,j]",
+                 "centroidal momentum map (linear, angular about com; world axes)",
+                 expand=False),
     QuantitySpec("FD", lambda n, k, w: (n,), "", "FD[i]",
                  "forward dynamics qdd = H^-1 (tau - qd'C qd - hG - F)", default=False,
                  expand=False),
@@ -122,7 +132,7 @@ SPECS: dict[str, QuantitySpec] = {s.kind: s for s in (
 
 BASE: tuple[str, ...] = ("H", "C", "G", "B", "P")  # the dynamic model (graph.QUANTITIES)
 ORDER: tuple[str, ...] = ("H", "C", "G", "B", "P", "Cm", "F", "FD", "FDsigma", "gamma", "Y", "Yb",
-                          "T", "J")
+                          "com", "Jcom", "Ag", "T", "J")
 
 
 def kind_of(name: str) -> str:

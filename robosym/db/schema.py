@@ -157,10 +157,10 @@ class GraphFactor(Base):
 
 # model_element.quantity: H, C, G, B, P, Cm, F, Y, Yb, FD, FDsigma, gamma, or a frame's
 # "T:<link>" / "J:<link>" (a link name has at most 200 characters; see robosym.core.quantities).
-# Revisions 0002 and 0003.
+# Revisions 0002, 0003 and 0007.
 QUANTITY_WIDTH = 210
-QUANTITY_CHECK = ("quantity IN ('H','C','G','B','P','Cm','F','Y','Yb','FD','FDsigma','gamma') "
-                  "OR quantity LIKE 'T:_%' OR quantity LIKE 'J:_%'")
+QUANTITY_CHECK = ("quantity IN ('H','C','G','B','P','Cm','F','Y','Yb','FD','FDsigma','gamma',"
+                  "'com','Jcom','Ag') OR quantity LIKE 'T:_%' OR quantity LIKE 'J:_%'")
 
 
 class ModelElement(Base):

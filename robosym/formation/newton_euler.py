@@ -81,6 +81,7 @@ from robosym.formation.basis import (
     joint_term,
     rotate,
 )
+from robosym.formation.centroidal import form_centroidal
 from robosym.formation.closure import form_closure_matrix
 from robosym.formation.crba_form import crba_H
 from robosym.formation.floating import RootInputs, gravity_in_base, root_inputs, unit
@@ -389,7 +390,8 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
                p_form: str = "recursive", mimic: str = "coupled",
                frames: Sequence[str | int] = (),
                coriolis_matrix: bool = False, identification: bool = False,
-               forward_dynamics: bool = False, h_form: str = "crba") -> CalculatingGraph:
+               forward_dynamics: bool = False, h_form: str = "crba",
+               centroidal: bool = False) -> CalculatingGraph:
     """Form P = H q̈ + q̇ᵀC q̇ + hG + Bσ of ``mech`` into a calculating graph.
 
     Type-2 inputs: S{i}, C{i} (revolute) or q{i} (prismatic), qd{i}, qdd{i}, sigma{l}.
@@ -419,7 +421,9 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
     (body names or 1-based numbers), their pose T:<link> and Jacobian J:<link>
     (:func:`robosym.formation.frame_kinematics.form_frames`; see :mod:`robosym.core.quantities`),
     and with ``forward_dynamics`` the inputs τ and the right-hand side FD = τ − q̇ᵀCq̇ − hG − F of the
-    forward dynamics (:func:`robosym.formation.forward_dynamics.form_FD`).
+    forward dynamics (:func:`robosym.formation.forward_dynamics.form_FD`); with ``centroidal``
+    the centre of mass com, its Jacobian Jcom and the centroidal momentum map Ag
+    (:mod:`robosym.formation.centroidal`).
 
     Joint friction and armature (:mod:`robosym.formation.friction`): the quantity F and Iaᵢ on Hᵢᵢ,
     whenever the mechanism has them.  ``identification`` (:mod:`robosym.formation.regressor`): the
@@ -432,7 +436,8 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
     free-flyer inputs (:func:`~robosym.formation.floating.root_inputs`), the base motion
     (:func:`root_motion`) and the base wrench (:func:`root_tau`); the model is then in
     Pinocchio's free-flyer coordinates (H is (6+n)×(6+n)); Cm's base is the root body of its
-    recursion.  Frames, closures, the regressor and FD are refused for it.
+    recursion, the frames' Jacobians and Ag get the base's six columns and FD's LTDL the
+    base coordinates as a chain.  Closures and the regressor are refused for it.
     """
     if p_form not in P_FORMS:
         raise InputError(f"p_form must be one of {P_FORMS}, not {p_form!r}")
@@ -489,14 +494,17 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
     form_P(b, mech, kin, inputs, grav, codes, symbolic_inertia, p_form, elements, extra)
     if identification:
         form_Y(b, mech, elements)
-    if mech.mimics and (coriolis_matrix or frames):
-        raise InputError("the Coriolis matrix and frame poses/Jacobians are not formed for "
-                         "a mechanism with coupled mimic joints yet; use --mimic independent")
+    if mech.mimics and (coriolis_matrix or frames or centroidal):
+        raise InputError("the Coriolis matrix, frame poses/Jacobians and the centroidal "
+                         "quantities are not formed for a mechanism with coupled mimic "
+                         "joints yet; use --mimic independent")
     if coriolis_matrix:
         coriolis_form.form_Cm(b, mech, kin, inputs, symbolic_inertia, elements)
     if frames:
         form_frames(b, given, kin if given is mech else joint_kinematics(b, given, inputs.sc),
                     frames, elements, root)
+    if centroidal:  # com, Jcom, Ag (robosym.formation.centroidal)
+        form_centroidal(b, mech, kin, root, symbolic_inertia, elements)
     if forward_dynamics:
         form_FD(b, mech, kin, inputs, grav, symbolic_inertia, elements, codes[3], F_code)
     if mech.mimics:

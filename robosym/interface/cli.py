@@ -88,6 +88,8 @@ def formation_options(f: Callable[..., Any]) -> Callable[..., Any]:
                      "Cm (Cm q̇ = q̇ᵀCq̇); eval gives Cm from C without it"),
         click.option("--forward-dynamics", is_flag=True, help="also form the forward "
                      "dynamics FD (qdd from tau; eval --tau, print FD)"),
+        click.option("--centroidal", is_flag=True, help="also form the centre of mass com, "
+                     "its Jacobian Jcom and the centroidal momentum map Ag (6 x nv)"),
         click.option("--floating", is_flag=True, help="the root link floats (Pinocchio's "
                      "free-flyer joint): q = base position, quaternion x y z w, joints; v = "
                      "base twist in the base frame (linear, angular), joint rates"),
@@ -165,7 +167,7 @@ def upgrade(db: str) -> None:
 @reports_errors
 def form(mechanism: str, db: str, model: str | None, replace: bool, numeric: bool,
          symbolic_inertia: bool, identification: bool, mimic: str, frames: tuple[str, ...],
-         coriolis_matrix: bool, forward_dynamics: bool, floating: bool,
+         coriolis_matrix: bool, forward_dynamics: bool, centroidal: bool, floating: bool,
          quiet: bool) -> None:
     """graph_form: form the Newton–Euler model of MECHANISM (YAML, JSON or URDF)."""
     with Progress(quiet) as out:
@@ -174,7 +176,8 @@ def form(mechanism: str, db: str, model: str | None, replace: bool, numeric: boo
                                 symbolic_inertia=symbolic_inertia, mimic=mimic,
                                 frames=frames, coriolis_matrix=coriolis_matrix,
                                 identification=identification,
-                                forward_dynamics=forward_dynamics, floating=floating)
+                                forward_dynamics=forward_dynamics, floating=floating,
+                                centroidal=centroidal)
         if not quiet:
             reports.print_warnings(r, out)
             reports.print_form(r, out)
@@ -412,7 +415,8 @@ def list_(db: str, as_json: bool) -> None:
 @reports_errors
 def run(mechanism: str, db: str, model: str | None, lang: str, output: str | None, replace: bool,
         name: str | None, plot: str | None, mimic: str, frames: tuple[str, ...],
-        coriolis_matrix: bool, forward_dynamics: bool, floating: bool, quiet: bool) -> None:
+        coriolis_matrix: bool, forward_dynamics: bool, centroidal: bool, floating: bool,
+        quiet: bool) -> None:
     """The main job: form, reduce and print the model of MECHANISM.
 
     A model of the same name and MECHANISM already in --db is resumed where it stopped; a
@@ -428,7 +432,8 @@ def run(mechanism: str, db: str, model: str | None, lang: str, output: str | Non
     with Progress(quiet) as out:
         r = m.run(mechanism, lang=lang, replace=replace, name=name, before_step=out.set,
                   mimic=mimic, frames=frames, coriolis_matrix=coriolis_matrix,
-                  forward_dynamics=forward_dynamics, floating=floating)
+                  forward_dynamics=forward_dynamics, floating=floating,
+                  centroidal=centroidal)
         out.set("")
         if not quiet:
             if r.form is not None:
