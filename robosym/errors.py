@@ -21,3 +21,7 @@ class PhaseError(RobosymError):
 
 class DatabaseError(RobosymError):
     """model.db is missing, not a robosym database, at another schema revision, or busy."""
+
+
+class RobosymWarning(UserWarning):
+    """Something robosym corrected in its input and says so (the CLI: one line on stderr)."""

@@ -114,7 +114,12 @@ def run_base(open_session: OpenSession, model: str | None, states: int | None,
     the base parameters stored and logged."""
     from robosym.evaluation.evaluate import Plan
     from robosym.evaluation.states import make_state
-    from robosym.formation.base_parameters import DEFAULT_STATES, base_parameters, stacked
+    from robosym.formation.base_parameters import (
+        DEFAULT_STATES,
+        base_parameters,
+        free_flyer_q,
+        stacked,
+    )
     from robosym.formation.regressor import parameter_names
 
     t0 = time.perf_counter()
@@ -130,11 +135,14 @@ def run_base(open_session: OpenSession, model: str | None, states: int | None,
         started = store.now()
         plan = Plan(graph, info.options.get("parameters"))
         n = info.n
+        floating = bool(info.options.get("floating"))
 
         def regressor(q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
-            return plan.evaluate(n, 0, make_state(n, 0, q, qd, qdd))["Y"]
+            if floating:  # the free-flyer's q: position, unit quaternion, joints
+                q = free_flyer_q(q)
+            return plan.evaluate(n, 0, make_state(n, 0, q, qd, qdd, nq=info.nq))["Y"]
 
-        names = parameter_names(n)
+        names = parameter_names(n - 6, True) if floating else parameter_names(n)
         bp = base_parameters(stacked(regressor, n, count, seed), names, count, seed)
         relations = bp.relations()
         records.save_base_parameters(s, info.graph_id, bp.base_names,

@@ -90,7 +90,8 @@ def read_status(s: Session, db: str, model: str | None = None) -> Status:
         operations_by_quantity=_by_quantity(info, graph),
         options={k2: v for k2, v in info.options.items() if k2 != "parameters"},
         parameters=info.options.get("parameters", {}),
-        identification=_identification(info.n, base) if info.options.get("identification")
+        identification=_identification(info.n, base, bool(info.options.get("floating")))
+        if info.options.get("identification")
         else None,
     )
 
@@ -105,13 +106,14 @@ def _by_quantity(info: ModelInfo, g: CalculatingGraph) -> dict[str, dict[str, in
     return {q: c.as_dict() for q, c in quantity_costs(g, qty.order_key).items()}
 
 
-def _identification(n: int, base: list[tuple[str, str, list[tuple[str, float]]]]
-                    ) -> dict[str, object]:
+def _identification(n: int, base: list[tuple[str, str, list[tuple[str, float]]]],
+                    floating: bool = False) -> dict[str, object]:
     """The standard parameters in Y's column order and, after ``robosym base``, b and the
     relations β = π_b + K π_d."""
     from robosym.formation.regressor import parameter_names
 
-    return {"standard_parameters": parameter_names(n),
+    return {"standard_parameters": (parameter_names(n - 6, True) if floating
+                                    else parameter_names(n)),
             "b": len(base) if base else None,
             "base_parameters": [
                 {"name": name, "terms": [{"parameter": p, "coefficient": c} for p, c in terms]}

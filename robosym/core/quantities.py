@@ -19,7 +19,7 @@ Cm         n × n         every (i, j): Cmᵢⱼ = Σₖ Cᵢⱼₖ q̇ₖ      
 T:<link>   3 × 4         (r, c, b): [R₀ᵦ | p₀ᵦ], b the body index     T:<link>[r,c]
 J:<link>   6 × n         (r, j, b): rows v (1–3) then ω (4–6)         J:<link>[r,j]
 F          n             every i: Fv q̇ + Fc sign(q̇) + Fo              F[i]  (friction)
-Y          n × 14n       every (i, c): ∂Pᵢ/∂π_c                      Y[i,c]  (identification)
+Y          n × 14n       (i, c, w): ∂Pᵢ/∂π_c; floating: n × w, w = 10+14nⱼ  Y[i,c]  (identification)
 Yb         n × b         (i, a, b): the base regressor, b its width  Yb[i,a]  (robosym base)
 FD         n             (i, 0, λᵢ+1): b = τ − q̇ᵀCq̇ − hG; q̈ = H⁻¹b    FD[i]     (on request)
 FDsigma    k             no elements: σ of the constrained solve      FDsigma[l]
@@ -107,8 +107,8 @@ SPECS: dict[str, QuantitySpec] = {s.kind: s for s in (
                  carries=True),
     QuantitySpec("F", lambda n, k, w: (n,), "", "F[i]",
                  "joint friction torques Fv qd + Fc sign(qd) + Fo"),
-    QuantitySpec("Y", lambda n, k, w: (n, 14 * n), "", "Y[i,c]",
-                 "regressor: P = Y pi (standard parameters)", default=False),
+    QuantitySpec("Y", lambda n, k, w: (n, w or 14 * n), "", "Y[i,c]",
+                 "regressor: P = Y pi (standard parameters)", default=False, carries=True),
     QuantitySpec("Yb", lambda n, k, w: (n, w), "", "Yb[i,a]",
                  "base regressor: P = Yb beta (base parameters)", default=False,
                  carries=True),

@@ -9,6 +9,7 @@ Units: SI (rad, m, N·m, N).
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass
 
@@ -16,7 +17,7 @@ import numpy as np
 
 from robosym.core.graph import PARAMETER, CalculatingGraph
 from robosym.core.model_info import ModelInfo
-from robosym.errors import InputError
+from robosym.errors import InputError, RobosymWarning
 
 
 @dataclass
@@ -63,12 +64,40 @@ def make_state(n: int, k: int, q: object, qd: object = None, qdd: object = None,
                          f"{n - 6} joints)") from None
     if qa is None:
         raise InputError("q is required")
+    if nq is not None and nq != n:
+        qa = unit_quaternions(qa)
     st = State(qa, arr(qd, n, "qd"), arr(qdd, n, "qdd"), arr(sigma, k, "sigma") if k else None,
                arr(tau, n, "tau"))
     for other, name in ((st.qd, "qd"), (st.qdd, "qdd"), (st.sigma, "sigma"), (st.tau, "tau")):
         if other is not None and other.shape[0] != st.count:
             raise InputError(f"{name} has {other.shape[0]} states but q has {st.count}")
     return st
+
+
+QUATERNION_TOL = 1e-9  # |‖quaternion‖ − 1| above this: normalised with a warning
+
+
+def unit_quaternions(q: np.ndarray) -> np.ndarray:
+    """q (N, nq) of a floating base with its quaternions q[:, 3:7] made unit: a zero one is
+    refused (InputError), one whose norm is off 1 by more than ``QUATERNION_TOL`` is
+    normalised with one :class:`~robosym.errors.RobosymWarning` for all the states."""
+    norm = np.linalg.norm(q[:, 3:7], axis=1)
+    if np.any(norm < 1e-12):
+        k = int(np.argmax(norm < 1e-12))
+        raise InputError(f"the base quaternion q[3..6] of state {k + 1} is zero: it is no "
+                         "orientation (a unit quaternion x y z w, e.g. 0 0 0 1)")
+    off = np.abs(norm - 1.0) > QUATERNION_TOL
+    if not np.any(off):
+        return q
+    k = int(np.argmax(off))
+    what = (f"of {int(off.sum())} states" if q.shape[0] > 1 else "")
+    warnings.warn(RobosymWarning(
+        f"the base quaternion q[3..6] {what + ' ' if what else ''}is not unit (norm "
+        f"{norm[k]:.6g}{' in state ' + str(k + 1) if what else ''}): normalised"),
+        stacklevel=3)
+    out = q.copy()
+    out[:, 3:7] /= norm[:, None]
+    return out
 
 
 def model_state(info: ModelInfo, q: object, qd: object = None, qdd: object = None,

@@ -104,6 +104,15 @@ def preference(names: Sequence[str]) -> list[int]:
     return sorted(range(len(names)), key=key)
 
 
+def free_flyer_q(q: np.ndarray) -> np.ndarray:
+    """Free-flyer configurations (N, nv + 1) from points of (N, nv): the position q[:, 0:3],
+    the unit quaternion (x, y, z, w) of the rotation vector q[:, 3:6], the joints q[:, 6:]."""
+    theta = np.linalg.norm(q[:, 3:6], axis=1)
+    axis = q[:, 3:6] / np.where(theta > 0.0, theta, 1.0)[:, None]
+    quat = np.hstack([axis * np.sin(theta / 2)[:, None], np.cos(theta / 2)[:, None]])
+    return np.hstack([q[:, :3], quat, q[:, 6:]])
+
+
 def random_states(n: int, count: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     rng = np.random.default_rng(seed)
     return (rng.uniform(-np.pi, np.pi, (count, n)), rng.normal(size=(count, n)),

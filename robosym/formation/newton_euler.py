@@ -455,9 +455,8 @@ def form_graph(mech: Mechanism, *, symbolic_inertia: bool = False,
         raise InputError(f"no moving joint (revolute, continuous or prismatic){below}: a fixed "
                          "base has nothing to model; form it with --floating to model the "
                          "root link as a free body")
-    if mech.floating and (mech.closures or identification):
-        raise InputError("closed chains and the regressor are not formed for a floating "
-                         "base yet")
+    if mech.floating and mech.closures:
+        raise InputError("closed chains are not formed for a floating base yet")
     b = GraphBuilder()
     root = root_inputs(b) if mech.floating else None
     inputs = mimic_inputs(b, mech) if mech.mimics else joint_inputs(b, mech)

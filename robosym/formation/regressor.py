@@ -7,7 +7,10 @@ notation; the inertia tensor about the **link frame origin**, h = m·c the first
 
     XXj XYj XZj YYj YZj ZZj  MXj MYj MZj Mj  Iaj Fvj Fcj Foj
 
-so π = (π₁, …, πₙ), πⱼ the 14 of joint j, p = 14 n.  :func:`parameter_names` lists them.
+so π = (π₁, …, πₙ), πⱼ the 14 of joint j, p = 14 n.  A floating base
+(:mod:`robosym.formation.floating`) puts its root link's ten first (XX0 … M0; no joint terms):
+p = 10 + 14 n, and Y's elements carry p in ``k`` (a fixed base's carry 0: Y is n × 14n).
+:func:`parameter_names` lists them.
 With them type-1 parameters, P = H q̈ + q̇ᵀCq̇ + hG + F is linear in π (the kinematics do not
 depend on π), and Y(q, q̇, q̈) = ∂P/∂π (n × p) exactly.
 
@@ -38,9 +41,12 @@ JOINT_PARAMETERS: tuple[str, ...] = ("Ia", "Fv", "Fc", "Fo")
 PER_JOINT = len(INERTIAL_PARAMETERS) + len(JOINT_PARAMETERS)  # 14
 
 
-def parameter_names(n: int) -> list[str]:
-    """π's names in order: XX1 … M1 Ia1 Fv1 Fc1 Fo1, XX2, …"""
-    return [f"{k}{j + 1}" for j in range(n) for k in INERTIAL_PARAMETERS + JOINT_PARAMETERS]
+def parameter_names(n: int, floating: bool = False) -> list[str]:
+    """π's names in order: XX1 … M1 Ia1 Fv1 Fc1 Fo1, XX2, … (n joints); a floating base
+    first: its root link's ten XX0 … M0 (it has no joint: no Ia0 … Fo0)."""
+    base = [f"{k}0" for k in INERTIAL_PARAMETERS] if floating else []
+    return base + [f"{k}{j + 1}" for j in range(n)
+                   for k in INERTIAL_PARAMETERS + JOINT_PARAMETERS]
 
 
 def check_identifiable(mech: Mechanism) -> None:
@@ -69,7 +75,8 @@ def _mul_atoms(factors: list[Poly]) -> Poly:
 def form_Y(b: GraphBuilder, mech: Mechanism, elements: list[Element]) -> None:
     """Append the elements Y[i, c] = ∂Pᵢ/∂π_c (structural zeros not stored)."""
     by_name = {v.name: c for c, v in b.variables.items() if v.type == PARAMETER}
-    names = parameter_names(mech.n)
+    names = parameter_names(mech.n, mech.floating)
+    width = len(names) if mech.floating else 0  # Y's k: its width, 10 + 14 n when floating
     missing = [x for x in names if x not in by_name]
     if missing:
         raise RuntimeError(f"identification parameters not formed: {missing[:3]}")
@@ -104,4 +111,4 @@ def form_Y(b: GraphBuilder, mech: Mechanism, elements: list[Element]) -> None:
     for e in [e for e in elements if e.quantity == "P"]:
         for c, p in sorted(D.get(e.code, {}).items()):
             label = f"Y{e.i + 1}_{c + 1}"
-            b.element(elements, "Y", (e.i, c, 0), p, label)
+            b.element(elements, "Y", (e.i, c, width), p, label)

@@ -12,6 +12,7 @@ import functools
 import json
 import logging
 import sys
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -20,7 +21,7 @@ import click
 
 from robosym.app import steps
 from robosym.app.model import Model
-from robosym.errors import InputError, RobosymError
+from robosym.errors import InputError, RobosymError, RobosymWarning
 from robosym.formation.mimic import MIMIC_MODES
 from robosym.interface import reports
 from robosym.interface.terminal import (
@@ -99,6 +100,11 @@ def formation_options(f: Callable[..., Any]) -> Callable[..., Any]:
     return f
 
 
+def _show_warning(message: Warning | str, category: type[Warning], filename: str, lineno: int,
+                  file: Any = None, line: str | None = None) -> None:
+    click.echo(f"warning: {message}", err=True)
+
+
 def reports_errors(f: Callable[..., Any]) -> Callable[..., Any]:
     """Turn a RobosymError into one line on stderr and exit status 2, Ctrl-C into one true
     line and exit status 130."""
@@ -106,7 +112,10 @@ def reports_errors(f: Callable[..., Any]) -> Callable[..., Any]:
     @functools.wraps(f)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         try:
-            return f(*args, **kwargs)
+            with warnings.catch_warnings():  # a RobosymWarning: one line on stderr
+                warnings.simplefilter("always", RobosymWarning)
+                warnings.showwarning = _show_warning
+                return f(*args, **kwargs)
         except RobosymError as exc:
             click.echo(f"robosym: error: {exc}", err=True)
             sys.exit(2)
