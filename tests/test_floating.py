@@ -245,8 +245,8 @@ def test_cli_floating_form_and_eval(tmp_path: Path) -> None:
 
 def test_refusals() -> None:
     mech = load_mechanism(str(EXAMPLES / "planar_2r.yaml"))
-    with pytest.raises(InputError, match="not formed for a floating base yet"):
-        form_graph(floating(mech), identification=True)
+    with pytest.raises(InputError, match="nearest link names: link"):
+        form_graph(floating(mech), frames=["lnk1"])
     with pytest.raises(InputError, match="closed chains"):
         floating(load_mechanism(str(EXAMPLES / "fourbar.yaml")))
 
