@@ -205,21 +205,24 @@ def form_frames(b: GraphBuilder, mech: Mechanism, kin: Kinematics, frames: Seque
                 e = R[r][c] if c < 3 else p[r]
                 if e:
                     b.element(elements, tq, (r, c, f.carry), e, f"T{nm}_{r + 1}{c + 1}")
-        cols: list[tuple[int, str, Vec3, Vec3 | None]] = []  # (coordinate, kind, z, origin)
+        # (coordinate, kind, body j or −1 − k for the base's column k); z made per column
+        cols: list[tuple[int, str, int]] = []
         j = i
         while j >= 0:
-            Rj, pj = pose[j]
-            a = np.asarray(kin.axis[j], dtype=float)
-            z = [P.total(P.scale(Rj[r][m], float(a[m])) for m in range(3)
-                         if a[m] != 0.0 and Rj[r][m]) for r in range(3)]
-            cols.append((off + j, kin.kind[j], vnode(b, z, f"z{j + 1}"), pj))
+            cols.append((off + j, kin.kind[j], j))
             j = mech.bodies[j].parent
         if root is not None:
-            R0, p0 = pose[-1]
-            for k in range(6):  # base twist in base axes: the columns of R0
-                z0 = (R0[0][k % 3], R0[1][k % 3], R0[2][k % 3])
-                cols.append((k, "prismatic" if k < 3 else "revolute", z0, p0))
-        for coord, kind, z, pj in cols:
+            cols += [(k, "prismatic" if k < 3 else "revolute", -1 - k) for k in range(6)]
+        for coord, kind, j in cols:
+            if j >= 0:
+                Rj, pj = pose[j]
+                a = np.asarray(kin.axis[j], dtype=float)
+                z = vnode(b, [P.total(P.scale(Rj[r][m], float(a[m])) for m in range(3)
+                                      if a[m] != 0.0 and Rj[r][m]) for r in range(3)],
+                          f"z{j + 1}")
+            else:  # the base twist in base axes: the columns of R0
+                R0, pj = pose[-1]
+                z = (R0[0][(-1 - j) % 3], R0[1][(-1 - j) % 3], R0[2][(-1 - j) % 3])
             col: list[Poly] = [{} for _ in range(6)]
             if kind == "revolute":
                 same = f.placement is None and coord == off + i
