@@ -182,6 +182,11 @@ def one(robot: str, work: Path, main_obj: Path, N: int, repeats: int, seed: int)
         x, y = np.array(r[a]), np.array(r[b])
         return float(np.abs(x - y).max() / max(1.0, np.abs(y).max()))
 
+    # the printed FD subtracts the URDF's joint friction F = damping·q̇ + friction·sign(q̇)
+    # (robosym.formation.friction), which aba leaves out: its reference gets τ − F
+    friction = np.r_[np.zeros(6), np.asarray(model.damping)[6:] * v[0, 6:]
+                     + np.asarray(model.friction)[6:] * np.sign(v[0, 6:])]
+    r["aba"] = pin.aba(model, model.createData(), q[0], v[0], tau[0] - friction).tolist()
     return {"name": robot, "nv": nv, "feet": feet, "wall": wall, "peak_kb": peak,
             "total_ops": status.operations["total"],
             "ops": {"FD": ops_of(fd), "J": ops_of(jac), "Ag": ops_of(ag)},
