@@ -206,8 +206,6 @@ TRIED_AND_DROPPED = """\
   trig to reach 11×; the stall in the sum-angle rounds was kept instead.
 - **Cm as Σₖ Cᵢⱼₖ q̇ₖ over the reduced C.**  PUMA 810 against 1,002, but arm7 7,828 against
   1,793: Cm has its own recursion.
-- **A 6×6-congruence CRBA in the CasADi baseline.**  566 operations for the PUMA's H, G
-  against 357 with (mass, first moment, inertia) composites: the baseline uses the latter.
 - **The second round over P after a costly first round.**  Only a P of 0.5× its recursive
   form ever paid; above a whole ratio of 3 the round is skipped (arm7: 5.6 s for nothing).
 """

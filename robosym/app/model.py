@@ -189,7 +189,9 @@ class Model:
         Coriolis matrix Cm is formed too; ``forward_dynamics``: the forward dynamics FD
         (q̈ from τ, :mod:`robosym.formation.forward_dynamics`) is formed too; ``derivatives``:
         dP_dq, dP_dqd (and with the forward dynamics dFD_dq, dFD_dqd, dFD_dtau,
-        :mod:`robosym.formation.derivatives`) are formed too.  ``identification``:
+        :mod:`robosym.formation.derivatives`) are formed too; ``centroidal``: the centre of
+        mass com, its Jacobian Jcom and the centroidal momentum map Ag
+        (:mod:`robosym.formation.centroidal`).  ``identification``:
         the ten standard inertial parameters of every link and Ia, Fv, Fc, Fo of every joint are
         symbolic (their order: :func:`robosym.formation.regressor.parameter_names`) and the
         regressor Y is formed (``symbolic_inertia`` is its inertial half alone); then :meth:`base`.

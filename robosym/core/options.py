@@ -74,6 +74,10 @@ class FormOptions:
         "--derivatives", "also form dP_dq, dP_dqd (and with --forward-dynamics dFD_dq, "
         "dFD_dqd, dFD_dtau): the derivatives of the dynamics, Pinocchio's "
         "computeRNEADerivatives/computeABADerivatives"))
+    centroidal: bool = field(default=False, metadata=option(
+        "--centroidal", "also form the centre of mass com, its Jacobian Jcom and the "
+        "centroidal momentum map Ag (Pinocchio's centerOfMass, jacobianCenterOfMass, "
+        "computeCentroidalMap)"))
     friction: bool = field(default=True, metadata=option(
         "--no-friction", "leave the joint friction of the file out (URDF <dynamics damping "
         "friction>, YAML friction): P is the textbook rigid-body model, Pinocchio's rnea; the "

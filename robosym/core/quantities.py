@@ -20,7 +20,7 @@ Cm         n × n         every (i, j): Cmᵢⱼ = Σₖ Cᵢⱼₖ q̇ₖ      
 T:<link>   3 × 4         (r, c, b): [R₀ᵦ | p₀ᵦ], b the body index     T:<link>[r,c]
 J:<link>   6 × n         (r, j, b): rows v (1–3) then ω (4–6)         J:<link>[r,j]
 F          n             every i: Fv q̇ + Fc sign(q̇) + Fo              F[i]  (friction)
-Y          n × 14n       every (i, c): ∂Pᵢ/∂π_c                      Y[i,c]  (identification)
+Y          n × 14n       (i, c, w): ∂Pᵢ/∂π_c; floating: n × w, w = 10+14nⱼ  Y[i,c]  (identification)
 Yb         n × b         (i, a, b): the base regressor, b its width  Yb[i,a]  (robosym base)
 FD         n             (i, 0, λᵢ+1): b = τ − q̇ᵀCq̇ − hG; q̈ = H⁻¹b    FD[i]     (on request)
 FDsigma    k             no elements: σ of the constrained solve      FDsigma[l]
@@ -30,6 +30,9 @@ dP_dqd     n × n         every (i, j): ∂Pᵢ/∂q̇ⱼ                       
 dFD_dq     n × n         (i, j): −∂Pᵢ/∂qⱼ over q̈; value H⁻¹(·) at q̈=FD  dFD_dq[i,j] (FD, deriv.)
 dFD_dqd    n × n         (i, j): −∂Pᵢ/∂q̇ⱼ; value H⁻¹(·)               dFD_dqd[i,j]
 dFD_dtau   n × n         (i, i): the constant 1; value H⁻¹               dFD_dtau[i,j]
+com        3             every r: centre of mass, world frame         com[r]    (centroidal)
+Jcom       3 × n         every (r, j): d com/dt = Jcom q̇              Jcom[r,j] (centroidal)
+Ag         6 × n         (r, j): h_G = Ag q̇, linear rows first        Ag[r,j]   (centroidal)
 =========  ============  ==========================================  =====================
 
 Cm is Pinocchio's ``computeCoriolisMatrix``, formed by :mod:`robosym.formation.coriolis_form`; with
@@ -130,12 +133,21 @@ SPECS: dict[str, QuantitySpec] = {s.kind: s for s in (
                  carries=True, option="frames"),
     QuantitySpec("F", lambda n, k, w: (n,), "", "F[i]",
                  "joint friction torques Fv qd + Fc sign(qd) + Fo"),
-    QuantitySpec("Y", lambda n, k, w: (n, 14 * n), "", "Y[i,c]",
-                 "regressor: P = Y pi (standard parameters)", default=False,
+    QuantitySpec("Y", lambda n, k, w: (n, w or 14 * n), "", "Y[i,c]",
+                 "regressor: P = Y pi (standard parameters)", default=False, carries=True,
                  option="identification"),
     QuantitySpec("Yb", lambda n, k, w: (n, w), "", "Yb[i,a]",
                  "base regressor: P = Yb beta (base parameters)", default=False,
                  carries=True),
+    QuantitySpec("com", lambda n, k, w: (3,), "", "com[r]",
+                 "centre of mass in the world (base) frame", expand=False,
+                 option="centroidal"),
+    QuantitySpec("Jcom", lambda n, k, w: (3, n), "", "Jcom[r,j]",
+                 "Jacobian of the centre of mass: d com/dt = Jcom qd", expand=False,
+                 option="centroidal"),
+    QuantitySpec("Ag", lambda n, k, w: (6, n), "", "Ag[r,j]",
+                 "centroidal momentum map (linear, angular about com; world axes)",
+                 expand=False, option="centroidal"),
     QuantitySpec("FD", lambda n, k, w: (n,), "", "FD[i]",
                  "forward dynamics qdd = H^-1 (tau - qd'C qd - hG - F)", default=False,
                  expand=False, option="forward_dynamics"),
@@ -165,10 +177,15 @@ SPECS: dict[str, QuantitySpec] = {s.kind: s for s in (
 BASE: tuple[str, ...] = ("H", "C", "G", "B", "P")  # the dynamic model, P = H q̈ + q̇ᵀCq̇ + hG + Bσ
 ORDER: tuple[str, ...] = ("H", "C", "G", "B", "V", "P", "Cm", "F", "FD", "FDsigma", "gamma",
                           "dP_dq", "dP_dqd", "dFD_dq", "dFD_dqd", "dFD_dtau", "Y", "Yb",
-                          "T", "J")
+                          "com", "Jcom", "Ag", "T", "J")
 # the forward-dynamics family: values by the solve after the graph (their elements are
 # right-hand sides; docs/DESIGN.md §6)
 FD_FAMILY: tuple[str, ...] = ("FD", "FDsigma", "dFD_dq", "dFD_dqd", "dFD_dtau")
+
+
+def frame_names(link: str) -> tuple[str, str]:
+    """The two quantities of one frame: ('T:<link>', 'J:<link>')."""
+    return f"T:{link}", f"J:{link}"
 
 
 def how_to_form(name: str) -> str:

@@ -29,6 +29,7 @@ from robosym.core.graph import Element
 from robosym.core.mechanism import Mechanism
 from robosym.core.options import FormOptions
 from robosym.formation import coriolis_form
+from robosym.formation.centroidal import form_centroidal
 from robosym.formation.derivatives import check_derivatives, form_derivatives
 from robosym.formation.forward_dynamics import form_FD
 from robosym.formation.frame_kinematics import form_frames
@@ -81,15 +82,7 @@ def adds(former: Former) -> tuple[str, ...]:
     return tuple(k for k in qty.ORDER if qty.SPECS[k].option == former.option)
 
 
-def _no_floating(what: str) -> Callable[[Mechanism, FormOptions], str | None]:
-    def needs(mech: Mechanism, options: FormOptions) -> str | None:
-        return f"{what} not formed for a floating base yet" if mech.floating else None
-    return needs
-
-
 def _regressor_needs(mech: Mechanism, options: FormOptions) -> str | None:
-    if mech.floating:
-        return "the regressor is not formed for a floating base yet"
     check_identifiable(mech)  # its own one-line refusals (closures, coupled mimics)
     return None
 
@@ -113,7 +106,12 @@ def _form_Cm(f: Formation) -> None:
 
 
 def _form_frames(f: Formation) -> None:
-    form_frames(f.b, f.given, f.given_kinematics(), f.options.frames, f.elements)
+    form_frames(f.b, f.given, f.given_kinematics(), f.options.frames, f.elements,
+                f.inputs.root)
+
+
+def _form_centroidal(f: Formation) -> None:
+    form_centroidal(f.b, f.mech, f.kin, f.inputs.root, f.options.symbolic_inertia, f.elements)
 
 
 def _form_FD(f: Formation) -> None:
@@ -135,10 +133,11 @@ FORMERS: tuple[Former, ...] = (
     Former("coriolis_matrix", _form_Cm,
            _no_coupled_mimic("the Coriolis matrix is", lambda m, o: None)),
     Former("frames", _form_frames,
-           _no_coupled_mimic("frame poses/Jacobians are", _no_floating("frame poses/Jacobians "
-                                                                       "are"))),
-    Former("forward_dynamics", _form_FD, _no_floating("the forward dynamics is")),
+           _no_coupled_mimic("frame poses/Jacobians are", lambda m, o: None)),
+    Former("forward_dynamics", _form_FD),
     Former("derivatives", _form_derivatives, _derivatives_needs),
+    Former("centroidal", _form_centroidal,
+           _no_coupled_mimic("the centroidal quantities are", lambda m, o: None)),
 )
 
 

@@ -421,7 +421,9 @@ def form_graph(mech: Mechanism, options: FormOptions | None = None, *,
     (body names or 1-based numbers), their pose T:<link> and Jacobian J:<link>
     (:func:`robosym.formation.frame_kinematics.form_frames`; see :mod:`robosym.core.quantities`),
     and with ``forward_dynamics`` the inputs τ and the right-hand side FD = τ − q̇ᵀCq̇ − hG − F of the
-    forward dynamics (:func:`robosym.formation.forward_dynamics.form_FD`).
+    forward dynamics (:func:`robosym.formation.forward_dynamics.form_FD`); with ``centroidal``
+    the centre of mass com, its Jacobian Jcom and the centroidal momentum map Ag
+    (:mod:`robosym.formation.centroidal`).
 
     Joint friction and armature (:mod:`robosym.formation.friction`): the quantity F and Iaᵢ on Hᵢᵢ,
     whenever the mechanism has them.  ``identification`` (:mod:`robosym.formation.regressor`): the
@@ -434,7 +436,8 @@ def form_graph(mech: Mechanism, options: FormOptions | None = None, *,
     free-flyer inputs (:func:`~robosym.formation.floating.root_inputs`), the base motion
     (:func:`root_motion`) and the base wrench (:func:`root_tau`); the model is then in
     Pinocchio's free-flyer coordinates (H is (6+n)×(6+n)); Cm's base is the root body of its
-    recursion.  Frames, closures, the regressor and FD are refused for it.
+    recursion, the frames' Jacobians and Ag get the base's six columns and FD's LTDL the
+    base coordinates as a chain.  Closures are refused for it.
 
     ``derivatives``: dP_dq, dP_dqd (and with ``forward_dynamics`` dFD_dq, dFD_dqd,
     dFD_dtau) by forward-mode differentiation of the graph

@@ -13,6 +13,7 @@ import json
 import logging
 import os
 import sys
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -23,7 +24,7 @@ from robosym import printing
 from robosym.app import steps
 from robosym.app.model import Model
 from robosym.core.options import FORM, RUN, RUN_MANY, FormOptions, option_fields
-from robosym.errors import InputError, RobosymError
+from robosym.errors import InputError, RobosymError, RobosymWarning
 from robosym.interface import reports
 from robosym.interface.terminal import (
     ARRAY_SUFFIXES,
@@ -105,6 +106,11 @@ def formation_options(command: str) -> Callable[[Callable[..., Any]], Callable[.
     return decorate
 
 
+def _show_warning(message: Warning | str, category: type[Warning], filename: str, lineno: int,
+                  file: Any = None, line: str | None = None) -> None:
+    click.echo(f"warning: {message}", err=True)
+
+
 def reports_errors(f: Callable[..., Any]) -> Callable[..., Any]:
     """Turn a RobosymError into one line on stderr and exit status 2, Ctrl-C into one true
     line and exit status 130."""
@@ -112,7 +118,10 @@ def reports_errors(f: Callable[..., Any]) -> Callable[..., Any]:
     @functools.wraps(f)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         try:
-            return f(*args, **kwargs)
+            with warnings.catch_warnings():  # a RobosymWarning: one line on stderr
+                warnings.simplefilter("always", RobosymWarning)
+                warnings.showwarning = _show_warning
+                return f(*args, **kwargs)
         except RobosymError as exc:
             click.echo(f"robosym: error: {exc}", err=True)
             sys.exit(2)
