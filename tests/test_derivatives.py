@@ -411,3 +411,31 @@ def test_floating_base_tangent_space_equals_pinocchio(robot: str) -> None:
         pin.computeRNEADerivatives(model, data, q, v, a)
         assert _rel(out["dP_dq"][0], data.dtau_dq) <= TOL
         assert _rel(out["dP_dqd"][0], data.dtau_dv) <= TOL
+
+
+def test_solo12_floating_derivatives_equal_pinocchio(tmp_path: Path) -> None:
+    """solo12 with Pinocchio's free-flyer: dP_dq, dP_dqd against computeRNEADerivatives and
+    FD, dFD_dq, dFD_dqd, dFD_dtau against computeABADerivatives (tangent-space columns for
+    the base), at random unit quaternions."""
+    erd = Path(pin.__file__).resolve().parents[4] / "share" / "example-robot-data" / "robots"
+    urdf = str(erd / "solo_description" / "robots" / "solo12.urdf")
+    model = pin.buildModelFromUrdf(urdf, pin.JointModelFreeFlyer())
+    data = model.createData()
+    rng = np.random.default_rng(7)
+    with Model(str(tmp_path / "solo.db")) as m:
+        m.form(urdf, floating=True, forward_dynamics=True, derivatives=True)
+        for _ in range(3):
+            q = pin.randomConfiguration(model, -np.ones(model.nq), np.ones(model.nq))
+            v, a, tau = (rng.normal(size=model.nv) for _ in range(3))
+            got = m.evaluate(q, v, a, quantities=["dP_dq", "dP_dqd"])
+            pin.computeRNEADerivatives(model, data, q, v, a)
+            for key, ref in (("dP_dq", data.dtau_dq), ("dP_dqd", data.dtau_dv)):
+                r = np.asarray(ref)
+                assert np.max(np.abs(got[key] - r)) <= 1e-9 * max(1.0, np.max(np.abs(r))), key
+            got = m.evaluate(q, v, tau=tau, quantities=["FD", "dFD_dq", "dFD_dqd", "dFD_dtau"])
+            pin.computeABADerivatives(model, data, q, v, tau)
+            minv = np.triu(data.Minv) + np.triu(data.Minv, 1).T
+            for key, ref in (("FD", data.ddq), ("dFD_dq", data.ddq_dq),
+                             ("dFD_dqd", data.ddq_dv), ("dFD_dtau", minv)):
+                r = np.asarray(ref)
+                assert np.max(np.abs(got[key] - r)) <= 1e-9 * max(1.0, np.max(np.abs(r))), key
