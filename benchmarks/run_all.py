@@ -178,6 +178,14 @@ SECTIONS: dict[str, Section] = {
         "operations against CasADi's `jacobian` of its SX RNEA (and of its symbolic solve for "
         "FD), and `run --derivatives` against `run` on arm7.",
         [Step("bench_derivatives.py", ["--states", "2000", "--repeats", "10"], [])]),
+    "floating": Section(
+        "Floating base: forward dynamics, foot Jacobians, centroidal map",
+        "`--floating` (Pinocchio's free-flyer): the printed C of FD, of the four feet's "
+        "Jacobians and of Ag against `aba`, `computeJointJacobians` + `getFrameJacobian` and "
+        "`computeCentroidalMap` (one C++ program, the same states, -O3), and the whole "
+        "`run --floating --forward-dynamics --coriolis-matrix --centroidal --frame FOOT...`.",
+        [Step("bench_floating.py", ["--states", "2000", "--repeats", "10", "solo12"],
+              ["solo12", "anymal_c", "talos_reduced"])]),
     "mjcf": Section(
         "The MJCF corpus: gymnasium and dm_control",
         "Every model of gymnasium's `envs/mujoco/assets` and dm_control's `suite` read by "

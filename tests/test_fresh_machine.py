@@ -10,6 +10,7 @@ from __future__ import annotations
 import importlib.util
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -604,3 +605,22 @@ def test_readme_says_where_the_example_robot_data_urdfs_are() -> None:
     p = subprocess.run(line, shell=True, capture_output=True, text=True, env=ENV, cwd=ROOT)
     robots = Path(p.stdout.strip())
     assert robots == ROBOTS and (robots / "ur_description/urdf/ur5_robot.urdf").is_file()
+
+
+def test_benchmarks_md_is_a_reference_with_a_command_per_section() -> None:
+    """BENCHMARKS.md: at most 600 lines, no journal words (work periods, ticket numbers),
+    and every measured section names the command that regenerates it, one of
+    benchmarks/run_all.py's sections (whose --list prints every command it runs)."""
+    text = (ROOT / "BENCHMARKS.md").read_text()
+    assert len(text.splitlines()) <= 600
+    assert not re.search(r"\b[Ss]ession \d|\b[Ii]ssue \d", text)
+    marked = re.findall(r"<!-- run_all: ([\w-]+) -->", text)
+    listing = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "run_all.py"), "--list"],
+                             capture_output=True, text=True, check=True, cwd=ROOT).stdout
+    for name in (m for m in marked if m != "machine"):
+        assert f"run_all.py --quick --section {name}`" in text, name
+        assert name in listing, name
+    for title in re.findall(r"^## (.+)$", text, re.M):
+        if title != "Tried and dropped":
+            body = text.split(f"## {title}\n", 1)[1].split("\n## ", 1)[0]
+            assert "python benchmarks/" in body, title
