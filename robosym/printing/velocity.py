@@ -12,7 +12,8 @@ to what is printed beside it (the operation count of :mod:`robosym.core.opcount`
   copied with those inputs set to 0 (addends with a zero factor dropped, variables that
   become 0 dropped with them, a copy that is one other variable replaced by it); the rest
   of P's graph is shared.  With P's recursive form this is the recursive Newton–Euler
-  algorithm at q̈ = 0, O(n).
+  algorithm at q̈ = 0, O(n).  Where Pᵢ's own addends hold Fᵢ (Pᵢ = A + Fᵢ, as formed),
+  Vᵢ = A|₍q̈ = 0, σ = 0₎ − Gᵢ: F is then neither computed nor subtracted.
 * ``C``: Vᵢ = Σⱼ≤ₖ cⱼₖ Cᵢⱼₖ wⱼₖ with wⱼⱼ = q̇ⱼ², wⱼₖ = 2 q̇ⱼq̇ₖ (j < k) shared by every i.
 * ``Cm`` (a model formed with the Coriolis matrix): Vᵢ = Σⱼ Cmᵢⱼ q̇ⱼ (Cm q̇ = q̇ᵀCq̇).
 
@@ -138,9 +139,22 @@ def from_P(graph: CalculatingGraph, n: int, others: Sequence[int]) -> Derived | 
     F = {e.i: e.code for e in graph.elements if e.quantity == "F"}
     V: dict[int, int] = {}
     for i in range(n):
-        p = at_rest.get(P[i], P[i]) if i in P else None
-        parts = ([(1.0, (p,))] if p is not None else []) \
-            + ([(-1.0, (G[i],))] if i in G else []) + ([(-1.0, (F[i],))] if i in F else [])
+        own = terms.get(P[i], []) if i in P else []
+        if i in F and (1.0, (F[i],)) in own:
+            # Pᵢ = A + Fᵢ, addend by addend (as formed: friction.p_terms): Vᵢ = A(q̈ = 0,
+            # σ = 0) − Gᵢ from A's addends, so Fᵢ is neither computed nor subtracted
+            rest = list(own)
+            rest.remove((1.0, (F[i],)))
+            parts = []
+            for k, fs in rest:
+                mapped = [at_rest.get(f, f) for f in fs]
+                if all(f is not None for f in mapped):
+                    parts.append((k, tuple(f for f in mapped if f is not None)))
+            parts += [(-1.0, (G[i],))] if i in G else []
+        else:
+            p = at_rest.get(P[i], P[i]) if i in P else None
+            parts = ([(1.0, (p,))] if p is not None else []) \
+                + ([(-1.0, (G[i],))] if i in G else []) + ([(-1.0, (F[i],))] if i in F else [])
         if parts:
             V[i] = b.computed(f"V{i + 1}", parts)
     return b.result(n, V, "P", others)
