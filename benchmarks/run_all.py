@@ -125,7 +125,8 @@ SECTIONS: dict[str, Section] = {
         [Step("bench_eval_speed.py", ["--states", "2000", "--repeats", "10", "--rounds", "2",
                                       "--py-repeats", "3"], []),
          Step("casadi_baseline.py", [*CASADI_QUICK, "--repeats", "5", "--rounds", "2"],
-              CASADI)]),
+              CASADI),
+         Step("bench_hvg.py", ["--states", "2000", "--repeats", "10"], [])]),
     "identification": Section(
         "Identification: the regressor Y and the base parameters",
         "`form --identification` (all ten inertial parameters and Ia, Fv, Fc, Fo of every "

@@ -10,6 +10,7 @@ import re
 import shutil
 import subprocess
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -31,7 +32,7 @@ def invoke(*args: str) -> str:
     return res.stdout
 
 
-def printed_hvg(db: str, tmp_path: Path) -> tuple[str, ctypes._CFuncPtr, list[str]]:
+def printed_hvg(db: str, tmp_path: Path) -> tuple[str, Any, list[str]]:
     """`print --lang c --quantity H,V,G` of the model in ``db``, compiled into a shared
     object: (the code, the function, its argument names)."""
     src = tmp_path / "hvg.c"
@@ -52,7 +53,7 @@ def printed_hvg(db: str, tmp_path: Path) -> tuple[str, ctypes._CFuncPtr, list[st
     return code, fn, args
 
 
-def check_against_pinocchio(code: str, fn: ctypes._CFuncPtr, args: list[str],
+def check_against_pinocchio(code: str, fn: Any, args: list[str],
                             model: pin.Model, seed: int, states: int = 20) -> None:
     """H vs crba, V vs nonLinearEffects − computeGeneralizedGravity, G vs
     computeGeneralizedGravity at random states, 1e-9 relative."""

@@ -139,6 +139,7 @@ def from_P(graph: CalculatingGraph, n: int, others: Sequence[int]) -> Derived | 
     F = {e.i: e.code for e in graph.elements if e.quantity == "F"}
     V: dict[int, int] = {}
     for i in range(n):
+        parts: list[tuple[float, tuple[int, ...]]]
         own = terms.get(P[i], []) if i in P else []
         if i in F and (1.0, (F[i],)) in own:
             # Pᵢ = A + Fᵢ, addend by addend (as formed: friction.p_terms): Vᵢ = A(q̈ = 0,
@@ -153,8 +154,9 @@ def from_P(graph: CalculatingGraph, n: int, others: Sequence[int]) -> Derived | 
             parts += [(-1.0, (G[i],))] if i in G else []
         else:
             p = at_rest.get(P[i], P[i]) if i in P else None
-            parts = ([(1.0, (p,))] if p is not None else []) \
-                + ([(-1.0, (G[i],))] if i in G else []) + ([(-1.0, (F[i],))] if i in F else [])
+            parts = [(1.0, (p,))] if p is not None else []
+            parts += [(-1.0, (G[i],))] if i in G else []
+            parts += [(-1.0, (F[i],))] if i in F else []
         if parts:
             V[i] = b.computed(f"V{i + 1}", parts)
     return b.result(n, V, "P", others)
