@@ -198,19 +198,14 @@ SECTIONS: dict[str, Section] = {
 TRIED_AND_DROPPED = """\
 ## Tried and dropped
 
-- **A WITHOUT ROWID factor table.**  Deleting the 4.9 M factor rows of talos_reduced's
-  expansion takes SQLite 5.4 s (with or without foreign keys); a WITHOUT ROWID table deleted
-  them 2.9× faster in a synthetic test, but a whole talos_reduced reduce took 50.4 s against
-  49.5 s.  The schema was left as it is.
+- **A WITHOUT ROWID factor table.**  It deleted talos_reduced's 4.9 M factor rows 2.9×
+  faster in a synthetic test, but a whole reduce took 50.4 s against 49.5 s: not kept.
 - **A sampled estimate of C after trig.**  Expanding and reducing a sample of C's elements
   (every 4th, or size-stratified) and scaling by the full expansion was off by 40–70 %
   (talos_left_arm 26.0× against 15.4×; z1 3.6× against 7.6×), against a margin of 1.24
   between the C that paid (z1, 8.9×) and those that did not (kinova, 14.3×), and the trig
   of a quarter of xArm7's C took 1.2–3.4 s of the full 10.7 s.  After Pythagoras alone C
   does not separate either (z1 16.9× pays, arm7 16.9× does not).
-- **An early stop on exp_form's figures.**  The ratio after exp_form does not separate what
-  pays: ur5's C pays from 51× its recursive form, arm7's does not from 73×.  The stop is
-  taken after trig.
 - **A stop within trig (largest expressions first).**  arm7's C needs 74 % of its cost after
   trig to reach 11×; the stall in the sum-angle rounds was kept instead.
 - **Cm as Σₖ Cᵢⱼₖ q̇ₖ over the reduced C.**  PUMA 810 against 1,002, but arm7 7,828 against
