@@ -407,16 +407,19 @@ class Model:
     # model_print ---------------------------------------------------------------------------
 
     def print(self, lang: str = "text", quantities: Sequence[str] = (),
-              name: str | None = None) -> str:
+              name: str | None = None, batch: bool = False) -> str:
         """model_print: the chosen quantities (default: all) as text, Python, C, a SymPy
-        module, MATLAB/Octave or C++/Eigen (``lang``: text, python, c, sympy, matlab, cpp)."""
+        module, MATLAB/Octave or C++/Eigen (``lang``: text, python, c, sympy, matlab, cpp);
+        ``batch``: C also prints NAME_batch over a leading axis of N states (other
+        languages refuse it, InputError)."""
         from robosym.printing import PrintHeader, print_graph
 
         with self.session() as s:
             info = store.require_model(s, self.selected)
             steps.check_read("print", info.graph_phase, ph.PRINT_PHASES)
             graph = store.load_graph(s, info.graph_id)
-        return print_graph(graph, PrintHeader.from_info(info), lang, list(quantities), name=name)
+        return print_graph(graph, PrintHeader.from_info(info), lang, list(quantities), name=name,
+                           batch=batch)
 
     def to_sympy(self, quantities: Sequence[str] = ()) -> dict[str, Any]:
         """The chosen quantities (default: all) as SymPy matrices of the symbols q1..qn,
@@ -464,7 +467,7 @@ class Model:
     # the main job --------------------------------------------------------------------------
 
     def run(self, mechanism: str | Mechanism, *, lang: str = "c", replace: bool = False,
-            name: str | None = None,
+            name: str | None = None, batch: bool = False,
             before_step: Callable[[str], None] | None = None,
             progress: Callable[[StepResult], None] | None = None,
             options: FormOptions | None = None, **choices: Any) -> RunResult:
@@ -472,8 +475,12 @@ class Model:
         A model of that name and of the same mechanism already in the database is resumed
         where it stopped (a reduced one is only printed); a different one is refused unless
         ``replace``.  ``options`` / ``choices``: as for :meth:`form` (a model formed with
-        other choices is another model)."""
+        other choices is another model); ``batch``: as for :meth:`print`."""
         from robosym.loaders import load_mechanism
+        from robosym.printing import PRINTERS
+
+        if batch and lang in PRINTERS:  # refused before the long work
+            PRINTERS[lang].check_batch()
 
         asked = FormOptions.of(options, **choices)
         mech = mechanism if isinstance(mechanism, Mechanism) else \
@@ -502,7 +509,7 @@ class Model:
             done = self.reduce(progress=progress, before_step=before_step)
         if before_step:
             before_step("model_print")
-        code = self.print(lang, name=name)
+        code = self.print(lang, name=name, batch=batch)
         quantities = self.quantities()
         return RunResult(formed, resumed, done, code, quantities,
                          formed.cost if formed else OpCount(**{

@@ -79,6 +79,12 @@ def name_option(f: Callable[..., Any]) -> Callable[..., Any]:
                         "model's name)")(f)
 
 
+def batch_option(f: Callable[..., Any]) -> Callable[..., Any]:
+    return click.option("--batch", is_flag=True, help="C only: also print NAME_batch(int N, "
+                        "...) over N states (arrays with a leading axis of N; gcc -O3 "
+                        "-march=native vectorises it, add -ffast-math for sin/cos)")(f)
+
+
 def formation_options(command: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
     """The formation choices ``command`` offers, one click option per field of
     :class:`~robosym.core.options.FormOptions` (its metadata: flag, help, choices); each makes
@@ -309,14 +315,16 @@ def eval_(db: str, model: str | None, q: str | None, qd: str | None, qdd: str | 
 @click.option("--element", multiple=True, help="one element to print, e.g. 'H[1,2]' "
               "(repeatable)")
 @name_option
+@batch_option
 @click.option("-o", "--output", help="file to write ('-': standard output)")
 @reports_errors
 def print_(db: str, model: str | None, lang: str, quantity: tuple[str, ...],
            element: tuple[str, ...],
-           name: str | None, output: str | None) -> None:
+           name: str | None, batch: bool, output: str | None) -> None:
     """model_print: the model as text, Python (NumPy), C, C++/Eigen, MATLAB/Octave or
     SymPy."""
-    code = open_model(db, model).print(lang, split_selection(quantity) + list(element), name=name)
+    code = open_model(db, model).print(lang, split_selection(quantity) + list(element),
+                                       name=name, batch=batch)
     if output and output != "-":
         click.echo(f"wrote {write_output(output, code)}")
     else:
@@ -410,12 +418,13 @@ def list_(db: str, as_json: bool) -> None:
 @click.option("--replace", is_flag=True, help="overwrite a model of that name of another "
               "mechanism (or other options)")
 @name_option
+@batch_option
 @click.option("--plot", type=click.Path(dir_okay=False), help="PNG of operations per pass")
 @formation_options(RUN)
 @quiet_option
 @reports_errors
 def run(mechanism: str, db: str, model: str | None, lang: str, output: str | None, replace: bool,
-        name: str | None, plot: str | None, quiet: bool, **choices: Any) -> None:
+        name: str | None, batch: bool, plot: str | None, quiet: bool, **choices: Any) -> None:
     """The main job: form, reduce and print the model of MECHANISM.
 
     The code goes to MODEL.c (.py, .hpp, .m, .txt by --lang) in the current directory, or to
@@ -432,8 +441,8 @@ def run(mechanism: str, db: str, model: str | None, lang: str, output: str | Non
     m = open_model(db, model)
     # stdout carries the product only: with -o - the code, and the report goes to stderr
     with Progress(quiet, stdout_is_product=output == "-") as out:
-        r = m.run(mechanism, lang=lang, replace=replace, name=name, before_step=out.set,
-                  **choices)
+        r = m.run(mechanism, lang=lang, replace=replace, name=name, batch=batch,
+                  before_step=out.set, **choices)
         out.set("")
         if not quiet:
             if r.form is not None:

@@ -61,18 +61,21 @@ def suffix(lang: str) -> str:
 
 
 def print_graph(graph: CalculatingGraph, header: PrintHeader | ModelInfo, lang: str,
-                quantities: Sequence[str] = (), name: str | None = None) -> str:
+                quantities: Sequence[str] = (), name: str | None = None,
+                batch: bool = False) -> str:
     """The in-memory graph printed in ``lang`` (text, python, c, sympy, matlab or cpp); no
     database.
 
     ``quantities``: H, C, G, B, P and/or single elements such as ``H[1,2]`` (empty: all the
-    model has); ``name``: the printed function's name (default: the model's name)."""
+    model has); ``name``: the printed function's name (default: the model's name);
+    ``batch``: C also prints ``NAME_batch(int N, ...)`` over a leading axis of N states
+    (other languages refuse it)."""
     if lang not in PRINTERS:
         raise InputError(f"unknown language {comment_safe(lang)!r}; choose from "
                          + ", ".join(LANGUAGES))
     if not isinstance(header, PrintHeader):
         header = PrintHeader.from_info(header)
-    return PRINTERS[lang](graph, header, quantities, name).print()
+    return PRINTERS[lang](graph, header, quantities, name, batch=batch).print()
 
 
 

@@ -117,9 +117,16 @@ class Printer:
 
     line_comment: ClassVar[str] = "# {}"
     prints_fd: ClassVar[bool] = False       # the language prints the forward dynamics FD
+    #: why ``batch=True`` (a function over a leading axis of states) is refused in this
+    #: language; empty: the language prints one (C)
+    no_batch: ClassVar[str] = "it has no batch form"
 
     def __init__(self, graph: CalculatingGraph, info: PrintHeader,
-                 quantities: Sequence[str], name: str | None = None) -> None:
+                 quantities: Sequence[str], name: str | None = None,
+                 batch: bool = False) -> None:
+        if batch:
+            self.check_batch()
+        self.batch = batch
         self.graph, self.info = graph, info
         self.n, self.nc = info.n, info.n_constraints
         self.nq = info.n if info.nq is None else info.nq
@@ -192,6 +199,12 @@ class Printer:
                            if c in self.by_code and self.by_code[c].type not in
                            (CONSTANT, PARAMETER, COMPUTED)}
         self._name_things()
+
+    @classmethod
+    def check_batch(cls) -> None:
+        """InputError (one line) if the language has no batch form."""
+        if cls.no_batch:
+            raise InputError(f"--batch is not for --lang {cls.lang}: {cls.no_batch}")
 
     # -- choosing and naming ---------------------------------------------------------------
 
@@ -410,6 +423,10 @@ class Printer:
             out.extend(self.fd_statements(self.fd_ops2))
         return out
 
+    def q_read(self, index: int) -> str:
+        """Joint ``index``'s q as the argument of sin()/cos()."""
+        return self.q_input.format(i=index, i1=index + 1)
+
     def input_read(self, kind: str, index: int) -> str:
         if self.second and kind == "qdd":  # the forward dynamics' second stage
             return self.element_target("FD", index, 0, 0)
@@ -431,11 +448,11 @@ class Printer:
                 out.append(Statement("temp", self.names[c], expr, self.note(c)))
             elif v.input_kind in ("sin", "cos") and v.input_index is not None:
                 fn = self.sin if v.input_kind == "sin" else self.cos
-                arg = self.q_input.format(i=v.input_index, i1=v.input_index + 1)
+                arg = self.q_read(v.input_index)
                 out.append(Statement("fn", self.names[c], f"{fn}({arg})"))
             elif v.input_kind in ("msin", "mcos") and v.input_index is not None:
                 fn = self.sin if v.input_kind == "msin" else self.cos
-                arg = self.q_input.format(i=v.input_index, i1=v.input_index + 1)
+                arg = self.q_read(v.input_index)
                 k = self._constant(float(v.value if v.value is not None else 1.0))
                 out.append(Statement("fn", self.names[c], f"{fn}({k}*{arg})"))
             elif v.type not in (CONSTANT, PARAMETER) and (self.inputs or c in self.second):
@@ -478,8 +495,11 @@ class Printer:
                 for m in _mirrors(e) if m != first]
 
     def body_lines(self) -> list[str]:
+        return self.statement_lines(self.statements())
+
+    def statement_lines(self, statements: Sequence[Statement]) -> list[str]:
         lines = []
-        for s in self.statements():
+        for s in statements:
             tmpl = self.temp_statement if s.kind in ("temp", "fn", "input") else self.statement
             line = self.indent + tmpl.format(target=s.target, expr=s.expr)
             if s.note:

@@ -22,6 +22,7 @@ class TextPrinter(Printer):
 
     lang = "text"
     suffix = ".txt"
+    no_batch = "the text form is no function (print --lang c --batch)"
     print_mirrors = False
     prints_fd = True
 
@@ -51,6 +52,8 @@ class PythonPrinter(Printer):
 
     lang = "python"
     suffix = ".py"
+    no_batch = ("the printed Python function already takes a leading axis of states "
+                "(q of shape (N, n)); call it with the N states at once")
     indent = "    "
     sin, cos = "np.sin", "np.cos"
     q_input = "q[..., {i}]"
@@ -150,6 +153,11 @@ class PythonPrinter(Printer):
         return "\n".join(out) + "\n"
 
 
+#: before each loop over a block's lanes: gcc would unroll a short loop completely before
+#: its vectoriser sees it, and then call the scalar sin/cos per lane
+UNROLL = "#pragma GCC unroll 1"
+
+
 class CPrinter(Printer):
     """One self-contained C99 function; arrays row-major, outputs filled entirely."""
 
@@ -167,12 +175,154 @@ class CPrinter(Printer):
     print_zeros = True
     param_read = "param[{pos}]"
     prints_fd = True
+    no_batch = ""
+    #: NAME_batch's layout: "block" (states in blocks of ``batch_width`` lanes, every input
+    #: and output a local array [entry][lane], the body one loop over the lanes) or "state"
+    #: (one loop over the states reading and writing the caller's arrays); docs/DESIGN.md
+    batch_layout: ClassVar[str] = "block"
+    batch_width: ClassVar[int] = 8
+    _lane: str | None = None  # while the batch function's body is printed: its layout
 
     def element_target(self, q: str, i: int, j: int, k: int) -> str:
-        return f"{self.ident[q]}[{_flat(q, i, j, k, self.n, self.nc)}]"
+        flat = _flat(q, i, j, k, self.n, self.nc)
+        if self._lane == "block":
+            return f"_b{self.ident[q]}[{flat}][_l]"
+        if self._lane == "state" and q not in self.hidden:
+            size = qty.size(q, self.n, self.nc, self.carried.get(q, 0))
+            return f"{self.ident[q]}[{size}L*_s + {flat}]"
+        return f"{self.ident[q]}[{flat}]"
 
     def local_target(self, name: str, i: int, j: int, cols: int) -> str:
+        if self._lane == "block":
+            return f"{name}[{i * cols + j}][_l]"
         return f"{name}[{i * cols + j}]"
+
+    def _input_sizes(self) -> dict[str, int]:
+        n = self.n
+        return {"q": self.nq, "qd": n, "qdd": n, "sigma": self.nc, "tau": n}
+
+    def _lane_input(self, kind: str, index: int) -> str:
+        if self._lane == "block":
+            return f"_b{kind}[{index}][_l]"
+        return f"{kind}[{self._input_sizes()[kind]}L*_s + {index}]"
+
+    def q_read(self, index: int) -> str:
+        return super().q_read(index) if self._lane is None else self._lane_input("q", index)
+
+    def input_read(self, kind: str, index: int) -> str:
+        if self._lane is None or (self.second and kind == "qdd"):
+            return super().input_read(kind, index)
+        if kind == "sgn":
+            x = self._lane_input("qd", index)
+            return f"(double)(({x} > 0.0) - ({x} < 0.0))"
+        return self._lane_input(kind, index)
+
+    def batch_count(self) -> str:
+        """The name of NAME_batch's count argument: N, unless a parameter took that name."""
+        return "_n" if "N" in self.param_names.values() else "N"
+
+    def batch_signature(self) -> str:
+        return (f"void {self.function_name}_batch(int {self.batch_count()}, "
+                + ", ".join(f"{t}{a}" for t, a in self._arguments()) + ")")
+
+    def batch_lines(self) -> list[str]:
+        """The header's account of NAME_batch."""
+        n_ = self.batch_count()
+        first = self.ident[self.quantities[0]]
+        size = qty.size(self.quantities[0], self.n, self.nc, self.carried.get(self.quantities[0], 0))
+        how = (f"the states in blocks of {self.batch_width}, each block copied into local "
+               "arrays [entry][lane] and computed by one loop over the lanes with no "
+               "loop-carried dependence, which gcc -O3 -march=native vectorises"
+               if self.batch_layout == "block" else
+               "one loop over the states, each computed as by the one-state function")
+        return [
+            self.batch_signature() + ";",
+            "",
+            f"{n_} states at once: every state array and output has a leading axis of {n_} "
+            f"(row-major: q[s*{self.nq} + i], {first}[s*{size} + ...], s = 0..{n_}-1); param "
+            "is one vector shared by all states; the values are those of the one-state "
+            f"function. Layout: {how}. sin and cos are vectorised too only with -ffast-math "
+            "(glibc's libmvec; gcc -O3 -march=native -ffast-math ... -lm), otherwise they "
+            "are called per lane (also correct)",
+        ]
+
+    def batch_function(self) -> list[str]:
+        """NAME_batch: the same statements over N states (``batch_layout``)."""
+        n_, w = self.batch_count(), self.batch_width
+        unused = self.unused_inputs()
+        inputs = [a for a in self.input_names() if a not in unused]
+        sizes = self._input_sizes()
+        outputs = [(q, qty.size(q, self.n, self.nc, self.carried.get(q, 0)))
+                   for q in self.quantities]
+        out = ["", self.batch_signature(), "{"]
+        out += [f"    (void){a};" for a in unused]
+        out += [f"    const double {self.param_names[v.code]} = "
+                f"{self.param_read.format(pos=pos)};" for pos, v in enumerate(self.parameters)]
+        self._lane = self.batch_layout
+        try:
+            statements = self.statements()
+        finally:
+            self._lane = None
+        if self.batch_layout == "state":
+            body = self.statement_lines(statements)
+            out += [f"    for (long _s = 0; _s < {n_}; ++_s) {{"]
+            out += [f"        double {self.ident[q]}[{qty.size(q, self.n, self.nc)}];"
+                    for q in self.hidden]
+            out += [f"        double {name}[{rows * cols}];"
+                    for name, rows, cols in self.local_arrays()]
+            out += ["        /* begin computation */", *("    " + b for b in body),
+                    "        /* end computation */", "    }", "}", ""]
+            return out
+        out += [f"    for (long _s0 = 0; _s0 < {n_}; _s0 += {w}) {{",
+                f"        const int _w = {n_} - _s0 < {w} ? (int)({n_} - _s0) : {w};"]
+        out += [f"        double _b{a}[{sizes[a]}][{w}];" for a in inputs if sizes[a]]
+        out += [f"        double _b{self.ident[q]}[{size}][{w}];" for q, size in outputs]
+        out += [f"        double _b{self.ident[q]}[{qty.size(q, self.n, self.nc)}][{w}];"
+                for q in self.hidden]
+        out += [f"        double {name}[{rows * cols}][{w}];"
+                for name, rows, cols in self.local_arrays()]
+        if any(sizes[a] for a in inputs):
+            out += [f"        for (int _l = 0; _l < {w}; ++_l) {{  "
+                    "/* a last, short block repeats its last state */",
+                    "            const long _s = _s0 + (_l < _w ? _l : _w - 1);"]
+            out += [f"            for (int _k = 0; _k < {sizes[a]}; ++_k) _b{a}[_k][_l] = "
+                    f"{a}[{sizes[a]}L*_s + _k];" for a in inputs if sizes[a]]
+            out += ["        }"]
+        # sin and cos first, the rest in one loop with no call.  With -ffast-math (glibc
+        # declares its vector sin, cos then) sin and cos each have a loop of their own: in
+        # one loop gcc would fuse sin(x), cos(x) into sincos, which has no vector form;
+        # without it one loop, whose scalar sin(x), cos(x) gcc fuses into one sincos call.
+        fns = [st for st in statements if st.kind == "fn"]
+        rest = [st for st in statements if st.kind != "fn"]
+        if fns:
+            out.append(f"        double _bfn[{len(fns)}][{w}];")
+            out.append("#if defined(__FAST_MATH__)  /* glibc's vector sin, cos (libmvec) */")
+            for fn in (self.sin, self.cos):
+                mine = [(pos, st) for pos, st in enumerate(fns)
+                        if st.expr.startswith(fn + "(")]
+                if mine:
+                    out += [UNROLL, f"        for (int _l = 0; _l < {w}; ++_l) {{"]
+                    out += [f"            _bfn[{pos}][_l] = {st.expr};  /* {st.target} */"
+                            for pos, st in mine]
+                    out.append("        }")
+            out += ["#else  /* sin(x), cos(x): one sincos call */",
+                    f"        for (int _l = 0; _l < {w}; ++_l) {{"]
+            out += [f"            _bfn[{pos}][_l] = {st.expr};  /* {st.target} */"
+                    for pos, st in enumerate(fns)]
+            out += ["        }", "#endif"]
+        body = [f"            const double {st.target} = _bfn[{pos}][_l];"
+                for pos, st in enumerate(fns)]
+        body += ["    " + b for b in self.statement_lines(rest)]
+        out += [UNROLL, f"        for (int _l = 0; _l < {w}; ++_l) {{",
+                "            /* begin computation */", *body,
+                "            /* end computation */", "        }",
+                "        for (int _l = 0; _l < _w; ++_l) {"]
+        for q, size in outputs:
+            ident = self.ident[q]
+            out.append(f"            for (int _k = 0; _k < {size}; ++_k) "
+                       f"{ident}[{size}L*(_s0 + _l) + _k] = _b{ident}[_k][_l];")
+        out += ["        }", "    }", "}", ""]
+        return out
 
     def _arguments(self) -> list[tuple[str, str]]:
         """The one signature of every printed model: all inputs, then the chosen outputs."""
@@ -198,6 +348,8 @@ class CPrinter(Printer):
             lines.append("not read by this model (may be NULL): " + ", ".join(unused))
         lines.append("row-major: H[i*n+j], C[(i*n+j)*n+k], B[i*k+j] (0-based, n = "
                      f"{n}{f', k = {nc}' if nc else ''}); H symmetric, C[i][j][k] = C[i][k][j]")
+        if self.batch:
+            lines += ["", *self.batch_lines()]
         return lines + self.parameter_notes()
 
     def parameter_notes(self) -> list[str]:
@@ -226,6 +378,8 @@ class CPrinter(Printer):
         out = ["/*", *self.commented(header), " */", "", "#include <math.h>", ""]
         out += [self.signature(), "{", *self.prologue()]
         out += ["    /* begin computation */", *body, "    /* end computation */", "}", ""]
+        if self.batch:
+            out += self.batch_function()[1:]
         return "\n".join(out)
 
 
@@ -235,6 +389,7 @@ class SympyPrinter(Printer):
 
     lang = "sympy"
     suffix = ".py"
+    no_batch = "the SymPy module builds symbolic matrices, no numbers"
     indent = "    "
     sin, cos = "sympy.sin", "sympy.cos"
 
@@ -315,6 +470,7 @@ class MatlabPrinter(Printer):
 
     lang = "matlab"
     suffix = ".m"
+    no_batch = "it has no batch form (print --lang c --batch for a C function over N states)"
     comment = "% {}"
     line_comment = "% {}"
     statement = "{target} = {expr};"
@@ -386,6 +542,8 @@ class CppPrinter(CPrinter):
 
     lang = "cpp"
     suffix = ".hpp"
+    no_batch = ("it has no batch form; print --lang c --batch and call NAME_batch from C++ "
+                "(extern \"C\")")
     comment = "// {}"
     line_comment = "// {}"
     sin, cos = "std::sin", "std::cos"
