@@ -13,7 +13,7 @@ from robosym.core.graph import (
     CONSTANT,
     PARAMETER,
 )
-from robosym.printing.base import Printer, _element_name, _flat, _shape
+from robosym.printing.base import Printer, Statement, _element_name, _flat, _shape
 from robosym.printing.names import comment_safe, format_constant
 
 
@@ -246,6 +246,100 @@ class CPrinter(Printer):
             "are called per lane (also correct)",
         ]
 
+    def _angles(self, fns: list[Statement]) -> dict[str, dict[str, int]]:
+        """The arguments of the sin/cos lines ``fns``: argument -> {"sin"|"cos": position}."""
+        out: dict[str, dict[str, int]] = {}
+        for pos, st in enumerate(fns):
+            fn = "sin" if st.expr.startswith(self.sin + "(") else "cos"
+            out.setdefault(st.expr[len(fn) + 1:-1], {})[fn] = pos
+        return out
+
+    def batch_sincos(self, fns: list[Statement]) -> list[str]:
+        """The loops that fill _bfn with the sin and cos of a block (docs/DESIGN.md §7):
+        -ffast-math: sin and cos each in a loop of their own, glibc's vector sin/cos
+        (libmvec; in one loop gcc would fuse sin(x), cos(x) into sincos, which has no
+        vector form); -fassociative-math without it: libm per lane; otherwise the printed
+        kernel NAME__sincos, which gcc vectorises, for |x| <= 1e5, and libm beyond."""
+        w = self.batch_width
+        out = ["#if defined(__FAST_MATH__)  /* glibc's vector sin, cos (libmvec) */"]
+        for fn in (self.sin, self.cos):
+            mine = [(pos, st) for pos, st in enumerate(fns) if st.expr.startswith(fn + "(")]
+            if mine:
+                out += [UNROLL, f"        for (int _l = 0; _l < {w}; ++_l) {{"]
+                out += [f"            _bfn[{pos}][_l] = {st.expr};  /* {st.target} */"
+                        for pos, st in mine]
+                out.append("        }")
+        out += ["#elif defined(__ASSOCIATIVE_MATH__)  /* libm (the kernel needs exact "
+                "rounding) */", f"        for (int _l = 0; _l < {w}; ++_l) {{"]
+        out += [f"            _bfn[{pos}][_l] = {st.expr};  /* {st.target} */"
+                for pos, st in enumerate(fns)]
+        out += ["        }", f"#else  /* the kernel {self.function_name}__sincos: |x| <= 1e5 "
+                "vectorised, libm beyond */"]
+        angles = self._angles(fns)
+        spare = any(len(where) < 2 for where in angles.values())
+        if spare:
+            out.append(f"        double _bno[{w}];  /* the sin or cos not used */")
+        for arg, where in angles.items():
+            m = re.fullmatch(r"_bq\[(\d+)\]\[_l\]", arg)
+            if m:
+                x = f"_bq[{m.group(1)}]"
+            else:  # a mimic joint's k*q
+                x = "_bx"
+                out += [f"        double _bx[{w}];" if "_bx" not in "".join(out) else "",
+                        f"        for (int _l = 0; _l < {w}; ++_l) _bx[_l] = {arg};"]
+                out = [o for o in out if o]
+            rows = [f"_bfn[{where[fn]}]" if fn in where else "_bno" for fn in ("sin", "cos")]
+            out.append(f"        {self.function_name}__sincos({x}, {rows[0]}, {rows[1]});")
+        out += ["#endif"]
+        return out
+
+    def sincos_kernel(self) -> list[str]:
+        """NAME__sincos: sin and cos of a block of angles, by Cody-Waite reduction modulo
+        pi/2 and fdlibm's polynomials (__kernel_sin, __kernel_cos), branch-free so that gcc
+        vectorises its loop, for |x| <= 1e5; libm's sin and cos beyond (and for inf, NaN);
+        within 2 ulp of glibc's (tests/test_batch_print.py)."""
+        f, w = self.function_name, self.batch_width
+        return [
+            "#if !defined(__ASSOCIATIVE_MATH__)",
+            f"/* sin and cos of the {w} angles x: x - n pi/2 (n = round(x 2/pi), pi/2 in three",
+            " * parts), fdlibm's polynomials, no branch; libm's for |x| > 1e5, inf, NaN */",
+            f"static void {f}__sincos(const double *restrict x, double *restrict s, "
+            "double *restrict c)",
+            "{",
+            UNROLL,
+            f"    for (int l = 0; l < {w}; ++l) {{",
+            "        const double t = x[l]*0.636619772367581382433 + 6755399441055744.0;",
+            "        const double n = t - 6755399441055744.0;",
+            "        uint64_t bits;",
+            "        memcpy(&bits, &t, sizeof bits);  /* its low bits: the quadrant */",
+            "        const uint64_t k = bits & 3;",
+            "        const double r = ((x[l] - n*1.57079632673412561417) "
+            "- n*6.07710050630396597660e-11) - n*2.02226624871116645580e-21;",
+            "        const double z = r*r;",
+            "        const double ps = r + r*z*(-1.66666666666666324348e-01 "
+            "+ z*(8.33333333332248946124e-03 + z*(-1.98412698298579493134e-04 "
+            "+ z*(2.75573137070700676789e-06 + z*(-2.50507602534068634195e-08 "
+            "+ z*1.58969099521155010221e-10)))));",
+            "        const double hz = 0.5*z, w = 1.0 - hz;",
+            "        const double pc = w + (((1.0 - w) - hz) + z*z*(4.16666666666666019037e-02 "
+            "+ z*(-1.38888888888741095749e-03 + z*(2.48015872894767294178e-05 "
+            "+ z*(-2.75573143513906633035e-07 + z*(2.08757232129817482790e-09 "
+            "+ z*(-1.13596475577881948265e-11)))))));",
+            "        const double sk = (k & 1) ? pc : ps, ck = (k & 1) ? ps : pc;",
+            "        s[l] = (k & 2) ? -sk : sk;",
+            "        c[l] = ((k + 1) & 2) ? -ck : ck;",
+            "    }",
+            f"    for (int l = 0; l < {w}; ++l) {{",
+            "        if (!(fabs(x[l]) <= 1e5)) {",
+            "            s[l] = sin(x[l]);",
+            "            c[l] = cos(x[l]);",
+            "        }",
+            "    }",
+            "}",
+            "#endif",
+            "",
+        ]
+
     def batch_function(self) -> list[str]:
         """NAME_batch: the same statements over N states (``batch_layout``)."""
         n_, w = self.batch_count(), self.batch_width
@@ -254,7 +348,9 @@ class CPrinter(Printer):
         sizes = self._input_sizes()
         outputs = [(q, qty.size(q, self.n, self.nc, self.carried.get(q, 0)))
                    for q in self.quantities]
-        out = ["", self.batch_signature(), "{"]
+        fn_used = bool(self.used_kinds & {"sin", "cos", "msin", "mcos"})
+        out = [""] + (self.sincos_kernel() if fn_used and self.batch_layout == "block"
+                      else []) + [self.batch_signature(), "{"]
         out += [f"    (void){a};" for a in unused]
         out += [f"    const double {self.param_names[v.code]} = "
                 f"{self.param_read.format(pos=pos)};" for pos, v in enumerate(self.parameters)]
@@ -288,28 +384,12 @@ class CPrinter(Printer):
             out += [f"            for (int _k = 0; _k < {sizes[a]}; ++_k) _b{a}[_k][_l] = "
                     f"{a}[{sizes[a]}L*_s + _k];" for a in inputs if sizes[a]]
             out += ["        }"]
-        # sin and cos first, the rest in one loop with no call.  With -ffast-math (glibc
-        # declares its vector sin, cos then) sin and cos each have a loop of their own: in
-        # one loop gcc would fuse sin(x), cos(x) into sincos, which has no vector form;
-        # without it one loop, whose scalar sin(x), cos(x) gcc fuses into one sincos call.
+        # sin and cos first, into _bfn, then the rest in one loop with no call
         fns = [st for st in statements if st.kind == "fn"]
         rest = [st for st in statements if st.kind != "fn"]
         if fns:
             out.append(f"        double _bfn[{len(fns)}][{w}];")
-            out.append("#if defined(__FAST_MATH__)  /* glibc's vector sin, cos (libmvec) */")
-            for fn in (self.sin, self.cos):
-                mine = [(pos, st) for pos, st in enumerate(fns)
-                        if st.expr.startswith(fn + "(")]
-                if mine:
-                    out += [UNROLL, f"        for (int _l = 0; _l < {w}; ++_l) {{"]
-                    out += [f"            _bfn[{pos}][_l] = {st.expr};  /* {st.target} */"
-                            for pos, st in mine]
-                    out.append("        }")
-            out += ["#else  /* sin(x), cos(x): one sincos call */",
-                    f"        for (int _l = 0; _l < {w}; ++_l) {{"]
-            out += [f"            _bfn[{pos}][_l] = {st.expr};  /* {st.target} */"
-                    for pos, st in enumerate(fns)]
-            out += ["        }", "#endif"]
+            out += self.batch_sincos(fns)
         body = [f"            const double {st.target} = _bfn[{pos}][_l];"
                 for pos, st in enumerate(fns)]
         body += ["    " + b for b in self.statement_lines(rest)]
@@ -379,6 +459,9 @@ class CPrinter(Printer):
         out += [self.signature(), "{", *self.prologue()]
         out += ["    /* begin computation */", *body, "    /* end computation */", "}", ""]
         if self.batch:
+            if self.used_kinds & {"sin", "cos", "msin", "mcos"}:  # the sin/cos kernel's
+                out.insert(out.index("#include <math.h>") + 1, "#include <stdint.h>")
+                out.insert(out.index("#include <stdint.h>") + 1, "#include <string.h>")
             out += self.batch_function()[1:]
         return "\n".join(out)
 
