@@ -82,7 +82,6 @@ def driver(n: int, nq: int, outputs: list[tuple[str, int]], names: list[str],
     for q, size in outputs:
         offs[q] = o
         o += size
-    ref_args = ", ".join(f"ref + (long)N * {offs[q]}" for q, _ in outputs)
     got_args = ", ".join(f"got + (long)N * {offs[q]}" for q, _ in outputs)
     one_args = ", ".join(f"ref + (long)N * {offs[q]} + (long)s * {size}" for q, size in outputs)
     k = len(names)
@@ -121,7 +120,7 @@ def main() -> None:
     work = Path(a.work) if a.work else Path(tempfile.mkdtemp(prefix="bench_batch_"))
     work.mkdir(parents=True, exist_ok=True)
     counts = [int(x) for x in a.n.split(",")]
-    print("per-state time, ns (best of %d); speed-up = one-state loop / batch" % a.repeat)
+    print(f"per-state time, ns (best of {a.repeat}); speed-up = one-state loop / batch")
     print(f"{'model':9s} {'quantity':8s} {'flags':30s} {'N':>7s} {'one/state':>10s} "
           + " ".join(f"{lay:>15s}" for lay in LAYOUTS) + "  max rel diff")
     for model, path, quantities in CASES:

@@ -178,7 +178,7 @@ class CPrinter(Printer):
     no_batch = ""
     #: NAME_batch's layout: "block" (states in blocks of ``batch_width`` lanes, every input
     #: and output a local array [entry][lane], the body one loop over the lanes) or "state"
-    #: (one loop over the states reading and writing the caller's arrays); docs/DESIGN.md
+    #: (one loop over the states on the caller's arrays; benchmarks/bench_batch.py)
     batch_layout: ClassVar[str] = "block"
     batch_width: ClassVar[int] = 8
     _lane: str | None = None  # while the batch function's body is printed: its layout
@@ -227,24 +227,30 @@ class CPrinter(Printer):
 
     def batch_lines(self) -> list[str]:
         """The header's account of NAME_batch."""
-        n_ = self.batch_count()
-        first = self.ident[self.quantities[0]]
-        size = qty.size(self.quantities[0], self.n, self.nc, self.carried.get(self.quantities[0], 0))
-        how = (f"the states in blocks of {self.batch_width}, each block copied into local "
-               "arrays [entry][lane] and computed by one loop over the lanes with no "
-               "loop-carried dependence, which gcc -O3 -march=native vectorises"
-               if self.batch_layout == "block" else
-               "one loop over the states, each computed as by the one-state function")
-        return [
+        n_, w = self.batch_count(), self.batch_width
+        q0 = self.quantities[0]
+        size = qty.size(q0, self.n, self.nc, self.carried.get(q0, 0))
+        lines = [
             self.batch_signature() + ";",
             "",
             f"{n_} states at once: every state array and output has a leading axis of {n_} "
-            f"(row-major: q[s*{self.nq} + i], {first}[s*{size} + ...], s = 0..{n_}-1); param "
-            "is one vector shared by all states; the values are those of the one-state "
-            f"function. Layout: {how}. sin and cos are vectorised too only with -ffast-math "
-            "(glibc's libmvec; gcc -O3 -march=native -ffast-math ... -lm), otherwise they "
-            "are called per lane (also correct)",
+            f"(row-major: q[s*{self.nq} + i], {self.ident[q0]}[s*{size} + ...], s = 0..{n_}-1);"
+            " param is one vector shared by all states; the values are the one-state "
+            "function's (to round-off).",
         ]
+        if self.batch_layout != "block":
+            return [*lines[:-1], lines[-1] + " One loop over the states."]
+        lines[-1] += (
+            f" The states go in blocks of {w}, copied into local arrays [entry][lane] and "
+            "computed by loops over the lanes with no loop-carried dependence, which "
+            "gcc -O3 -march=native vectorises.")
+        if self.used_kinds & {"sin", "cos", "msin", "mcos"}:
+            lines[-1] += (
+                f" sin and cos: by {self.function_name}__sincos below (vectorised, within 2 "
+                "ulp of glibc's, libm's beyond |x| = 1e5), or with -ffast-math by glibc's "
+                "vector sin and cos (libmvec, linked by -lm), or by libm per lane under "
+                "-fassociative-math without -ffast-math.")
+        return lines
 
     def _angles(self, fns: list[Statement]) -> dict[str, dict[str, int]]:
         """The arguments of the sin/cos lines ``fns``: argument -> {"sin"|"cos": position}."""
@@ -255,7 +261,7 @@ class CPrinter(Printer):
         return out
 
     def batch_sincos(self, fns: list[Statement]) -> list[str]:
-        """The loops that fill _bfn with the sin and cos of a block (docs/DESIGN.md §7):
+        """The loops that fill _bfn with the sin and cos of a block:
         -ffast-math: sin and cos each in a loop of their own, glibc's vector sin/cos
         (libmvec; in one loop gcc would fuse sin(x), cos(x) into sincos, which has no
         vector form); -fassociative-math without it: libm per lane; otherwise the printed
