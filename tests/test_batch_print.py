@@ -41,16 +41,23 @@ DOUBLE_P = ctypes.POINTER(ctypes.c_double)
 
 def compile_lib(code: str, tmp: Path, stem: str, extra: list[str]) -> ctypes.CDLL:
     """The printed C under the strict flags (warnings are errors) plus ``extra``, -O3
-    -march=native as the batch function is meant to be built, as a shared library."""
+    -march=native as the batch function is meant to be built, as a shared library.
+
+    Compiled with ``extra``, linked without: gcc < 13 links crtfastmath.o into a shared
+    library linked with -ffast-math, which sets flush-to-zero for the whole process (here:
+    pytest's)."""
     assert GCC is not None
     stem = f"{stem}_{next(_LIBS)}"
-    src, lib = tmp / f"{stem}.c", tmp / f"{stem}.so"
+    src, obj, lib = tmp / f"{stem}.c", tmp / f"{stem}.o", tmp / f"{stem}.so"
     src.write_text(code)
     flags = [*STRICT, "-O3", "-march=native", *extra]
-    res = subprocess.run([GCC, *flags, "-shared", "-fPIC", str(src), "-o", str(lib), "-lm"],
-                         capture_output=True, text=True)
-    assert res.returncode == 0, res.stderr
-    return ctypes.CDLL(str(lib))
+    for cmd in ([GCC, *flags, "-fPIC", "-c", str(src), "-o", str(obj)],
+                [GCC, "-shared", str(obj), "-o", str(lib), "-lm"]):
+        res = subprocess.run(cmd, capture_output=True, text=True)
+        assert res.returncode == 0, res.stderr
+    loaded = ctypes.CDLL(str(lib))
+    assert (np.array([5e-324]) * 1.0)[0] != 0.0  # subnormals are not flushed
+    return loaded
 
 
 def signature(code: str, batch: bool) -> tuple[str, list[str]]:
