@@ -645,9 +645,9 @@ def test_second_writer_waits_for_the_busy_timeout_then_says_busy(torso_db: str,
 @pytest.mark.slow
 def test_readers_work_while_reduce_writes(arm7_reference: tuple[list[Step], bytes, Path],
                                           tmp_path: Path) -> None:
-    """`reduce` from before trigonometric_ident (arm7: a long write transaction); status,
-    eval and print run meanwhile; then the writer is SIGKILLed, which must leave one of the
-    states of the uninterrupted run."""
+    """`reduce` of the formed arm7 (a few write transactions of seconds); status, eval and
+    print run meanwhile; then the writer is SIGKILLed, which must leave one of the states of
+    the uninterrupted run."""
     steps, _ref_c, _tmp = arm7_reference
     by_name = {st.name: st for st in steps}
     states = _states_file(tmp_path, 7)
@@ -655,12 +655,12 @@ def test_readers_work_while_reduce_writes(arm7_reference: tuple[list[Step], byte
     readers = (("status", ["status", "--json"]),
                ("eval", ["eval", "--states", states, "--json"]),
                ("print", ["print", "--lang", "text"]))
-    # The early stops made this reduce short (about two seconds, a reader's start-up is
-    # about one): a writer that finishes before every reader has overlapped it is started
-    # again from the same copy, up to eight times, and only the readers that have not
-    # overlapped it yet run again.
-    for attempt in range(8):
-        db = copy_db(by_name["trig"].before, tmp_path / f"m{attempt}.db")
+    # The early stops made this reduce short (a few seconds, a reader's start-up is about
+    # one): a writer that finishes before every reader has overlapped it is started again
+    # from the same copy, up to twelve times, and only the readers that have not overlapped
+    # it yet run again.
+    for attempt in range(12):
+        db = copy_db(by_name["redundant"].before, tmp_path / f"m{attempt}.db")
         writer = subprocess.Popen([*CMD, "reduce", "--db", db, "-q"], env=ENV,
                                   stderr=subprocess.PIPE, text=True)
         assert wait_for_writer(writer, db), "reduce never held the write lock"
@@ -684,8 +684,8 @@ def test_readers_work_while_reduce_writes(arm7_reference: tuple[list[Step], byte
         if min(overlapped.values()) >= 1:
             break
     assert min(overlapped.values()) >= 1, overlapped
-    states_of_the_run = [fingerprint(st.after) for st in steps[4:8]]
-    assert fingerprint(db) in [fingerprint(by_name["trig"].before), *states_of_the_run]
+    states_of_the_run = [fingerprint(st.after) for st in steps[1:8]]
+    assert fingerprint(db) in [fingerprint(by_name["redundant"].before), *states_of_the_run]
 
 
 def test_eval_of_one_state_is_a_writer(torso_db: str) -> None:
