@@ -86,3 +86,24 @@ def test_form_graph_selection() -> None:
     h = select_roots(g, {"H"}, None, n)
     assert h == {e.code for e in g.elements if e.quantity == "H"}
     assert dependencies(g, h) <= {v.code for v in g.variables}
+
+
+def test_choosing_a_quantity_the_model_lacks_is_refused_in_one_line(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """choose --quantity V (never stored) or Cm (not formed) says so instead of marking
+    nothing; the stored model is left as it was."""
+    from click.testing import CliRunner
+
+    from robosym.interface.cli import cli
+    from tests.conftest import EXAMPLES
+
+    db = str(tmp_path / "m.db")
+    r = CliRunner()
+    assert r.invoke(cli, ["form", str(EXAMPLES / "planar_2r.yaml"), "--db", db, "-q"]).exit_code == 0
+    assert r.invoke(cli, ["redundant", "--db", db, "-q"]).exit_code == 0
+    for q, words in (("V", "not stored"), ("H,Cm", "--coriolis-matrix")):
+        res = r.invoke(cli, ["choose", "--db", db, "--quantity", q])
+        assert res.exit_code == 2, res.output
+        line = res.output.strip()
+        assert "\n" not in line and "has no" in line and words in line, line
+    res = r.invoke(cli, ["status", "--db", db, "--json"])
+    assert '"Reduced graph"' in res.output

@@ -194,6 +194,8 @@ def how_to_form(name: str) -> str:
     from robosym.core.options import FormOptions
 
     kind = kind_of(name)
+    if kind == "V":
+        return "V is computed from the stored quantities when printed or evaluated, not stored"
     if kind == "Yb":
         return "robosym base forms it, from a model formed with --identification"
     if kind in ("B", "gamma", "FDsigma"):

@@ -99,8 +99,14 @@ def select_roots(g: CalculatingGraph, quantities: set[str] | None, elements: lis
         quantities = {Q.resolve(q, frames) if ":" in q else q for q in quantities}
         bad = sorted(q for q in quantities if not Q.is_quantity(q))
         if bad:
+            kinds = [k if not Q.SPECS[k].per_frame else f"{k}:<link>" for k in Q.ORDER]
             raise InputError(f"unknown quantity {', '.join(bad)}: expected one of "
-                             f"{', '.join(Q.BASE)}, Cm, T:<link> or J:<link>")
+                             f"{', '.join(kinds)}")
+        stored = {e.quantity for e in g.elements}
+        missing = sorted((q for q in quantities if q not in stored), key=Q.order_key)
+        if missing:
+            raise InputError(f"the model has no {', '.join(missing)} to reduce "
+                             f"({Q.how_to_form(missing[0])})")
         roots.update(e.code for e in g.elements if e.quantity in quantities)
     if elements:
         index = {(e.quantity, e.i, e.j, e.k): e.code for e in g.elements}
