@@ -341,7 +341,7 @@ def test_print_languages_and_refusals() -> None:
     for lang in ("text", "python", "c", "cpp", "matlab", "sympy"):
         code = print_graph(g, header, lang, ["dP_dq", "dP_dqd"])
         assert "dP_dq" in code and "dP_dqd" in code
-    for lang in ("cpp", "matlab", "sympy"):
+    for lang in ("sympy",):
         with pytest.raises(InputError, match=f"not {lang}"):
             print_graph(g, header, lang, ["dFD_dq"])
     with pytest.raises(InputError, match="printed alone"):

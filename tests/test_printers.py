@@ -419,3 +419,189 @@ def test_parameter_named_like_an_input_gets_its_own_symbol(tmp_path: Path) -> No
     ns: dict[str, Any] = {}
     exec(compile(code, "<clash>", "exec"), ns)
     assert set(ns["PARAMETERS"]) == {s.name for s in values}
+
+
+# -- the forward dynamics in C++ -------------------------------------------------------------
+
+
+def _run_cpp_fd(code: str, tmp: Path, ins: list[tuple[np.ndarray, np.ndarray, np.ndarray]],
+                outs: list[tuple[str, int, int]]) -> list[dict[str, np.ndarray]]:
+    """Compile the printed C++ forward dynamics with a main that calls it at every state
+    (q, qd, tau) and prints each output (name, rows, cols), every entry set to 1e300 first."""
+    name = code.split("inline void ", 1)[1].split("(", 1)[0]
+    nominal = [float(x.split("nominal ")[1].rstrip(")")) for x in code.splitlines()
+               if x.startswith("// param(")]
+    nq, n = len(ins[0][0]), len(ins[0][1])
+    decl = "".join(f"    Eigen::Matrix<double, {r}, {c}> {o}; {o}.setConstant(1e300);\n"
+                   for o, r, c in outs)
+    show = "".join(f"        for (int i = 0; i < {r}; ++i) for (int j = 0; j < {c}; ++j) "
+                   f"std::printf(\"%.17g \", {o}(i, j));\n        std::printf(\"\\n\");\n"
+                   for o, r, c in outs)
+    body = "".join(
+        "    {\n"
+        f"        Eigen::Matrix<double, {nq}, 1> q; q << {_cpp_vector(q)};\n"
+        f"        Eigen::Matrix<double, {n}, 1> qd; qd << {_cpp_vector(qd)};\n"
+        f"        Eigen::Matrix<double, {n}, 1> tau; tau << {_cpp_vector(tau)};\n"
+        f"        {name}(q, qd, tau, param, {', '.join(o for o, _, _ in outs)});\n"
+        f"{show}    }}\n" for q, qd, tau in ins)
+    par = f"    param << {_cpp_vector(np.array(nominal))};\n" if nominal else ""
+    main = (f'#include "{name}.hpp"\n#include <cstdio>\n\nint main()\n{{\n'
+            f"    Eigen::Matrix<double, {len(nominal)}, 1> param;\n{par}{decl}{body}"
+            "    return 0;\n}\n")
+    (tmp / f"{name}.hpp").write_text(code)
+    (tmp / "main.cpp").write_text(main)
+    exe = tmp / "main"
+    assert GXX is not None and EIGEN is not None
+    res = subprocess.run([GXX, "-std=c++17", "-O1", "-Wall", "-Wextra", "-Werror", "-pedantic",
+                          "-isystem", str(EIGEN), "-I", str(tmp), str(tmp / "main.cpp"),
+                          "-o", str(exe)], capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stderr
+    run = subprocess.run([str(exe)], capture_output=True, text=True, timeout=60)
+    assert run.returncode == 0, run.stderr
+    rows = [[float(x) for x in line.split()] for line in run.stdout.splitlines()]
+    assert len(rows) == len(ins) * len(outs)
+    return [{o: np.reshape(rows[s * len(outs) + m], (r, c)) for m, (o, r, c) in enumerate(outs)}
+            for s in range(len(ins))]
+
+
+@pytest.mark.skipif(GXX is None or EIGEN is None, reason="g++ or the cmeel-eigen headers missing")
+def test_cpp_forward_dynamics_and_derivatives_match_pinocchio(tmp_path: Path) -> None:
+    """The printed C++ FD (alone, and with dFD_dq, dFD_dqd, dFD_dtau) of puma560 formed
+    with --forward-dynamics --derivatives equals aba and computeABADerivatives."""
+    from tests.test_derivatives import pin_model, reference, states
+
+    db = str(tmp_path / "puma560.db")
+    _ok("form", str(EXAMPLES / "puma560.yaml"), "--db", db, "-q", "--forward-dynamics",
+        "--derivatives")
+    n = 6
+    q, qd, qdd, tau = states(n, 3, 21)
+    model = pin_model("puma560.yaml")
+    data = model.createData()
+    aba = [pin.aba(model, data, pin_configuration(model, q[s]), qd[s], tau[s]).copy()
+           for s in range(len(q))]
+    ref = reference(model, q, qd, qdd, tau)
+    ins = list(zip(q, qd, tau, strict=True))
+    fd_only = tmp_path / "fd"
+    fd_only.mkdir()
+    code = _ok("print", "--db", db, "--lang", "cpp", "--quantity", "FD")
+    assert f"const Eigen::Matrix<double, {n}, 1>& tau" in code
+    for s, got in enumerate(_run_cpp_fd(code, fd_only, ins, [("FD", n, 1)])):
+        assert rel_err(got["FD"][:, 0], aba[s]) <= TOL, s
+    code = _ok("print", "--db", db, "--lang", "cpp", "--quantity", "FD,dFD_dq,dFD_dqd,dFD_dtau")
+    outs = [("FD", n, 1), ("dFD_dq", n, n), ("dFD_dqd", n, n), ("dFD_dtau", n, n)]
+    for s, got in enumerate(_run_cpp_fd(code, tmp_path, ins, outs)):
+        assert rel_err(got["FD"][:, 0], aba[s]) <= TOL, s
+        for k in ("dFD_dq", "dFD_dqd", "dFD_dtau"):
+            assert rel_err(got[k], ref[k][s]) <= TOL, (k, s)
+    # the derivatives alone: FD is then an internal matrix of the function
+    code = _ok("print", "--db", db, "--lang", "cpp", "--quantity", "dFD_dq")
+    only = tmp_path / "dq"
+    only.mkdir()
+    for s, got in enumerate(_run_cpp_fd(code, only, ins, [("dFD_dq", n, n)])):
+        assert rel_err(got["dFD_dq"], ref["dFD_dq"][s]) <= TOL, s
+
+
+@pytest.mark.skipif(GXX is None or EIGEN is None, reason="g++ or the cmeel-eigen headers missing")
+def test_cpp_constrained_forward_dynamics_matches_constraint_dynamics(tmp_path: Path) -> None:
+    """The closed chain fourbar (formed --forward-dynamics, reduced): the printed C++ q̈ and
+    σ equal pin.constraintDynamics's, as the printed C does."""
+    from tests import pinref
+    from tests.test_forward_dynamics import _closed_state
+
+    mech, q, qd = _closed_state("fourbar.yaml")
+    n, k = mech.n, mech.n_constraints
+    model = pinref.model_from_mechanism(mech)
+    data, models, datas = pinref.constraint_dynamics(mech, model)
+    prox = pin.ProximalSettings(1e-14, 1e-12, 200)
+    taus = np.random.default_rng(4).normal(size=(3, n))
+    m = Model(f"sqlite:///{tmp_path / 'c.db'}")
+    m.form(str(EXAMPLES / "fourbar.yaml"), forward_dynamics=True)
+    m.reduce()
+    code = m.print("cpp", ["FD"])
+    got = _run_cpp_fd(code, tmp_path, [(q, qd, t) for t in taus], [("FD", n, 1),
+                                                                     ("FDsigma", k, 1)])
+    for s, tau in enumerate(taus):
+        a = pin.constraintDynamics(model, data, q, qd, tau, models, datas, prox).copy()
+        lam = np.r_[data.lambda_c, np.zeros(k - 3)]
+        assert rel_err(got[s]["FD"][:, 0], a) <= 1e-8, s
+        assert rel_err(got[s]["FDsigma"][:, 0], lam) <= 1e-8, s
+
+
+# -- the forward dynamics in MATLAB / Octave -------------------------------------------------
+
+
+def _run_octave_fd(code: str, tmp: Path, ins: list[tuple[np.ndarray, np.ndarray, np.ndarray]],
+                   outs: list[tuple[str, int, int]]) -> list[dict[str, np.ndarray]]:
+    """Run the printed MATLAB forward dynamics in Octave at every state (q, qd, tau) and
+    read each output (name, rows, cols) back."""
+    name = code.split(" = ", 1)[1].split("(", 1)[0]
+    (tmp / f"{name}.m").write_text(code)
+    lines = []
+    for q, qd, tau in ins:  # qd a column, the nominal param left out
+        lines.append(f"[{', '.join(o for o, _, _ in outs)}] = {name}({_m_vector(q)}, "
+                     f"{_m_vector(qd)}', {_m_vector(tau)});")
+        lines += [f"printf('%.17g ', {o}(:)); printf('\\n');" for o, _, _ in outs]
+    (tmp / "drive_fd.m").write_text("\n".join(lines) + "\n")
+    assert OCTAVE is not None
+    res = subprocess.run([OCTAVE, "--no-gui", "--quiet", "--no-init-file", "--eval",
+                          f"addpath('{tmp}'); drive_fd"], capture_output=True, text=True,
+                         cwd=tmp, timeout=300)
+    assert res.returncode == 0, res.stdout + res.stderr
+    rows = [[float(x) for x in line.split()] for line in res.stdout.splitlines() if line]
+    assert len(rows) == len(ins) * len(outs), res.stdout
+    return [{o: np.reshape(rows[s * len(outs) + m], (r, c), order="F")
+             for m, (o, r, c) in enumerate(outs)} for s in range(len(ins))]
+
+
+@pytest.mark.skipif(OCTAVE is None, reason="octave-cli not on PATH (.ci/run installs it)")
+def test_matlab_forward_dynamics_and_derivatives_match_pinocchio(tmp_path: Path) -> None:
+    """The printed MATLAB FD, dFD_dq, dFD_dqd, dFD_dtau of puma560 (formed with
+    --forward-dynamics --derivatives), run in Octave, equal aba and computeABADerivatives."""
+    from tests.test_derivatives import pin_model, reference, states
+
+    db = str(tmp_path / "puma560.db")
+    _ok("form", str(EXAMPLES / "puma560.yaml"), "--db", db, "-q", "--forward-dynamics",
+        "--derivatives")
+    n = 6
+    q, qd, qdd, tau = states(n, 3, 22)
+    model = pin_model("puma560.yaml")
+    data = model.createData()
+    aba = [pin.aba(model, data, pin_configuration(model, q[s]), qd[s], tau[s]).copy()
+           for s in range(len(q))]
+    ref = reference(model, q, qd, qdd, tau)
+    ins = list(zip(q, qd, tau, strict=True))
+    code = _ok("print", "--db", db, "--lang", "matlab", "--quantity", "FD,dFD_dq,dFD_dqd,dFD_dtau")
+    assert code.startswith("function [FD, dFD_dq, dFD_dqd, dFD_dtau] = puma560(q, qd, tau, "
+                           "param)\n")
+    outs = [("FD", n, 1), ("dFD_dq", n, n), ("dFD_dqd", n, n), ("dFD_dtau", n, n)]
+    for s, got in enumerate(_run_octave_fd(code, tmp_path, ins, outs)):
+        assert rel_err(got["FD"][:, 0], aba[s]) <= TOL, s
+        for k in ("dFD_dq", "dFD_dqd", "dFD_dtau"):
+            assert rel_err(got[k], ref[k][s]) <= TOL, (k, s)
+
+
+@pytest.mark.skipif(OCTAVE is None, reason="octave-cli not on PATH (.ci/run installs it)")
+def test_matlab_constrained_forward_dynamics_matches_constraint_dynamics(tmp_path: Path
+                                                                         ) -> None:
+    """fourbar (formed --forward-dynamics, reduced): the printed MATLAB q̈ and σ equal
+    pin.constraintDynamics's."""
+    from tests import pinref
+    from tests.test_forward_dynamics import _closed_state
+
+    mech, q, qd = _closed_state("fourbar.yaml")
+    n, k = mech.n, mech.n_constraints
+    model = pinref.model_from_mechanism(mech)
+    data, models, datas = pinref.constraint_dynamics(mech, model)
+    prox = pin.ProximalSettings(1e-14, 1e-12, 200)
+    taus = np.random.default_rng(6).normal(size=(3, n))
+    m = Model(f"sqlite:///{tmp_path / 'c.db'}")
+    m.form(str(EXAMPLES / "fourbar.yaml"), forward_dynamics=True)
+    m.reduce()
+    code = m.print("matlab", ["FD"])
+    got = _run_octave_fd(code, tmp_path, [(q, qd, t) for t in taus],
+                         [("FD", n, 1), ("FDsigma", k, 1)])
+    for s, tau in enumerate(taus):
+        a = pin.constraintDynamics(model, data, q, qd, tau, models, datas, prox).copy()
+        lam = np.r_[data.lambda_c, np.zeros(k - 3)]
+        assert rel_err(got[s]["FD"][:, 0], a) <= 1e-8, s
+        assert rel_err(got[s]["FDsigma"][:, 0], lam) <= 1e-8, s

@@ -568,26 +568,34 @@ class MatlabPrinter(Printer):
     q_input = "q({i1})"
     inputs: ClassVar[dict[str, str]] = {
         "q": "q({i1})", "qd": "qd({i1})", "qdd": "qdd({i1})", "sigma": "sigma({i1})",
-        "sgn": "sign(qd({i1}))"}
+        "sgn": "sign(qd({i1}))", "tau": "tau({i1})"}
+    prints_fd = True
 
     def element_target(self, q: str, i: int, j: int, k: int) -> str:
         idx = qty.index(q, i, j, k)
-        return f"{q}({', '.join(str(x + 1) for x in idx)})"
+        # the forward dynamics' internal arrays (H, B, gamma) and outputs by their
+        # identifiers (gamma_: not the function gamma)
+        name = self.ident[q] if self.fd and q in (*qty.FD_FAMILY, *self.hidden) else q
+        return f"{name}({', '.join(str(x + 1) for x in idx)})"
+
+    def local_target(self, name: str, i: int, j: int, cols: int) -> str:
+        return f"{name}({i + 1}, {j + 1})"
 
     def signature(self) -> str:
         return (f"function [{', '.join(self.quantities)}] = {self.function_name}"
-                "(q, qd, qdd, sigma, param)")
+                f"({', '.join((*self.input_names(), 'param'))})")
 
     def header_lines(self) -> list[str]:
         n, nc = self.n, self.nc
-        sizes = {"q": self.nq, "qd": n, "qdd": n, "sigma": nc, "param": len(self.parameters)}
+        sizes = {"q": self.nq, "qd": n, "qdd": n, "sigma": nc, "tau": n,
+                 "param": len(self.parameters)}
         shapes = {q: " x ".join(str(d) for d in (*_shape(q, n, nc, self.carried.get(q, 0)),
                                                    1)[:max(2, qty.spec(q).ndim)])
                   for q in self.quantities}
         shapes["C"] = f"{n} x {n} x {n}, C(i, j, k) = C(i, k, j)"
         lines = [*super().header_lines(), "",
                  "inputs (row or column vectors): " + ", ".join(
-                     f"{a} ({sizes[a]})" for a in ("q", "qd", "qdd", "sigma", "param")),
+                     f"{a} ({sizes[a]})" for a in (*self.input_names(), "param")),
                  "outputs: " + "; ".join(f"{q} {shapes[q]}" for q in self.quantities)]
         unused = self.unused_inputs()
         if unused:
@@ -612,7 +620,7 @@ class MatlabPrinter(Printer):
         out = [self.signature(), *self.commented(header), ""]
         nominals = self._nominals()
         if self.parameters and nominals is not None:
-            out.append("  if nargin < 5 || isempty(param)")
+            out.append(f"  if nargin < {len(self.input_names()) + 1} || isempty(param)")
             out.append("    param = [" + ", ".join(format_constant(x) for x in nominals) + "];")
             out.append("  end")
         for pos, v in enumerate(self.parameters):
@@ -621,6 +629,11 @@ class MatlabPrinter(Printer):
             dims = _shape(q, n, nc, self.carried.get(q, 0))
             dims = (*dims, 1) if len(dims) == 1 else dims
             out.append(f"  {q} = zeros({', '.join(str(d) for d in dims)});")
+        for q in self.hidden:  # the forward dynamics' internal arrays
+            dims = _shape(q, n, nc, self.carried.get(q, 0))
+            dims = (*dims, 1) if len(dims) == 1 else dims
+            out.append(f"  {self.ident[q]} = zeros({', '.join(str(d) for d in dims)});")
+        out += [f"  {name} = zeros({rows}, {cols});" for name, rows, cols in self.local_arrays()]
         out += ["  % begin computation", *body, "  % end computation", "end", ""]
         return "\n".join(out)
 
@@ -639,31 +652,52 @@ class CppPrinter(CPrinter):
     q_input = "q({i})"
     inputs: ClassVar[dict[str, str]] = {
         "q": "q({i})", "qd": "qd({i})", "qdd": "qdd({i})", "sigma": "sigma({i})",
-        "sgn": "double((qd({i}) > 0.0) - (qd({i}) < 0.0))"}
+        "sgn": "double((qd({i}) > 0.0) - (qd({i}) < 0.0))", "tau": "tau({i})"}
     print_zeros = False  # the outputs are set to zero first
     param_read = "param({pos})"
-    prints_fd = False
+    prints_fd = True
 
     def element_target(self, q: str, i: int, j: int, k: int) -> str:
         if q == "C":
             return f"C[{i}]({j}, {k})"
-        return f"{q}({i}, {j if qty.spec(q).ndim == 2 else 0})"
+        # the forward dynamics' internal arrays (H, B, gamma) and outputs by their
+        # identifiers (gamma_: not the C library's gamma)
+        name = self.ident[q] if self.fd and q in (*qty.FD_FAMILY, *self.hidden) else q
+        return f"{name}({i}, {j if qty.spec(q).ndim == 2 else 0})"
 
-    def _arguments(self) -> list[tuple[str, str]]:
+    def _types(self) -> dict[str, str]:
+        """The Eigen type of every input, output and internal array."""
         n, nc, m = self.n, self.nc, len(self.parameters)
         vec = "Eigen::Matrix<double, {}, 1>"
         mat = f"Eigen::Matrix<double, {n}, {n}>"
         types = {"q": vec.format(self.nq), "qd": vec.format(n), "qdd": vec.format(n),
-                 "sigma": vec.format(nc), "param": vec.format(m), "H": mat,
-                 "C": f"std::array<{mat}, {n}>", "G": vec.format(n),
+                 "sigma": vec.format(nc), "tau": vec.format(n), "param": vec.format(m),
+                 "H": mat, "C": f"std::array<{mat}, {n}>", "G": vec.format(n),
                  "B": f"Eigen::Matrix<double, {n}, {nc}>", "P": vec.format(n)}
-        args = [(f"const {types[a]}& ", a) for a in ("q", "qd", "qdd", "sigma", "param")]
-        for q in self.quantities:
+        for q in (*self.quantities, *self.hidden):
             if q not in types:
                 r, c = (*_shape(q, n, nc, self.carried.get(q, 0)), 1)[:2]
                 types[q] = f"Eigen::Matrix<double, {r}, {c}>"
+        return types
+
+    def _arguments(self) -> list[tuple[str, str]]:
+        types = self._types()
+        args = [(f"const {types[a]}& ", a) for a in (*self.input_names(), "param")]
         args += [(f"{types[q]}& ", q) for q in self.quantities]
         return args
+
+    def prologue(self) -> list[str]:
+        if not self.fd:
+            return super().prologue()
+        # the forward dynamics: H (and B, gamma; FD when only its derivatives are printed)
+        # are local Eigen matrices, the constrained solve's E_Y, E_S local double arrays
+        types = self._types()
+        out = [f"    (void){a};" for a in self.unused_inputs()]
+        out += [f"    {types[q]} {self.ident[q]};" for q in self.hidden]
+        out += [f"    double {name}[{rows * cols}];" for name, rows, cols in self.local_arrays()]
+        out += [f"    const double {self.param_names[v.code]} = "
+                f"{self.param_read.format(pos=pos)};" for pos, v in enumerate(self.parameters)]
+        return out
 
     def signature(self) -> str:
         return (f"inline void {self.function_name}("
@@ -675,9 +709,14 @@ class CppPrinter(CPrinter):
         unused = self.unused_inputs()
         if unused:
             lines.append("not read by this model (pass any value): " + ", ".join(unused))
-        lines.append(f"0-based, n = {n}{f', k = {nc}' if nc else ''}: H(i, j), C[i](j, k), "
-                     "G(i), B(i, j), P(i); H symmetric, C[i](j, k) = C[i](k, j); every "
-                     "output is overwritten")
+        if self.fd:
+            lines.append(f"0-based, n = {n}{f', k = {nc}' if nc else ''}: " + ", ".join(
+                f"{q}(i, j)" if qty.spec(q).ndim == 2 else f"{q}(i)" for q in self.quantities)
+                + "; every output is overwritten")
+        else:
+            lines.append(f"0-based, n = {n}{f', k = {nc}' if nc else ''}: H(i, j), C[i](j, k), "
+                         "G(i), B(i, j), P(i); H symmetric, C[i](j, k) = C[i](k, j); every "
+                         "output is overwritten")
         return lines + self.parameter_notes()
 
     def frame(self, header: list[str], body: list[str]) -> str:
