@@ -341,9 +341,8 @@ def test_print_languages_and_refusals() -> None:
     for lang in ("text", "python", "c", "cpp", "matlab", "sympy"):
         code = print_graph(g, header, lang, ["dP_dq", "dP_dqd"])
         assert "dP_dq" in code and "dP_dqd" in code
-    for lang in ("sympy",):
-        with pytest.raises(InputError, match=f"not {lang}"):
-            print_graph(g, header, lang, ["dFD_dq"])
+    for lang in ("text", "python", "c", "cpp", "matlab", "sympy"):  # every language
+        assert "dFD_dq" in print_graph(g, header, lang, ["dFD_dq"])
     with pytest.raises(InputError, match="printed alone"):
         print_graph(g, header, "c", ["dFD_dq", "H"])
     # FD's derivatives alone: FD is then an internal array of the function

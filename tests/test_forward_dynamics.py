@@ -178,9 +178,8 @@ def test_fd_printing_refusals() -> None:
     header = PrintHeader.from_mechanism(mech)
     with pytest.raises(InputError, match="printed alone"):
         print_graph(g, header, "c", ["FD", "H"])
-    with pytest.raises(InputError, match="not sympy"):
-        print_graph(g, header, "sympy", ["FD"])
     assert "tau(0)" in print_graph(g, header, "cpp", ["FD"])
+    assert "tau1 = sympy.Symbol('tau1', real=True)" in print_graph(g, header, "sympy", ["FD"])
     assert "tau(1)" in print_graph(g, header, "matlab", ["FD"])
     assert "FD" not in print_graph(g, header, "python").split("return", 1)[1]  # not default
 

@@ -605,3 +605,83 @@ def test_matlab_constrained_forward_dynamics_matches_constraint_dynamics(tmp_pat
         lam = np.r_[data.lambda_c, np.zeros(k - 3)]
         assert rel_err(got[s]["FD"][:, 0], a) <= 1e-8, s
         assert rel_err(got[s]["FDsigma"][:, 0], lam) <= 1e-8, s
+
+
+# -- the forward dynamics in SymPy ---------------------------------------------------------
+
+
+def _sympy_fd(code: str, tmp: Path, stem: str) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Import the printed SymPy module and build its matrices: (matrices, PARAMETERS)."""
+    import importlib.util
+
+    path = tmp / f"{stem}.py"
+    path.write_text(code)
+    spec = importlib.util.spec_from_file_location(f"printed_{stem}", path)
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    name = code.split("\ndef ", 1)[1].split("(", 1)[0]
+    return getattr(mod, name)(), mod.PARAMETERS
+
+
+def _sympy_at(mats: dict[str, Any], params: dict[str, float], n: int, q: np.ndarray,
+              qd: np.ndarray, tau: np.ndarray) -> dict[str, np.ndarray]:
+    import sympy
+
+    values = {**{f"q{i + 1}": q[i] for i in range(len(q))},
+              **{f"qd{i + 1}": qd[i] for i in range(n)},
+              **{f"tau{i + 1}": tau[i] for i in range(n)}, **params}
+    out = {}
+    for key, mat in mats.items():
+        syms = sorted(mat.free_symbols, key=str)
+        fn = sympy.lambdify(syms, mat, "numpy", cse=True)
+        out[key] = np.array(fn(*[values[str(s)] for s in syms]), dtype=float)
+    return out
+
+
+def test_sympy_forward_dynamics_and_derivatives_match_pinocchio(tmp_path: Path) -> None:
+    """The printed SymPy FD, dFD_dq, dFD_dqd, dFD_dtau of planar_2r (formed with
+    --forward-dynamics --derivatives), lambdified, equal aba and computeABADerivatives."""
+    from tests.test_derivatives import pin_model, reference, states
+
+    db = str(tmp_path / "planar_2r.db")
+    _ok("form", str(EXAMPLES / "planar_2r.yaml"), "--db", db, "-q", "--forward-dynamics",
+        "--derivatives")
+    n = 2
+    code = _ok("print", "--db", db, "--lang", "sympy", "--quantity", "FD,dFD_dq,dFD_dqd,dFD_dtau")
+    assert "tau1 = sympy.Symbol('tau1', real=True)" in code and "qdd1 = sympy" not in code
+    mats, params = _sympy_fd(code, tmp_path, "p2fd")
+    q, qd, qdd, tau = states(n, 3, 23)
+    model = pin_model("planar_2r.yaml")
+    data = model.createData()
+    ref = reference(model, q, qd, qdd, tau)
+    for s in range(len(q)):
+        got = _sympy_at(mats, params, n, q[s], qd[s], tau[s])
+        aba = pin.aba(model, data, pin_configuration(model, q[s]), qd[s], tau[s])
+        assert rel_err(got["FD"][:, 0], aba) <= TOL, s
+        for k in ("dFD_dq", "dFD_dqd", "dFD_dtau"):
+            assert rel_err(got[k], ref[k][s]) <= TOL, (k, s)
+
+
+def test_sympy_constrained_forward_dynamics_matches_constraint_dynamics(tmp_path: Path
+                                                                        ) -> None:
+    """fourbar (formed --forward-dynamics): the printed SymPy q̈ and σ, lambdified, equal
+    pin.constraintDynamics's."""
+    from tests import pinref
+    from tests.test_forward_dynamics import _closed_state
+
+    mech, q, qd = _closed_state("fourbar.yaml")
+    n, k = mech.n, mech.n_constraints
+    model = pinref.model_from_mechanism(mech)
+    data, models, datas = pinref.constraint_dynamics(mech, model)
+    prox = pin.ProximalSettings(1e-14, 1e-12, 200)
+    graph = form_graph(mech, forward_dynamics=True)
+    code = print_graph(graph, PrintHeader.from_mechanism(mech), "sympy", ["FD"])
+    mats, params = _sympy_fd(code, tmp_path, "fbfd")
+    assert set(mats) == {"FD", "FDsigma"}
+    for s, tau in enumerate(np.random.default_rng(8).normal(size=(2, n))):
+        got = _sympy_at(mats, params, n, q, qd, tau)
+        a = pin.constraintDynamics(model, data, q, qd, tau, models, datas, prox).copy()
+        lam = np.r_[data.lambda_c, np.zeros(k - 3)]
+        assert rel_err(got["FD"][:, 0], a) <= 1e-8, s
+        assert rel_err(got["FDsigma"][:, 0], lam) <= 1e-8, s

@@ -257,8 +257,7 @@ class Printer:
                              "(with its derivatives: --quantity FD,dFD_dq,dFD_dqd,dFD_dtau)")
         if not self.prints_fd:
             which = ", ".join(q for q in self.quantities if q in qty.FD_FAMILY)
-            raise InputError(f"the forward dynamics ({which}) is printed in text, python, "
-                             f"c, cpp and matlab, not {self.lang}")
+            raise InputError(f"the forward dynamics ({which}) is not printed in {self.lang}")
 
     def _name_things(self) -> None:
         namer = Namer()

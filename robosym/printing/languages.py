@@ -481,24 +481,33 @@ class SympyPrinter(Printer):
     no_batch = "the SymPy module builds symbolic matrices, no numbers"
     indent = "    "
     sin, cos = "sympy.sin", "sympy.cos"
+    prints_fd = True
 
     def element_target(self, q: str, i: int, j: int, k: int) -> str:
         if q == "C":
             return f"C[{i}][{j}, {k}]"
-        return f"{q}[{i}, {j if qty.spec(q).ndim == 2 else 0}]"
+        # the forward dynamics' internal matrices (H, B, gamma) and outputs by their
+        # identifiers (gamma_: not sympy's gamma)
+        name = self.ident[q] if self.fd and q in (*qty.FD_FAMILY, *self.hidden) else q
+        return f"{name}[{i}, {j if qty.spec(q).ndim == 2 else 0}]"
+
+    def local_target(self, name: str, i: int, j: int, cols: int) -> str:
+        return f"{name}[{i}, {j}]"
 
     def symbol_names(self) -> list[str]:
         """The inputs the chosen quantities read, as symbol names (q1, qd2, sigma1, ...)."""
         kinds = {"sin": "q", "cos": "q", "msin": "q", "mcos": "q", "q": "q", "qd": "qd",
-                 "qdd": "qdd", "sigma": "sigma", "sgn": "qd"}
+                 "qdd": "qdd", "sigma": "sigma", "sgn": "qd", "tau": "tau"}
         used: set[tuple[str, int]] = set()
         for c in self.live:
             v = self.by_code[c]
             if v.type in (CONSTANT, PARAMETER, COMPUTED) or v.input_kind is None \
                     or v.input_index is None:
                 continue
+            if self.second and v.input_kind == "qdd":  # the second stage's qdd := FD
+                continue
             used.add((kinds[v.input_kind], v.input_index))
-        order = ("q", "qd", "qdd", "sigma")
+        order = ("q", "qd", "qdd", "sigma", "tau")
         return [f"{kind}{i + 1}" for kind, i in sorted(used, key=lambda u: (order.index(u[0]),
                                                                              u[1]))]
 
@@ -522,15 +531,29 @@ class SympyPrinter(Printer):
             out.append(f"    {symbols[v.code]!r}: "
                        f"{'None' if nom is None else format_constant(nom)},")
         out += ["}", "", "", f"def {f}():"]
-        out += [
-            f'    """Quantities {", ".join(self.quantities)} of the model as SymPy matrices:',
-            "    {'H': n x n, 'C': list of n n x n (C[i][j, k]), 'G': n x 1, 'B': n x k,",
-            "    'P': n x 1} (the chosen ones), of the real symbols q1..qn, qd1.., qdd1..,",
-            "    sigma1.. and the parameters (symbols named as the keys of PARAMETERS, whose",
-            "    values are the nominal ones).  Nothing is expanded; use sympy.diff, .subs,",
-            "    sympy.simplify or sympy.lambdify on the result.",
-            '    """',
-        ]
+        if self.fd:  # the forward dynamics: H^-1 by the unrolled LTDL solve, no expansion
+            out += [
+                f'    """Quantities {", ".join(self.quantities)} of the model as SymPy '
+                "matrices:",
+                "    {'FD': n x 1 (qdd), 'FDsigma': k x 1, 'dFD_dq', 'dFD_dqd', 'dFD_dtau':",
+                "    n x n} (the chosen ones), of the real symbols q1..qn, qd1.., tau1.. and",
+                "    the parameters (symbols named as the keys of PARAMETERS, whose values are",
+                "    the nominal ones).  Nothing is expanded (the entries are nested quotients",
+                "    of the LTDL solve); use sympy.lambdify or .subs on the result.",
+                '    """',
+            ]
+        else:
+            out += [
+                f'    """Quantities {", ".join(self.quantities)} of the model as SymPy '
+                "matrices:",
+                "    {'H': n x n, 'C': list of n n x n (C[i][j, k]), 'G': n x 1, 'B': n x k,",
+                "    'P': n x 1} (the chosen ones), of the real symbols q1..qn, qd1.., qdd1..,",
+                "    sigma1.. and the parameters (symbols named as the keys of PARAMETERS, "
+                "whose",
+                "    values are the nominal ones).  Nothing is expanded; use sympy.diff, .subs,",
+                "    sympy.simplify or sympy.lambdify on the result.",
+                '    """',
+            ]
         for s in self.symbol_names():
             out.append(f"    {s} = sympy.Symbol({s!r}, real=True)")
         for c in sorted(self.live):  # sign(qd_i) of the Coulomb friction, sign(0) = 0
@@ -546,6 +569,11 @@ class SympyPrinter(Printer):
             else:
                 rows, cols = (*_shape(q, n, nc, self.carried.get(q, 0)), 1)[:2]
                 out.append(f"    {q} = sympy.zeros({rows}, {cols})")
+        for q in self.hidden:  # the forward dynamics' internal matrices
+            rows, cols = (*_shape(q, n, nc, self.carried.get(q, 0)), 1)[:2]
+            out.append(f"    {self.ident[q]} = sympy.zeros({rows}, {cols})")
+        out += [f"    {name} = sympy.zeros({rows}, {cols})"
+                for name, rows, cols in self.local_arrays()]
         out += ["    # begin computation", *body, "    # end computation"]
         out.append("    return {" + ", ".join(f"{q!r}: {q}" for q in self.quantities) + "}")
         out += ["", "", 'if __name__ == "__main__":', f"    for key, value in {f}().items():",
