@@ -684,8 +684,17 @@ def test_readers_work_while_reduce_writes(arm7_reference: tuple[list[Step], byte
         if min(overlapped.values()) >= 1:
             break
     assert min(overlapped.values()) >= 1, overlapped
+    # What the kill left: a state of the step-by-step run, or one of reduce's second round
+    # (P alone), which the step-by-step run does not have; either way a valid phase from
+    # which `reduce` resumes to the model an uninterrupted `reduce` gives.
     states_of_the_run = [fingerprint(st.after) for st in steps[1:8]]
-    assert fingerprint(db) in [fingerprint(by_name["redundant"].before), *states_of_the_run]
+    if fingerprint(db) not in [fingerprint(by_name["redundant"].before), *states_of_the_run]:
+        assert_valid_phase(db)
+        ref = copy_db(by_name["redundant"].before, tmp_path / "uninterrupted.db")
+        assert rs("reduce", "--db", ref, "-q").returncode == 0
+        assert rs("reduce", "--db", db, "-q").returncode == 0
+        printed = [rs("print", "--lang", "c", "--db", d).stdout for d in (db, ref)]
+        assert printed[0] == printed[1]
 
 
 def test_eval_of_one_state_is_a_writer(torso_db: str) -> None:

@@ -109,8 +109,10 @@ def test_random_duplicates(seed: int) -> None:
 
 def test_form_graph_coriolis() -> None:
     n = 4
-    g = reduce_graph(form_graph(random_mechanism(11, n, tree=False)))
-    a = expand(g, select_roots(g, {"C"}, None, n))
+    g = reduce_graph(form_graph(random_mechanism(12, n, tree=False)))  # seed 11 has no C
+    roots = select_roots(g, {"C"}, None, n)
+    assert roots
+    a = expand(g, roots)
     b, _, _ = apply_trig(a, g)
     out, erased = find_identical(b)
     assert cost(out, erased) <= cost(b, {})
