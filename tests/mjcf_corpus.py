@@ -5,7 +5,7 @@ benchmarks/bench_mjcf.py.
 installed), with MuJoCo's number of dofs.  ``reference(model, qpos, qvel, qacc)``: MuJoCo's
 mass matrix (``mj_fullM`` after ``mj_forward``), ``qfrc_bias`` at q̇ = 0 (G) and at q̇, the
 inverse dynamics M·q̈ + qfrc_bias and ``qfrc_damper``.  ``compare(...)``: robosym's formed
-graph evaluated at the same states (mapped by :class:`robosym.loaders.mjcf.Coordinates`)
+graph evaluated at the same states (mapped by :class:`robosym.loaders.mjcf_state.Coordinates`)
 against those, relative 1e-9.
 """
 
@@ -143,7 +143,7 @@ def compare(mech: Any, graph: Any, model: Any,
     M·q̈ + qfrc_bias, the viscous part of F = −qfrc_damper; the rows of left-out free objects
     uncoupled in M.  Returns the largest relative error of each."""
     from robosym.evaluation.evaluate import evaluate_graph
-    from robosym.loaders.mjcf import Coordinates
+    from robosym.loaders.mjcf_state import Coordinates
 
     co = Coordinates.of(model)
     dofs = list(co.dofs)

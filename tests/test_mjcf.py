@@ -4,7 +4,7 @@ Every model of gymnasium's ``envs/mujoco/assets`` and dm_control's ``suite`` wit
 is read by robosym (through MuJoCo's compiler), formed, and its graph evaluated at random
 states: H (with the armature) equals MuJoCo's mass matrix, G its ``qfrc_bias`` at q̇ = 0,
 V = q̇ᵀCq̇ its ``qfrc_bias`` − G, P − F its M·q̈ + qfrc_bias and the viscous part of F its
-−``qfrc_damper``, relative 1e-9, with the state mapping of robosym.loaders.mjcf.Coordinates
+−``qfrc_damper``, relative 1e-9, with the state mapping of robosym.loaders.mjcf_state.Coordinates
 (free joints: the quaternion reordered, the linear velocity and acceleration in the base
 frame; first at the identity orientation, then at random ones).  Small documents written here
 check what the corpus may not: several joints in one body with anchors, refs, slides, euler
@@ -181,7 +181,7 @@ def test_compiler_forms_and_joints_in_one_body_match_mujoco(tmp_path: Path) -> N
 def test_q_is_mujocos_qpos_also_with_a_ref(tmp_path: Path) -> None:
     """The ref of a joint is folded into its origin: robosym's q is MuJoCo's qpos, and the
     model at q = qpos0 is the one MuJoCo compiled."""
-    from robosym.loaders.mjcf import Coordinates
+    from robosym.loaders.mjcf_state import Coordinates
 
     path = _write(tmp_path, FEATURES)
     model = mc.compile_quietly(path)
@@ -214,7 +214,7 @@ def test_free_base_rows_hold_the_whole_body(tmp_path: Path) -> None:
     """Physical identities in robosym's own coordinates: G[0:3] = −M·Rᵀg (the base frame),
     H[0:3, 0:3] = M·1, M MuJoCo's total mass."""
     from robosym.evaluation.evaluate import evaluate_graph
-    from robosym.loaders.mjcf import Coordinates
+    from robosym.loaders.mjcf_state import Coordinates
 
     path = _write(tmp_path, FREE_BASE)
     mech, graph = _form(path)
@@ -315,7 +315,7 @@ def test_a_free_object_beside_a_robot_is_left_out(tmp_path: Path) -> None:
 
 
 def test_model_form_and_evaluate_through_the_database(tmp_path: Path) -> None:
-    from robosym.loaders.mjcf import Coordinates
+    from robosym.loaders.mjcf_state import Coordinates
 
     path = _write(tmp_path, FREE_BASE, "free.xml")
     model = mc.compile_quietly(path)
