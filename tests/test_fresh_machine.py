@@ -252,6 +252,37 @@ def test_run_no_friction_is_another_model_and_keeps_the_armature(tmp_path: Path)
     assert np.allclose(many, arm_reference(arm, q, qd, qdd), atol=1e-9)
 
 
+def test_no_friction_on_a_file_without_friction_is_the_same_model(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Leaving out a friction the file does not have changes nothing: run resumes the
+    model (and the file is read once per run)."""
+    import robosym.loaders as loaders
+
+    db = str(tmp_path / "m.db")
+    puma = str(EXAMPLES / "puma560.yaml")
+    code, out, err = invoke("run", puma, "--db", db, "--lang", "python",
+                            "-o", str(tmp_path / "a.py"))
+    assert code == 0, err
+    reads: list[str] = []
+    real = loaders.load_mechanism
+
+    def counting(path: str, *args: object) -> object:
+        reads.append(path)
+        return real(path, *args)
+
+    monkeypatch.setattr(loaders, "load_mechanism", counting)
+    code, out, err = invoke("run", puma, "--db", db, "--lang", "python", "--no-friction",
+                            "-o", "-")
+    monkeypatch.undo()
+    assert code == 0 and "the model was already reduced" in err, err
+    assert reads == [puma]
+    q, qd, qdd = np.linspace(-1, 1, 6), np.linspace(0.5, -0.5, 6), np.linspace(1, 2, 6)
+    P = load_module(tmp_path / "a.py").puma560(q, qd, qdd)["P"]
+    model = model_from_mechanism(load_mechanism(puma))
+    data = model.createData()
+    assert np.allclose(P, pin.rnea(model, data, q, qd, qdd), atol=1e-9)
+
+
 # -- 3. --accept-invalid-inertia ---------------------------------------------------------------
 
 ROMEO = ROBOTS / "romeo_description" / "urdf" / "romeo_laas_small.urdf"

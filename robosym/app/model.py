@@ -204,13 +204,20 @@ class Model:
         the file.  ``accept_invalid_inertia``: a file's inertia tensors that are not positive
         semi-definite are loaded as given (as Pinocchio loads them, with one warning)
         instead of refused."""
-        from robosym.formation.newton_euler import form_graph
         from robosym.loaders import load_mechanism
 
         t0 = time.perf_counter()
         opts = FormOptions.of(options, **choices)
         loaded = mechanism if isinstance(mechanism, Mechanism) else \
             load_mechanism(mechanism, opts.accept_invalid_inertia)
+        return self._form(loaded, mechanism if isinstance(mechanism, str) else None, opts,
+                          replace, t0)
+
+    def _form(self, loaded: Mechanism, source_path: str | None, opts: FormOptions,
+              replace: bool, t0: float) -> FormResult:
+        """:meth:`form` of a loaded mechanism (``source_path``: the file it was read from)."""
+        from robosym.formation.newton_euler import form_graph
+
         mech = prepare_mechanism(loaded, opts)  # before the database
         friction_joints = mech.friction_joints()
         if not opts.friction:
@@ -234,8 +241,8 @@ class Model:
                     self._refuse_replace(info)
                 store.delete_model(s, info)
             started = store.now()
-            stored = FormOptions.of(opts, floating=mech.floating).stored()
-            stored["source_path"] = mechanism if isinstance(mechanism, str) else None
+            stored = _settled(opts, loaded).stored()
+            stored["source_path"] = source_path
             # for exp_form's budget (a mechanism built in memory stores no document to read)
             from robosym.passes.cost_gate import sum_angle_pairs
 
@@ -492,7 +499,7 @@ class Model:
         target = self.model or mech.name
         info = None if replace else self._find(target)
         if info is not None:
-            wanted = FormOptions.of(asked, floating=asked.floating or mech.floating)
+            wanted = _settled(asked, mech)
             with self.session() as s:
                 document = store.stored_source(s, info)[0]
             if (document != mech.source_text
@@ -504,7 +511,8 @@ class Model:
         if resumed is None:
             if before_step:
                 before_step("graph_form")
-            formed = self.form(mechanism, replace=replace, options=options, **choices)
+            formed = self._form(mech, mechanism if isinstance(mechanism, str) else None,
+                                asked, replace, time.perf_counter())
         start = self.status()
         done: list[StepResult] = []
         if not (resumed and start.reduced and start.phase["graph_code"] == ph.REDUCED_GRAPH):
@@ -523,5 +531,12 @@ class Model:
         """A true one-line account of where an interrupted command left the model."""
         return runner.describe_interruption(self.close, self.session, self.selected,
                                             self.activity)
+
+def _settled(opts: FormOptions, mech: Mechanism) -> FormOptions:
+    """The options as the model has them: a file that declares a floating base floats, and
+    leaving out the friction of a file that has none is no other choice."""
+    return FormOptions.of(opts, floating=opts.floating or mech.floating,
+                          friction=opts.friction or mech.friction_joints() == 0)
+
 
 __all__ = ["Model"]

@@ -44,10 +44,11 @@ number of base parameters (:mod:`robosym.formation.base_parameters`).  Yb's elem
 ``k`` (it is not an array index), as the frames' carry their body: its shape is known from
 its elements.
 
-Frame quantities.  ``T:<link>`` is the pose of body (link) ``<link>`` in the base frame,
-``[R | p]`` with R = ⁰R_b and p the body-frame origin in base axes; ``J:<link>`` is its
-Jacobian in Pinocchio's LOCAL_WORLD_ALIGNED convention: [v; ω] = J q̇ with v the velocity of
-the body-frame origin and ω the angular velocity, both in base axes.  ``<link>`` is the body's
+Frame quantities.  ``T:<link>`` is the pose of body (link) ``<link>`` in the world frame (a
+fixed base's frame; with a floating base, the frame the base moves in), ``[R | p]`` with
+R = ⁰R_b and p the body-frame origin in world axes; ``J:<link>`` is its Jacobian in
+Pinocchio's LOCAL_WORLD_ALIGNED convention: [v; ω] = J v with v the velocity of the
+body-frame origin and ω the angular velocity, both in world axes.  ``<link>`` is the body's
 name as the mechanism names it; ``T:3`` / ``J:3`` (the 1-based body number) are aliases.
 Their elements carry the 0-based body index in ``k`` (it is not an array index), so the
 elements of one frame can be found without knowing its name.
@@ -126,7 +127,7 @@ SPECS: dict[str, QuantitySpec] = {s.kind: s for s in (
                  "Coriolis matrix Cm = sum_k C[:, :, k] qd_k", expand=False,
                  option="coriolis_matrix"),
     QuantitySpec("T", lambda n, k, w: (3, 4), "", "T:<link>[r,c]",
-                 "pose [R | p] of the link in the base frame", per_frame=True, carries=True,
+                 "pose [R | p] of the link in the world frame", per_frame=True, carries=True,
                  option="frames"),
     QuantitySpec("J", lambda n, k, w: (6, n), "", "J:<link>[r,j]",
                  "Jacobian [v; w] of the link, LOCAL_WORLD_ALIGNED", per_frame=True,
