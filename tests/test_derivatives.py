@@ -196,16 +196,12 @@ def test_closed_chain_dP_by_central_differences() -> None:
         form_graph(mech, derivatives=True, forward_dynamics=True)
 
 
-def test_mimic_refused_coupled_and_formed_independent(tmp_path: Path) -> None:
-    """Coupled mimic joints: one line, exit 2, nothing written; --mimic independent (each
-    mimic joint its own coordinate) equals Pinocchio without mimic."""
+def test_mimic_formed_independent(tmp_path: Path) -> None:
+    """--mimic independent (each mimic joint its own coordinate) equals Pinocchio without
+    mimic (coupled mimic joints: tests/test_mimic_derivatives.py)."""
     from tests.test_mimic import urdf, write
 
     path = write(tmp_path, urdf())
-    db = tmp_path / "m.db"
-    code, out = _cli("form", path, "--db", f"sqlite:///{db}", "--derivatives")
-    assert code == 2 and "--mimic independent" in out and len(out.strip().splitlines()) == 1
-    assert not db.exists()
     mech = load_mechanism(path)
     g = form_graph(mech, mimic="independent", derivatives=True, forward_dynamics=True)
     model = pin.buildModelFromUrdf(path)

@@ -37,10 +37,16 @@ base is ∂/∂vⱼ f(integrate(q, v)) at v = 0; the position does not enter P (
 orientation quaternion u moves as u ⊗ (1, δω/2), so ∂u/∂ωₖ = ½ u ⊗ (eₖ, 0), a linear
 polynomial of the quaternion inputs; ∂/∂q̇ of the base is ∂/∂v (the twist inputs).
 
-Refused (one line, :func:`check_derivatives`): coupled mimic joints (form with
-``--mimic independent``); the dFD quantities of a closed chain (the constrained solve is not
-differentiated).  ``dP_dq``/``dP_dqd`` of a closed chain are the partial derivatives of
-P(q, q̇, q̈, σ) at fixed σ.
+Coupled mimic joints (:mod:`robosym.formation.mimic`, Pinocchio's ``mimic=True``): the
+columns are the independent coordinates; the seeds are read off the builder's inputs
+(:func:`_seeds`: sin/cos(k·qₐ) of kinds msin/mcos → ±k·cos/sin(k·qₐ), a mimic's q, q̇ are
+expressions of qₐ, q̇ₐ), the rows are formed over the full coordinates and coupled as
+P' = JᵀP by :func:`robosym.formation.mimic.couple_elements` (dFD_dtau's identity is in the
+independent coordinates already).
+
+Refused (one line, :func:`check_derivatives`): the dFD quantities of a closed chain (the
+constrained solve is not differentiated).  ``dP_dq``/``dP_dqd`` of a closed chain are the
+partial derivatives of P(q, q̇, q̈, σ) at fixed σ.
 """
 
 from __future__ import annotations
@@ -48,11 +54,12 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping
 
 from robosym.core import poly as P
-from robosym.core.graph import Element, reachable
+from robosym.core.graph import COORDINATE, Element, reachable
 from robosym.core.mechanism import Mechanism
 from robosym.errors import InputError
 from robosym.formation.graph_builder import GraphBuilder, Poly, is_atom
 from robosym.formation.kinematics import JointInputs
+from robosym.formation.mimic import MIMIC_KINDS
 
 P_QUANTITIES = ("dP_dq", "dP_dqd")
 FD_QUANTITIES = ("dFD_dq", "dFD_dqd", "dFD_dtau")
@@ -61,9 +68,6 @@ QUANTITIES = P_QUANTITIES + FD_QUANTITIES
 
 def check_derivatives(mech: Mechanism, forward_dynamics: bool) -> None:
     """Refuse what the derivatives are not formed for, before anything is formed."""
-    if mech.mimics:
-        raise InputError("--derivatives is not formed for a mechanism with coupled mimic "
-                         "joints yet; use --mimic independent")
     if forward_dynamics and mech.closures:
         raise InputError("--derivatives with --forward-dynamics is not formed for a closed "
                          "chain yet (the constrained solve is not differentiated); form "
@@ -71,21 +75,31 @@ def check_derivatives(mech: Mechanism, forward_dynamics: bool) -> None:
 
 
 def _seeds(b: GraphBuilder, mech: Mechanism, inputs: JointInputs) -> dict[int, dict[int, Poly]]:
-    """D[input] = {column: ∂input/∂u_column}: columns 0…nv−1 are q (tangent), nv…2nv−1 q̇."""
-    off = mech.v_offset
-    nv = off + mech.n
-    D: dict[int, dict[int, Poly]] = {}
-    for i, sc in enumerate(inputs.sc):
-        j = off + i
-        if isinstance(sc, tuple):
-            S, C = sc
-            D[S] = {j: P.var(C)}
-            D[C] = {j: P.var(S, -1.0)}
-        else:
-            D[sc] = {j: P.const(1.0)}
-    for i, code in enumerate(inputs.qd):
-        D[code] = {nv + off + i: P.const(1.0)}
+    """D[input] = {column: ∂input/∂u_column}: columns 0…nv−1 are q (tangent), nv…2nv−1 q̇,
+    in the model's (independent) coordinates.  Read off the builder's type-2 inputs, so the
+    inputs of coupled mimic joints (robosym.formation.mimic) are seeded as any: sin/cos(q_a)
+    → ±cos/sin(q_a), sin/cos(k·q_a) (kinds msin/mcos, value k) → ±k·cos/sin(k·q_a), q_a → 1
+    (also the q_a a prismatic mimic of a revolute source reads), q̇_a → 1; a mimic's
+    q_m = k·q_a + o, q̇_m = k·q̇_a are expressions of these."""
+    oq, off = mech.q_offset, mech.v_offset
+    nv = mech.n_coordinates
     root = inputs.root
+    skip = set(root.quat) if root is not None else set()
+    found: dict[tuple[str, int, float | None], int] = {}
+    for code, v in b.variables.items():
+        if v.type == COORDINATE and v.input_kind is not None and code not in skip:
+            found[(v.input_kind, int(v.input_index or 0), v.value)] = code
+    partner = {"sin": "cos", "cos": "sin", "msin": "mcos", "mcos": "msin"}
+    turn = {"sin": 1.0, "cos": -1.0, "msin": 1.0, "mcos": -1.0}
+    D: dict[int, dict[int, Poly]] = {}
+    for (kind, index, value), code in found.items():
+        if kind in partner and index >= oq:
+            k = turn[kind] * (value if kind in MIMIC_KINDS and value is not None else 1.0)
+            D[code] = {off + index - oq: P.var(found[(partner[kind], index, value)], k)}
+        elif kind == "q" and index >= oq:
+            D[code] = {off + index - oq: P.const(1.0)}
+        elif kind == "qd":
+            D[code] = {nv + index: P.const(1.0)}
     if root is not None:
         x, y, z, w = root.quat
         u = (x, y, z)
@@ -104,8 +118,6 @@ def _seeds(b: GraphBuilder, mech: Mechanism, inputs: JointInputs) -> dict[int, d
                 if d:
                     D.setdefault(u[r], {})[col] = d
             D.setdefault(w, {})[col] = P.var(u[k], -0.5)
-        for k, code in enumerate(root.qd):
-            D[code] = {nv + k: P.const(1.0)}
     return D
 
 
@@ -150,7 +162,7 @@ def form_derivatives(b: GraphBuilder, mech: Mechanism, inputs: JointInputs,
     ``forward_dynamics`` the right-hand sides of dFD_dq, dFD_dqd (−∂Pᵢ/∂qⱼ, −∂Pᵢ/∂q̇ⱼ) and
     dFD_dtau (the diagonal constants 1); structural zeros are not stored."""
     check_derivatives(mech, forward_dynamics)
-    nv = mech.v_offset + mech.n
+    nv = mech.n_coordinates
     P_code = {e.i: e.code for e in elements if e.quantity == "P"}
     names = {j: f"q{j + 1}" for j in range(nv)} | {nv + j: f"qd{j + 1}" for j in range(nv)}
     D = differentiate(b, _seeds(b, mech, inputs), P_code.values(), names)

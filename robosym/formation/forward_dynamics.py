@@ -25,7 +25,9 @@ Pure module.  Three parts, one method:
   after the graph, not in graph variables.  So every reduction pass treats ``FD`` as it
   treats P (a combination of graph variables, ``expand=False``).
 
-Mechanisms with coupled mimic joints (H' = JᵀHJ loses the tree sparsity) are refused.
+Coupled mimic joints: τ and the solve are in the independent coordinates; H' = JᵀHJ need not
+keep the tree's sparsity, so its parent chains λ' are those of the elimination tree of H'
+(:func:`robosym.formation.mimic.coupled_parents`).  Closed chains with them are refused.
 """
 
 from __future__ import annotations
@@ -124,15 +126,19 @@ def form_FD(b: GraphBuilder, mech: Mechanism, kin: Kinematics, inputs: JointInpu
     friction elements of :mod:`robosym.formation.friction`; the armature is in H already); for a
     closed chain (``B_code``: the B element codes) also gamma (:func:`form_gamma`)."""
 
-    if mech.mimics:
-        raise InputError("the forward dynamics is not formed for a mechanism with coupled "
+    if mech.mimics and mech.closures:
+        raise InputError("the forward dynamics is not formed for a closed chain with coupled "
                          "mimic joints yet; use --mimic independent")
     off = mech.v_offset  # a floating base: τ₀…τ₅ the base wrench, joint j at 6 + j
-    nv = off + mech.n
-    tau = [b.input("tau", i, f"tau{i + 1}") for i in range(nv)]
+    # with coupled mimic joints τ is in the independent coordinates and the rows below in
+    # the full ones, τₐ on the row of coordinate a's own joint (robosym.formation.mimic
+    # couples them: FD'ₐ = τₐ − Σᵢ Jᵢₐ (biasᵢ + Fᵢ), and sets λ' of H' = JᵀHJ)
+    tau = [b.input("tau", i, f"tau{i + 1}") for i in range(mech.n_coordinates)]
+    tau_of = {i: i for i in range(off)} | {off + i: off + a
+                                            for a, i in enumerate(mech.coordinates)}
     rhs = bias(b, mech, kin, inputs, grav, symbolic_inertia)
-    for i in range(nv):
-        p = P.sub(P.var(tau[i]), rhs[i])
+    for i in range(off + mech.n):
+        p = P.sub(P.var(tau[tau_of[i]]), rhs[i]) if i in tau_of else P.scale(rhs[i], -1.0)
         if F_code and i in F_code:
             P.add_term_into(p, (F_code[i],), -1.0)
         name = f"FDb{i + 1}"

@@ -26,7 +26,10 @@ recursion:
 * :func:`couple_elements` (after the elements): the formulas above as graph addends, every
   element of H', C', G', B', P' one variable summing k-scaled full-coordinate elements (the
   element itself when the sum is one term with factor 1).  C'ₐₐₐ is stored when not zero
-  (unlike a tree's own Cᵢᵢᵢ it need not vanish).
+  (unlike a tree's own Cᵢᵢᵢ it need not vanish).  The forward dynamics' right-hand side
+  FD' = τ' − Jᵀ(bias + F) and the rows of the derivatives (dP_dq, dP_dqd, dFD_dq, dFD_dqd:
+  columns in the independent coordinates already) are coupled as P; FD's parent chains λ'
+  are those of the elimination tree of H' (:func:`coupled_parents`).
 
 ``independent(mech)`` drops the couplings: each mimic joint is its own coordinate
 (``form --mimic independent``, Pinocchio's default without ``mimic=True``).
@@ -44,6 +47,9 @@ from robosym.formation.graph_builder import GraphBuilder, Poly
 from robosym.formation.kinematics import JointInputs
 
 MIMIC_KINDS = ("msin", "mcos")  # sin(k·q[index]), cos(k·q[index]); k = the variable's value
+# quantities whose row i is coupled as P' = JᵀP (their column j kept: the derivatives' columns
+# are the independent coordinates already)
+ROW_COUPLED = ("G", "B", "P", "F", "dP_dq", "dP_dqd", "dFD_dq", "dFD_dqd")
 
 
 def independent(mech: Mechanism) -> Mechanism:
@@ -138,6 +144,8 @@ def couple_elements(b: GraphBuilder, mech: Mechanism, elements: list[Element]
     J = [[(k, 1.0)] for k in range(off)] + [[(off + a, k) for a, k in row]
                                             for row in jacobian(mech)]
     acc: dict[tuple[str, int, int, int], Poly] = {}
+    passed: list[Element] = []
+    lam: list[int] = []
 
     def add(key: tuple[str, int, int, int], code: int, c: float) -> None:
         P.add_term_into(acc.setdefault(key, {}), (code,), c)
@@ -157,18 +165,51 @@ def couple_elements(b: GraphBuilder, mech: Mechanism, elements: list[Element]
                         for cc, kc in J[k]:
                             if bb <= cc:
                                 add(("C", a, bb, cc), e.code, ka * kb * kc)
-        elif q in ("G", "P", "F"):
+        elif q in ROW_COUPLED:  # G, P, F; B; the derivatives' rows (their columns: q')
             for a, ka in J[e.i]:
-                add((q, a, 0, 0), e.code, ka)
-        elif q == "B":
+                add((q, a, e.j, 0), e.code, ka)
+        elif q == "FD":
+            lam = lam or coupled_parents(mech)
             for a, ka in J[e.i]:
-                add(("B", a, e.j, 0), e.code, ka)
+                add(("FD", a, 0, lam[a] + 1), e.code, ka)
+        else:  # dFD_dtau: the identity in the independent coordinates already
+            passed.append(e)
     out: list[Element] = []
-    order = {name: n for n, name in enumerate("HCGBPF")}
+    order = {name: n for n, name in enumerate(("H", "C", *ROW_COUPLED, "FD"))}
     for (qty, i, j, k), p in sorted(acc.items(), key=lambda kv: (order[kv[0][0]], kv[0][1:])):
         if not p:
             continue
         label = {"H": f"H{i + 1}_{j + 1}", "C": f"C{i + 1}_{j + 1}_{k + 1}",
-                 "B": f"B{i + 1}_{j + 1}"}.get(qty, f"{qty}{i + 1}")
+                 "B": f"B{i + 1}_{j + 1}", "FD": f"FDb{i + 1}",
+                 "dP_dq": f"dP{i + 1}_dq{j + 1}", "dP_dqd": f"dP{i + 1}_dqd{j + 1}",
+                 "dFD_dq": f"dFDb{i + 1}_dq{j + 1}",
+                 "dFD_dqd": f"dFDb{i + 1}_dqd{j + 1}"}.get(qty, f"{qty}{i + 1}")
         b.element(out, qty, (i, j, k), p, label)
-    return out
+    return out + passed
+
+
+def coupled_parents(mech: Mechanism) -> list[int]:
+    """λ' of H' = JᵀHJ for the forward dynamics' LTDL solve: the elimination tree of its
+    structural nonzeros (H'ₐᵦ ≠ 0 when a body of a is an ancestor of, or is, a body of b),
+    so that the factorization's entries and fill-in stay on the parent chains; with no
+    mimic joint it is the tree's own λ.  A floating base's six coordinates are a chain."""
+    off = mech.v_offset
+    J = [[k] for k in range(off)] + [[off + a for a, _ in row] for row in jacobian(mech)]
+    up = list(range(-1, off - 1)) + [off + b.parent if b.parent >= 0 else off - 1
+                                     for b in mech.bodies]
+    n = mech.n_coordinates
+    below: list[set[int]] = [set() for _ in range(n)]  # row a: the nonzero columns < a
+    for c in range(off + mech.n):
+        d = c
+        while d >= 0:
+            for x in J[c]:
+                for y in J[d]:
+                    if x != y:
+                        below[max(x, y)].add(min(x, y))
+            d = up[d]
+    lam = [-1] * n
+    for k in reversed(range(n)):
+        if below[k]:
+            lam[k] = max(below[k])
+            below[lam[k]] |= below[k] - {lam[k]}
+    return lam

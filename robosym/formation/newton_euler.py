@@ -429,8 +429,9 @@ def form_graph(mech: Mechanism, options: FormOptions | None = None, *,
     whenever the mechanism has them.  ``identification`` (:mod:`robosym.formation.regressor`): the
     ten standard inertial parameters of every link and Ia, Fv, Fc, Fo of every joint are type-1
     parameters (``symbolic_inertia`` is its inertial half), and the regressor Y is formed.
-    The on-request quantities are not formed for a mechanism with coupled mimic joints
-    (their coupling to the independent coordinates is not written yet): refused.
+    With coupled mimic joints FD and the derivatives are formed (coupled by
+    :func:`~robosym.formation.mimic.couple_elements`); Y, Cm, the frames and the centroidal
+    quantities are not (their coupling is not written yet): refused.
 
     A floating base (``mech.floating``, :mod:`robosym.formation.floating`) adds the root stage: the
     free-flyer inputs (:func:`~robosym.formation.floating.root_inputs`), the base motion

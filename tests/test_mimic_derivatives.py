@@ -1,0 +1,159 @@
+"""Derivatives of a model with coupled mimic joints (form --derivatives, with and without
+--forward-dynamics) in the independent coordinates, Pinocchio's
+``buildModelFromUrdf(path, mimic=True)`` convention.
+
+Pinocchio 4.1 runs rnea and crba on a mimic model but refuses aba, computeRNEADerivatives
+and computeABADerivatives ("does not support Joint Mimic type"), so the references are
+central differences of Pinocchio's own functions on the mimic model: P(q, q̇, q̈) = rnea
+(+ the URDF friction, which robosym's P carries) and FD(q, q̇, τ) = crba⁻¹(τ − rnea(q, q̇, 0)
+− friction) (crba on a fresh Data, see tests/test_mimic.py), and dFD_dtau = crba⁻¹."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from click.testing import CliRunner
+
+from robosym import Model
+from robosym.evaluation.evaluate import evaluate_graph
+from robosym.formation.mimic import coupled_parents
+from robosym.formation.newton_euler import form_graph
+from robosym.interface.cli import cli
+from robosym.loaders import load_mechanism
+from tests.pinref import urdf_friction
+from tests.test_mimic import _JOINT, _LINK, PANDA, urdf, write
+
+H_STEP = 1e-6
+TOL = 1e-6  # central differences: O(h²) truncation, O(ε/h) rounding
+
+
+class PinMimic:
+    """Pinocchio's P and FD of the mimic model (module docstring)."""
+
+    def __init__(self, path: str) -> None:
+        self.path = path
+        self.mech = load_mechanism(path)
+        self.model = pin.buildModelFromUrdf(path, mimic=True)
+        self.n = self.model.nv
+
+    def P(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        tau = pin.rnea(self.model, self.model.createData(), q, qd, qdd)
+        return tau + urdf_friction(self.path, self.mech, qd)
+
+    def H(self, q: np.ndarray) -> np.ndarray:
+        H = pin.crba(self.model, self.model.createData(), q)
+        return np.triu(H) + np.triu(H, 1).T
+
+    def FD(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        return np.linalg.solve(self.H(q), tau - self.P(q, qd, np.zeros(self.n)))
+
+    def reference(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, tau: np.ndarray
+                  ) -> dict[str, np.ndarray]:
+        E = np.eye(self.n) * H_STEP
+
+        def diff(f) -> np.ndarray:  # type: ignore[no-untyped-def]
+            return np.array([(f(E[j]) - f(-E[j])) / (2 * H_STEP) for j in range(self.n)]).T
+
+        return {"dP_dq": diff(lambda d: self.P(q + d, qd, qdd)),
+                "dP_dqd": diff(lambda d: self.P(q, qd + d, qdd)),
+                "dFD_dq": diff(lambda d: self.FD(q + d, qd, tau)),
+                "dFD_dqd": diff(lambda d: self.FD(q, qd + d, tau)),
+                "dFD_dtau": np.linalg.inv(self.H(q)),
+                "FD": self.FD(q, qd, tau), "P": self.P(q, qd, qdd)}
+
+
+def _states(n: int, count: int, seed: int) -> tuple[np.ndarray, ...]:
+    rng = np.random.default_rng(seed)
+    return (*(rng.uniform(-1.5, 1.5, (count, n)) for _ in range(3)),
+            rng.normal(scale=3.0, size=(count, n)))
+
+
+def _check(out: dict[str, np.ndarray], ref: dict[str, np.ndarray], s: int = 0) -> None:
+    for key, want in ref.items():
+        err = np.abs(out[key][s] - want).max() / max(1.0, np.abs(want).max())
+        assert err < TOL, (key, err)
+
+
+def compare(path: str, states: int = 2, seed: int = 0) -> None:
+    pm = PinMimic(path)
+    graph = form_graph(pm.mech, derivatives=True, forward_dynamics=True)
+    q, qd, qdd, tau = _states(pm.n, states, seed)
+    out = evaluate_graph(graph, pm.n, 0, q, qd, qdd, tau=tau)
+    for s in range(states):
+        _check(out, pm.reference(q[s], qd[s], qdd[s], tau[s]), s)
+
+
+def test_revolute_and_prismatic_mimics_equal_differences_of_pinocchio(tmp_path: Path) -> None:
+    """A revolute mimic (k = −1.7, o = 0.3: inputs sin, cos(k·q₁)) and a prismatic mimic
+    on another branch (k = 0.6, o = −0.05): every derivative and FD itself."""
+    compare(write(tmp_path, urdf()))
+
+
+def test_unit_multiplier_and_friction(tmp_path: Path) -> None:
+    """k = 1, o = 0 (the source's own S, C) with URDF damping and Coulomb friction on the
+    mimic joint: ∂F/∂q̇ = Jᵀ Fv J (away from q̇ = 0)."""
+    text = urdf(mimic2='<mimic joint="j1"/>').replace(
+        '<mimic joint="j1"/>', '<mimic joint="j1"/><dynamics damping="0.3" friction="0.2"/>')
+    compare(write(tmp_path, text), seed=4)
+
+
+def test_prismatic_mimic_of_a_revolute_source(tmp_path: Path) -> None:
+    """j4 (prismatic) follows j1 (revolute) with k = 0.4: q₄ = 0.4·q₁ + o reads an input
+    q₁ beside S₁, C₁, seeded too."""
+    compare(write(tmp_path, urdf(mimic4='<mimic joint="j1" multiplier="0.4" offset="0.1"/>')),
+            seed=2)
+
+
+def test_a_joint_on_a_mimic_link_gets_the_coupled_parent(tmp_path: Path) -> None:
+    """λ' of H' = JᵀHJ (the LTDL chains of the solve): j6 hangs on j4's link, j4 mimics
+    j3 (another branch), so H'(j6, j3) ≠ 0 and j6's parent coordinate is j3, not j1 (its
+    link's nearest independent ancestor); j5 (below j3) is a sibling of j6 in λ'."""
+    j6 = _LINK.format(n="f", c="0.02 0 0.03", m=0.2, i=(0.002, 0.001, 0.002, 0, 0.0001, 0))
+    j6 += _JOINT.format(n="j6", t="revolute", p="d", c="f", xyz="0 0.05 0.1", rpy="0.3 0 0",
+                        ax="0 1 0", extra="")
+    path = write(tmp_path, urdf(extra=j6))
+    mech = load_mechanism(path)
+    assert mech.coordinate_names == ["j1", "j3", "j5", "j6"]
+    assert coupled_parents(mech) == [-1, 0, 1, 1]
+    compare(path, seed=5)
+
+
+@pytest.mark.skipif(not PANDA.is_file(), reason="example-robot-data not installed")
+def test_panda_with_its_mimic_finger() -> None:
+    compare(str(PANDA), states=1, seed=3)
+
+
+def test_cli_run_eval_and_printed_python(tmp_path: Path) -> None:
+    """run --derivatives --forward-dynamics (form + reduce), eval at CLI level (JSON) and the
+    printed Python of the reduced model against the differences of Pinocchio."""
+    path = write(tmp_path, urdf())
+    db = f"sqlite:///{tmp_path / 'm.db'}"
+    runner = CliRunner()
+    res = runner.invoke(cli, ["run", path, "--db", db, "-q", "--derivatives",
+                              "--forward-dynamics", "-o", str(tmp_path / "m.c")])
+    assert res.exit_code == 0, res.output
+    pm = PinMimic(path)
+    q, qd, qdd, tau = (x[0] for x in _states(pm.n, 1, 8))
+    ref = pm.reference(q, qd, qdd, tau)
+    res = runner.invoke(cli, ["eval", "--db", db, "--json"] + [
+        a for k, v in (("q", q), ("qd", qd), ("qdd", qdd), ("tau", tau))
+        for a in (f"--{k}", json.dumps(v.tolist()))])
+    assert res.exit_code == 0, res.output
+    got = {k: np.asarray(v)[None] for k, v in json.loads(res.output).items() if k in ref}
+    assert set(got) == set(ref)
+    _check(got, ref)
+    with Model(db) as m:
+        for quantities, given in ((["dP_dq", "dP_dqd"], {"qdd": qdd}),
+                                  (["FD", "dFD_dq", "dFD_dqd", "dFD_dtau"], {"tau": tau})):
+            ns: dict[str, object] = {}
+            py = m.print("python", quantities)
+            exec(compile(py, "m.py", "exec"), ns)
+            fname = re.search(r"^def (\w+)\(", py, re.M).group(1)  # type: ignore[union-attr]
+            out = ns[fname](q[None], qd=qd[None], **{k: v[None] for k, v in given.items()})  # type: ignore[operator]
+            _check({k: np.asarray(out[k]) for k in quantities},
+                   {k: ref[k] for k in quantities})
