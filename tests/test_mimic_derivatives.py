@@ -6,10 +6,13 @@ Pinocchio 4.1 runs rnea and crba on a mimic model but refuses aba, computeRNEADe
 and computeABADerivatives ("does not support Joint Mimic type"), so the references are
 central differences of Pinocchio's own functions on the mimic model: P(q, q̇, q̈) = rnea
 (+ the URDF friction, which robosym's P carries) and FD(q, q̇, τ) = crba⁻¹(τ − rnea(q, q̇, 0)
-− friction) (crba on a fresh Data, see tests/test_mimic.py), and dFD_dtau = crba⁻¹."""
+− friction) (crba on a fresh Data, see tests/test_mimic.py), and dFD_dtau = crba⁻¹; and, exactly,
+Pinocchio's analytic derivatives of the model without mimic carried to the independent
+coordinates by the chain rule (random trees with random couplings, the floating panda)."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import re
 from pathlib import Path
@@ -18,13 +21,17 @@ import numpy as np
 import pinocchio as pin
 import pytest
 from click.testing import CliRunner
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from robosym import Model
+from robosym import Model, samples
+from robosym.core.mechanism import Mimic
 from robosym.evaluation.evaluate import evaluate_graph
-from robosym.formation.mimic import coupled_parents
+from robosym.formation.mimic import coupled_parents, jacobian
 from robosym.formation.newton_euler import form_graph
 from robosym.interface.cli import cli
 from robosym.loaders import load_mechanism
+from tests import pinref
 from tests.pinref import urdf_friction
 from tests.test_mimic import _JOINT, _LINK, PANDA, urdf, write
 
@@ -157,3 +164,94 @@ def test_cli_run_eval_and_printed_python(tmp_path: Path) -> None:
             out = ns[fname](q[None], qd=qd[None], **{k: v[None] for k, v in given.items()})  # type: ignore[operator]
             _check({k: np.asarray(out[k]) for k in quantities},
                    {k: ref[k] for k in quantities})
+
+
+@settings(max_examples=10, deadline=None)
+@given(st.integers(0, 10_000), st.integers(3, 7), st.booleans())
+def test_random_trees_with_mimics_equal_pinocchio_by_the_chain_rule(seed: int, n: int,
+                                                                     tree: bool) -> None:
+    """A random robot (prismatic joints too) with two random couplings q_m = k·q_s + o
+    (any source, also a later one): Pinocchio's analytic derivatives of the model without
+    mimic at q_f = J q + c, carried to the independent coordinates by the chain rule
+    (J constant): ∂P'/∂q = Jᵀ dtau_dq J, ∂P'/∂q̇ = Jᵀ dtau_dv J at q̈_f = J q̈;
+    H' = Jᵀ crba J, FD' = H'⁻¹(τ' − Jᵀ nle), ∂FD'/∂(q, q̇) = −H'⁻¹ Jᵀ (dtau_dq, dtau_dv) J at
+    q̈_f = J FD', ∂FD'/∂τ' = H'⁻¹."""
+    full = samples.random_mechanism(seed, n, tree=tree, prismatic_fraction=0.4)
+    rng = np.random.default_rng(seed)
+    joints = rng.choice(n, size=3, replace=False)
+    mimics = [Mimic(int(m), int(joints[2]), float(rng.uniform(-2, 2)) or 1.0,
+                    float(rng.uniform(-0.5, 0.5))) for m in joints[:2]]
+    mech = dataclasses.replace(full, mimics=mimics)
+    model = pinref.model_from_mechanism(full)
+    Jm = np.zeros((n, mech.n_coordinates))
+    for i, row in enumerate(jacobian(mech)):
+        for a, k in row:
+            Jm[i, a] = k
+    c = np.zeros(n)
+    for m in mimics:
+        c[m.joint] = m.offset
+    graph = form_graph(mech, derivatives=True, forward_dynamics=True)
+    q, qd, qdd, tau = _states(mech.n_coordinates, 2, seed)
+    out = evaluate_graph(graph, mech.n_coordinates, 0, q, qd, qdd, tau=tau)
+    data = model.createData()
+    for s in range(2):
+        qf = pinref.pin_configuration(model, Jm @ q[s] + c)
+        pin.computeRNEADerivatives(model, data, qf, Jm @ qd[s], Jm @ qdd[s])
+        ref = {"dP_dq": Jm.T @ data.dtau_dq @ Jm, "dP_dqd": Jm.T @ data.dtau_dv @ Jm}
+        H = np.triu(pin.crba(model, model.createData(), qf))
+        Hc = Jm.T @ (H + np.triu(H, 1).T) @ Jm
+        nle = pin.rnea(model, data, qf, Jm @ qd[s], np.zeros(n))
+        fd = np.linalg.solve(Hc, tau[s] - Jm.T @ nle)
+        pin.computeRNEADerivatives(model, data, qf, Jm @ qd[s], Jm @ fd)
+        ref |= {"FD": fd, "dFD_dtau": np.linalg.inv(Hc),
+                "dFD_dq": -np.linalg.solve(Hc, Jm.T @ data.dtau_dq @ Jm),
+                "dFD_dqd": -np.linalg.solve(Hc, Jm.T @ data.dtau_dv @ Jm)}
+        for key, want in ref.items():
+            err = np.abs(out[key][s] - want).max() / max(1.0, np.abs(want).max())
+            assert err < 1e-9, (key, err)
+
+
+@pytest.mark.skipif(not PANDA.is_file(), reason="example-robot-data not installed")
+def test_floating_panda_with_its_mimic_finger_by_the_chain_rule() -> None:
+    """A floating base with a mimic joint: the chain rule of the test above with
+    J = diag(1₆, J) over Pinocchio's free-flyer model without mimic (tangent-space base
+    columns), friction left out on both sides."""
+    from robosym.formation.floating import floating
+    from tests.test_derivatives import dataclasses_without_friction
+
+    mech = floating(dataclasses_without_friction(load_mechanism(str(PANDA))))
+    model = pin.buildModelFromUrdf(str(PANDA), pin.JointModelFreeFlyer())
+    assert list(model.names[2:]) == mech.joint_names
+    nv = mech.n_coordinates
+    Jm = np.zeros((model.nv, nv))
+    Jm[:6, :6] = np.eye(6)
+    for i, row in enumerate(jacobian(mech)):
+        for a, k in row:
+            Jm[6 + i, 6 + a] = k
+    c = np.zeros(mech.n)
+    for m in mech.mimics:
+        c[m.joint] = m.offset
+    graph = form_graph(mech, derivatives=True, forward_dynamics=True)
+    rng = np.random.default_rng(9)
+    data = model.createData()
+    for _ in range(2):
+        quat = rng.normal(size=4)
+        quat /= np.linalg.norm(quat)
+        qj = rng.uniform(-1, 1, nv - 6)
+        q = np.concatenate([rng.uniform(-1, 1, 3), quat, qj])
+        v, a, tau = (rng.normal(size=nv) for _ in range(3))
+        out = evaluate_graph(graph, nv, 0, q[None], v[None], a[None], tau=tau[None],
+                             nq=nv + 1)
+        qf = np.concatenate([q[:7], Jm[6:, 6:] @ qj + c])
+        pin.computeRNEADerivatives(model, data, qf, Jm @ v, Jm @ a)
+        ref = {"dP_dq": Jm.T @ data.dtau_dq @ Jm, "dP_dqd": Jm.T @ data.dtau_dv @ Jm}
+        H = np.triu(pin.crba(model, model.createData(), qf))
+        Hc = Jm.T @ (H + np.triu(H, 1).T) @ Jm
+        fd = np.linalg.solve(Hc, tau - Jm.T @ pin.rnea(model, data, qf, Jm @ v, 0 * qf[1:]))
+        pin.computeRNEADerivatives(model, data, qf, Jm @ v, Jm @ fd)
+        ref |= {"FD": fd, "dFD_dtau": np.linalg.inv(Hc),
+                "dFD_dq": -np.linalg.solve(Hc, Jm.T @ data.dtau_dq @ Jm),
+                "dFD_dqd": -np.linalg.solve(Hc, Jm.T @ data.dtau_dv @ Jm)}
+        for key, want in ref.items():
+            err = np.abs(out[key][0] - want).max() / max(1.0, np.abs(want).max())
+            assert err < 1e-9, (key, err)
