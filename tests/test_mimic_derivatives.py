@@ -12,6 +12,7 @@ coordinates by the chain rule (random trees with random couplings, the floating 
 
 from __future__ import annotations
 
+import ctypes
 import dataclasses
 import json
 import re
@@ -33,6 +34,7 @@ from robosym.interface.cli import cli
 from robosym.loaders import load_mechanism
 from tests import pinref
 from tests.pinref import urdf_friction
+from tests.test_derivatives import GCC, _c_function
 from tests.test_mimic import _JOINT, _LINK, PANDA, urdf, write
 
 H_STEP = 1e-6
@@ -136,8 +138,8 @@ def test_panda_with_its_mimic_finger() -> None:
 
 
 def test_cli_run_eval_and_printed_python(tmp_path: Path) -> None:
-    """run --derivatives --forward-dynamics (form + reduce), eval at CLI level (JSON) and the
-    printed Python of the reduced model against the differences of Pinocchio."""
+    """run --derivatives --forward-dynamics (form + reduce), eval at CLI level (JSON), the
+    printed Python and C (gcc) of the reduced model against the differences of Pinocchio."""
     path = write(tmp_path, urdf())
     db = f"sqlite:///{tmp_path / 'm.db'}"
     runner = CliRunner()
@@ -164,6 +166,23 @@ def test_cli_run_eval_and_printed_python(tmp_path: Path) -> None:
             out = ns[fname](q[None], qd=qd[None], **{k: v[None] for k, v in given.items()})  # type: ignore[operator]
             _check({k: np.asarray(out[k]) for k in quantities},
                    {k: ref[k] for k in quantities})
+        if GCC is None:
+            return
+        ptr = ctypes.POINTER(ctypes.c_double)
+        n = pm.n
+        fn = _c_function(m.print("c", ["dP_dq", "dP_dqd"]), tmp_path, "mimic_dp")
+        outs = [np.full((n, n), np.nan) for _ in range(2)]
+        ins = [np.ascontiguousarray(x) for x in (q, qd, qdd)]
+        fn(*[x.ctypes.data_as(ptr) for x in ins], None, None, *[o.ctypes.data_as(ptr)
+                                                                for o in outs])
+        fd = _c_function(m.print("c", ["FD", "dFD_dq", "dFD_dqd", "dFD_dtau"]), tmp_path,
+                         "mimic_dfd")
+        outs += [np.full(n, np.nan)] + [np.full((n, n), np.nan) for _ in range(3)]
+        ins = [np.ascontiguousarray(x) for x in (q, qd, tau)]
+        fd(*[x.ctypes.data_as(ptr) for x in ins], None, *[o.ctypes.data_as(ptr)
+                                                         for o in outs[2:]])
+        names = ["dP_dq", "dP_dqd", "FD", "dFD_dq", "dFD_dqd", "dFD_dtau"]
+        _check({k: o[None] for k, o in zip(names, outs, strict=True)}, {k: ref[k] for k in names})
 
 
 @settings(max_examples=10, deadline=None)
