@@ -12,9 +12,11 @@ out on every side (the CasADi and Pinocchio functions have none).  For each:
 * robosym: ``Model.form(derivatives=True, forward_dynamics=True)`` + ``Model.reduce()``
   (the ``run`` path), ``print("c", ["dP_dq", "dP_dqd"])`` and
   ``print("c", ["FD", "dFD_dq", "dFD_dqd", "dFD_dtau"])``;
-* CasADi (benchmarks/casadi_baseline.py's textbook SX RNEA and CRBA of Pinocchio's model):
-  ``jacobian(rnea, [q, qd])`` for dP; for dFD ``jacobian(solve(H, tau - rnea(q, qd, 0)),
-  [q, qd, tau])`` (SX, CasADi's symbolic solve) with FD itself; ``cse`` and
+* CasADi (benchmarks/casadi_baseline.py's textbook SX RNEA and CRBA of Pinocchio's model,
+  benchmarks/casadi_aba.py's textbook SX ABA, checked against ``pin.aba`` to 1e-10):
+  ``jacobian(rnea, [q, qd])`` for dP; for dFD ``jacobian(aba, [q, qd, tau])`` with FD itself
+  (the baseline of the target) and, beside it, ``jacobian(solve(H, tau - rnea(q, qd, 0)),
+  [q, qd, tau])`` (SX, CasADi's symbolic solve of the CRBA's H); ``cse`` and
   ``Function(..., {"cse": True})``, C by ``CodeGenerator``; both C texts counted by
   casadi_baseline.count_ops (``*``, ``/``, binary ``+ -``, sin, cos);
 * time: one C++ program (benchmarks/cpp/bench_derivatives.cpp; the printed C its own
@@ -52,6 +54,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
+import casadi_aba as caba  # noqa: E402
 import casadi_baseline as cb  # noqa: E402
 from bench_eval_speed import (  # noqa: E402
     CACHE,
@@ -115,22 +118,27 @@ def build_main() -> Path:
 
 
 def casadi_ops(mech: Mechanism, work: Path) -> dict[str, dict[str, int]]:
-    """Operations of CasADi's printed jacobians (dP: of the RNEA; dFD: of solve(H, τ − b))."""
+    """Operations of CasADi's printed jacobians (dP: of the RNEA; dFD_aba: of the SX ABA,
+    checked against pin.aba to 1e-10 first; dFD: of solve(H, τ − b))."""
     model = pin_from(mech)
     n = model.nv
     joints = [cb.Joint(model, i) for i in range(1, model.njoints)]
     g = [float(x) for x in cb.rnd(model.gravity.linear)]
     q, qd, qdd, tau = (ca.SX.sym(s, n) for s in ("q", "qd", "qdd", "tau"))
-    qs, qds, qdds = ([x[i] for i in range(n)] for x in (q, qd, qdd))
+    qs, qds, qdds, taus = ([x[i] for i in range(n)] for x in (q, qd, qdd, tau))
     P = ca.vertcat(*[cb.sx(t) for t in cb.rnea(joints, g, qs, qds, qdds)])
     bias = ca.vertcat(*[cb.sx(t) for t in cb.rnea(joints, g, qs, qds, [0.0] * n)])
     H = ca.vertcat(*[ca.horzcat(*[cb.sx(x) for x in row]) for row in cb.crba(joints, qs)])
     dq, dqd = ca.jacobian(P, q), ca.jacobian(P, qd)
     fd = ca.solve(H, tau - bias)
     fq, fqd, ft = ca.jacobian(fd, q), ca.jacobian(fd, qd), ca.jacobian(fd, tau)
+    caba.verify_aba(model)
+    ab = ca.vertcat(*[cb.sx(x) for x in caba.aba(joints, g, qs, qds, taus)])
+    aq, aqd, at = ca.jacobian(ab, q), ca.jacobian(ab, qd), ca.jacobian(ab, tau)
     out = {}
-    for name, ins, outs in (("dP", [q, qd, qdd], [dq, dqd]), ("dFD", [q, qd, tau],
-                                                              [fd, fq, fqd, ft])):
+    for name, ins, outs in (("dP", [q, qd, qdd], [dq, dqd]),
+                            ("dFD", [q, qd, tau], [fd, fq, fqd, ft]),
+                            ("dFD_aba", [q, qd, tau], [ab, aq, aqd, at])):
         cse = ca.cse(outs)
         f = ca.Function(f"ca_{name}", ins, [ca.densify(x) for x in cse], {"cse": True})
         cg = ca.CodeGenerator(f"ca_{name}.c", {"with_header": False, "casadi_real": "double"})
@@ -148,10 +156,11 @@ def casadi_ops(mech: Mechanism, work: Path) -> dict[str, dict[str, int]]:
             refs = [data.dtau_dq, data.dtau_dv]
         else:
             pin.computeABADerivatives(model, data, *x)
-            refs = [data.ddq_dq, data.ddq_dv]
-            vals = vals[1:3]
+            minv = np.triu(data.Minv) + np.triu(data.Minv, 1).T
+            refs = [data.ddq, data.ddq_dq, data.ddq_dv, minv]
         for v, r in zip(vals, refs, strict=True):
-            err = float(np.abs(v - r).max() / max(1.0, np.abs(r).max()))
+            r = np.asarray(r)
+            err = float(np.abs(v.reshape(r.shape) - r).max() / max(1.0, np.abs(r).max()))
             if err > 1e-8:
                 raise SystemExit(f"CasADi {name} disagrees with Pinocchio: {err:.2e}")
     return out
@@ -279,12 +288,14 @@ def main(argv: list[str] | None = None) -> None:
       "FD, H, its LTDL factorization and the 3n column solves; CasADi's dFD includes FD):")
     w("")
     w("| robot | robosym dP_dq+dP_dqd | CasADi jacobian(rnea) | ratio | robosym FD+dFD | "
-      "CasADi jacobian(solve(H, τ − b)) | ratio | form / reduce / CasADi (s) |")
-    w("|---|---:|---:|---:|---:|---:|---:|---|")
+      "CasADi jacobian(aba) | ratio | CasADi jacobian(solve(H, τ − b)) | ratio | "
+      "form / reduce / CasADi (s) |")
+    w("|---|---:|---:|---:|---:|---:|---:|---:|---:|---|")
     for r in rows:
         a, b = r["rs"], r["ca"]
         w(f"| {r['name']} | {a['dP']['total']:,} | {b['dP']['total']:,} | "
           f"{a['dP']['total'] / b['dP']['total']:.2f} | {a['dFD']['total']:,} | "
+          f"{b['dFD_aba']['total']:,} | {a['dFD']['total'] / b['dFD_aba']['total']:.2f} | "
           f"{b['dFD']['total']:,} | {a['dFD']['total'] / b['dFD']['total']:.2f} | "
           f"{r['t_form']:.1f} / {r['t_reduce']:.1f} / {r['t_casadi']:.1f} |")
     w("")

@@ -176,8 +176,8 @@ SECTIONS: dict[str, Section] = {
         "`form --derivatives` (with `--forward-dynamics`): the printed C of dP_dq + dP_dqd "
         "against Pinocchio's `computeRNEADerivatives` and of FD + dFD_dq + dFD_dqd + dFD_dtau "
         "against `computeABADerivatives` (one C++ program, the same states, -O3), their "
-        "operations against CasADi's `jacobian` of its SX RNEA (and of its symbolic solve for "
-        "FD), and `run --derivatives` against `run` on arm7.",
+        "operations against CasADi's `jacobian` of its SX RNEA and of its SX ABA (and of its "
+        "symbolic solve for FD), and `run --derivatives` against `run` on arm7.",
         [Step("bench_derivatives.py", ["--states", "2000", "--repeats", "10"], [])]),
     "floating": Section(
         "Floating base: forward dynamics, foot Jacobians, centroidal map",
