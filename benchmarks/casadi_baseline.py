@@ -19,7 +19,8 @@ For each mechanism:
   columns Ic S carried up as forces) and the RNEA at
   q̇ = q̈ = 0 for G; both verified against ``pin.rnea`` / ``pin.crba`` /
   ``pin.computeGeneralizedGravity`` at random states (1e-9, relative to the largest entry)
-  before anything is counted;
+  before anything is counted (the articulated-body algorithm in the same style:
+  benchmarks/casadi_aba.py, used by benchmarks/bench_derivatives.py);
 * ``casadi.cse`` on the outputs and ``Function(..., {"cse": True})``, C by
   ``casadi.CodeGenerator``;
 * robosym: ``Model.form`` + ``Model.reduce`` (the ``robosym run`` path), ``Model.print("c",
