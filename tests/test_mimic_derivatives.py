@@ -27,6 +27,7 @@ from hypothesis import strategies as st
 
 from robosym import Model, samples
 from robosym.core.mechanism import Mimic
+from robosym.errors import InputError
 from robosym.evaluation.evaluate import evaluate_graph
 from robosym.formation.mimic import coupled_parents, jacobian
 from robosym.formation.newton_euler import form_graph
@@ -274,3 +275,14 @@ def test_floating_panda_with_its_mimic_finger_by_the_chain_rule() -> None:
         for key, want in ref.items():
             err = np.abs(out[key][0] - want).max() / max(1.0, np.abs(want).max())
             assert err < 1e-9, (key, err)
+
+
+def test_forward_dynamics_of_a_closed_chain_with_mimics_is_refused() -> None:
+    """No file gives both (mimics come from URDF, closures from the documents), but a
+    Mechanism in memory can: one line naming what, before anything is formed."""
+    from tests.conftest import EXAMPLES
+
+    mech = dataclasses.replace(load_mechanism(EXAMPLES / "fourbar.yaml"),
+                               mimics=[Mimic(1, 0, 0.5, 0.0)])
+    with pytest.raises(InputError, match="closed chain with coupled mimic joints"):
+        form_graph(mech, forward_dynamics=True)

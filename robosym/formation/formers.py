@@ -31,7 +31,7 @@ from robosym.core.options import FormOptions
 from robosym.formation import coriolis_form
 from robosym.formation.centroidal import form_centroidal
 from robosym.formation.derivatives import check_derivatives, form_derivatives
-from robosym.formation.forward_dynamics import form_FD
+from robosym.formation.forward_dynamics import check_forward_dynamics, form_FD
 from robosym.formation.frame_kinematics import form_frames
 from robosym.formation.graph_builder import GraphBuilder
 from robosym.formation.kinematics import JointInputs, Kinematics, joint_kinematics
@@ -134,7 +134,7 @@ FORMERS: tuple[Former, ...] = (
            _no_coupled_mimic("the Coriolis matrix is", lambda m, o: None)),
     Former("frames", _form_frames,
            _no_coupled_mimic("frame poses/Jacobians are", lambda m, o: None)),
-    Former("forward_dynamics", _form_FD),
+    Former("forward_dynamics", _form_FD, lambda m, o: check_forward_dynamics(m)),
     Former("derivatives", _form_derivatives, _derivatives_needs),
     Former("centroidal", _form_centroidal,
            _no_coupled_mimic("the centroidal quantities are", lambda m, o: None)),

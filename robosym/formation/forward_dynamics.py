@@ -27,7 +27,8 @@ Pure module.  Three parts, one method:
 
 Coupled mimic joints: τ and the solve are in the independent coordinates; H' = JᵀHJ need not
 keep the tree's sparsity, so its parent chains λ' are those of the elimination tree of H'
-(:func:`robosym.formation.mimic.coupled_parents`).  Closed chains with them are refused.
+(:func:`robosym.formation.mimic.coupled_parents`).  Closed chains with them are refused
+(:func:`check_forward_dynamics`).
 """
 
 from __future__ import annotations
@@ -118,6 +119,14 @@ def form_gamma(b: GraphBuilder, inputs: JointInputs, B_code: Mapping[tuple[int, 
             b.element(elements, "gamma", (l, 0, 0), p, f"gamma{l + 1}", f"gamma{l + 1}")
 
 
+def check_forward_dynamics(mech: Mechanism) -> str | None:
+    """The one-line reason the forward dynamics is not formed for ``mech``, or None."""
+    if mech.mimics and mech.closures:
+        return ("the forward dynamics is not formed for a closed chain with coupled mimic "
+                "joints yet; use --mimic independent")
+    return None
+
+
 def form_FD(b: GraphBuilder, mech: Mechanism, kin: Kinematics, inputs: JointInputs,
             grav: np.ndarray, symbolic_inertia: bool, elements: list[Element],
             B_code: Mapping[tuple[int, int], int] | None = None,
@@ -126,9 +135,6 @@ def form_FD(b: GraphBuilder, mech: Mechanism, kin: Kinematics, inputs: JointInpu
     friction elements of :mod:`robosym.formation.friction`; the armature is in H already); for a
     closed chain (``B_code``: the B element codes) also gamma (:func:`form_gamma`)."""
 
-    if mech.mimics and mech.closures:
-        raise InputError("the forward dynamics is not formed for a closed chain with coupled "
-                         "mimic joints yet; use --mimic independent")
     off = mech.v_offset  # a floating base: τ₀…τ₅ the base wrench, joint j at 6 + j
     # with coupled mimic joints τ is in the independent coordinates and the rows below in
     # the full ones, τₐ on the row of coordinate a's own joint (robosym.formation.mimic
