@@ -33,6 +33,7 @@ from robosym.formation.mimic import coupled_parents, jacobian
 from robosym.formation.newton_euler import form_graph
 from robosym.interface.cli import cli
 from robosym.loaders import load_mechanism
+from robosym.printing import PrintHeader, print_graph
 from tests import pinref
 from tests.pinref import urdf_friction
 from tests.test_derivatives import GCC, _c_function
@@ -286,3 +287,25 @@ def test_forward_dynamics_of_a_closed_chain_with_mimics_is_refused() -> None:
                                mimics=[Mimic(1, 0, 0.5, 0.0)])
     with pytest.raises(InputError, match="closed chain with coupled mimic joints"):
         form_graph(mech, forward_dynamics=True)
+
+
+def test_printed_cpp_forward_dynamics_and_derivatives(tmp_path: Path) -> None:
+    """The printed C++/Eigen FD, dFD_dq, dFD_dqd, dFD_dtau of the coupled model (mimic
+    inputs computed from q inside the function) against the differences of Pinocchio."""
+    from tests.test_printers import EIGEN, GXX, _run_cpp_fd
+
+    if GXX is None or EIGEN is None:
+        pytest.skip("g++ or the cmeel-eigen headers missing")
+    path = write(tmp_path, urdf())
+    pm = PinMimic(path)
+    graph = form_graph(pm.mech, derivatives=True, forward_dynamics=True)
+    code = print_graph(graph, PrintHeader.from_mechanism(pm.mech), "cpp",
+                       ["FD", "dFD_dq", "dFD_dqd", "dFD_dtau"])
+    q, qd, qdd, tau = _states(pm.n, 2, 11)
+    n = pm.n
+    outs = [("FD", n, 1), ("dFD_dq", n, n), ("dFD_dqd", n, n), ("dFD_dtau", n, n)]
+    got = _run_cpp_fd(code, tmp_path, list(zip(q, qd, tau, strict=True)), outs)
+    for s, g in enumerate(got):
+        ref = pm.reference(q[s], qd[s], qdd[s], tau[s])
+        _check({k: v[None] if k != "FD" else v[:, 0][None] for k, v in g.items()},
+               {k: ref[k] for k in g})
