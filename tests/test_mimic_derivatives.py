@@ -1,0 +1,311 @@
+"""Derivatives of a model with coupled mimic joints (form --derivatives, with and without
+--forward-dynamics) in the independent coordinates, Pinocchio's
+``buildModelFromUrdf(path, mimic=True)`` convention.
+
+Pinocchio 4.1 runs rnea and crba on a mimic model but refuses aba, computeRNEADerivatives
+and computeABADerivatives ("does not support Joint Mimic type"), so the references are
+central differences of Pinocchio's own functions on the mimic model: P(q, q̇, q̈) = rnea
+(+ the URDF friction, which robosym's P carries) and FD(q, q̇, τ) = crba⁻¹(τ − rnea(q, q̇, 0)
+− friction) (crba on a fresh Data, see tests/test_mimic.py), and dFD_dtau = crba⁻¹; and, exactly,
+Pinocchio's analytic derivatives of the model without mimic carried to the independent
+coordinates by the chain rule (random trees with random couplings, the floating panda)."""
+
+from __future__ import annotations
+
+import ctypes
+import dataclasses
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from click.testing import CliRunner
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from robosym import Model, samples
+from robosym.core.mechanism import Mimic
+from robosym.errors import InputError
+from robosym.evaluation.evaluate import evaluate_graph
+from robosym.formation.mimic import coupled_parents, jacobian
+from robosym.formation.newton_euler import form_graph
+from robosym.interface.cli import cli
+from robosym.loaders import load_mechanism
+from robosym.printing import PrintHeader, print_graph
+from tests import pinref
+from tests.pinref import urdf_friction
+from tests.test_derivatives import GCC, _c_function
+from tests.test_mimic import _JOINT, _LINK, PANDA, urdf, write
+
+H_STEP = 1e-6
+TOL = 1e-6  # central differences: O(h²) truncation, O(ε/h) rounding
+
+
+class PinMimic:
+    """Pinocchio's P and FD of the mimic model (module docstring)."""
+
+    def __init__(self, path: str) -> None:
+        self.path = path
+        self.mech = load_mechanism(path)
+        self.model = pin.buildModelFromUrdf(path, mimic=True)
+        self.n = self.model.nv
+
+    def P(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        tau = pin.rnea(self.model, self.model.createData(), q, qd, qdd)
+        return tau + urdf_friction(self.path, self.mech, qd)
+
+    def H(self, q: np.ndarray) -> np.ndarray:
+        H = pin.crba(self.model, self.model.createData(), q)
+        return np.triu(H) + np.triu(H, 1).T
+
+    def FD(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        return np.linalg.solve(self.H(q), tau - self.P(q, qd, np.zeros(self.n)))
+
+    def reference(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, tau: np.ndarray
+                  ) -> dict[str, np.ndarray]:
+        E = np.eye(self.n) * H_STEP
+
+        def diff(f) -> np.ndarray:  # type: ignore[no-untyped-def]
+            return np.array([(f(E[j]) - f(-E[j])) / (2 * H_STEP) for j in range(self.n)]).T
+
+        return {"dP_dq": diff(lambda d: self.P(q + d, qd, qdd)),
+                "dP_dqd": diff(lambda d: self.P(q, qd + d, qdd)),
+                "dFD_dq": diff(lambda d: self.FD(q + d, qd, tau)),
+                "dFD_dqd": diff(lambda d: self.FD(q, qd + d, tau)),
+                "dFD_dtau": np.linalg.inv(self.H(q)),
+                "FD": self.FD(q, qd, tau), "P": self.P(q, qd, qdd)}
+
+
+def _states(n: int, count: int, seed: int) -> tuple[np.ndarray, ...]:
+    rng = np.random.default_rng(seed)
+    return (*(rng.uniform(-1.5, 1.5, (count, n)) for _ in range(3)),
+            rng.normal(scale=3.0, size=(count, n)))
+
+
+def _check(out: dict[str, np.ndarray], ref: dict[str, np.ndarray], s: int = 0) -> None:
+    for key, want in ref.items():
+        err = np.abs(out[key][s] - want).max() / max(1.0, np.abs(want).max())
+        assert err < TOL, (key, err)
+
+
+def compare(path: str, states: int = 2, seed: int = 0) -> None:
+    pm = PinMimic(path)
+    graph = form_graph(pm.mech, derivatives=True, forward_dynamics=True)
+    q, qd, qdd, tau = _states(pm.n, states, seed)
+    out = evaluate_graph(graph, pm.n, 0, q, qd, qdd, tau=tau)
+    for s in range(states):
+        _check(out, pm.reference(q[s], qd[s], qdd[s], tau[s]), s)
+
+
+def test_revolute_and_prismatic_mimics_equal_differences_of_pinocchio(tmp_path: Path) -> None:
+    """A revolute mimic (k = −1.7, o = 0.3: inputs sin, cos(k·q₁)) and a prismatic mimic
+    on another branch (k = 0.6, o = −0.05): every derivative and FD itself."""
+    compare(write(tmp_path, urdf()))
+
+
+def test_unit_multiplier_and_friction(tmp_path: Path) -> None:
+    """k = 1, o = 0 (the source's own S, C) with URDF damping and Coulomb friction on the
+    mimic joint: ∂F/∂q̇ = Jᵀ Fv J (away from q̇ = 0)."""
+    text = urdf(mimic2='<mimic joint="j1"/>').replace(
+        '<mimic joint="j1"/>', '<mimic joint="j1"/><dynamics damping="0.3" friction="0.2"/>')
+    compare(write(tmp_path, text), seed=4)
+
+
+def test_prismatic_mimic_of_a_revolute_source(tmp_path: Path) -> None:
+    """j4 (prismatic) follows j1 (revolute) with k = 0.4: q₄ = 0.4·q₁ + o reads an input
+    q₁ beside S₁, C₁, seeded too."""
+    compare(write(tmp_path, urdf(mimic4='<mimic joint="j1" multiplier="0.4" offset="0.1"/>')),
+            seed=2)
+
+
+def test_a_joint_on_a_mimic_link_gets_the_coupled_parent(tmp_path: Path) -> None:
+    """λ' of H' = JᵀHJ (the LTDL chains of the solve): j6 hangs on j4's link, j4 mimics
+    j3 (another branch), so H'(j6, j3) ≠ 0 and j6's parent coordinate is j3, not j1 (its
+    link's nearest independent ancestor); j5 (below j3) is a sibling of j6 in λ'."""
+    j6 = _LINK.format(n="f", c="0.02 0 0.03", m=0.2, i=(0.002, 0.001, 0.002, 0, 0.0001, 0))
+    j6 += _JOINT.format(n="j6", t="revolute", p="d", c="f", xyz="0 0.05 0.1", rpy="0.3 0 0",
+                        ax="0 1 0", extra="")
+    path = write(tmp_path, urdf(extra=j6))
+    mech = load_mechanism(path)
+    assert mech.coordinate_names == ["j1", "j3", "j5", "j6"]
+    assert coupled_parents(mech) == [-1, 0, 1, 1]
+    compare(path, seed=5)
+
+
+@pytest.mark.skipif(not PANDA.is_file(), reason="example-robot-data not installed")
+def test_panda_with_its_mimic_finger() -> None:
+    compare(str(PANDA), states=1, seed=3)
+
+
+def test_cli_run_eval_and_printed_python(tmp_path: Path) -> None:
+    """run --derivatives --forward-dynamics (form + reduce), eval at CLI level (JSON), the
+    printed Python and C (gcc) of the reduced model against the differences of Pinocchio."""
+    path = write(tmp_path, urdf())
+    db = f"sqlite:///{tmp_path / 'm.db'}"
+    runner = CliRunner()
+    res = runner.invoke(cli, ["run", path, "--db", db, "-q", "--derivatives",
+                              "--forward-dynamics", "-o", str(tmp_path / "m.c")])
+    assert res.exit_code == 0, res.output
+    pm = PinMimic(path)
+    q, qd, qdd, tau = (x[0] for x in _states(pm.n, 1, 8))
+    ref = pm.reference(q, qd, qdd, tau)
+    res = runner.invoke(cli, ["eval", "--db", db, "--json"] + [
+        a for k, v in (("q", q), ("qd", qd), ("qdd", qdd), ("tau", tau))
+        for a in (f"--{k}", json.dumps(v.tolist()))])
+    assert res.exit_code == 0, res.output
+    got = {k: np.asarray(v)[None] for k, v in json.loads(res.output).items() if k in ref}
+    assert set(got) == set(ref)
+    _check(got, ref)
+    with Model(db) as m:
+        for quantities, given in ((["dP_dq", "dP_dqd"], {"qdd": qdd}),
+                                  (["FD", "dFD_dq", "dFD_dqd", "dFD_dtau"], {"tau": tau})):
+            ns: dict[str, object] = {}
+            py = m.print("python", quantities)
+            exec(compile(py, "m.py", "exec"), ns)
+            fname = re.search(r"^def (\w+)\(", py, re.M).group(1)  # type: ignore[union-attr]
+            out = ns[fname](q[None], qd=qd[None], **{k: v[None] for k, v in given.items()})  # type: ignore[operator]
+            _check({k: np.asarray(out[k]) for k in quantities},
+                   {k: ref[k] for k in quantities})
+        if GCC is None:
+            return
+        ptr = ctypes.POINTER(ctypes.c_double)
+        n = pm.n
+        fn = _c_function(m.print("c", ["dP_dq", "dP_dqd"]), tmp_path, "mimic_dp")
+        outs = [np.full((n, n), np.nan) for _ in range(2)]
+        ins = [np.ascontiguousarray(x) for x in (q, qd, qdd)]
+        fn(*[x.ctypes.data_as(ptr) for x in ins], None, None, *[o.ctypes.data_as(ptr)
+                                                                for o in outs])
+        fd = _c_function(m.print("c", ["FD", "dFD_dq", "dFD_dqd", "dFD_dtau"]), tmp_path,
+                         "mimic_dfd")
+        outs += [np.full(n, np.nan)] + [np.full((n, n), np.nan) for _ in range(3)]
+        ins = [np.ascontiguousarray(x) for x in (q, qd, tau)]
+        fd(*[x.ctypes.data_as(ptr) for x in ins], None, *[o.ctypes.data_as(ptr)
+                                                         for o in outs[2:]])
+        names = ["dP_dq", "dP_dqd", "FD", "dFD_dq", "dFD_dqd", "dFD_dtau"]
+        _check({k: o[None] for k, o in zip(names, outs, strict=True)}, {k: ref[k] for k in names})
+
+
+@settings(max_examples=10, deadline=None)
+@given(st.integers(0, 10_000), st.integers(3, 7), st.booleans())
+def test_random_trees_with_mimics_equal_pinocchio_by_the_chain_rule(seed: int, n: int,
+                                                                     tree: bool) -> None:
+    """A random robot (prismatic joints too) with two random couplings q_m = k·q_s + o
+    (any source, also a later one): Pinocchio's analytic derivatives of the model without
+    mimic at q_f = J q + c, carried to the independent coordinates by the chain rule
+    (J constant): ∂P'/∂q = Jᵀ dtau_dq J, ∂P'/∂q̇ = Jᵀ dtau_dv J at q̈_f = J q̈;
+    H' = Jᵀ crba J, FD' = H'⁻¹(τ' − Jᵀ nle), ∂FD'/∂(q, q̇) = −H'⁻¹ Jᵀ (dtau_dq, dtau_dv) J at
+    q̈_f = J FD', ∂FD'/∂τ' = H'⁻¹."""
+    full = samples.random_mechanism(seed, n, tree=tree, prismatic_fraction=0.4)
+    rng = np.random.default_rng(seed)
+    joints = rng.choice(n, size=3, replace=False)
+    mimics = [Mimic(int(m), int(joints[2]), float(rng.uniform(-2, 2)) or 1.0,
+                    float(rng.uniform(-0.5, 0.5))) for m in joints[:2]]
+    mech = dataclasses.replace(full, mimics=mimics)
+    model = pinref.model_from_mechanism(full)
+    Jm = np.zeros((n, mech.n_coordinates))
+    for i, row in enumerate(jacobian(mech)):
+        for a, k in row:
+            Jm[i, a] = k
+    c = np.zeros(n)
+    for m in mimics:
+        c[m.joint] = m.offset
+    graph = form_graph(mech, derivatives=True, forward_dynamics=True)
+    q, qd, qdd, tau = _states(mech.n_coordinates, 2, seed)
+    out = evaluate_graph(graph, mech.n_coordinates, 0, q, qd, qdd, tau=tau)
+    data = model.createData()
+    for s in range(2):
+        qf = pinref.pin_configuration(model, Jm @ q[s] + c)
+        pin.computeRNEADerivatives(model, data, qf, Jm @ qd[s], Jm @ qdd[s])
+        ref = {"dP_dq": Jm.T @ data.dtau_dq @ Jm, "dP_dqd": Jm.T @ data.dtau_dv @ Jm}
+        H = np.triu(pin.crba(model, model.createData(), qf))
+        Hc = Jm.T @ (H + np.triu(H, 1).T) @ Jm
+        nle = pin.rnea(model, data, qf, Jm @ qd[s], np.zeros(n))
+        fd = np.linalg.solve(Hc, tau[s] - Jm.T @ nle)
+        pin.computeRNEADerivatives(model, data, qf, Jm @ qd[s], Jm @ fd)
+        ref |= {"FD": fd, "dFD_dtau": np.linalg.inv(Hc),
+                "dFD_dq": -np.linalg.solve(Hc, Jm.T @ data.dtau_dq @ Jm),
+                "dFD_dqd": -np.linalg.solve(Hc, Jm.T @ data.dtau_dv @ Jm)}
+        for key, want in ref.items():
+            err = np.abs(out[key][s] - want).max() / max(1.0, np.abs(want).max())
+            assert err < 1e-9, (key, err)
+
+
+@pytest.mark.skipif(not PANDA.is_file(), reason="example-robot-data not installed")
+def test_floating_panda_with_its_mimic_finger_by_the_chain_rule() -> None:
+    """A floating base with a mimic joint: the chain rule of the test above with
+    J = diag(1₆, J) over Pinocchio's free-flyer model without mimic (tangent-space base
+    columns), friction left out on both sides."""
+    from robosym.formation.floating import floating
+    from tests.test_derivatives import dataclasses_without_friction
+
+    mech = floating(dataclasses_without_friction(load_mechanism(str(PANDA))))
+    model = pin.buildModelFromUrdf(str(PANDA), pin.JointModelFreeFlyer())
+    assert list(model.names[2:]) == mech.joint_names
+    nv = mech.n_coordinates
+    Jm = np.zeros((model.nv, nv))
+    Jm[:6, :6] = np.eye(6)
+    for i, row in enumerate(jacobian(mech)):
+        for a, k in row:
+            Jm[6 + i, 6 + a] = k
+    c = np.zeros(mech.n)
+    for m in mech.mimics:
+        c[m.joint] = m.offset
+    graph = form_graph(mech, derivatives=True, forward_dynamics=True)
+    rng = np.random.default_rng(9)
+    data = model.createData()
+    for _ in range(2):
+        quat = rng.normal(size=4)
+        quat /= np.linalg.norm(quat)
+        qj = rng.uniform(-1, 1, nv - 6)
+        q = np.concatenate([rng.uniform(-1, 1, 3), quat, qj])
+        v, a, tau = (rng.normal(size=nv) for _ in range(3))
+        out = evaluate_graph(graph, nv, 0, q[None], v[None], a[None], tau=tau[None],
+                             nq=nv + 1)
+        qf = np.concatenate([q[:7], Jm[6:, 6:] @ qj + c])
+        pin.computeRNEADerivatives(model, data, qf, Jm @ v, Jm @ a)
+        ref = {"dP_dq": Jm.T @ data.dtau_dq @ Jm, "dP_dqd": Jm.T @ data.dtau_dv @ Jm}
+        H = np.triu(pin.crba(model, model.createData(), qf))
+        Hc = Jm.T @ (H + np.triu(H, 1).T) @ Jm
+        fd = np.linalg.solve(Hc, tau - Jm.T @ pin.rnea(model, data, qf, Jm @ v, 0 * qf[1:]))
+        pin.computeRNEADerivatives(model, data, qf, Jm @ v, Jm @ fd)
+        ref |= {"FD": fd, "dFD_dtau": np.linalg.inv(Hc),
+                "dFD_dq": -np.linalg.solve(Hc, Jm.T @ data.dtau_dq @ Jm),
+                "dFD_dqd": -np.linalg.solve(Hc, Jm.T @ data.dtau_dv @ Jm)}
+        for key, want in ref.items():
+            err = np.abs(out[key][0] - want).max() / max(1.0, np.abs(want).max())
+            assert err < 1e-9, (key, err)
+
+
+def test_forward_dynamics_of_a_closed_chain_with_mimics_is_refused() -> None:
+    """No file gives both (mimics come from URDF, closures from the documents), but a
+    Mechanism in memory can: one line naming what, before anything is formed."""
+    from tests.conftest import EXAMPLES
+
+    mech = dataclasses.replace(load_mechanism(EXAMPLES / "fourbar.yaml"),
+                               mimics=[Mimic(1, 0, 0.5, 0.0)])
+    with pytest.raises(InputError, match="closed chain with coupled mimic joints"):
+        form_graph(mech, forward_dynamics=True)
+
+
+def test_printed_cpp_forward_dynamics_and_derivatives(tmp_path: Path) -> None:
+    """The printed C++/Eigen FD, dFD_dq, dFD_dqd, dFD_dtau of the coupled model (mimic
+    inputs computed from q inside the function) against the differences of Pinocchio."""
+    from tests.test_printers import EIGEN, GXX, _run_cpp_fd
+
+    if GXX is None or EIGEN is None:
+        pytest.skip("g++ or the cmeel-eigen headers missing")
+    path = write(tmp_path, urdf())
+    pm = PinMimic(path)
+    graph = form_graph(pm.mech, derivatives=True, forward_dynamics=True)
+    code = print_graph(graph, PrintHeader.from_mechanism(pm.mech), "cpp",
+                       ["FD", "dFD_dq", "dFD_dqd", "dFD_dtau"])
+    q, qd, qdd, tau = _states(pm.n, 2, 11)
+    n = pm.n
+    outs = [("FD", n, 1), ("dFD_dq", n, n), ("dFD_dqd", n, n), ("dFD_dtau", n, n)]
+    got = _run_cpp_fd(code, tmp_path, list(zip(q, qd, tau, strict=True)), outs)
+    for s, g in enumerate(got):
+        ref = pm.reference(q[s], qd[s], qdd[s], tau[s])
+        _check({k: v[None] if k != "FD" else v[:, 0][None] for k, v in g.items()},
+               {k: ref[k] for k in g})
