@@ -7,6 +7,7 @@ library returned; :mod:`robosym.interface.cli` calls these after the one Model m
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import IO, Any
@@ -265,9 +266,11 @@ def write_evaluations(output: str | None, as_json: bool, joints: list[str], coun
     if output is not None and Path(output).suffix.lower() in ARRAY_SUFFIXES:
         keys = write_arrays(output, joints, count, pieces)
         return f"wrote {count} states ({', '.join(keys)}) to {output}"
-    with open_output(output or "-") as fh:
-        if as_json:
-            write_states_json(fh, joints, pieces)
-        else:
+    if as_json:
+        sys.stdout.flush()
+        with open_output(output or "-", binary=True) as bf:
+            write_states_json(bf, joints, pieces)
+    else:
+        with open_output(output or "-") as fh:
             write_state_tables(fh, joints, pieces)
     return None if output in (None, "-") else f"wrote {count} states to {output}"

@@ -20,6 +20,7 @@ from typing import IO, Any
 
 import click
 import numpy as np
+import orjson
 
 from robosym.errors import InputError
 
@@ -144,20 +145,30 @@ def open_output(path: str, binary: bool = False) -> Iterator[IO[Any]]:
 ARRAY_SUFFIXES = (".npz", ".npy")
 
 
-def write_states_json(fh: IO[str], joints: list[str],
+JSON_STATES = 256  # states serialised at a time (about 1.5 MB of text with all outputs)
+
+
+def write_states_json(fh: IO[bytes], joints: list[str],
                       pieces: Iterable[Mapping[str, np.ndarray]]) -> int:
-    """``{"samples": [{"joints": [...], "H": ..., ...}, ...]}`` written one state at a time
-    (the keys in the order of the pieces); returns the number of states."""
-    head = '{"joints": ' + json.dumps(joints)
-    fh.write('{"samples": [')
+    """``{"samples":[{"joints":[...],"H":...,...},...]}`` written ``JSON_STATES`` states at a
+    time (the keys in the order of the pieces; compact, each float the shortest text that
+    reads back to the same float64, by orjson from the arrays themselves, no Python list
+    between); returns the number of states."""
+    fh.write(b'{"samples":[')
     count = 0
     for piece in pieces:
-        lists = [(json.dumps(k), v.tolist()) for k, v in piece.items()]
-        for i in range(len(lists[0][1]) if lists else 0):
-            fh.write((", " if count else "") + head + "".join(
-                f", {k}: {json.dumps(v[i])}" for k, v in lists) + "}")
-            count += 1
-    fh.write("]}\n")
+        keys = ["joints", *piece]
+        arrays = [np.ascontiguousarray(v, dtype=np.float64) for v in piece.values()]
+        m = len(arrays[0]) if arrays else 0
+        for s in range(0, m, JSON_STATES):
+            text = orjson.dumps([dict(zip(keys, (joints, *(a[i] for a in arrays)), strict=True))
+                                 for i in range(s, min(s + JSON_STATES, m))],
+                                option=orjson.OPT_SERIALIZE_NUMPY)
+            if count:
+                fh.write(b",")
+            fh.write(memoryview(text)[1:-1])
+            count += min(JSON_STATES, m - s)
+    fh.write(b"]}\n")
     return count
 
 
@@ -230,24 +241,93 @@ def load_json_arg(text: str, name: str) -> Any:
         raise InputError(f"{name} is not valid JSON: {exc.msg}") from exc
 
 
-def read_states(path: str) -> tuple[int, dict[str, list[Any] | None]]:
+STATE_KEYS = ("q", "qd", "qdd", "sigma", "tau")
+STATES_BLOCK = 1 << 20  # bytes of the states file parsed at a time
+
+
+def read_states(path: str) -> tuple[int, dict[str, Any]]:
     """``eval --states FILE``: the number of states and each input's column (q, qd, qdd,
-    sigma, tau; None when no state gives it).  InputError for an unreadable file, a file that
-    is not a non-empty list of objects, or an input given for some states but not all."""
+    sigma, tau: an (N, width) float64 array, or the list of what the states give when it is
+    no such array, for :func:`robosym.evaluation.states.make_state` to refuse in one line;
+    None when no state gives it).  InputError for an unreadable file, a file that is not a
+    non-empty list of objects, or an input given for some states but not all.
+
+    The file is parsed ``STATES_BLOCK`` bytes at a time (every object up to the last ``}``
+    of the block, each block's columns into arrays), so memory is bounded by a block and the
+    arrays, not by the file's Python objects; a file that this cannot split into whole
+    objects (nested objects, strings holding braces, ragged or non-numeric lists, NaN) is
+    parsed whole instead, which gives the same values or the one-line error."""
     try:
-        with open(path) as fh:
-            data = json.load(fh)
-    except (OSError, json.JSONDecodeError, UnicodeDecodeError) as exc:
+        with open(path, "rb") as fh:
+            fast = _read_states_blocks(fh)
+            if fast is not None:
+                return fast
+            fh.seek(0)
+            data = orjson.loads(fh.read())
+    except (OSError, orjson.JSONDecodeError) as exc:
         raise InputError(f"cannot read {path}: {exc}") from exc
     if not isinstance(data, list) or not data or not all(isinstance(x, dict) for x in data):
         raise InputError(f"{path} must hold a non-empty list of {{q, qd, qdd}} objects")
-    cols: dict[str, list[Any] | None] = {}
-    for key in ("q", "qd", "qdd", "sigma", "tau"):
+    cols: dict[str, Any] = {}
+    for key in STATE_KEYS:
         have = [key in x for x in data]
         if any(have) and not all(have):
             raise InputError(f"{path}: '{key}' is given for some states but not all")
         cols[key] = [x[key] for x in data] if any(have) else None
     return len(data), cols
+
+
+def _read_states_blocks(fh: IO[bytes]) -> tuple[int, dict[str, Any]] | None:
+    """:func:`read_states`'s block-wise parse: None when the file is not a plain list of
+    objects of numeric lists with the same keys and widths (the caller parses it whole)."""
+    head = fh.read(STATES_BLOCK)
+    body = head.lstrip()
+    if not body.startswith(b"["):
+        return None
+    rest, count, first = body[1:], 0, True
+    parts: dict[str, list[np.ndarray]] = {}
+    keys: tuple[str, ...] | None = None
+    while True:
+        more = fh.read(STATES_BLOCK)
+        text = rest + more
+        cut = text.rfind(b"}") + 1 if more else len(text)
+        piece, rest = text[:cut].strip(), text[cut:]
+        if not more:  # the end: what follows the last object is the list's ']'
+            if not piece.endswith(b"]"):
+                return None
+            piece = piece[:-1].rstrip()
+        if not first:
+            if piece and not piece.startswith(b","):
+                return None
+            piece = piece[1:]
+        if piece:
+            try:
+                objs = orjson.loads(b"[" + piece + b"]")
+            except orjson.JSONDecodeError:
+                return None
+            if not objs or not all(isinstance(x, dict) for x in objs):
+                return None
+            got = tuple(k for k in STATE_KEYS if k in objs[0])
+            if keys is None:
+                keys = got
+            if got != keys or any(tuple(k for k in STATE_KEYS if k in x) != keys for x in objs):
+                return None
+            for k in keys:
+                try:
+                    a = np.array([x[k] for x in objs], dtype=np.float64)
+                except (TypeError, ValueError):
+                    return None
+                if a.ndim != 2 or not np.all(np.isfinite(a)):
+                    return None
+                parts.setdefault(k, []).append(a)
+            count += len(objs)
+            first = False
+        if not more:
+            break
+    if not count or keys is None or any(len({a.shape[1] for a in parts[k]}) != 1 for k in keys):
+        return None
+    # one column at a time, its blocks dropped as it is joined (no second copy of all)
+    return count, {k: np.concatenate(parts.pop(k)) if k in parts else None for k in STATE_KEYS}
 
 
 def parse_complete(text: str) -> tuple[Any, Any]:
