@@ -148,3 +148,80 @@ def test_quantity_on_one_state_and_bad_combinations(puma, tmp_path: Path) -> Non
         assert out.startswith("robosym: error: ") and out.count("\n") == 1 and says in out, \
             (args, out)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["few.json", "q.json"]  # no debris
+
+
+def test_states_file_read_in_blocks_and_json_in_slices_equal_pinocchio(  # type: ignore[no-untyped-def]
+        puma, tmp_path: Path, monkeypatch) -> None:
+    """The states file parsed a few hundred bytes at a time (objects split across blocks,
+    an indented file) and the JSON written 5 states at a time: 37 states (a multiple of
+    neither) and 1 state give Pinocchio's values, and the same columns as the whole parse."""
+    from robosym.interface import terminal
+
+    db, _, st = puma
+    n = 37
+    states = [{k: st[k][i].tolist() for k in ("q", "qd", "qdd")} for i in range(n)]
+    f = tmp_path / "s.json"
+    f.write_text(json.dumps(states, indent=1))
+    whole_n, whole = terminal.read_states(str(f))
+    monkeypatch.setattr(terminal, "STATES_BLOCK", 300)
+    monkeypatch.setattr(terminal, "JSON_STATES", 5)
+    count, cols = terminal.read_states(str(f))
+    assert count == whole_n == n
+    for k in ("q", "qd", "qdd"):
+        assert isinstance(cols[k], np.ndarray) and np.array_equal(cols[k], st[k][:n]), k
+        assert np.array_equal(np.asarray(whole[k]), st[k][:n]), k
+    assert cols["sigma"] is None and cols["tau"] is None
+    ref = _pinocchio(st, range(n))
+    code, out = _run("eval", "--db", db, "--states", str(f), "--json")
+    assert code == 0, out
+    got = json.loads(out)["samples"]
+    assert len(got) == n and list(got[0]) == ["joints", "H", "C", "G", "V", "P", "Cm"]
+    for k in ("H", "G", "P", "V", "Cm"):
+        np.testing.assert_allclose(np.array([s[k] for s in got]), ref[k], atol=1e-9, rtol=1e-9)
+    one = tmp_path / "one.json"
+    one.write_text(json.dumps(states[:1]))
+    code, out = _run("eval", "--db", db, "--states", str(one), "--json", "--quantity", "P")
+    assert code == 0, out
+    got = json.loads(out)["samples"]
+    assert len(got) == 1 and set(got[0]) == {"joints", "P"}
+    np.testing.assert_allclose(got[0]["P"], ref["P"][0], atol=1e-9, rtol=1e-9)
+
+
+def test_states_files_the_blocks_cannot_split_parse_whole_or_fail_in_one_line(  # type: ignore[no-untyped-def]
+        puma, tmp_path: Path, monkeypatch) -> None:
+    """A file with a nested object or a brace in a string is parsed whole (the same values
+    as Pinocchio); an empty file, an empty list, NaN, a ragged or partial input: exit 2, one
+    line, nothing written."""
+    from robosym.interface import terminal
+
+    db, _, st = puma
+    monkeypatch.setattr(terminal, "STATES_BLOCK", 64)
+    ref = _pinocchio(st, range(3))
+    odd = [{"q": st["q"][i].tolist(), "qd": st["qd"][i].tolist(), "qdd": st["qdd"][i].tolist(),
+            "note": {"who": "a}b{"}} for i in range(3)]
+    f = tmp_path / "odd.json"
+    f.write_text(json.dumps(odd))
+    code, out = _run("eval", "--db", db, "--states", str(f), "--json", "--quantity", "P,H")
+    assert code == 0, out
+    got = json.loads(out)["samples"]
+    np.testing.assert_allclose(np.array([s["P"] for s in got]), ref["P"], atol=1e-9)
+    np.testing.assert_allclose(np.array([s["H"] for s in got]), ref["H"], atol=1e-9)
+    good = {"q": [0.1] * 6, "qd": [0.2] * 6, "qdd": [0.3] * 6}
+    for name, text, says in (
+        ("empty", "", "cannot read"),
+        ("nothing", "[]", "non-empty list"),
+        ("nan", '[{"q": [NaN, 0, 0, 0, 0, 0]}]', "cannot read"),
+        ("ragged", json.dumps([good, {**good, "q": [0.1] * 5}]), "q must be a list of numbers"),
+        ("narrow", json.dumps([{**good, "q": [0.1] * 5}] * 30), "6 entries per state"),
+        ("partial", json.dumps([good] * 40 + [{"q": [0.1] * 6}]), "'qd' is given for some"),
+        ("text", json.dumps([{**good, "q": ["a"] * 6}]), "list of numbers"),
+        ("unclosed", json.dumps([good] * 3)[:-1], "cannot read"),
+    ):
+        p = tmp_path / f"{name}.json"
+        p.write_text(text)
+        out_file = tmp_path / f"{name}.out.json"
+        code, out = _run("eval", "--db", db, "--states", str(p), "--json", "-o", str(out_file))
+        assert code == 2, (name, out)
+        assert out.startswith("robosym: error: ") and out.count("\n") == 1 and says in out, \
+            (name, out)
+        assert not out_file.exists()
