@@ -5,7 +5,9 @@ thing: time and peak memory.
 
 In one run: `robosym run examples/puma560.yaml` (the reduced model) into a temporary
 database, N random states (q, qd, qdd) into a JSON file, then each case in a fresh
-subprocess, wall time and peak memory (the child's ru_maxrss from os.wait4):
+subprocess, wall time and peak memory (the child's ru_maxrss from os.wait4; Linux counts in it the
+memory of this process when it spawned the child, so this process writes the states file
+one state at a time and stays smaller than any child):
 
 * robosym: `eval --states FILE --json -o out.json` (all outputs: H, C, G, V, P, Cm), the same
   with `--quantity H,G`, and `-o out.npz` with and without `--quantity H,G`;
@@ -117,7 +119,14 @@ def main() -> None:
     st = {"q": rng.uniform(-np.pi, np.pi, (N, 6)), "qd": rng.normal(size=(N, 6)),
           "qdd": rng.normal(size=(N, 6))}
     states = tmp / "states.json"
-    states.write_text(json.dumps([{k: v[i].tolist() for k, v in st.items()} for i in range(N)]))
+    # Written one state at a time: a child's ru_maxrss starts from the memory of the process
+    # that spawned it (Linux keeps the peak across the exec), so this process stays small.
+    with open(states, "w") as fh:
+        fh.write("[")
+        for i in range(N):
+            fh.write((", " if i else "") + json.dumps({k: v[i].tolist() for k, v in st.items()}))
+        fh.write("]")
+    del st
     loop = tmp / "pin_loop.py"
     loop.write_text(PIN_LOOP)
     rs = [sys.executable, "-m", "robosym", "eval", "--db", str(db), "--states", str(states)]

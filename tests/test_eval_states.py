@@ -216,6 +216,7 @@ def test_states_files_the_blocks_cannot_split_parse_whole_or_fail_in_one_line(  
         ("partial", json.dumps([good] * 40 + [{"q": [0.1] * 6}]), "'qd' is given for some"),
         ("text", json.dumps([{**good, "q": ["a"] * 6}]), "list of numbers"),
         ("unclosed", json.dumps([good] * 3)[:-1], "cannot read"),
+        ("trailing comma", json.dumps([good] * 3)[:-1] + ",]", "cannot read"),
     ):
         p = tmp_path / f"{name}.json"
         p.write_text(text)

@@ -296,10 +296,12 @@ def _read_states_blocks(fh: IO[bytes]) -> tuple[int, dict[str, Any]] | None:
             if not piece.endswith(b"]"):
                 return None
             piece = piece[:-1].rstrip()
-        if not first:
-            if piece and not piece.startswith(b","):
+        if not first and piece:  # a comma, then at least one more object
+            if not piece.startswith(b","):
                 return None
-            piece = piece[1:]
+            piece = piece[1:].lstrip()
+            if not piece:
+                return None
         if piece:
             try:
                 objs = orjson.loads(b"[" + piece + b"]")
