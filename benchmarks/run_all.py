@@ -170,7 +170,7 @@ SECTIONS: dict[str, Section] = {
         "tensor C from `computeCoriolisMatrix` at q̇ = e_k), reading the same JSON and "
         "writing the same JSON or .npz; each a fresh process, wall s and peak MB from "
         "`os.wait4`.",
-        [Step("bench_eval_states.py", ["--states", "10000"], [])]),
+        [Step("bench_eval_states.py", ["--states", "100000"], [])]),
     "derivatives": Section(
         "Derivatives of the dynamics",
         "`form --derivatives` (with `--forward-dynamics`): the printed C of dP_dq + dP_dqd "
