@@ -17,7 +17,7 @@ from robosym.loaders import load_mechanism
 from tests.conftest import EXAMPLES
 from tests.pinref import model_from_mechanism
 
-N = 9000  # more than two pieces of 4096 states
+N = 9000  # more than four pieces of 2048 states (robosym.evaluation.states.PIECE)
 
 
 def _run(*args: str) -> tuple[int, str]:

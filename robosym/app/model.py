@@ -381,11 +381,12 @@ class Model:
     def evaluate_batches(self, q: Any, qd: Any = None, qdd: Any = None, sigma: Any = None,
                          params: Mapping[str, float] | None = None,
                          quantities: Sequence[str] | None = None,
-                         chunk: int = 4096, tau: Any = None
+                         chunk: int | None = None, tau: Any = None
                          ) -> Iterator[dict[str, np.ndarray]]:
         """The batch path of :meth:`evaluate` in pieces: the inputs are checked and the plan
         compiled now (only what ``quantities`` need), then each step of the returned iterator
-        evaluates the next ``chunk`` states and gives their arrays (leading axis: those
+        evaluates the next ``chunk`` states (None: :data:`robosym.evaluation.states.PIECE`)
+        and gives their arrays (leading axis: those
         states), so that a caller can write them out without holding all."""
         from robosym.app.num_values import evaluate_batches
 

@@ -38,6 +38,7 @@ from robosym.evaluation.evaluate import (
     with_derived,
 )
 from robosym.evaluation.states import (
+    PIECE,
     State,
     chunks,
     input_values,
@@ -169,7 +170,7 @@ def _checked(info: ModelInfo, elements: list[Element], q: Any, qd: Any, qdd: Any
 def evaluate_batches(session: OpenSession, model: str | None, q: Any, qd: Any = None,
                      qdd: Any = None, sigma: Any = None,
                      params: Mapping[str, float] | None = None,
-                     wanted: Sequence[str] | None = None, chunk: int = 4096,
+                     wanted: Sequence[str] | None = None, chunk: int | None = None,
                      tau: Any = None) -> Iterator[dict[str, np.ndarray]]:
     """The batch path in pieces: the inputs are checked and the plan compiled now (only what
     ``wanted`` needs), then each step of the returned iterator evaluates the next ``chunk``
@@ -184,7 +185,7 @@ def evaluate_batches(session: OpenSession, model: str | None, q: Any, qd: Any = 
     parameter_values(plan.graph, params, plan.nominal)  # a bad --param: refused now
 
     def pieces() -> Iterator[dict[str, np.ndarray]]:
-        for sub in chunks(st, chunk):
+        for sub in chunks(st, chunk or PIECE):
             yield with_derived(plan.evaluate_chunk(n, k, sub, params), sub, want,
                                not info.floating)
 

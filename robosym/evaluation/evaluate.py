@@ -29,6 +29,7 @@ from robosym.core import quantities as quantities_
 from robosym.core.graph import COMPUTED, CONSTANT, PARAMETER, CalculatingGraph, Element, reachable
 from robosym.errors import InputError
 from robosym.evaluation.states import (
+    PIECE,
     State,
     chunks,
     input_values,
@@ -206,7 +207,7 @@ class Plan:
         return V
 
     def evaluate(self, n: int, k: int, st: State, params: Mapping[str, float] | None = None,
-                 chunk: int = 2048) -> dict[str, np.ndarray]:
+                 chunk: int = PIECE) -> dict[str, np.ndarray]:
         """The model's quantities for every state (see the module docstring for shapes)."""
         outs = []
         for sub in chunks(st, chunk):

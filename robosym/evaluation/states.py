@@ -180,7 +180,13 @@ def parameter_values(graph: CalculatingGraph, params: Mapping[str, float] | None
                                if v.type == PARAMETER), params, nominal)
 
 
-def chunks(st: State, size: int) -> Iterator[State]:
+# States evaluated at a time by the batch path: its arrays (variables × states) stay in the
+# cache and its memory is bounded by a piece; 2,048 measured as fast as 4,096 and 1,024 on
+# the PUMA 560 (benchmarks/bench_eval_states.py), with 24 MB less at the peak than 4,096.
+PIECE = 2048
+
+
+def chunks(st: State, size: int = PIECE) -> Iterator[State]:
     """The states of ``st`` in consecutive pieces of at most ``size`` states (views)."""
     for s in range(0, st.count, size):
         yield State(st.q[s : s + size],
