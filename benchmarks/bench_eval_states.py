@@ -15,10 +15,10 @@ one state at a time and stays smaller than any child):
   crba, G by computeGeneralizedGravity, P by rnea, V by nonLinearEffects − G, Cm by
   computeCoriolisMatrix and the tensor C[i][j][k] as the symmetric part in (j, k) of
   computeCoriolisMatrix at q̇ = e_k — reading the same JSON file and writing the same JSON
-  (one state at a time) or .npz (np.savez of the arrays);
-* with ``--before REV``: `eval --states FILE --json` of the code at git revision REV (the
-  whole-list JSON of before this change), exported by `git archive` into a temporary
-  directory.
+  (one state at a time with Python's json: the same values, its spacing) or .npz (np.savez
+  of the arrays);
+* with ``--before REV``: `eval --states FILE --json` of the code at git revision REV,
+  exported by `git archive` into a temporary directory.
 
 The outputs are cross-checked (robosym's .npz against Pinocchio's, max abs difference).
 Prints Markdown.
