@@ -1,7 +1,7 @@
 """The floating base complete, measured: printed C against Pinocchio C++ (free-flyer), side
 by side in one program, and the time and peak memory of the whole job.
 
-    python benchmarks/bench_floating.py [ROBOT ...] [--states N] [--repeats R]
+    python benchmarks/bench_floating.py [ROBOT ...] [--states N] [--repeats R] [--keep DIR]
 
 Robots (example-robot-data): solo12, anymal_c, talos_reduced (default: all three).  For each:
 
@@ -16,6 +16,10 @@ Robots (example-robot-data): solo12, anymal_c, talos_reduced (default: all three
   ``aba``, printed feet Jacobians vs ``computeJointJacobians`` + ``updateFramePlacements`` +
   ``getFrameJacobian(LOCAL_WORLD_ALIGNED)`` per foot, printed Ag vs ``computeCentroidalMap``;
   ``-O3 -march=native`` on both sides; the cross-check at state 0.
+
+``--keep DIR``: the models in DIR/ROBOT.db; one that is there already is reused (its ``run``
+not timed again: the second table says "reused"), else it is run and kept.  For measuring
+the printed code again without the slow ``run`` of talos_reduced.
 
 Prints Markdown.  The C++ object is cached in ``$TMPDIR/robosym-bench-cpp``.
 """
@@ -139,11 +143,15 @@ def model_text(model: object, feet: list[str]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def one(robot: str, work: Path, main_obj: Path, N: int, repeats: int, seed: int) -> dict:  # type: ignore[type-arg]
+def one(robot: str, work: Path, main_obj: Path, N: int, repeats: int, seed: int,
+        keep: Path | None = None) -> dict:  # type: ignore[type-arg]
     rel, feet = FILES[robot]
     path = robots_dir() / rel
-    db = work / "model.db"
-    wall, peak = timed_run(path, feet, db, work / "model.c")
+    db = (keep / f"{robot}.db") if keep is not None else work / "model.db"
+    wall: float | None = None
+    peak = 0
+    if not db.exists():
+        wall, peak = timed_run(path, feet, db, work / "model.c")
     m = robosym.Model(str(db))
     fd = m.print("c", ["FD"])
     jac = m.print("c", [f"J:{f}" for f in feet])
@@ -200,13 +208,18 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--states", type=int, default=10_000)
     ap.add_argument("--repeats", type=int, default=20)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--keep", type=Path, default=None,
+                    help="keep the models in DIR/ROBOT.db and reuse those there")
     args = ap.parse_args(argv)
+    if args.keep is not None:
+        args.keep.mkdir(parents=True, exist_ok=True)
     main_obj = build_main()
     rows = []
     for robot in args.robots:
         log(f"  {robot} ...")
         with tempfile.TemporaryDirectory() as d:
-            rows.append(one(robot, Path(d), main_obj, args.states, args.repeats, args.seed))
+            rows.append(one(robot, Path(d), main_obj, args.states, args.repeats, args.seed,
+                            args.keep))
     o: list[str] = []
     w = o.append
     w("### Floating base: printed C vs Pinocchio C++ (free-flyer), and the whole job")
@@ -235,7 +248,9 @@ def main(argv: list[str] | None = None) -> None:
     w("| robot | run (s) | peak memory (MB) | model after reduce | FD | feet J | Ag |")
     w("|---|---:|---:|---:|---|---|---|")
     for r in rows:
-        w(f"| {r['name']} | {r['wall']:.1f} | {r['peak_kb'] / 1024:.0f} | {r['total_ops']:,} "
+        run_s, peak_mb = (("reused", "–") if r["wall"] is None
+                          else (f"{r['wall']:.1f}", f"{r['peak_kb'] / 1024:.0f}"))
+        w(f"| {r['name']} | {run_s} | {peak_mb} | {r['total_ops']:,} "
           f"| {r['ops']['FD']} | {r['ops']['J']} | {r['ops']['Ag']} |")
     w("")
     w("Cross-check at state 0 (max abs error / max(1, largest |entry|)): " + "; ".join(

@@ -56,7 +56,7 @@ from collections.abc import Sequence
 from robosym.core import poly as P
 from robosym.core.graph import Element
 from robosym.core.mechanism import Mechanism
-from robosym.formation.crba_form import composite_inertias, fold_into_parent
+from robosym.formation.crba_form import base_composite, composite_inertias, fold_into_parent
 from robosym.formation.floating import unit
 from robosym.formation.graph_builder import (
     GraphBuilder,
@@ -246,15 +246,10 @@ def form_Cm(b: GraphBuilder, mech: Mechanism, kin: Kinematics, inputs: JointInpu
         Lf.append([dict(x) for x in ell[1]])
     if V0 is not None:  # the base's composite inertia: its own and its children's
         cols.append(_root_columns(b, V0))
-        m0, h0, I0 = body_inertia(b, mech, -1, symbolic_inertia)
-        pm, ph = dict(m0), [dict(x) for x in h0]
-        pI = [[dict(I0[r][c]) for c in range(3)] for r in range(3)]
-        for c in mech.children(-1):
-            fold_into_parent(b, kin.rot[c], kin.r[c], mc[c], hc[c], Ic[c], pm, ph, pI,
-                             f"hq{c + 1}", f"Ic{c + 1}q")
-        mc.append(b.node(pm, "mc0"))
-        hc.append(vnode(b, ph, "hc0"))
-        Ic.append(sym_node(b, pI, "Ic0"))
+        m0, h0, I0 = base_composite(b, mech, kin, mc, hc, Ic, symbolic_inertia)
+        mc.append(m0)
+        hc.append(h0)
+        Ic.append(I0)
     Cm: dict[tuple[int, int], Poly] = {}
     for k in [*reversed(range(n)), *([n] if V0 is not None else [])]:  # leaves first
         nm = str(k + 1) if k < n else "0"

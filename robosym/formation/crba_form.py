@@ -24,6 +24,9 @@ G from the same composites (:func:`composite_G`): Gᵢ = aᵢ·(hᶜᵢ × v̇�
 axes.  Rotations go through :class:`robosym.formation.joint_rotation.Rotation` (turns in the
 customised frames of :mod:`robosym.formation.link_frames`).
 
+A floating base adds the root stage (:func:`crba_H`): the wrenches carried on to the base
+are the base rows, the whole robot's composite is the 6 × 6 root block.
+
 Closed chains: H is the tree's (the cut joints enter through B).  Numeric inertia folds
 mᶜ(|r|²1 − r rᵀ) into constants; only the congruence Q Iᶜ Qᵀ and the products with h′ cost
 operations.
@@ -125,13 +128,37 @@ def composite_inertias(b: GraphBuilder, mech: Mechanism, kin: Kinematics,
     return mc, hc, Ic
 
 
+def base_composite(b: GraphBuilder, mech: Mechanism, kin: Kinematics, mc: list[Poly],
+                   hc: list[Vec3], Ic: list[Mat3], symbolic_inertia: bool
+                   ) -> tuple[Poly, Vec3, Mat3]:
+    """(M, h₀ᶜ, I₀ᶜ) of a floating base: the root link's inertia and its children's
+    composites folded in, about the base origin in base axes, as atoms (the root block of
+    H, and the base body of :mod:`robosym.formation.coriolis_form`)."""
+    m0, h0, I0 = body_inertia(b, mech, -1, symbolic_inertia)
+    pm, ph = dict(m0), [dict(x) for x in h0]
+    pI = [[dict(I0[r][c]) for c in range(3)] for r in range(3)]
+    for c in mech.children(-1):
+        fold_into_parent(b, kin.rot[c], kin.r[c], mc[c], hc[c], Ic[c], pm, ph, pI,
+                         f"hq{c + 1}", f"Ic{c + 1}q")
+    return b.node(pm, "mc0"), vnode(b, ph, "hc0"), sym_node(b, pI, "Ic0")
+
+
 def crba_H(b: GraphBuilder, mech: Mechanism, kin: Kinematics, symbolic_inertia: bool,
-           grav: np.ndarray | None = None
+           grav: np.ndarray | None = None, root_acc: Vec3 | None = None
            ) -> tuple[dict[tuple[int, int], Poly], dict[int, Poly]]:
-    """{(i, j): Hᵢⱼ} for i ≤ j (0-based, only the nonzero ones) as raw polynomials over the
-    builder's atoms (the caller defines the elements), and with ``grav`` (−gravity in the
-    base frame) {i: Gᵢ} from the same composites (:func:`composite_G`), else {}."""
+    """{(i, j): Hᵢⱼ} for i ≤ j (0-based coordinates, only the nonzero ones) as raw
+    polynomials over the builder's atoms (the caller defines the elements), and with
+    ``grav`` (−gravity in the base frame) {i: Gᵢ} from the same composites
+    (:func:`composite_G`), else {}.
+
+    A floating base (``mech.floating``; joint j is coordinate 6 + j) adds the root stage:
+    the unit-acceleration wrench of joint j carried to the base origin, base axes, is
+    column 6 + j of the base rows (force, then torque: the free-flyer's convention), and the
+    root block is the whole robot's composite (M, h₀ᶜ, I₀ᶜ) of :func:`base_composite`:
+    H[0:3, 0:3] = M·1, H[0:3, 3 + k] = eₖ × h₀ᶜ, H[3:6, 3:6] = I₀ᶜ.  Its G needs
+    ``root_acc``, the base's acceleration at rest Rᵀ(−gravity) in base axes."""
     n = mech.n
+    off = mech.v_offset
     mc, hc, Ic = composite_inertias(b, mech, kin, symbolic_inertia)
     H: dict[tuple[int, int], Poly] = {}
     for j in range(n):
@@ -155,26 +182,65 @@ def crba_H(b: GraphBuilder, mech: Mechanism, kin: Kinematics, symbolic_inertia: 
             src = nv if kin.kind[i] == "revolute" else fv
             t = dot(src, [P.const(float(x)) if x != 0.0 else {} for x in kin.axis[i]])
             if t:
-                H[(i, j)] = t
+                H[(off + i, off + j)] = t
             parent = mech.bodies[i].parent
-            if parent < 0:
+            if parent < 0 and not mech.floating:
                 break
             fq, nn = wrench_to_parent(b, kin, i, fv, nv, f"Fq{nm}", f"Nq{nm}")
             f = [dict(x) for x in fq]
+            if parent < 0:  # the base's rows: force, then torque about its origin
+                for r in range(3):
+                    for row, e in ((r, f[r]), (3 + r, nn[r])):
+                        if e:
+                            H[(row, off + j)] = e
+                break
             i = parent
-    return H, (composite_G(b, mech, kin, mc, hc, grav) if grav is not None else {})
+    G: dict[int, Poly] = {}
+    if mech.floating:
+        M, h0, I0 = base_composite(b, mech, kin, mc, hc, Ic, symbolic_inertia)
+        for r in range(3):
+            if M:
+                H[(r, r)] = dict(M)
+            for a in range(r, 3):
+                if I0[r][a]:
+                    H[(3 + r, 3 + a)] = dict(I0[r][a])
+        for k in range(3):  # H[0:3, 3 + k] = eₖ × h₀ᶜ
+            col: list[Poly] = [{}, {}, {}]
+            cross_into(col, cvec(np.eye(3)[k]), h0)
+            for r in range(3):
+                if col[r]:
+                    H[(r, 3 + k)] = col[r]
+        if grav is not None:
+            if root_acc is None:
+                raise ValueError("a floating base's G needs the base's acceleration at rest")
+            G = composite_G(b, mech, kin, mc, hc, grav, root_acc)
+            t0: list[Poly] = [{}, {}, {}]
+            cross_into(t0, h0, root_acc)
+            for r in range(3):
+                if M and root_acc[r]:
+                    G[r] = P.mul(M, root_acc[r])
+                if t0[r]:
+                    G[3 + r] = t0[r]
+    elif grav is not None:
+        G = composite_G(b, mech, kin, mc, hc, grav)
+    return H, G
 
 
 def composite_G(b: GraphBuilder, mech: Mechanism, kin: Kinematics, mc: list[Poly],
-                hc: list[Vec3], grav: np.ndarray) -> dict[int, Poly]:
+                hc: list[Vec3], grav: np.ndarray, root_acc: Vec3 | None = None
+                ) -> dict[int, Poly]:
     """Gᵢ from the composites: at rest every body of the subtree of i has the acceleration
     v̇ = −gravity, so the wrench about i's origin is (mᶜᵢ v̇, hᶜᵢ × v̇) and
-    Gᵢ = aᵢ·(hᶜᵢ × v̇ᵢ) (revolute) or mᶜᵢ aᵢ·v̇ᵢ (prismatic), v̇ᵢ = Qᵢᵀ v̇ₚ in i's axes."""
+    Gᵢ = aᵢ·(hᶜᵢ × v̇ᵢ) (revolute) or mᶜᵢ aᵢ·v̇ᵢ (prismatic), v̇ᵢ = Qᵢᵀ v̇ₚ in i's axes
+    (keys 0-based coordinates: 6 + i with a floating base, whose acceleration at rest in
+    base axes is ``root_acc``)."""
     acc: list[Vec3] = []
     G: dict[int, Poly] = {}
+    off = mech.v_offset
+    base = root_acc if root_acc is not None else cvec(grav)
     for i, body in enumerate(mech.bodies):
         nm = str(i + 1)
-        vp = cvec(grav) if body.parent < 0 else acc[body.parent]
+        vp = base if body.parent < 0 else acc[body.parent]
         v = vnode(b, kin.rot[i].apply(b, vp, f"g{nm}_", True), f"g{nm}")
         acc.append(v)
         a = [P.const(float(x)) if x != 0.0 else {} for x in kin.axis[i]]
@@ -185,5 +251,5 @@ def composite_G(b: GraphBuilder, mech: Mechanism, kin: Kinematics, mc: list[Poly
         else:
             g = P.mul(mc[i], dot(a, v)) if mc[i] else {}
         if g:
-            G[i] = g
+            G[off + i] = g
     return G

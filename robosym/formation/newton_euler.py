@@ -476,18 +476,19 @@ def form_graph(mech: Mechanism, options: FormOptions | None = None, *,
     joint = friction.joint_terms(b, mech, opts.identification)
     add_armature(tau, joint, mech.v_offset)
     elements: list[Element] = []
-    # H by the composite-rigid-body recursion (robosym.formation.crba_form); a floating base's
-    # H is read off the Newton–Euler torques (the CRBA's root stage is not written)
-    crba, crba_g = (crba_H(b, mech, kin, symbolic_inertia, grav)
-                    if h_form == "crba" and not mech.floating else (None, None))
+    # H by the composite-rigid-body recursion (robosym.formation.crba_form), with its root
+    # stage for a floating base (whose acceleration at rest, Rᵀ(−g), gives its G)
+    off = mech.v_offset  # joint j is coordinate off + j (6 + j with a floating base)
+    crba, crba_g = (crba_H(b, mech, kin, symbolic_inertia, grav,
+                           gravity_in_base(b, root, grav) if root is not None else None)
+                    if h_form == "crba" else (None, None))
     if crba is not None:  # the armature on H's diagonal (add_armature put it in the torques)
         for j, (ia, _, _, _) in enumerate(joint):
             if ia:
-                entry = crba.setdefault((j, j), {})
+                entry = crba.setdefault((off + j, off + j), {})
                 P.add_into(entry, ia)
     codes: ElementCodes = (form_H(b, tau, elements, crba), form_C(b, tau, elements),
                            form_G(b, tau, elements, crba_g), form_B(b, kin, mech, elements))
-    off = mech.v_offset  # joint j is coordinate off + j (6 + j with a floating base)
     F_code = friction.form_F(b, mech, inputs, joint, elements, off)
     extra: list[Poly] = [{} for _ in range(off)]
     extra += friction.p_terms(inputs, joint, {j - off: c for j, c in F_code.items()},
