@@ -40,6 +40,7 @@ from robosym.formation.graph_builder import (
     matvec,
     vnode,
 )
+from robosym.formation.joint_rotation import Rotation
 from robosym.formation.kinematics import Kinematics
 
 MAX_LINK_NAME = 200  # model_element.quantity holds "T:" + the name (String(210))
@@ -158,15 +159,20 @@ def world_poses(b: GraphBuilder, mech: Mechanism, kin: Kinematics, bodies: Seque
         if p < 0 and root is None:
             out[i] = (kin.Q[i], kin.r[i])
             continue
-        out[i] = _compose(b, out[p], kin.Q[i], kin.r[i], str(i + 1))
+        out[i] = _compose(b, out[p], kin.Q[i], kin.r[i], str(i + 1), kin.rot[i])
     return out
 
 
-def _compose(b: GraphBuilder, pose: tuple[Mat3, Vec3], Q: Mat3, r: Sequence[Poly], nm: str
-             ) -> tuple[Mat3, Vec3]:
-    """(R Q, p + R r) with entries as atoms."""
+def _compose(b: GraphBuilder, pose: tuple[Mat3, Vec3], Q: Mat3, r: Sequence[Poly], nm: str,
+             rot: Rotation | None = None) -> tuple[Mat3, Vec3]:
+    """(R Q, p + R r) with entries as atoms; ``rot``: Q as its factors, applied to the rows
+    of R (row r of RQ = (Qᵀ R[r])ᵀ: cheap turns instead of a dense product)."""
     Rp, pp = pose
-    R = _matmul(b, Rp, Q, f"R0{nm}")
+    if rot is None:
+        R = _matmul(b, Rp, Q, f"R0{nm}")
+    else:
+        R = tuple(vnode(b, rot.apply(b, Rp[r], f"R0{nm}_{r + 1}_", True), f"R0{nm}_{r + 1}")
+                  for r in range(3))  # type: ignore[assignment]
     raw = matvec(Rp, r, False)
     for c in range(3):
         if pp[c]:
