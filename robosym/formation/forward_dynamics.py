@@ -20,8 +20,7 @@ Pure module.  Three parts, one method:
   included); Hₖᵢ = a.  Then b is solved through Lᵀ, D and L walking the same chains.
   :func:`solve` does it in NumPy for evaluation; :func:`ltdl_program` unrolls it for the
   printers (structurally zero entries of H — absent elements — are skipped, so the printed
-  program has only the operations the sparsity needs; it divides once per diagonal entry,
-  1 / Dₖ, and multiplies by that elsewhere: a division takes the time of many products).
+  program has only the operations the sparsity needs).
 * The graph itself stays polynomial (docs/DESIGN.md §1): the division lives in the solve,
   after the graph, not in graph variables.  So every reduction pass treats ``FD`` as it
   treats P (a combination of graph variables, ``expand=False``).
@@ -269,16 +268,13 @@ def forward_dynamics(arrays: Mapping[str, np.ndarray], elements: Sequence[Elemen
 # ---- the unrolled solve (printing) --------------------------------------------------------
 @dataclass(frozen=True)
 class Op:
-    """One line of the unrolled solve.  ``kind``: "reciprocal" (temp = 1 / y: the one
-    division per diagonal entry), "scaled" (temp = y·z), "update" (x = x − y·z), "fill"
-    (x = −y·z: fill-in of an entry that was structurally zero), "scale" (x = x·y, y a
-    reciprocal), "set" (x = y), "zero" (x = 0), "product" (x = y·z), "accumulate"
-    (x = x + y·z).  Operands: ("H", i, j) (i >= j: the lower
+    """One line of the unrolled solve.  ``kind``: "ratio" (temp = x / y, or x = y with one
+    operand), "update" (x = x − y·z), "fill" (x = −y·z: fill-in of an entry that was
+    structurally zero), "scale" (x = x / y), "set" (x = y), "zero" (x = 0), "product"
+    (x = y·z), "accumulate" (x = x + y·z).  Operands: ("H", i, j) (i >= j: the lower
     triangle holds L after the factorization), ("FD", i, 0), ("temp", k, i), and for the
     constrained solve ("B", i, l), ("gamma", l, 0), ("FDsigma", l, 0) and the local arrays
-    ("Y", i, l) (n × k) and ("S", l, m) (k × k).  The temporary ("temp", k, k) holds
-    1 / Dₖ: the factorization divides once per diagonal entry and multiplies elsewhere
-    (a division costs the time of many multiplications)."""
+    ("Y", i, l) (n × k) and ("S", l, m) (k × k)."""
 
     kind: str
     target: tuple[str, int, int]
@@ -291,31 +287,22 @@ Ref = tuple[str, int, int]
 def _factor(n: int, lam: Sequence[int], nz: set[tuple[int, int]], mat: str,
             idx: Sequence[int]) -> list[Op]:
     """H = LᵀDL in place over the lower entries ``nz`` of matrix ``mat`` (positions 0…n−1,
-    written at the indices ``idx``); ``nz`` gains the fill-in.  The reciprocal 1 / Dₖ is the
-    temporary (:func:`_temp`, k, k), for the solve too."""
+    written at the indices ``idx``); ``nz`` gains the fill-in."""
     ops: list[Op] = []
-    tmp = _temp(mat)
     for k in reversed(range(n)):
-        inv: Ref = (tmp, idx[k], idx[k])
-        ops.append(Op("reciprocal", inv, ((mat, idx[k], idx[k]),)))
         for i in chain(lam, k):
             if (k, i) not in nz:
                 continue
-            a: Ref = (tmp, idx[k], idx[i])
-            ops.append(Op("scaled", a, ((mat, idx[k], idx[i]), inv)))
+            a: Ref = ("temp" if mat == "H" else f"temp{mat}", idx[k], idx[i])
+            ops.append(Op("ratio", a, ((mat, idx[k], idx[i]), (mat, idx[k], idx[k]))))
             for j in [i, *chain(lam, i)]:
                 if (k, j) in nz:
                     # fill-in inside the chain: an entry that was zero is set, not updated
                     ops.append(Op("update" if (i, j) in nz else "fill", (mat, idx[i], idx[j]),
                                   (a, (mat, idx[k], idx[j]))))
                     nz.add((i, j))
-            ops.append(Op("set", (mat, idx[k], idx[i]), (a,)))
+            ops.append(Op("ratio", (mat, idx[k], idx[i]), (a,)))
     return ops
-
-
-def _temp(mat: str) -> str:
-    """The kind of the factorization's temporaries of matrix ``mat``."""
-    return "temp" if mat == "H" else f"temp{mat}"
 
 
 def _solve(n: int, lam: Sequence[int], nz: set[tuple[int, int]], mat: str, idx: Sequence[int],
@@ -327,7 +314,7 @@ def _solve(n: int, lam: Sequence[int], nz: set[tuple[int, int]], mat: str, idx: 
             if (i, j) in nz:
                 ops.append(Op("update", vec(j), ((mat, idx[i], idx[j]), vec(i))))
     for i in range(n):
-        ops.append(Op("scale", vec(i), ((_temp(mat), idx[i], idx[i]),)))
+        ops.append(Op("scale", vec(i), ((mat, idx[i], idx[i]),)))
     for i in range(n):
         for j in chain(lam, i):
             if (i, j) in nz:
@@ -360,7 +347,7 @@ def sparse_solve(n: int, lam: Sequence[int], nz: set[tuple[int, int]],
                 s.add(j)
     for i in range(n):                    # D z = y
         if i in s:
-            ops.append(Op("scale", vec(i), (("temp", i, i),)))
+            ops.append(Op("scale", vec(i), (("H", i, i),)))
     for i in range(n):                    # L x = z
         for j in chain(lam, i):
             if (i, j) in nz and j in s:
@@ -429,14 +416,15 @@ def constrained_program(n: int, lam: Sequence[int], nonzero: set[tuple[int, int]
 
 def program_cost(ops: Sequence[Op]) -> OpCount:
     """Operations of the unrolled solve, in the count of docs/DESIGN.md §5: a division
-    (the reciprocals) counts as one multiplication; x ∓ y·z is one multiplication and one
-    addition, ±y·z one multiplication; copies (Hₖᵢ = a, Y = B) and zeros are free."""
+    counts as one multiplication; x ∓ y·z is one multiplication and one addition, ±y·z one
+    multiplication; copies (Hₖᵢ = a, Y = B) and zeros are free."""
     mul = add = 0
     for op in ops:
         if op.kind in ("update", "accumulate"):
             mul += 1
             add += 1
-        elif op.kind in ("fill", "product", "scale", "scaled", "reciprocal"):
+        elif op.kind in ("fill", "product", "scale") or (op.kind == "ratio"
+                                                         and len(op.args) == 2):
             mul += 1
     return OpCount(mul, add, 0)
 
@@ -460,11 +448,9 @@ def render(ops: Sequence[Op], ref: Callable[[tuple[str, int, int]], str]
         elif op.kind == "zero":
             out.append(("assign", t, "0.0"))
         elif op.kind == "scale":
-            out.append(("assign", t, f"{t} * {a[0]}"))
-        elif op.kind == "reciprocal":
-            out.append(("temp", t, f"1.0 / {a[0]}"))
-        elif op.kind == "scaled":
-            out.append(("temp", t, f"{a[0]} * {a[1]}"))
+            out.append(("assign", t, f"{t} / {a[0]}"))
+        elif len(a) == 2:
+            out.append(("temp", t, f"{a[0]} / {a[1]}"))
         else:
             out.append(("assign", t, a[0]))
     return out
