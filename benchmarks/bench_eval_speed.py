@@ -140,6 +140,8 @@ def glue(code: str, impl: str, wrapper: str, outs: tuple[str, ...] | list[str],
     name, params = m.group(1), m.group(2)
     args = [a.split("*")[-1].strip() for a in params.split(",")]
     nominal = [float(v) for _, v in sorted(PARAM_LINE.findall(code), key=lambda t: int(t[0]))]
+    # the function and its sin/cos kernel NAME__sincosK renamed: several in one file
+    code = code.replace(f"{name}__sincos", f"{impl}__sincos")
     out = [code.replace(f"void {name}(", f"static void {impl}(")]
     if "param" in args:
         out.append(f"static const double {impl}_param[{max(1, len(nominal))}] = "

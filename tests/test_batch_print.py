@@ -161,7 +161,10 @@ def test_the_one_state_function_is_unchanged(models: dict[str, str]) -> None:  #
     both = _batch_code(db)
     body = one[one.index("\nvoid puma560("):]
     assert both.count(body.rstrip("\n")) == 1
-    assert "_batch" not in one and "#include <stdint.h>" not in one
+    assert "_batch" not in one
+    # the one-state function's own sin/cos kernel (K angles), once in either file
+    kernel = r"static void puma560__sincos\d+\(const"
+    assert len(re.findall(kernel, one)) == len(re.findall(kernel, both)) == 1
 
 
 def test_large_angles_and_quadrants(models: dict[str, str],  # noqa: F811

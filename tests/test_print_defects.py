@@ -230,6 +230,9 @@ def test_printed_constants_have_no_round_off_noise(p2r: str, tmp_path: Path) -> 
     for db in (p2r, puma):
         for lang in ("text", "python", "c"):
             code = _ok("print", "--db", db, "--lang", lang)
+            # the C sin/cos kernel's constants are fdlibm's literals, not the model's
+            code = re.sub(r"#if !defined\(__ASSOCIATIVE_MATH__\).*?#endif", "", code,
+                          flags=re.S)
             lits = re.findall(r"(?<![\w.])\d+\.\d+(?:e[+-]?\d+)?", code)
             assert lits
             for lit in lits:

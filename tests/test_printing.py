@@ -501,7 +501,11 @@ def test_hostile_names(tmp_path: Path) -> None:
         if lang == "c":
             # exactly one comment open and one close per comment
             assert code.count("/*") == code.count("*/") == len(comments)
-            assert re.findall(r"^[ \t]*#.*$", code, re.M) == ["#include <math.h>"]
+            # no directive but the printer's own (the sin/cos kernel's)
+            ours = {"#include <math.h>", "#include <stdint.h>", "#include <string.h>",
+                    "#if !defined(__ASSOCIATIVE_MATH__)", "#pragma GCC unroll 1",
+                    "#if defined(__ASSOCIATIVE_MATH__)  /* libm */", "#else", "#endif"}
+            assert set(re.findall(r"^[ \t]*#.*$", code, re.M)) <= ours
             require_gcc()
             name, _args = c_signature(code)
             assert re.fullmatch(r"[A-Za-z][A-Za-z0-9_]*", name)

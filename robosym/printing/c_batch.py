@@ -127,17 +127,18 @@ class CBatch(Printer):
         out += ["#endif"]
         return out
 
-    def sincos_kernel(self) -> list[str]:
+    def sincos_kernel(self, name: str | None = None, width: int | None = None) -> list[str]:
         """NAME__sincos: sin and cos of a block of angles, by Cody-Waite reduction modulo
         pi/2 and fdlibm's polynomials (__kernel_sin, __kernel_cos), branch-free so that gcc
         vectorises its loop, for |x| <= 1e5; libm's sin and cos beyond (and for inf, NaN);
-        within 2 ulp of glibc's (tests/test_batch_print.py)."""
-        f, w = self.function_name, self.batch_width
+        within 2 ulp of glibc's (tests/test_batch_print.py).  ``name``, ``width``: another
+        kernel's (the one-state function's, :meth:`body_lines`)."""
+        f, w = name or f"{self.function_name}__sincos", width or self.batch_width
         return [
             "#if !defined(__ASSOCIATIVE_MATH__)",
             f"/* sin and cos of the {w} angles x: x - n pi/2 (n = round(x 2/pi), pi/2 in three",
             " * parts), fdlibm's polynomials, no branch; libm's for |x| > 1e5, inf, NaN */",
-            f"static void {f}__sincos(const double *restrict x, double *restrict s, "
+            f"static void {f}(const double *restrict x, double *restrict s, "
             "double *restrict c)",
             "{",
             UNROLL,
@@ -173,6 +174,48 @@ class CBatch(Printer):
             "#endif",
             "",
         ]
+
+    #: the one-state function takes the sin and cos of all its angles at once by the kernel
+    #: NAME__sincosK (K angles; :meth:`body_lines`), vectorised: a quarter of the time of
+    #: libm's sincos per angle
+    scalar_kernel: ClassVar[bool] = False
+    _kernel_width = 0  # K of the printed NAME__sincosK (0: none)
+
+    def body_lines(self) -> list[str]:
+        """The one-state body; with ``scalar_kernel`` and two angles or more, their sin and
+        cos by NAME__sincosK (libm's under -fassociative-math: the kernel needs exact
+        rounding)."""
+        statements = self.statements()
+        fns = [st for st in statements if st.kind == "fn"]
+        angles = self._angles(fns)
+        if not self.scalar_kernel or len(angles) < 2:
+            return self.statement_lines(statements)
+        k = self._kernel_width = len(angles)
+        index = {arg: a for a, arg in enumerate(angles)}
+        mine = []
+        for st in fns:
+            fn = "sin" if st.expr.startswith(self.sin + "(") else "cos"
+            arg = st.expr[len(fn) + 1:-1]
+            mine.append(Statement("fn", st.target, f"_f{fn[0]}[{index[arg]}]", st.note))
+        return ["#if defined(__ASSOCIATIVE_MATH__)  /* libm */", *self.statement_lines(fns),
+                "#else", f"    double _fs[{k}], _fc[{k}];",
+                f"    {{ const double _fx[{k}] = {{{', '.join(angles)}}};",
+                f"      {self.function_name}__sincos{k}(_fx, _fs, _fc); }}",
+                *self.statement_lines(mine), "#endif",
+                *self.statement_lines([st for st in statements if st.kind != "fn"])]
+
+    def kernel_includes(self) -> list[str]:
+        """What a sin/cos kernel needs (uint64_t, memcpy), if one is printed."""
+        kernel = self._kernel_width or (self.batch and self.used_kinds & {"sin", "cos",
+                                                                          "msin", "mcos"})
+        return ["#include <stdint.h>", "#include <string.h>"] if kernel else []
+
+    def kernel_lines(self) -> list[str]:
+        """The one-state function's kernel NAME__sincosK, if :meth:`body_lines` used it."""
+        if not self._kernel_width:
+            return []
+        return self.sincos_kernel(f"{self.function_name}__sincos{self._kernel_width}",
+                                  self._kernel_width)
 
     def batch_function(self) -> list[str]:
         """NAME_batch: the same statements over N states (``batch_layout``)."""

@@ -172,6 +172,7 @@ class CPrinter(CBatch):
     param_read = "param[{pos}]"
     prints_fd = True
     no_batch = ""
+    scalar_kernel = True
 
     def element_target(self, q: str, i: int, j: int, k: int) -> str:
         flat = _flat(q, i, j, k, self.n, self.nc)
@@ -249,13 +250,11 @@ class CPrinter(CBatch):
         return out
 
     def frame(self, header: list[str], body: list[str]) -> str:
-        out = ["/*", *self.commented(header), " */", "", "#include <math.h>", ""]
-        out += [self.signature(), "{", *self.prologue()]
-        out += ["    /* begin computation */", *body, "    /* end computation */", "}", ""]
+        out = ["/*", *self.commented(header), " */", "", "#include <math.h>",
+               *self.kernel_includes(), "", *self.kernel_lines(), self.signature(), "{",
+               *self.prologue(), "    /* begin computation */", *body,
+               "    /* end computation */", "}", ""]
         if self.batch:
-            if self.used_kinds & {"sin", "cos", "msin", "mcos"}:  # the sin/cos kernel's
-                out.insert(out.index("#include <math.h>") + 1, "#include <stdint.h>")
-                out.insert(out.index("#include <stdint.h>") + 1, "#include <string.h>")
             out += self.batch_function()[1:]
         return "\n".join(out)
 
@@ -465,6 +464,7 @@ class CppPrinter(CPrinter):
     comment = "// {}"
     line_comment = "// {}"
     sin, cos = "std::sin", "std::cos"
+    scalar_kernel = False
     q_input = "q({i})"
     inputs: ClassVar[dict[str, str]] = {
         "q": "q({i})", "qd": "qd({i})", "qdd": "qdd({i})", "sigma": "sigma({i})",
