@@ -186,7 +186,8 @@ SECTIONS: dict[str, Section] = {
         "`computeCentroidalMap` (one C++ program, the same states, -O3), and the whole "
         "`run --floating --forward-dynamics --coriolis-matrix --centroidal --frame FOOT...`.",
         [Step("bench_floating.py", ["--states", "2000", "--repeats", "10", "solo12"],
-              ["solo12", "anymal_c", "talos_reduced"])]),
+              ["--states", "200", "--repeats", "300", "solo12", "anymal_c",
+               "talos_reduced"])]),
     "mjcf": Section(
         "The MJCF corpus: gymnasium and dm_control",
         "Every model of gymnasium's `envs/mujoco/assets` and dm_control's `suite` read by "
