@@ -186,6 +186,23 @@ def test_large_angles_and_quadrants(models: dict[str, str],  # noqa: F811
         assert rel_err(got[q][fin], one[q][fin]) <= 1e-12
 
 
+def test_one_state_kernel_against_libm(models: dict[str, str],  # noqa: F811
+                                       tmp_path: Path) -> None:
+    """The one-state function's sin and cos by its kernel NAME__sincosK against the same
+    function under -ffast-math (libm's sin and cos there), across the kernel's range (|q| up
+    to 1e5) and beyond it (libm in both)."""
+    require_gcc()
+    code = print_db(models["puma560"], "c", ["H", "G"])
+    assert re.search(r"puma560__sincos\d+\(_fx, _fs, _fc\)", code)
+    kernel = compile_lib(code, tmp_path, "kernel", [])
+    libm = compile_lib(code, tmp_path, "libm", ["-ffast-math"])
+    for scale in (np.pi, 1e3, 1e5, 1e8):
+        inputs = random_inputs(code, N_STATES, 7, scale)
+        got, want = call(code, kernel, inputs, False), call(code, libm, inputs, False)
+        for q in want:
+            assert rel_err(got[q], want[q]) <= 1e-9, (scale, q)
+
+
 def test_forward_dynamics_batch(tmp_path: Path) -> None:
     require_gcc()
     db = str(tmp_path / "fd.db")
