@@ -32,7 +32,6 @@ from robosym.app import runner, steps
 from robosym.app.options import prepare_mechanism
 from robosym.app.results import BaseResult, FormResult, ModelSummary, RunResult, Status, StepResult
 from robosym.core import phases as ph
-from robosym.core import quantities as qty
 from robosym.core.graph import CalculatingGraph
 from robosym.core.mechanism import Mechanism
 from robosym.core.model_info import ModelInfo
@@ -49,7 +48,7 @@ from robosym.db.database import (
 )
 from robosym.db.expression_cache import ExpressionCache
 from robosym.errors import DatabaseError, InputError, PhaseError, RobosymError
-from robosym.passes.cost_gate import SECOND_ROUND_LEFT_OUT
+from robosym.passes.cost_gate import second_round_quantities
 
 # -- the model -----------------------------------------------------------------------------
 
@@ -337,8 +336,7 @@ class Model:
             # them alone reduces them as `reduce --quantity P` would;
             # its cost gate never raises the count.
             present = self.quantities()
-            rest = [q for q in present if not qty.spec(q).expand
-                    and q not in SECOND_ROUND_LEFT_OUT]
+            rest = second_round_quantities(present)
             if results:  # what extraction found cannot pay (its pass-log note says why)
                 rest = [q for q in rest if q not in results[-1].cannot_pay]
             if rest and len(rest) < len(present):

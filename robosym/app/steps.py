@@ -230,7 +230,12 @@ def extract(c: StepContext) -> StepOutcome:
     cheaper of the recursive and the reduced form, and if the whole model came out costlier
     than its recursive form (sharing across quantities can do that) the recursive form is
     kept whole."""
-    from robosym.passes.cost_gate import SECOND_ROUND_SKIP_RATIO, SECOND_ROUND_SKIPPED, gate
+    from robosym.passes.cost_gate import (
+        SECOND_ROUND_SKIP_RATIO,
+        SECOND_ROUND_SKIPPED,
+        gate,
+        second_round_quantities,
+    )
     from robosym.passes.extraction_of_monomes import extract_monomials
     from robosym.passes.redundant_operations import reduce_graph
 
@@ -264,8 +269,11 @@ def extract(c: StepContext) -> StepOutcome:
     s.execute(delete(t.PassCheckpoint).where(t.PassCheckpoint.graph_id == info.graph_id))
     chosen = info.options.get("chosen") or {}
     skip = ""
+    # The quantities a whole-model reduce would reduce in its second round (P, Cm, FD, com,
+    # Jcom, Ag, ...): none of them can pay after a first round over the ratio.
+    later = second_round_quantities(quantities)
     if ratio is not None and ratio > SECOND_ROUND_SKIP_RATIO and not chosen.get("quantities") \
-            and not chosen.get("elements") and any(e.quantity == "P" for e in g.elements):
+            and not chosen.get("elements") and later:
         skip = (f"; {SECOND_ROUND_SKIPPED}: after trig the expanded quantities cost "
                 f"{ratio:.1f} x their recursive form (> {SECOND_ROUND_SKIP_RATIO:g})")
     # "recursive" in the gate's choice is the form the quantity had before this reduction.
@@ -274,8 +282,9 @@ def extract(c: StepContext) -> StepOutcome:
     edit = GraphEdit(graph=final, forms=changed, destroy_expressions=True)
     return StepOutcome("kept " + ", ".join(
         f"{q}: {changed.get(q, forms.get(q, 'recursive'))}" for q in sorted(choice)) + skip,
-        graph_cost(final), edit, cannot_pay=("P",) if skip else (),
-        skipped=(("P", "second round skipped: " + skip[2:].split(": ", 1)[1]),) if skip else ())
+        graph_cost(final), edit, cannot_pay=tuple(later) if skip else (),
+        skipped=tuple((q, "second round skipped: " + skip[2:].split(": ", 1)[1])
+                      for q in later) if skip else ())
 
 
 # -- the registry --------------------------------------------------------------------------

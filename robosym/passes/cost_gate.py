@@ -25,6 +25,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
+from robosym.core import quantities as qty
 from robosym.core.analytic import MAIN, AnalyticExpressions
 from robosym.core.graph import (
     COMPUTED,
@@ -63,7 +64,7 @@ STOP_FACTORS: dict[str, float] = {"C": 11.0, "H": 5.0, "G": 5.0, "P": 5.0}
 # recursive): a margin of 4.4.  The cases this skips measured 3.2 (ur5) to 18.3 (xarm7),
 # all ending P recursive.
 SECOND_ROUND_SKIP_RATIO = 3.0
-SECOND_ROUND_SKIPPED = "a second round over P cannot pay, reduce skips it"
+SECOND_ROUND_SKIPPED = "a second round cannot pay, reduce skips it"
 
 # The derivatives of the dynamics (robosym.formation.derivatives: n² dense entries
 # differentiated from P's recursive graph) are left out of that second round; `reduce
@@ -73,6 +74,13 @@ SECOND_ROUND_SKIPPED = "a second round over P cannot pay, reduce skips it"
 # recursive (2,842 before and after); on arm7.urdf 37 s (after trig 56-61 x their
 # recursive form), all kept recursive.
 SECOND_ROUND_LEFT_OUT: tuple[str, ...] = ("dP_dq", "dP_dqd", "dFD_dq", "dFD_dqd")
+
+
+def second_round_quantities(present: Sequence[str]) -> list[str]:
+    """The quantities of ``present`` that a whole-model reduce reduces in its second round:
+    those exp_form does not develop in the first (``expand=False``: P, Cm, FD, com, Jcom,
+    Ag, ...) less :data:`SECOND_ROUND_LEFT_OUT`."""
+    return [q for q in present if not qty.spec(q).expand and q not in SECOND_ROUND_LEFT_OUT]
 
 # StallWatch: the share of its cost the best next sum-angle step must offer a quantity over
 # its stop factor for the search to go on with it (evidence in StallWatch's docstring).

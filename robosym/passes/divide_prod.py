@@ -63,9 +63,20 @@ from robosym.core.opcount import OpCount, addend_cost, expression_cost
 from robosym.core.poly import add_term_into, snap_unit
 
 
+_KEYS: dict[float, str] = {}  # _key's memo (a run meets few distinct coefficients)
+
+
 def _key(x: float) -> str:
-    """A float rounded to 12 significant digits, as a dictionary key."""
-    return f"{x:.11e}"
+    """A float rounded to 12 significant digits, as a dictionary key (memoised: the
+    formatting was the pass's most frequent call; 0.0 == -0.0 are formatted each time)."""
+    s = _KEYS.get(x)
+    if s is None:
+        s = f"{x:.11e}"
+        if x != 0.0:
+            if len(_KEYS) > 1_000_000:
+                _KEYS.clear()
+            _KEYS[x] = s
+    return s
 
 
 _snap = snap_unit  # values within 1e-12 of ±1 are exactly ±1 (no multiplication)
