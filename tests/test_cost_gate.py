@@ -297,6 +297,39 @@ def test_second_round_over_p_is_skipped_when_the_first_cannot_pay_and_the_log_sa
     m.close()
 
 
+def test_the_whole_second_round_is_skipped_after_a_first_round_that_cannot_pay(
+        tmp_path, monkeypatch):
+    """With the Coriolis matrix and the forward dynamics formed, a first round over
+    SECOND_ROUND_SKIP_RATIO (forced: 0) leaves every second-round quantity (P, Cm, FD) out:
+    one round, each named in the run's skipped list, and Cm, FD equal Pinocchio's
+    computeCoriolisMatrix and aba."""
+    import numpy as np
+    import pinocchio as pin
+
+    from robosym import Model
+    from robosym.loaders import load_mechanism
+    from robosym.passes import cost_gate
+    from tests.pinref import model_from_mechanism
+
+    monkeypatch.setattr(cost_gate, "SECOND_ROUND_SKIP_RATIO", 0.0)
+    m = Model(str(tmp_path / "m.db"))
+    m.form("examples/puma560.yaml", coriolis_matrix=True, forward_dynamics=True)
+    res = m.reduce()
+    assert [r.method for r in res].count("graph_choice") == 1
+    skipped = {q for r in res for q, why in r.skipped if why.startswith("second round")}
+    assert skipped == {"P", "Cm", "FD"}
+    rng = np.random.default_rng(5)
+    q, qd, tau = rng.uniform(-1, 1, 6), rng.uniform(-1, 1, 6), rng.normal(0, 5, 6)
+    ref = model_from_mechanism(load_mechanism("examples/puma560.yaml"))
+    data = ref.createData()
+    out = m.evaluate(q, qd, tau=tau, quantities=["Cm", "FD"])
+    cm = pin.computeCoriolisMatrix(ref, data, q, qd)
+    assert np.allclose(out["Cm"], cm, rtol=1e-9, atol=1e-9 * np.abs(cm).max())
+    fd = pin.aba(ref, data, q, qd, tau)
+    assert np.allclose(out["FD"], fd, rtol=1e-9, atol=1e-9 * np.abs(fd).max())
+    m.close()
+
+
 def test_stall_watch_drops_a_quantity_over_its_factor_that_no_next_step_can_help() -> None:
     """StallWatch: a quantity over its stop factor whose best next sum-angle step offers less
     than STALL_GAIN of its cost is named (its sole main codes) and recorded; offered more,
