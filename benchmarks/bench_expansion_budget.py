@@ -3,8 +3,10 @@ print C) side by side on two source trees, one case at a time in fresh subproces
 two trees alternate which runs first), so both see the same machine state.
 
     python benchmarks/bench_expansion_budget.py BEFORE_TREE AFTER_TREE CASE ... [--cap 900]
-    # CASE: r:N (random_mechanism(1, N), serial), a name of bench_issue14.ROBOTS,
-    # panda-full (panda.urdf as shipped, fingers included) or a path
+    # CASE: r:N (random_mechanism(1, N), serial), a name of bench_run_time.ROBOTS,
+    # panda-full (panda.urdf as shipped, fingers included), a path, or float:ROBOT (solo12,
+    # anymal_c, talos_reduced: the floating job of bench_floating.py, `run --floating
+    # --forward-dynamics --coriolis-matrix --centroidal --frame FOOT...`)
 
 BEFORE_TREE / AFTER_TREE: directories holding a `robosym` package (e.g. `git archive` of a
 commit unpacked into /tmp, and the worktree).  Per tree: CPU s (user + system of the child,
@@ -24,7 +26,7 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
-from bench_issue14 import ERD, ROBOTS, fixed_fingers  # noqa: E402
+from bench_run_time import ERD, ROBOTS, fixed_fingers  # noqa: E402
 
 CHILD = r"""
 import json, re, resource, sys, time
@@ -37,7 +39,7 @@ if "n" in spec:
 else:
     mech = spec["path"]
 with robosym.Model(db) as m:
-    f = m.form(mech, replace=True)
+    f = m.form(mech, replace=True, **spec.get("options", {}))
     res = m.reduce()
     code = m.print("c")
     g = m.graph()
@@ -63,7 +65,21 @@ print(json.dumps({"cpu": ru.ru_utime + ru.ru_stime, "peak_mb": ru.ru_maxrss / 10
 """
 
 
+# The floating job of bench_floating.py: the robot's URDF and its feet.
+FLOATING = {"solo12": ("solo_description/robots/solo12.urdf",
+                       ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"]),
+            "anymal_c": ("anymal_c_simple_description/urdf/anymal.urdf",
+                         ["LF_FOOT", "LH_FOOT", "RF_FOOT", "RH_FOOT"]),
+            "talos_reduced": ("talos_data/robots/talos_reduced.urdf",
+                              ["left_sole_link", "right_sole_link"])}
+
+
 def spec_of(case: str, work: Path) -> dict:
+    if case.startswith("float:"):
+        path, feet = FLOATING[case[6:]]
+        return {"path": str(ERD / path), "options": {
+            "floating": True, "forward_dynamics": True, "coriolis_matrix": True,
+            "centroidal": True, "frames": feet}}
     if case.startswith("r:"):
         return {"n": int(case[2:])}
     if case == "panda-full":
