@@ -52,8 +52,15 @@ EXPANDED, RECURSIVE = "expanded", "recursive"
 # (z1), P 0.75 (scara): margins 1.24 on C (11 / 8.9), 2.3 on H, G, P (5 / 2.15).  Random
 # serial n = 6..8 have C at 12.3-13.7 and lose the one operation (of 5,206-12,652) that
 # going on saves.  A quantity not measured keeps the old 30.
+# The quantities of the second round with recursions of their own (Cm, FD, Ag, Jcom, com):
+# run with --coriolis-matrix --centroidal --forward-dynamics --frame on puma560, arm7, ur5,
+# z1, scara, stanford_arm, kinova, r:5, r:7 (and ANYmal C floating), they paid in the second
+# round only on the scara, at 0.3-0.5 x their recursive form after trig; every one at 1.1 x
+# or more (Jcom 1.1 and com 1.2 on ur5, Cm 3.0 and Ag 3.9 on stanford_arm, FD 6.0) ended
+# recursive.  Factor 1: a margin of 2 over the scara.
 EARLY_STOP_FACTOR = 30
-STOP_FACTORS: dict[str, float] = {"C": 11.0, "H": 5.0, "G": 5.0, "P": 5.0}
+STOP_FACTORS: dict[str, float] = {"C": 11.0, "H": 5.0, "G": 5.0, "P": 5.0,
+                                  "Cm": 1.0, "FD": 1.0, "Ag": 1.0, "Jcom": 1.0, "com": 1.0}
 
 # The second round of a whole-model reduce (P alone, Model.reduce) is skipped when, after
 # trig in the first round, the expanded quantities together cost more than this many times
