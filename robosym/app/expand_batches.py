@@ -187,7 +187,7 @@ def over_expand_budget(g: CalculatingGraph, expander: Any, roots: list[int],
     its factor]} of the quantities among ``roots`` whose main expressions would cost more
     than :func:`robosym.passes.cost_gate.expand_factor` times their recursive form
     (developed in ``expander``'s memo, nothing written)."""
-    from robosym.core.opcount import graph_cost
+    from robosym.core.opcount import CostIndex
     from robosym.passes.cost_gate import expand_factor
 
     wanted = set(roots)
@@ -196,11 +196,12 @@ def over_expand_budget(g: CalculatingGraph, expander: Any, roots: list[int],
         if e.code in wanted:
             by_q.setdefault(e.quantity, []).append(e.code)
     out: dict[str, list[float]] = {}
+    index = CostIndex(g)
     for q in sorted(by_q, key=lambda q: len(by_q[q])):  # the small ones first
         factor = expand_factor(q, sum_angles)
         if factor is None:
             continue
-        rec = graph_cost(g, by_q[q]).total
+        rec = index.cost(by_q[q]).total
         limit = factor * rec
         x = expander.development_cost(sorted(set(by_q[q])), limit)
         if x > limit:

@@ -51,23 +51,47 @@ def addend_cost(value: float, n_factors: int) -> int:
 
 def graph_cost(graph: CalculatingGraph, roots: Iterable[int] | None = None) -> OpCount:
     """Operation count of the variables reachable from ``roots`` (default: every element)."""
-    if roots is None:
-        roots = [e.code for e in graph.elements]
-    live = reachable(graph, roots)
-    mul = add = 0
-    n_addends: dict[int, int] = {}
-    for a in graph.addends:
-        if a.code in live:
-            mul += addend_cost(a.value, len(a.factors))
-            n_addends[a.code] = n_addends.get(a.code, 0) + 1
-    add = sum(k - 1 for k in n_addends.values())
-    by_code = graph.by_code()
-    fn = sum(
-        1
-        for c in live
-        if c in by_code and by_code[c].type != COMPUTED and by_code[c].input_kind in TRIG_KINDS
-    )
-    return OpCount(mul, add, fn)
+    return CostIndex(graph).cost(roots)
+
+
+class CostIndex:
+    """:func:`graph_cost` of one graph for many sets of roots (one per quantity): the
+    factors each code uses and each code's own count (its addends' multiplications, their
+    number − 1 additions, one function call for a sin/cos input) are gathered once, so that
+    each :meth:`cost` walks only what its roots reach.  The graph must not change while
+    the index is used."""
+
+    def __init__(self, graph: CalculatingGraph) -> None:
+        self.elements = [e.code for e in graph.elements]
+        uses: dict[int, list[int]] = {}
+        own: dict[int, list[int]] = {}  # code -> [mul, number of addends, fn]
+        for a in graph.addends:
+            if a.factors:
+                uses.setdefault(a.code, []).extend(a.factors)
+            o = own.get(a.code)
+            if o is None:
+                own[a.code] = [addend_cost(a.value, len(a.factors)), 1, 0]
+            else:
+                o[0] += addend_cost(a.value, len(a.factors))
+                o[1] += 1
+        for v in graph.variables:
+            if v.type != COMPUTED and v.input_kind in TRIG_KINDS:
+                own.setdefault(v.code, [0, 0, 0])[2] = 1
+        self.uses = uses
+        self.own = own
+
+    def cost(self, roots: Iterable[int] | None = None) -> OpCount:
+        """:func:`graph_cost` of the graph with these ``roots`` (default: every element)."""
+        own = self.own
+        mul = add = fn = 0
+        for c in reachable(self.uses, self.elements if roots is None else roots):
+            o = own.get(c)
+            if o is not None:
+                mul += o[0]
+                if o[1]:
+                    add += o[1] - 1
+                fn += o[2]
+        return OpCount(mul, add, fn)
 
 
 def quantity_costs(graph: CalculatingGraph, order: Callable[[str], Any]) -> dict[str, OpCount]:
@@ -76,7 +100,8 @@ def quantity_costs(graph: CalculatingGraph, order: Callable[[str], Any]) -> dict
     roots: dict[str, list[int]] = {}
     for e in graph.elements:
         roots.setdefault(e.quantity, []).append(e.code)
-    return {q: graph_cost(graph, roots[q]) for q in sorted(roots, key=order)}
+    index = CostIndex(graph)
+    return {q: index.cost(roots[q]) for q in sorted(roots, key=order)}
 
 
 def expression_cost(expr: Expression) -> OpCount:

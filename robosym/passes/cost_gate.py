@@ -36,7 +36,7 @@ from robosym.core.graph import (
     reachable_order,
 )
 from robosym.core.mechanism import Mechanism
-from robosym.core.opcount import expression_cost, graph_cost
+from robosym.core.opcount import CostIndex, expression_cost
 from robosym.passes.extraction_of_monomes import graph_levels
 
 EXPANDED, RECURSIVE = "expanded", "recursive"
@@ -167,6 +167,7 @@ def choose_forms(
     the form whose reachable operation count (total) is strictly lower wins, ties keep the
     recursive form."""
     choice: dict[str, str] = {}
+    i_old, i_new = CostIndex(old), CostIndex(new)
     for q in quantities:
         r_old, r_new = _roots(old, q), _roots(new, q)
         if not r_old and not r_new:
@@ -176,8 +177,8 @@ def choose_forms(
         elif not r_old:
             choice[q] = EXPANDED
         else:
-            c_old = graph_cost(old, r_old).total
-            c_new = graph_cost(new, r_new).total
+            c_old = i_old.cost(r_old).total
+            c_new = i_new.cost(r_new).total
             choice[q] = EXPANDED if c_new < c_old else RECURSIVE
     return choice
 
@@ -272,9 +273,10 @@ def recursive_costs(g: CalculatingGraph, recursive_of: dict[int, int]) -> dict[s
     """{quantity: the operation count of its recursive form} (``recursive_of``: see
     :func:`trig_costs`)."""
     out: dict[str, int] = {}
+    index = CostIndex(g)
     for q in sorted({e.quantity for e in g.elements}):
         roots = sorted({e.code for e in g.elements if e.quantity == q})
-        out[q] = graph_cost(g, [recursive_of.get(r, r) for r in roots]).total
+        out[q] = index.cost([recursive_of.get(r, r) for r in roots]).total
     return out
 
 

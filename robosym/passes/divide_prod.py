@@ -62,7 +62,6 @@ from robosym.core.graph import reachable
 from robosym.core.opcount import OpCount, addend_cost, expression_cost
 from robosym.core.poly import add_term_into, snap_unit
 
-
 _KEYS: dict[float, str] = {}  # _key's memo (a run meets few distinct coefficients)
 
 
