@@ -25,6 +25,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
+from robosym.core import quantities as qty
 from robosym.core.analytic import MAIN, AnalyticExpressions
 from robosym.core.graph import (
     COMPUTED,
@@ -35,7 +36,7 @@ from robosym.core.graph import (
     reachable_order,
 )
 from robosym.core.mechanism import Mechanism
-from robosym.core.opcount import expression_cost, graph_cost
+from robosym.core.opcount import CostIndex, expression_cost
 from robosym.passes.extraction_of_monomes import graph_levels
 
 EXPANDED, RECURSIVE = "expanded", "recursive"
@@ -51,8 +52,15 @@ EXPANDED, RECURSIVE = "expanded", "recursive"
 # (z1), P 0.75 (scara): margins 1.24 on C (11 / 8.9), 2.3 on H, G, P (5 / 2.15).  Random
 # serial n = 6..8 have C at 12.3-13.7 and lose the one operation (of 5,206-12,652) that
 # going on saves.  A quantity not measured keeps the old 30.
+# The quantities of the second round with recursions of their own (Cm, FD, Ag, Jcom, com):
+# run with --coriolis-matrix --centroidal --forward-dynamics --frame on puma560, arm7, ur5,
+# z1, scara, stanford_arm, kinova, r:5, r:7 (and ANYmal C floating), they paid in the second
+# round only on the scara, at 0.3-0.5 x their recursive form after trig; every one at 1.1 x
+# or more (Jcom 1.1 and com 1.2 on ur5, Cm 3.0 and Ag 3.9 on stanford_arm, FD 6.0) ended
+# recursive.  Factor 1: a margin of 2 over the scara.
 EARLY_STOP_FACTOR = 30
-STOP_FACTORS: dict[str, float] = {"C": 11.0, "H": 5.0, "G": 5.0, "P": 5.0}
+STOP_FACTORS: dict[str, float] = {"C": 11.0, "H": 5.0, "G": 5.0, "P": 5.0,
+                                  "Cm": 1.0, "FD": 1.0, "Ag": 1.0, "Jcom": 1.0, "com": 1.0}
 
 # The second round of a whole-model reduce (P alone, Model.reduce) is skipped when, after
 # trig in the first round, the expanded quantities together cost more than this many times
@@ -63,7 +71,7 @@ STOP_FACTORS: dict[str, float] = {"C": 11.0, "H": 5.0, "G": 5.0, "P": 5.0}
 # recursive): a margin of 4.4.  The cases this skips measured 3.2 (ur5) to 18.3 (xarm7),
 # all ending P recursive.
 SECOND_ROUND_SKIP_RATIO = 3.0
-SECOND_ROUND_SKIPPED = "a second round over P cannot pay, reduce skips it"
+SECOND_ROUND_SKIPPED = "a second round cannot pay, reduce skips it"
 
 # The derivatives of the dynamics (robosym.formation.derivatives: n² dense entries
 # differentiated from P's recursive graph) are left out of that second round; `reduce
@@ -73,6 +81,13 @@ SECOND_ROUND_SKIPPED = "a second round over P cannot pay, reduce skips it"
 # recursive (2,842 before and after); on arm7.urdf 37 s (after trig 56-61 x their
 # recursive form), all kept recursive.
 SECOND_ROUND_LEFT_OUT: tuple[str, ...] = ("dP_dq", "dP_dqd", "dFD_dq", "dFD_dqd")
+
+
+def second_round_quantities(present: Sequence[str]) -> list[str]:
+    """The quantities of ``present`` that a whole-model reduce reduces in its second round:
+    those exp_form does not develop in the first (``expand=False``: P, Cm, FD, com, Jcom,
+    Ag, ...) less :data:`SECOND_ROUND_LEFT_OUT`."""
+    return [q for q in present if not qty.spec(q).expand and q not in SECOND_ROUND_LEFT_OUT]
 
 # StallWatch: the share of its cost the best next sum-angle step must offer a quantity over
 # its stop factor for the search to go on with it (evidence in StallWatch's docstring).
@@ -152,6 +167,7 @@ def choose_forms(
     the form whose reachable operation count (total) is strictly lower wins, ties keep the
     recursive form."""
     choice: dict[str, str] = {}
+    i_old, i_new = CostIndex(old), CostIndex(new)
     for q in quantities:
         r_old, r_new = _roots(old, q), _roots(new, q)
         if not r_old and not r_new:
@@ -161,8 +177,8 @@ def choose_forms(
         elif not r_old:
             choice[q] = EXPANDED
         else:
-            c_old = graph_cost(old, r_old).total
-            c_new = graph_cost(new, r_new).total
+            c_old = i_old.cost(r_old).total
+            c_new = i_new.cost(r_new).total
             choice[q] = EXPANDED if c_new < c_old else RECURSIVE
     return choice
 
@@ -257,9 +273,10 @@ def recursive_costs(g: CalculatingGraph, recursive_of: dict[int, int]) -> dict[s
     """{quantity: the operation count of its recursive form} (``recursive_of``: see
     :func:`trig_costs`)."""
     out: dict[str, int] = {}
+    index = CostIndex(g)
     for q in sorted({e.quantity for e in g.elements}):
         roots = sorted({e.code for e in g.elements if e.quantity == q})
-        out[q] = graph_cost(g, [recursive_of.get(r, r) for r in roots]).total
+        out[q] = index.cost([recursive_of.get(r, r) for r in roots]).total
     return out
 
 
