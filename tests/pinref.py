@@ -113,3 +113,67 @@ def constraint_dynamics(mech: Mechanism, model: pin.Model
     datas.append(models[0].createData())
     pin.initConstraintDynamics(model, data, models, datas)
     return data, models, datas
+
+
+def loop_model(mech: Mechanism, model: pin.Model) -> tuple[pin.Model, list[tuple[int, int, list[int]]]]:
+    """A copy of ``model`` with the frames a and b of every closure, and per closure (frame a,
+    frame b, the indices of its constrained directions in (v, ω))."""
+    from robosym.core.mechanism import constrained_directions
+    from robosym.formation.loop_closure import DIR_INDEX
+
+    model = pin.Model(model)
+    out = []
+    for c, (kind, (ja, pa), (jb, pb)) in enumerate(closure_frames(mech)):
+        fa = model.addFrame(pin.Frame(f"cut{c}_a", ja, pa, pin.FrameType.OP_FRAME))
+        fb = model.addFrame(pin.Frame(f"cut{c}_b", jb, pb, pin.FrameType.OP_FRAME))
+        out.append((fa, fb, [DIR_INDEX[d] for d in constrained_directions(kind)]))
+    return model, out
+
+
+def loop_jacobian_and_bias(model: pin.Model, data: pin.Data,
+                           cuts: list[tuple[int, int, list[int]]], q: np.ndarray,
+                           v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(Bᵀ, γ) of robosym's closure formulation (:mod:`robosym.formation.closure`) at any
+    state, loop closed or not, from Pinocchio's kinematics: the relative motion
+    v_rel = v_b(O_b) − v_a(O_b), ω_rel = ω_b − ω_a in frame a's axes (Bᵀq̇), and
+    γ = d(v_rel, ω_rel)/dt at q̈ = 0, from the classical accelerations of the frames."""
+    lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    pin.forwardKinematics(model, data, q, v, np.zeros(model.nv))
+    pin.updateFramePlacements(model, data)
+    pin.computeJointJacobians(model, data, q)
+    rows, bias = [], []
+    for fa, fb, dirs in cuts:
+        Ra = data.oMf[fa].rotation
+        d = data.oMf[fb].translation - data.oMf[fa].translation
+        Ja = pin.getFrameJacobian(model, data, fa, lwa)
+        Jb = pin.getFrameJacobian(model, data, fb, lwa)
+        va, vb = (pin.getFrameVelocity(model, data, f, lwa) for f in (fa, fb))
+        aa, ab = (pin.getFrameClassicalAcceleration(model, data, f, lwa) for f in (fa, fb))
+        wa = va.angular
+        J = np.vstack([Jb[:3] - Ja[:3] + pin.skew(d) @ Ja[3:], Jb[3:] - Ja[3:]])
+        w = np.r_[vb.linear - va.linear - np.cross(wa, d), vb.angular - wa]
+        ddot = vb.linear - va.linear
+        wdot = np.r_[ab.linear - aa.linear - np.cross(aa.angular, d) - np.cross(wa, ddot),
+                     ab.angular - aa.angular]
+        # d/dt (Raᵀ x) = Raᵀ (ẋ − ωa × x)
+        rate = np.r_[Ra.T @ (wdot[:3] - np.cross(wa, w[:3])), Ra.T @ (wdot[3:] - np.cross(wa, w[3:]))]
+        rows.append(np.vstack([Ra.T @ J[:3], Ra.T @ J[3:]])[dirs])
+        bias.append(rate[dirs])
+    return np.vstack(rows), np.concatenate(bias)
+
+
+def loop_forward_dynamics(model: pin.Model, data: pin.Data,
+                          cuts: list[tuple[int, int, list[int]]], q: np.ndarray, v: np.ndarray,
+                          tau: np.ndarray, columns: list[int]) -> np.ndarray:
+    """q̈ of [H B; Bᵀ 0][q̈; σ] = [τ − nle; −γ] over the constraint rows ``columns`` (those
+    of B that are not structurally zero), H = crba, nle = rnea(q, v, 0), Bᵀ and γ of
+    :func:`loop_jacobian_and_bias`: robosym's constrained FD at any state."""
+    Bt, gamma = loop_jacobian_and_bias(model, data, cuts, q, v)
+    H = pin.crba(model, data, q)
+    H = np.triu(H) + np.triu(H, 1).T
+    nle = pin.rnea(model, data, q, v, np.zeros(model.nv))
+    Bt, gamma = Bt[columns], gamma[columns]
+    n, m = model.nv, len(columns)
+    K = np.block([[H, Bt.T], [Bt, np.zeros((m, m))]])
+    x: np.ndarray = np.linalg.solve(K, np.r_[tau - nle, -gamma])[:n]
+    return x

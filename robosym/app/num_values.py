@@ -129,15 +129,20 @@ def num_values(session: Session, info: ModelInfo, st: State,
         if level_vals:
             session.execute(upd, [{"g": gid, "c": c, "v": v} for c, v in level_vals.items()])
             values.update(level_vals)
-    qdd_codes = {code: idx for code, kind, idx in session.execute(
+    stage2 = session.execute(
         select(gv.c.code, gv.c.input_kind, gv.c.input_index)
-        .where(gv.c.graph_id == gid, gv.c.type == 2, gv.c.input_kind == "qdd"))}
+        .where(gv.c.graph_id == gid, gv.c.type == 2, gv.c.input_kind.in_(("qdd", "sigma")))
+    ).all()
 
-    def second(qdd: np.ndarray) -> Callable[[int], float]:
+    def second(qdd: np.ndarray, sigma: np.ndarray | None) -> Callable[[int], float]:
         """The forward dynamics' second stage, in memory over the rows read above: the
-        values at q̈ := ``qdd`` (nothing written)."""
+        values at q̈ := ``qdd`` and, for a closed chain, σ := ``sigma`` (nothing written)."""
         vals = dict(values)
-        vals.update({c: float(qdd[0, i]) for c, i in qdd_codes.items()})
+        for c, kind, i in stage2:
+            if kind == "qdd":
+                vals[c] = float(qdd[0, i])
+            elif sigma is not None:
+                vals[c] = float(sigma[0, i])
         for rows2 in kept:
             prods2: dict[int, list[float]] = {}
             for code, aid, coef, fcode in rows2:

@@ -30,6 +30,8 @@ dP_dqd     n × n         every (i, j): ∂Pᵢ/∂q̇ⱼ                       
 dFD_dq     n × n         (i, j): −∂Pᵢ/∂qⱼ over q̈; value H⁻¹(·) at q̈=FD  dFD_dq[i,j] (FD, deriv.)
 dFD_dqd    n × n         (i, j): −∂Pᵢ/∂q̇ⱼ; value H⁻¹(·)               dFD_dqd[i,j]
 dFD_dtau   n × n         (i, i): the constant 1; value H⁻¹               dFD_dtau[i,j]
+dFDgamma_dq  k × n       (l, j): ∂(Bᵀq̈ + γ)ₗ/∂qⱼ over q̈ (closed, FD, deriv.)  dFDgamma_dq[l,j]
+dFDgamma_dqd k × n       (l, j): ∂γₗ/∂q̇ⱼ (read by the constrained solve)   dFDgamma_dqd[l,j]
 com        3             every r: centre of mass, world frame         com[r]    (centroidal)
 Jcom       3 × n         every (r, j): d com/dt = Jcom q̇              Jcom[r,j] (centroidal)
 Ag         6 × n         (r, j): h_G = Ag q̇, linear rows first        Ag[r,j]   (centroidal)
@@ -64,7 +66,9 @@ Derivatives (:mod:`robosym.formation.derivatives`).  ``dP_dq``, ``dP_dqd``: row 
 ``dFD_dtau`` (``ddq_dq``, ``ddq_dv``, ``Minv``) are kept in factored form as FD is: their
 elements are right-hand sides (−∂P/∂q over the q̈ inputs, −∂P/∂q̇, the identity) and their
 value is H⁻¹ times them, column by column, with q̈ := FD in dFD_dq's (a second stage of the
-evaluation after the solve).
+evaluation after the solve).  For a closed chain the column solves are the constrained
+solve's, with ``dFDgamma_dq``, ``dFDgamma_dqd`` (∂(Bᵀq̈ + γ)/∂q, ∂γ/∂q̇; 0 for τ) in the place
+of γ and q̈ := FD, σ := FDsigma in the second stage.
 
 Velocity torques.  ``V`` = q̇ᵀCq̇ (Pinocchio's ``nonLinearEffects − computeGeneralizedGravity``:
 no gravity, no friction) is never stored: evaluation computes it from C (or Cm), the printers
@@ -172,15 +176,27 @@ SPECS: dict[str, QuantitySpec] = {s.kind: s for s in (
     QuantitySpec("dFD_dtau", lambda n, k, w: (n, n), "", "dFD_dtau[i,j]",
                  "derivative of the forward dynamics dqdd_i/dtau_j = H^-1", default=False,
                  expand=False, option="derivatives"),
+    QuantitySpec("dFDgamma_dq", lambda n, k, w: (k, n), "", "dFDgamma_dq[l,j]",
+                 "closure rows of dFD_dq's right-hand side d(B' qdd + gamma)_l/dq_j",
+                 default=False, expand=False, option="derivatives"),
+    QuantitySpec("dFDgamma_dqd", lambda n, k, w: (k, n), "", "dFDgamma_dqd[l,j]",
+                 "closure rows of dFD_dqd's right-hand side dgamma_l/dqd_j",
+                 default=False, expand=False, option="derivatives"),
 )}
 
 BASE: tuple[str, ...] = ("H", "C", "G", "B", "P")  # the dynamic model, P = H q̈ + q̇ᵀCq̇ + hG + Bσ
 ORDER: tuple[str, ...] = ("H", "C", "G", "B", "V", "P", "Cm", "F", "FD", "FDsigma", "gamma",
-                          "dP_dq", "dP_dqd", "dFD_dq", "dFD_dqd", "dFD_dtau", "Y", "Yb",
+                          "dP_dq", "dP_dqd", "dFD_dq", "dFD_dqd", "dFD_dtau", "dFDgamma_dq",
+                          "dFDgamma_dqd", "Y", "Yb",
                           "com", "Jcom", "Ag", "T", "J")
 # the forward-dynamics family: values by the solve after the graph (their elements are
 # right-hand sides; docs/DESIGN.md §6)
 FD_FAMILY: tuple[str, ...] = ("FD", "FDsigma", "dFD_dq", "dFD_dqd", "dFD_dtau")
+FD_DERIVATIVES: tuple[str, ...] = FD_FAMILY[2:]
+# the closure rows of the dFD right-hand sides (closed chains), by derivative: read by the
+# constrained solve, no output of their own (as B and gamma are to FD)
+CLOSURE_ROWS: dict[str, str] = {"dFD_dq": "dFDgamma_dq", "dFD_dqd": "dFDgamma_dqd"}
+FD_CLOSURE_ROWS: tuple[str, ...] = tuple(CLOSURE_ROWS.values())
 
 
 def frame_names(link: str) -> tuple[str, str]:

@@ -128,7 +128,7 @@ class Plan:
         self.only = None if quantities is None else set(quantities)
         if self.only is not None:
             # q̈ = H⁻¹·(the FD elements): the solve needs H (and B, γ for a closed chain)
-            need = self.only | ({"H", "B", "gamma", "FD"}
+            need = self.only | ({"H", "B", "gamma", "FD", *quantities_.FD_CLOSURE_ROWS}
                                 if self.only & set(quantities_.FD_FAMILY) else set())
             elements = [e for e in graph.elements if e.quantity in need]
             keep = reachable(graph, [e.code for e in elements])
@@ -218,9 +218,11 @@ class Plan:
         """The model's quantities (those compiled) for the states of ``st``, in one go."""
         V = self.values(st, params)
 
-        def second(qdd: np.ndarray) -> Callable[[int], np.ndarray]:
-            """The values at q̈ := ``qdd`` (the forward dynamics' second stage)."""
-            V2 = self.values(State(st.q, st.qd, qdd, st.sigma, st.tau), params)
+        def second(qdd: np.ndarray, sigma: np.ndarray | None) -> Callable[[int], np.ndarray]:
+            """The values at q̈ := ``qdd``, σ := ``sigma`` (the forward dynamics' second
+            stage; σ: FDsigma of a closed chain)."""
+            V2 = self.values(State(st.q, st.qd, qdd, st.sigma if sigma is None else sigma,
+                                   st.tau), params)
             return lambda c: V2[self.index[c]]
 
         return assemble(self.elements, lambda c: V[self.index[c]], n, k, st.count, st,
@@ -242,15 +244,17 @@ def _fill(elements: Iterable[Element], q: str, value_of: Callable[[int], np.ndar
 
 def assemble(elements: list[Element], value_of, n: int, k: int, N: int,  # type: ignore[no-untyped-def]
              st: State, only: set[str] | None = None,
-             second: Callable[[np.ndarray], Callable[[int], Any]] | None = None
+             second: Callable[[np.ndarray, np.ndarray | None], Callable[[int], Any]]
+             | None = None
              ) -> dict[str, np.ndarray]:
     """Fill full arrays from the stored elements, every stored element into each position
     it stands for (:func:`robosym.core.quantities.mirrors`: H symmetric, C symmetric in j, k).
     H, C, G always; B for closed chains; P given q̇ and q̈; Cm given q̇; T:/J:<link> when
     formed; FD = q̈ given τ (the sparse LTDL solve of its right-hand side elements,
     :mod:`robosym.formation.forward_dynamics`) and, when formed, its derivatives dFD_dq,
-    dFD_dqd, dFD_dtau (``second(qdd)``: the values of the graph at q̈ := qdd, for dFD_dq's
-    right-hand side at q̈ = FD); dP_dq, dP_dqd given q̇ and q̈.  ``only``: exactly those
+    dFD_dqd, dFD_dtau (``second(qdd, sigma)``: the values of the graph at q̈ := qdd, σ :=
+    sigma, for dFD_dq's right-hand side at q̈ = FD, σ = FDsigma); dP_dq, dP_dqd given q̇ and
+    q̈.  ``only``: exactly those
     quantities instead."""
     if only is not None and only & set(quantities.FD_FAMILY):
         full = assemble(elements, value_of, n, k, N, st, None, second)
@@ -289,9 +293,10 @@ def assemble(elements: list[Element], value_of, n: int, k: int, N: int,  # type:
             if st.tau is not None:
                 out.update(forward_dynamics(
                     arrays, elements, n, None if second is None else
-                    lambda fd: _fill(elements, "dFD_dq", second(fd), n, k, N)))
-        elif q in quantities.FD_FAMILY:
-            continue  # values of the solve (FD's branch)
+                    lambda fd, sigma: {r: _fill(elements, r, second(fd, sigma), n, k, N)
+                                       for r in ("dFD_dq", "dFDgamma_dq")}))
+        elif q in (*quantities.FD_FAMILY, *quantities.FD_CLOSURE_ROWS):
+            continue  # values of the solve (FD's branch), or read by it
         elif q == "gamma":
             if st.qd is not None:
                 out[q] = arrays[q]

@@ -64,10 +64,6 @@ def check_derivatives(mech: Mechanism, forward_dynamics: bool) -> None:
     if mech.mimics:
         raise InputError("--derivatives is not formed for a mechanism with coupled mimic "
                          "joints yet; use --mimic independent")
-    if forward_dynamics and mech.closures:
-        raise InputError("--derivatives with --forward-dynamics is not formed for a closed "
-                         "chain yet (the constrained solve is not differentiated); form "
-                         "--derivatives alone for dP_dq, dP_dqd")
 
 
 def _seeds(b: GraphBuilder, mech: Mechanism, inputs: JointInputs) -> dict[int, dict[int, Poly]]:
@@ -153,7 +149,10 @@ def form_derivatives(b: GraphBuilder, mech: Mechanism, inputs: JointInputs,
     nv = mech.v_offset + mech.n
     P_code = {e.i: e.code for e in elements if e.quantity == "P"}
     names = {j: f"q{j + 1}" for j in range(nv)} | {nv + j: f"qd{j + 1}" for j in range(nv)}
-    D = differentiate(b, _seeds(b, mech, inputs), P_code.values(), names)
+    closure = [e for e in elements if e.quantity in ("B", "gamma")] if forward_dynamics \
+        else []
+    D = differentiate(b, _seeds(b, mech, inputs), [*P_code.values(),
+                                                    *(e.code for e in closure)], names)
     parts = (("dP_dq", 0, "dq"), ("dP_dqd", nv, "dqd"))
     for q, off, suffix in parts:
         for i in sorted(P_code):
@@ -176,3 +175,28 @@ def form_derivatives(b: GraphBuilder, mech: Mechanism, inputs: JointInputs,
     one = b.constant(1.0)
     for i in range(nv):
         elements.append(Element("dFD_dtau", i, i, 0, one))
+    if closure:
+        form_closure_rows(b, inputs, closure, D, nv, elements)
+
+
+def form_closure_rows(b: GraphBuilder, inputs: JointInputs, closure: list[Element],
+                      D: Mapping[int, Mapping[int, Poly]], nv: int,
+                      elements: list[Element]) -> None:
+    """The closure rows of the dFD right-hand sides of a closed chain: the elements
+    dFDgamma_dq (l, j, 0) = ∂(Bᵀq̈ + γ)ₗ/∂qⱼ = Σᵢ q̈ᵢ ∂Bᵢₗ/∂qⱼ + ∂γₗ/∂qⱼ (over the q̈ inputs,
+    evaluated at q̈ = FD as dFD_dq's) and dFDgamma_dqd (l, j, 0) = ∂γₗ/∂q̇ⱼ (B does not
+    depend on q̇); ``D``: the derivatives of :func:`differentiate` over the B and gamma
+    elements ``closure``."""
+    acc: dict[tuple[str, int, int], Poly] = {}
+    for e in closure:
+        for c, d in D.get(e.code, {}).items():
+            q, j = ("dFDgamma_dq", c) if c < nv else ("dFDgamma_dqd", c - nv)
+            tgt = acc.setdefault((q, e.j if e.quantity == "B" else e.i, j), {})
+            if e.quantity == "B":  # the column l = e.j, times q̈ of the row i = e.i
+                P.mul_into(tgt, d, P.var(inputs.qdd[e.i]))
+            else:
+                P.add_into(tgt, d)
+    for (q, l, j), p in sorted(acc.items()):
+        if p:
+            name = f"{q[:8]}{l + 1}_{q[9:]}{j + 1}"
+            b.element(elements, q, (l, j, 0), p, name, name)

@@ -214,55 +214,92 @@ def solve(H: np.ndarray, b: np.ndarray, lam: Sequence[int]) -> np.ndarray:
     return solve_factored(factor(H, lam), b, lam)
 
 
+@dataclass(frozen=True)
+class Constrained:
+    """The constrained solve's factors for every state (:func:`constrained_factor`): L of
+    H = LᵀDL, B over the ``cols`` carrying a reaction, Y = H⁻¹B and S = BᵀY."""
+
+    L: np.ndarray
+    lam: Sequence[int]
+    k: int
+    cols: list[int]
+    B: np.ndarray
+    Y: np.ndarray
+    S: np.ndarray
+
+    def solve(self, b: np.ndarray, gamma: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(x, s) of [H B; Bᵀ 0][x; s] = [b; −γ]: b (N, n) with γ (N, k), or m right-hand
+        sides at once, b (N, n, m) with γ (N, k, m); s is 0 in the columns without a
+        reaction.  x₀ = H⁻¹b, S s = Bᵀx₀ + γ, x = x₀ − Y s."""
+        x0 = solve_factored(self.L, b, self.lam)
+        sigma = np.zeros((b.shape[0], self.k, *b.shape[2:]))
+        if not self.cols:
+            return x0, sigma
+        r = np.einsum("nic,ni...->nc...", self.B, x0) + gamma[:, self.cols]
+        s = np.linalg.solve(self.S, r if r.ndim == 3 else r[..., None])
+        s = s if r.ndim == 3 else s[..., 0]
+        sigma[:, self.cols] = s
+        return x0 - np.einsum("nic,nc...->ni...", self.Y, s), sigma
+
+
+def constrained_factor(H: np.ndarray, B: np.ndarray, lam: Sequence[int],
+                       columns: Sequence[int]) -> Constrained:
+    """The factors of [H B; Bᵀ 0] through the Schur complement S = BᵀH⁻¹B over the
+    ``columns`` of B that are not structurally zero (the others carry no reaction: σ = 0
+    there, as Pinocchio's proximal solution gives)."""
+    L = factor(H, lam)
+    cols = list(columns)
+    Bc = B[:, :, cols]
+    Y = solve_factored(L, Bc, lam) if cols else Bc
+    return Constrained(L, lam, B.shape[-1], cols, Bc, Y, np.einsum("nic,nid->ncd", Bc, Y))
+
+
 def constrained(H: np.ndarray, b: np.ndarray, B: np.ndarray, gamma: np.ndarray,
                 lam: Sequence[int], columns: Sequence[int]) -> tuple[np.ndarray, np.ndarray]:
-    """(q̈, σ) of [H B; Bᵀ 0][q̈; σ] = [b; −γ] for every state, through the Schur complement
-    S = BᵀH⁻¹B over the ``columns`` of B that are not structurally zero (the others carry no
-    reaction: σ = 0 there, as Pinocchio's proximal solution gives):
-    x₀ = H⁻¹b, Y = H⁻¹B, S σ = Bᵀx₀ + γ, q̈ = x₀ − Yσ."""
-    N = b.shape[0]
-    sigma = np.zeros((N, B.shape[-1]))
-    x0 = solve(H, b, lam)
-    cols = list(columns)
-    if not cols:
-        return x0, sigma
-    Bc = B[:, :, cols]
-    Y = np.stack([solve(H, Bc[:, :, c], lam) for c in range(len(cols))], axis=-1)
-    S = np.einsum("nic,nid->ncd", Bc, Y)
-    r = np.einsum("nic,ni->nc", Bc, x0) + gamma[:, cols]
-    s = np.linalg.solve(S, r[..., None])[..., 0]
-    sigma[:, cols] = s
-    return x0 - np.einsum("nic,nc->ni", Y, s), sigma
+    """(q̈, σ) of [H B; Bᵀ 0][q̈; σ] = [b; −γ] for every state (:class:`Constrained`)."""
+    return constrained_factor(H, B, lam, columns).solve(b, gamma)
 
 
 def forward_dynamics(arrays: Mapping[str, np.ndarray], elements: Sequence[Element], n: int,
-                     second: Callable[[np.ndarray], np.ndarray] | None = None
+                     second: Callable[[np.ndarray, np.ndarray | None],
+                                      Mapping[str, np.ndarray]] | None = None
                      ) -> dict[str, np.ndarray]:
     """{"FD": q̈ (N, n)} from the evaluated H (N, n, n) and right-hand side ``arrays["FD"]``;
     for a closed chain (B in ``arrays``) the constrained solve, and "FDsigma" (N, k).
     The derivatives (:mod:`robosym.formation.derivatives`), when formed: "dFD_dqd",
     "dFD_dtau" = H⁻¹ (their right-hand sides), and "dFD_dq" = H⁻¹ (its right-hand side
-    evaluated at q̈ = FD: ``second(FD)`` gives that array, (N, n, n))."""
+    evaluated at q̈ = FD, σ = FDsigma: ``second(FD, FDsigma)`` gives {"dFD_dq": (N, n, n),
+    and for a closed chain "dFDgamma_dq": (N, k, n)}); for a closed chain each column by
+    the constrained solve, with the closure rows dFDgamma_dq, dFDgamma_dqd (0 for τ) in
+    the place of γ."""
     lam = parents(elements, n)
-    if "B" not in arrays or not arrays["B"].shape[-1]:
+    N = arrays["FD"].shape[0]
+    closed = "B" in arrays and arrays["B"].shape[-1] > 0
+    k = arrays["B"].shape[-1] if closed else 0
+    if closed:
+        cols = sorted({e.j for e in elements if e.quantity == "B"})
+        fac = constrained_factor(arrays["H"], arrays["B"], lam, cols)
+        qdd, sigma = fac.solve(arrays["FD"], arrays.get("gamma", np.zeros((N, k))))
+        out = {"FD": qdd, "FDsigma": sigma}
+    else:
         L = factor(arrays["H"], lam)
         out = {"FD": solve_factored(L, arrays["FD"], lam)}
-        for q in ("dFD_dq", "dFD_dqd", "dFD_dtau"):
-            if q not in arrays:
-                continue
-            if q == "dFD_dq":
-                if second is None:
-                    raise RuntimeError("dFD_dq needs the graph evaluated at qdd = FD")
-                rhs = second(out["FD"])
-            else:
-                rhs = arrays[q]
+    for q in ("dFD_dq", "dFD_dqd", "dFD_dtau"):
+        if q not in arrays:
+            continue
+        rows = {"dFD_dq": "dFDgamma_dq", "dFD_dqd": "dFDgamma_dqd"}.get(q, "")
+        if q == "dFD_dq":
+            if second is None:
+                raise RuntimeError("dFD_dq needs the graph evaluated at qdd = FD")
+            got = second(out["FD"], out.get("FDsigma"))
+            rhs, grows = got["dFD_dq"], got.get(rows)
+        else:
+            rhs, grows = arrays[q], arrays.get(rows)
+        if closed:
+            out[q] = fac.solve(rhs, np.zeros((N, k, n)) if grows is None else grows)[0]
+        else:
             out[q] = solve_factored(L, rhs, lam)
-        return out
-    k = arrays["B"].shape[-1]
-    gamma = arrays.get("gamma", np.zeros((arrays["FD"].shape[0], k)))
-    cols = sorted({e.j for e in elements if e.quantity == "B"})
-    qdd, sigma = constrained(arrays["H"], arrays["FD"], arrays["B"], gamma, lam, cols)
-    return {"FD": qdd, "FDsigma": sigma}
+    return out
 
 
 # ---- the unrolled solve (printing) --------------------------------------------------------
@@ -274,7 +311,8 @@ class Op:
     (x = y·z), "accumulate" (x = x + y·z).  Operands: ("H", i, j) (i >= j: the lower
     triangle holds L after the factorization), ("FD", i, 0), ("temp", k, i), and for the
     constrained solve ("B", i, l), ("gamma", l, 0), ("FDsigma", l, 0) and the local arrays
-    ("Y", i, l) (n × k) and ("S", l, m) (k × k)."""
+    ("Y", i, l) (n × k) and ("S", l, m) (k × k); the derivatives' columns (q, i, c), their
+    closure rows (e.g. ("dFDgamma_dq", l, c)) and the local vector ("R", l, 0) (k)."""
 
     kind: str
     target: tuple[str, int, int]
@@ -335,9 +373,10 @@ def sparse_solve(n: int, lam: Sequence[int], nz: set[tuple[int, int]],
                  vec: Callable[[int], Ref], present: set[int]) -> list[Op]:
     """x := (LᵀDL)⁻¹x over the factored H (lower entries ``nz``, fill-in included) for a
     vector whose structurally nonzero entries are ``present`` (the others hold 0): only
-    the operations on nonzero operands, an entry's first one a fill (x = −y·z)."""
+    the operations on nonzero operands, an entry's first one a fill (x = −y·z);
+    ``present`` gains the entries that become nonzero."""
     ops: list[Op] = []
-    s = set(present)
+    s = present
     for i in reversed(range(n)):          # Lᵀ y = b
         if i not in s:
             continue
@@ -356,17 +395,65 @@ def sparse_solve(n: int, lam: Sequence[int], nz: set[tuple[int, int]],
     return ops
 
 
+@dataclass(frozen=True)
+class ClosureColumns:
+    """What the derivatives' column solves of a closed chain read beside H: the nonzero
+    entries ``B_nz`` (i, l) of B, and per derivative quantity its closure rows (the
+    quantity, e.g. dFDgamma_dq, and {column: the rows l stored})."""
+
+    B_nz: set[tuple[int, int]]
+    rows: Mapping[str, tuple[str, Mapping[int, set[int]]]]
+
+
 def derivative_program(n: int, lam: Sequence[int], nonzero: set[tuple[int, int]],
-                       columns: Mapping[str, Mapping[int, set[int]]]) -> list[Op]:
+                       columns: Mapping[str, Mapping[int, set[int]]],
+                       closure: ClosureColumns | None = None) -> list[Op]:
     """The column solves of the derivatives over H factored by :func:`ltdl_program` (run
     after it): for each quantity q of ``columns`` (dFD_dq, dFD_dqd, dFD_dtau) and each of
-    its columns c, (q, ·, c) := H⁻¹ (q, ·, c), ``columns[q][c]`` the rows stored."""
+    its columns c, (q, ·, c) := H⁻¹ (q, ·, c), ``columns[q][c]`` the rows stored.  For a
+    closed chain (``closure``; after :func:`constrained_program`, whose Y = H⁻¹B and
+    factored S it reads) the constrained solve of each column: x₀ = H⁻¹(q, ·, c), the
+    local vector R := Bᵀx₀ + (the closure row's column c), R := S⁻¹R, (q, ·, c) := x₀ − Y R."""
     nz = {(max(i, j), min(i, j)) for i, j in nonzero} | {(i, i) for i in range(n)}
     _factor(n, lam, nz, "H", list(range(n)))  # the fill-in of the factorization
     ops: list[Op] = []
     for q, cols in columns.items():
-        for c in sorted(cols):
-            ops += sparse_solve(n, lam, nz, _column(q, c), set(cols[c]))
+        rq, rows = closure.rows.get(q, ("", {})) if closure else ("", {})
+        for c in sorted(set(cols) | set(rows)):
+            s = set(cols.get(c, ()))
+            ops += sparse_solve(n, lam, nz, _column(q, c), s)
+            if closure is not None:
+                ops += _closure_correction(n, closure.B_nz, _column(q, c), s,
+                                           {l: (rq, l, c) for l in rows.get(c, ())})
+    return ops
+
+
+def _closure_correction(n: int, B_nz: set[tuple[int, int]], vec: Callable[[int], Ref],
+                        s: set[int], g: Mapping[int, Ref]) -> list[Op]:
+    """x := x − Y S⁻¹(Bᵀx + g) for the vector x (entries ``vec``, nonzero ``s``) over the
+    Y and factored S of :func:`constrained_program` (``g``: the nonzero entries of the
+    closure row)."""
+    cols = sorted({l for _, l in B_nz})
+    ops: list[Op] = []
+    for l in cols:
+        terms = [(("B", i, l), vec(i)) for i in sorted(s) if (i, l) in B_nz]
+        r: Ref = ("R", l, 0)
+        if l in g:
+            ops.append(Op("set", r, (g[l],)))
+        elif terms:
+            ops.append(Op("product", r, terms.pop(0)))
+        else:
+            ops.append(Op("zero", r, ()))
+        ops += [Op("accumulate", r, t) for t in terms]
+    if all(op.kind == "zero" for op in ops):
+        return []  # no reaction changes: x = x₀
+    m = len(cols)
+    ops += _solve(m, [i - 1 for i in range(m)], {(i, j) for i in range(m) for j in range(i + 1)},
+                  "S", cols, lambda a: ("R", cols[a], 0))
+    for i in range(n):
+        for l in cols:
+            ops.append(Op("update" if i in s else "fill", vec(i), (("Y", i, l), ("R", l, 0))))
+            s.add(i)
     return ops
 
 

@@ -72,7 +72,8 @@ SECOND_ROUND_SKIPPED = "a second round over P cannot pay, reduce skips it"
 # operations, after trig 18,723, after divide 4,862) and the gate kept all three
 # recursive (2,842 before and after); on arm7.urdf 37 s (after trig 56-61 x their
 # recursive form), all kept recursive.
-SECOND_ROUND_LEFT_OUT: tuple[str, ...] = ("dP_dq", "dP_dqd", "dFD_dq", "dFD_dqd")
+SECOND_ROUND_LEFT_OUT: tuple[str, ...] = ("dP_dq", "dP_dqd", "dFD_dq", "dFD_dqd",
+                                          "dFDgamma_dq", "dFDgamma_dqd")
 
 # StallWatch: the share of its cost the best next sum-angle step must offer a quantity over
 # its stop factor for the search to go on with it (evidence in StallWatch's docstring).

@@ -155,9 +155,13 @@ class Printer:
         if self.fd:
             self._check_fd()
             self.hidden = ["H"] + ([] if "FD" in self.quantities else ["FD"])
-            if self.nc:  # the constrained solve: σ is an output, B and γ are read
-                self.quantities = ["FD", "FDsigma"]
-                self.hidden += ["B", "gamma"]
+            if self.nc:  # the constrained solve: σ is an output, B and γ are read (and
+                # the derivatives' closure rows)
+                derivs = [q for q in self.quantities if q in qty.FD_DERIVATIVES]
+                self.quantities = ["FD", "FDsigma", *derivs]
+                self.hidden = ["H", "B", "gamma"] + [
+                    r for q, r in qty.CLOSURE_ROWS.items()
+                    if q in derivs and any(e.quantity == r for e in graph.elements)]
         self.elements = sorted((e for e in graph.elements if self._prints(e)),
                                key=lambda e: (qty.order_key(e.quantity), e.i, e.j, e.k))
         roots = [e.code for e in self.elements]
@@ -169,15 +173,20 @@ class Printer:
                 fdyn.constrained_program(
                     self.n, lam, nz, {(e.i, e.j) for e in self.elements if e.quantity == "B"},
                     {e.i for e in self.elements if e.quantity == "gamma"})
-            cols: dict[str, dict[int, set[int]]] = {}
+            cols: dict[str, dict[int, set[int]]] = {
+                q: {} for q in qty.FD_DERIVATIVES if q in self.quantities}
             for e in self.elements:
-                if e.quantity in ("dFD_dq", "dFD_dqd", "dFD_dtau"):
+                if e.quantity in cols or e.quantity in qty.FD_CLOSURE_ROWS:
                     cols.setdefault(e.quantity, {}).setdefault(e.j, set()).add(e.i)
+            closure = fdyn.ClosureColumns(
+                {(e.i, e.j) for e in self.elements if e.quantity == "B"},
+                {q: (r, cols.pop(r, {})) for q, r in qty.CLOSURE_ROWS.items()}
+            ) if self.nc else None
             first = {q: c for q, c in cols.items() if q != "dFD_dq"}
-            self.fd_ops += fdyn.derivative_program(self.n, lam, nz, first)
+            self.fd_ops += fdyn.derivative_program(self.n, lam, nz, first, closure)
             if "dFD_dq" in cols:
                 self.fd_ops2 = fdyn.derivative_program(self.n, lam, nz,
-                                                       {"dFD_dq": cols["dFD_dq"]})
+                                                       {"dFD_dq": cols["dFD_dq"]}, closure)
             self.cost = self.cost + fdyn.program_cost(self.fd_ops + self.fd_ops2)
         self.live = reachable(graph, roots)
         self.by_code = graph.by_code()
@@ -187,12 +196,13 @@ class Printer:
                 self.addends.setdefault(a.code, []).append((a.value, a.factors))
         levels = compute_levels(graph)
         self.order = sorted(self.live, key=lambda c: (levels.get(c, 0), c))
-        # the second stage: what reads q̈ (dFD_dq's right-hand side, at q̈ := FD)
+        # the second stage: what reads q̈ (dFD_dq's right-hand side, at q̈ := FD) or, for a
+        # closed chain, σ (at σ := FDsigma)
         self.second: set[int] = set()
         if self.fd_ops2:
             for c in self.order:
                 v = self.by_code[c]
-                if v.input_kind == "qdd" or any(f in self.second for _, fs in
+                if v.input_kind in ("qdd", "sigma") or any(f in self.second for _, fs in
                                                 self.addends.get(c, ()) for f in fs):
                     self.second.add(c)
         self.used_kinds = {self.by_code[c].input_kind for c in self.live
@@ -377,8 +387,10 @@ class Printer:
             return f"E_{kind[4:]}{i + 1}_{j + 1}"
         if kind in ("FD", "FDsigma", "gamma"):
             return self.element_target(kind, i, 0, 0)
-        if kind in ("dFD_dq", "dFD_dqd", "dFD_dtau"):
+        if kind in (*qty.FD_DERIVATIVES, *qty.FD_CLOSURE_ROWS):
             return self.element_target(kind, i, j, 0)
+        if kind == "R":  # the derivatives' constrained solve's local vector (k)
+            return self.local_target("E_R", i, 0, 1)
         if kind == "B":
             return self.element_target("B", i, j, 0)
         if kind in ("Y", "S"):  # the constrained solve's local arrays, n × k and k × k
@@ -396,8 +408,10 @@ class Printer:
 
     def local_arrays(self) -> list[tuple[str, int, int]]:
         """(name, rows, columns) of the local arrays of the constrained solve."""
-        return [("E_Y", self.n, self.nc), ("E_S", self.nc, self.nc)] if self.fd and self.nc \
-            else []
+        if not (self.fd and self.nc):
+            return []
+        return [("E_Y", self.n, self.nc), ("E_S", self.nc, self.nc)] + (
+            [("E_R", self.nc, 1)] if set(self.quantities) & set(qty.FD_DERIVATIVES) else [])
 
     def local_target(self, name: str, i: int, j: int, cols: int) -> str:
         return f"{name}[{i + 1},{j + 1}]"
@@ -427,8 +441,8 @@ class Printer:
         return self.q_input.format(i=index, i1=index + 1)
 
     def input_read(self, kind: str, index: int) -> str:
-        if self.second and kind == "qdd":  # the forward dynamics' second stage
-            return self.element_target("FD", index, 0, 0)
+        if self.second and kind in ("qdd", "sigma"):  # the forward dynamics' second stage
+            return self.element_target("FD" if kind == "qdd" else "FDsigma", index, 0, 0)
         return self.inputs[kind].format(i=index, i1=index + 1)
 
     def variable_statements(self, codes: Sequence[int]) -> list[Statement]:
@@ -549,6 +563,11 @@ class Printer:
                 lines.append("closed chain: [H B; B' 0] [qdd; FDsigma] = [tau - qd' C qd - G; "
                              "-gamma] by the Schur complement S = B' H^-1 B (E_Y = H^-1 B, "
                              "E_S = S); FDsigma = 0 in the directions whose column of B is 0")
+                if derivs:
+                    lines.append("closed chain derivatives: each column by the same "
+                                 "constrained solve, with d(B' qdd + gamma)/dq (qdd := FD), "
+                                 "dgamma/dqd, 0 in the place of gamma and sigma := FDsigma "
+                                 "in dP/dq (E_R: its reactions)")
         lines += [
             f"operations: mul {c.mul}, add {c.add}, fn {c.fn}, total {c.total}"
             + (" (a division counts as a multiplication)" if self.fd else ""),

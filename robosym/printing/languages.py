@@ -191,7 +191,7 @@ class CPrinter(CBatch):
         return super().q_read(index) if self._lane is None else self._lane_input("q", index)
 
     def input_read(self, kind: str, index: int) -> str:
-        if self._lane is None or (self.second and kind == "qdd"):
+        if self._lane is None or (self.second and kind in ("qdd", "sigma")):
             return super().input_read(kind, index)
         if kind == "sgn":
             x = self._lane_input("qd", index)
@@ -292,7 +292,7 @@ class SympyPrinter(Printer):
             if v.type in (CONSTANT, PARAMETER, COMPUTED) or v.input_kind is None \
                     or v.input_index is None:
                 continue
-            if self.second and v.input_kind == "qdd":  # the second stage's qdd := FD
+            if self.second and v.input_kind in ("qdd", "sigma"):  # the second stage's FD
                 continue
             used.add((kinds[v.input_kind], v.input_index))
         order = ("q", "qd", "qdd", "sigma", "tau")
