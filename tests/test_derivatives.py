@@ -174,7 +174,7 @@ def dataclasses_without_friction(mech: Mechanism) -> Mechanism:
 
 def test_closed_chain_dP_by_central_differences() -> None:
     """A closed chain: dP_dq, dP_dqd are the partial derivatives of P(q, q̇, q̈, σ) at fixed
-    σ; its dFD is refused."""
+    σ (its dFD: tests/test_closed_derivatives.py)."""
     mech = load_mechanism(EXAMPLES / "fourbar.yaml")
     n, k = mech.n, mech.n_constraints
     g = form_graph(mech, derivatives=True)
@@ -192,8 +192,6 @@ def test_closed_chain_dP_by_central_differences() -> None:
     assert _rel(out["dP_dq"][0], num) <= 1e-6
     num = np.array([(P(q, qd + E[j]) - P(q, qd - E[j])) / (2 * h) for j in range(n)]).T
     assert _rel(out["dP_dqd"][0], num) <= 1e-6
-    with pytest.raises(InputError, match="closed chain"):
-        form_graph(mech, derivatives=True, forward_dynamics=True)
 
 
 def test_mimic_refused_coupled_and_formed_independent(tmp_path: Path) -> None:
@@ -277,14 +275,6 @@ def test_eval_cli_json_states_and_refusals(puma_db: str, tmp_path: Path) -> None
     code, out = _cli("eval", "--db", db2, "--q", "[0, 0]", "--qd", "[0, 0]", "--qdd", "[0, 0]",
                      "--quantity", "dP_dq")
     assert code == 2 and "form it with --derivatives" in out and len(out.splitlines()) == 1
-
-
-def test_form_refusal_cli_writes_nothing(tmp_path: Path) -> None:
-    db = tmp_path / "f.db"
-    code, out = _cli("form", str(EXAMPLES / "fourbar.yaml"), "--db", f"sqlite:///{db}",
-                     "--derivatives", "--forward-dynamics")
-    assert code == 2 and "closed chain" in out and len(out.strip().splitlines()) == 1
-    assert not db.exists()
 
 
 def _c_function(code: str, tmp: Path, stem: str):  # type: ignore[no-untyped-def]

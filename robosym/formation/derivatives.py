@@ -37,10 +37,23 @@ base is ∂/∂vⱼ f(integrate(q, v)) at v = 0; the position does not enter P (
 orientation quaternion u moves as u ⊗ (1, δω/2), so ∂u/∂ωₖ = ½ u ⊗ (eₖ, 0), a linear
 polynomial of the quaternion inputs; ∂/∂q̇ of the base is ∂/∂v (the twist inputs).
 
+Closed chains.  ``dP_dq``/``dP_dqd`` are the partial derivatives of P(q, q̇, q̈, σ) at fixed
+σ.  The constrained FD solves [H B; Bᵀ 0][q̈; σ] = [τ − bias; −γ]; differentiated along the
+solution (u = q, q̇ or τ):
+
+    H ∂q̈/∂u + B ∂σ/∂u = −∂P/∂u |_{q̈ = FD, σ = FDsigma}  (+ 1 for τ),
+    Bᵀ ∂q̈/∂u = −∂(Bᵀq̈ + γ)/∂u |_{q̈ = FD},
+
+the same system, so each column is the same constrained solve, with the closure rows
+``dFDgamma_dq`` (l, j) = ∂(Bᵀq̈ + γ)ₗ/∂qⱼ (over the q̈ inputs) and ``dFDgamma_dqd`` =
+∂γₗ/∂q̇ⱼ (0 for τ) in the place of γ, and σ := FDsigma beside q̈ := FD in the second stage
+(the σ inputs of ∂(Bσ)/∂q in −∂P/∂q).  These are the partial derivatives of the
+constrained q̈(q, q̇, τ) at any state; along the loop (q closed, q̇ consistent) they are
+those of the motion (Pinocchio's ``constraintDynamics`` differentiated along it).  ∂σ/∂u
+(the solve's by-product) is not an output.
+
 Refused (one line, :func:`check_derivatives`): coupled mimic joints (form with
-``--mimic independent``); the dFD quantities of a closed chain (the constrained solve is not
-differentiated).  ``dP_dq``/``dP_dqd`` of a closed chain are the partial derivatives of
-P(q, q̇, q̈, σ) at fixed σ.
+``--mimic independent``).
 """
 
 from __future__ import annotations
