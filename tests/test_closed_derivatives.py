@@ -203,6 +203,12 @@ def test_model_evaluate_and_eval_cli(tmp_path: Path) -> None:
     assert res.exit_code == 0, res.output
     arr = np.load(npz)
     _check({key: arr[key] for key in DFD}, ref)
+    # the closure rows are read by the solve, not given: one line, exit 2
+    res = CliRunner().invoke(cli, ["eval", "--db", db, "--q", json.dumps(q[0].tolist()),
+                                   "--qd", json.dumps(qd[0].tolist()), "--tau",
+                                   json.dumps(tau[0].tolist()), "--quantity", "dFDgamma_dq"])
+    assert res.exit_code == 2 and "not an output" in res.output
+    assert len(res.output.strip().splitlines()) == 1
 
 
 def _c_call(code: str, tmp: Path, n: int, k: int, q: np.ndarray, qd: np.ndarray,
@@ -306,3 +312,15 @@ def test_printed_cpp_matlab_sympy(tmp_path: Path) -> None:
     for got_all in ran:
         for s, got in enumerate(got_all):
             _check(got, refs[s])
+
+
+def test_batch_c_is_the_one_state_function(tmp_path: Path) -> None:
+    """The four-bar's FD and derivatives printed with --batch: every state the one-state
+    function's values (the one-state C is checked against Pinocchio above)."""
+    from tests.test_batch_print import assert_batch_is_one_state, require_gcc
+
+    require_gcc()
+    m = Model(f"sqlite:///{tmp_path / 'b.db'}")
+    m.form(str(EXAMPLES / "fourbar.yaml"), forward_dynamics=True, derivatives=True)
+    out = assert_batch_is_one_state(m.print("c", ["FD", *DFD], batch=True), tmp_path, "fbb")
+    assert {"FD", "FDsigma", *DFD} <= set(out)

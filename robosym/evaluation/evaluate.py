@@ -91,6 +91,9 @@ def select_outputs(texts: Iterable[str], elements: Iterable[Element], n_constrai
             fd = " --forward-dynamics" if name.startswith("dFD") else ""
             raise InputError(f"--quantity {name}: the model was formed without the "
                              f"derivatives; form it with --derivatives{fd}")
+        if name in quantities.FD_CLOSURE_ROWS:
+            raise InputError(f"--quantity {name}: a closure row of the right-hand side the "
+                             "constrained solve reads, not an output; ask for dFD_dq, dFD_dqd")
         if name in quantities.FD_FAMILY and st.tau is None:
             raise InputError(f"--quantity {name} needs tau (the forward dynamics q̈ from τ)")
         if name in ("dP_dq", "dP_dqd") and (st.qd is None or st.qdd is None):
