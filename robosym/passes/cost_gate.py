@@ -71,9 +71,11 @@ SECOND_ROUND_SKIPPED = "a second round over P cannot pay, reduce skips it"
 # PUMA 560 the second round over P, dP_dq, dP_dqd took 11 s of passes (exp_form 162,644
 # operations, after trig 18,723, after divide 4,862) and the gate kept all three
 # recursive (2,842 before and after); on arm7.urdf 37 s (after trig 56-61 x their
-# recursive form), all kept recursive.
-SECOND_ROUND_LEFT_OUT: tuple[str, ...] = ("dP_dq", "dP_dqd", "dFD_dq", "dFD_dqd",
-                                          "dFDgamma_dq", "dFDgamma_dqd")
+# recursive form), all kept recursive.  A closed chain's closure rows dFDgamma_dq,
+# dFDgamma_dqd (k × n, few) stay in it: on fourbar.yaml the printed FD + dFD took 937
+# operations with them in, 1,285 left out (fivebar 1,071 / 1,368; run's CPU time the same,
+# benchmarks/bench_closed_derivatives.py).
+SECOND_ROUND_LEFT_OUT: tuple[str, ...] = ("dP_dq", "dP_dqd", "dFD_dq", "dFD_dqd")
 
 # StallWatch: the share of its cost the best next sum-angle step must offer a quantity over
 # its stop factor for the search to go on with it (evidence in StallWatch's docstring).
