@@ -25,7 +25,7 @@ from robosym.core.opcount import OpCount, graph_cost
 from robosym.errors import DatabaseError, InputError
 from robosym.formation import forward_dynamics as fdyn
 from robosym.passes.graph_choice import parse_element
-from robosym.printing import velocity
+from robosym.printing import fd_setup, velocity
 from robosym.printing.names import (
     _INTERNAL,
     Namer,
@@ -144,49 +144,21 @@ class Printer:
             others = [e.code for e in graph.elements if self._prints(e)]
             vt = velocity.with_velocity_torques(graph, self.n, others)
             graph, self.graph, self.derived, self.v_way = vt.graph, vt.graph, vt.codes, vt.way
-        # The forward dynamics: FD's elements are its right-hand side; the function also
-        # computes H (an internal array) and ends with the unrolled LTDL solve.
-        # Its derivatives dFD_dq, dFD_dqd, dFD_dtau (robosym.formation.derivatives): their
-        # elements are right-hand sides too, solved column by column after FD; dFD_dq's
-        # are computed in a second stage, after the solve, with qdd := FD.
+        # The forward dynamics (robosym.printing.fd_setup): outputs, internal arrays, solves.
         self.fd = bool(set(self.quantities) & set(qty.FD_FAMILY))
         self.fd_ops: list[fdyn.Op] = []
         self.fd_ops2: list[fdyn.Op] = []  # after the second stage (dFD_dq)
         if self.fd:
             self._check_fd()
-            self.hidden = ["H"] + ([] if "FD" in self.quantities else ["FD"])
-            if self.nc:  # the constrained solve: σ is an output, B and γ are read (and
-                # the derivatives' closure rows)
-                derivs = [q for q in self.quantities if q in qty.FD_DERIVATIVES]
-                self.quantities = ["FD", "FDsigma", *derivs]
-                self.hidden = ["H", "B", "gamma"] + [
-                    r for q, r in qty.CLOSURE_ROWS.items()
-                    if q in derivs and any(e.quantity == r for e in graph.elements)]
+            self.quantities, self.hidden = fd_setup.outputs_and_internals(
+                self.quantities, self.nc, graph.elements)
         self.elements = sorted((e for e in graph.elements if self._prints(e)),
                                key=lambda e: (qty.order_key(e.quantity), e.i, e.j, e.k))
         roots = [e.code for e in self.elements]
         self.cost: OpCount = graph_cost(graph, roots)
         if self.fd:
-            lam = fdyn.parents(graph.elements, self.n)
-            nz = {(e.i, e.j) for e in self.elements if e.quantity == "H"}
-            self.fd_ops = fdyn.ltdl_program(self.n, lam, nz) if not self.nc else \
-                fdyn.constrained_program(
-                    self.n, lam, nz, {(e.i, e.j) for e in self.elements if e.quantity == "B"},
-                    {e.i for e in self.elements if e.quantity == "gamma"})
-            cols: dict[str, dict[int, set[int]]] = {
-                q: {} for q in qty.FD_DERIVATIVES if q in self.quantities}
-            for e in self.elements:
-                if e.quantity in cols or e.quantity in qty.FD_CLOSURE_ROWS:
-                    cols.setdefault(e.quantity, {}).setdefault(e.j, set()).add(e.i)
-            closure = fdyn.ClosureColumns(
-                {(e.i, e.j) for e in self.elements if e.quantity == "B"},
-                {q: (r, cols.pop(r, {})) for q, r in qty.CLOSURE_ROWS.items()}
-            ) if self.nc else None
-            first = {q: c for q, c in cols.items() if q != "dFD_dq"}
-            self.fd_ops += fdyn.derivative_program(self.n, lam, nz, first, closure)
-            if "dFD_dq" in cols:
-                self.fd_ops2 = fdyn.derivative_program(self.n, lam, nz,
-                                                       {"dFD_dq": cols["dFD_dq"]}, closure)
+            self.fd_ops, self.fd_ops2 = fd_setup.solve_programs(
+                self.n, self.nc, self.quantities, graph.elements, self.elements)
             self.cost = self.cost + fdyn.program_cost(self.fd_ops + self.fd_ops2)
         self.live = reachable(graph, roots)
         self.by_code = graph.by_code()
@@ -550,24 +522,7 @@ class Printer:
                          f"{velocity.WAYS[self.v_way]}; its lines marked 'derived for V' are "
                          "not in the database")
         if self.fd:
-            lines.append("FD = qdd = H^-1 (tau - qd' C qd - G): the right-hand side from the "
-                         "graph, then the LTDL factorization H = L'DL (sparse, in place) and "
-                         f"the solve: {len(self.fd_ops)} lines")
-            derivs = [q for q in ("dFD_dq", "dFD_dqd", "dFD_dtau") if q in self.quantities]
-            if derivs:
-                lines.append("derivatives, column by column over the same factorization: "
-                             "dFD_dqd = -H^-1 dP/dqd, dFD_dtau = H^-1; dFD_dq = -H^-1 dP/dq "
-                             "with qdd := FD (its right-hand side computed after the solve): "
-                             + ", ".join(derivs))
-            if self.nc:
-                lines.append("closed chain: [H B; B' 0] [qdd; FDsigma] = [tau - qd' C qd - G; "
-                             "-gamma] by the Schur complement S = B' H^-1 B (E_Y = H^-1 B, "
-                             "E_S = S); FDsigma = 0 in the directions whose column of B is 0")
-                if derivs:
-                    lines.append("closed chain derivatives: each column by the same "
-                                 "constrained solve, with d(B' qdd + gamma)/dq (qdd := FD), "
-                                 "dgamma/dqd, 0 in the place of gamma and sigma := FDsigma "
-                                 "in dP/dq (E_R: its reactions)")
+            lines += fd_setup.header_lines(self.quantities, self.nc, len(self.fd_ops))
         lines += [
             f"operations: mul {c.mul}, add {c.add}, fn {c.fn}, total {c.total}"
             + (" (a division counts as a multiplication)" if self.fd else ""),
