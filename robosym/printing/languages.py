@@ -102,6 +102,9 @@ class PythonPrinter(Printer):
                 "    Returns {'FD': qdd" + (", 'FDsigma': the closure reactions" if nc else "")
                 + "} with the leading shape of q.",
             ]
+            derivs = [repr(q) for q in self.quantities if q in qty.FD_DERIVATIVES]
+            if derivs:
+                doc.append(f"    With the derivatives {', '.join(derivs)} (N_JOINTS x N_JOINTS).")
         else:
             out += ["", "", f"def {f}(q, qd=None, qdd=None, sigma=None, params=None):"]
             example = (f"{f}(q, qd=qd, qdd=qdd" + (", sigma=sigma" if nc else "")
