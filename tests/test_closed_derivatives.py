@@ -189,6 +189,8 @@ def test_model_evaluate_and_eval_cli(tmp_path: Path) -> None:
         _check(m.evaluate(q, qd, tau=tau), ref)
         one = m.evaluate(q[0], qd[0], tau=tau[0])  # num_values: the database's levels
         _check({key: v[None] for key, v in one.items()}, {key: v[:1] for key, v in ref.items()})
+        only = m.evaluate(q, qd, tau=tau, quantities=["dFD_dq"])  # a plan of dFD_dq alone
+        assert list(only) == ["dFD_dq"] and _rel(only["dFD_dq"], ref["dFD_dq"]) <= TOL_ANY
     res = CliRunner().invoke(cli, ["eval", "--db", db, "--q", json.dumps(q[0].tolist()),
                                    "--qd", json.dumps(qd[0].tolist()),
                                    "--tau", json.dumps(tau[0].tolist()), "--json"])

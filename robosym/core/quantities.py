@@ -30,8 +30,8 @@ dP_dqd     n × n         every (i, j): ∂Pᵢ/∂q̇ⱼ                       
 dFD_dq     n × n         (i, j): −∂Pᵢ/∂qⱼ over q̈; value H⁻¹(·) at q̈=FD  dFD_dq[i,j] (FD, deriv.)
 dFD_dqd    n × n         (i, j): −∂Pᵢ/∂q̇ⱼ; value H⁻¹(·)               dFD_dqd[i,j]
 dFD_dtau   n × n         (i, i): the constant 1; value H⁻¹               dFD_dtau[i,j]
-dFDgamma_dq  k × n       (l, j): ∂(Bᵀq̈ + γ)ₗ/∂qⱼ over q̈ (closed, FD, deriv.)  dFDgamma_dq[l,j]
-dFDgamma_dqd k × n       (l, j): ∂γₗ/∂q̇ⱼ (read by the constrained solve)   dFDgamma_dqd[l,j]
+dFDgamma_dq  k × n     (l, j): ∂(Bᵀq̈ + γ)ₗ/∂qⱼ over q̈ (closed chains)    dFDgamma_dq[l,j]
+dFDgamma_dqd k × n     (l, j): ∂γₗ/∂q̇ⱼ; both read by the solve, no output  dFDgamma_dqd[l,j]
 com        3             every r: centre of mass, world frame         com[r]    (centroidal)
 Jcom       3 × n         every (r, j): d com/dt = Jcom q̇              Jcom[r,j] (centroidal)
 Ag         6 × n         (r, j): h_G = Ag q̇, linear rows first        Ag[r,j]   (centroidal)

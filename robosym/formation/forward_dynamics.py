@@ -1,7 +1,7 @@
 """Forward dynamics q̈ = H⁻¹(τ − q̇ᵀCq̇ − hG): the right-hand side in the graph, the sparse
 LTDL solve after it.
 
-Pure module.  Three parts, one method:
+Pure module.  Four parts, one method:
 
 * **Formation** (:func:`form_FD`, ``form_graph(forward_dynamics=True)``): the joint torques
   τᵢ become graph inputs (type 2, input kind ``"tau"``) and the elements ``FD`` (i, 0, λᵢ+1)
@@ -21,6 +21,10 @@ Pure module.  Three parts, one method:
   :func:`solve` does it in NumPy for evaluation; :func:`ltdl_program` unrolls it for the
   printers (structurally zero entries of H — absent elements — are skipped, so the printed
   program has only the operations the sparsity needs).
+* **The derivatives' columns** (:mod:`robosym.formation.derivatives`): each column of
+  dFD_dq, dFD_dqd, dFD_dtau is solved over the same factorization (:func:`forward_dynamics`,
+  :func:`derivative_program`); for a closed chain by the same constrained solve
+  (:class:`Constrained`), with the closure rows in the place of γ.
 * The graph itself stays polynomial (docs/DESIGN.md §1): the division lives in the solve,
   after the graph, not in graph variables.  So every reduction pass treats ``FD`` as it
   treats P (a combination of graph variables, ``expand=False``).
