@@ -23,8 +23,8 @@ from __future__ import annotations
 
 import argparse
 import re
-import shutil
 import resource
+import shutil
 import subprocess
 import sys
 import tempfile
