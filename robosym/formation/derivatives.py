@@ -44,9 +44,23 @@ expressions of qₐ, q̇ₐ), the rows are formed over the full coordinates and 
 P' = JᵀP by :func:`robosym.formation.mimic.couple_elements` (dFD_dtau's identity is in the
 independent coordinates already).
 
-Refused (one line, :func:`check_derivatives`): the dFD quantities of a closed chain (the
-constrained solve is not differentiated).  ``dP_dq``/``dP_dqd`` of a closed chain are the
-partial derivatives of P(q, q̇, q̈, σ) at fixed σ.
+Closed chains.  ``dP_dq``/``dP_dqd`` are the partial derivatives of P(q, q̇, q̈, σ) at fixed
+σ.  The constrained FD solves [H B; Bᵀ 0][q̈; σ] = [τ − bias; −γ]; differentiated along the
+solution (u = q, q̇ or τ):
+
+    H ∂q̈/∂u + B ∂σ/∂u = −∂P/∂u |_{q̈ = FD, σ = FDsigma}  (+ 1 for τ),
+    Bᵀ ∂q̈/∂u = −∂(Bᵀq̈ + γ)/∂u |_{q̈ = FD},
+
+the same system, so each column is the same constrained solve, with the closure rows
+``dFDgamma_dq`` (l, j) = ∂(Bᵀq̈ + γ)ₗ/∂qⱼ (over the q̈ inputs) and ``dFDgamma_dqd`` =
+∂γₗ/∂q̇ⱼ (0 for τ) in the place of γ, and σ := FDsigma beside q̈ := FD in the second stage
+(the σ inputs of ∂(Bσ)/∂q in −∂P/∂q).  These are the partial derivatives of the
+constrained q̈(q, q̇, τ) at any state; along the loop (q closed, q̇ consistent) they are
+those of the motion (Pinocchio's ``constraintDynamics`` differentiated along it).  ∂σ/∂u
+(the solve's by-product) is not an output.
+
+Nothing here is refused; the forward dynamics of a mechanism with both coupled mimic joints
+and closures (only one built in memory can have both) is refused by its own former's check.
 """
 
 from __future__ import annotations
@@ -64,14 +78,6 @@ from robosym.formation.mimic import MIMIC_KINDS
 P_QUANTITIES = ("dP_dq", "dP_dqd")
 FD_QUANTITIES = ("dFD_dq", "dFD_dqd", "dFD_dtau")
 QUANTITIES = P_QUANTITIES + FD_QUANTITIES
-
-
-def check_derivatives(mech: Mechanism, forward_dynamics: bool) -> None:
-    """Refuse what the derivatives are not formed for, before anything is formed."""
-    if forward_dynamics and mech.closures:
-        raise InputError("--derivatives with --forward-dynamics is not formed for a closed "
-                         "chain yet (the constrained solve is not differentiated); form "
-                         "--derivatives alone for dP_dq, dP_dqd")
 
 
 def _seeds(b: GraphBuilder, mech: Mechanism, inputs: JointInputs) -> dict[int, dict[int, Poly]]:
@@ -165,7 +171,10 @@ def form_derivatives(b: GraphBuilder, mech: Mechanism, inputs: JointInputs,
     nv = mech.n_coordinates
     P_code = {e.i: e.code for e in elements if e.quantity == "P"}
     names = {j: f"q{j + 1}" for j in range(nv)} | {nv + j: f"qd{j + 1}" for j in range(nv)}
-    D = differentiate(b, _seeds(b, mech, inputs), P_code.values(), names)
+    closure = [e for e in elements if e.quantity in ("B", "gamma")] if forward_dynamics \
+        else []
+    D = differentiate(b, _seeds(b, mech, inputs), [*P_code.values(),
+                                                    *(e.code for e in closure)], names)
     parts = (("dP_dq", 0, "dq"), ("dP_dqd", nv, "dqd"))
     for q, off, suffix in parts:
         for i in sorted(P_code):
@@ -188,3 +197,28 @@ def form_derivatives(b: GraphBuilder, mech: Mechanism, inputs: JointInputs,
     one = b.constant(1.0)
     for i in range(nv):
         elements.append(Element("dFD_dtau", i, i, 0, one))
+    if closure:
+        form_closure_rows(b, inputs, closure, D, nv, elements)
+
+
+def form_closure_rows(b: GraphBuilder, inputs: JointInputs, closure: list[Element],
+                      D: Mapping[int, Mapping[int, Poly]], nv: int,
+                      elements: list[Element]) -> None:
+    """The closure rows of the dFD right-hand sides of a closed chain: the elements
+    dFDgamma_dq (l, j, 0) = ∂(Bᵀq̈ + γ)ₗ/∂qⱼ = Σᵢ q̈ᵢ ∂Bᵢₗ/∂qⱼ + ∂γₗ/∂qⱼ (over the q̈ inputs,
+    evaluated at q̈ = FD as dFD_dq's) and dFDgamma_dqd (l, j, 0) = ∂γₗ/∂q̇ⱼ (B does not
+    depend on q̇); ``D``: the derivatives of :func:`differentiate` over the B and gamma
+    elements ``closure``."""
+    acc: dict[tuple[str, int, int], Poly] = {}
+    for e in closure:
+        for c, d in D.get(e.code, {}).items():
+            q, j = ("dFDgamma_dq", c) if c < nv else ("dFDgamma_dqd", c - nv)
+            tgt = acc.setdefault((q, e.j if e.quantity == "B" else e.i, j), {})
+            if e.quantity == "B":  # the column l = e.j, times q̈ of the row i = e.i
+                P.mul_into(tgt, d, P.var(inputs.qdd[e.i]))
+            else:
+                P.add_into(tgt, d)
+    for (q, l, j), p in sorted(acc.items()):
+        if p:
+            name = f"{q[:8]}{l + 1}_{q[9:]}{j + 1}"
+            b.element(elements, q, (l, j, 0), p, name, name)

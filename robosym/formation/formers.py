@@ -30,7 +30,7 @@ from robosym.core.mechanism import Mechanism
 from robosym.core.options import FormOptions
 from robosym.formation import coriolis_form
 from robosym.formation.centroidal import form_centroidal
-from robosym.formation.derivatives import check_derivatives, form_derivatives
+from robosym.formation.derivatives import form_derivatives
 from robosym.formation.forward_dynamics import check_forward_dynamics, form_FD
 from robosym.formation.frame_kinematics import form_frames
 from robosym.formation.graph_builder import GraphBuilder
@@ -119,11 +119,6 @@ def _form_FD(f: Formation) -> None:
             f.B_code, f.F_code)
 
 
-def _derivatives_needs(mech: Mechanism, options: FormOptions) -> str | None:
-    check_derivatives(mech, options.forward_dynamics)  # its own one-line refusals
-    return None
-
-
 def _form_derivatives(f: Formation) -> None:
     form_derivatives(f.b, f.mech, f.inputs, f.elements, f.options.forward_dynamics)
 
@@ -135,7 +130,7 @@ FORMERS: tuple[Former, ...] = (
     Former("frames", _form_frames,
            _no_coupled_mimic("frame poses/Jacobians are", lambda m, o: None)),
     Former("forward_dynamics", _form_FD, lambda m, o: check_forward_dynamics(m)),
-    Former("derivatives", _form_derivatives, _derivatives_needs),
+    Former("derivatives", _form_derivatives),
     Former("centroidal", _form_centroidal,
            _no_coupled_mimic("the centroidal quantities are", lambda m, o: None)),
 )

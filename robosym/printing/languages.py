@@ -102,6 +102,9 @@ class PythonPrinter(Printer):
                 "    Returns {'FD': qdd" + (", 'FDsigma': the closure reactions" if nc else "")
                 + "} with the leading shape of q.",
             ]
+            derivs = [repr(q) for q in self.quantities if q in qty.FD_DERIVATIVES]
+            if derivs:
+                doc.append(f"    With the derivatives {', '.join(derivs)} (N_JOINTS x N_JOINTS).")
         else:
             out += ["", "", f"def {f}(q, qd=None, qdd=None, sigma=None, params=None):"]
             example = (f"{f}(q, qd=qd, qdd=qdd" + (", sigma=sigma" if nc else "")
@@ -192,7 +195,7 @@ class CPrinter(CBatch):
         return super().q_read(index) if self._lane is None else self._lane_input("q", index)
 
     def input_read(self, kind: str, index: int) -> str:
-        if self._lane is None or (self.second and kind == "qdd"):
+        if self._lane is None or (self.second and kind in ("qdd", "sigma")):
             return super().input_read(kind, index)
         if kind == "sgn":
             x = self._lane_input("qd", index)
@@ -291,7 +294,7 @@ class SympyPrinter(Printer):
             if v.type in (CONSTANT, PARAMETER, COMPUTED) or v.input_kind is None \
                     or v.input_index is None:
                 continue
-            if self.second and v.input_kind == "qdd":  # the second stage's qdd := FD
+            if self.second and v.input_kind in ("qdd", "sigma"):  # the second stage's FD
                 continue
             used.add((kinds[v.input_kind], v.input_index))
         order = ("q", "qd", "qdd", "sigma", "tau")
