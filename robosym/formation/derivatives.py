@@ -70,7 +70,6 @@ from collections.abc import Iterable, Mapping
 from robosym.core import poly as P
 from robosym.core.graph import COORDINATE, Element, reachable
 from robosym.core.mechanism import Mechanism
-from robosym.errors import InputError
 from robosym.formation.graph_builder import GraphBuilder, Poly, is_atom
 from robosym.formation.kinematics import JointInputs
 from robosym.formation.mimic import MIMIC_KINDS
@@ -167,7 +166,6 @@ def form_derivatives(b: GraphBuilder, mech: Mechanism, inputs: JointInputs,
     """Append the elements dP_dq, dP_dqd (i, j, 0) = ∂Pᵢ/∂qⱼ, ∂Pᵢ/∂q̇ⱼ, and with
     ``forward_dynamics`` the right-hand sides of dFD_dq, dFD_dqd (−∂Pᵢ/∂qⱼ, −∂Pᵢ/∂q̇ⱼ) and
     dFD_dtau (the diagonal constants 1); structural zeros are not stored."""
-    check_derivatives(mech, forward_dynamics)
     nv = mech.n_coordinates
     P_code = {e.i: e.code for e in elements if e.quantity == "P"}
     names = {j: f"q{j + 1}" for j in range(nv)} | {nv + j: f"qd{j + 1}" for j in range(nv)}
