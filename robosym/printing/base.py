@@ -25,7 +25,7 @@ from robosym.core.opcount import OpCount, graph_cost
 from robosym.errors import DatabaseError, InputError
 from robosym.formation import forward_dynamics as fdyn
 from robosym.passes.graph_choice import parse_element
-from robosym.printing import velocity
+from robosym.printing import schedule, velocity
 from robosym.printing.names import (
     _INTERNAL,
     Namer,
@@ -187,6 +187,7 @@ class Printer:
                 self.addends.setdefault(a.code, []).append((a.value, a.factors))
         levels = compute_levels(graph)
         self.order = sorted(self.live, key=lambda c: (levels.get(c, 0), c))
+        self.order = schedule.derivative_order(self.order, self.elements, self.addends)
         # the second stage: what reads q̈ (dFD_dq's right-hand side, at q̈ := FD)
         self.second: set[int] = set()
         if self.fd_ops2:
