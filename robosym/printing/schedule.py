@@ -7,8 +7,9 @@ once and the compiled code spills them; :func:`derivative_order` instead places 
 output's not yet placed ancestors just before it (depth first,
 :func:`robosym.core.graph.topological_order`), the derivative outputs column by column (the
 forward-mode derivative of column j is one chain of variables), which keeps few values
-alive (gcc -O3: half the stack operands on random7, panda): the printed C of dP_dq, dP_dqd of panda, arm7, a random 7-DOF arm 0.8–0.9× the time
-in level order (benchmarks/bench_derivatives.py).  Other quantities keep level order.
+alive (gcc -O3: half the stack operands on random7, panda): the printed C of dP_dq,
+dP_dqd of panda, arm7, a random 7-DOF arm runs in 0.8–0.9× the time of level order
+(benchmarks/bench_derivatives.py).  Other quantities keep level order.
 """
 
 from __future__ import annotations
