@@ -196,6 +196,9 @@ class Printer:
                 if v.input_kind == "qdd" or any(f in self.second for _, fs in
                                                 self.addends.get(c, ()) for f in fs):
                     self.second.add(c)
+            # and what only the second stage needs (computed after the solve, near its use)
+            needed = reachable(graph, [e.code for e in self.elements if e.quantity != "dFD_dq"])
+            self.second |= {c for c in self.live - needed if self.by_code[c].type == COMPUTED}
         self.used_kinds = {self.by_code[c].input_kind for c in self.live
                            if c in self.by_code and self.by_code[c].type not in
                            (CONSTANT, PARAMETER, COMPUTED)}
