@@ -25,7 +25,7 @@ from robosym.core.opcount import OpCount, graph_cost
 from robosym.errors import DatabaseError, InputError
 from robosym.formation import forward_dynamics as fdyn
 from robosym.passes.graph_choice import parse_element
-from robosym.printing import fd_setup, velocity
+from robosym.printing import fd_setup, schedule, velocity
 from robosym.printing.names import (
     _INTERNAL,
     Namer,
@@ -168,6 +168,7 @@ class Printer:
                 self.addends.setdefault(a.code, []).append((a.value, a.factors))
         levels = compute_levels(graph)
         self.order = sorted(self.live, key=lambda c: (levels.get(c, 0), c))
+        self.order = schedule.derivative_order(self.order, self.elements, self.addends)
         # the second stage: what reads q̈ (dFD_dq's right-hand side, at q̈ := FD) or, for a
         # closed chain, σ (at σ := FDsigma)
         self.second: set[int] = set()
@@ -177,6 +178,10 @@ class Printer:
                 if v.input_kind in ("qdd", "sigma") or any(f in self.second for _, fs in
                                                 self.addends.get(c, ()) for f in fs):
                     self.second.add(c)
+            # and what only the second stage needs (computed after the solve, near its use)
+            needed = reachable(graph, [e.code for e in self.elements
+                                       if e.quantity not in ("dFD_dq", "dFDgamma_dq")])
+            self.second |= {c for c in self.live - needed if self.by_code[c].type == COMPUTED}
         self.used_kinds = {self.by_code[c].input_kind for c in self.live
                            if c in self.by_code and self.by_code[c].type not in
                            (CONSTANT, PARAMETER, COMPUTED)}
