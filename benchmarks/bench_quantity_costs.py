@@ -76,6 +76,7 @@ if not STOP:
     cost_gate.stop_factor = lambda q: float("inf")
     cost_gate.SECOND_ROUND_SKIP_RATIO = float("inf")
     cost_gate.STALL_GAIN = 0.0  # the stall in trig's sum-angle rounds off too
+    cost_gate.expand_factor = lambda quantity, sum_angles: None  # and the budget before exp_form
 
 print("| case | CPU s | q | recursive | after exp_form (× rec) | after trig (× rec) "
       "| end of run (formed) | kept |")

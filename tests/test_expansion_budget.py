@@ -28,8 +28,9 @@ def test_expand_factor_is_stop_factor_times_shrink_times_margin() -> None:
     for sum_angles in (True, False):
         for q, shrink in cost_gate.MAX_SHRINK[sum_angles].items():
             f = cost_gate.expand_factor(q, sum_angles)
-            assert f == round(cost_gate.stop_factor(q) * shrink * cost_gate.EXPAND_MARGIN)
-            assert f is not None and f > cost_gate.stop_factor(q)
+            stop = cost_gate.BUDGET_STOP[sum_angles].get(q, cost_gate.stop_factor(q))
+            assert f == round(stop * shrink * cost_gate.EXPAND_MARGIN)
+            assert f is not None and f > stop
     assert cost_gate.expand_factor("F", True) is None
     assert cost_gate.expand_factor("C", False) < cost_gate.expand_factor("C", True)
 
@@ -52,7 +53,7 @@ def test_development_cost_is_the_cost_of_what_expand_writes_and_stops_past_the_l
 
 def test_a_quantity_not_expanded_still_equals_pinocchio_and_the_log_says_why(tmp_path) -> None:
     """arm7.urdf has no parallel revolute axes: its C and H developments pass their budget
-    (57 and 9 x their recursive forms) and are not expanded; exp_form's pass-log note and
+    (23 and 9 x their recursive forms) and are not expanded; exp_form's pass-log note and
     the run's skipped list name them with the ratio; the model costs what it was formed
     with and equals Pinocchio's crba and rnea (H, G, P, and q̇ᵀCq̇)."""
     pin = pytest.importorskip("pinocchio")
@@ -66,7 +67,7 @@ def test_a_quantity_not_expanded_still_equals_pinocchio_and_the_log_says_why(tmp
         assert cost_gate.NOT_EXPANDED in exp.note
         skipped = dict(exp.skipped)
         assert set(skipped) == {"C", "H"}, exp.note
-        assert "> 57 x" in skipped["C"] and "no sum angle can form" in skipped["C"]
+        assert "> 23 x" in skipped["C"] and "no sum angle can form" in skipped["C"]
         assert "> 9 x" in skipped["H"]
         log = m.status().pass_log
         assert any(cost_gate.NOT_EXPANDED + ": C (" in r["note"] for r in log)

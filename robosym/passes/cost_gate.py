@@ -114,16 +114,27 @@ MAX_SHRINK: dict[bool, dict[str, float]] = {
     True: {"C": 10.7, "H": 4.15, "G": 6.04, "P": 7.05},    # a sum angle can form
     False: {"C": 4.35, "H": 1.56, "G": 1.51, "P": 3.03},   # no parallel revolute pair
 }
+# The stop the budget assumes, where a class has its own evidence (else stop_factor).  C
+# without a parallel revolute pair: run with every early stop off (benchmarks/
+# bench_quantity_costs.py, which switches the budget off too), its C paid on stanford_arm
+# (2.9 x its recursive form after exp_form, 0.8 after trig) and r:4 (11.2, 3.6: 1,521 from
+# 1,801), and never else: r:5 (25.6 after exp_form, 10.0 after trig), kinova (60.5, 14.3),
+# panda (73.1, 17.0), arm7 (73.5, 16.9) ended recursive, r:6 (25.6, 12.5) and r:7 (31.7,
+# 12.3) one operation below it (5,205 of 5,206; 8,661 of 8,662).  Stop 3.6 x the margin of
+# C's stop factor (11 / 8.9 = 1.24): 4.5, so a budget of 23 x (r:4's 11.2 below it by 2 x).
+BUDGET_STOP: dict[bool, dict[str, float]] = {True: {}, False: {"C": 4.5}}
 NOT_EXPANDED = "not expanded, cannot pay"
 
 
 def expand_factor(quantity: str, sum_angles: bool) -> float | None:
-    """The budget factor before expansion of ``quantity`` (None: no budget): its
-    :func:`stop_factor` x the largest shrink of trig measured on its class x the margin."""
+    """The budget factor before expansion of ``quantity`` (None: no budget): the stop its
+    class was seen to pay under (:data:`BUDGET_STOP`, else its :func:`stop_factor`) x the
+    largest shrink of trig measured on its class x the margin."""
     shrink = MAX_SHRINK[sum_angles].get(quantity)
     if shrink is None:
         return None
-    return round(stop_factor(quantity) * shrink * EXPAND_MARGIN)
+    stop = BUDGET_STOP[sum_angles].get(quantity, stop_factor(quantity))
+    return round(stop * shrink * EXPAND_MARGIN)
 
 
 def sum_angle_pairs(mech: Mechanism, tol: float = 1e-9) -> list[tuple[int, int]]:
