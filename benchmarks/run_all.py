@@ -97,9 +97,9 @@ SECTIONS: dict[str, Section] = {
               note="(arm7.urdf is in the full run: its SymPy baseline takes over 180 s.)"),
          Step("bench_generation.py", []),
          Step("bench_run_time.py", ["robots", *ARMS_QUICK, "--cap", "400"],
-              ["robots", *ARMS, "talos_reduced", "--cap", "900"]),
+              ["robots", *ARMS, "r:7", "r:9", "r:12", "talos_reduced", "--cap", "900"]),
          Step("bench_run_time.py", ["sweep", "--n", "3,4,5,6,7,8", "--cap", "300"],
-              ["sweep", "--cap", "900"],
+              ["sweep", "--n", ",".join(map(str, range(3, 17))), "--cap", "900"],
               note="![run time and counts of the sweep](benchmarks/scaling.png)")]),
     "cost-gate": Section(
         "The early stops of the reduction: their evidence",
