@@ -18,6 +18,7 @@ from hypothesis import strategies as st
 
 from robosym import Model
 from robosym.evaluation.evaluate import evaluate_graph
+from robosym.formation import fd_program as fdp
 from robosym.formation import forward_dynamics as fdyn
 from robosym.formation.newton_euler import form_graph
 from robosym.interface.cli import cli
@@ -101,11 +102,11 @@ def test_ltdl_solve_and_program_equal_a_dense_solve(draws: list[int], seed: int)
         kind, i, j = x
         return {"temp": f"E_{i}_{j}", "FD": f"FD_{i}", "H": f"H_{i}_{j}"}[kind]
 
-    ops = fdyn.ltdl_program(n, parents, nz)
-    for _, target, expr in fdyn.render(ops, ref):
+    ops = fdp.ltdl_program(n, parents, nz)
+    for _, target, expr in fdp.render(ops, ref):
         env[target] = eval(expr, {}, env)  # test helper: our own generated arithmetic
     assert np.allclose([env[f"FD_{i}"] for i in range(n)], x, rtol=1e-9, atol=1e-9)
-    assert fdyn.program_cost(ops).mul >= n  # one division per diagonal at least
+    assert fdp.program_cost(ops).mul >= n  # one division per diagonal at least
 
 
 def _compile(code: str, tmp: Path, stem: str) -> ctypes.CDLL:

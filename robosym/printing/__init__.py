@@ -33,9 +33,8 @@ from robosym.core.graph import CalculatingGraph
 from robosym.core.model_info import ModelInfo
 from robosym.errors import InputError
 from robosym.printing.base import Printer, PrintHeader, _mirrors
+from robosym.printing.c_languages import CppPrinter, CPrinter
 from robosym.printing.languages import (
-    CppPrinter,
-    CPrinter,
     MatlabPrinter,
     PythonPrinter,
     SympyPrinter,

@@ -23,7 +23,7 @@ from robosym.core.graph import (
 from robosym.core.model_info import ModelInfo
 from robosym.core.opcount import OpCount, graph_cost
 from robosym.errors import DatabaseError, InputError
-from robosym.formation import forward_dynamics as fdyn
+from robosym.formation import fd_program as fdp
 from robosym.passes.graph_choice import parse_element
 from robosym.printing import fd_setup, schedule, velocity
 from robosym.printing.names import (
@@ -146,8 +146,8 @@ class Printer:
             graph, self.graph, self.derived, self.v_way = vt.graph, vt.graph, vt.codes, vt.way
         # The forward dynamics (robosym.printing.fd_setup): outputs, internal arrays, solves.
         self.fd = bool(set(self.quantities) & set(qty.FD_FAMILY))
-        self.fd_ops: list[fdyn.Op] = []
-        self.fd_ops2: list[fdyn.Op] = []  # after the second stage (dFD_dq)
+        self.fd_ops: list[fdp.Op] = []
+        self.fd_ops2: list[fdp.Op] = []  # after the second stage (dFD_dq)
         if self.fd:
             self._check_fd()
             self.quantities, self.hidden = fd_setup.outputs_and_internals(
@@ -159,7 +159,7 @@ class Printer:
         if self.fd:
             self.fd_ops, self.fd_ops2 = fd_setup.solve_programs(
                 self.n, self.nc, self.quantities, graph.elements, self.elements)
-            self.cost = self.cost + fdyn.program_cost(self.fd_ops + self.fd_ops2)
+            self.cost = self.cost + fdp.program_cost(self.fd_ops + self.fd_ops2)
         self.live = reachable(graph, roots)
         self.by_code = graph.by_code()
         self.addends: dict[int, list[tuple[float, tuple[int, ...]]]] = {}
@@ -375,12 +375,12 @@ class Printer:
         return self.element_target("H", i, j, 0) if self.print_mirrors else \
             self.element_target("H", j, i, 0)
 
-    def fd_statements(self, ops: Sequence[fdyn.Op] | None = None) -> list[Statement]:
+    def fd_statements(self, ops: Sequence[fdp.Op] | None = None) -> list[Statement]:
         """The LTDL factorization H = LᵀDL in place and the solve of FD := H⁻¹ FD
         (:func:`robosym.formation.forward_dynamics.ltdl_program`), then the derivatives'
         column solves (``ops``: those lines instead)."""
         return [Statement("temp" if kind == "temp" else "element", t, e)
-                for kind, t, e in fdyn.render(self.fd_ops if ops is None else ops,
+                for kind, t, e in fdp.render(self.fd_ops if ops is None else ops,
                                               self.fd_ref)]
 
     def local_arrays(self) -> list[tuple[str, int, int]]:

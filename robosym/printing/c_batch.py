@@ -5,7 +5,7 @@ local array [entry][lane] and the body one loop over the lanes, straight-line co
 vectorises (``-O3 -march=native``).  sin/cos come from a branch-free kernel the vectoriser
 handles without -ffast-math (glibc's vector sin/cos, libmvec, are declared only under
 -ffast-math; with it they are used instead).  :class:`CBatch` is the part of
-:class:`~robosym.printing.languages.CPrinter` that prints it.
+:class:`~robosym.printing.c_languages.CPrinter` that prints it.
 """
 
 from __future__ import annotations

@@ -15,6 +15,7 @@ from collections.abc import Sequence
 
 from robosym.core import quantities as qty
 from robosym.core.graph import Element
+from robosym.formation import fd_program as fdp
 from robosym.formation import forward_dynamics as fdyn
 
 
@@ -31,25 +32,25 @@ def outputs_and_internals(quantities: Sequence[str], nc: int,
 
 
 def solve_programs(n: int, nc: int, quantities: Sequence[str], elements: Sequence[Element],
-                   printed: Sequence[Element]) -> tuple[list[fdyn.Op], list[fdyn.Op]]:
+                   printed: Sequence[Element]) -> tuple[list[fdp.Op], list[fdp.Op]]:
     """The unrolled solves: (FD's and the derivative columns of the first stage, those
     after the second stage: dFD_dq's), over the ``printed`` elements (``elements``: all the
     graph's, for the parents)."""
     lam = fdyn.parents(elements, n)
     nz = {(e.i, e.j) for e in printed if e.quantity == "H"}
     B_nz = {(e.i, e.j) for e in printed if e.quantity == "B"}
-    ops = fdyn.ltdl_program(n, lam, nz) if not nc else fdyn.constrained_program(
+    ops = fdp.ltdl_program(n, lam, nz) if not nc else fdp.constrained_program(
         n, lam, nz, B_nz, {e.i for e in printed if e.quantity == "gamma"})
     cols: dict[str, dict[int, set[int]]] = {q: {} for q in qty.FD_DERIVATIVES
                                             if q in quantities}
     for e in printed:
         if e.quantity in cols or e.quantity in qty.FD_CLOSURE_ROWS:
             cols.setdefault(e.quantity, {}).setdefault(e.j, set()).add(e.i)
-    closure = fdyn.ClosureColumns(
+    closure = fdp.ClosureColumns(
         B_nz, {q: (r, cols.pop(r, {})) for q, r in qty.CLOSURE_ROWS.items()}) if nc else None
     first = {q: c for q, c in cols.items() if q != "dFD_dq"}
-    ops += fdyn.derivative_program(n, lam, nz, first, closure)
-    second = fdyn.derivative_program(n, lam, nz, {"dFD_dq": cols["dFD_dq"]}, closure) \
+    ops += fdp.derivative_program(n, lam, nz, first, closure)
+    second = fdp.derivative_program(n, lam, nz, {"dFD_dq": cols["dFD_dq"]}, closure) \
         if "dFD_dq" in cols else []
     return ops, second
 
