@@ -9,6 +9,7 @@ import shutil
 import subprocess
 import sys
 import sysconfig
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -501,18 +502,31 @@ def test_cpp_forward_dynamics_and_derivatives_match_pinocchio(tmp_path: Path) ->
         assert rel_err(got["dFD_dq"], ref["dFD_dq"][s]) <= TOL, s
 
 
-@pytest.mark.skipif(GXX is None or EIGEN is None, reason="g++ or the cmeel-eigen headers missing")
-def test_cpp_constrained_forward_dynamics_matches_constraint_dynamics(tmp_path: Path) -> None:
-    """The closed chain fourbar (formed --forward-dynamics, reduced): the printed C++ q̈ and
-    σ equal pin.constraintDynamics's, as the printed C does."""
+def _fourbar_constrained() -> tuple[Any, np.ndarray, np.ndarray,
+                                    Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]]:
+    """fourbar.yaml at a closed state (q, q̇) and Pinocchio's reference: τ → (q̈, σ) by
+    pin.constraintDynamics (σ: its three reactions, then zeros for the rest of k)."""
     from tests import pinref
     from tests.test_forward_dynamics import _closed_state
 
     mech, q, qd = _closed_state("fourbar.yaml")
-    n, k = mech.n, mech.n_constraints
     model = pinref.model_from_mechanism(mech)
     data, models, datas = pinref.constraint_dynamics(mech, model)
     prox = pin.ProximalSettings(1e-14, 1e-12, 200)
+
+    def constrained(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        a = pin.constraintDynamics(model, data, q, qd, tau, models, datas, prox).copy()
+        return a, np.r_[data.lambda_c, np.zeros(mech.n_constraints - 3)]
+
+    return mech, q, qd, constrained
+
+
+@pytest.mark.skipif(GXX is None or EIGEN is None, reason="g++ or the cmeel-eigen headers missing")
+def test_cpp_constrained_forward_dynamics_matches_constraint_dynamics(tmp_path: Path) -> None:
+    """The closed chain fourbar (formed --forward-dynamics, reduced): the printed C++ q̈ and
+    σ equal pin.constraintDynamics's, as the printed C does."""
+    mech, q, qd, constrained = _fourbar_constrained()
+    n, k = mech.n, mech.n_constraints
     taus = np.random.default_rng(4).normal(size=(3, n))
     m = Model(f"sqlite:///{tmp_path / 'c.db'}")
     m.form(str(EXAMPLES / "fourbar.yaml"), forward_dynamics=True)
@@ -521,8 +535,7 @@ def test_cpp_constrained_forward_dynamics_matches_constraint_dynamics(tmp_path: 
     got = _run_cpp_fd(code, tmp_path, [(q, qd, t) for t in taus], [("FD", n, 1),
                                                                      ("FDsigma", k, 1)])
     for s, tau in enumerate(taus):
-        a = pin.constraintDynamics(model, data, q, qd, tau, models, datas, prox).copy()
-        lam = np.r_[data.lambda_c, np.zeros(k - 3)]
+        a, lam = constrained(tau)
         assert rel_err(got[s]["FD"][:, 0], a) <= 1e-8, s
         assert rel_err(got[s]["FDsigma"][:, 0], lam) <= 1e-8, s
 
@@ -585,14 +598,8 @@ def test_matlab_constrained_forward_dynamics_matches_constraint_dynamics(tmp_pat
                                                                          ) -> None:
     """fourbar (formed --forward-dynamics, reduced): the printed MATLAB q̈ and σ equal
     pin.constraintDynamics's."""
-    from tests import pinref
-    from tests.test_forward_dynamics import _closed_state
-
-    mech, q, qd = _closed_state("fourbar.yaml")
+    mech, q, qd, constrained = _fourbar_constrained()
     n, k = mech.n, mech.n_constraints
-    model = pinref.model_from_mechanism(mech)
-    data, models, datas = pinref.constraint_dynamics(mech, model)
-    prox = pin.ProximalSettings(1e-14, 1e-12, 200)
     taus = np.random.default_rng(6).normal(size=(3, n))
     m = Model(f"sqlite:///{tmp_path / 'c.db'}")
     m.form(str(EXAMPLES / "fourbar.yaml"), forward_dynamics=True)
@@ -601,8 +608,7 @@ def test_matlab_constrained_forward_dynamics_matches_constraint_dynamics(tmp_pat
     got = _run_octave_fd(code, tmp_path, [(q, qd, t) for t in taus],
                          [("FD", n, 1), ("FDsigma", k, 1)])
     for s, tau in enumerate(taus):
-        a = pin.constraintDynamics(model, data, q, qd, tau, models, datas, prox).copy()
-        lam = np.r_[data.lambda_c, np.zeros(k - 3)]
+        a, lam = constrained(tau)
         assert rel_err(got[s]["FD"][:, 0], a) <= 1e-8, s
         assert rel_err(got[s]["FDsigma"][:, 0], lam) <= 1e-8, s
 
@@ -667,21 +673,14 @@ def test_sympy_constrained_forward_dynamics_matches_constraint_dynamics(tmp_path
                                                                         ) -> None:
     """fourbar (formed --forward-dynamics): the printed SymPy q̈ and σ, lambdified, equal
     pin.constraintDynamics's."""
-    from tests import pinref
-    from tests.test_forward_dynamics import _closed_state
-
-    mech, q, qd = _closed_state("fourbar.yaml")
-    n, k = mech.n, mech.n_constraints
-    model = pinref.model_from_mechanism(mech)
-    data, models, datas = pinref.constraint_dynamics(mech, model)
-    prox = pin.ProximalSettings(1e-14, 1e-12, 200)
+    mech, q, qd, constrained = _fourbar_constrained()
+    n = mech.n
     graph = form_graph(mech, forward_dynamics=True)
     code = print_graph(graph, PrintHeader.from_mechanism(mech), "sympy", ["FD"])
     mats, params = _sympy_fd(code, tmp_path, "fbfd")
     assert set(mats) == {"FD", "FDsigma"}
     for s, tau in enumerate(np.random.default_rng(8).normal(size=(2, n))):
         got = _sympy_at(mats, params, n, q, qd, tau)
-        a = pin.constraintDynamics(model, data, q, qd, tau, models, datas, prox).copy()
-        lam = np.r_[data.lambda_c, np.zeros(k - 3)]
+        a, lam = constrained(tau)
         assert rel_err(got["FD"][:, 0], a) <= 1e-8, s
         assert rel_err(got["FDsigma"][:, 0], lam) <= 1e-8, s
