@@ -180,7 +180,8 @@ class Printer:
                     self.second.add(c)
             # and what only the second stage needs (computed after the solve, near its use)
             needed = reachable(graph, [e.code for e in self.elements
-                                       if e.quantity not in ("dFD_dq", "dFDgamma_dq")])
+                                       if e.quantity not in
+                                       ("dFD_dq", qty.CLOSURE_ROWS["dFD_dq"])])
             self.second |= {c for c in self.live - needed if self.by_code[c].type == COMPUTED}
         self.used_kinds = {self.by_code[c].input_kind for c in self.live
                            if c in self.by_code and self.by_code[c].type not in
