@@ -319,7 +319,7 @@ def kill_one_worker(tmp_path: Path, db: str, n: int, workers: int) -> None:
     def event(kind: str, what: Any, pid: int) -> None:
         if kind == "start" and not killed and tasks.index(what) == workers + 1:
             killed.append(pid)
-            threading.Timer(0.3, os.kill, (pid, signal.SIGKILL)).start()
+            threading.Timer(0.1, os.kill, (pid, signal.SIGKILL)).start()
 
     first = batch.run_batch(db, tasks, workers=workers, on_event=event)
     assert killed
@@ -330,7 +330,9 @@ def kill_one_worker(tmp_path: Path, db: str, n: int, workers: int) -> None:
     assert sum(r.status == "formed" for r in first.models) == n - len(failed)
     again = batch.run_batch(db, tasks, workers=workers)
     assert not again.failed
-    assert {r.name for r in again.models if r.status != "complete"} == \
+    # the rerun redoes only what was killed (a kill that lands after its model's last
+    # commit leaves that model complete: the rerun then has nothing to do for it)
+    assert {r.name for r in again.models if r.status != "complete"} <= \
         {r.name for r in failed}
     check_batch(db, tasks)
 
