@@ -417,6 +417,20 @@ def test_ctrl_c_during_a_pass_ends_it_cleanly(torso_db: str, tmp_path: Path,
     assert phases_of(torso_db)[0] == ph.REDUCED_GRAPH
 
 
+def test_the_mappers_are_configured_before_any_transaction() -> None:
+    """SQLAlchemy configures mappers lazily, on the first ORM query: in robosym that query
+    runs inside a write transaction, and a Ctrl-C landing in the configuration leaves a
+    property half-built ("AttributeError: strategy" on every later query), so the
+    interrupted command could not read where the model stands.  Importing the schema
+    configures every mapper, before any transaction (checked in a fresh interpreter)."""
+    probe = ("import robosym.db.schema as s; "
+             "print(all(m.configured for m in s.Base.registry.mappers), "
+             "len(s.Base.registry.mappers))")
+    out = subprocess.run([sys.executable, "-c", probe], env=ENV, capture_output=True,
+                         text=True, check=True).stdout.split()
+    assert out[0] == "True" and int(out[1]) > 10, out
+
+
 def test_ctrl_c_at_start_up_prints_one_line(tmp_path: Path) -> None:
     """A SIGINT that arrives while robosym is still importing its libraries.
 

@@ -35,7 +35,7 @@ from sqlalchemy import (
     String,
     Text,
 )
-from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
+from sqlalchemy.orm import DeclarativeBase, Mapped, configure_mappers, mapped_column
 
 NAMING_CONVENTION = {
     "ix": "ix_%(column_0_label)s",
@@ -344,3 +344,11 @@ class BaseRelation(Base):
     position: Mapped[int] = mapped_column(Integer, primary_key=True)
     standard: Mapped[str] = mapped_column(String(40), primary_key=True)
     coefficient: Mapped[float] = mapped_column(Float)
+
+
+# The mappers are configured here, at import, rather than by SQLAlchemy on the first ORM query.
+# That first query runs inside a write transaction.  A Ctrl-C (KeyboardInterrupt) landing in
+# SQLAlchemy's lazy configuration there leaves a property half-initialised ("AttributeError:
+# strategy" on every later query of the process), so the interrupted command could not read
+# the model to say where it stands.
+configure_mappers()
