@@ -38,6 +38,7 @@ import hashlib
 import json
 import os
 import platform
+import re
 import resource
 import subprocess
 import sys
@@ -77,6 +78,10 @@ from robosym.core.mechanism import Mechanism  # noqa: E402
 from robosym.loaders import load_mechanism  # noqa: E402
 
 ERD = Path(pin.__file__).resolve().parents[4] / "share" / "example-robot-data" / "robots"
+#: the printed C compiled with floating-point contraction (a*b + c as one FMA), as g++ compiles
+#: the Pinocchio side by default (C++ and GNU C contract; only an ISO C mode, -std=c99, turns
+#: it off): the same arithmetic on both sides
+C_CONTRACT = ["-ffp-contract=fast"]
 ROBOTS: dict[str, tuple[Any, str]] = {
     "puma560": (ROOT / "examples" / "puma560.yaml", "coupled"),
     "arm7": (ROOT / "examples" / "arm7.urdf", "coupled"),
@@ -166,6 +171,16 @@ def casadi_ops(mech: Mechanism, work: Path) -> dict[str, dict[str, int]]:
     return out
 
 
+def printed_ops(code: str) -> dict[str, int]:
+    """The operations of a printed C function as its header counts them (docs/DESIGN.md §5:
+    a division as a multiplication; the text counter cb.count_ops reads straight-line bodies
+    only, and the C body holds the sin/cos kernel's #if and the solves' column loops)."""
+    m = re.search(r"operations: mul (\d+), add (\d+), fn (\d+), total (\d+)", code)
+    if m is None:
+        raise SystemExit("no operation count in the printed header")
+    return dict(zip(("mul", "add", "fn", "total"), map(int, m.groups()), strict=True))
+
+
 def pin_from(mech: Mechanism) -> pin.Model:
     from tests.pinref import model_from_mechanism
 
@@ -186,8 +201,7 @@ def one(name: str, work: Path, main_obj: Path, N: int, repeats: int, seed: int) 
     dfd = m.print("c", ["FD", "dFD_dq", "dFD_dqd", "dFD_dtau"])
     by_q = m.status().operations_by_quantity
     m.close()
-    rs = {"dP": cb.count_ops(dp, dp.split("\nvoid ", 1)[1].split("(", 1)[0]),
-          "dFD": cb.count_ops(dfd, dfd.split("\nvoid ", 1)[1].split("(", 1)[0])}
+    rs = {"dP": printed_ops(dp), "dFD": printed_ops(dfd)}
     log(f"  {name}: CasADi jacobians ...")
     t0 = time.perf_counter()
     ca_ops = casadi_ops(mech, work)
@@ -198,7 +212,7 @@ def one(name: str, work: Path, main_obj: Path, N: int, repeats: int, seed: int) 
                      glue(dfd, "rs_dfd_impl", "rs_dfd", ["FD", "dFD_dq", "dFD_dqd", "dFD_dtau"],
                           {"tau": "qdd"})])
     (work / "glue.c").write_text(src)
-    run(["gcc", *CFLAGS, "-std=c99", "-c", str(work / "glue.c"), "-o", str(work / "glue.o")])
+    run(["gcc", *CFLAGS, "-std=c99", *C_CONTRACT, "-c", str(work / "glue.c"), "-o", str(work / "glue.o")])
     exe = work / "bench_derivatives"
     run(["g++", str(main_obj), str(work / "glue.o"), "-o", str(exe), f"-L{PREFIX / 'lib'}",
          f"-Wl,-rpath,{PREFIX / 'lib'}", "-lpinocchio_default", "-lm"])
@@ -249,7 +263,11 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--only", nargs="*", default=list(ROBOTS))
     ap.add_argument("--no-run", action="store_true", help="skip the run timing")
+    ap.add_argument("--no-fma", action="store_true",
+                    help="compile the printed C without contraction (-std=c99's default)")
     args = ap.parse_args(argv)
+    if args.no_fma:
+        C_CONTRACT.clear()
     main_obj = build_main()
     rows = []
     for name in args.only:
@@ -273,7 +291,9 @@ def main(argv: list[str] | None = None) -> None:
       f"benchmarks/bench_derivatives.py`.  {args.states:,} random states (q uniform in "
       f"[−π, π], q̇, q̈ standard normal, τ normal with σ = 5, seed {args.seed}); one program, "
       f"the four candidates interleaved in each of {args.repeats} passes, ns per state = "
-      f"best pass / N; `{' '.join(CFLAGS)}` on both sides.  Targets: printed C ≤ 0.3 × "
+      f"best pass / N; `{' '.join(CFLAGS)}` on both sides, the printed C with "
+      f"`{' '.join(C_CONTRACT) or '-std=c99 (no contraction)'}` (g++'s default on the "
+      "Pinocchio side contracts a*b + c to an FMA).  Targets: printed C ≤ 0.3 × "
       "Pinocchio's time, operations ≤ 0.6 × CasADi's.")
     w("")
     w("| robot (n) | printed dP | `computeRNEADerivatives` | ratio | printed dFD | "
@@ -284,8 +304,9 @@ def main(argv: list[str] | None = None) -> None:
           f"{r['ns_rs_dp'] / r['ns_rnea_derivatives']:.2f} | {r['ns_rs_dfd']:.0f} | "
           f"{r['ns_aba_derivatives']:.0f} | {r['ns_rs_dfd'] / r['ns_aba_derivatives']:.2f} |")
     w("")
-    w("Operations of the printed C (the same counter on both texts; robosym's dFD includes "
-      "FD, H, its LTDL factorization and the 3n column solves; CasADi's dFD includes FD):")
+    w("Operations of the printed C (robosym's: its header's count, docs/DESIGN.md §5; "
+      "CasADi's: casadi_baseline.count_ops of its text; robosym's dFD includes FD, H, its "
+      "LTDL factorization and the 3n column solves; CasADi's dFD includes FD):")
     w("")
     w("| robot | robosym dP_dq+dP_dqd | CasADi jacobian(rnea) | ratio | robosym FD+dFD | "
       "CasADi jacobian(aba) | ratio | CasADi jacobian(solve(H, τ − b)) | ratio | "

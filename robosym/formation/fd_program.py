@@ -26,11 +26,14 @@ class Op:
     triangle holds L after the factorization), ("FD", i, 0), ("temp", k, i), and for the
     constrained solve ("B", i, l), ("gamma", l, 0), ("FDsigma", l, 0) and the local arrays
     ("Y", i, l) (n × k) and ("S", l, m) (k × k); the derivatives' columns (q, i, c), their
-    closure rows (e.g. ("dFDgamma_dq", l, c)) and the local vector ("R", l, 0) (k)."""
+    closure rows (e.g. ("dFDgamma_dq", l, c)) and the local vector ("R", l, 0) (k).
+    ``width`` > 0: a row operation, the same line for the columns c = 0…width−1 of the
+    operands (q, i, 0) of a derivative (:func:`row_solve`)."""
 
     kind: str
     target: tuple[str, int, int]
     args: tuple[tuple[str, int, int], ...]
+    width: int = 0
 
 
 Ref = tuple[str, int, int]
@@ -109,6 +112,22 @@ def sparse_solve(n: int, lam: Sequence[int], nz: set[tuple[int, int]],
     return ops
 
 
+def row_solve(n: int, lam: Sequence[int], nz: set[tuple[int, int]], q: str) -> list[Op]:
+    """X := (LᵀDL)⁻¹X for all n columns of derivative q at once, as row operations
+    (row j −= Lᵢⱼ · row i; row i /= Dᵢ): a printer that writes each as a loop over the
+    columns (C) lets the compiler vectorise it.  Dense in the columns: the structurally
+    zero entries are computed too (the printed arrays hold their zeros)."""
+    ops: list[Op] = []
+    for i in reversed(range(n)):          # Lᵀ Y = B
+        ops += [Op("update", (q, j, 0), (("H", i, j), (q, i, 0)), n)
+                for j in chain(lam, i) if (i, j) in nz]
+    ops += [Op("scale", (q, i, 0), (("H", i, i),), n) for i in range(n)]   # D Z = Y
+    for i in range(n):                    # L X = Z
+        ops += [Op("update", (q, i, 0), (("H", i, j), (q, j, 0)), n)
+                for j in chain(lam, i) if (i, j) in nz]
+    return ops
+
+
 @dataclass(frozen=True)
 class ClosureColumns:
     """What the derivatives' column solves of a closed chain read beside H: the nonzero
@@ -121,10 +140,11 @@ class ClosureColumns:
 
 def derivative_program(n: int, lam: Sequence[int], nonzero: set[tuple[int, int]],
                        columns: Mapping[str, Mapping[int, set[int]]],
-                       closure: ClosureColumns | None = None) -> list[Op]:
+                       closure: ClosureColumns | None = None, rows: bool = False) -> list[Op]:
     """The column solves of the derivatives over H factored by :func:`ltdl_program` (run
     after it): for each quantity q of ``columns`` (dFD_dq, dFD_dqd, dFD_dtau) and each of
-    its columns c, (q, ·, c) := H⁻¹ (q, ·, c), ``columns[q][c]`` the rows stored.  For a
+    its columns c, (q, ·, c) := H⁻¹ (q, ·, c), ``columns[q][c]`` the rows stored; ``rows``
+    (an open chain): all columns at once by :func:`row_solve`.  For a
     closed chain (``closure``; after :func:`constrained_program`, whose Y = H⁻¹B and
     factored S it reads) the constrained solve of each column: x₀ = H⁻¹(q, ·, c), the
     local vector R := Bᵀx₀ + (the closure row's column c), R := S⁻¹R, (q, ·, c) := x₀ − Y R."""
@@ -132,13 +152,16 @@ def derivative_program(n: int, lam: Sequence[int], nonzero: set[tuple[int, int]]
     _factor(n, lam, nz, "H", list(range(n)))  # the fill-in of the factorization
     ops: list[Op] = []
     for q, cols in columns.items():
-        rq, rows = closure.rows.get(q, ("", {})) if closure else ("", {})
-        for c in sorted(set(cols) | set(rows)):
+        if rows and closure is None:
+            ops += row_solve(n, lam, nz, q)
+            continue
+        rq, crows = closure.rows.get(q, ("", {})) if closure else ("", {})
+        for c in sorted(set(cols) | set(crows)):
             s = set(cols.get(c, ()))
             ops += sparse_solve(n, lam, nz, _column(q, c), s)
             if closure is not None:
                 ops += _closure_correction(n, closure.B_nz, _column(q, c), s,
-                                           {l: (rq, l, c) for l in rows.get(c, ())})
+                                           {l: (rq, l, c) for l in crows.get(c, ())})
     return ops
 
 
@@ -169,6 +192,16 @@ def _closure_correction(n: int, B_nz: set[tuple[int, int]], vec: Callable[[int],
             ops.append(Op("update" if i in s else "fill", vec(i), (("Y", i, l), ("R", l, 0))))
             s.add(i)
     return ops
+
+
+def columns_of(op: Op) -> list[Op]:
+    """A row operation as its ``width`` single-column operations (any other: itself)."""
+    if not op.width:
+        return [op]
+    def at(x: Ref, c: int) -> Ref:
+        return (x[0], x[1], c) if x[0] != "H" else x
+    return [Op(op.kind, at(op.target, c), tuple(at(a, c) for a in op.args))
+            for c in range(op.width)]
 
 
 def _column(name: str, c: int) -> Callable[[int], Ref]:
@@ -221,21 +254,23 @@ def program_cost(ops: Sequence[Op]) -> OpCount:
     multiplication; copies (Hₖᵢ = a, Y = B) and zeros are free."""
     mul = add = 0
     for op in ops:
+        w = max(1, op.width)
         if op.kind in ("update", "accumulate"):
-            mul += 1
-            add += 1
+            mul += w
+            add += w
         elif op.kind in ("fill", "product", "scale") or (op.kind == "ratio"
                                                          and len(op.args) == 2):
-            mul += 1
+            mul += w
     return OpCount(mul, add, 0)
 
 
 def render(ops: Sequence[Op], ref: Callable[[tuple[str, int, int]], str]
            ) -> list[tuple[str, str, str]]:
     """(kind, target, expr) per op — kind "temp" for a new temporary, else "assign" —
-    with the operands written by ``ref`` (the language's element and temporary names)."""
+    with the operands written by ``ref`` (the language's element and temporary names); a
+    row operation as one line per column."""
     out = []
-    for op in ops:
+    for op in (x for o in ops for x in columns_of(o)):
         t = ref(op.target)
         a = [ref(x) for x in op.args]
         if op.kind == "update":

@@ -89,7 +89,7 @@ class PrintHeader:
 @dataclass
 class Statement:
     """One line of the computation: ``target = expr`` (``kind``: 'fn', 'temp', 'element',
-    'copy', 'zero', 'input')."""
+    'copy', 'zero', 'input'; 'line': ``expr`` is the whole line)."""
 
     kind: str
     target: str
@@ -117,6 +117,7 @@ class Printer:
 
     line_comment: ClassVar[str] = "# {}"
     prints_fd: ClassVar[bool] = False       # the language prints the forward dynamics FD
+    row_loops: ClassVar[bool] = False       # the derivatives' solves as loops (row_line)
     #: why ``batch=True`` (a function over a leading axis of states) is refused in this
     #: language; empty: the language prints one (C)
     no_batch: ClassVar[str] = "it has no batch form"
@@ -158,7 +159,7 @@ class Printer:
         self.cost: OpCount = graph_cost(graph, roots)
         if self.fd:
             self.fd_ops, self.fd_ops2 = fd_setup.solve_programs(
-                self.n, self.nc, self.quantities, graph.elements, self.elements)
+                self.n, self.nc, self.quantities, graph.elements, self.elements, self.row_loops)
             self.cost = self.cost + fdp.program_cost(self.fd_ops + self.fd_ops2)
         self.live = reachable(graph, roots)
         self.by_code = graph.by_code()
@@ -380,9 +381,17 @@ class Printer:
         """The LTDL factorization H = LᵀDL in place and the solve of FD := H⁻¹ FD
         (:func:`robosym.formation.forward_dynamics.ltdl_program`), then the derivatives'
         column solves (``ops``: those lines instead)."""
-        return [Statement("temp" if kind == "temp" else "element", t, e)
-                for kind, t, e in fdp.render(self.fd_ops if ops is None else ops,
-                                              self.fd_ref)]
+        out = []
+        for op in self.fd_ops if ops is None else ops:
+            line = self.row_line(op) if op.width else None
+            out += [Statement("line", "", line)] if line else [
+                Statement("temp" if kind == "temp" else "element", t, e)
+                for kind, t, e in fdp.render([op], self.fd_ref)]
+        return out
+
+    def row_line(self, op: fdp.Op) -> str | None:
+        """A row operation of the solves as one line (a loop), or None: one line per column."""
+        return None
 
     def local_arrays(self) -> list[tuple[str, int, int]]:
         """(name, rows, columns) of the local arrays of the constrained solve."""
@@ -491,7 +500,8 @@ class Printer:
     def statement_lines(self, statements: Sequence[Statement]) -> list[str]:
         lines = []
         for s in statements:
-            tmpl = self.temp_statement if s.kind in ("temp", "fn", "input") else self.statement
+            tmpl = self.temp_statement if s.kind in ("temp", "fn", "input") else \
+                "{expr}" if s.kind == "line" else self.statement
             line = self.indent + tmpl.format(target=s.target, expr=s.expr)
             if s.note:
                 line += "  " + self.line_comment.format(s.note)

@@ -7,6 +7,7 @@ from __future__ import annotations
 from typing import ClassVar
 
 from robosym.core import quantities as qty
+from robosym.formation import fd_program as fdp
 from robosym.printing.base import Printer, _flat, _shape
 from robosym.printing.c_batch import CBatch
 from robosym.printing.names import comment_safe, format_constant
@@ -29,8 +30,21 @@ class CPrinter(CBatch):
     print_zeros = True
     param_read = "param[{pos}]"
     prints_fd = True
+    row_loops = True
     no_batch = ""
     scalar_kernel = True
+
+    def row_line(self, op: fdp.Op) -> str | None:
+        """A row operation of the derivatives' solves as a loop over the columns of the
+        row-major array, which gcc vectorises (the batch function: one line per column)."""
+        if self._lane is not None:
+            return None
+        def at(x: tuple[str, int, int]) -> str:
+            return (self.fd_ref(x) if x[0] == "H" else
+                    f"{self.ident[x[0]]}[{_flat(x[0], x[1], 0, 0, self.n, self.nc)} + _c]")
+        t, a = at(op.target), [at(x) for x in op.args]
+        expr = f"{t} - {a[0]}*{a[1]}" if op.kind == "update" else f"{t} / {a[0]}"
+        return f"for (int _c = 0; _c < {op.width}; ++_c) {t} = {expr};"
 
     def element_target(self, q: str, i: int, j: int, k: int) -> str:
         flat = _flat(q, i, j, k, self.n, self.nc)
@@ -136,6 +150,7 @@ class CppPrinter(CPrinter):
     print_zeros = False  # the outputs are set to zero first
     param_read = "param({pos})"
     prints_fd = True
+    row_loops = False  # Eigen's column-major matrices: one line per column
 
     def element_target(self, q: str, i: int, j: int, k: int) -> str:
         if q == "C":

@@ -32,10 +32,12 @@ def outputs_and_internals(quantities: Sequence[str], nc: int,
 
 
 def solve_programs(n: int, nc: int, quantities: Sequence[str], elements: Sequence[Element],
-                   printed: Sequence[Element]) -> tuple[list[fdp.Op], list[fdp.Op]]:
+                   printed: Sequence[Element], rows: bool = False
+                   ) -> tuple[list[fdp.Op], list[fdp.Op]]:
     """The unrolled solves: (FD's and the derivative columns of the first stage, those
     after the second stage: dFD_dq's), over the ``printed`` elements (``elements``: all the
-    graph's, for the parents)."""
+    graph's, for the parents); ``rows``: the derivatives' solves as row operations
+    (fdp.row_solve, the printer writes loops)."""
     lam = fdyn.parents(elements, n)
     nz = {(e.i, e.j) for e in printed if e.quantity == "H"}
     B_nz = {(e.i, e.j) for e in printed if e.quantity == "B"}
@@ -49,8 +51,8 @@ def solve_programs(n: int, nc: int, quantities: Sequence[str], elements: Sequenc
     closure = fdp.ClosureColumns(
         B_nz, {q: (r, cols.pop(r, {})) for q, r in qty.CLOSURE_ROWS.items()}) if nc else None
     first = {q: c for q, c in cols.items() if q != "dFD_dq"}
-    ops += fdp.derivative_program(n, lam, nz, first, closure)
-    second = fdp.derivative_program(n, lam, nz, {"dFD_dq": cols["dFD_dq"]}, closure) \
+    ops += fdp.derivative_program(n, lam, nz, first, closure, rows)
+    second = fdp.derivative_program(n, lam, nz, {"dFD_dq": cols["dFD_dq"]}, closure, rows) \
         if "dFD_dq" in cols else []
     return ops, second
 
