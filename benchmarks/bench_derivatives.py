@@ -17,12 +17,14 @@ out on every side (the CasADi and Pinocchio functions have none).  For each:
   ``jacobian(rnea, [q, qd])`` for dP; for dFD ``jacobian(aba, [q, qd, tau])`` with FD itself
   (the baseline of the target) and, beside it, ``jacobian(solve(H, tau - rnea(q, qd, 0)),
   [q, qd, tau])`` (SX, CasADi's symbolic solve of the CRBA's H); ``cse`` and
-  ``Function(..., {"cse": True})``, C by ``CodeGenerator``; both C texts counted by
-  casadi_baseline.count_ops (``*``, ``/``, binary ``+ -``, sin, cos);
+  ``Function(..., {"cse": True})``, C by ``CodeGenerator``; its C text counted by
+  casadi_baseline.count_ops (``*``, ``/``, binary ``+ -``, sin, cos), robosym's by its
+  printed header (the same rule, docs/DESIGN.md §5);
 * time: one C++ program (benchmarks/cpp/bench_derivatives.cpp; the printed C its own
   translation unit, no LTO) timing printed dP vs ``computeRNEADerivatives`` and printed dFD
   vs ``computeABADerivatives``, interleaved, best of R passes over N random states, ns per
-  state, ``-O3 -march=native`` on both sides, Pinocchio's model built from robosym's
+  state, ``-O3 -march=native`` on both sides (the printed C with ``-ffp-contract=fast``, as
+  g++ compiles the C++ side; ``--no-fma``: without), Pinocchio's model built from robosym's
   Mechanism numbers (benchmarks/cpp/pin_model.hpp); cross-checked at state 0;
 * ``robosym run`` and ``robosym run --derivatives`` of arm7.urdf as subprocesses: CPU
   seconds (user + sys) and wall seconds.
