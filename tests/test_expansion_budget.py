@@ -114,4 +114,57 @@ def test_form_stores_the_sum_angle_pairs_of_a_mechanism_built_in_memory(tmp_path
         with m.session() as s:
             info = store.require_model(s, m.selected)
             assert info.options["sum_angle_pairs"] == []
-            assert _sum_angles(s, info) is False
+            assert info.options["sum_angle_inputs"] == []
+            assert _sum_angles(s, info) == (False, [])
+
+
+@pytest.mark.parametrize("path", ["examples/puma560.yaml", "examples/floating_biped.yaml"])
+def test_entries_that_can_meet_no_sum_angle_are_found_from_the_graph_and_weighted(
+        path, monkeypatch) -> None:
+    """cost_gate.no_sum_angle_roots decides from the graph alone (no development) which
+    entries can meet no sum angle: the developed expression of each of them holds the sine or
+    cosine of at most one joint of every parallel pair (the floating biped: input indices
+    after the base's 7); the others include entries that hold both.  The weighted
+    development is Σ weight × the cost of what expand writes."""
+    from robosym.app.expand_batches import over_expand_budget
+    from robosym.formation.newton_euler import form_graph
+    from robosym.passes.redundant_operations import reduce_graph
+
+    mech = load_mechanism(path)
+    g = reduce_graph(form_graph(mech))
+    pairs = cost_gate.sum_angle_inputs(mech)
+    assert pairs and all(i >= mech.q_offset for p in pairs for i in p)
+    by = g.by_code()
+    roots = sorted({e.code for e in g.elements if e.quantity == "C"})
+    ex = Expander(g)
+    no = cost_gate.no_sum_angle_roots(g, ex.deps, roots, pairs)
+    a = expand(g, set(roots))
+    main = {v.graph_code: c for c, v in a.variables.items() if v.kind == "main"}
+
+    def joints(r: int) -> set[int]:
+        out = set()
+        for mono in a.expressions[main[r]]:
+            for c, _ in mono:
+                v = by[a.variables[c].graph_code]
+                if v.input_kind in ("sin", "cos"):
+                    out.add(v.input_index)
+        return out
+
+    def meets(r: int) -> bool:
+        return any({i, j} <= joints(r) for i, j in pairs)
+
+    assert no and not any(meets(r) for r in no)
+    assert any(meets(r) for r in roots if r not in no)
+    w = cost_gate.budget_weight("C", True)
+    assert w == pytest.approx(10.7 / 4.35)
+    want = sum(expression_cost(a.expressions[main[r]]).total * (w if r in no else 1)
+               for r in roots)
+    assert Expander(g).development_cost(roots, weights=dict.fromkeys(no, w)) \
+        == pytest.approx(want)
+    # a budget of (almost) 0: the entries that can meet no sum angle are developed first,
+    # so the count stops past it at the first of them, weighted
+    monkeypatch.setattr(cost_gate, "expand_factor", lambda q, s: 1e-9 if q == "C" else None)
+    skip = over_expand_budget(g, Expander(g), roots, True, [list(p) for p in pairs])
+    first = expression_cost(a.expressions[main[min(no)]]).total
+    assert skip["C"][3:] == [len(no), len(roots)]
+    assert skip["C"][0] == pytest.approx(w * first)

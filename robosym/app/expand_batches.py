@@ -29,7 +29,7 @@ from robosym.db import schema as t
 from robosym.db import store
 from robosym.db.edits import GraphEdit, apply_edit
 from robosym.db.expression_cache import in_stored_order
-from robosym.passes.cost_gate import MAX_SHRINK, NOT_EXPANDED
+from robosym.passes.cost_gate import MAX_SHRINK, NOT_EXPANDED, budget_weight
 
 
 class ExpandInBatches:
@@ -73,8 +73,9 @@ class ExpandInBatches:
             from robosym.passes.exp_form import Expander
 
             expander = Expander(g, cp["budget"])
-            cp["sum_angles"] = _sum_angles(s, info)
-            cp["skipped"] = over_expand_budget(g, expander, expand_roots, cp["sum_angles"])
+            cp["sum_angles"], pairs = _sum_angles(s, info)
+            cp["skipped"] = over_expand_budget(g, expander, expand_roots, cp["sum_angles"],
+                                               pairs)
             save_checkpoint(s, info.graph_id, self.KEY, cp)
         skipped = cp.get("skipped") or {}
         if skipped:
@@ -166,29 +167,42 @@ class ExpandInBatches:
         save_checkpoint(s, info.graph_id, EXPAND_SKIP_KEY, skipped)
         note = (f"{len(a.expressions)} expressions, {terms} addends, {opaque} opaque elementary "
                 f"variables (budget {cp['budget']}), {len(ctx['batches'])} batches")
-        why = {q: skipped_reason(q, x, r, f, cp.get("sum_angles", True))
-               for q, (x, r, f) in sorted(skipped.items())}
+        why = {q: skipped_reason(q, skip, cp.get("sum_angles", True))
+               for q, skip in sorted(skipped.items())}
         if why:
             note += f"; {NOT_EXPANDED}: " + ", ".join(f"{q} ({w})" for q, w in why.items())
         return StepOutcome(note, model_cost(g, a), stored=a,
                            skipped=tuple((q, f"not expanded: {w}") for q, w in why.items()))
 
 
-def skipped_reason(q: str, x: int, r: int, factor: float, sum_angles: bool) -> str:
-    """Why quantity ``q`` was not expanded, for the pass log and run's table."""
-    return (f"its development reached {x} > {factor:g} x {r}, its recursive form, before "
-            f"trig; " + ("a sum angle can form" if sum_angles else "no sum angle can form")
+def skipped_reason(q: str, skip: list[float], sum_angles: bool) -> str:
+    """Why quantity ``q`` was not expanded (``skip``: its entry of :func:`over_expand_budget`),
+    for the pass log and run's table."""
+    x, r, factor = skip[:3]
+    weighted = (f" (its {int(skip[3])} of {int(skip[4])} entries where no sum angle can "
+                f"form x {budget_weight(q, sum_angles):.2f})" if len(skip) > 3 and skip[3]
+                else "")
+    return (f"its development{weighted} reached {round(x)} > {factor:g} x {round(r)}, its "
+            f"recursive form, before trig; " + ("a sum angle can form" if sum_angles else
+                                                "no sum angle can form")
             + f", and trig has shrunk {q} at most {MAX_SHRINK[sum_angles][q]:g} x")
 
 
 def over_expand_budget(g: CalculatingGraph, expander: Any, roots: list[int],
-                       sum_angles: bool) -> dict[str, list[float]]:
+                       sum_angles: bool, pairs: list[list[int]] | None = None
+                       ) -> dict[str, list[float]]:
     """{quantity: [its development's count (stopped past the limit), its recursive count,
-    its factor]} of the quantities among ``roots`` whose main expressions would cost more
-    than :func:`robosym.passes.cost_gate.expand_factor` times their recursive form
-    (developed in ``expander``'s memo, nothing written)."""
+    its factor, the entries weighted, its entries]} of the quantities among ``roots`` whose
+    main expressions would cost more than :func:`robosym.passes.cost_gate.expand_factor`
+    times their recursive form (developed in ``expander``'s memo, nothing written).
+
+    ``pairs`` (:func:`robosym.passes.cost_gate.sum_angle_inputs`; None: not known): in a
+    mechanism where a sum angle can form, an entry whose expression can meet none
+    (:func:`robosym.passes.cost_gate.no_sum_angle_roots`) counts with
+    :func:`robosym.passes.cost_gate.budget_weight` (trig shrinks it as in the class without
+    a pair), and those entries are developed first, so the sum passes the limit soonest."""
     from robosym.core.opcount import CostIndex
-    from robosym.passes.cost_gate import expand_factor
+    from robosym.passes.cost_gate import budget_weight, expand_factor, no_sum_angle_roots
 
     wanted = set(roots)
     by_q: dict[str, list[int]] = {}
@@ -201,27 +215,34 @@ def over_expand_budget(g: CalculatingGraph, expander: Any, roots: list[int],
         factor = expand_factor(q, sum_angles)
         if factor is None:
             continue
-        rec = index.cost(by_q[q]).total
+        rs = sorted(set(by_q[q]))
+        rec = index.cost(rs).total
         limit = factor * rec
-        x = expander.development_cost(sorted(set(by_q[q])), limit)
+        w = budget_weight(q, sum_angles)
+        heavy = (no_sum_angle_roots(g, expander.deps, rs, pairs)
+                 if pairs and w != 1.0 else set())
+        order = [r for r in rs if r in heavy] + [r for r in rs if r not in heavy]
+        x = expander.development_cost(order, limit, dict.fromkeys(heavy, w))
         if x > limit:
-            out[q] = [x, rec, factor]
+            out[q] = [x, rec, factor, len(heavy), len(rs)]
     return out
 
 
-def _sum_angles(s: Session, info: ModelInfo) -> bool:
+def _sum_angles(s: Session, info: ModelInfo) -> tuple[bool, list[list[int]] | None]:
     """Whether the model's mechanism has a pair of revolute joints where a sum angle can form
     (:func:`robosym.passes.cost_gate.sum_angle_pairs`, stored by Model.form, else of the
-    stored document); True when it cannot be told."""
+    stored document; True when it cannot be told), and those pairs as input indices
+    (:func:`robosym.passes.cost_gate.sum_angle_inputs`; None when not known)."""
     from robosym.errors import RobosymError
     from robosym.loaders import load_mechanism_text
-    from robosym.passes.cost_gate import sum_angle_pairs
+    from robosym.passes.cost_gate import sum_angle_inputs, sum_angle_pairs
 
     pairs = info.options.get("sum_angle_pairs")
     if pairs is not None:
-        return bool(pairs)
+        return bool(pairs), info.options.get("sum_angle_inputs")
     try:
         mech = load_mechanism_text(*store.stored_source(s, info))
     except RobosymError:
-        return True
-    return bool(sum_angle_pairs(mech))
+        return True, None
+    inputs = sum_angle_inputs(mech)
+    return bool(sum_angle_pairs(mech)), None if inputs is None else [list(p) for p in inputs]

@@ -243,9 +243,11 @@ class Model:
             stored = _settled(opts, loaded).stored()
             stored["source_path"] = source_path
             # for exp_form's budget (a mechanism built in memory stores no document to read)
-            from robosym.passes.cost_gate import sum_angle_pairs
+            from robosym.passes.cost_gate import sum_angle_inputs, sum_angle_pairs
 
             stored["sum_angle_pairs"] = [list(p) for p in sum_angle_pairs(mech)]
+            inputs = sum_angle_inputs(mech)
+            stored["sum_angle_inputs"] = None if inputs is None else [list(p) for p in inputs]
             gid = store.save_model(s, mech, graph, ph.STARTING_GRAPH, stored, name=name)
             cost = graph_cost(graph)
             rows = store.count_rows(s, gid)

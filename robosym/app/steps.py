@@ -180,7 +180,7 @@ def trig(c: StepContext) -> StepOutcome:
     # expressions could have cost after trig (its development over the largest shrink
     # measured: at least its stop factor times its recursive form).
     not_expanded = load_checkpoint(c.session, c.info.graph_id, EXPAND_SKIP_KEY) or {}
-    for q, (x, r, f) in not_expanded.items():
+    for q, (x, r, f, *_) in not_expanded.items():
         costs.setdefault(q, (int(x * stop_factor(q) / f), int(r)))
     # For extract: whether the second round of a whole-model reduce can pay (Model.reduce).
     save_checkpoint(c.session, c.info.graph_id, TRIG_RATIO_KEY, whole_ratio(costs))

@@ -34,6 +34,7 @@ from robosym.core.graph import (
     Element,
     Variable,
     reachable_order,
+    topological_order,
 )
 from robosym.core.mechanism import Mechanism
 from robosym.core.opcount import CostIndex, expression_cost
@@ -163,6 +164,46 @@ def sum_angle_pairs(mech: Mechanism, tol: float = 1e-9) -> list[tuple[int, int]]
             r = np.asarray(pb.origin_rotation, dtype=float)
             p = pb.parent
     return out
+
+
+def sum_angle_inputs(mech: Mechanism) -> list[tuple[int, int]] | None:
+    """:func:`sum_angle_pairs` as the input indices of the joints' sines and cosines (the
+    graph's type-2 variables: q_offset + body, 0-based); None when they cannot be told (mimic
+    joints take their source's coordinate)."""
+    if mech.mimics:
+        return None
+    o = mech.q_offset
+    return [(o + i - 1, o + j - 1) for i, j in sum_angle_pairs(mech)]
+
+
+def no_sum_angle_roots(g: CalculatingGraph, deps: Mapping[int, Sequence[int]],
+                       roots: Sequence[int], pairs: Sequence[Sequence[int]]) -> set[int]:
+    """The ``roots`` whose expressions can meet no sum angle: the sines and cosines they reach
+    through ``deps`` (code -> codes it uses) include both joints of none of ``pairs``
+    (:func:`sum_angle_inputs`).  Structural, nothing developed: a bit per joint, or-ed up."""
+    by = g.by_code()
+    masks: dict[int, int] = {}
+    for code in topological_order(deps, roots):
+        m = 0
+        if code in deps:
+            for f in deps[code]:
+                m |= masks[f]
+        else:
+            v = by.get(code)
+            if v is not None and v.input_kind in ("sin", "cos") and v.input_index is not None:
+                m = 1 << v.input_index
+        masks[code] = m
+    want = [(1 << i) | (1 << j) for i, j in pairs]
+    return {r for r in roots if not any(masks[r] & w == w for w in want)}
+
+
+def budget_weight(quantity: str, sum_angles: bool) -> float:
+    """The weight of the development of a root that can meet no sum angle (see
+    :func:`no_sum_angle_roots`) in a mechanism whose class is ``sum_angles``: its class's
+    largest shrink over the one where sum angles form (1 when there is none)."""
+    if not sum_angles or quantity not in MAX_SHRINK[False]:
+        return 1.0
+    return MAX_SHRINK[True][quantity] / MAX_SHRINK[False][quantity]
 
 
 def stop_factor(quantity: str) -> float:

@@ -29,7 +29,7 @@ turned into the ``(code, degree)`` pairs of :mod:`robosym.core.analytic` at the 
 
 from __future__ import annotations
 
-from collections.abc import Collection, Hashable, Mapping
+from collections.abc import Hashable, Mapping, Sequence
 from typing import Any, TypeVar
 
 from robosym.core.analytic import (
@@ -281,18 +281,21 @@ class Expander:
                 acc.add(m, c)
         return acc.result()
 
-    def development_cost(self, roots: Collection[int], limit: float | None = None) -> int:
+    def development_cost(self, roots: Sequence[int], limit: float | None = None,
+                         weights: Mapping[int, float] | None = None) -> float:
         """The summed operation count (:func:`flat_cost`) of the main expressions
         :meth:`expand` would write for ``roots``, computed in memory (the developments stay
-        in the memo for the batches) and nothing written; with ``limit``, the sum stops as
-        soon as it exceeds it (the roots in increasing code, as the batches take them)."""
+        in the memo for the batches) and nothing written; ``weights``: {root: factor} its
+        count is taken with (1 for a root not in it); with ``limit``, the sum stops as soon
+        as it exceeds it (the roots taken in the order given)."""
         by_code = self.by_code
         wanted = set(roots)
-        total = 0
-        for code in topological_order(self.deps, sorted(wanted)):
+        weights = weights or {}
+        total: float = 0
+        for code in topological_order(self.deps, roots):
             self._ensure(code, by_code.get(code))
             if code in wanted:
-                total += flat_cost(self._root_poly(code))
+                total += flat_cost(self._root_poly(code)) * weights.get(code, 1)
                 if limit is not None and total > limit:
                     break
         return total
