@@ -29,6 +29,7 @@ turned into the ``(code, degree)`` pairs of :mod:`robosym.core.analytic` at the 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Hashable, Mapping, Sequence
 from typing import Any, TypeVar
 
@@ -95,14 +96,33 @@ class Accumulator:
         return _finish(self.sums, self.scale)
 
 
+def _snap_bounds(tol: float) -> tuple[float, float]:
+    """(lo, hi): the doubles a >= 0 with abs(a - 1.0) <= tol are exactly lo <= a <= hi (a - 1.0
+    is exact near 1), so the hot loops compare instead of calling abs twice."""
+    lo, hi = 1.0 - tol, 1.0 + tol
+    while abs(lo - 1.0) > tol:
+        lo = math.nextafter(lo, 2.0)
+    while abs(math.nextafter(lo, 0.0) - 1.0) <= tol:
+        lo = math.nextafter(lo, 0.0)
+    while abs(hi - 1.0) > tol:
+        hi = math.nextafter(hi, 0.0)
+    while abs(math.nextafter(hi, 2.0) - 1.0) <= tol:
+        hi = math.nextafter(hi, 2.0)
+    return lo, hi
+
+
+SNAP_LO, SNAP_HI = _snap_bounds(CANCEL_TOLERANCE)
+
+
 def _finish(sums: dict[K, float], scale: dict[K, float]) -> dict[K, float]:
     """The sums without round-off zeros (against the largest contribution), ±1 snapped."""
     out: dict[K, float] = {}
+    tol, lo, hi = CANCEL_TOLERANCE, SNAP_LO, SNAP_HI
     for m, k in sums.items():
-        a = abs(k)
-        if a <= CANCEL_TOLERANCE * scale[m]:
+        a = k if k >= 0.0 else -k
+        if a <= tol * scale[m]:
             continue
-        if abs(a - 1.0) <= CANCEL_TOLERANCE:
+        if lo <= a <= hi:
             k = 1.0 if k > 0 else -1.0
         out[m] = k
     return out
@@ -111,10 +131,26 @@ def _finish(sums: dict[K, float], scale: dict[K, float]) -> dict[K, float]:
 def _mul(a: FlatPoly, b: FlatPoly, limit: int | None) -> FlatPoly:
     """a·b with the cancellation rule; BudgetExceeded beyond ``limit`` terms.
 
-    (The hot loop of the pass: Accumulator.add is inlined, |k| written out.)"""
+    (The hot loop of the pass: Accumulator.add is inlined, |k| written out.  A one-term
+    factor maps the monomials one to one: no sums, the rule of :func:`_scaled`.)"""
     if len(a) < len(b):
         a, b = b, a
     cap = limit if limit is not None else -1
+    if len(b) == 1:
+        if 0 <= cap < len(a):
+            raise BudgetExceeded
+        lo, hi = SNAP_LO, SNAP_HI
+        ((mb, kb),) = b.items()
+        out: FlatPoly = {}
+        for ma, ka in a.items():
+            v = ka * kb
+            if v == 0.0:
+                continue
+            av = v if v >= 0.0 else -v
+            if lo <= av <= hi:
+                v = 1.0 if v > 0 else -1.0
+            out[(tuple(sorted(ma + mb)) if ma else mb) if mb else ma] = v
+        return out
     sums: FlatPoly = {}
     scale: FlatPoly = {}
     get = sums.get
@@ -140,11 +176,13 @@ def _scaled(p: FlatPoly, k: float) -> FlatPoly:
     """k·p with the rule of :func:`_finish`, each term being its own only contribution: a
     term is dropped only if it is exactly 0, one within the tolerance of ±1 snaps."""
     out: FlatPoly = {}
+    lo, hi = SNAP_LO, SNAP_HI
     for m, c in p.items():
         v = c * k
         if v == 0.0:
             continue
-        if abs(abs(v) - 1.0) <= CANCEL_TOLERANCE:
+        av = v if v >= 0.0 else -v
+        if lo <= av <= hi:
             v = 1.0 if v > 0 else -1.0
         out[m] = v
     return out
@@ -220,10 +258,11 @@ class Expander:
 
     def _develop(self, code: int) -> FlatPoly:
         memo, limit = self.memo, self.budget
+        defs = self.defs.get(code, ())
         sums: FlatPoly = {}
         scale: FlatPoly = {}
         get = sums.get
-        for k, factors in self.defs.get(code, ()):
+        for n, (k, factors) in enumerate(defs):
             if factors:
                 # k times the first factor's development: _mul({(): k}, ·) without the
                 # generic product loop (1·p is p itself: a development is collected)
@@ -232,6 +271,16 @@ class Expander:
                     if not term:
                         break
                     term = _mul(term, memo[f], limit)
+                if n == 0:
+                    # the first term starts the sums; it is collected already, so a lone
+                    # one is its own result (what _finish would leave of it)
+                    if len(term) > limit:
+                        raise BudgetExceeded
+                    if len(defs) == 1:
+                        return dict(term)
+                    sums.update(term)
+                    scale.update((m, c if c >= 0.0 else -c) for m, c in term.items())
+                    continue
             else:
                 term = {(): float(k)}
             for m, c in term.items():
