@@ -161,10 +161,49 @@ def test_entries_that_can_meet_no_sum_angle_are_found_from_the_graph_and_weighte
                for r in roots)
     assert Expander(g).development_cost(roots, weights=dict.fromkeys(no, w)) \
         == pytest.approx(want)
-    # a budget of (almost) 0: the entries that can meet no sum angle are developed first,
-    # so the count stops past it at the first of them, weighted
+    # a budget of (almost) 0: the entries that can meet no sum angle are developed first
+    # (in decreasing code), so the count stops past it at the first of them, weighted
     monkeypatch.setattr(cost_gate, "expand_factor", lambda q, s: 1e-9 if q == "C" else None)
     skip = over_expand_budget(g, Expander(g), roots, True, [list(p) for p in pairs])
-    first = expression_cost(a.expressions[main[min(no)]]).total
+    first = expression_cost(a.expressions[main[max(no)]]).total
     assert skip["C"][3:] == [len(no), len(roots)]
     assert skip["C"][0] == pytest.approx(w * first)
+
+
+@pytest.mark.slow
+def test_talos_reduced_leaves_c_out_before_expanding_and_equals_pinocchio(tmp_path) -> None:
+    """talos_reduced (fixed base, 32 joints): its legs have parallel pitch joints, but 1,093
+    of C's 1,282 entries reach no pair's two joints; weighted by budget_weight its C passes
+    141 x its recursive form before anything is written (unweighted it was expanded and
+    dropped in trig).  The model keeps its formed count and equals Pinocchio's crba and rnea
+    (with the URDF's joint damping and friction)."""
+    pin = pytest.importorskip("pinocchio")
+    from robosym import Model
+
+    urdf = (Path(pin.__file__).resolve().parents[4] / "share" / "example-robot-data"
+            / "robots" / "talos_data" / "robots" / "talos_reduced.urdf")
+    if not urdf.exists():
+        pytest.skip("example-robot-data not installed")
+    with Model(str(tmp_path / "t.db")) as m:
+        m.form(str(urdf))
+        formed = graph_cost(m.graph()).total
+        res = m.reduce()
+        exp = next(r for r in res if r.method == "exp_form")
+        skipped = dict(exp.skipped)
+        assert {"C", "H", "G"} <= set(skipped), exp.note
+        assert "entries where no sum angle can form x 2.46" in skipped["C"]
+        assert graph_cost(m.graph()).total <= formed
+        rng = np.random.default_rng(3)
+        n = m.info().n
+        q, qd, qdd = (rng.uniform(-1, 1, n) for _ in range(3))
+        out = m.evaluate(q, qd, qdd)
+    from tests.pinref import urdf_friction
+
+    model = pin.buildModelFromUrdf(str(urdf))
+    assert model.nq == n
+    H = pin.crba(model, model.createData(), q)
+    assert np.allclose(out["H"], np.triu(H) + np.triu(H, 1).T, atol=1e-8)
+    P = pin.rnea(model, model.createData(), q, qd, qdd)
+    friction = urdf_friction(str(urdf), load_mechanism(str(urdf)), qd)
+    assert np.abs(friction).max() > 0  # the URDF's damping and friction are in P
+    assert np.allclose(out["P"], P + friction, atol=1e-8)

@@ -221,7 +221,11 @@ def over_expand_budget(g: CalculatingGraph, expander: Any, roots: list[int],
         w = budget_weight(q, sum_angles)
         heavy = (no_sum_angle_roots(g, expander.deps, rs, pairs)
                  if pairs and w != 1.0 else set())
-        order = [r for r in rs if r in heavy] + [r for r in rs if r not in heavy]
+        # The decision does not depend on the order (every count is >= 0), the time does:
+        # in decreasing code the sum passes the limit with fewer shared developments (r:12
+        # 4.7 against 8.3 s, talos_reduced's C 3.2 against 5.5 s).
+        order = ([r for r in reversed(rs) if r in heavy]
+                 + [r for r in reversed(rs) if r not in heavy])
         x = expander.development_cost(order, limit, dict.fromkeys(heavy, w))
         if x > limit:
             out[q] = [x, rec, factor, len(heavy), len(rs)]

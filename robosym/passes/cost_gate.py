@@ -123,6 +123,10 @@ MAX_SHRINK: dict[bool, dict[str, float]] = {
 # panda (73.1, 17.0), arm7 (73.5, 16.9) ended recursive, r:6 (25.6, 12.5) and r:7 (31.7,
 # 12.3) one operation below it (5,205 of 5,206; 8,661 of 8,662).  Stop 3.6 x the margin of
 # C's stop factor (11 / 8.9 = 1.24): 4.5, so a budget of 23 x (r:4's 11.2 below it by 2 x).
+# Per entry (budget_weight, no_sum_angle_roots): in a mechanism with a pair, an entry that
+# reaches no pair's two joints counts with MAX_SHRINK[True] / MAX_SHRINK[False] (talos_reduced:
+# 96.5 % of C's development in such entries; z1, ur5, kinova, the bundled examples: no
+# decision moved; BENCHMARKS.md, "The budget before expansion").
 BUDGET_STOP: dict[bool, dict[str, float]] = {True: {}, False: {"C": 4.5}}
 NOT_EXPANDED = "not expanded, cannot pay"
 
