@@ -168,7 +168,7 @@ class Printer:
                 self.addends.setdefault(a.code, []).append((a.value, a.factors))
         levels = compute_levels(graph)
         self.order = sorted(self.live, key=lambda c: (levels.get(c, 0), c))
-        self.order = schedule.derivative_order(self.order, self.elements, self.addends)
+        self.order = schedule.line_order(self.order, self.elements, self.addends)
         # the second stage: what reads q̈ (dFD_dq's right-hand side, at q̈ := FD) or, for a
         # closed chain, σ (at σ := FDsigma)
         self.second: set[int] = set()
