@@ -37,6 +37,7 @@ from robosym.formation.newton_euler import form_graph
 from robosym.interface.cli import cli
 from robosym.loaders import load_mechanism
 from robosym.printing import Namer, comment_safe, print_graph
+from robosym.printing.c_languages import fma_lines
 from tests.conftest import EXAMPLES
 from tests.pinref import model_from_mechanism, pin_configuration
 
@@ -252,7 +253,8 @@ _TOKEN = re.compile(r"\d+\.\d*(?:[eE][+-]?\d+)?|\d+[eE][+-]?\d+|\d+|[A-Za-z_]\w*
 
 
 def count_operators(code: str) -> OpCount:
-    """``*``, binary ``+``/``-`` and sin/cos calls between the computation markers."""
+    """``*``, binary ``+``/``-`` and sin/cos calls between the computation markers; a fused
+    ROBOSYM_FMA(a, b, c) = a*b + c is one of each."""
     lines = code.splitlines()
     start = next(i for i, line in enumerate(lines) if "begin computation" in line)
     end = next(i for i, line in enumerate(lines) if "end computation" in line)
@@ -264,6 +266,9 @@ def count_operators(code: str) -> OpCount:
             prev = toks[pos - 1] if pos else ""
             if tok == "*":
                 mul += 1
+            elif tok == "ROBOSYM_FMA":
+                mul += 1
+                add += 1
             elif tok in "+-" and (re.fullmatch(r"[\w.]+|\d[\w.+-]*", prev) or prev in (")", "]")):
                 add += 1
             elif tok in ("sin", "cos") and toks[pos + 1 : pos + 2] == ["("]:
@@ -501,10 +506,11 @@ def test_hostile_names(tmp_path: Path) -> None:
         if lang == "c":
             # exactly one comment open and one close per comment
             assert code.count("/*") == code.count("*/") == len(comments)
-            # no directive but the printer's own (the sin/cos kernel's)
+            # no directive but the printer's own (the sin/cos kernel's, ROBOSYM_FMA's)
             ours = {"#include <math.h>", "#include <stdint.h>", "#include <string.h>",
                     "#if !defined(__ASSOCIATIVE_MATH__)", "#pragma GCC unroll 1",
-                    "#if defined(__ASSOCIATIVE_MATH__)  /* libm */", "#else", "#endif"}
+                    "#if defined(__ASSOCIATIVE_MATH__)  /* libm */", "#else", "#endif",
+                    *(d for d in fma_lines("fma") if d.startswith("#"))}
             assert set(re.findall(r"^[ \t]*#.*$", code, re.M)) <= ours
             require_gcc()
             name, _args = c_signature(code)

@@ -230,15 +230,20 @@ def program_cost(ops: Sequence[Op]) -> OpCount:
     return OpCount(mul, add, 0)
 
 
-def render(ops: Sequence[Op], ref: Callable[[tuple[str, int, int]], str]
+def render(ops: Sequence[Op], ref: Callable[[tuple[str, int, int]], str], fma: str = ""
            ) -> list[tuple[str, str, str]]:
     """(kind, target, expr) per op — kind "temp" for a new temporary, else "assign" —
-    with the operands written by ``ref`` (the language's element and temporary names)."""
+    with the operands written by ``ref`` (the language's element and temporary names);
+    ``fma``: the language's fused multiply-add a·b + c ("{a}", "{b}", "{c}"; empty: none)
+    for x ∓ y·z."""
     out = []
     for op in ops:
         t = ref(op.target)
         a = [ref(x) for x in op.args]
-        if op.kind == "update":
+        if op.kind in ("update", "accumulate") and fma:
+            sign = "-" if op.kind == "update" else ""
+            out.append(("assign", t, fma.format(a=f"{sign}{a[0]}", b=a[1], c=t)))
+        elif op.kind == "update":
             out.append(("assign", t, f"{t} - {a[0]}*{a[1]}"))
         elif op.kind == "fill":
             out.append(("assign", t, f"-{a[0]}*{a[1]}"))

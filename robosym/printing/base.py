@@ -116,6 +116,9 @@ class Printer:
     print_mirrors: ClassVar[bool] = True    # H[j,i] and C[i][k][j] written too
 
     line_comment: ClassVar[str] = "# {}"
+    #: the language's fused multiply-add a·b + c ("{a}", "{b}", "{c}"; empty: none): a sum of
+    #: products is printed as its chain, the same operations counted (docs/DESIGN.md §5)
+    fma: ClassVar[str] = ""
     prints_fd: ClassVar[bool] = False       # the language prints the forward dynamics FD
     #: why ``batch=True`` (a function over a leading axis of states) is refused in this
     #: language; empty: the language prints one (C)
@@ -319,26 +322,25 @@ class Printer:
     # -- expressions -----------------------------------------------------------------------
 
     def expression(self, code: int) -> str:
-        """Σ k·Πx of a computed variable with exactly its counted operators."""
+        """Σ k·Πx of a computed variable with exactly its counted operators (with
+        :attr:`fma`: each further product term t = y·z fused, fma(±y, z, the sum so far))."""
         terms = self.addends.get(code, [])
         if not terms:
             return "0.0"
-        out = []
+        out = ""
         for pos, (k, fs) in enumerate(terms):
             names = [self.names[f] for f in fs]
             neg = math.copysign(1.0, k) < 0
             mag = abs(k)
-            if not names:
-                body = format_constant(mag)
-            elif mag == 1.0:
-                body = "*".join(names)
-            else:
-                body = "*".join([format_constant(mag), *names])
+            factors = names if mag == 1.0 and names else [format_constant(mag), *names]
             if pos == 0:
-                out.append(("-" if neg else "") + body)
+                out = ("-" if neg else "") + "*".join(factors)
+            elif self.fma and len(factors) > 1:
+                out = self.fma.format(a=("-" if neg else "") + "*".join(factors[:-1]),
+                                      b=factors[-1], c=out)
             else:
-                out.append((" - " if neg else " + ") + body)
-        return "".join(out)
+                out += (" - " if neg else " + ") + "*".join(factors)
+        return out
 
     def unused_inputs(self) -> list[str]:
         """The inputs of the fixed signature this model does not read."""
@@ -382,7 +384,7 @@ class Printer:
         column solves (``ops``: those lines instead)."""
         return [Statement("temp" if kind == "temp" else "element", t, e)
                 for kind, t, e in fdp.render(self.fd_ops if ops is None else ops,
-                                              self.fd_ref)]
+                                              self.fd_ref, self.fma)]
 
     def local_arrays(self) -> list[tuple[str, int, int]]:
         """(name, rows, columns) of the local arrays of the constrained solve."""

@@ -12,6 +12,18 @@ from robosym.printing.c_batch import CBatch
 from robosym.printing.names import comment_safe, format_constant
 
 
+def fma_lines(fn: str) -> list[str]:
+    """The definition of ROBOSYM_FMA(a, b, c) = a·b + c that the printed C and C++ call:
+    the library's fma ``fn`` where the target has a fast one (FP_FAST_FMA), else a
+    multiplication and an addition."""
+    return ["/* ROBOSYM_FMA(a, b, c) = a*b + c: fused (one instruction, one rounding) where the",
+            "   target has a fast fma (FP_FAST_FMA, e.g. -march=native on x86-64 with FMA),",
+            "   else a multiplication and an addition */",
+            "#ifndef ROBOSYM_FMA", "#ifdef FP_FAST_FMA",
+            f"#define ROBOSYM_FMA(a, b, c) {fn}(a, b, c)", "#else",
+            "#define ROBOSYM_FMA(a, b, c) ((a)*(b) + (c))", "#endif", "#endif"]
+
+
 class CPrinter(CBatch):
     """One self-contained C99 function; arrays row-major, outputs filled entirely."""
 
@@ -31,6 +43,7 @@ class CPrinter(CBatch):
     prints_fd = True
     no_batch = ""
     scalar_kernel = True
+    fma = "ROBOSYM_FMA({a}, {b}, {c})"
 
     def element_target(self, q: str, i: int, j: int, k: int) -> str:
         flat = _flat(q, i, j, k, self.n, self.nc)
@@ -109,7 +122,8 @@ class CPrinter(CBatch):
 
     def frame(self, header: list[str], body: list[str]) -> str:
         out = ["/*", *self.commented(header), " */", "", "#include <math.h>",
-               *self.kernel_includes(), "", *self.kernel_lines(), self.signature(), "{",
+               *self.kernel_includes(), "", *fma_lines("fma"), "", *self.kernel_lines(),
+               self.signature(), "{",
                *self.prologue(), "    /* begin computation */", *body,
                "    /* end computation */", "}", ""]
         if self.batch:
@@ -202,7 +216,8 @@ class CppPrinter(CPrinter):
     def frame(self, header: list[str], body: list[str]) -> str:
         guard = f"ROBOSYM_{self.function_name.upper()}_HPP"
         out = [*self.commented(header), "", f"#ifndef {guard}", f"#define {guard}", "",
-               "#include <array>", "#include <cmath>", "", "#include <Eigen/Core>", ""]
+               "#include <array>", "#include <cmath>", "", "#include <Eigen/Core>", "",
+               *fma_lines("std::fma"), ""]
         out += [self.signature(), "{", *self.prologue()]
         for q in self.quantities:
             if q == "C":
