@@ -453,9 +453,12 @@ def _run_cpp_fd(code: str, tmp: Path, ins: list[tuple[np.ndarray, np.ndarray, np
     (tmp / "main.cpp").write_text(main)
     exe = tmp / "main"
     assert GXX is not None and EIGEN is not None
-    res = subprocess.run([GXX, "-std=c++17", "-O1", "-Wall", "-Wextra", "-Werror", "-pedantic",
-                          "-isystem", str(EIGEN), "-I", str(tmp), str(tmp / "main.cpp"),
-                          "-o", str(exe)], capture_output=True, text=True, timeout=600)
+    # -march=native: std::fma where the machine has it (ROBOSYM_FMA; the H, C, G, P header
+    # above is compiled without, a*b + c)
+    res = subprocess.run([GXX, "-std=c++17", "-O1", "-march=native", "-Wall", "-Wextra",
+                          "-Werror", "-pedantic", "-isystem", str(EIGEN), "-I", str(tmp),
+                          str(tmp / "main.cpp"), "-o", str(exe)],
+                         capture_output=True, text=True, timeout=600)
     assert res.returncode == 0, res.stderr
     run = subprocess.run([str(exe)], capture_output=True, text=True, timeout=60)
     assert run.returncode == 0, run.stderr
