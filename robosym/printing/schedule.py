@@ -13,7 +13,8 @@ random7, panda): the printed C of dP_dq, dP_dqd of panda, arm7, a random 7-DOF a
 forward dynamics (H's rows from the last, the order its LTDL factorization reads them, then
 the right-hand side) and the centroidal quantities (Ag, Jcom column by column): FD and Ag of
 talos_reduced in 0.9× the time of level order, Ag of solo12 and ANYmal C in 0.85×, FD of
-those unchanged (benchmarks/bench_floating.py).  Other quantities keep level order.
+those 0.9–1.0× (benchmarks/bench_floating.py).  A function with none of these quantities
+keeps level order (with one: its other quantities are depth first too).
 """
 
 from __future__ import annotations
