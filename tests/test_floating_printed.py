@@ -73,3 +73,24 @@ def test_printed_c_fd_and_centroidal_of_a_free_flyer_match_pinocchio(
         _close(out["Jcom"].reshape(3, nv), ref["Jcom"], "printed Jcom")
         _close(out["Ag"].reshape(6, nv), ref["Ag"], "printed Ag")
         _close(out[f"J_{FOOT}"].reshape(6, nv), ref[f"J:{FOOT}"], "printed J")
+
+
+def test_without_a_fast_fma_the_printed_c_is_the_plain_expression(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Compiled without FP_FAST_FMA (strict flags, no -march), ROBOSYM_FMA(a, b, c) is
+    a*b + c: the printed Ag gives the very same bits as the printer without fused chains."""
+    from robosym.printing.c_languages import CPrinter
+
+    path = str(ROBOTS / ROBOT_FILES["solo12"])
+    mech = floating(load_mechanism(path))
+    graph = form_graph(mech, centroidal=True)
+    header = PrintHeader.from_mechanism(mech)
+    fused = print_graph(graph, header, "c", ["Ag"])
+    monkeypatch.setattr(CPrinter, "fma", "")
+    plain = print_graph(graph, header, "c", ["Ag"])
+    assert "ROBOSYM_FMA(" in fused.split("begin computation")[1]
+    assert "ROBOSYM_FMA(" not in plain.split("begin computation")[1]
+    (q, _, _), = _states(mech.nq, mech.n_coordinates, 1, seed=4)
+    outs = [_run(code, compile_c(code, tmp_path, stem), {"q": q}, {"Ag": 6 * mech.n_coordinates})
+            ["Ag"] for code, stem in ((fused, "fused"), (plain, "plain"))]
+    assert np.array_equal(outs[0], outs[1])
