@@ -23,8 +23,7 @@ out on every side (the CasADi and Pinocchio functions have none).  For each:
 * time: one C++ program (benchmarks/cpp/bench_derivatives.cpp; the printed C its own
   translation unit, no LTO) timing printed dP vs ``computeRNEADerivatives`` and printed dFD
   vs ``computeABADerivatives``, interleaved, best of R passes over N random states, ns per
-  state, ``-O3 -march=native`` on both sides (the printed C with ``-ffp-contract=fast``, as
-  g++ compiles the C++ side; ``--no-fma``: without), Pinocchio's model built from robosym's
+  state, ``-O3 -march=native`` on both sides, Pinocchio's model built from robosym's
   Mechanism numbers (benchmarks/cpp/pin_model.hpp); cross-checked at state 0;
 * ``robosym run`` and ``robosym run --derivatives`` of arm7.urdf as subprocesses: CPU
   seconds (user + sys) and wall seconds.
@@ -80,10 +79,6 @@ from robosym.core.mechanism import Mechanism  # noqa: E402
 from robosym.loaders import load_mechanism  # noqa: E402
 
 ERD = Path(pin.__file__).resolve().parents[4] / "share" / "example-robot-data" / "robots"
-#: the printed C compiled with floating-point contraction (a*b + c as one FMA), as g++ compiles
-#: the Pinocchio side by default (C++ and GNU C contract; only an ISO C mode, -std=c99, turns
-#: it off): the same arithmetic on both sides
-C_CONTRACT = ["-ffp-contract=fast"]
 ROBOTS: dict[str, tuple[Any, str]] = {
     "puma560": (ROOT / "examples" / "puma560.yaml", "coupled"),
     "arm7": (ROOT / "examples" / "arm7.urdf", "coupled"),
@@ -214,7 +209,7 @@ def one(name: str, work: Path, main_obj: Path, N: int, repeats: int, seed: int) 
                      glue(dfd, "rs_dfd_impl", "rs_dfd", ["FD", "dFD_dq", "dFD_dqd", "dFD_dtau"],
                           {"tau": "qdd"})])
     (work / "glue.c").write_text(src)
-    run(["gcc", *CFLAGS, "-std=c99", *C_CONTRACT, "-c", str(work / "glue.c"), "-o", str(work / "glue.o")])
+    run(["gcc", *CFLAGS, "-std=c99", "-c", str(work / "glue.c"), "-o", str(work / "glue.o")])
     exe = work / "bench_derivatives"
     run(["g++", str(main_obj), str(work / "glue.o"), "-o", str(exe), f"-L{PREFIX / 'lib'}",
          f"-Wl,-rpath,{PREFIX / 'lib'}", "-lpinocchio_default", "-lm"])
@@ -265,11 +260,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--only", nargs="*", default=list(ROBOTS))
     ap.add_argument("--no-run", action="store_true", help="skip the run timing")
-    ap.add_argument("--no-fma", action="store_true",
-                    help="compile the printed C without contraction (-std=c99's default)")
     args = ap.parse_args(argv)
-    if args.no_fma:
-        C_CONTRACT.clear()
     main_obj = build_main()
     rows = []
     for name in args.only:
@@ -293,9 +284,7 @@ def main(argv: list[str] | None = None) -> None:
       f"benchmarks/bench_derivatives.py`.  {args.states:,} random states (q uniform in "
       f"[−π, π], q̇, q̈ standard normal, τ normal with σ = 5, seed {args.seed}); one program, "
       f"the four candidates interleaved in each of {args.repeats} passes, ns per state = "
-      f"best pass / N; `{' '.join(CFLAGS)}` on both sides, the printed C with "
-      f"`{' '.join(C_CONTRACT) or '-std=c99 (no contraction)'}` (g++'s default on the "
-      "Pinocchio side contracts a*b + c to an FMA).  Targets: printed C ≤ 0.3 × "
+      f"best pass / N; `{' '.join(CFLAGS)}` on both sides.  Targets: printed C ≤ 0.3 × "
       "Pinocchio's time, operations ≤ 0.6 × CasADi's.")
     w("")
     w("| robot (n) | printed dP | `computeRNEADerivatives` | ratio | printed dFD | "

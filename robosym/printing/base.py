@@ -116,6 +116,9 @@ class Printer:
     print_mirrors: ClassVar[bool] = True    # H[j,i] and C[i][k][j] written too
 
     line_comment: ClassVar[str] = "# {}"
+    #: the language's fused multiply-add a·b + c ("{a}", "{b}", "{c}"; empty: none): a sum of
+    #: products is printed as its chain, the same operations counted (docs/DESIGN.md §5)
+    fma: ClassVar[str] = ""
     prints_fd: ClassVar[bool] = False       # the language prints the forward dynamics FD
     row_loops: ClassVar[bool] = False       # the derivatives' solves as loops (row_line)
     #: why ``batch=True`` (a function over a leading axis of states) is refused in this
@@ -169,7 +172,7 @@ class Printer:
                 self.addends.setdefault(a.code, []).append((a.value, a.factors))
         levels = compute_levels(graph)
         self.order = sorted(self.live, key=lambda c: (levels.get(c, 0), c))
-        self.order = schedule.derivative_order(self.order, self.elements, self.addends)
+        self.order = schedule.line_order(self.order, self.elements, self.addends)
         # the second stage: what reads q̈ (dFD_dq's right-hand side, at q̈ := FD) or, for a
         # closed chain, σ (at σ := FDsigma)
         self.second: set[int] = set()
@@ -320,26 +323,25 @@ class Printer:
     # -- expressions -----------------------------------------------------------------------
 
     def expression(self, code: int) -> str:
-        """Σ k·Πx of a computed variable with exactly its counted operators."""
+        """Σ k·Πx of a computed variable with exactly its counted operators (with
+        :attr:`fma`: each further product term t = y·z fused, fma(±y, z, the sum so far))."""
         terms = self.addends.get(code, [])
         if not terms:
             return "0.0"
-        out = []
+        out = ""
         for pos, (k, fs) in enumerate(terms):
             names = [self.names[f] for f in fs]
             neg = math.copysign(1.0, k) < 0
             mag = abs(k)
-            if not names:
-                body = format_constant(mag)
-            elif mag == 1.0:
-                body = "*".join(names)
-            else:
-                body = "*".join([format_constant(mag), *names])
+            factors = names if mag == 1.0 and names else [format_constant(mag), *names]
             if pos == 0:
-                out.append(("-" if neg else "") + body)
+                out = ("-" if neg else "") + "*".join(factors)
+            elif self.fma and len(factors) > 1:
+                out = self.fma.format(a=("-" if neg else "") + "*".join(factors[:-1]),
+                                      b=factors[-1], c=out)
             else:
-                out.append((" - " if neg else " + ") + body)
-        return "".join(out)
+                out += (" - " if neg else " + ") + "*".join(factors)
+        return out
 
     def unused_inputs(self) -> list[str]:
         """The inputs of the fixed signature this model does not read."""
@@ -386,7 +388,7 @@ class Printer:
             line = self.row_line(op) if op.width else None
             out += [Statement("line", "", line)] if line else [
                 Statement("temp" if kind == "temp" else "element", t, e)
-                for kind, t, e in fdp.render([op], self.fd_ref)]
+                for kind, t, e in fdp.render([op], self.fd_ref, self.fma)]
         return out
 
     def row_line(self, op: fdp.Op) -> str | None:
