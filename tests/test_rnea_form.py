@@ -10,6 +10,7 @@ import pinocchio as pin
 import pytest
 
 from robosym import samples
+from robosym.core.graph import reachable
 from robosym.core.opcount import graph_cost
 from robosym.errors import InputError
 from robosym.evaluation.evaluate import evaluate_graph
@@ -115,3 +116,49 @@ def test_closed_chain_p_with_sigma(factory) -> None:
             assert rel_err(out["P"][s], ref) <= TOL, (form, s)
     for key in ("H", "C", "G", "B"):
         assert rel_err(outs["recursive"][key], outs["formula"][key]) <= 1e-12
+
+
+def _spinning_leaves(mech):
+    """``mech`` with every leaf made symmetric about its joint axis (centre of mass on the
+    axis, inertia a·1 + (b − a)·a aᵀ): the leaves whose grouped inertia is ZZ alone."""
+    from dataclasses import replace
+
+    from robosym.core.mechanism import Lin, lin_vector
+
+    parents = {b.parent for b in mech.bodies}
+    bodies = list(mech.bodies)
+    for i, body in enumerate(bodies):
+        if i in parents:
+            continue
+        a = np.asarray(body.axis, dtype=float)
+        inertia = 0.03 * np.eye(3) + 0.05 * np.outer(a, a)
+        bodies[i] = replace(body, com=lin_vector([float(x) for x in 0.12 * a]),
+                            inertia=tuple(tuple(Lin(float(x)) for x in row)
+                                          for row in inertia))
+    return replace(mech, bodies=bodies)
+
+
+@pytest.mark.parametrize("seed,n,tree", [(12, 6, False), (14, 7, True), (17, 7, True)])
+def test_spinning_leaf_matches_rnea_without_its_angle(seed: int, n: int, tree: bool) -> None:
+    """A leaf spinning about its own axis (its grouped inertia ZZ alone) is formed in its
+    parent's axes: P equals pin.rnea, and the leaf's sin and cos are not computed."""
+    mech = _spinning_leaves(samples.random_mechanism(seed, n, tree=tree,
+                                                     prismatic_fraction=0.3))
+    model = model_from_mechanism(mech)
+    data = model.createData()
+    rng = np.random.default_rng(seed)
+    q, qd, qdd = (rng.uniform(-np.pi, np.pi, (4, n)), rng.normal(size=(4, n)),
+                  rng.normal(size=(4, n)))
+    graph = form_graph(mech)
+    check_graph_form(graph)
+    out = evaluate_graph(graph, n, 0, q, qd, qdd)
+    for s in range(len(q)):
+        assert rel_err(out["P"][s], pin.rnea(model, data, q[s], qd[s], qdd[s])) <= TOL, s
+    by_code = graph.by_code()
+    p_names = {by_code[c].name for c in reachable(graph, p_roots(graph))}
+    parents = {b.parent for b in mech.bodies}
+    leaves = [i for i, b in enumerate(mech.bodies)
+              if i not in parents and b.joint_kind == "revolute"]
+    assert leaves
+    for i in leaves:
+        assert f"S{i + 1}" not in p_names and f"C{i + 1}" not in p_names, i

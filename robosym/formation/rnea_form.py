@@ -27,6 +27,7 @@ from robosym.formation.graph_builder import (
     vadd_into,
     vnode,
 )
+from robosym.formation.joint_rotation import Rotation, Turn
 from robosym.formation.kinematics import Kinematics, body_inertia
 
 _XYZ = "xyz"
@@ -58,6 +59,7 @@ def recursive_tau(b: GraphBuilder, mech: Mechanism, kin: Kinematics, qd: list[in
     WD: list[Vec3] = []
     VD: list[Vec3] = []
     Z: Vec3 = ({}, {}, {})
+    spin: dict[int, tuple[Vec3, Poly]] = {}
     for i, body in enumerate(mech.bodies):
         r, ax = kin.r[i], kin.axis[i]
         parent = body.parent
@@ -71,6 +73,14 @@ def recursive_tau(b: GraphBuilder, mech: Mechanism, kin: Kinematics, qd: list[in
         else:
             w_p, wd_p, vd_p = W[parent], WD[parent], VD[parent]
             pnm = str(parent + 1)
+        leaf = _spin_leaf(b, mech, kin, i, symbolic_inertia)
+        if leaf is not None:
+            spin[i] = _spin_wrench(b, leaf[0], leaf[1], w_p, wd_p, qd[i],
+                                   qdd[i] if qdd is not None else None, nm)
+            W.append(Z)
+            WD.append(Z)
+            VD.append(Z)
+            continue
         # X = v̇ₚ + ω̇ₚ × r + ωₚ × (ωₚ × r) = v̇ₚ + Uₚ r in the parent's axes.
         X: list[Poly] = [dict(vd_p[c]) for c in range(3)]
         if nonzero(r):
@@ -102,9 +112,15 @@ def recursive_tau(b: GraphBuilder, mech: Mechanism, kin: Kinematics, qd: list[in
     tau: list[Poly] = [{} for _ in range(off + n)]
     for i in reversed(range(n)):
         nm = str(i + 1)
+        if i in spin:
+            tau[off + i] = spin[i][1]
+            continue
         F, N = _body_wrench(b, body_inertia(b, mech, i, symbolic_inertia), W[i], WD[i], VD[i],
                             nm)
         for c in mech.children(i):
+            if c in spin:
+                vadd_into(N, spin[c][0])
+                continue
             _add_child(b, kin, F, N, c, f_tot[c], n_tot[c])  # type: ignore[arg-type]
             f_tot[c] = n_tot[c] = None
         f_i = vnode(b, F, f"f{nm}")
@@ -120,10 +136,46 @@ def recursive_tau(b: GraphBuilder, mech: Mechanism, kin: Kinematics, qd: list[in
     if base is not None:  # the floating base's wrench: its own plus its children's
         F, N = _body_wrench(b, body_inertia(b, mech, -1, symbolic_inertia), *base, "0")
         for c in mech.children(-1):
+            if c in spin:
+                vadd_into(N, spin[c][0])
+                continue
             _add_child(b, kin, F, N, c, f_tot[c], n_tot[c])  # type: ignore[arg-type]
         for x in range(3):
             tau[x], tau[3 + x] = F[x], N[x]
     return tau
+
+
+def _spin_leaf(b: GraphBuilder, mech: Mechanism, kin: Kinematics, i: int, symbolic: bool
+               ) -> tuple[Rotation, Poly] | None:
+    """(R_o, ZZ) of a revolute leaf about z whose (grouped) inertia is ZZ alone (a body
+    symmetric about its axis, its YY, MZ and M grouped into the parent), else None."""
+    rot = kin.rot[i]
+    if (symbolic or kin.kind[i] != "revolute" or mech.children(i) or not rot.factors
+            or not isinstance(rot.factors[-1], Turn) or rot.factors[-1].axis != 2
+            or rot.factors[-1].constant):
+        return None
+    m, h, I = body_inertia(b, mech, i, False)
+    if m or nonzero(h) or any(I[r][c] for r in range(3) for c in range(3) if (r, c) != (2, 2)):
+        return None
+    return Rotation(rot.factors[:-1]), I[2][2]
+
+
+def _spin_wrench(b: GraphBuilder, head: Rotation, zz: Poly, w_p: Vec3, wd_p: Vec3, qd: int,
+                 qdd: int | None, nm: str) -> tuple[Vec3, Poly]:
+    """The moment about its origin, in its parent's axes, and τ of a leaf spinning about its
+    axis z with inertia ZZ alone: with w = R_oᵀωₚ, ωz = w_z + q̇ and ω̇z = (R_oᵀω̇ₚ)_z + q̈,
+    n = R_o ZZ (ωz w_y, −ωz w_x, ω̇z) and τ = ZZ ω̇z.  The joint's own turn cancels (the
+    body is the same at every q), so the leaf's sin and cos are not needed."""
+    w = vnode(b, head.apply(b, w_p, f"wh{nm}", True), f"wh{nm}")
+    wz = b.node(P.add(w[2], P.var(qd)), f"w{nm}z")
+    wdz_raw = dict(head.apply(b, wd_p, f"wdh{nm}", True)[2])
+    if qdd is not None:
+        P.add_into(wdz_raw, P.var(qdd))
+    wdz = b.node(wdz_raw, f"wd{nm}z")
+    tau = P.mul(zz, wdz)
+    kz = P.mul(zz, wz)
+    n_own: list[Poly] = [P.mul(kz, w[1]), P.scale(P.mul(kz, w[0]), -1.0), dict(tau)]
+    return vnode(b, head.apply(b, vnode(b, n_own, f"n{nm}"), f"n{nm}h", False), f"Qn{nm}"), tau
 
 
 def omega_products(b: GraphBuilder, w: Vec3, nm: str) -> dict[tuple[int, int], Poly]:
