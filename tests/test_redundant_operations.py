@@ -118,3 +118,23 @@ def test_form_graph_models_kept(seed: int, n: int, tree: bool) -> None:
     b = evaluate_graph(r, n, 0, q, qd, qdd)
     for key in ("H", "C", "G", "P"):
         np.testing.assert_allclose(b[key], a[key], rtol=1e-9, atol=1e-9)
+
+
+def test_common_constant_factor_travels_to_the_users() -> None:
+    """x = 0.5·S1·C1 + 0.5·S1·S1 (2 mul for its coefficients), y = −x·C1 + 2·x·S1: x gives
+    0.5 to its users, y's −1 becomes −0.5 (one mul more) and 2 becomes 1 (one less): two
+    multiplications saved, the values kept."""
+    v = [Variable(1, "S1", 2, input_kind="sin", input_index=0),
+         Variable(2, "C1", 2, input_kind="cos", input_index=0),
+         Variable(3, "x", COMPUTED, 1), Variable(4, "y", COMPUTED, 2)]
+    ad = [Addend(3, 0.5, (1, 2)), Addend(3, 0.5, (1, 1)),
+          Addend(4, -1.0, (3, 2)), Addend(4, 2.0, (3, 1))]
+    g = CalculatingGraph(v, ad, [Element("G", 0, 0, 0, 4)])
+    r = reduce_graph(g)
+    defs = {(a.code, a.factors): a.value for a in r.addends}
+    assert defs[(3, (1, 2))] == defs[(3, (1, 1))] == 1.0
+    assert defs[(4, (2, 3))] == -0.5 and defs[(4, (1, 3))] == 1.0
+    assert graph_cost(r).mul == graph_cost(g).mul - 2
+    point = {1: 0.3, 2: 0.9}
+    assert close(element_values(g, point)[("G", 0, 0, 0)],
+                 element_values(r, point)[("G", 0, 0, 0)], 1.0)

@@ -26,6 +26,8 @@ becomes an alias of the first (the same value is never computed twice).
 Elements: an Element whose variable reduces to 0 is identically zero and is dropped (the
 graph convention: zero elements are absent).  One whose variable is an alias 1·y is repointed
 to y (y may be an input variable); k·y with k ≠ 1 and constants k keep a one-addend definition.
+Common constant factors are then taken out of the expressions into their users where that
+saves multiplications (:mod:`robosym.passes.constant_factors`).
 Finally every variable no Element needs is dropped and levels are recomputed
 (0 for types 0–2, 1 + the highest factor level for type 3).
 """
@@ -43,6 +45,7 @@ from robosym.core.graph import (
     topological_order,
 )
 from robosym.core.poly import CANCEL_TOLERANCE, snap_unit
+from robosym.passes.constant_factors import factor_constants
 
 Factors = tuple[int, ...]
 Terms = dict[Factors, float]
@@ -157,6 +160,7 @@ def reduce_graph(g: CalculatingGraph) -> CalculatingGraph:
 
     definitions: dict[int, Terms] = dict(exprs)
     definitions.update(extra)
+    factor_constants(definitions, [e.code for e in elements])
 
     # Keep what the Elements need.
     live = reachable({c: [f for m in t for f in m] for c, t in definitions.items()},
