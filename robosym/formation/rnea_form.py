@@ -166,16 +166,16 @@ def _spin_wrench(b: GraphBuilder, head: Rotation, zz: Poly, w_p: Vec3, wd_p: Vec
     axis z with inertia ZZ alone: with w = R_oᵀωₚ, ωz = w_z + q̇ and ω̇z = (R_oᵀω̇ₚ)_z + q̈,
     n = R_o ZZ (ωz w_y, −ωz w_x, ω̇z) and τ = ZZ ω̇z.  The joint's own turn cancels (the
     body is the same at every q), so the leaf's sin and cos are not needed."""
-    w = vnode(b, head.apply(b, w_p, f"wh{nm}", True), f"wh{nm}")
+    w = vnode(b, head.apply(b, w_p, f"ws{nm}", True), f"ws{nm}")
     wz = b.node(P.add(w[2], P.var(qd)), f"w{nm}z")
-    wdz_raw = dict(head.apply(b, wd_p, f"wdh{nm}", True)[2])
+    wdz_raw = dict(head.apply(b, wd_p, f"wds{nm}", True)[2])
     if qdd is not None:
         P.add_into(wdz_raw, P.var(qdd))
     wdz = b.node(wdz_raw, f"wd{nm}z")
     tau = P.mul(zz, wdz)
     kz = P.mul(zz, wz)
     n_own: list[Poly] = [P.mul(kz, w[1]), P.scale(P.mul(kz, w[0]), -1.0), dict(tau)]
-    return vnode(b, head.apply(b, vnode(b, n_own, f"n{nm}"), f"n{nm}h", False), f"Qn{nm}"), tau
+    return vnode(b, head.apply(b, vnode(b, n_own, f"n{nm}"), f"n{nm}s", False), f"Qn{nm}"), tau
 
 
 def omega_products(b: GraphBuilder, w: Vec3, nm: str) -> dict[tuple[int, int], Poly]:
