@@ -88,6 +88,7 @@ TOKEN = re.compile(r"""
 """, re.X)
 C_KEYWORDS = {"if", "while", "for", "switch", "return", "sizeof"}
 COMMENTS = re.compile(r"/\*.*?\*/|//[^\n]*", re.S)
+PREPROCESSOR_ELSE = re.compile(r"^[ \t]*#else\b.*?^[ \t]*#endif\b[^\n]*", re.S | re.M)
 
 
 def function_body(code: str, name: str) -> str:
@@ -109,6 +110,10 @@ def count_ops(code: str, name: str) -> dict[str, int]:
     separately (none is expected).  A ``+``/``-`` is binary when the token before it ends an
     operand (a name, a number, ``)`` or ``]``); otherwise it is a sign (free)."""
     body = function_body(code, name)
+    # robosym's one-state C takes its sines and cosines by libm under -fassociative-math and
+    # by its NAME__sincosK kernel otherwise: count the libm branch (one fn per sin or cos).
+    body = PREPROCESSOR_ELSE.sub("", body)
+    body = "\n".join(x for x in body.splitlines() if not x.lstrip().startswith("#"))
     c = {"mul": 0, "div": 0, "add": 0, "fn": 0, "other_calls": 0}
     prev: tuple[str, str] | None = None
     toks = [(m.lastgroup, m.group()) for m in TOKEN.finditer(body) if m.lastgroup != "ws"]
