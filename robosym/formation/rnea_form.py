@@ -46,7 +46,8 @@ def recursive_tau(b: GraphBuilder, mech: Mechanism, kin: Kinematics, qd: list[in
     Nᵢ = I_O ω̇ᵢ + ωᵢ × (I_O ωᵢ) + h × v̇ᵢ; backward fᵢ = Fᵢ + Σ Q_c f_c,
     nᵢ = Nᵢ + Σ (Q_c n_c + r_c × Q_c f_c); τᵢ = a·nᵢ or a·fᵢ.  Exact zeros vanish (axis = z
     leaves one component), every sum of products of atoms becomes one variable, and the
-    builder shares identical terms.
+    builder shares identical terms.  A revolute leaf whose grouped inertia is ZZ alone is
+    taken in its parent's axes (:func:`_spin_wrench`): no turn by its angle.
 
     Floating base (``root``, :mod:`robosym.formation.floating`): the base has ω₀ = (v₃, v₄, v₅),
     ω̇₀ = (v̇₃, v̇₄, v̇₅), v̇₀ = (v̇₀, v̇₁, v̇₂) + ω₀ × (v₀, v₁, v₂) + Rᵀ(−g); τ₀…τ₅ are the base
