@@ -29,6 +29,7 @@ import robosym
 from robosym.core.analytic import MAIN
 from robosym.core.opcount import expression_cost, graph_cost
 from robosym.passes import cost_gate, trigonometric_ident
+from robosym.passes.redundant_operations import reduce_graph
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_run_time import case_mechanism
@@ -79,7 +80,7 @@ if not STOP:
     cost_gate.expand_factor = lambda quantity, sum_angles: None  # and the budget before exp_form
 
 print("| case | CPU s | q | recursive | after exp_form (× rec) | after trig (× rec) "
-      "| end of run (formed) | kept |")
+      "| end of run (after redundant_operations) | kept |")
 print("|---|---:|---|---:|---:|---:|---:|---|")
 for case in cases:
     rounds.clear()
@@ -91,13 +92,16 @@ for case in cases:
             g0 = m.graph()
             formed = {q: graph_cost(g0, [e.code for e in g0.elements if e.quantity == q]).total
                       for q in sorted({e.quantity for e in g0.elements})}
+            g1 = reduce_graph(g0)  # the recursive form a quantity keeps when nothing pays
+            base = {q: graph_cost(g1, [e.code for e in g1.elements if e.quantity == q]).total
+                    for q in formed}
             res = m.reduce()
             g = m.graph()
         cpu = time.process_time() - t0
     end = {q: graph_cost(g, [e.code for e in g.elements if e.quantity == q]).total
            for q in formed}
     steps = [(r.method, round(r.seconds, 2), r.note) for r in res]
-    row = {"case": case, "stop": STOP, "cpu": round(cpu, 1), "formed": formed, "end": end,
+    row = {"case": case, "stop": STOP, "cpu": round(cpu, 1), "formed": formed, "after_redundant": base, "end": end,
            "total_formed": graph_cost(g0).total, "total_end": graph_cost(g).total,
            "rounds": rounds[:], "steps": steps,
            "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
@@ -109,6 +113,6 @@ for case in cases:
             continue
         r = seen[-1]
         rec, x, t = r["rec"][q], r["exp"][q], r["trig"].get(q, 0)
-        kept = "**reduced, pays**" if end[q] < formed[q] else "recursive"
+        kept = "**reduced, pays**" if end[q] < base[q] else "recursive"
         print(f"| {Path(case).name} | {row['cpu']} | {q} | {rec:,} | {x:,} ({x / rec:.1f}) | "
-              f"{t:,} ({t / rec:.1f}) | {end[q]:,} ({formed[q]:,}) | {kept} |", flush=True)
+              f"{t:,} ({t / rec:.1f}) | {end[q]:,} ({base[q]:,}) | {kept} |", flush=True)

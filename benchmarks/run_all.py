@@ -105,7 +105,7 @@ SECTIONS: dict[str, Section] = {
         "The early stops of the reduction: their evidence",
         "Per quantity, the count of its expressions after exp_form and after trig against its "
         "recursive form, with the early stops off, and whether the reduced form came out "
-        "below the formed one; this is what `cost_gate.STOP_FACTORS` (C 11; H, G, P 5) rest "
+        "below its recursive form (after redundant_operations); this is what `cost_gate.STOP_FACTORS` (C 11; H, G, P 5) rest "
         "on: no quantity whose ratio after trig is above its factor was seen to pay.  Second "
         "table: in each sum-angle round of trig in which a quantity was over its factor, what "
         "the best next step offered it (% of its count), with the stall off; "
