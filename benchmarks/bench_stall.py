@@ -46,8 +46,8 @@ def watched(self, costs, gains):  # type: ignore[no-untyped-def]
 
 cost_gate.StallWatch.__call__ = watched  # type: ignore[method-assign]
 
-print("| case | q | recursive | rounds over the factor: count (× rec) offered % | end (after redundant_operations) "
-      "| pays |")
+print("| case | q | recursive | rounds over the factor: count (× rec) offered % "
+      "| end (after redundant_operations) | pays |")
 print("|---|---|---:|---|---:|---|")
 for case in cases:
     log.clear()
