@@ -101,7 +101,8 @@ for case in cases:
     end = {q: graph_cost(g, [e.code for e in g.elements if e.quantity == q]).total
            for q in formed}
     steps = [(r.method, round(r.seconds, 2), r.note) for r in res]
-    row = {"case": case, "stop": STOP, "cpu": round(cpu, 1), "formed": formed, "after_redundant": base, "end": end,
+    row = {"case": case, "stop": STOP, "cpu": round(cpu, 1), "formed": formed,
+           "after_redundant": base, "end": end,
            "total_formed": graph_cost(g0).total, "total_end": graph_cost(g).total,
            "rounds": rounds[:], "steps": steps,
            "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
