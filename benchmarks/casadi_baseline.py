@@ -138,6 +138,9 @@ def count_ops(code: str, name: str) -> dict[str, int]:
                 c["fn"] += 1
             elif text == "casadi_sq":
                 c["mul"] += 1
+            elif text == "ROBOSYM_FMA":  # robosym's a*b + c (fused where the target has fma)
+                c["mul"] += 1
+                c["add"] += 1
             elif text not in C_KEYWORDS and not text.startswith("casadi_f"):
                 c["other_calls"] += 1
         prev = (kind, text)
