@@ -212,6 +212,7 @@ class Model:
         return self._form(loaded, mechanism if isinstance(mechanism, str) else None, opts,
                           replace, t0)
 
+    @runner.gc_paused()
     def _form(self, loaded: Mechanism, source_path: str | None, opts: FormOptions,
               replace: bool, t0: float) -> FormResult:
         """:meth:`form` of a loaded mechanism (``source_path``: the file it was read from)."""
@@ -416,6 +417,7 @@ class Model:
 
     # model_print ---------------------------------------------------------------------------
 
+    @runner.gc_paused()
     def print(self, lang: str = "text", quantities: Sequence[str] = (),
               name: str | None = None, batch: bool = False) -> str:
         """model_print: the chosen quantities (default: all) as text, Python, C, a SymPy

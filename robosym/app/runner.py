@@ -10,8 +10,10 @@ the database's only one).
 
 from __future__ import annotations
 
+import gc
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from typing import Any
 
 import numpy as np
@@ -28,6 +30,24 @@ from robosym.db.expression_cache import ExpressionCache
 from robosym.errors import InputError, PhaseError
 
 
+@contextmanager
+def gc_paused() -> Iterator[None]:
+    """Python's cyclic garbage collector switched off for the block or the decorated
+    function (and back on after it, if it was on): for a reduction step, graph_form and
+    model_print.  They allocate millions of tuples and dictionaries that reference counting
+    frees; the collector's passes over them (generation 2: every live object) cost z1's
+    `run` about 0.7 CPU s of 5.8 and find next to nothing (its peak memory the same).
+    Nothing depends on when a cycle is collected."""
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was:
+            gc.enable()
+
+
+@gc_paused()
 def run_step(open_session: OpenSession, model: str | None, command: str,
              expect: tuple[int, int] | None, known_cost: OpCount | None,
              options: dict[str, Any], cache: ExpressionCache | None = None) -> StepResult:

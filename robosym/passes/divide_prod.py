@@ -98,22 +98,20 @@ def _mul(a: AnalyticMonomial, b: AnalyticMonomial) -> AnalyticMonomial:
 
 
 def _div(t: AnalyticMonomial, c: AnalyticMonomial) -> AnalyticMonomial:
-    """Quotient t / c of monomials (c divides t)."""
+    """Quotient t / c of monomials (c divides t; both sorted by code, as every monomial)."""
     if not c:
         return t
-    out = dict(t)
-    for v, d in c:
-        r = out[v] - d
-        if r:
-            out[v] = r
+    out = []
+    j, n = 0, len(c)
+    for v, d in t:
+        if j < n and v == c[j][0]:
+            r = d - c[j][1]
+            j += 1
+            if r:
+                out.append((v, r))
         else:
-            del out[v]
-    return tuple(sorted(out.items()))
-
-
-def _div_var(t: AnalyticMonomial, x: int) -> AnalyticMonomial:
-    """t / x for a variable x of t."""
-    return tuple((v, d - 1) if v == x else (v, d) for v, d in t if v != x or d > 1)
+            out.append((v, d))
+    return tuple(out)
 
 
 def _gcd(monos: list[AnalyticMonomial]) -> AnalyticMonomial:
@@ -159,7 +157,7 @@ def _canonical(e: Expression) -> tuple[CanonKey, float, Expression]:
     m0 = min(e)
     scale = math.copysign(first[best], e[m0])
     canon = {m: _snap(k / scale) for m, k in e.items()}
-    key = tuple(sorted((m, _key(k)) for m, k in canon.items()))
+    key = tuple([(m, _key(canon[m])) for m in sorted(canon)])  # the monomials are distinct
     return key, scale, canon
 
 
@@ -251,42 +249,60 @@ class _Divider:
 
     # -- the greedy step ---------------------------------------------------------------
 
-    def _sub_cost(self, e: Expression) -> int:
-        """What a sub-expression adds to the model: nothing if it already exists."""
+    def _sub_cost(self, e: Expression,
+                  canonical: tuple[CanonKey, float, Expression] | None = None) -> int:
+        """What a sub-expression adds to the model: nothing if it already exists
+        (``canonical``: :func:`_canonical` of ``e``, when the caller has it)."""
         if len(e) < 2:
             return 0
-        _, _, canon, code, _ = self.lookup(e)
-        return 0 if code is not None else _terms_cost(canon)
+        key, _, canon = _canonical(e) if canonical is None else canonical
+        hit = self.shared.get(key)
+        return 0 if hit is not None and self._usable(hit[0]) else _terms_cost(canon)
 
     def _best(self, e: Expression) -> Rectangle | None:
         """The best rectangle of e: (saving, covered terms, A, B) or None."""
         by_var: dict[int, list[AnalyticMonomial]] = defaultdict(list)
-        for m in e:
-            for var, _ in m:
+        cost_of: dict[AnalyticMonomial, int] = {}  # addend_cost of each term
+        # rows_of[v][x] = K_xv: the coefficient of the term x·v (v = the term / x)
+        rows_of: dict[AnalyticMonomial, dict[int, float]] = defaultdict(dict)
+        for m, k in e.items():
+            n = 0
+            for i, (var, d) in enumerate(m):
+                n += d
                 by_var[var].append(m)
+                rows_of[m[:i] + m[i + 1:] if d == 1 else
+                        (*m[:i], (var, d - 1), *m[i + 1:])][var] = k
+            cost_of[m] = addend_cost(k, n)
         best: Rectangle | None = None
         best_rank: tuple[int, int] = (0, 0)
 
+        # A candidate's saving is at most what it removes less the product's own
+        # multiplications (a sub-expression costs >= 0): one that cannot beat the best so
+        # far is not built (the same best, found with fewer canonical forms).
         # Horner rectangles: one co-kernel cube, the whole quotient as kernel.
         for x in sorted(by_var):
             terms = by_var[x]
-            if len(terms) < 2:
+            n = len(terms)
+            if n < 2:
+                continue
+            removed = n - 1
+            for t in terms:
+                removed += cost_of[t]
+            if removed <= 0 or (removed, n) <= best_rank:
                 continue
             g = _gcd(terms)
+            dg = _degree(g)
+            if removed - dg <= 0 or (removed - dg, n) <= best_rank:
+                continue  # the product costs addend_cost(s, dg + 1) >= dg
             kernel = {_div(t, g): e[t] for t in terms}
-            removed = sum(addend_cost(e[t], _degree(t)) for t in terms) + len(terms) - 1
-            _, s, _ = _canonical(kernel)
-            saving = removed - addend_cost(s, _degree(g) + 1) - self._sub_cost(kernel)
-            rank = (saving, len(terms))
+            canon = _canonical(kernel)
+            saving = removed - addend_cost(canon[1], dg + 1) - self._sub_cost(kernel, canon)
+            rank = (saving, n)
             if saving > 0 and rank > best_rank:
                 best_rank = rank
                 best = (terms, {g: 1.0}, kernel)
 
         # Two-row rectangles: rows x, y (and more), columns v with K_yv / K_xv constant.
-        rows_of: dict[AnalyticMonomial, dict[int, float]] = defaultdict(dict)
-        for m, k in e.items():
-            for x, _ in m:
-                rows_of[_div_var(m, x)][x] = k
         groups: dict[tuple[int, int, str], list[AnalyticMonomial]] = defaultdict(list)
         for v, rows in rows_of.items():
             if len(rows) < 2:
@@ -313,14 +329,16 @@ class _Divider:
             covered = [_mul(((u, 1),), v) for u in a_row for v in cols]
             if len(set(covered)) != len(covered):
                 continue  # x·v = y·v′: the rectangle would use a term twice
-            removed = sum(addend_cost(e[t], _degree(t)) for t in covered) + len(covered) - 1
+            removed = len(covered) - 1
+            for t in covered:
+                removed += cost_of[t]
+            if removed - 1 <= 0 or (removed - 1, len(covered)) <= best_rank:
+                continue  # the product costs addend_cost(sa·sb, 2) >= 1
             a_expr: Expression = {((u, 1),): ku for u, ku in a_row.items()}
             b_expr: Expression = {v: rows_of[v][x] for v in cols}
-            _, sa, _ = _canonical(a_expr)
-            _, sb, _ = _canonical(b_expr)
-            saving = (
-                removed - addend_cost(sa * sb, 2) - self._sub_cost(a_expr) - self._sub_cost(b_expr)
-            )
+            ca, cb = _canonical(a_expr), _canonical(b_expr)
+            saving = (removed - addend_cost(ca[1] * cb[1], 2) - self._sub_cost(a_expr, ca)
+                      - self._sub_cost(b_expr, cb))
             rank = (saving, len(covered))
             if saving > 0 and rank > best_rank:
                 best_rank = rank

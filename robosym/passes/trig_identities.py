@@ -178,8 +178,9 @@ GroupMemo = dict[tuple[tuple[tuple[tuple[int, int], float], ...], int], SCPoly |
 
 
 def _pythagoras(expr: Expression, angle: Angle, memo: GroupMemo | None = None
-                ) -> Expression | None:
-    """``expr`` with the cheapest Pythagorean rewriting of each group, or None if unchanged.
+                ) -> tuple[Expression | None, bool]:
+    """(``expr`` with the cheapest Pythagorean rewriting of each group, or None if unchanged;
+    whether that new expression still has S_U² or C_U²).
 
     Only the groups with S² or C² can change (:func:`_best_group`); the others, and a
     group kept as it is, keep their monomials.  ``memo`` keeps the rewriting of each group
@@ -230,7 +231,10 @@ def _pythagoras(expr: Expression, angle: Angle, memo: GroupMemo | None = None
         if best is not None:
             best_of[r] = best
     if not best_of:
-        return None
+        return None, bool(reducible)
+    # S_U² or C_U² is left in a reducible group kept as it is, or in a rewritten term.
+    squared = len(best_of) < len(reducible) or any(
+        s >= 2 or c >= 2 for best in best_of.values() for s, c in best)
     out: Expression = {}
     for r in groups:
         best = best_of.get(r)
@@ -245,7 +249,7 @@ def _pythagoras(expr: Expression, angle: Angle, memo: GroupMemo | None = None
             if c:
                 factors.append((ca, c))
             out[tuple(sorted(factors))] = k
-    return out
+    return out, squared
 
 
 # --- step 2: sum angles -------------------------------------------------------------------

@@ -227,9 +227,9 @@ def apply_trig(a: AnalyticExpressions, g: CalculatingGraph, stop: Stop | None = 
         angle over all the expressions, round after round for those the last round changed,
         is done one expression at a time: its rounds, its angles in the same order, the
         same results, and the index updated once per expression.  Which codes are squared
-        is followed as a superset: a rewriting by an angle changes the degrees of that
-        angle's sine and cosine only (the cofactors stay), so after it both are taken as
-        squared; an angle taken as squared that is not finds no group and changes nothing."""
+        is followed exactly: a rewriting by an angle changes the degrees of that angle's
+        sine and cosine only (the cofactors stay), and says whether either is still
+        squared; an angle with neither squared finds no group and is not looked at."""
         full = [ang for ang in angles.values() if ang.sin is not None and ang.cos is not None]
         for code in sorted(dirty):
             start = expr = out.expressions[code]
@@ -239,12 +239,16 @@ def apply_trig(a: AnalyticExpressions, g: CalculatingGraph, stop: Stop | None = 
                 for ang in full:
                     if ang.sin not in sq and ang.cos not in sq:
                         continue
-                    new = _pythagoras(expr, ang, memo)
+                    new, squared = _pythagoras(expr, ang, memo)
                     if new is None or new == expr:
                         continue
                     expr, changed = new, True
-                    sq.add(cast(int, ang.sin))
-                    sq.add(cast(int, ang.cos))
+                    if squared:
+                        sq.add(cast(int, ang.sin))
+                        sq.add(cast(int, ang.cos))
+                    else:
+                        sq.discard(cast(int, ang.sin))
+                        sq.discard(cast(int, ang.cos))
                 if not changed:
                     break
             if expr is not start:
