@@ -49,6 +49,7 @@ import os
 import platform
 import re
 import sys
+import sysconfig
 import tempfile
 import time
 from collections.abc import Sequence
@@ -607,6 +608,8 @@ def main(argv: list[str] | None = None) -> None:
             work.mkdir()
             rows.append(measure(path, args, work))
     argstr = " ".join(sys.argv[1:] if argv is None else argv)
+    erd = str(Path(sysconfig.get_paths()["purelib"]) / "cmeel.prefix/share/example-robot-data")
+    argstr = argstr.replace(erd + "/robots", "$ERD")  # the reader's own install, not this one
     o: list[str] = []
     w = o.append
     w("### CasADi baseline: operation counts and ns per call")
@@ -647,14 +650,18 @@ def main(argv: list[str] | None = None) -> None:
         w(f"| {r['name']} (n = {r['n']}) | {rs:.1f} | {cs:.1f} | {p['ns_crba_nle']:.1f} | "
           f"{p['ns_crba_nle'] / rs:.2f} | {cs / rs:.2f} |")
     w("")
-    w("Operation counts in detail (mul / div / add / fn; other calls):")
+    w("Operation counts in detail (mul / div / add / fn = total; robosym's header's count in "
+      "brackets; calls other than sin and cos only where there are any):")
     w("")
     for r in rows:
+        parts = []
         for k in ("rs_p", "ca_p", "rs_hg", "ca_hg"):
             c = r["ops"][k]
-            hdr = f"; robosym's header says {r['headers'][k]}" if k in r["headers"] else ""
-            w(f"- {r['name']} {k}: {c['mul']} / {c['div']} / {c['add']} / {c['fn']} = "
-              f"{c['total']}; other calls {c['other_calls']}{hdr}")
+            hdr = f" [{r['headers'][k]}]" if k in r["headers"] else ""
+            other = f", other calls {c['other_calls']}" if c["other_calls"] else ""
+            parts.append(f"{k} {c['mul']} / {c['div']} / {c['add']} / {c['fn']} = "
+                         f"{c['total']}{hdr}{other}")
+        w(f"- {r['name']}: " + "; ".join(parts))
     w("")
     w("Checks (error relative to the largest entry): " + "; ".join(
         f"{r['name']}: CasADi vs pin at 5 random states {r['err_casadi_verify']:.1e}, at "
