@@ -32,7 +32,7 @@ from collections.abc import Sequence
 from robosym.core.graph import CalculatingGraph
 from robosym.core.model_info import ModelInfo
 from robosym.errors import InputError
-from robosym.printing.base import Printer, PrintHeader, _mirrors
+from robosym.printing.base import Printer, PrintHeader
 from robosym.printing.c_languages import CppPrinter, CPrinter
 from robosym.printing.languages import (
     MatlabPrinter,
@@ -99,7 +99,6 @@ __all__ = [
     "PythonPrinter",
     "SympyPrinter",
     "TextPrinter",
-    "_mirrors",
     "comment_safe",
     "format_constant",
     "function_name",

@@ -36,28 +36,6 @@ from robosym.printing.names import (
 )
 
 
-def _flat(q: str, i: int, j: int, k: int, n: int, nc: int) -> int:
-    return qty.flat(q, i, j, k, n, nc)
-
-
-def _element_name(q: str, i: int, j: int, k: int) -> str:
-    """1-based name of an element as graph_choice reads it: H[1,2], C[1][2][3], G[1]."""
-    return qty.element_name(q, i, j, k)
-
-
-def _shape(q: str, n: int, nc: int, carried: int = 0) -> tuple[int, ...]:
-    return qty.shape(q, n, nc, carried)
-
-
-def _mirrors(e: Element) -> list[tuple[int, int, int]]:
-    """Every full-array position (i, j, k) the stored element stands for."""
-    return qty.mirrors(e.quantity, e.i, e.j, e.k)
-
-
-def _positions(q: str, n: int, nc: int, body: int = 0) -> list[tuple[int, int, int]]:
-    return qty.positions(q, n, nc, body)
-
-
 @dataclass(frozen=True)
 class PrintHeader:
     """What printing needs to know of the model besides its graph (no database).
@@ -476,13 +454,13 @@ class Printer:
             # compared by array index: FD's k (the parent) and a frame's k (the body) are no
             # array positions
             written = {(e.quantity, *qty.index(e.quantity, *m)) for e in self.elements
-                       for m in _mirrors(e)}
+                       for m in qty.mirrors(e.quantity, e.i, e.j, e.k)}
             for q in self.quantities:
                 if q in self.partial:  # only the chosen elements (zero: not in the graph)
                     positions = sorted({m for i, j, k in self.partial[q]
-                                        for m in _mirrors(Element(q, i, j, k, 0))})
+                                        for m in qty.mirrors(q, i, j, k)})
                 else:
-                    positions = _positions(q, self.n, self.nc, self.carried.get(q, 0))
+                    positions = qty.positions(q, self.n, self.nc, self.carried.get(q, 0))
                 for pos in positions:
                     if (q, *qty.index(q, *pos)) not in written:
                         out.append(Statement("zero", self.element_target(q, *pos), "0.0"))
@@ -494,7 +472,7 @@ class Printer:
         first = (e.i, e.j, e.k)
         src = self.element_target(e.quantity, *first)
         return [Statement("copy", self.element_target(e.quantity, *m), src)
-                for m in _mirrors(e) if m != first]
+                for m in qty.mirrors(e.quantity, e.i, e.j, e.k) if m != first]
 
     def body_lines(self) -> list[str]:
         return self.statement_lines(self.statements())
@@ -531,7 +509,7 @@ class Printer:
         lines += ["quantities: " + ", ".join(comment_safe(q, 60) for q in self.quantities)]
         for q in self.partial:
             lines.append(f"{comment_safe(q, 60)}: only " + ", ".join(
-                comment_safe(_element_name(q, *key), 80) for key in
+                comment_safe(qty.element_name(q, *key), 80) for key in
                                                     sorted(self.partial[q]))
                          + " (and mirrors) are computed; the other entries are not written")
         if self.v_way is not None:

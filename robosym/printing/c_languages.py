@@ -8,7 +8,7 @@ from typing import ClassVar
 
 from robosym.core import quantities as qty
 from robosym.formation import fd_program as fdp
-from robosym.printing.base import Printer, _flat, _shape
+from robosym.printing.base import Printer
 from robosym.printing.c_batch import CBatch
 from robosym.printing.names import comment_safe, format_constant
 
@@ -54,14 +54,14 @@ class CPrinter(CBatch):
             return None
         def at(x: tuple[str, int, int]) -> str:
             return (self.fd_ref(x) if x[0] == "H" else
-                    f"{self.ident[x[0]]}[{_flat(x[0], x[1], 0, 0, self.n, self.nc)} + _c]")
+                    f"{self.ident[x[0]]}[{qty.flat(x[0], x[1], 0, 0, self.n, self.nc)} + _c]")
         t, a = at(op.target), [at(x) for x in op.args]
         expr = self.fma.format(a=f"-{a[0]}", b=a[1], c=t) if op.kind == "update" else \
             f"{t} / {a[0]}"
         return f"for (int _c = 0; _c < {op.width}; ++_c) {t} = {expr};"
 
     def element_target(self, q: str, i: int, j: int, k: int) -> str:
-        flat = _flat(q, i, j, k, self.n, self.nc)
+        flat = qty.flat(q, i, j, k, self.n, self.nc)
         if self._lane == "block":
             return f"_b{self.ident[q]}[{flat}][_l]"
         if self._lane == "state" and q not in self.hidden:
@@ -186,7 +186,7 @@ class CppPrinter(CPrinter):
                  "B": f"Eigen::Matrix<double, {n}, {nc}>", "P": vec.format(n)}
         for q in (*self.quantities, *self.hidden):
             if q not in types:
-                r, c = (*_shape(q, n, nc, self.carried.get(q, 0)), 1)[:2]
+                r, c = (*qty.shape(q, n, nc, self.carried.get(q, 0)), 1)[:2]
                 types[q] = f"Eigen::Matrix<double, {r}, {c}>"
         return types
 

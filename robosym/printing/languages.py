@@ -14,7 +14,7 @@ from robosym.core.graph import (
     CONSTANT,
     PARAMETER,
 )
-from robosym.printing.base import Printer, _element_name, _shape
+from robosym.printing.base import Printer
 from robosym.printing.names import comment_safe, format_constant
 
 
@@ -28,8 +28,8 @@ class TextPrinter(Printer):
     prints_fd = True
 
     def element_target(self, q: str, i: int, j: int, k: int) -> str:
-        return _element_name(q, i, j, k) if ":" not in q else comment_safe(
-            _element_name(q, i, j, k), 260)
+        return qty.element_name(q, i, j, k) if ":" not in q else comment_safe(
+            qty.element_name(q, i, j, k), 260)
 
     def header_lines(self) -> list[str]:
         lines = super().header_lines()
@@ -147,7 +147,7 @@ class PythonPrinter(Printer):
                 out.append(f"    {self.param_names[v.code]} = np.asarray(value[{v.name!r}], "
                            "dtype=float)")
         for q in [*self.quantities, *self.hidden]:
-            shape = "".join(f"{d}, " for d in _shape(q, n, nc, self.carried.get(q, 0)))
+            shape = "".join(f"{d}, " for d in qty.shape(q, n, nc, self.carried.get(q, 0)))
             out.append(f"    {self.ident[q]} = np.zeros(q.shape[:-1] + ({shape.rstrip()}))")
         for name, rows, cols in self.local_arrays():
             out.append(f"    {name} = np.zeros(q.shape[:-1] + ({rows}, {cols}))")
@@ -252,10 +252,10 @@ class SympyPrinter(Printer):
             if q == "C":
                 out.append(f"    C = [sympy.zeros({n}, {n}) for _ in range({n})]")
             else:
-                rows, cols = (*_shape(q, n, nc, self.carried.get(q, 0)), 1)[:2]
+                rows, cols = (*qty.shape(q, n, nc, self.carried.get(q, 0)), 1)[:2]
                 out.append(f"    {q} = sympy.zeros({rows}, {cols})")
         for q in self.hidden:  # the forward dynamics' internal matrices
-            rows, cols = (*_shape(q, n, nc, self.carried.get(q, 0)), 1)[:2]
+            rows, cols = (*qty.shape(q, n, nc, self.carried.get(q, 0)), 1)[:2]
             out.append(f"    {self.ident[q]} = sympy.zeros({rows}, {cols})")
         out += [f"    {name} = sympy.zeros({rows}, {cols})"
                 for name, rows, cols in self.local_arrays()]
@@ -302,7 +302,7 @@ class MatlabPrinter(Printer):
         n, nc = self.n, self.nc
         sizes = {"q": self.nq, "qd": n, "qdd": n, "sigma": nc, "tau": n,
                  "param": len(self.parameters)}
-        shapes = {q: " x ".join(str(d) for d in (*_shape(q, n, nc, self.carried.get(q, 0)),
+        shapes = {q: " x ".join(str(d) for d in (*qty.shape(q, n, nc, self.carried.get(q, 0)),
                                                    1)[:max(2, qty.spec(q).ndim)])
                   for q in self.quantities}
         shapes["C"] = f"{n} x {n} x {n}, C(i, j, k) = C(i, k, j)"
@@ -339,11 +339,11 @@ class MatlabPrinter(Printer):
         for pos, v in enumerate(self.parameters):
             out.append(f"  {self.param_names[v.code]} = param({pos + 1});")
         for q in self.quantities:
-            dims = _shape(q, n, nc, self.carried.get(q, 0))
+            dims = qty.shape(q, n, nc, self.carried.get(q, 0))
             dims = (*dims, 1) if len(dims) == 1 else dims
             out.append(f"  {q} = zeros({', '.join(str(d) for d in dims)});")
         for q in self.hidden:  # the forward dynamics' internal arrays
-            dims = _shape(q, n, nc, self.carried.get(q, 0))
+            dims = qty.shape(q, n, nc, self.carried.get(q, 0))
             dims = (*dims, 1) if len(dims) == 1 else dims
             out.append(f"  {self.ident[q]} = zeros({', '.join(str(d) for d in dims)});")
         out += [f"  {name} = zeros({rows}, {cols});" for name, rows, cols in self.local_arrays()]

@@ -19,7 +19,7 @@ from typing import Any
 from robosym.core import quantities as qty
 from robosym.core.graph import COMPUTED, CONSTANT, PARAMETER, CalculatingGraph
 from robosym.errors import InputError
-from robosym.printing import PrintHeader, SympyPrinter, _mirrors
+from robosym.printing import PrintHeader, SympyPrinter
 
 MISSING = "sympy is not installed: pip install 'robosym[sympy]'"
 
@@ -88,7 +88,7 @@ def graph_to_sympy(graph: CalculatingGraph, header: PrintHeader,
             shape = (*qty.shape(q, n, nc, pr.carried.get(q, 0)), 1)[:2]
             out[q] = sp.zeros(*shape)
     for e in pr.elements:
-        for i, j, k in _mirrors(e):
+        for i, j, k in qty.mirrors(e.quantity, e.i, e.j, e.k):
             if e.quantity == "C":
                 out["C"][i][j, k] = expr[e.code]
             elif qty.spec(e.quantity).ndim == 2:
