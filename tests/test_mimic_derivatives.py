@@ -38,6 +38,7 @@ from tests import pinref
 from tests.pinref import urdf_friction
 from tests.test_derivatives import GCC, _c_function
 from tests.test_mimic import _JOINT, _LINK, PANDA, urdf, write
+from tests.test_printers import OCTAVE, _run_octave_fd
 
 H_STEP = 1e-6
 TOL = 1e-6  # central differences: O(h²) truncation, O(ε/h) rounding
@@ -76,6 +77,27 @@ class PinMimic:
                 "dFD_dqd": diff(lambda d: self.FD(q, qd + d, tau)),
                 "dFD_dtau": np.linalg.inv(self.H(q)),
                 "FD": self.FD(q, qd, tau), "P": self.P(q, qd, qdd)}
+
+
+def chain_rule(model: pin.Model, Jm: np.ndarray, c: np.ndarray, q: np.ndarray, qd: np.ndarray,
+               qdd: np.ndarray, tau: np.ndarray) -> dict[str, np.ndarray]:
+    """Pinocchio's analytic derivatives of the model without mimic (no friction) at
+    q_f = J q + c carried to the independent coordinates (J constant, rows in Pinocchio's
+    v order): ∂P'/∂q = Jᵀ dtau_dq J, ∂P'/∂q̇ = Jᵀ dtau_dv J at q̈_f = J q̈; H' = Jᵀ crba J,
+    FD' = H'⁻¹(τ' − Jᵀ nle), ∂FD'/∂(q, q̇) = −H'⁻¹ Jᵀ (dtau_dq, dtau_dv) J at q̈_f = J FD',
+    ∂FD'/∂τ' = H'⁻¹."""
+    data = model.createData()
+    qf = pinref.pin_configuration(model, Jm @ q + c)
+    pin.computeRNEADerivatives(model, data, qf, Jm @ qd, Jm @ qdd)
+    ref = {"dP_dq": Jm.T @ data.dtau_dq @ Jm, "dP_dqd": Jm.T @ data.dtau_dv @ Jm}
+    H = np.triu(pin.crba(model, model.createData(), qf))
+    Hc = Jm.T @ (H + np.triu(H, 1).T) @ Jm
+    nle = pin.rnea(model, data, qf, Jm @ qd, np.zeros(model.nv))
+    fd = np.linalg.solve(Hc, tau - Jm.T @ nle)
+    pin.computeRNEADerivatives(model, data, qf, Jm @ qd, Jm @ fd)
+    return ref | {"FD": fd, "dFD_dtau": np.linalg.inv(Hc),
+                  "dFD_dq": -np.linalg.solve(Hc, Jm.T @ data.dtau_dq @ Jm),
+                  "dFD_dqd": -np.linalg.solve(Hc, Jm.T @ data.dtau_dv @ Jm)}
 
 
 def _states(n: int, count: int, seed: int) -> tuple[np.ndarray, ...]:
@@ -214,19 +236,8 @@ def test_random_trees_with_mimics_equal_pinocchio_by_the_chain_rule(seed: int, n
     graph = form_graph(mech, derivatives=True, forward_dynamics=True)
     q, qd, qdd, tau = _states(mech.n_coordinates, 2, seed)
     out = evaluate_graph(graph, mech.n_coordinates, 0, q, qd, qdd, tau=tau)
-    data = model.createData()
     for s in range(2):
-        qf = pinref.pin_configuration(model, Jm @ q[s] + c)
-        pin.computeRNEADerivatives(model, data, qf, Jm @ qd[s], Jm @ qdd[s])
-        ref = {"dP_dq": Jm.T @ data.dtau_dq @ Jm, "dP_dqd": Jm.T @ data.dtau_dv @ Jm}
-        H = np.triu(pin.crba(model, model.createData(), qf))
-        Hc = Jm.T @ (H + np.triu(H, 1).T) @ Jm
-        nle = pin.rnea(model, data, qf, Jm @ qd[s], np.zeros(n))
-        fd = np.linalg.solve(Hc, tau[s] - Jm.T @ nle)
-        pin.computeRNEADerivatives(model, data, qf, Jm @ qd[s], Jm @ fd)
-        ref |= {"FD": fd, "dFD_dtau": np.linalg.inv(Hc),
-                "dFD_dq": -np.linalg.solve(Hc, Jm.T @ data.dtau_dq @ Jm),
-                "dFD_dqd": -np.linalg.solve(Hc, Jm.T @ data.dtau_dv @ Jm)}
+        ref = chain_rule(model, Jm, c, q[s], qd[s], qdd[s], tau[s])
         for key, want in ref.items():
             err = np.abs(out[key][s] - want).max() / max(1.0, np.abs(want).max())
             assert err < 1e-9, (key, err)
@@ -309,3 +320,121 @@ def test_printed_cpp_forward_dynamics_and_derivatives(tmp_path: Path) -> None:
         ref = pm.reference(q[s], qd[s], qdd[s], tau[s])
         _check({k: v[None] if k != "FD" else v[:, 0][None] for k, v in g.items()},
                {k: ref[k] for k in g})
+
+
+# -- the printed MATLAB/Octave, SymPy and C++ of a mimic model, to 1e-9 ----------------------
+
+P_SIDE, FD_SIDE = ["dP_dq", "dP_dqd"], ["FD", "dFD_dq", "dFD_dqd", "dFD_dtau"]
+
+
+@dataclasses.dataclass
+class Printed:
+    n: int
+    states: tuple[np.ndarray, ...]  # q, qd, qdd, tau: 3 x n each
+    ref: list[dict[str, np.ndarray]]  # at each state
+    code: dict[str, list[str]]  # language: [P side, FD side]
+
+
+@pytest.fixture(scope="module", params=["formed", "reduced"])
+def printed(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory
+            ) -> Printed:
+    """The test file's revolute + prismatic mimic URDF formed with --derivatives
+    --forward-dynamics (in memory; or by the CLI's run, form + reduce, into a database), the
+    printed code of each language (P side, FD side), and the exact reference of
+    :func:`chain_rule` over Pinocchio's model without mimic at three states."""
+    tmp = tmp_path_factory.mktemp("mimicprint")
+    path = write(tmp, urdf())
+    mech = load_mechanism(path)
+    model = pin.buildModelFromUrdf(path)  # without mimic: q_f = J q + c in its v order
+    Jm = np.zeros((model.nv, mech.n_coordinates))
+    c = np.zeros(model.nv)
+    idx = [model.joints[model.getJointId(name)].idx_v for name in mech.joint_names]
+    for i, row in enumerate(jacobian(mech)):
+        for a, k in row:
+            Jm[idx[i], a] = k
+    for m in mech.mimics:
+        c[idx[m.joint]] = m.offset
+    langs = ("matlab", "sympy", "cpp")
+    if request.param == "formed":
+        graph = form_graph(mech, derivatives=True, forward_dynamics=True)
+        header = PrintHeader.from_mechanism(mech)
+        code = {lang: [print_graph(graph, header, lang, qs) for qs in (P_SIDE, FD_SIDE)]
+                for lang in langs}
+    else:
+        db = f"sqlite:///{tmp / 'm.db'}"
+        res = CliRunner().invoke(cli, ["run", path, "--db", db, "-q", "--derivatives",
+                                       "--forward-dynamics", "-o", str(tmp / "m.c")])
+        assert res.exit_code == 0, res.output
+        with Model(db) as m:
+            code = {lang: [m.print(lang, qs) for qs in (P_SIDE, FD_SIDE)] for lang in langs}
+    n = mech.n_coordinates
+    q, qd, qdd, tau = _states(n, 3, 17)
+    return Printed(n, (q, qd, qdd, tau),
+                   [chain_rule(model, Jm, c, *(x[s] for x in (q, qd, qdd, tau)))
+                    for s in range(3)], code)
+
+
+def _exact(got: list[dict[str, np.ndarray]], printed: Printed, what: str) -> None:
+    refs = printed.ref
+    assert len(got) == len(refs)
+    for s, (g, ref) in enumerate(zip(got, refs, strict=True)):
+        assert set(g) == set(P_SIDE + FD_SIDE), what
+        for key, have in g.items():
+            want = ref[key]
+            err = np.abs(np.reshape(have, want.shape) - want).max() / max(1.0, np.abs(want).max())
+            assert err < 1e-9, (what, s, key, err)
+
+
+@pytest.mark.skipif(OCTAVE is None, reason="octave-cli not on PATH (.ci/run installs it)")
+def test_printed_matlab_in_octave(printed: Printed, tmp_path: Path) -> None:
+    """Both printed function files run in octave-cli (the P side's sigma and param, the FD
+    side's param left out)."""
+    n = printed.n
+    q, qd, qdd, tau = printed.states
+    p_code, fd_code = printed.code["matlab"]
+    assert p_code.startswith("function [dP_dq, dP_dqd] = mim(q, qd, qdd, sigma, param)\n")
+    assert fd_code.startswith("function [FD, dFD_dq, dFD_dqd, dFD_dtau] = mim(q, qd, tau, "
+                              "param)\n")
+    for d in ("p", "fd"):
+        (tmp_path / d).mkdir()
+    p = _run_octave_fd(p_code, tmp_path / "p", list(zip(q, qd, qdd, strict=True)),
+                       [(k, n, n) for k in P_SIDE])
+    fd = _run_octave_fd(fd_code, tmp_path / "fd", list(zip(q, qd, tau, strict=True)),
+                        [("FD", n, 1)] + [(k, n, n) for k in FD_SIDE[1:]])
+    _exact([a | b for a, b in zip(p, fd, strict=True)], printed, "octave")
+
+
+def test_printed_sympy_statements(printed: Printed) -> None:
+    """The printed SymPy module's statements run with every input symbol a sympy.Float (no
+    lambdify): the P and the FD side at each state."""
+    pytest.importorskip("sympy")
+    from tests.test_closed_derivatives import _sympy_numeric
+
+    q, qd, qdd, tau = printed.states
+    p_code, fd_code = printed.code["sympy"]
+    assert "    {'dP_dq': 3 x 3, 'dP_dqd': 3 x 3} (the chosen ones)" in p_code  # the docstring
+    got = []
+    for s in range(len(q)):
+        values = {f"{a}{i + 1}": float(x[s][i]) for a, x in
+                  (("q", q), ("qd", qd), ("qdd", qdd), ("tau", tau)) for i in range(printed.n)}
+        got.append(_sympy_numeric(p_code, values) | _sympy_numeric(fd_code, values))
+    _exact(got, printed, "sympy")
+
+
+def test_printed_cpp_p_and_fd_derivatives(printed: Printed, tmp_path: Path) -> None:
+    """The printed C++/Eigen dP_dq, dP_dqd (q, qd, qdd, sigma) and FD, dFD_dq, dFD_dqd,
+    dFD_dtau (q, qd, tau) compiled with g++ and run at each state."""
+    from tests.test_printers import EIGEN, GXX, _run_cpp_fd
+
+    if GXX is None or EIGEN is None:
+        pytest.skip("g++ or the cmeel-eigen headers missing")
+    n = printed.n
+    q, qd, qdd, tau = printed.states
+    p_code, fd_code = printed.code["cpp"]
+    assert "// 0-based, n = 3: dP_dq(i, j), dP_dqd(i, j); every output" in p_code
+    (tmp_path / "p").mkdir()
+    p = _run_cpp_fd(p_code, tmp_path / "p", list(zip(q, qd, qdd, strict=True)),
+                    [(k, n, n) for k in P_SIDE], third="qdd")
+    fd = _run_cpp_fd(fd_code, tmp_path, list(zip(q, qd, tau, strict=True)),
+                     [("FD", n, 1)] + [(k, n, n) for k in FD_SIDE[1:]])
+    _exact([a | b for a, b in zip(p, fd, strict=True)], printed, "c++")

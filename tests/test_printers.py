@@ -426,9 +426,11 @@ def test_parameter_named_like_an_input_gets_its_own_symbol(tmp_path: Path) -> No
 
 
 def _run_cpp_fd(code: str, tmp: Path, ins: list[tuple[np.ndarray, np.ndarray, np.ndarray]],
-                outs: list[tuple[str, int, int]]) -> list[dict[str, np.ndarray]]:
+                outs: list[tuple[str, int, int]], third: str = "tau"
+                ) -> list[dict[str, np.ndarray]]:
     """Compile the printed C++ forward dynamics with a main that calls it at every state
-    (q, qd, tau) and prints each output (name, rows, cols), every entry set to 1e300 first."""
+    (q, qd, tau) and prints each output (name, rows, cols), every entry set to 1e300 first;
+    third="qdd": a P-side function (q, qd, qdd, sigma with no constraints, param)."""
     name = code.split("inline void ", 1)[1].split("(", 1)[0]
     nominal = [float(x.split("nominal ")[1].rstrip(")")) for x in code.splitlines()
                if x.startswith("// param(")]
@@ -438,14 +440,16 @@ def _run_cpp_fd(code: str, tmp: Path, ins: list[tuple[np.ndarray, np.ndarray, np
     show = "".join(f"        for (int i = 0; i < {r}; ++i) for (int j = 0; j < {c}; ++j) "
                    f"std::printf(\"%.17g \", {o}(i, j));\n        std::printf(\"\\n\");\n"
                    for o, r, c in outs)
+    sigma = "sigma, " if third == "qdd" else ""
     body = "".join(
         "    {\n"
         f"        Eigen::Matrix<double, {nq}, 1> q; q << {_cpp_vector(q)};\n"
         f"        Eigen::Matrix<double, {n}, 1> qd; qd << {_cpp_vector(qd)};\n"
-        f"        Eigen::Matrix<double, {n}, 1> tau; tau << {_cpp_vector(tau)};\n"
-        f"        {name}(q, qd, tau, param, {', '.join(o for o, _, _ in outs)});\n"
+        f"        Eigen::Matrix<double, {n}, 1> {third}; {third} << {_cpp_vector(tau)};\n"
+        f"        {name}(q, qd, {third}, {sigma}param, {', '.join(o for o, _, _ in outs)});\n"
         f"{show}    }}\n" for q, qd, tau in ins)
     par = f"    param << {_cpp_vector(np.array(nominal))};\n" if nominal else ""
+    par += "    Eigen::Matrix<double, 0, 1> sigma;\n" if sigma else ""
     main = (f'#include "{name}.hpp"\n#include <cstdio>\n\nint main()\n{{\n'
             f"    Eigen::Matrix<double, {len(nominal)}, 1> param;\n{par}{decl}{body}"
             "    return 0;\n}\n")

@@ -219,10 +219,10 @@ class CppPrinter(CPrinter):
         unused = self.unused_inputs()
         if unused:
             lines.append("not read by this model (pass any value): " + ", ".join(unused))
-        if self.fd:
+        if self.fd or not set(self.quantities) <= set(qty.BASE):  # dP_dq, Jacobians, ...
             lines.append(f"0-based, n = {n}{f', k = {nc}' if nc else ''}: " + ", ".join(
-                f"{q}(i, j)" if qty.spec(q).ndim == 2 else f"{q}(i)" for q in self.quantities)
-                + "; every output is overwritten")
+                "C[i](j, k)" if q == "C" else f"{q}(i, j)" if qty.spec(q).ndim == 2
+                else f"{q}(i)" for q in self.quantities) + "; every output is overwritten")
         else:
             lines.append(f"0-based, n = {n}{f', k = {nc}' if nc else ''}: H(i, j), C[i](j, k), "
                          "G(i), B(i, j), P(i); H symmetric, C[i](j, k) = C[i](k, j); every "

@@ -206,6 +206,14 @@ class SympyPrinter(Printer):
             return raw
         return dict(self.param_names)
 
+    def _shape_text(self, q: str) -> str:
+        """A returned matrix's shape for the docstring: "3 x 3", "list of 3 3 x 3" (C)."""
+        n = self.n
+        if q == "C":
+            return f"list of {n} {n} x {n}"
+        shape = (*_shape(q, n, self.nc, self.carried.get(q, 0)), 1)[:2]
+        return " x ".join(str(d) for d in shape)
+
     def frame(self, header: list[str], body: list[str]) -> str:
         f, n, nc = self.function_name, self.n, self.nc
         out = [*self.commented(header), "", "import sympy", ""]
@@ -228,11 +236,13 @@ class SympyPrinter(Printer):
                 '    """',
             ]
         else:
+            shapes = ["    {'H': n x n, 'C': list of n n x n (C[i][j, k]), 'G': n x 1, 'B': n x k,",
+                      "    'P': n x 1}"] if set(self.quantities) <= set(qty.BASE) else [
+                "    {" + ", ".join(f"'{q}': {self._shape_text(q)}" for q in self.quantities) + "}"]
             out += [
                 f'    """Quantities {", ".join(self.quantities)} of the model as SymPy '
-                "matrices:",
-                "    {'H': n x n, 'C': list of n n x n (C[i][j, k]), 'G': n x 1, 'B': n x k,",
-                "    'P': n x 1} (the chosen ones), of the real symbols q1..qn, qd1.., qdd1..,",
+                "matrices:", *shapes[:-1],
+                shapes[-1] + " (the chosen ones), of the real symbols q1..qn, qd1.., qdd1..,",
                 "    sigma1.. and the parameters (symbols named as the keys of PARAMETERS, "
                 "whose",
                 "    values are the nominal ones).  Nothing is expanded; use sympy.diff, .subs,",
