@@ -277,7 +277,7 @@ def _sympy_numeric(code: str, values: dict[str, float]) -> dict[str, np.ndarray]
     exec(compile(code, "sym.py", "exec"), ns)
     ns["sympy"] = types.SimpleNamespace(
         Symbol=lambda name, real=True: sympy.Float(values[name], 20),
-        sin=sympy.sin, cos=sympy.cos, zeros=sympy.zeros)
+        sin=sympy.sin, cos=sympy.cos, sign=sympy.sign, zeros=sympy.zeros)
     name = code.split("\ndef ", 1)[1].split("(", 1)[0]
     mats = ns[name]()  # type: ignore[operator]
     return {key: np.array(mat.evalf(), dtype=float) for key, mat in mats.items()}

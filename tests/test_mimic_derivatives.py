@@ -8,7 +8,8 @@ central differences of Pinocchio's own functions on the mimic model: P(q, q̇, q
 (+ the URDF friction, which robosym's P carries) and FD(q, q̇, τ) = crba⁻¹(τ − rnea(q, q̇, 0)
 − friction) (crba on a fresh Data, see tests/test_mimic.py), and dFD_dtau = crba⁻¹; and, exactly,
 Pinocchio's analytic derivatives of the model without mimic carried to the independent
-coordinates by the chain rule (random trees with random couplings, the floating panda)."""
+coordinates by the chain rule (random trees with random couplings, the floating panda,
+and the printed MATLAB/Octave, SymPy and C++ code of the URDF below, to 1e-9)."""
 
 from __future__ import annotations
 
@@ -80,24 +81,28 @@ class PinMimic:
 
 
 def chain_rule(model: pin.Model, Jm: np.ndarray, c: np.ndarray, q: np.ndarray, qd: np.ndarray,
-               qdd: np.ndarray, tau: np.ndarray) -> dict[str, np.ndarray]:
-    """Pinocchio's analytic derivatives of the model without mimic (no friction) at
-    q_f = J q + c carried to the independent coordinates (J constant, rows in Pinocchio's
-    v order): ∂P'/∂q = Jᵀ dtau_dq J, ∂P'/∂q̇ = Jᵀ dtau_dv J at q̈_f = J q̈; H' = Jᵀ crba J,
-    FD' = H'⁻¹(τ' − Jᵀ nle), ∂FD'/∂(q, q̇) = −H'⁻¹ Jᵀ (dtau_dq, dtau_dv) J at q̈_f = J FD',
-    ∂FD'/∂τ' = H'⁻¹."""
+               qdd: np.ndarray, tau: np.ndarray, friction: bool = False
+               ) -> dict[str, np.ndarray]:
+    """Pinocchio's analytic derivatives of the model without mimic at q_f = J q + c carried
+    to the independent coordinates (J constant, rows in Pinocchio's v order): ∂P'/∂q =
+    Jᵀ dtau_dq J, ∂P'/∂q̇ = Jᵀ (dtau_dv + Fv) J at q̈_f = J q̈; H' = Jᵀ crba J, FD' =
+    H'⁻¹(τ' − Jᵀ (nle + F)), ∂FD'/∂(q, q̇) = −H'⁻¹ Jᵀ (dtau_dq, dtau_dv + Fv) J at q̈_f =
+    J FD', ∂FD'/∂τ' = H'⁻¹; friction: the model's URDF damping Fv and Coulomb friction,
+    F = Fv q̇_f + Fc sign(q̇_f) (away from q̇_f = 0), else none."""
     data = model.createData()
-    qf = pinref.pin_configuration(model, Jm @ q + c)
-    pin.computeRNEADerivatives(model, data, qf, Jm @ qd, Jm @ qdd)
-    ref = {"dP_dq": Jm.T @ data.dtau_dq @ Jm, "dP_dqd": Jm.T @ data.dtau_dv @ Jm}
+    qf, qdf = pinref.pin_configuration(model, Jm @ q + c), Jm @ qd
+    fv = np.diag(model.damping) if friction else np.zeros((model.nv, model.nv))
+    fric = fv @ qdf + (np.asarray(model.friction) * np.sign(qdf) if friction else 0.0)
+    pin.computeRNEADerivatives(model, data, qf, qdf, Jm @ qdd)
+    ref = {"dP_dq": Jm.T @ data.dtau_dq @ Jm, "dP_dqd": Jm.T @ (data.dtau_dv + fv) @ Jm}
     H = np.triu(pin.crba(model, model.createData(), qf))
     Hc = Jm.T @ (H + np.triu(H, 1).T) @ Jm
-    nle = pin.rnea(model, data, qf, Jm @ qd, np.zeros(model.nv))
+    nle = pin.rnea(model, data, qf, qdf, np.zeros(model.nv)) + fric
     fd = np.linalg.solve(Hc, tau - Jm.T @ nle)
-    pin.computeRNEADerivatives(model, data, qf, Jm @ qd, Jm @ fd)
+    pin.computeRNEADerivatives(model, data, qf, qdf, Jm @ fd)
     return ref | {"FD": fd, "dFD_dtau": np.linalg.inv(Hc),
                   "dFD_dq": -np.linalg.solve(Hc, Jm.T @ data.dtau_dq @ Jm),
-                  "dFD_dqd": -np.linalg.solve(Hc, Jm.T @ data.dtau_dv @ Jm)}
+                  "dFD_dqd": -np.linalg.solve(Hc, Jm.T @ (data.dtau_dv + fv) @ Jm)}
 
 
 def _states(n: int, count: int, seed: int) -> tuple[np.ndarray, ...]:
@@ -216,9 +221,7 @@ def test_random_trees_with_mimics_equal_pinocchio_by_the_chain_rule(seed: int, n
     """A random robot (prismatic joints too) with two random couplings q_m = k·q_s + o
     (any source, also a later one): Pinocchio's analytic derivatives of the model without
     mimic at q_f = J q + c, carried to the independent coordinates by the chain rule
-    (J constant): ∂P'/∂q = Jᵀ dtau_dq J, ∂P'/∂q̇ = Jᵀ dtau_dv J at q̈_f = J q̈;
-    H' = Jᵀ crba J, FD' = H'⁻¹(τ' − Jᵀ nle), ∂FD'/∂(q, q̇) = −H'⁻¹ Jᵀ (dtau_dq, dtau_dv) J at
-    q̈_f = J FD', ∂FD'/∂τ' = H'⁻¹."""
+    (:func:`chain_rule`)."""
     full = samples.random_mechanism(seed, n, tree=tree, prismatic_fraction=0.4)
     rng = np.random.default_rng(seed)
     joints = rng.choice(n, size=3, replace=False)
@@ -300,28 +303,6 @@ def test_forward_dynamics_of_a_closed_chain_with_mimics_is_refused() -> None:
         form_graph(mech, forward_dynamics=True)
 
 
-def test_printed_cpp_forward_dynamics_and_derivatives(tmp_path: Path) -> None:
-    """The printed C++/Eigen FD, dFD_dq, dFD_dqd, dFD_dtau of the coupled model (mimic
-    inputs computed from q inside the function) against the differences of Pinocchio."""
-    from tests.test_printers import EIGEN, GXX, _run_cpp_fd
-
-    if GXX is None or EIGEN is None:
-        pytest.skip("g++ or the cmeel-eigen headers missing")
-    path = write(tmp_path, urdf())
-    pm = PinMimic(path)
-    graph = form_graph(pm.mech, derivatives=True, forward_dynamics=True)
-    code = print_graph(graph, PrintHeader.from_mechanism(pm.mech), "cpp",
-                       ["FD", "dFD_dq", "dFD_dqd", "dFD_dtau"])
-    q, qd, qdd, tau = _states(pm.n, 2, 11)
-    n = pm.n
-    outs = [("FD", n, 1), ("dFD_dq", n, n), ("dFD_dqd", n, n), ("dFD_dtau", n, n)]
-    got = _run_cpp_fd(code, tmp_path, list(zip(q, qd, tau, strict=True)), outs)
-    for s, g in enumerate(got):
-        ref = pm.reference(q[s], qd[s], qdd[s], tau[s])
-        _check({k: v[None] if k != "FD" else v[:, 0][None] for k, v in g.items()},
-               {k: ref[k] for k in g})
-
-
 # -- the printed MATLAB/Octave, SymPy and C++ of a mimic model, to 1e-9 ----------------------
 
 P_SIDE, FD_SIDE = ["dP_dq", "dP_dqd"], ["FD", "dFD_dq", "dFD_dqd", "dFD_dtau"]
@@ -335,15 +316,22 @@ class Printed:
     code: dict[str, list[str]]  # language: [P side, FD side]
 
 
-@pytest.fixture(scope="module", params=["formed", "reduced"])
+@pytest.fixture(scope="module", params=["formed", "reduced", "friction"])
 def printed(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory
             ) -> Printed:
     """The test file's revolute + prismatic mimic URDF formed with --derivatives
-    --forward-dynamics (in memory; or by the CLI's run, form + reduce, into a database), the
-    printed code of each language (P side, FD side), and the exact reference of
-    :func:`chain_rule` over Pinocchio's model without mimic at three states."""
+    --forward-dynamics (in memory; or by the CLI's run, form + reduce, into a database; or,
+    formed, with URDF damping and Coulomb friction on both mimic joints, k = −1.7 and 0.6:
+    sign(q̇_f) = sign(k)·sign(q̇_s)), the printed code of each language (P side, FD side),
+    and the exact reference of :func:`chain_rule` over Pinocchio's model without mimic at
+    three states."""
     tmp = tmp_path_factory.mktemp("mimicprint")
-    path = write(tmp, urdf())
+    friction = request.param == "friction"
+    m2, m4 = ('<mimic joint="j1" multiplier="-1.7" offset="0.3"/>',
+              '<mimic joint="j3" multiplier="0.6" offset="-0.05"/>')
+    path = write(tmp, urdf(m2 + '<dynamics damping="0.3" friction="0.2"/>',
+                           m4 + '<dynamics damping="0.1" friction="0.4"/>') if friction
+                 else urdf())
     mech = load_mechanism(path)
     model = pin.buildModelFromUrdf(path)  # without mimic: q_f = J q + c in its v order
     Jm = np.zeros((model.nv, mech.n_coordinates))
@@ -355,7 +343,7 @@ def printed(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFac
     for m in mech.mimics:
         c[idx[m.joint]] = m.offset
     langs = ("matlab", "sympy", "cpp")
-    if request.param == "formed":
+    if request.param != "reduced":
         graph = form_graph(mech, derivatives=True, forward_dynamics=True)
         header = PrintHeader.from_mechanism(mech)
         code = {lang: [print_graph(graph, header, lang, qs) for qs in (P_SIDE, FD_SIDE)]
@@ -367,10 +355,11 @@ def printed(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFac
         assert res.exit_code == 0, res.output
         with Model(db) as m:
             code = {lang: [m.print(lang, qs) for qs in (P_SIDE, FD_SIDE)] for lang in langs}
+    assert ("sgn1" in code["cpp"][1]) == friction  # sign(q̇₁) in FD (not in ∂P/∂q̇)
     n = mech.n_coordinates
     q, qd, qdd, tau = _states(n, 3, 17)
     return Printed(n, (q, qd, qdd, tau),
-                   [chain_rule(model, Jm, c, *(x[s] for x in (q, qd, qdd, tau)))
+                   [chain_rule(model, Jm, c, *(x[s] for x in (q, qd, qdd, tau)), friction)
                     for s in range(3)], code)
 
 
