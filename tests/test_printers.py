@@ -422,6 +422,31 @@ def test_parameter_named_like_an_input_gets_its_own_symbol(tmp_path: Path) -> No
     assert set(ns["PARAMETERS"]) == {s.name for s in values}
 
 
+
+def test_parameter_named_like_a_torque_in_the_printed_forward_dynamics(tmp_path: Path) -> None:
+    """A parameter named tau1 must not become the torque tau1 of the printed SymPy FD: its
+    statements run with numbers (the nominal parameters by the keys of PARAMETERS) equal aba."""
+    from tests.test_closed_derivatives import _sympy_numeric
+    from tests.test_derivatives import pin_model
+
+    path = tmp_path / "clash.yaml"
+    path.write_text((EXAMPLES / "planar_2r.yaml").read_text().replace("l1", "tau1"))
+    mech = load_mechanism(path)
+    code = print_graph(form_graph(mech, forward_dynamics=True), PrintHeader.from_mechanism(mech),
+                       "sympy", ["FD"])
+    ns: dict[str, Any] = {}
+    exec(compile(code, "<clash>", "exec"), ns)
+    assert "tau1" not in ns["PARAMETERS"]
+    model = pin_model("planar_2r.yaml")
+    q, qd, tau = _states(2, 3, 14)
+    for s in range(3):
+        values = {f"{a}{i + 1}": float(x[s][i]) for a, x in (("q", q), ("qd", qd), ("tau", tau))
+                  for i in range(2)}
+        got = _sympy_numeric(code, values | ns["PARAMETERS"])["FD"][:, 0]
+        want = pin.aba(model, model.createData(), pin_configuration(model, q[s]), qd[s], tau[s])
+        assert rel_err(got, want) <= TOL, s
+
+
 # -- the forward dynamics in C++ -------------------------------------------------------------
 
 

@@ -198,9 +198,10 @@ class SympyPrinter(Printer):
 
     def parameter_symbols(self) -> dict[int, str]:
         """The symbol name of each parameter: its name in the model, unless that is the name
-        of an input symbol (q1, qd2, ...) or two names would clash; then the identifiers."""
+        of an input symbol (q1, qd2, tau3, ...) or two names would clash; then the
+        identifiers."""
         raw = {v.code: str(v.name) for v in self.parameters}
-        inputs = re.compile(r"(q|qd|qdd|sigma)[0-9]+", re.ASCII)
+        inputs = re.compile(r"(q|qd|qdd|sigma|tau)[0-9]+", re.ASCII)
         if (len(set(raw.values())) == len(raw)
                 and not any(inputs.fullmatch(x) for x in raw.values())):
             return raw
