@@ -18,6 +18,7 @@ import dataclasses
 import json
 import re
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -35,6 +36,7 @@ from robosym.formation.newton_euler import form_graph
 from robosym.interface.cli import cli
 from robosym.loaders import load_mechanism
 from robosym.printing import PrintHeader, print_graph
+from robosym.printing.sympy_export import graph_to_sympy
 from tests import pinref
 from tests.pinref import urdf_friction
 from tests.test_derivatives import GCC, _c_function
@@ -314,6 +316,7 @@ class Printed:
     states: tuple[np.ndarray, ...]  # q, qd, qdd, tau: 3 x n each
     ref: list[dict[str, np.ndarray]]  # at each state
     code: dict[str, list[str]]  # language: [P side, FD side]
+    matrices: dict[str, Any]  # Model.to_sympy / graph_to_sympy of the P side (no FD there)
 
 
 @pytest.fixture(scope="module", params=["formed", "reduced", "friction"])
@@ -348,6 +351,7 @@ def printed(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFac
         header = PrintHeader.from_mechanism(mech)
         code = {lang: [print_graph(graph, header, lang, qs) for qs in (P_SIDE, FD_SIDE)]
                 for lang in langs}
+        matrices = graph_to_sympy(graph, header, P_SIDE)
     else:
         db = f"sqlite:///{tmp / 'm.db'}"
         res = CliRunner().invoke(cli, ["run", path, "--db", db, "-q", "--derivatives",
@@ -355,12 +359,13 @@ def printed(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFac
         assert res.exit_code == 0, res.output
         with Model(db) as m:
             code = {lang: [m.print(lang, qs) for qs in (P_SIDE, FD_SIDE)] for lang in langs}
+            matrices = m.to_sympy(P_SIDE)
     assert ("sgn1" in code["cpp"][1]) == friction  # sign(q̇₁) in FD (not in ∂P/∂q̇)
     n = mech.n_coordinates
     q, qd, qdd, tau = _states(n, 3, 17)
     return Printed(n, (q, qd, qdd, tau),
                    [chain_rule(model, Jm, c, *(x[s] for x in (q, qd, qdd, tau)), friction)
-                    for s in range(3)], code)
+                    for s in range(3)], code, matrices)
 
 
 def _exact(got: list[dict[str, np.ndarray]], printed: Printed, what: str) -> None:
@@ -408,6 +413,17 @@ def test_printed_sympy_statements(printed: Printed) -> None:
                   (("q", q), ("qd", qd), ("qdd", qdd), ("tau", tau)) for i in range(printed.n)}
         got.append(_sympy_numeric(p_code, values) | _sympy_numeric(fd_code, values))
     _exact(got, printed, "sympy")
+    # the same P side as SymPy matrices in memory (to_sympy), at the numbers by xreplace
+    import sympy
+
+    assert set(printed.matrices) == set(P_SIDE)
+    for s in range(len(q)):
+        at = {sympy.Symbol(f"{a}{i + 1}", real=True): sympy.Float(float(x[s][i])) for a, x in
+              (("q", q), ("qd", qd), ("qdd", qdd)) for i in range(printed.n)}
+        for key, mat in printed.matrices.items():
+            want = printed.ref[s][key]
+            err = np.abs(np.array(mat.xreplace(at).evalf(), dtype=float) - want).max()
+            assert err / max(1.0, np.abs(want).max()) < 1e-9, ("to_sympy", s, key, err)
 
 
 def test_printed_cpp_p_and_fd_derivatives(printed: Printed, tmp_path: Path) -> None:
