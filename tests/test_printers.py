@@ -422,13 +422,40 @@ def test_parameter_named_like_an_input_gets_its_own_symbol(tmp_path: Path) -> No
     assert set(ns["PARAMETERS"]) == {s.name for s in values}
 
 
+
+def test_parameter_named_like_a_torque_in_the_printed_forward_dynamics(tmp_path: Path) -> None:
+    """A parameter named tau1 must not become the torque tau1 of the printed SymPy FD: its
+    statements run with numbers (the nominal parameters by the keys of PARAMETERS) equal aba."""
+    from tests.test_closed_derivatives import _sympy_numeric
+    from tests.test_derivatives import pin_model
+
+    path = tmp_path / "clash.yaml"
+    path.write_text((EXAMPLES / "planar_2r.yaml").read_text().replace("l1", "tau1"))
+    mech = load_mechanism(path)
+    code = print_graph(form_graph(mech, forward_dynamics=True), PrintHeader.from_mechanism(mech),
+                       "sympy", ["FD"])
+    ns: dict[str, Any] = {}
+    exec(compile(code, "<clash>", "exec"), ns)
+    assert "tau1" not in ns["PARAMETERS"]
+    model = pin_model("planar_2r.yaml")
+    q, qd, tau = _states(2, 3, 14)
+    for s in range(3):
+        values = {f"{a}{i + 1}": float(x[s][i]) for a, x in (("q", q), ("qd", qd), ("tau", tau))
+                  for i in range(2)}
+        got = _sympy_numeric(code, values | ns["PARAMETERS"])["FD"][:, 0]
+        want = pin.aba(model, model.createData(), pin_configuration(model, q[s]), qd[s], tau[s])
+        assert rel_err(got, want) <= TOL, s
+
+
 # -- the forward dynamics in C++ -------------------------------------------------------------
 
 
 def _run_cpp_fd(code: str, tmp: Path, ins: list[tuple[np.ndarray, np.ndarray, np.ndarray]],
-                outs: list[tuple[str, int, int]]) -> list[dict[str, np.ndarray]]:
+                outs: list[tuple[str, int, int]], third: str = "tau"
+                ) -> list[dict[str, np.ndarray]]:
     """Compile the printed C++ forward dynamics with a main that calls it at every state
-    (q, qd, tau) and prints each output (name, rows, cols), every entry set to 1e300 first."""
+    (q, qd, tau) and prints each output (name, rows, cols), every entry set to 1e300 first;
+    third="qdd": a P-side function (q, qd, qdd, sigma with no constraints, param)."""
     name = code.split("inline void ", 1)[1].split("(", 1)[0]
     nominal = [float(x.split("nominal ")[1].rstrip(")")) for x in code.splitlines()
                if x.startswith("// param(")]
@@ -438,14 +465,16 @@ def _run_cpp_fd(code: str, tmp: Path, ins: list[tuple[np.ndarray, np.ndarray, np
     show = "".join(f"        for (int i = 0; i < {r}; ++i) for (int j = 0; j < {c}; ++j) "
                    f"std::printf(\"%.17g \", {o}(i, j));\n        std::printf(\"\\n\");\n"
                    for o, r, c in outs)
+    sigma = "sigma, " if third == "qdd" else ""
     body = "".join(
         "    {\n"
         f"        Eigen::Matrix<double, {nq}, 1> q; q << {_cpp_vector(q)};\n"
         f"        Eigen::Matrix<double, {n}, 1> qd; qd << {_cpp_vector(qd)};\n"
-        f"        Eigen::Matrix<double, {n}, 1> tau; tau << {_cpp_vector(tau)};\n"
-        f"        {name}(q, qd, tau, param, {', '.join(o for o, _, _ in outs)});\n"
+        f"        Eigen::Matrix<double, {n}, 1> {third}; {third} << {_cpp_vector(tau)};\n"
+        f"        {name}(q, qd, {third}, {sigma}param, {', '.join(o for o, _, _ in outs)});\n"
         f"{show}    }}\n" for q, qd, tau in ins)
     par = f"    param << {_cpp_vector(np.array(nominal))};\n" if nominal else ""
+    par += "    Eigen::Matrix<double, 0, 1> sigma;\n" if sigma else ""
     main = (f'#include "{name}.hpp"\n#include <cstdio>\n\nint main()\n{{\n'
             f"    Eigen::Matrix<double, {len(nominal)}, 1> param;\n{par}{decl}{body}"
             "    return 0;\n}\n")
