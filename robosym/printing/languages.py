@@ -212,7 +212,7 @@ class SympyPrinter(Printer):
         n = self.n
         if q == "C":
             return f"list of {n} {n} x {n}"
-        shape = (*_shape(q, n, self.nc, self.carried.get(q, 0)), 1)[:2]
+        shape = (*qty.shape(q, n, self.nc, self.carried.get(q, 0)), 1)[:2]
         return " x ".join(str(d) for d in shape)
 
     def frame(self, header: list[str], body: list[str]) -> str:
