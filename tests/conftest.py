@@ -11,6 +11,7 @@ from __future__ import annotations
 import itertools
 import os
 import shutil
+import sysconfig
 import uuid
 from collections.abc import Iterator
 from pathlib import Path
@@ -19,6 +20,9 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLES = ROOT / "examples"
+# example-robot-data's robots (the pip package installs them under site-packages/cmeel.prefix)
+ROBOTS = (Path(sysconfig.get_paths()["purelib"]) / "cmeel.prefix" / "share" / "example-robot-data"
+          / "robots")
 PG_URL = os.environ.get("ROBOSYM_TEST_PG")
 SLOW = bool(os.environ.get("ROBOSYM_SLOW"))
 

@@ -23,7 +23,7 @@ from hypothesis import strategies as st
 from robosym import samples
 from robosym.app.model import Model
 from robosym.interface.cli import cli
-from tests.conftest import EXAMPLES, ROOT
+from tests.conftest import EXAMPLES, ROBOTS, ROOT
 
 ENV = {k: v for k, v in os.environ.items() if k not in ("ROBOSYM_DB",)}
 ENV.update({"PYTHONPATH": str(ROOT), "OMP_NUM_THREADS": "1"})
@@ -238,17 +238,22 @@ def _steps_logged(db: str) -> int:
         return 0
 
 
+Z1 = ROBOTS / "z1_description" / "urdf" / "z1.urdf"
+
+
+@pytest.mark.skipif(not Z1.exists(), reason="example-robot-data's z1.urdf is missing")
 def test_two_reduce_commands_at_once(tmp_path: Path) -> None:
     """The loser either waits in vain for the lock (busy) or finds the phase moved; both
     messages say another process works on the model and name its last finished step.  The
     second reduce starts once the first has finished a step of its own, so the two overlap
-    (arm7's reduce takes several seconds after that; if the first one still finishes before
-    the second has started, the pair is run again from a fresh model, up to five times)."""
+    (z1's reduce takes about 4 s after that, against a second process's start-up of about
+    1 s: arm7's now ends in about 1 s; if the first one still finishes before the second has
+    started, the pair is run again from a fresh model, up to five times)."""
     env = {**ENV, "ROBOSYM_BUSY_TIMEOUT": "2"}
     for attempt in range(5):
         db = str(tmp_path / f"m{attempt}.db")
         with Model(db) as m:
-            m.form(str(EXAMPLES / "arm7.urdf"))
+            m.form(str(Z1))
         a = subprocess.Popen([*CMD, "reduce", "--db", db, "-q"], env=env,
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         deadline = time.monotonic() + 120

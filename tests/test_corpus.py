@@ -23,8 +23,6 @@ ROBOSYM_SLOW=1: they check nothing the others do not but size, and take 4/5 of t
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -35,10 +33,9 @@ from robosym.formation.floating import floating
 from robosym.formation.mimic import jacobian
 from robosym.formation.newton_euler import form_graph
 from robosym.loaders import load_mechanism
+from tests.conftest import ROBOTS
 from tests.pinref import urdf_friction
 
-ROBOTS = (Path(pin.__file__).resolve().parents[4] / "share" / "example-robot-data"
-          / "robots")
 TOL = 1e-9
 
 # robot (path under robots/) -> the message robosym refuses it with (loading, or forming

@@ -39,13 +39,14 @@ import pytest
 from robosym.app import steps
 from robosym.app.model import Model
 from robosym.core import phases as ph
-from tests.conftest import EXAMPLES, ROOT, copy_db
+from tests.conftest import EXAMPLES, ROBOTS, ROOT, copy_db
 
 ENV = {k: v for k, v in os.environ.items() if k not in ("ROBOSYM_DB", "ROBOSYM_BUSY_TIMEOUT")}
 ENV.update({"PYTHONPATH": str(ROOT), "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"})
 CMD = [sys.executable, "-m", "robosym"]
 TORSO = str(EXAMPLES / "torso_two_arms.yaml")
 ARM7 = str(EXAMPLES / "arm7.urdf")
+Z1 = ROBOTS / "z1_description" / "urdf" / "z1.urdf"
 PASSES = [st.command for st in steps.STEPS]  # redundant choose expand trig dedupe divide extract
 # Columns that differ between two runs by their nature (clock times).
 VOLATILE = {"created_at", "updated_at", "started_at", "finished_at", "seconds"}
@@ -211,21 +212,19 @@ class KillPoint:
     rerun_seconds: float = 0.0
 
 
-def _steps(tmp: Path) -> list[Step]:
+def _steps(tmp: Path, mechanism: str = ARM7) -> list[Step]:
     out_c = str(tmp / "model.c")
-    return ([Step("form", ["form", ARM7, "-q"])]
+    return ([Step("form", ["form", mechanism, "-q"])]
             + [Step(c, [c, "-q"]) for c in PASSES]
             + [Step("print", ["print", "--lang", "c", "-o", out_c])])
 
 
-@pytest.fixture(scope="module")
-def arm7_reference(tmp_path_factory: pytest.TempPathFactory) -> tuple[list[Step], bytes, Path]:
-    """The uninterrupted run of arm7.urdf, one step per process, with a snapshot of the
+def _reference(tmp: Path, mechanism: str) -> tuple[list[Step], bytes, Path]:
+    """The uninterrupted run of ``mechanism``, one step per process, with a snapshot of the
     database before and after every step and the wall time of each."""
-    tmp = tmp_path_factory.mktemp("arm7ref")
     db = str(tmp / "ref.db")
     assert rs("init", "--db", db).returncode == 0
-    steps = _steps(tmp)
+    steps = _steps(tmp, mechanism)
     for k, st in enumerate(steps):
         st.before = copy_db(db, tmp / f"s{k}_before.db")
         t0 = time.monotonic()
@@ -234,6 +233,21 @@ def arm7_reference(tmp_path_factory: pytest.TempPathFactory) -> tuple[list[Step]
         assert p.returncode == 0, (st.name, p.stderr)
         st.after = copy_db(db, tmp / f"s{k}_after.db")
     return steps, (tmp / "model.c").read_bytes(), tmp
+
+
+@pytest.fixture(scope="module")
+def arm7_reference(tmp_path_factory: pytest.TempPathFactory) -> tuple[list[Step], bytes, Path]:
+    """:func:`_reference` of arm7.urdf."""
+    return _reference(tmp_path_factory.mktemp("arm7ref"), ARM7)
+
+
+@pytest.fixture(scope="module")
+def z1_reference(tmp_path_factory: pytest.TempPathFactory) -> tuple[list[Step], bytes, Path]:
+    """:func:`_reference` of example-robot-data's z1, whose reduce holds its write lock for
+    seconds at a time (its trig pass about 1.4 s), where arm7's whole reduce takes about 1 s."""
+    if not Z1.exists():
+        pytest.skip("example-robot-data's z1.urdf is missing")
+    return _reference(tmp_path_factory.mktemp("z1ref"), str(Z1))
 
 
 def _kill_and_rerun(st: Step, kp: KillPoint, work: Path, ref_c: bytes,
@@ -657,22 +671,21 @@ def test_second_writer_waits_for_the_busy_timeout_then_says_busy(torso_db: str,
 
 
 @pytest.mark.slow
-def test_readers_work_while_reduce_writes(arm7_reference: tuple[list[Step], bytes, Path],
+def test_readers_work_while_reduce_writes(z1_reference: tuple[list[Step], bytes, Path],
                                           tmp_path: Path) -> None:
-    """`reduce` of the formed arm7 (a few write transactions of seconds); status, eval and
+    """`reduce` of the formed z1 (write transactions of up to about 1.4 s); status, eval and
     print run meanwhile; then the writer is SIGKILLed, which must leave one of the states of
     the uninterrupted run."""
-    steps, _ref_c, _tmp = arm7_reference
+    steps, _ref_c, _tmp = z1_reference
     by_name = {st.name: st for st in steps}
     states = _states_file(tmp_path, 7)
     overlapped = {"status": 0, "eval": 0, "print": 0}
     readers = (("status", ["status", "--json"]),
                ("eval", ["eval", "--states", states, "--json"]),
                ("print", ["print", "--lang", "text"]))
-    # The early stops made this reduce short (a few seconds, a reader's start-up is about
-    # one): a writer that finishes before every reader has overlapped it is started again
-    # from the same copy, up to twelve times, and only the readers that have not overlapped
-    # it yet run again.
+    # A reader's start-up is about a second: a writer that finishes before every reader has
+    # overlapped it is started again from the same copy, up to twelve times, and only the
+    # readers that have not overlapped it yet run again.
     for attempt in range(12):
         db = copy_db(by_name["redundant"].before, tmp_path / f"m{attempt}.db")
         writer = subprocess.Popen([*CMD, "reduce", "--db", db, "-q"], env=ENV,

@@ -27,13 +27,11 @@ from robosym.formation.floating import floating
 from robosym.formation.newton_euler import form_graph
 from robosym.interface.cli import cli
 from robosym.loaders import load_mechanism
-from tests.conftest import EXAMPLES
+from tests.conftest import EXAMPLES, ROBOTS
 from tests.pin_document import build_model
 from tests.pinref import urdf_friction
 from tests.test_printing import GCC, compile_c, run_c, run_python, run_text
 
-ROBOTS = (Path(pin.__file__).resolve().parents[4] / "share" / "example-robot-data"
-          / "robots")
 TOL = 1e-9
 FLOATING_ROBOTS = {
     "solo12": "solo_description/robots/solo12.urdf",

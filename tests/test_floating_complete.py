@@ -34,10 +34,9 @@ from robosym.formation.newton_euler import form_graph
 from robosym.formation.regressor import parameter_names
 from robosym.interface.cli import cli
 from robosym.loaders import load_mechanism
+from tests.conftest import ROBOTS
 from tests.pinref import model_from_mechanism, urdf_friction
 
-ROBOTS = (Path(pin.__file__).resolve().parents[4] / "share" / "example-robot-data"
-          / "robots")
 TOL = 1e-9
 ROBOT_FILES = {
     "solo12": "solo_description/robots/solo12.urdf",

@@ -24,7 +24,7 @@ from click.testing import CliRunner
 
 from robosym.interface.cli import cli
 from robosym.loaders import load_mechanism
-from tests.conftest import EXAMPLES, ROOT
+from tests.conftest import EXAMPLES, ROBOTS, ROOT
 from tests.pinref import model_from_mechanism
 
 ENV = {k: v for k, v in os.environ.items() if k not in ("ROBOSYM_DB", "ROBOSYM_MODEL")}
@@ -32,8 +32,6 @@ ENV.update({"PYTHONPATH": str(ROOT), "OMP_NUM_THREADS": "1"})
 CMD = [sys.executable, "-m", "robosym"]
 P2R = str(EXAMPLES / "planar_2r.yaml")
 PUMA = str(EXAMPLES / "puma560.yaml")
-ROBOTS = (Path(pin.__file__).resolve().parents[4] / "share" / "example-robot-data"
-          / "robots")
 
 
 def invoke(*args: str) -> tuple[int, str, str]:

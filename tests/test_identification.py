@@ -34,6 +34,7 @@ from robosym.formation.regressor import parameter_names
 from robosym.interface.cli import cli
 from robosym.loaders import load_mechanism, load_mechanism_text
 from robosym.printing import PrintHeader, print_graph
+from tests.conftest import ROBOTS
 from tests.pin_document import build_model
 from tests.pinref import model_from_mechanism, pin_configuration
 from tests.test_printing import (
@@ -47,8 +48,6 @@ from tests.test_printing import (
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLES = ROOT / "examples"
-ROBOTS = (Path(pin.__file__).resolve().parents[4] / "share" / "example-robot-data"
-          / "robots")
 TOL = 1e-9
 
 # SCARA (RRPR) with friction and armature on every joint; Fv of joint 2 a named parameter.
