@@ -22,6 +22,7 @@ from robosym.formation.floating import floating
 from robosym.formation.newton_euler import form_graph
 from robosym.loaders import load_mechanism
 from robosym.printing import PrintHeader, print_graph
+from tests.conftest import ROBOTS
 from tests.pinref import model_from_mechanism, pin_configuration
 from tests.test_batch_print import call, compile_lib
 from tests.test_printing import GCC, c_parameters
@@ -81,8 +82,7 @@ def test_random_robots_printed_c(seed: int, n: int, tree: bool, prismatic: float
 def test_solo12_floating_printed_c() -> None:
     """solo12 with Pinocchio's free-flyer (18 coordinates, a tree: H sparse) at random
     unit quaternions."""
-    erd = Path(pin.__file__).resolve().parents[4] / "share" / "example-robot-data" / "robots"
-    urdf = str(erd / "solo_description" / "robots" / "solo12.urdf")
+    urdf = str(ROBOTS / "solo_description" / "robots" / "solo12.urdf")
     model = pin.buildModelFromUrdf(urdf, pin.JointModelFreeFlyer())
     mech = floating(load_mechanism(urdf))
     g = form_graph(mech, forward_dynamics=True, derivatives=True)

@@ -28,7 +28,7 @@ from robosym.interface.cli import cli
 from robosym.loaders import load_mechanism
 from robosym.printing import PrintHeader, print_graph
 from tests import pinref
-from tests.conftest import EXAMPLES
+from tests.conftest import EXAMPLES, ROBOTS
 from tests.pin_document import build_model
 
 GCC = shutil.which("gcc")
@@ -402,8 +402,7 @@ def test_solo12_floating_derivatives_equal_pinocchio(tmp_path: Path) -> None:
     """solo12 with Pinocchio's free-flyer: dP_dq, dP_dqd against computeRNEADerivatives and
     FD, dFD_dq, dFD_dqd, dFD_dtau against computeABADerivatives (tangent-space columns for
     the base), at random unit quaternions."""
-    erd = Path(pin.__file__).resolve().parents[4] / "share" / "example-robot-data" / "robots"
-    urdf = str(erd / "solo_description" / "robots" / "solo12.urdf")
+    urdf = str(ROBOTS / "solo_description" / "robots" / "solo12.urdf")
     model = pin.buildModelFromUrdf(urdf, pin.JointModelFreeFlyer())
     data = model.createData()
     rng = np.random.default_rng(7)

@@ -13,6 +13,7 @@ from robosym.core.opcount import expression_cost, graph_cost
 from robosym.loaders import load_mechanism
 from robosym.passes import cost_gate
 from robosym.passes.exp_form import Expander, expand
+from tests.conftest import ROBOTS
 
 ARM7 = "examples/arm7.urdf"
 
@@ -180,8 +181,7 @@ def test_talos_reduced_leaves_c_out_before_expanding_and_equals_pinocchio(tmp_pa
     pin = pytest.importorskip("pinocchio")
     from robosym import Model
 
-    urdf = (Path(pin.__file__).resolve().parents[4] / "share" / "example-robot-data"
-            / "robots" / "talos_data" / "robots" / "talos_reduced.urdf")
+    urdf = ROBOTS / "talos_data" / "robots" / "talos_reduced.urdf"
     if not urdf.exists():
         pytest.skip("example-robot-data not installed")
     with Model(str(tmp_path / "t.db")) as m:

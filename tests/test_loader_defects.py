@@ -17,12 +17,10 @@ from robosym.core.mechanism import Mechanism
 from robosym.errors import InputError
 from robosym.formation.newton_euler import form_graph
 from robosym.loaders import load_mechanism, load_mechanism_text
+from tests.conftest import ROBOTS
 from tests.pinref import model_from_mechanism, pin_configuration
 
 BAD = Path(__file__).resolve().parent / "bad_inputs"
-ROBOTS = (
-    Path(pin.__file__).resolve().parents[4] / "share" / "example-robot-data" / "robots"
-)
 TIAGO = ROBOTS / "tiago_description" / "robots" / "tiago_no_hand.urdf"
 
 

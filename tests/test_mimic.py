@@ -24,12 +24,11 @@ from robosym.formation.newton_euler import form_graph
 from robosym.interface.cli import cli
 from robosym.loaders import load_mechanism
 from robosym.printing import PrintHeader, print_graph
+from tests.conftest import ROBOTS
 from tests.pinref import urdf_friction
 from tests.test_printing import GCC, compile_c, run_c, run_python
 
 TOL = 1e-9
-ROBOTS = (Path(pin.__file__).resolve().parents[4] / "share" / "example-robot-data"
-          / "robots")
 PANDA = ROBOTS / "panda_description" / "urdf" / "panda.urdf"
 
 _LINK = ('<link name="{n}"><inertial><origin xyz="{c}"/><mass value="{m}"/>'
