@@ -42,14 +42,17 @@ ROBOT_FILES = {
     "solo12": "solo_description/robots/solo12.urdf",
     "anymal_c": "anymal_c_simple_description/urdf/anymal.urdf",
     "talos_reduced": "talos_data/robots/talos_reduced.urdf",
+    "a1": "a1_description/urdf/a1.urdf",
 }
 FEET = {
     "solo12": ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"],
     "anymal_c": ["LF_FOOT", "LH_FOOT", "RF_FOOT", "RH_FOOT"],
     "talos_reduced": ["left_sole_link", "right_sole_link"],
+    "a1": ["FL_foot", "FR_foot", "RL_foot", "RR_foot"],
 }
 # a body's own link of each robot, beside the feet (links merged into their body)
-BODY_LINK = {"solo12": "HR_LOWER_LEG", "anymal_c": "LF_SHANK", "talos_reduced": "arm_left_4_link"}
+BODY_LINK = {"solo12": "HR_LOWER_LEG", "anymal_c": "LF_SHANK", "talos_reduced": "arm_left_4_link",
+             "a1": "FR_calf"}
 PIN_ORDER = {"M": 0, "MX": 1, "MY": 2, "MZ": 3, "XX": 4, "XY": 5, "YY": 6, "XZ": 7, "YZ": 8,
              "ZZ": 9}
 needs_erd = pytest.mark.skipif(not ROBOTS.is_dir(), reason="example-robot-data not installed")
@@ -129,14 +132,14 @@ def _robot(robot: str, floating_base: bool = True) -> None:
 
 
 @needs_erd
-@pytest.mark.parametrize("robot", ["solo12", "anymal_c",
+@pytest.mark.parametrize("robot", ["solo12", "anymal_c", "a1",
                                    pytest.param("talos_reduced", marks=pytest.mark.slow)])
 def test_free_flyer_frames_fd_cm_centroidal_match_pinocchio(robot: str) -> None:
     _robot(robot)
 
 
 @needs_erd
-@pytest.mark.parametrize("robot", ["solo12", "anymal_c"])
+@pytest.mark.parametrize("robot", ["solo12", "anymal_c", "a1"])
 def test_fixed_base_frames_of_merged_links_and_centroidal_match_pinocchio(robot: str) -> None:
     _robot(robot, floating_base=False)
 
