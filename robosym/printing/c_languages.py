@@ -46,6 +46,7 @@ class CPrinter(CBatch):
     no_batch = ""
     scalar_kernel = True
     fma = "ROBOSYM_FMA({a}, {b}, {c})"
+    linkage = ""  # before the function's signature (C++: inline, a header's function)
 
     def row_line(self, op: fdp.Op) -> str | None:
         """A row operation of the derivatives' solves as a loop over the columns of the
@@ -92,7 +93,7 @@ class CPrinter(CBatch):
         return args
 
     def signature(self) -> str:
-        return (f"void {self.function_name}("
+        return (f"{self.linkage}void {self.function_name}("
                 + ", ".join(f"{t}{a}" for t, a in self._arguments()) + ")")
 
     def header_lines(self) -> list[str]:
@@ -157,6 +158,7 @@ class CppPrinter(CPrinter):
     comment = "// {}"
     line_comment = "// {}"
     sin, cos = "std::sin", "std::cos"
+    linkage = "inline "
     scalar_kernel = False
     q_input = "q({i})"
     inputs: ClassVar[dict[str, str]] = {
@@ -208,10 +210,6 @@ class CppPrinter(CPrinter):
         out += [f"    const double {self.param_names[v.code]} = "
                 f"{self.param_read.format(pos=pos)};" for pos, v in enumerate(self.parameters)]
         return out
-
-    def signature(self) -> str:
-        return (f"inline void {self.function_name}("
-                + ", ".join(f"{t}{a}" for t, a in self._arguments()) + ")")
 
     def header_lines(self) -> list[str]:
         n, nc = self.n, self.nc
