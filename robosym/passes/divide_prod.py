@@ -226,8 +226,12 @@ class _Divider:
         self.in_progress.discard(code)
         self.usable.clear()
 
-    def lookup(self, e: Expression) -> tuple[CanonKey, float, Expression, int | None, float]:
-        key, scale, canon = _canonical(e)
+    def lookup(self, e: Expression,
+               canonical: tuple[CanonKey, float, Expression] | None = None
+               ) -> tuple[CanonKey, float, Expression, int | None, float]:
+        """(key, scale, canon, code, s) of e (``canonical``: :func:`_canonical` of ``e``,
+        when the caller has it); code None when no usable shared variable equals it."""
+        key, scale, canon = _canonical(e) if canonical is None else canonical
         hit = self.shared.get(key)
         if hit is None or not self._usable(hit[0]):
             return key, scale, canon, None, 1.0
@@ -255,9 +259,8 @@ class _Divider:
         (``canonical``: :func:`_canonical` of ``e``, when the caller has it)."""
         if len(e) < 2:
             return 0
-        key, _, canon = _canonical(e) if canonical is None else canonical
-        hit = self.shared.get(key)
-        return 0 if hit is not None and self._usable(hit[0]) else _terms_cost(canon)
+        _, _, canon, code, _ = self.lookup(e, canonical)
+        return 0 if code is not None else _terms_cost(canon)
 
     def _best(self, e: Expression) -> Rectangle | None:
         """The best rectangle of e: (saving, covered terms, A, B) or None."""
