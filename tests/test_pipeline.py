@@ -171,11 +171,47 @@ def test_sigkill_during_reduce_then_rerun_gives_the_same_model(
         con.close()
         assert phase in ph.GRAPH_PHASE_NAMES
         st_json = json.loads(_cli("status", "--db", db, "--json"))
-        if st_json["phase"]["graph"] != "Reduced graph" or any(
-                r["pass"] == "graph_choice" for r in st_json["pass_log"]) is False:
+        if not st_json["next"].startswith("the model is reduced"):  # as a person would
             _cli("reduce", "--db", db, "-q")
         assert _fingerprint(db) == reference
     assert kills >= 1
+
+
+def test_reduce_interrupted_between_its_two_rounds_says_so_and_resumes_the_second(
+        puma: tuple[str, str], tmp_path: Path) -> None:
+    """A whole-model reduce stopped after its first round (phase Reduced graph): status says
+    the second round over P is still to run, `reduce` runs just that round and `run` does
+    not take the model for finished; the model is then the uninterrupted run's."""
+    formed, ref_db = puma
+    reference = _fingerprint(ref_db)
+
+    for how in ("reduce", "run"):
+        seen: list[str] = []
+
+        def stop_at_second_choice(method: str) -> None:
+            seen.append(method)
+            if seen.count("graph_choice") == 2:
+                raise KeyboardInterrupt
+
+        db = copy_db(formed, tmp_path / f"{how}.db")
+        with Model(db) as m:
+            with pytest.raises(KeyboardInterrupt):
+                m.reduce(before_step=stop_at_second_choice)
+            st = m.status()
+            assert st.phase["graph"] == "Reduced graph" and st.reduced
+            assert st.next.startswith("robosym reduce: its second round, over P, is still")
+            assert st.options["pending_round"] == ["P"]
+            if how == "reduce":
+                results = m.reduce()
+            else:
+                results = m.run(str(EXAMPLES / "puma560.yaml")).steps
+            assert [r.command for r in results][0] == "choose"
+            assert len(results) == 6  # one round: choose ... extract
+            assert m.info().options["chosen"]["quantities"] == ["P"]
+            st = m.status()
+            assert "pending_round" not in st.options
+            assert st.next.startswith("the model is reduced")
+        assert _fingerprint(db) == reference
 
 
 def test_expand_interrupted_between_batches_resumes_where_it_stopped(

@@ -48,7 +48,6 @@ from robosym.db.database import (
 )
 from robosym.db.expression_cache import ExpressionCache
 from robosym.errors import DatabaseError, InputError, PhaseError, RobosymError
-from robosym.passes.cost_gate import second_round_quantities
 
 # -- the model -----------------------------------------------------------------------------
 
@@ -324,6 +323,10 @@ class Model:
         result after it."""
         info = self.info()
         state = (info.graph_phase, info.expr_phase)
+        pending = list(info.options.get(steps.PENDING_ROUND) or [])
+        if pending and not quantities and not elements:
+            # The second round of an interrupted whole-model reduce is still to run.
+            return self.reduce(quantities=pending, progress=progress, before_step=before_step)
         todo = steps.remaining(*state)
         if not todo:
             raise PhaseError(f"nothing to reduce in phase '{ph.describe(*state)}'")
@@ -338,20 +341,13 @@ class Model:
             results.append(r)
             if progress:
                 progress(r)
-        chosen = self.info().options.get("chosen") or {}
-        if not quantities and not elements and not chosen.get("quantities") \
-                and not chosen.get("elements"):
-            # The whole model was reduced in one round, where P (and Cm) stay combinations
-            # of the other quantities or keep their recursive form.  A second round over
-            # them alone reduces them as `reduce --quantity P` would;
-            # its cost gate never raises the count.
-            present = self.quantities()
-            rest = second_round_quantities(present)
-            if results:  # what extraction found cannot pay (its pass-log note says why)
-                rest = [q for q in rest if q not in results[-1].cannot_pay]
-            if rest and len(rest) < len(present):
-                results += self.reduce(quantities=rest, progress=progress,
-                                       before_step=before_step)
+        # The whole model was reduced in one round, where P (and Cm) stay combinations of the
+        # other quantities or keep their recursive form: its extraction_of_monomes recorded a
+        # second round over them alone (steps.PENDING_ROUND; none when it found they cannot
+        # pay), which reduces them as `reduce --quantity P` would; its cost gate never raises
+        # the count.
+        if self.info().options.get(steps.PENDING_ROUND) and not quantities and not elements:
+            results += self.reduce(progress=progress, before_step=before_step)
         return results
 
     # base parameters -----------------------------------------------------------------------
@@ -518,7 +514,8 @@ class Model:
                                 asked, replace, time.perf_counter())
         start = self.status()
         done: list[StepResult] = []
-        if not (resumed and start.reduced and start.phase["graph_code"] == ph.REDUCED_GRAPH):
+        if not (resumed and start.reduced and start.phase["graph_code"] == ph.REDUCED_GRAPH
+                and not start.options.get(steps.PENDING_ROUND)):
             done = self.reduce(progress=progress, before_step=before_step)
         if before_step:
             before_step("model_print")

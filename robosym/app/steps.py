@@ -18,7 +18,7 @@ Only ``exp_form`` writes in checkpointed batches
 from __future__ import annotations
 
 import json
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 from sqlalchemy import delete, text, update
@@ -44,6 +44,10 @@ from robosym.db import store
 from robosym.db.edits import GraphEdit
 from robosym.db.expression_cache import ExpressionCache
 from robosym.errors import InputError, PhaseError
+
+# The model option that holds the quantities of a whole-model reduce's second round while it
+# is still to run (set by that round's extraction_of_monomes, cleared by the next graph_choice).
+PENDING_ROUND = "pending_round"
 
 
 @dataclass(frozen=True)
@@ -129,6 +133,7 @@ def choose(c: StepContext) -> StepOutcome:
                        {"g": info.graph_id}).scalar()
     opts = dict(info.options)
     opts["chosen"] = {"quantities": quantities, "elements": elements}
+    opts.pop(PENDING_ROUND, None)  # a choice replaces a second round still to run
     s.execute(update(t.Mechanism).where(t.Mechanism.id == info.mechanism_id)
               .values(options=json.dumps(opts)))
     return StepOutcome(f"{len(roots)} top variables marked, {marked} variables in the subgraph",
@@ -276,6 +281,16 @@ def extract(c: StepContext) -> StepOutcome:
             and not chosen.get("elements") and later:
         skip = (f"; {SECOND_ROUND_SKIPPED}: after trig the expanded quantities cost "
                 f"{ratio:.1f} x their recursive form (> {SECOND_ROUND_SKIP_RATIO:g})")
+    # A whole-model round leaves its second round (over ``later``) to run: recorded in this
+    # transaction, so that an interrupted `reduce` resumes it and status says it is to run.
+    whole = not chosen.get("quantities") and not chosen.get("elements")
+    pending = later if whole and not skip and later and len(later) < len(quantities) else []
+    if pending or PENDING_ROUND in info.options:
+        opts = {k: v for k, v in info.options.items() if k != PENDING_ROUND}
+        if pending:
+            opts[PENDING_ROUND] = pending
+        s.execute(update(t.Mechanism).where(t.Mechanism.id == info.mechanism_id)
+                  .values(options=json.dumps(opts)))
     # "recursive" in the gate's choice is the form the quantity had before this reduction.
     forms = store.element_forms(s, info.graph_id)
     changed = {q: f for q, f in choice.items() if f != "recursive"}
@@ -350,11 +365,16 @@ def remaining(graph_phase: int, expr_phase: int) -> list[Step]:
     return []
 
 
-def next_command(graph_phase: int, expr_phase: int, reduced: bool = False) -> str:
+def next_command(graph_phase: int, expr_phase: int, reduced: bool = False,
+                 pending: Sequence[str] = ()) -> str:
     """What a person should run next from this state (``reduced``: the model has been
-    through extraction_of_monomes at least once)."""
+    through extraction_of_monomes at least once; ``pending``: the quantities of a
+    whole-model reduce's second round, still to run)."""
     if graph_phase == ph.NO_GRAPH:
         return "robosym form MECHANISM"
+    if pending and (graph_phase, expr_phase) == (ph.REDUCED_GRAPH, ph.NO_EXPRESSIONS):
+        return (f"robosym reduce: its second round, over {', '.join(pending)}, is still to "
+                "run (the model can already be printed and evaluated)")
     if reduced and (graph_phase, expr_phase) == (ph.REDUCED_GRAPH, ph.NO_EXPRESSIONS):
         return ("the model is reduced: robosym print / robosym eval, or robosym choose "
                 "--quantity ... to mark another subgraph and reduce it again")
@@ -387,5 +407,5 @@ def check_read(command: str, graph_phase: int,
         )
 
 
-__all__ = ["STEPS", "Step", "StepContext", "StepOutcome", "check", "check_read", "get", "load_cost",
+__all__ = ["PENDING_ROUND", "STEPS", "Step", "StepContext", "StepOutcome", "check", "check_read", "get", "load_cost",
            "next_command", "remaining"]
