@@ -365,7 +365,8 @@ def test_run_many_the_whole_batch_killed_and_rerun(tmp_path: Path) -> None:
         time.sleep(0.5)
         try:
             with Model(db) as m:
-                done = sum(r.last_step == METHODS[-1] for r in m.models())
+                done = sum(r.last_step == METHODS[-1] and not r.second_round
+                           for r in m.models())
         except Exception:
             continue
         if done >= 3:

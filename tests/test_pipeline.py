@@ -201,6 +201,7 @@ def test_reduce_interrupted_between_its_two_rounds_says_so_and_resumes_the_secon
             assert st.phase["graph"] == "Reduced graph" and st.reduced
             assert st.next.startswith("robosym reduce: its second round, over P, is still")
             assert st.options["pending_round"] == ["P"]
+            assert m.models()[0].second_round == ["P"]  # robosym list says it too
             if how == "reduce":
                 results = m.reduce()
             else:
@@ -211,6 +212,7 @@ def test_reduce_interrupted_between_its_two_rounds_says_so_and_resumes_the_secon
             st = m.status()
             assert "pending_round" not in st.options
             assert st.next.startswith("the model is reduced")
+            assert m.models()[0].second_round == []
         assert _fingerprint(db) == reference
 
 

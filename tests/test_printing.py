@@ -340,6 +340,15 @@ def test_chosen_quantities_only(models: dict[str, str], quantities: list[str],
         assert list(inspect.signature(fn).parameters) == PY_SIGNATURE
     if "P" in quantities:
         assert args[:4] == ["q", "qd", "qdd", "sigma"]
+    # the header's layout line names the printed arrays of more than one axis, no other
+    layout = next(ln[3:] for ln in printed["c"].splitlines() if "0-based" in ln)
+    with Model(models["fourbar"]) as m:
+        n, k = m.info().n, m.info().n_constraints
+    want = {"G": "every output is a vector (0-based)",
+            "B": f"row-major, 0-based: B[i*{k}+j] ({n}x{k})",
+            "C": f"row-major, 0-based: C[(i*{n}+j)*{n}+k] ({n}x{n}x{n}, C[i][j][k] = C[i][k][j])",
+            "H": f"row-major, 0-based: H[i*{n}+j] ({n}x{n}, symmetric)"}
+    assert layout == want[next((q for q in "HCB" if q in quantities), "G")]
 
 
 def test_header_count_is_the_status_count(models: dict[str, str]) -> None:

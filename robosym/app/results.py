@@ -92,6 +92,8 @@ class ModelSummary:
     operations: int | None
     last_step: str | None
     last_finished: str | None
+    # the quantities of a whole-model reduce's second round still to run (steps.PENDING_ROUND)
+    second_round: list[str] = field(default_factory=list)
 
     def as_dict(self) -> dict[str, Any]:
         return asdict(self)

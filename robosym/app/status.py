@@ -5,6 +5,7 @@ the database.  Read-only queries."""
 
 from __future__ import annotations
 
+import json
 from typing import Any
 
 from sqlalchemy import ColumnElement, Select, func, select
@@ -135,7 +136,7 @@ def list_models(s: Session) -> list[ModelSummary]:
     rows = s.execute(
         select(cg.name, m.name.label("mechanism"), m.n_joints, cg.phase,
                e.phase.label("expr_phase"), pl.pass_name, pl.finished_at,
-               (pl.mul_after + pl.add_after + pl.fn_after).label("ops"))
+               (pl.mul_after + pl.add_after + pl.fn_after).label("ops"), m.options)
         .join(m, m.id == cg.mechanism_id)
         .outerjoin(e, e.graph_id == cg.id)
         .outerjoin(last, last.c.graph_id == cg.id)
@@ -146,5 +147,6 @@ def list_models(s: Session) -> list[ModelSummary]:
         r.name, r.mechanism, r.n_joints,
         ph.describe(r.phase, r.expr_phase if r.expr_phase is not None else ph.NO_EXPRESSIONS),
         r.ops, r.pass_name,
-        r.finished_at.isoformat(timespec="seconds") if r.finished_at else None)
+        r.finished_at.isoformat(timespec="seconds") if r.finished_at else None,
+        list(json.loads(r.options or "{}").get(steps.PENDING_ROUND) or []))
         for r in rows]

@@ -240,13 +240,15 @@ def print_models(db: str, rows: list[ModelSummary]) -> None:
         return
     w = max(len("model"), *(len(r.name) for r in rows))
     wm = max(len("mechanism"), *(len(r.mechanism) for r in rows))
-    wp = max(len("phase"), *(len(r.phase) for r in rows))
+    phase = {r.name: r.phase + (f" (second round over {', '.join(r.second_round)} to run)"
+                                if r.second_round else "") for r in rows}
+    wp = max(len("phase"), *(len(p) for p in phase.values()))
     click.echo(f"{'model':{w}}  {'mechanism':{wm}}  joints  {'phase':{wp}}  {'ops':>7}  "
                "last step")
     for r in rows:
         ops = "" if r.operations is None else str(r.operations)
         last = f"{r.last_step} at {r.last_finished} UTC" if r.last_step else ""
-        click.echo(f"{r.name:{w}}  {r.mechanism:{wm}}  {r.joints:6d}  {r.phase:{wp}}  "
+        click.echo(f"{r.name:{w}}  {r.mechanism:{wm}}  {r.joints:6d}  {phase[r.name]:{wp}}  "
                    f"{ops:>7}  {last}".rstrip())
 
 

@@ -108,11 +108,30 @@ class CPrinter(CBatch):
         unused = self.unused_inputs()
         if unused:
             lines.append("not read by this model (may be NULL): " + ", ".join(unused))
-        lines.append("row-major: H[i*n+j], C[(i*n+j)*n+k], B[i*k+j] (0-based, n = "
-                     f"{n}{f', k = {nc}' if nc else ''}); H symmetric, C[i][j][k] = C[i][k][j]")
+        lines.append(self.layout_line())
         if self.batch:
             lines += ["", *self.batch_lines()]
         return lines + self.parameter_notes()
+
+    def layout_line(self) -> str:
+        """How the printed arrays of more than one axis are laid out: row-major, 0-based, with
+        their shapes and symmetries (e.g. "H[i*7+j] (7x7, symmetric)")."""
+        parts = []
+        for q in self.quantities:
+            dims = qty.shape(q, self.n, self.nc, self.carried.get(q, 0))
+            if len(dims) < 2:
+                continue
+            idx = "ijk"[:len(dims)]
+            flat = idx[0]
+            for a, d in zip(idx[1:], dims[1:]):
+                flat = f"({flat}*{d}+{a})" if a != idx[-1] else f"{flat}*{d}+{a}"
+            sym = qty.spec(q).symmetric
+            a_ = self.ident[q]
+            note = {"ij": ", symmetric", "jk": f", {a_}[i][j][k] = {a_}[i][k][j]"}.get(sym, "")
+            parts.append(f"{self.ident[q]}[{flat}] ({'x'.join(map(str, dims))}{note})")
+        if not parts:
+            return "every output is a vector (0-based)"
+        return "row-major, 0-based: " + ", ".join(parts)
 
     def parameter_notes(self) -> list[str]:
         """One header line per parameter: its position in ``param``, name and nominal."""
@@ -217,14 +236,15 @@ class CppPrinter(CPrinter):
         unused = self.unused_inputs()
         if unused:
             lines.append("not read by this model (pass any value): " + ", ".join(unused))
-        if self.fd or not set(self.quantities) <= set(qty.BASE):  # dP_dq, Jacobians, ...
-            lines.append(f"0-based, n = {n}{f', k = {nc}' if nc else ''}: " + ", ".join(
-                "C[i](j, k)" if q == "C" else f"{q}(i, j)" if qty.spec(q).ndim == 2
-                else f"{q}(i)" for q in self.quantities) + "; every output is overwritten")
-        else:
-            lines.append(f"0-based, n = {n}{f', k = {nc}' if nc else ''}: H(i, j), C[i](j, k), "
-                         "G(i), B(i, j), P(i); H symmetric, C[i](j, k) = C[i](k, j); every "
-                         "output is overwritten")
+        parts, notes = [], []
+        for q in self.quantities:
+            a, sym = self.ident[q], qty.spec(q).symmetric
+            parts.append(f"{a}[i](j, k)" if qty.spec(q).ndim == 3 else
+                         f"{a}(i, j)" if qty.spec(q).ndim == 2 else f"{a}(i)")
+            notes += [f"{a} symmetric"] if sym == "ij" else \
+                [f"{a}[i](j, k) = {a}[i](k, j)"] if sym == "jk" else []
+        lines.append(f"0-based, n = {n}{f', k = {nc}' if nc else ''}: " + ", ".join(parts)
+                     + "".join(f"; {x}" for x in notes) + "; every output is overwritten")
         return lines + self.parameter_notes()
 
     def frame(self, header: list[str], body: list[str]) -> str:

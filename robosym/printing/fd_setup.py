@@ -64,10 +64,11 @@ def header_lines(quantities: Sequence[str], nc: int, n_ops: int) -> list[str]:
              f"{n_ops} lines"]
     derivs = [q for q in qty.FD_DERIVATIVES if q in quantities]
     if derivs:
+        how = {"dFD_dq": "dFD_dq = -H^-1 dP/dq with qdd := FD (its right-hand side "
+                         "computed after the solve)",
+               "dFD_dqd": "dFD_dqd = -H^-1 dP/dqd", "dFD_dtau": "dFD_dtau = H^-1"}
         lines.append("derivatives, column by column over the same factorization: "
-                     "dFD_dqd = -H^-1 dP/dqd, dFD_dtau = H^-1; dFD_dq = -H^-1 dP/dq "
-                     "with qdd := FD (its right-hand side computed after the solve): "
-                     + ", ".join(derivs))
+                     + "; ".join(how[q] for q in derivs))
     if nc:
         lines.append("closed chain: [H B; B' 0] [qdd; FDsigma] = [tau - qd' C qd - G; "
                      "-gamma] by the Schur complement S = B' H^-1 B (E_Y = H^-1 B, "
