@@ -407,5 +407,5 @@ def check_read(command: str, graph_phase: int,
         )
 
 
-__all__ = ["PENDING_ROUND", "STEPS", "Step", "StepContext", "StepOutcome", "check", "check_read", "get", "load_cost",
-           "next_command", "remaining"]
+__all__ = ["PENDING_ROUND", "STEPS", "Step", "StepContext", "StepOutcome", "check", "check_read",
+           "get", "load_cost", "next_command", "remaining"]
