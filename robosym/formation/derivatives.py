@@ -67,11 +67,13 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
 
+import numpy as np
+
 from robosym.core import poly as P
 from robosym.core.graph import COORDINATE, Element, reachable
 from robosym.core.mechanism import Mechanism
 from robosym.formation.graph_builder import GraphBuilder, Poly, is_atom
-from robosym.formation.kinematics import JointInputs
+from robosym.formation.kinematics import JointInputs, Kinematics
 from robosym.formation.mimic import MIMIC_KINDS
 
 P_QUANTITIES = ("dP_dq", "dP_dqd")
@@ -161,18 +163,31 @@ def differentiate(b: GraphBuilder, seeds: Mapping[int, Mapping[int, Poly]],
     return D
 
 
+def analytic(mech: Mechanism, inputs: JointInputs) -> bool:
+    """Whether ∂P/∂q, ∂P/∂q̇ are formed by :func:`robosym.formation.rnea_derivatives.\
+rnea_derivatives` (a fixed-base tree without coupled mimic joints; measured: 0.5–0.6 × the
+    operations of forward mode, benchmarks/bench_derivatives.py) rather than by forward mode."""
+    return not mech.mimics and not mech.closures and inputs.root is None
+
+
 def form_derivatives(b: GraphBuilder, mech: Mechanism, inputs: JointInputs,
-                     elements: list[Element], forward_dynamics: bool = False) -> None:
+                     elements: list[Element], forward_dynamics: bool = False,
+                     spatial: tuple[Kinematics, np.ndarray, bool] | None = None) -> None:
     """Append the elements dP_dq, dP_dqd (i, j, 0) = ∂Pᵢ/∂qⱼ, ∂Pᵢ/∂q̇ⱼ, and with
     ``forward_dynamics`` the right-hand sides of dFD_dq, dFD_dqd (−∂Pᵢ/∂qⱼ, −∂Pᵢ/∂q̇ⱼ) and
-    dFD_dtau (the diagonal constants 1); structural zeros are not stored."""
+    dFD_dtau (the diagonal constants 1); structural zeros are not stored.  ``spatial``: the
+    joint kinematics, −gravity and whether the inertia is symbolic, for the analytical
+    recursion where :func:`analytic` (else, and for the friction, forward mode)."""
     nv = mech.n_coordinates
     P_code = {e.i: e.code for e in elements if e.quantity == "P"}
     names = {j: f"q{j + 1}" for j in range(nv)} | {nv + j: f"qd{j + 1}" for j in range(nv)}
     closure = [e for e in elements if e.quantity in ("B", "gamma")] if forward_dynamics \
         else []
-    D = differentiate(b, _seeds(b, mech, inputs), [*P_code.values(),
-                                                    *(e.code for e in closure)], names)
+    if spatial is not None and analytic(mech, inputs):
+        D = _analytic(b, mech, inputs, elements, spatial, P_code, names)
+    else:
+        D = differentiate(b, _seeds(b, mech, inputs), [*P_code.values(),
+                                                        *(e.code for e in closure)], names)
     parts = (("dP_dq", 0, "dq"), ("dP_dqd", nv, "dqd"))
     for q, off, suffix in parts:
         for i in sorted(P_code):
@@ -197,6 +212,28 @@ def form_derivatives(b: GraphBuilder, mech: Mechanism, inputs: JointInputs,
         elements.append(Element("dFD_dtau", i, i, 0, one))
     if closure:
         form_closure_rows(b, inputs, closure, D, nv, elements)
+
+
+def _analytic(b: GraphBuilder, mech: Mechanism, inputs: JointInputs, elements: list[Element],
+              spatial: tuple[Kinematics, np.ndarray, bool], P_code: Mapping[int, int],
+              names: Mapping[int, str]) -> dict[int, dict[int, Poly]]:
+    """{P element's code: {column: ∂P/∂u}} by the analytical recursion, with the friction's
+    ∂F/∂q̇ by forward mode over the F elements (columns as :func:`differentiate`'s)."""
+    from robosym.formation.rnea_derivatives import rnea_derivatives
+
+    nv = mech.n_coordinates
+    kin, grav, symbolic = spatial
+    dq, dqd = rnea_derivatives(b, mech, kin, inputs, grav, symbolic)
+    F_code = {e.i: e.code for e in elements if e.quantity == "F"}
+    DF = differentiate(b, _seeds(b, mech, inputs), F_code.values(), names) if F_code else {}
+    rows: dict[int, dict[int, Poly]] = {i: {} for i in P_code}
+    for off, entries in ((0, dq), (nv, dqd)):
+        for (i, j), p in entries.items():
+            rows[i][off + j] = dict(p)
+    for i, code in F_code.items():
+        for c, d in DF.get(code, {}).items():
+            P.add_into(rows[i].setdefault(c, {}), d)
+    return {P_code[i]: {c: p for c, p in r.items() if p} for i, r in rows.items()}
 
 
 def form_closure_rows(b: GraphBuilder, inputs: JointInputs, closure: list[Element],

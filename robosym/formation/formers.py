@@ -120,7 +120,8 @@ def _form_FD(f: Formation) -> None:
 
 
 def _form_derivatives(f: Formation) -> None:
-    form_derivatives(f.b, f.mech, f.inputs, f.elements, f.options.forward_dynamics)
+    form_derivatives(f.b, f.mech, f.inputs, f.elements, f.options.forward_dynamics,
+                     (f.kin, f.grav, f.options.symbolic_inertia))
 
 
 FORMERS: tuple[Former, ...] = (

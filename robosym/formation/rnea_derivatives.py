@@ -1,0 +1,202 @@
+"""∂P/∂q and ∂P/∂q̇ of a fixed-base tree by the analytical recursion over the composites.
+
+Pure module.  :func:`rnea_derivatives` gives the entries of ``dP_dq`` and ``dP_dqd`` (the
+rigid-body part: no friction, no closure forces) by the derivative algorithm of Singh, Russell
+and Wensing (2022), "Efficient analytical derivatives of rigid-body dynamics using spatial
+vector algebra" — the structure of Carpentier and Mansard's (2018), which Pinocchio's
+``computeRNEADerivatives`` implements in the world frame — written in body frames with the
+machinery of :mod:`robosym.formation.coriolis_form`: one forward pass (velocities and
+accelerations), one backward pass (composites), four force vectors per joint carried to its
+ancestors and each entry a dot product.  Forward-mode differentiation of the recursive P
+(:func:`robosym.formation.derivatives.differentiate`) carries a motion and a wrench per
+(ancestor, descendant) pair through every link instead.
+
+Spatial notation as :mod:`robosym.formation.coriolis_form` (motions (ω, v), forces (n, f)
+about the body's origin in its axes, V × the motion cross product, ×* its dual).  For joint
+k (axis Sₖ, parent λ): Ψ̇ₖ = V_λ × Sₖ (= Ṡₖ, since Sₖ × Sₖ = 0), Ψ̈ₖ = a_λ × Sₖ + V_λ × Ψ̇ₖ,
+with a the spatial accelerations (a₀ = (0, −g): gravity as a base acceleration) and V_λ, a_λ
+the parent's in k's axes.  Perturbing qₖ turns the subtree of k rigidly about Sₖ and adds
+δV = Ψ̇ₖ, δa = Ψ̈ₖ + Ψ̇ₖ × V to each of its bodies, so that, with the composites of the
+subtree of j (Iᶜⱼ, Bᶜⱼ = ½Dᶜⱼ + ½ℓᶜⱼ×̄* as in coriolis_form, fᶜⱼ the sum of the bodies'
+forces fᵢ = Iᵢaᵢ + Vᵢ ×* IᵢVᵢ, τⱼ = Sⱼ·fᶜⱼ):
+
+    ∂τⱼ/∂qₖ = Sⱼ · Fqₖ,        Fqₖ = Sₖ ×* fᶜₖ + Iᶜₖ Ψ̈ₖ + 2Bᶜₖ Ψ̇ₖ   (j = k or j ≺ k)
+    ∂τₖ/∂qⱼ = Aₖ · Ψ̈ⱼ + 2Eₖ · Ψ̇ⱼ,  Aₖ = Iᶜₖ Sₖ,  Eₖ = Bᶜₖᵀ Sₖ        (j ≺ k)
+    ∂τⱼ/∂q̇ₖ = 2 Sⱼ · Fₖ,       Fₖ = Iᶜₖ Ψ̇ₖ + Bᶜₖ Sₖ                  (j = k or j ≺ k)
+    ∂τₖ/∂q̇ⱼ = 2 (Aₖ · Ψ̇ⱼ + Eₖ · Sⱼ)                                   (j ≺ k)
+
+and 0 where neither joint is an ancestor of the other (∂P/∂q̇ = 2 Cm: F, A, E are
+coriolis_form's, the same variables when both are formed).  At j = k the two rules of ∂τ/∂q
+agree (Sₖ · (Sₖ ×* f) = 0).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from robosym.core import poly as P
+from robosym.core.mechanism import Mechanism
+from robosym.formation.coriolis_form import (
+    ZERO,
+    Raw,
+    Spatial,
+    _columns,
+    _combine,
+    _cross_star,
+    _half_inertia_rate,
+    _inertia_times,
+    _pair,
+    velocities,
+)
+from robosym.formation.crba_form import composite_inertias, fold_into_parent
+from robosym.formation.graph_builder import (
+    GraphBuilder,
+    Poly,
+    cross_into,
+    cvec,
+    vadd_into,
+    vnode,
+)
+from robosym.formation.joint_rotation import sym_node
+from robosym.formation.kinematics import JointInputs, Kinematics, body_inertia, wrench_to_parent
+
+Entries = dict[tuple[int, int], Poly]
+
+
+def _motion_cross(x: Spatial, y: Spatial) -> Raw:
+    """x × y = (ω_x × ω_y, ω_x × v_y + v_x × ω_y) as raw polynomials."""
+    w: list[Poly] = [{}, {}, {}]
+    v: list[Poly] = [{}, {}, {}]
+    cross_into(w, x[0], y[0])
+    cross_into(v, x[0], y[1])
+    cross_into(v, x[1], y[0])
+    return w, v
+
+
+def _parent_motions(b: GraphBuilder, mech: Mechanism, kin: Kinematics, V: Sequence[Spatial],
+                    qd: Sequence[int], qdd: Sequence[int], grav: np.ndarray
+                    ) -> tuple[list[Spatial], list[Spatial], list[Spatial]]:
+    """Per body k, in its axes: V_λ and a_λ (the parent's velocity and spatial acceleration;
+    the base's a₀ = (0, −g)) and aₖ = a_λ + Sₖq̈ₖ + Ψ̇ₖq̇ₖ."""
+    Vp: list[Spatial] = []
+    Ap: list[Spatial] = []
+    A: list[Spatial] = []
+    a0: Spatial = (ZERO, cvec(grav))
+    for i, body in enumerate(mech.bodies):
+        nm = str(i + 1)
+        rot, r = kin.rot[i], kin.r[i]
+        w_p, v_p = V[body.parent] if body.parent >= 0 else (ZERO, ZERO)
+        al_p, a_p = A[body.parent] if body.parent >= 0 else a0
+        # V_λ in k's axes, as velocities() forms it before the joint's own motion (the same
+        # variables, hash-consed)
+        uv: list[Poly] = [dict(x) for x in v_p]
+        cross_into(uv, w_p, r)
+        vl = vnode(b, rot.apply(b, vnode(b, uv, f"vo{nm}"), f"vop{nm}", True), f"vl{nm}")
+        wl = vnode(b, rot.apply(b, w_p, f"wp{nm}", True), f"wq{nm}")
+        Vp.append((wl, vl))
+        u: list[Poly] = [dict(x) for x in a_p]
+        cross_into(u, al_p, r)
+        ap = (vnode(b, rot.apply(b, al_p, f"alp{nm}", True), f"alq{nm}") if any(al_p) else ZERO,
+              vnode(b, rot.apply(b, vnode(b, u, f"ao{nm}"), f"aop{nm}", True), f"aq{nm}"))
+        Ap.append(ap)
+        al = [dict(x) for x in ap[0]]
+        a = [dict(x) for x in ap[1]]
+        ax = cvec(kin.axis[i])
+        Sd = _columns(b, kin, i, 0, V[i])[0][2]
+        tgt = al if kin.kind[i] == "revolute" else a
+        for c in range(3):
+            if ax[c]:
+                P.mul_into(tgt[c], ax[c], P.var(qdd[i]))
+        vadd_into(al, [P.mul(x, P.var(qd[i])) for x in Sd[0]])
+        vadd_into(a, [P.mul(x, P.var(qd[i])) for x in Sd[1]])
+        A.append((vnode(b, al, f"al{nm}"), vnode(b, a, f"a{nm}")))
+    return Vp, Ap, A
+
+
+def rnea_derivatives(b: GraphBuilder, mech: Mechanism, kin: Kinematics, inputs: JointInputs,
+                     grav: np.ndarray, symbolic_inertia: bool) -> tuple[Entries, Entries]:
+    """({(i, j): ∂τᵢ/∂qⱼ}, {(i, j): ∂τᵢ/∂q̇ⱼ}) of the fixed-base tree ``mech`` (0-based
+    joints; entries absent where structurally 0) as raw polynomials (module docstring)."""
+    n = mech.n
+    parent = [x.parent for x in mech.bodies]
+    V = velocities(b, mech, kin, inputs.qd)
+    Vp, Ap, Acc = _parent_motions(b, mech, kin, V, inputs.qd, inputs.qdd, grav)
+    cols = [_columns(b, kin, i, i, V[i])[0] for i in range(n)]
+    # Ψ̈ₖ = a_λ × Sₖ + V_λ × Ψ̇ₖ
+    Psidd: list[Spatial] = []
+    for k in range(n):
+        _, S, Sd = cols[k]
+        w1, v1 = _motion_cross(Ap[k], S)
+        w2, v2 = _motion_cross(Vp[k], Sd)
+        vadd_into(w1, w2)
+        vadd_into(v1, v2)
+        Psidd.append((vnode(b, w1, f"Psw{k + 1}"), vnode(b, v1, f"Psv{k + 1}")))
+    mc, hc, Ic = composite_inertias(b, mech, kin, symbolic_inertia)
+    De: list[list[Poly]] = []
+    DJ: list[list[list[Poly]]] = []
+    Ln: list[list[Poly]] = []
+    Lf: list[list[Poly]] = []
+    Fn: list[list[Poly]] = []  # fᶜ, raw sums (children folded in as they finish)
+    Ff: list[list[Poly]] = []
+    for i in range(n):
+        m, h, I = body_inertia(b, mech, i, symbolic_inertia)
+        ell, dh, dI = _half_inertia_rate(b, m, h, I, V[i], str(i + 1))
+        De.append(dh)
+        DJ.append(dI)
+        Ln.append([dict(x) for x in ell[0]])
+        Lf.append([dict(x) for x in ell[1]])
+        fn, ff = _inertia_times(m, h, I, Acc[i])  # fᵢ = Iᵢaᵢ + Vᵢ ×* ℓᵢ (ℓ = 2·½ℓ)
+        vn, vf = _cross_star(V[i], ell)
+        vadd_into(fn, vn, 2.0)
+        vadd_into(ff, vf, 2.0)
+        Fn.append(fn)
+        Ff.append(ff)
+    dq: Entries = {}
+    dqd: Entries = {}
+    for k in reversed(range(n)):  # leaves first
+        nm = str(k + 1)
+        x, S, Sd = cols[k]
+        e = vnode(b, De[k], f"De{nm}")
+        J = sym_node(b, DJ[k], f"DJ{nm}")
+        ell = (vnode(b, Ln[k], f"Ln{nm}"), vnode(b, Lf[k], f"Lf{nm}"))
+        fc = (vnode(b, Fn[k], f"fcn{nm}"), vnode(b, Ff[k], f"fcf{nm}"))
+        p = parent[k]
+        if p >= 0:
+            fold_into_parent(b, kin.rot[k], kin.r[k], {}, e, J, None, De[p], DJ[p],
+                             f"Deq{nm}", f"DJ{nm}q")
+            fq, nq = wrench_to_parent(b, kin, k, ell[1], ell[0], f"Lq{nm}")
+            vadd_into(Ln[p], nq)
+            vadd_into(Lf[p], fq)
+            fq, nq = wrench_to_parent(b, kin, k, fc[1], fc[0], f"fcq{nm}")
+            vadd_into(Fn[p], nq)
+            vadd_into(Ff[p], fq)
+        tag = f"{x + 1}_{x + 1}"
+        u = _inertia_times({}, e, J, S)  # ½Dᶜ S
+        w = _cross_star(S, ell)  # S ×* ½ℓᶜ
+        F = _combine(b, [(_inertia_times(mc[k], hc[k], Ic[k], Sd), 1.0), (u, 1.0), (w, 1.0)],
+                     f"CF{tag}")
+        A = _combine(b, [(_inertia_times(mc[k], hc[k], Ic[k], S), 1.0)], f"CA{tag}")
+        E = _combine(b, [(u, 1.0), (w, -1.0)], f"CE{tag}")
+        Fq = _combine(b, [(_cross_star(S, fc), 1.0),
+                          (_inertia_times(mc[k], hc[k], Ic[k], Psidd[k]), 1.0),
+                          (_inertia_times({}, e, J, Sd), 2.0), (_cross_star(Sd, ell), 2.0)],
+                      f"DF{tag}")
+        dq[(x, x)] = _pair(S, Fq)
+        dqd[(x, x)] = P.scale(_pair(S, F), 2.0)
+        j = k
+        while (p := parent[j]) >= 0:
+            at = f"{p + 1}_{x + 1}"
+            carried: list[Spatial] = []
+            for z, name in ((F, "CF"), (A, "CA"), (E, "CE"), (Fq, "DF")):
+                fq, nq = wrench_to_parent(b, kin, j, z[1], z[0], f"{name}{at}f")
+                carried.append((vnode(b, nq, f"{name}{at}n"), fq))
+            F, A, E, Fq = carried
+            j = p
+            y, Sy, Sdy = cols[j]
+            dq[(y, x)] = _pair(Sy, Fq)
+            dqd[(y, x)] = P.scale(_pair(Sy, F), 2.0)
+            dq[(x, y)] = P.add_into(_pair(Psidd[j], A), _pair(Sdy, E), 2.0)
+            dqd[(x, y)] = P.scale(P.add_into(_pair(Sdy, A), _pair(Sy, E)), 2.0)
+    return ({ij: p for ij, p in dq.items() if p}, {ij: p for ij, p in dqd.items() if p})
