@@ -11,6 +11,7 @@ import sqlite3
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -185,18 +186,18 @@ def test_reduce_interrupted_between_its_two_rounds_says_so_and_resumes_the_secon
     formed, ref_db = puma
     reference = _fingerprint(ref_db)
 
-    for how in ("reduce", "run"):
-        seen: list[str] = []
-
-        def stop_at_second_choice(method: str) -> None:
+    def stop_at_second_choice(seen: list[str]) -> Callable[[str], None]:
+        def before_step(method: str) -> None:
             seen.append(method)
             if seen.count("graph_choice") == 2:
                 raise KeyboardInterrupt
+        return before_step
 
+    for how in ("reduce", "run"):
         db = copy_db(formed, tmp_path / f"{how}.db")
         with Model(db) as m:
             with pytest.raises(KeyboardInterrupt):
-                m.reduce(before_step=stop_at_second_choice)
+                m.reduce(before_step=stop_at_second_choice([]))
             st = m.status()
             assert st.phase["graph"] == "Reduced graph" and st.reduced
             assert st.next.startswith("robosym reduce: its second round, over P, is still")

@@ -123,7 +123,7 @@ class CPrinter(CBatch):
                 continue
             idx = "ijk"[:len(dims)]
             flat = idx[0]
-            for a, d in zip(idx[1:], dims[1:]):
+            for a, d in zip(idx[1:], dims[1:], strict=True):
                 flat = f"({flat}*{d}+{a})" if a != idx[-1] else f"{flat}*{d}+{a}"
             sym = qty.spec(q).symmetric
             a_ = self.ident[q]
