@@ -104,6 +104,23 @@ def test_random_robots_equal_pinocchio(seed: int, n: int, tree: bool, prismatic:
     check(out, reference(pin_model(mech), q, qd, qdd, tau))
 
 
+@pytest.mark.parametrize("seed", [3, 8])
+def test_symbolic_inertia_derivatives_equal_pinocchio(seed: int) -> None:
+    """The analytical recursion over symbolic inertial parameters (a random tree with a
+    prismatic joint; evaluated at their nominal values) and its ∂P/∂q̇ = 2 C(q, q̇), with C
+    Pinocchio's computeCoriolisMatrix (no friction: a physical identity)."""
+    mech = samples.random_mechanism(seed, 5, tree=True, prismatic_fraction=0.3)
+    g = form_graph(mech, symbolic_inertia=True, derivatives=True)
+    q, qd, qdd, tau = states(mech.n, 2, seed)
+    out = evaluate_graph(g, mech.n, 0, q, qd, qdd, tau=tau)
+    model = pin_model(mech)
+    check(out, reference(model, q, qd, qdd, tau), RNEA)
+    data = model.createData()
+    for s in range(len(q)):
+        Cm = pin.computeCoriolisMatrix(model, data, pinref.pin_configuration(model, q[s]), qd[s])
+        assert _rel(out["dP_dqd"][s], 2.0 * Cm) <= TOL
+
+
 def test_structure_and_no_derivatives_by_default() -> None:
     mech = load_mechanism(EXAMPLES / "puma560.yaml")
     plain = {e.quantity for e in form_graph(mech, forward_dynamics=True).elements}

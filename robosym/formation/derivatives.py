@@ -21,7 +21,10 @@ Pinocchio's ``computeRNEADerivatives`` → ``dtau_dq``, ``dtau_dv`` and
   evaluation: the graph part that does not read q̈, the LTDL solve, q̈ := FD, the part that
   reads q̈, the column solves).
 
-How (the method of :func:`robosym.formation.regressor.form_Y`): forward-mode
+How.  A fixed-base tree without coupled mimic joints (:func:`analytic`): ∂P/∂q, ∂P/∂q̇ by
+the analytical recursion of :mod:`robosym.formation.rnea_derivatives` (0.66–0.95 × the
+operations of what follows, BENCHMARKS.md), the friction's by what follows.  Otherwise
+(the method of :func:`robosym.formation.regressor.form_Y`): forward-mode
 differentiation of the graph that forms P, over the builder's variables in creation
 (topological) order, restricted to what the P elements reach.  Seeds: ∂Sⱼ/∂qⱼ = Cⱼ,
 ∂Cⱼ/∂qⱼ = −Sⱼ, ∂qⱼ/∂qⱼ = 1 (prismatic), ∂q̇ⱼ/∂q̇ⱼ = 1; for x = Σ k·Πf,
@@ -164,9 +167,10 @@ def differentiate(b: GraphBuilder, seeds: Mapping[int, Mapping[int, Poly]],
 
 
 def analytic(mech: Mechanism, inputs: JointInputs) -> bool:
-    """Whether ∂P/∂q, ∂P/∂q̇ are formed by :func:`robosym.formation.rnea_derivatives.\
-rnea_derivatives` (a fixed-base tree without coupled mimic joints; measured: 0.5–0.6 × the
-    operations of forward mode, benchmarks/bench_derivatives.py) rather than by forward mode."""
+    """Whether ∂P/∂q, ∂P/∂q̇ are formed by the analytical recursion
+    (:mod:`robosym.formation.rnea_derivatives`: a fixed-base tree without coupled mimic
+    joints or closures; measured 0.66–0.95 × the printed operations of forward mode,
+    benchmarks/bench_derivatives.py) rather than by forward mode."""
     return not mech.mimics and not mech.closures and inputs.root is None
 
 

@@ -441,7 +441,8 @@ def form_graph(mech: Mechanism, options: FormOptions | None = None, *,
     base coordinates as a chain.  Closures are refused for it.
 
     ``derivatives``: dP_dq, dP_dqd (and with ``forward_dynamics`` dFD_dq, dFD_dqd,
-    dFD_dtau) by forward-mode differentiation of the graph
+    dFD_dtau) by the analytical recursion of :mod:`robosym.formation.rnea_derivatives` or
+    forward-mode differentiation of the graph
     (:func:`robosym.formation.derivatives.form_derivatives`).
     """
     opts = FormOptions.of(options, **choices)
