@@ -415,6 +415,32 @@ def test_floating_base_tangent_space_equals_pinocchio(robot: str) -> None:
         assert _rel(out["dP_dqd"][0], data.dtau_dv) <= TOL
 
 
+def test_floating_base_with_a_prismatic_joint_equals_pinocchio(tmp_path: Path) -> None:
+    """The analytical recursion with a floating base and a prismatic knee (the biped's right
+    knee made prismatic along its z axis), against computeRNEADerivatives at random unit
+    quaternions and states."""
+    doc = yaml.safe_load((EXAMPLES / "floating_biped.yaml").read_text())
+    knee = next(x for x in doc["links"] if x["joint"] == "r_knee")
+    knee.update(type="prismatic", axis=[0, 0, 1])
+    path = tmp_path / "biped_prismatic.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    mech = load_mechanism(path)
+    model = build_model(doc)[0]
+    assert mech.floating and [b.joint_kind for b in mech.bodies].count("prismatic") == 1
+    g = form_graph(mech, derivatives=True)
+    data = model.createData()
+    rng = np.random.default_rng(11)
+    for _ in range(3):
+        quat = rng.normal(size=4)
+        quat /= np.linalg.norm(quat)
+        q = np.concatenate([rng.uniform(-1, 1, 3), quat, rng.uniform(-1, 1, model.nq - 7)])
+        v, a = rng.normal(size=model.nv), rng.normal(size=model.nv)
+        out = evaluate_graph(g, model.nv, 0, q, v, a, nq=model.nq)
+        pin.computeRNEADerivatives(model, data, q, v, a)
+        assert _rel(out["dP_dq"][0], data.dtau_dq) <= TOL
+        assert _rel(out["dP_dqd"][0], data.dtau_dv) <= TOL
+
+
 def test_solo12_floating_derivatives_equal_pinocchio(tmp_path: Path) -> None:
     """solo12 with Pinocchio's free-flyer: dP_dq, dP_dqd against computeRNEADerivatives and
     FD, dFD_dq, dFD_dqd, dFD_dtau against computeABADerivatives (tangent-space columns for

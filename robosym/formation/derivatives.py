@@ -21,7 +21,7 @@ Pinocchio's ``computeRNEADerivatives`` → ``dtau_dq``, ``dtau_dv`` and
   evaluation: the graph part that does not read q̈, the LTDL solve, q̈ := FD, the part that
   reads q̈, the column solves).
 
-How.  A fixed-base tree without coupled mimic joints (:func:`analytic`): ∂P/∂q, ∂P/∂q̇ by
+How.  A tree without coupled mimic joints or closures (:func:`analytic`): ∂P/∂q, ∂P/∂q̇ by
 the analytical recursion of :mod:`robosym.formation.rnea_derivatives` (0.66–0.95 × the
 operations of what follows, BENCHMARKS.md), the friction's by what follows.  Otherwise
 (the method of :func:`robosym.formation.regressor.form_Y`): forward-mode
@@ -168,10 +168,11 @@ def differentiate(b: GraphBuilder, seeds: Mapping[int, Mapping[int, Poly]],
 
 def analytic(mech: Mechanism, inputs: JointInputs) -> bool:
     """Whether ∂P/∂q, ∂P/∂q̇ are formed by the analytical recursion
-    (:mod:`robosym.formation.rnea_derivatives`: a fixed-base tree without coupled mimic
-    joints or closures; measured 0.66–0.95 × the printed operations of forward mode,
-    benchmarks/bench_derivatives.py) rather than by forward mode."""
-    return not mech.mimics and not mech.closures and inputs.root is None
+    (:mod:`robosym.formation.rnea_derivatives`: a tree, fixed or floating base, without
+    coupled mimic joints or closures; measured 0.66–0.95 × the printed operations of
+    forward mode on fixed-base arms, benchmarks/bench_derivatives.py, and 0.70–0.76 × the
+    formed ones on solo12 and ANYmal C floating) rather than by forward mode."""
+    return not mech.mimics and not mech.closures
 
 
 def form_derivatives(b: GraphBuilder, mech: Mechanism, inputs: JointInputs,

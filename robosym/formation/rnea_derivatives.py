@@ -1,4 +1,5 @@
-"""∂P/∂q and ∂P/∂q̇ of a fixed-base tree by the analytical recursion over the composites.
+"""∂P/∂q and ∂P/∂q̇ of a tree (fixed or floating base) by the analytical recursion over the
+composites.
 
 Pure module.  :func:`rnea_derivatives` gives the entries of ``dP_dq`` and ``dP_dqd`` (the
 rigid-body part: no friction, no closure forces) by the derivative algorithm of Singh, Russell
@@ -28,6 +29,13 @@ forces fᵢ = Iᵢaᵢ + Vᵢ ×* IᵢVᵢ, τⱼ = Sⱼ·fᶜⱼ):
 and 0 where neither joint is an ancestor of the other (∂P/∂q̇ = 2 Cm: F, A, E are
 coriolis_form's, the same variables when both are formed).  At j = k the two rules of ∂τ/∂q
 agree (Sₖ · (Sₖ ×* f) = 0).
+
+A floating base (Pinocchio's free-flyer) is the root body with the six columns S = 1₆ of
+coriolis_form, attached to the base: perturbing its tangent coordinate x turns (or shifts)
+the whole tree rigidly, so Ψ̇ₓ = 0 (its parent, the world, is at rest), Ψ̈ₓ = (0, Rᵀ(−g)) × Sₓ,
+and Ṡₓ = V₀ × Sₓ ≠ Ψ̇ₓ.  In general ∂τₖ/∂q̇ⱼ = Aₖ · (Ṡⱼ + Ψ̇ⱼ) + 2Eₖ · Sⱼ, and within the
+base's own block (y, x both base columns) the rule of a descendant applies:
+∂τ_y/∂qₓ = A_y · Ψ̈ₓ, ∂τ_y/∂q̇ₓ = A_y · Ṡₓ + 2E_y · Sₓ.
 """
 
 from __future__ import annotations
@@ -48,9 +56,11 @@ from robosym.formation.coriolis_form import (
     _half_inertia_rate,
     _inertia_times,
     _pair,
+    _root_columns,
     velocities,
 )
-from robosym.formation.crba_form import composite_inertias, fold_into_parent
+from robosym.formation.crba_form import base_composite, composite_inertias, fold_into_parent
+from robosym.formation.floating import gravity_in_base
 from robosym.formation.graph_builder import (
     GraphBuilder,
     Poly,
@@ -76,18 +86,18 @@ def _motion_cross(x: Spatial, y: Spatial) -> Raw:
 
 
 def _parent_motions(b: GraphBuilder, mech: Mechanism, kin: Kinematics, V: Sequence[Spatial],
-                    qd: Sequence[int], qdd: Sequence[int], grav: np.ndarray
-                    ) -> tuple[list[Spatial], list[Spatial], list[Spatial]]:
+                    qd: Sequence[int], qdd: Sequence[int], a0: Spatial,
+                    root: Spatial | None) -> tuple[list[Spatial], list[Spatial], list[Spatial]]:
     """Per body k, in its axes: V_λ and a_λ (the parent's velocity and spatial acceleration;
-    the base's a₀ = (0, −g)) and aₖ = a_λ + Sₖq̈ₖ + Ψ̇ₖq̇ₖ."""
+    the base's: ``root`` and ``a0``, fixed: 0 and (0, −g)) and aₖ = a_λ + Sₖq̈ₖ + Ṡₖq̇ₖ."""
     Vp: list[Spatial] = []
     Ap: list[Spatial] = []
     A: list[Spatial] = []
-    a0: Spatial = (ZERO, cvec(grav))
     for i, body in enumerate(mech.bodies):
         nm = str(i + 1)
         rot, r = kin.rot[i], kin.r[i]
-        w_p, v_p = V[body.parent] if body.parent >= 0 else (ZERO, ZERO)
+        w_p, v_p = V[body.parent] if body.parent >= 0 else \
+            (root if root is not None else (ZERO, ZERO))
         al_p, a_p = A[body.parent] if body.parent >= 0 else a0
         # V_λ in k's axes, as velocities() forms it before the joint's own motion (the same
         # variables, hash-consed)
@@ -115,24 +125,42 @@ def _parent_motions(b: GraphBuilder, mech: Mechanism, kin: Kinematics, V: Sequen
     return Vp, Ap, A
 
 
+# One column of a joint: (coordinate, S, Ṡ, Ψ̇, Ψ̈).  A joint's column has Ψ̇ = Ṡ; the
+# floating base's (its parent the world at rest) Ψ̇ = 0 and Ψ̈ = a₀ × S.
+Column = tuple[int, Spatial, Spatial, Spatial, Spatial]
+
+
 def rnea_derivatives(b: GraphBuilder, mech: Mechanism, kin: Kinematics, inputs: JointInputs,
                      grav: np.ndarray, symbolic_inertia: bool) -> tuple[Entries, Entries]:
-    """({(i, j): ∂τᵢ/∂qⱼ}, {(i, j): ∂τᵢ/∂q̇ⱼ}) of the fixed-base tree ``mech`` (0-based
-    joints; entries absent where structurally 0) as raw polynomials (module docstring)."""
+    """({(i, j): ∂Pᵢ/∂qⱼ}, {(i, j): ∂Pᵢ/∂q̇ⱼ}) of the rigid bodies of the tree ``mech``
+    (coordinates as the model's; entries absent where structurally 0) as raw polynomials
+    (module docstring).  A floating base (``inputs.root``, Pinocchio's free-flyer) is the
+    root body n with the six columns S = 1₆ (coordinates 0…5), in the tangent convention of
+    Pinocchio's integrate: its qⱼ columns turn and shift the whole tree rigidly."""
     n = mech.n
-    parent = [x.parent for x in mech.bodies]
-    V = velocities(b, mech, kin, inputs.qd)
-    Vp, Ap, Acc = _parent_motions(b, mech, kin, V, inputs.qd, inputs.qdd, grav)
-    cols = [_columns(b, kin, i, i, V[i])[0] for i in range(n)]
-    # Ψ̈ₖ = a_λ × Sₖ + V_λ × Ψ̇ₖ
-    Psidd: list[Spatial] = []
-    for k in range(n):
-        _, S, Sd = cols[k]
+    off = mech.v_offset
+    root = inputs.root
+    V0: Spatial | None = None
+    a0: Spatial = (ZERO, cvec(grav))
+    if root is not None:
+        V0 = ((P.var(root.qd[3]), P.var(root.qd[4]), P.var(root.qd[5])),
+              (P.var(root.qd[0]), P.var(root.qd[1]), P.var(root.qd[2])))
+        gb = gravity_in_base(b, root, grav)  # Rᵀ(−g), atoms
+        lin = [P.add(P.var(root.qdd[c]), gb[c]) for c in range(3)]
+        a0 = ((P.var(root.qdd[3]), P.var(root.qdd[4]), P.var(root.qdd[5])),
+              vnode(b, lin, "ab"))
+    V = velocities(b, mech, kin, inputs.qd, V0)
+    Vp, Ap, Acc = _parent_motions(b, mech, kin, V, inputs.qd, inputs.qdd, a0, V0)
+    base = n if V0 is not None else -1
+    parent = [x.parent if x.parent >= 0 else base for x in mech.bodies] + [-1]
+    cols: list[list[Column]] = []
+    for k in range(n):  # Ψ̈ₖ = a_λ × Sₖ + V_λ × Ψ̇ₖ
+        ((x, S, Sd),) = _columns(b, kin, k, off + k, V[k])
         w1, v1 = _motion_cross(Ap[k], S)
         w2, v2 = _motion_cross(Vp[k], Sd)
         vadd_into(w1, w2)
         vadd_into(v1, v2)
-        Psidd.append((vnode(b, w1, f"Psw{k + 1}"), vnode(b, v1, f"Psv{k + 1}")))
+        cols.append([(x, S, Sd, Sd, (vnode(b, w1, f"Psw{k + 1}"), vnode(b, v1, f"Psv{k + 1}")))])
     mc, hc, Ic = composite_inertias(b, mech, kin, symbolic_inertia)
     De: list[list[Poly]] = []
     DJ: list[list[list[Poly]]] = []
@@ -140,24 +168,38 @@ def rnea_derivatives(b: GraphBuilder, mech: Mechanism, kin: Kinematics, inputs: 
     Lf: list[list[Poly]] = []
     Fn: list[list[Poly]] = []  # fᶜ, raw sums (children folded in as they finish)
     Ff: list[list[Poly]] = []
-    for i in range(n):
-        m, h, I = body_inertia(b, mech, i, symbolic_inertia)
-        ell, dh, dI = _half_inertia_rate(b, m, h, I, V[i], str(i + 1))
+    bodies = n + 1 if V0 is not None else n
+    for i in range(bodies):
+        Vi, Ai = (V[i], Acc[i]) if i < n else (V0, a0)
+        m, h, I = body_inertia(b, mech, i if i < n else -1, symbolic_inertia)
+        ell, dh, dI = _half_inertia_rate(b, m, h, I, Vi, str(i + 1) if i < n else "0")  # type: ignore[arg-type]
         De.append(dh)
         DJ.append(dI)
         Ln.append([dict(x) for x in ell[0]])
         Lf.append([dict(x) for x in ell[1]])
-        fn, ff = _inertia_times(m, h, I, Acc[i])  # fᵢ = Iᵢaᵢ + Vᵢ ×* ℓᵢ (ℓ = 2·½ℓ)
-        vn, vf = _cross_star(V[i], ell)
+        fn, ff = _inertia_times(m, h, I, Ai)  # fᵢ = Iᵢaᵢ + Vᵢ ×* ℓᵢ (ℓ = 2·½ℓ)
+        vn, vf = _cross_star(Vi, ell)  # type: ignore[arg-type]
         vadd_into(fn, vn, 2.0)
         vadd_into(ff, vf, 2.0)
         Fn.append(fn)
         Ff.append(ff)
+    if V0 is not None:  # the base: its six columns and its composite inertia
+        rc: list[Column] = []
+        for x, S, Sd in _root_columns(b, V0):
+            # Ψ̈ = (0, Rᵀ(−g)) × S (the world's acceleration in base axes): (0, g_b × e) for
+            # an angular column (e, 0), 0 for a linear one
+            psi: list[Poly] = [{}, {}, {}]
+            cross_into(psi, gb, S[0])
+            rc.append((x, S, Sd, (ZERO, ZERO), (ZERO, vnode(b, psi, f"Psv0{x}"))))
+        cols.append(rc)
+        m0, h0, I0 = base_composite(b, mech, kin, mc, hc, Ic, symbolic_inertia)
+        mc.append(m0)
+        hc.append(h0)
+        Ic.append(I0)
     dq: Entries = {}
     dqd: Entries = {}
-    for k in reversed(range(n)):  # leaves first
-        nm = str(k + 1)
-        x, S, Sd = cols[k]
+    for k in [*reversed(range(n)), *([n] if V0 is not None else [])]:  # leaves first
+        nm = str(k + 1) if k < n else "0"
         e = vnode(b, De[k], f"De{nm}")
         J = sym_node(b, DJ[k], f"DJ{nm}")
         ell = (vnode(b, Ln[k], f"Ln{nm}"), vnode(b, Lf[k], f"Lf{nm}"))
@@ -172,31 +214,42 @@ def rnea_derivatives(b: GraphBuilder, mech: Mechanism, kin: Kinematics, inputs: 
             fq, nq = wrench_to_parent(b, kin, k, fc[1], fc[0], f"fcq{nm}")
             vadd_into(Fn[p], nq)
             vadd_into(Ff[p], fq)
-        tag = f"{x + 1}_{x + 1}"
-        u = _inertia_times({}, e, J, S)  # ½Dᶜ S
-        w = _cross_star(S, ell)  # S ×* ½ℓᶜ
-        F = _combine(b, [(_inertia_times(mc[k], hc[k], Ic[k], Sd), 1.0), (u, 1.0), (w, 1.0)],
-                     f"CF{tag}")
-        A = _combine(b, [(_inertia_times(mc[k], hc[k], Ic[k], S), 1.0)], f"CA{tag}")
-        E = _combine(b, [(u, 1.0), (w, -1.0)], f"CE{tag}")
-        Fq = _combine(b, [(_cross_star(S, fc), 1.0),
-                          (_inertia_times(mc[k], hc[k], Ic[k], Psidd[k]), 1.0),
-                          (_inertia_times({}, e, J, Sd), 2.0), (_cross_star(Sd, ell), 2.0)],
-                      f"DF{tag}")
-        dq[(x, x)] = _pair(S, Fq)
-        dqd[(x, x)] = P.scale(_pair(S, F), 2.0)
-        j = k
-        while (p := parent[j]) >= 0:
-            at = f"{p + 1}_{x + 1}"
-            carried: list[Spatial] = []
-            for z, name in ((F, "CF"), (A, "CA"), (E, "CE"), (Fq, "DF")):
-                fq, nq = wrench_to_parent(b, kin, j, z[1], z[0], f"{name}{at}f")
-                carried.append((vnode(b, nq, f"{name}{at}n"), fq))
-            F, A, E, Fq = carried
-            j = p
-            y, Sy, Sdy = cols[j]
-            dq[(y, x)] = _pair(Sy, Fq)
-            dqd[(y, x)] = P.scale(_pair(Sy, F), 2.0)
-            dq[(x, y)] = P.add_into(_pair(Psidd[j], A), _pair(Sdy, E), 2.0)
-            dqd[(x, y)] = P.scale(P.add_into(_pair(Sdy, A), _pair(Sy, E)), 2.0)
+        own: list[tuple[int, Spatial, Spatial, Spatial, Spatial, Spatial]] = []
+        for x, S, Sd, Psd, Psdd in cols[k]:
+            tag = f"{x + 1}_{x + 1}"
+            u = _inertia_times({}, e, J, S)  # ½Dᶜ S
+            w = _cross_star(S, ell)  # S ×* ½ℓᶜ
+            A = _combine(b, [(_inertia_times(mc[k], hc[k], Ic[k], S), 1.0)], f"CA{tag}")
+            E = _combine(b, [(u, 1.0), (w, -1.0)], f"CE{tag}")
+            if len(cols[k]) > 1:  # the base: no ancestor; its own block by the A, E rule
+                own.append((x, S, Sd, Psdd, A, E))
+                continue
+            F = _combine(b, [(_inertia_times(mc[k], hc[k], Ic[k], Sd), 1.0), (u, 1.0),
+                             (w, 1.0)], f"CF{tag}")
+            Fq = _combine(b, [(_cross_star(S, fc), 1.0),
+                              (_inertia_times(mc[k], hc[k], Ic[k], Psdd), 1.0),
+                              (_inertia_times({}, e, J, Psd), 2.0),
+                              (_cross_star(Psd, ell), 2.0)], f"DF{tag}")
+            dq[(x, x)] = _pair(S, Fq)
+            dqd[(x, x)] = P.scale(_pair(S, F), 2.0)
+            j = k
+            while (p := parent[j]) >= 0:
+                at = f"{p + 1 if p < n else 0}_{x + 1}"
+                carried: list[Spatial] = []
+                for z, name in ((F, "CF"), (A, "CA"), (E, "CE"), (Fq, "DF")):
+                    fq, nq = wrench_to_parent(b, kin, j, z[1], z[0], f"{name}{at}f")
+                    carried.append((vnode(b, nq, f"{name}{at}n"), fq))
+                F, A, E, Fq = carried
+                j = p
+                for y, Sy, Sdy, Psdy, Psddy in cols[j]:
+                    dq[(y, x)] = _pair(Sy, Fq)
+                    dqd[(y, x)] = P.scale(_pair(Sy, F), 2.0)
+                    dq[(x, y)] = P.add_into(_pair(Psddy, A), _pair(Psdy, E), 2.0)
+                    # A·(Ṡ + Ψ̇) + 2E·S (a joint's column: Ψ̇ = Ṡ)
+                    d = P.add_into(_pair(Sdy, A), _pair(Sy, E), 2.0)
+                    dqd[(x, y)] = P.add_into(d, _pair(Psdy, A))
+        for y, Sy, _, _, Ay, Ey in own:
+            for x, S, Sd, Psdd, _, _ in own:  # Ψ̇ = 0
+                dq[(y, x)] = _pair(Psdd, Ay)
+                dqd[(y, x)] = P.add_into(_pair(Sd, Ay), _pair(S, Ey), 2.0)
     return ({ij: p for ij, p in dq.items() if p}, {ij: p for ij, p in dqd.items() if p})
