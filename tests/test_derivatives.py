@@ -20,6 +20,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from robosym import Model, samples
+from robosym.core.graph import CalculatingGraph
 from robosym.core.mechanism import Mechanism
 from robosym.errors import InputError
 from robosym.evaluation.evaluate import evaluate_graph
@@ -387,6 +388,22 @@ def test_mpc_step_example_short() -> None:
     assert res["cost_robosym"] < res["cost0"]
 
 
+def check_floating(g: CalculatingGraph, model: pin.Model, seed: int) -> None:
+    """dP_dq, dP_dqd of the floating-base graph ``g`` against computeRNEADerivatives at three
+    random unit quaternions and states."""
+    data = model.createData()
+    rng = np.random.default_rng(seed)
+    for _ in range(3):
+        quat = rng.normal(size=4)
+        quat /= np.linalg.norm(quat)
+        q = np.concatenate([rng.uniform(-1, 1, 3), quat, rng.uniform(-1, 1, model.nq - 7)])
+        v, a = rng.normal(size=model.nv), rng.normal(size=model.nv)
+        out = evaluate_graph(g, model.nv, 0, q, v, a, nq=model.nq)
+        pin.computeRNEADerivatives(model, data, q, v, a)
+        assert _rel(out["dP_dq"][0], data.dtau_dq) <= TOL
+        assert _rel(out["dP_dqd"][0], data.dtau_dv) <= TOL
+
+
 @pytest.mark.parametrize("robot", ["arm7.urdf", "floating_biped.yaml"])
 def test_floating_base_tangent_space_equals_pinocchio(robot: str) -> None:
     """A floating base: the columns of the base are Pinocchio's tangent directions,
@@ -401,18 +418,7 @@ def test_floating_base_tangent_space_equals_pinocchio(robot: str) -> None:
         mech = load_mechanism(path)
         model = build_model(yaml.safe_load(path.read_text()))[0]
     assert mech.floating and model.nq == model.nv + 1
-    g = form_graph(mech, derivatives=True)
-    data = model.createData()
-    rng = np.random.default_rng(4)
-    for _ in range(3):
-        quat = rng.normal(size=4)
-        quat /= np.linalg.norm(quat)
-        q = np.concatenate([rng.uniform(-1, 1, 3), quat, rng.uniform(-1, 1, model.nq - 7)])
-        v, a = rng.normal(size=model.nv), rng.normal(size=model.nv)
-        out = evaluate_graph(g, model.nv, 0, q, v, a, nq=model.nq)
-        pin.computeRNEADerivatives(model, data, q, v, a)
-        assert _rel(out["dP_dq"][0], data.dtau_dq) <= TOL
-        assert _rel(out["dP_dqd"][0], data.dtau_dv) <= TOL
+    check_floating(form_graph(mech, derivatives=True), model, 4)
 
 
 def test_floating_base_with_a_prismatic_joint_equals_pinocchio(tmp_path: Path) -> None:
@@ -427,18 +433,7 @@ def test_floating_base_with_a_prismatic_joint_equals_pinocchio(tmp_path: Path) -
     mech = load_mechanism(path)
     model = build_model(doc)[0]
     assert mech.floating and [b.joint_kind for b in mech.bodies].count("prismatic") == 1
-    g = form_graph(mech, derivatives=True)
-    data = model.createData()
-    rng = np.random.default_rng(11)
-    for _ in range(3):
-        quat = rng.normal(size=4)
-        quat /= np.linalg.norm(quat)
-        q = np.concatenate([rng.uniform(-1, 1, 3), quat, rng.uniform(-1, 1, model.nq - 7)])
-        v, a = rng.normal(size=model.nv), rng.normal(size=model.nv)
-        out = evaluate_graph(g, model.nv, 0, q, v, a, nq=model.nq)
-        pin.computeRNEADerivatives(model, data, q, v, a)
-        assert _rel(out["dP_dq"][0], data.dtau_dq) <= TOL
-        assert _rel(out["dP_dqd"][0], data.dtau_dv) <= TOL
+    check_floating(form_graph(mech, derivatives=True), model, 11)
 
 
 def test_solo12_floating_derivatives_equal_pinocchio(tmp_path: Path) -> None:

@@ -79,7 +79,7 @@ Raw = tuple[list[Poly], list[Poly]]
 ZERO: Vec3 = ({}, {}, {})
 
 
-def _inertia_times(m: Poly, h: Sequence[Poly], I: Mat3, x: Spatial) -> Raw:
+def inertia_times(m: Poly, h: Sequence[Poly], I: Mat3, x: Spatial) -> Raw:
     """I(ω, v) = (I_O ω + h × v, m v + ω × h) as raw polynomials (``m`` = {}: mass 0)."""
     w, v = x
     n = matvec(I, w, False)
@@ -93,7 +93,7 @@ def _inertia_times(m: Poly, h: Sequence[Poly], I: Mat3, x: Spatial) -> Raw:
     return n, f
 
 
-def _cross_star(s: Spatial, x: Spatial) -> Raw:
+def cross_star(s: Spatial, x: Spatial) -> Raw:
     """s ×* (n, f) = (s_ω × n + s_v × f, s_ω × f)."""
     n: list[Poly] = [{}, {}, {}]
     f: list[Poly] = [{}, {}, {}]
@@ -103,12 +103,22 @@ def _cross_star(s: Spatial, x: Spatial) -> Raw:
     return n, f
 
 
-def _pair(m: Spatial, x: Spatial) -> Poly:
+def motion_cross(x: Spatial, y: Spatial) -> Raw:
+    """x × y = (ω_x × ω_y, ω_x × v_y + v_x × ω_y) as raw polynomials."""
+    w: list[Poly] = [{}, {}, {}]
+    v: list[Poly] = [{}, {}, {}]
+    cross_into(w, x[0], y[0])
+    cross_into(v, x[0], y[1])
+    cross_into(v, x[1], y[0])
+    return w, v
+
+
+def pair(m: Spatial, x: Spatial) -> Poly:
     """(ω, v)·(n, f) = ω·n + v·f."""
     return P.add_into(dot(m[0], x[0]), dot(m[1], x[1]))
 
 
-def _combine(b: GraphBuilder, parts: Sequence[tuple[Raw, float]], name: str) -> Spatial:
+def combine(b: GraphBuilder, parts: Sequence[tuple[Raw, float]], name: str) -> Spatial:
     """Σ c·part as a force of atoms (variables ``name``n, ``name``f)."""
     n: list[Poly] = [{}, {}, {}]
     f: list[Poly] = [{}, {}, {}]
@@ -145,12 +155,12 @@ def velocities(b: GraphBuilder, mech: Mechanism, kin: Kinematics, qd: list[int],
     return V
 
 
-def _half_inertia_rate(b: GraphBuilder, m: Poly, h: Vec3, I: Mat3, V: Spatial, nm: str
+def half_inertia_rate(b: GraphBuilder, m: Poly, h: Vec3, I: Mat3, V: Spatial, nm: str
                        ) -> tuple[Spatial, list[Poly], list[list[Poly]]]:
     """½ℓ = ½ I V (atoms) and ½İ = (½ḣ, ½İ_O) raw (½ḣ = ½ℓ's linear part).  The halves of
     Bᶜ = ½Dᶜ + ½ℓᶜ×̄* are taken here, where they fold into the inertia's constants."""
     w, v = V
-    ln, lf = _inertia_times(m, h, I, V)
+    ln, lf = inertia_times(m, h, I, V)
     ell = (vnode(b, [P.scale(x, 0.5) for x in ln], f"ln{nm}"),
            vnode(b, [P.scale(x, 0.5) for x in lf], f"lf{nm}"))
     # [ω]×I_O − I_O[ω]× = M + Mᵀ with M = [ω]×I_O (column c: ω × I_O[:, c])
@@ -178,7 +188,7 @@ def _half_inertia_rate(b: GraphBuilder, m: Poly, h: Vec3, I: Mat3, V: Spatial, n
 Column = tuple[int, Spatial, Spatial]  # (coordinate, S, Ṡ) of one column of a joint
 
 
-def _columns(b: GraphBuilder, kin: Kinematics, i: int, coordinate: int, V: Spatial
+def columns(b: GraphBuilder, kin: Kinematics, i: int, coordinate: int, V: Spatial
              ) -> list[Column]:
     """Joint i's one column: S = (a, 0) and Ṡ = (ω × a, v × a) (revolute) or S = (0, a)
     and Ṡ = (0, ω × a) (prismatic)."""
@@ -194,7 +204,7 @@ def _columns(b: GraphBuilder, kin: Kinematics, i: int, coordinate: int, V: Spati
     return [(coordinate, (ZERO, a), (ZERO, vnode(b, wa, f"Sdv{i + 1}")))]
 
 
-def _root_columns(b: GraphBuilder, V0: Spatial) -> list[Column]:
+def root_columns(b: GraphBuilder, V0: Spatial) -> list[Column]:
     """The free-flyer's six columns (S = 1₆ in Pinocchio's order: linear, then angular)
     with Ṡ = V₀ × S: (0, ω₀ × eₖ) for the linear ones, (ω₀ × eₖ, v₀ × eₖ) the angular."""
     cols: list[Column] = []
@@ -210,6 +220,48 @@ def _root_columns(b: GraphBuilder, V0: Spatial) -> list[Column]:
             cols.append((c, (e, ZERO), (vnode(b, we, f"Sdw0{'xyz'[c - 3]}"),
                                         vnode(b, ve, f"Sdv0{'xyz'[c - 3]}"))))
     return cols
+
+
+class RateComposites:
+    """The raw sums ½Dᶜ (½ḣ, ½İ_O) and ½ℓᶜ (n, f) of every body's subtree (bodies 0…n−1 and,
+    floating, the base as body n), each body's own terms from :func:`half_inertia_rate`,
+    children folded in as they finish (:meth:`finish`, leaves first)."""
+
+    def __init__(self, b: GraphBuilder, mech: Mechanism, V: Sequence[Spatial],
+                 V0: Spatial | None, symbolic_inertia: bool) -> None:
+        n = mech.n
+        self.b = b
+        self.De: list[list[Poly]] = []
+        self.DJ: list[list[list[Poly]]] = []
+        self.Ln: list[list[Poly]] = []
+        self.Lf: list[list[Poly]] = []
+        self.inertia: list[tuple[Poly, Vec3, Mat3]] = []  # each body's own (m, h, I_O)
+        self.ell: list[Spatial] = []  # each body's own ½ℓ = ½ I V, atoms
+        for i in range(n + 1 if V0 is not None else n):
+            m, h, I = body_inertia(b, mech, i if i < n else -1, symbolic_inertia)
+            self.inertia.append((m, h, I))
+            ell, dh, dI = half_inertia_rate(b, m, h, I, V[i] if i < n else V0,  # type: ignore[arg-type]
+                                            str(i + 1) if i < n else "0")
+            self.ell.append(ell)
+            self.De.append(dh)
+            self.DJ.append(dI)
+            self.Ln.append([dict(x) for x in ell[0]])
+            self.Lf.append([dict(x) for x in ell[1]])
+
+    def finish(self, kin: Kinematics, k: int, p: int, nm: str) -> tuple[Vec3, Mat3, Spatial]:
+        """Body k's sums complete (its children folded in): ½Dᶜ as (½ḣ, ½İ_O) atoms and ½ℓᶜ,
+        folded into the parent ``p`` (−1: none)."""
+        b = self.b
+        e = vnode(b, self.De[k], f"De{nm}")
+        J = sym_node(b, self.DJ[k], f"DJ{nm}")
+        ell = (vnode(b, self.Ln[k], f"Ln{nm}"), vnode(b, self.Lf[k], f"Lf{nm}"))
+        if p >= 0:
+            fold_into_parent(b, kin.rot[k], kin.r[k], {}, e, J, None, self.De[p], self.DJ[p],
+                             f"Deq{nm}", f"DJ{nm}q")
+            fq, nq = wrench_to_parent(b, kin, k, ell[1], ell[0], f"Lq{nm}")
+            vadd_into(self.Ln[p], nq)
+            vadd_into(self.Lf[p], fq)
+        return e, J, ell
 
 
 def form_Cm(b: GraphBuilder, mech: Mechanism, kin: Kinematics, inputs: JointInputs,
@@ -229,50 +281,28 @@ def form_Cm(b: GraphBuilder, mech: Mechanism, kin: Kinematics, inputs: JointInpu
     # bodies 0…n−1, and the floating base as body n (the parent of the root's children)
     base = n if V0 is not None else -1
     parent = [x.parent if x.parent >= 0 else base for x in mech.bodies] + [-1]
-    cols = [_columns(b, kin, i, off + i, V[i]) for i in range(n)]
+    cols = [columns(b, kin, i, off + i, V[i]) for i in range(n)]
     mc, hc, Ic = composite_inertias(b, mech, kin, symbolic_inertia)
-    # the raw sums of ½Dᶜ (½ḣ, ½İ_O) and ½ℓᶜ (n, f), children folded in as they finish
-    De: list[list[Poly]] = []
-    DJ: list[list[list[Poly]]] = []
-    Ln: list[list[Poly]] = []
-    Lf: list[list[Poly]] = []
-    for i in range(n + 1 if V0 is not None else n):
-        m, h, I = body_inertia(b, mech, i if i < n else -1, symbolic_inertia)
-        ell, dh, dI = _half_inertia_rate(b, m, h, I, V[i] if i < n else V0,  # type: ignore[arg-type]
-                                         str(i + 1) if i < n else "0")
-        De.append(dh)
-        DJ.append(dI)
-        Ln.append([dict(x) for x in ell[0]])
-        Lf.append([dict(x) for x in ell[1]])
+    rates = RateComposites(b, mech, V, V0, symbolic_inertia)
     if V0 is not None:  # the base's composite inertia: its own and its children's
-        cols.append(_root_columns(b, V0))
+        cols.append(root_columns(b, V0))
         m0, h0, I0 = base_composite(b, mech, kin, mc, hc, Ic, symbolic_inertia)
         mc.append(m0)
         hc.append(h0)
         Ic.append(I0)
     Cm: dict[tuple[int, int], Poly] = {}
     for k in [*reversed(range(n)), *([n] if V0 is not None else [])]:  # leaves first
-        nm = str(k + 1) if k < n else "0"
-        e = vnode(b, De[k], f"De{nm}")
-        J = sym_node(b, DJ[k], f"DJ{nm}")
-        ell = (vnode(b, Ln[k], f"Ln{nm}"), vnode(b, Lf[k], f"Lf{nm}"))
-        p = parent[k]
-        if p >= 0:
-            fold_into_parent(b, kin.rot[k], kin.r[k], {}, e, J, None, De[p], DJ[p],
-                             f"Deq{nm}", f"DJ{nm}q")
-            fq, nq = wrench_to_parent(b, kin, k, ell[1], ell[0], f"Lq{nm}")
-            vadd_into(Ln[p], nq)
-            vadd_into(Lf[p], fq)
+        e, J, ell = rates.finish(kin, k, parent[k], str(k + 1) if k < n else "0")
         for x, S, Sd in cols[k]:
             tag = f"{x + 1}_{x + 1}"
-            u = _inertia_times({}, e, J, S)
-            w = _cross_star(S, ell)
-            F = _combine(b, [(_inertia_times(mc[k], hc[k], Ic[k], Sd), 1.0), (u, 1.0),
+            u = inertia_times({}, e, J, S)
+            w = cross_star(S, ell)
+            F = combine(b, [(inertia_times(mc[k], hc[k], Ic[k], Sd), 1.0), (u, 1.0),
                              (w, 1.0)], f"CF{tag}")
-            A = _combine(b, [(_inertia_times(mc[k], hc[k], Ic[k], S), 1.0)], f"CA{tag}")
-            E = _combine(b, [(u, 1.0), (w, -1.0)], f"CE{tag}")
+            A = combine(b, [(inertia_times(mc[k], hc[k], Ic[k], S), 1.0)], f"CA{tag}")
+            E = combine(b, [(u, 1.0), (w, -1.0)], f"CE{tag}")
             for y, Sy, _ in cols[k]:  # the joint's own block: Cm[y, x] = S_y · F_x
-                Cm[(y, x)] = _pair(Sy, F)
+                Cm[(y, x)] = pair(Sy, F)
             j = k
             while (p := parent[j]) >= 0:
                 at = f"{p + 1 if p < n else 0}_{x + 1}"
@@ -283,8 +313,8 @@ def form_Cm(b: GraphBuilder, mech: Mechanism, kin: Kinematics, inputs: JointInpu
                 F, A, E = carried
                 j = p
                 for y, Sy, Sdy in cols[j]:
-                    Cm[(y, x)] = _pair(Sy, F)
-                    Cm[(x, y)] = P.add_into(_pair(Sdy, A), _pair(Sy, E))
+                    Cm[(y, x)] = pair(Sy, F)
+                    Cm[(x, y)] = P.add_into(pair(Sdy, A), pair(Sy, E))
     for (i, j) in sorted(Cm):
         if Cm[(i, j)]:
             name = f"Cm{i + 1}_{j + 1}"

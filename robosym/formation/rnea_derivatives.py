@@ -48,18 +48,18 @@ from robosym.core import poly as P
 from robosym.core.mechanism import Mechanism
 from robosym.formation.coriolis_form import (
     ZERO,
-    Raw,
+    RateComposites,
     Spatial,
-    _columns,
-    _combine,
-    _cross_star,
-    _half_inertia_rate,
-    _inertia_times,
-    _pair,
-    _root_columns,
+    columns,
+    combine,
+    cross_star,
+    inertia_times,
+    motion_cross,
+    pair,
+    root_columns,
     velocities,
 )
-from robosym.formation.crba_form import base_composite, composite_inertias, fold_into_parent
+from robosym.formation.crba_form import base_composite, composite_inertias
 from robosym.formation.floating import gravity_in_base
 from robosym.formation.graph_builder import (
     GraphBuilder,
@@ -69,20 +69,9 @@ from robosym.formation.graph_builder import (
     vadd_into,
     vnode,
 )
-from robosym.formation.joint_rotation import sym_node
-from robosym.formation.kinematics import JointInputs, Kinematics, body_inertia, wrench_to_parent
+from robosym.formation.kinematics import JointInputs, Kinematics, wrench_to_parent
 
 Entries = dict[tuple[int, int], Poly]
-
-
-def _motion_cross(x: Spatial, y: Spatial) -> Raw:
-    """x × y = (ω_x × ω_y, ω_x × v_y + v_x × ω_y) as raw polynomials."""
-    w: list[Poly] = [{}, {}, {}]
-    v: list[Poly] = [{}, {}, {}]
-    cross_into(w, x[0], y[0])
-    cross_into(v, x[0], y[1])
-    cross_into(v, x[1], y[0])
-    return w, v
 
 
 def _parent_motions(b: GraphBuilder, mech: Mechanism, kin: Kinematics, V: Sequence[Spatial],
@@ -114,7 +103,7 @@ def _parent_motions(b: GraphBuilder, mech: Mechanism, kin: Kinematics, V: Sequen
         al = [dict(x) for x in ap[0]]
         a = [dict(x) for x in ap[1]]
         ax = cvec(kin.axis[i])
-        Sd = _columns(b, kin, i, 0, V[i])[0][2]
+        Sd = columns(b, kin, i, 0, V[i])[0][2]
         tgt = al if kin.kind[i] == "revolute" else a
         for c in range(3):
             if ax[c]:
@@ -155,37 +144,27 @@ def rnea_derivatives(b: GraphBuilder, mech: Mechanism, kin: Kinematics, inputs: 
     parent = [x.parent if x.parent >= 0 else base for x in mech.bodies] + [-1]
     cols: list[list[Column]] = []
     for k in range(n):  # Ψ̈ₖ = a_λ × Sₖ + V_λ × Ψ̇ₖ
-        ((x, S, Sd),) = _columns(b, kin, k, off + k, V[k])
-        w1, v1 = _motion_cross(Ap[k], S)
-        w2, v2 = _motion_cross(Vp[k], Sd)
+        ((x, S, Sd),) = columns(b, kin, k, off + k, V[k])
+        w1, v1 = motion_cross(Ap[k], S)
+        w2, v2 = motion_cross(Vp[k], Sd)
         vadd_into(w1, w2)
         vadd_into(v1, v2)
         cols.append([(x, S, Sd, Sd, (vnode(b, w1, f"Psw{k + 1}"), vnode(b, v1, f"Psv{k + 1}")))])
     mc, hc, Ic = composite_inertias(b, mech, kin, symbolic_inertia)
-    De: list[list[Poly]] = []
-    DJ: list[list[list[Poly]]] = []
-    Ln: list[list[Poly]] = []
-    Lf: list[list[Poly]] = []
+    rates = RateComposites(b, mech, V, V0, symbolic_inertia)
     Fn: list[list[Poly]] = []  # fᶜ, raw sums (children folded in as they finish)
     Ff: list[list[Poly]] = []
-    bodies = n + 1 if V0 is not None else n
-    for i in range(bodies):
+    for i, (m, h, I) in enumerate(rates.inertia):  # fᵢ = Iᵢaᵢ + Vᵢ ×* ℓᵢ (ℓ = 2·½ℓ)
         Vi, Ai = (V[i], Acc[i]) if i < n else (V0, a0)
-        m, h, I = body_inertia(b, mech, i if i < n else -1, symbolic_inertia)
-        ell, dh, dI = _half_inertia_rate(b, m, h, I, Vi, str(i + 1) if i < n else "0")  # type: ignore[arg-type]
-        De.append(dh)
-        DJ.append(dI)
-        Ln.append([dict(x) for x in ell[0]])
-        Lf.append([dict(x) for x in ell[1]])
-        fn, ff = _inertia_times(m, h, I, Ai)  # fᵢ = Iᵢaᵢ + Vᵢ ×* ℓᵢ (ℓ = 2·½ℓ)
-        vn, vf = _cross_star(Vi, ell)  # type: ignore[arg-type]
+        fn, ff = inertia_times(m, h, I, Ai)
+        vn, vf = cross_star(Vi, rates.ell[i])  # type: ignore[arg-type]
         vadd_into(fn, vn, 2.0)
         vadd_into(ff, vf, 2.0)
         Fn.append(fn)
         Ff.append(ff)
     if V0 is not None:  # the base: its six columns and its composite inertia
         rc: list[Column] = []
-        for x, S, Sd in _root_columns(b, V0):
+        for x, S, Sd in root_columns(b, V0):
             # Ψ̈ = (0, Rᵀ(−g)) × S (the world's acceleration in base axes): (0, g_b × e) for
             # an angular column (e, 0), 0 for a linear one
             psi: list[Poly] = [{}, {}, {}]
@@ -200,38 +179,31 @@ def rnea_derivatives(b: GraphBuilder, mech: Mechanism, kin: Kinematics, inputs: 
     dqd: Entries = {}
     for k in [*reversed(range(n)), *([n] if V0 is not None else [])]:  # leaves first
         nm = str(k + 1) if k < n else "0"
-        e = vnode(b, De[k], f"De{nm}")
-        J = sym_node(b, DJ[k], f"DJ{nm}")
-        ell = (vnode(b, Ln[k], f"Ln{nm}"), vnode(b, Lf[k], f"Lf{nm}"))
-        fc = (vnode(b, Fn[k], f"fcn{nm}"), vnode(b, Ff[k], f"fcf{nm}"))
         p = parent[k]
+        e, J, ell = rates.finish(kin, k, p, nm)
+        fc = (vnode(b, Fn[k], f"fcn{nm}"), vnode(b, Ff[k], f"fcf{nm}"))
         if p >= 0:
-            fold_into_parent(b, kin.rot[k], kin.r[k], {}, e, J, None, De[p], DJ[p],
-                             f"Deq{nm}", f"DJ{nm}q")
-            fq, nq = wrench_to_parent(b, kin, k, ell[1], ell[0], f"Lq{nm}")
-            vadd_into(Ln[p], nq)
-            vadd_into(Lf[p], fq)
             fq, nq = wrench_to_parent(b, kin, k, fc[1], fc[0], f"fcq{nm}")
             vadd_into(Fn[p], nq)
             vadd_into(Ff[p], fq)
         own: list[tuple[int, Spatial, Spatial, Spatial, Spatial, Spatial]] = []
         for x, S, Sd, Psd, Psdd in cols[k]:
             tag = f"{x + 1}_{x + 1}"
-            u = _inertia_times({}, e, J, S)  # ½Dᶜ S
-            w = _cross_star(S, ell)  # S ×* ½ℓᶜ
-            A = _combine(b, [(_inertia_times(mc[k], hc[k], Ic[k], S), 1.0)], f"CA{tag}")
-            E = _combine(b, [(u, 1.0), (w, -1.0)], f"CE{tag}")
+            u = inertia_times({}, e, J, S)  # ½Dᶜ S
+            w = cross_star(S, ell)  # S ×* ½ℓᶜ
+            A = combine(b, [(inertia_times(mc[k], hc[k], Ic[k], S), 1.0)], f"CA{tag}")
+            E = combine(b, [(u, 1.0), (w, -1.0)], f"CE{tag}")
             if len(cols[k]) > 1:  # the base: no ancestor; its own block by the A, E rule
                 own.append((x, S, Sd, Psdd, A, E))
                 continue
-            F = _combine(b, [(_inertia_times(mc[k], hc[k], Ic[k], Sd), 1.0), (u, 1.0),
+            F = combine(b, [(inertia_times(mc[k], hc[k], Ic[k], Sd), 1.0), (u, 1.0),
                              (w, 1.0)], f"CF{tag}")
-            Fq = _combine(b, [(_cross_star(S, fc), 1.0),
-                              (_inertia_times(mc[k], hc[k], Ic[k], Psdd), 1.0),
-                              (_inertia_times({}, e, J, Psd), 2.0),
-                              (_cross_star(Psd, ell), 2.0)], f"DF{tag}")
-            dq[(x, x)] = _pair(S, Fq)
-            dqd[(x, x)] = P.scale(_pair(S, F), 2.0)
+            Fq = combine(b, [(cross_star(S, fc), 1.0),
+                              (inertia_times(mc[k], hc[k], Ic[k], Psdd), 1.0),
+                              (inertia_times({}, e, J, Psd), 2.0),
+                              (cross_star(Psd, ell), 2.0)], f"DF{tag}")
+            dq[(x, x)] = pair(S, Fq)
+            dqd[(x, x)] = P.scale(pair(S, F), 2.0)
             j = k
             while (p := parent[j]) >= 0:
                 at = f"{p + 1 if p < n else 0}_{x + 1}"
@@ -242,14 +214,14 @@ def rnea_derivatives(b: GraphBuilder, mech: Mechanism, kin: Kinematics, inputs: 
                 F, A, E, Fq = carried
                 j = p
                 for y, Sy, Sdy, Psdy, Psddy in cols[j]:
-                    dq[(y, x)] = _pair(Sy, Fq)
-                    dqd[(y, x)] = P.scale(_pair(Sy, F), 2.0)
-                    dq[(x, y)] = P.add_into(_pair(Psddy, A), _pair(Psdy, E), 2.0)
+                    dq[(y, x)] = pair(Sy, Fq)
+                    dqd[(y, x)] = P.scale(pair(Sy, F), 2.0)
+                    dq[(x, y)] = P.add_into(pair(Psddy, A), pair(Psdy, E), 2.0)
                     # A·(Ṡ + Ψ̇) + 2E·S (a joint's column: Ψ̇ = Ṡ)
-                    d = P.add_into(_pair(Sdy, A), _pair(Sy, E), 2.0)
-                    dqd[(x, y)] = P.add_into(d, _pair(Psdy, A))
-        for y, Sy, _, _, Ay, Ey in own:
+                    d = P.add_into(pair(Sdy, A), pair(Sy, E), 2.0)
+                    dqd[(x, y)] = P.add_into(d, pair(Psdy, A))
+        for y, _, _, _, Ay, Ey in own:
             for x, S, Sd, Psdd, _, _ in own:  # Ψ̇ = 0
-                dq[(y, x)] = _pair(Psdd, Ay)
-                dqd[(y, x)] = P.add_into(_pair(Sd, Ay), _pair(S, Ey), 2.0)
+                dq[(y, x)] = pair(Psdd, Ay)
+                dqd[(y, x)] = P.add_into(pair(Sd, Ay), pair(S, Ey), 2.0)
     return ({ij: p for ij, p in dq.items() if p}, {ij: p for ij, p in dqd.items() if p})
