@@ -68,6 +68,20 @@ def pin_configuration(model: pin.Model, q: np.ndarray) -> np.ndarray:
     return np.array(out)
 
 
+def urdf_damping(path: str, mech: Mechanism) -> np.ndarray:
+    """Jᵀ diag(damping) J: ∂/∂q̇ of :func:`urdf_friction` away from q̇_f = 0 (the Coulomb
+    term's sign is constant there), in the model's coordinates."""
+    from robosym.formation.mimic import jacobian
+
+    full = pin.buildModelFromUrdf(path)
+    J = np.zeros((mech.n, mech.n_coordinates))
+    for i, row in enumerate(jacobian(mech)):
+        for a, k in row:
+            J[i, a] = k
+    idx = [full.joints[full.getJointId(name)].idx_v for name in mech.joint_names]
+    return J.T @ np.diag(np.asarray(full.damping)[idx]) @ J
+
+
 def urdf_friction(path: str, mech: Mechanism, qd: np.ndarray) -> np.ndarray:
     """Jᵀ(damping·q̇_f + friction·sign(q̇_f)) in the model's coordinates, q̇_f = J q̇ (J of
     :func:`robosym.formation.mimic.jacobian`, identity without mimic joints), with damping and

@@ -27,6 +27,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from robosym.core.mechanism import Mechanism
 from robosym.errors import InputError
 from robosym.evaluation.evaluate import evaluate_graph
 from robosym.formation.floating import floating
@@ -34,7 +35,7 @@ from robosym.formation.mimic import jacobian
 from robosym.formation.newton_euler import form_graph
 from robosym.loaders import load_mechanism
 from tests.conftest import ROBOTS
-from tests.pinref import urdf_friction
+from tests.pinref import urdf_damping, urdf_friction
 
 TOL = 1e-9
 
@@ -258,3 +259,66 @@ def configuration_after_base(model: pin.Model, q: np.ndarray) -> np.ndarray:
             assert joint.nq == 1, joint.shortname()
             out.append(qi)
     return np.array(out)
+
+
+def _mimic_map(mech: Mechanism, base: int) -> tuple[np.ndarray, np.ndarray]:
+    """(J, offsets): the full coordinates q_f = J q + offsets of the model's (independent)
+    coordinates, with ``base`` leading base coordinates mapped one to one."""
+    J = np.zeros((base + mech.n, mech.n_coordinates))
+    J[:base, :base] = np.eye(base)
+    for i, row in enumerate(jacobian(mech)):
+        for a, k in row:
+            J[base + i, base + a] = k
+    offsets = np.zeros(base + mech.n)
+    for m in mech.mimics:
+        offsets[base + m.joint] = m.offset
+    return J, offsets
+
+
+def _derivative_params() -> list[object]:
+    """(robot, floating base) of every file formed with a fixed base and of FLOATING, the
+    LARGE ones marked as :func:`_params` marks them."""
+    cases = [(r, False) for r in ALL if r not in REFUSED] + [(r, True) for r in FLOATING]
+    return [pytest.param(r, f, marks=[pytest.mark.slow, _large]) if r in LARGE
+            else pytest.param(r, f) for r, f in cases]
+
+
+@needs_erd
+@pytest.mark.parametrize(("robot", "floating_base"), _derivative_params())
+def test_derivatives_match_pinocchio(robot: str, floating_base: bool) -> None:
+    """dP_dq, dP_dqd (the analytical recursion; forward mode with coupled mimic joints)
+    against computeRNEADerivatives of Pinocchio's model without mimic, carried to the
+    independent coordinates (Jᵀ dτ/dq J; Pinocchio 4.1 has no derivatives of mimic joints),
+    with the URDF damping's ∂F/∂q̇; fixed base, and free-flyer for the FLOATING files."""
+    path = str(ROBOTS / robot)
+    fixed = load_mechanism(path)
+    mech = floating(fixed) if floating_base else fixed
+    graph = form_graph(mech, derivatives=True)
+    nv, base = mech.n_coordinates, 6 if floating_base else 0
+    model = pin.buildModelFromUrdf(path, *([pin.JointModelFreeFlyer()] if floating_base else []))
+    data = model.createData()
+    J, offsets = _mimic_map(mech, base)
+    assert model.nv == J.shape[0] and list(model.names[1 + (1 if base else 0):]) == \
+        mech.joint_names
+    damping = urdf_damping(path, fixed)
+    rng = np.random.default_rng(2)
+    for _ in range(2):
+        qj, qd, qdd = rng.uniform(-1.0, 1.0, nv - base), *rng.uniform(-1.0, 1.0, (2, nv))
+        qf = (J @ np.r_[np.zeros(base), qj] + offsets)[base:]
+        if floating_base:
+            quat = rng.normal(size=4)
+            quat /= np.linalg.norm(quat)
+            q = np.concatenate([rng.uniform(-1.0, 1.0, 3), quat, qj])
+            ours = evaluate_graph(graph, nv, 0, q, qd, qdd, nq=nv + 1)
+            x = np.concatenate([q[:7], configuration_after_base(model, qf)])
+        else:
+            ours = evaluate_graph(graph, nv, 0, qj, qd, qdd)
+            x = configuration(model, qf)
+        pin.computeRNEADerivatives(model, data, x, J @ qd, J @ qdd)
+        want = {"dP_dq": J.T @ data.dtau_dq @ J, "dP_dqd": J.T @ data.dtau_dv @ J}
+        want["dP_dqd"][base:, base:] += damping
+        for key, ref in want.items():
+            got = ours[key][0] if key in ours else np.zeros_like(ref)  # all structurally 0
+            scale = max(1.0, float(np.abs(ref).max()))
+            err = float(np.abs(got - ref).max())
+            assert err <= TOL * scale, (key, err, scale)
