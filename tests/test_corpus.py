@@ -11,7 +11,9 @@ Pinocchio's model without mimic at q_f = J q + offsets.
 The legged, humanoid and flying robots (FLOATING) are also formed with a floating base
 (robosym.formation.floating, ``form --floating``) and compared with
 ``pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer(), mimic=...)`` at random unit
-quaternions (solo12, anymal_c and talos_reduced also run in tests/test_floating.py).  A URDF
+quaternions (solo12, anymal_c and talos_reduced also run in tests/test_floating.py).  Their
+derivatives dP_dq, dP_dqd, fixed and floating, equal computeRNEADerivatives (with the URDF
+damping) of the model without mimic carried to the independent coordinates.  A URDF
 without a moving joint loads and is refused by formation with a fixed base; with a floating
 base it is a free body.
 
