@@ -76,12 +76,15 @@ def robots_dir() -> Path:
     return Path(pinocchio.__file__).resolve().parents[4] / "share" / "example-robot-data" / "robots"
 
 
-def build_main() -> Path:
-    src = CPP / "bench_floating.cpp"
-    cmd = ["g++", *CFLAGS, "-std=c++17", *PIN_DEFINES, f"-I{PREFIX / 'include'}", f"-I{PREFIX / 'include' / 'eigen3'}", "-c", str(src),
-           "-o", "OUT"]
-    key = hashlib.sha256((src.read_text() + " ".join(cmd)).encode()).hexdigest()[:16]
-    obj = CACHE / f"bench_floating-{key}.o"
+def build_main(name: str = "bench_floating") -> Path:
+    """benchmarks/cpp/NAME.cpp (with floating_model.hpp) compiled to an object once (cached
+    by sources and flags)."""
+    src = CPP / f"{name}.cpp"
+    cmd = ["g++", *CFLAGS, "-std=c++17", *PIN_DEFINES, f"-I{CPP}", f"-I{PREFIX / 'include'}",
+           f"-I{PREFIX / 'include' / 'eigen3'}", "-c", str(src), "-o", "OUT"]
+    key = hashlib.sha256((src.read_text() + (CPP / "floating_model.hpp").read_text()
+                          + " ".join(cmd)).encode()).hexdigest()[:16]
+    obj = CACHE / f"{name}-{key}.o"
     if not obj.exists():
         CACHE.mkdir(parents=True, exist_ok=True)
         log("  compiling the Pinocchio side (a few minutes) ...")

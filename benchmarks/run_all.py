@@ -177,8 +177,11 @@ SECTIONS: dict[str, Section] = {
         "against Pinocchio's `computeRNEADerivatives` and of FD + dFD_dq + dFD_dqd + dFD_dtau "
         "against `computeABADerivatives` (one C++ program, the same states, -O3), their "
         "operations against CasADi's `jacobian` of its SX RNEA and of its SX ABA (and of its "
-        "symbolic solve for FD), and `run --derivatives` against `run` on arm7.",
-        [Step("bench_derivatives.py", ["--states", "2000", "--repeats", "10"], [])]),
+        "symbolic solve for FD), and `run --derivatives` against `run` on arm7; then with a "
+        "floating base (free-flyer, joint friction removed) against the same two, for both "
+        "formations of dP (the analytical recursion and forward mode).",
+        [Step("bench_derivatives.py", ["--states", "2000", "--repeats", "10"], []),
+         Step("bench_floating_derivatives.py", ["--states", "2000", "--repeats", "10"], [])]),
     "floating": Section(
         "Floating base: forward dynamics, foot Jacobians, centroidal map",
         "`--floating` (Pinocchio's free-flyer): the printed C of FD, of the four feet's "

@@ -3,12 +3,7 @@
 //
 //   bench_floating MODEL.txt STATES.bin REPEATS FOOT...
 //
-// MODEL.txt (written by bench_floating.py from Python's
-// pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer()); the wheel ships no urdfdom headers
-// for the C++ parser): "njoints nframes gx gy gz", then per joint after the universe
-// "parent kind ax ay az R00..R22 tx ty tz mass cx cy cz I00..I22" (kind 0 free-flyer,
-// 1 revolute, 2 prismatic; aligned axes use JointModelRX.. / PX..), then per frame
-// "name parent_joint R00..R22 tx ty tz".  STATES.bin:
+// MODEL.txt: written by bench_floating.py, read by floating_model.hpp.  STATES.bin:
 // int32 N, nq, nv, then N·nq q (unit quaternions), N·nv v, N·nv tau (float64).  Timed per
 // state (best of REPEATS passes over all states):
 //   rs_fd(q, v, tau, FD)       vs  aba(model, data, q, v, tau)
@@ -21,6 +16,8 @@
 #include <pinocchio/algorithm/centroidal.hpp>
 #include <pinocchio/algorithm/frames.hpp>
 #include <pinocchio/algorithm/jacobian.hpp>
+
+#include "floating_model.hpp"
 
 #include <chrono>
 #include <cstdio>
@@ -52,58 +49,10 @@ static void print_array(const char *name, const double *a, size_t n, int last)
     std::printf("]%s\n", last ? "" : ",");
 }
 
-static Model build(const char *path)
-{
-    std::ifstream in(path);
-    int nj, nf;
-    double g[3];
-    in >> nj >> nf >> g[0] >> g[1] >> g[2];
-    Model model;
-    model.gravity = Motion(Eigen::Vector3d(g[0], g[1], g[2]), Eigen::Vector3d::Zero());
-    for (int i = 1; i < nj; ++i) {
-        int parent, kind;
-        Eigen::Vector3d axis, t, com;
-        Eigen::Matrix3d R, I;
-        double mass;
-        in >> parent >> kind >> axis[0] >> axis[1] >> axis[2];
-        for (int u = 0; u < 3; ++u) for (int v = 0; v < 3; ++v) in >> R(u, v);
-        in >> t[0] >> t[1] >> t[2] >> mass >> com[0] >> com[1] >> com[2];
-        for (int u = 0; u < 3; ++u) for (int v = 0; v < 3; ++v) in >> I(u, v);
-        SE3 placement(R, t);
-        std::string name = "j" + std::to_string(i);
-        JointIndex id;
-        int aligned = -1;
-        for (int k = 0; k < 3; ++k)
-            if (axis[k] == 1.0 && axis[(k + 1) % 3] == 0.0 && axis[(k + 2) % 3] == 0.0) aligned = k;
-        if (kind == 0) id = model.addJoint(parent, JointModelFreeFlyer(), placement, name);
-        else if (kind == 1 && aligned == 0) id = model.addJoint(parent, JointModelRX(), placement, name);
-        else if (kind == 1 && aligned == 1) id = model.addJoint(parent, JointModelRY(), placement, name);
-        else if (kind == 1 && aligned == 2) id = model.addJoint(parent, JointModelRZ(), placement, name);
-        else if (kind == 1) id = model.addJoint(parent, JointModelRevoluteUnaligned(axis), placement, name);
-        else if (aligned == 0) id = model.addJoint(parent, JointModelPX(), placement, name);
-        else if (aligned == 1) id = model.addJoint(parent, JointModelPY(), placement, name);
-        else if (aligned == 2) id = model.addJoint(parent, JointModelPZ(), placement, name);
-        else id = model.addJoint(parent, JointModelPrismaticUnaligned(axis), placement, name);
-        model.appendBodyToJoint(id, Inertia(mass, com, I), SE3::Identity());
-    }
-    for (int f = 0; f < nf; ++f) {
-        std::string name;
-        int parent;
-        Eigen::Matrix3d R;
-        Eigen::Vector3d t;
-        in >> name >> parent;
-        for (int u = 0; u < 3; ++u) for (int v = 0; v < 3; ++v) in >> R(u, v);
-        in >> t[0] >> t[1] >> t[2];
-        model.addFrame(Frame(name, (JointIndex)parent, (FrameIndex)0, SE3(R, t), OP_FRAME));
-    }
-    if (!in) { std::fprintf(stderr, "%s: cannot parse\n", path); std::exit(2); }
-    return model;
-}
-
 int main(int argc, char **argv)
 {
     if (argc < 5) { std::fprintf(stderr, "usage: %s ROBOT.urdf STATES.bin REPEATS FOOT...\n", argv[0]); return 2; }
-    Model model = build(argv[1]);
+    Model model = build_floating_model(argv[1]);
     Data data(model);
     std::ifstream in(argv[2], std::ios::binary);
     int hdr[3];
