@@ -311,26 +311,18 @@ def main(argv: list[str] | None = None) -> None:
           f"{b['dFD']['total']:,} | {a['dFD']['total'] / b['dFD']['total']:.2f} | "
           f"{r['t_form']:.1f} / {r['t_reduce']:.1f} / {r['t_casadi']:.1f} |")
     w("")
-    w("After reduce, each quantity alone (`status`): " + "; ".join(
-        f"{r['name']} " + ", ".join(f"{q} {c['total']:,}" for q, c in r["by_q"].items()
-                                    if q.startswith("d") or q == "P")
-        for r in rows) + ".")
-    w("")
     w("Cross-check at state 0 (max abs error / max(1, largest |entry|)): " + "; ".join(
         f"{r['name']} " + ", ".join(f"{k} {v:.1e}" for k, v in r["err"].items())
         for r in rows) + ".")
     if runs:
-        w("")
-        w("`robosym run examples/arm7.urdf` (a fresh database each, twice each, "
-          "alternated): CPU s (user + sys of the child) / wall s, and the printed operations")
-        w("")
-        w("| run | CPU s | wall s | operations |")
-        w("|---|---:|---:|---|")
-        for deriv, cpu, wall, ops in runs:
-            w(f"| {'run --derivatives' if deriv else 'run'} | {cpu:.1f} | {wall:.1f} | {ops} |")
         best = {d: min(c for dd, c, _, _ in runs if dd == d) for d in (False, True)}
+        ops = {d: next(o for dd, _, _, o in runs if dd == d) for d in (False, True)}
         w("")
-        w(f"Ratio of the best CPU times: {best[True] / best[False]:.2f} (target ≤ 2).")
+        w(f"`robosym run examples/arm7.urdf` without and with `--derivatives` (a fresh database "
+          f"each, {len(runs) // 2} times each, alternated), the best CPU s (user + sys of the "
+          f"child): {best[False]:.1f} and {best[True]:.1f}, ratio "
+          f"**{best[True] / best[False]:.2f}** (target ≤ 2); printed operations "
+          f"{ops[False].split('total ')[1]} and {ops[True].split('total ')[1]}.")
     print("\n".join(o))
 
 

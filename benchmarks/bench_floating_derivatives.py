@@ -142,17 +142,24 @@ def main(argv: list[str] | None = None) -> None:
       f"and base position uniform in [−1, 1], v, a standard normal, τ normal with σ = 5, "
       f"seed {args.seed}); joint friction removed; one program per formation, the four "
       f"candidates interleaved in each of {args.repeats} passes, ns per state = best pass / "
-      f"N; `{' '.join(CFLAGS)}` on both sides.")
+      f"N (Pinocchio's: the recursion's program; each ratio against its own program's); "
+      f"`{' '.join(CFLAGS)}` on both sides.")
     w("")
-    w("| robot (nv) | formation | printed dP | `computeRNEADerivatives` | ratio | printed FD + "
-      "dFD | `computeABADerivatives` | ratio | operations dP / FD + dFD |")
-    w("|---|---|---:|---:|---:|---:|---:|---:|---|")
-    for r in rows:
-        w(f"| {r['name']} ({r['nv']}) | {r['formation']} | {r['ns_rs_dp']:.0f} | "
-          f"{r['ns_rnea_derivatives']:.0f} | {r['ns_rs_dp'] / r['ns_rnea_derivatives']:.2f} | "
-          f"{r['ns_rs_dfd']:.0f} | {r['ns_aba_derivatives']:.0f} | "
-          f"{r['ns_rs_dfd'] / r['ns_aba_derivatives']:.2f} | "
-          f"{r['ops']['dP'].split('total ')[1]} / {r['ops']['dFD'].split('total ')[1]} |")
+    w("| robot (nv) | printed dP: recursion / forward mode | `computeRNEADerivatives` | "
+      "ratios | printed FD + dFD: recursion / forward mode | `computeABADerivatives` | ratios "
+      "| operations dP, FD + dFD: recursion / forward mode |")
+    w("|---|---:|---:|---:|---:|---:|---:|---|")
+    for robot in args.robots:
+        a, f = (next(r for r in rows if r["name"] == robot and r["formation"] == x)
+                for x in FORMATIONS)
+        tot = {k: [r["ops"][k].split("total ")[1] for r in (a, f)] for k in ("dP", "dFD")}
+        w(f"| {robot} ({a['nv']}) | {a['ns_rs_dp']:.0f} / {f['ns_rs_dp']:.0f} | "
+          f"{a['ns_rnea_derivatives']:.0f} | {a['ns_rs_dp'] / a['ns_rnea_derivatives']:.2f} / "
+          f"{f['ns_rs_dp'] / f['ns_rnea_derivatives']:.2f} | {a['ns_rs_dfd']:.0f} / "
+          f"{f['ns_rs_dfd']:.0f} | {a['ns_aba_derivatives']:.0f} | "
+          f"{a['ns_rs_dfd'] / a['ns_aba_derivatives']:.2f} / "
+          f"{f['ns_rs_dfd'] / f['ns_aba_derivatives']:.2f} | {tot['dP'][0]}, {tot['dFD'][0]} / "
+          f"{tot['dP'][1]}, {tot['dFD'][1]} |")
     w("")
     w("Cross-check at state 0 (max abs error / max(1, largest |entry|)): " + "; ".join(
         f"{r['name']} ({r['formation']}) " + ", ".join(f"{k} {e:.1e}"
