@@ -421,6 +421,15 @@ def test_floating_base_tangent_space_equals_pinocchio(robot: str) -> None:
     check_floating(form_graph(mech, derivatives=True), model, 4)
 
 
+def test_floating_base_symbolic_inertia_equals_pinocchio() -> None:
+    """The analytical recursion with a floating base over symbolic inertial parameters (the
+    base's own among them), evaluated at their nominal values."""
+    path = EXAMPLES / "floating_biped.yaml"
+    model = build_model(yaml.safe_load(path.read_text()))[0]
+    check_floating(form_graph(load_mechanism(path), symbolic_inertia=True, derivatives=True),
+                   model, 5)
+
+
 def test_floating_base_with_a_prismatic_joint_equals_pinocchio(tmp_path: Path) -> None:
     """The analytical recursion with a floating base and a prismatic knee (the biped's right
     knee made prismatic along its z axis), against computeRNEADerivatives at random unit
