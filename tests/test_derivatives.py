@@ -253,6 +253,31 @@ def test_model_evaluate_both_paths(puma_db: str) -> None:
         assert list(only) == ["dFD_dq"] and _rel(only["dFD_dq"], ref["dFD_dq"]) <= TOL
 
 
+def test_status_counts_the_fd_family_as_right_hand_sides(puma_db: str) -> None:
+    """status stores dFD_dtau's right-hand side (the identity: 6 of 36 elements), but its
+    value H⁻¹ is dense: the zeros are reported as zeros of the right-hand side, not as
+    structurally zero elements, and eval gives Pinocchio's whole Minv."""
+    code, out = _cli("status", "--db", puma_db, "--json")
+    assert code == 0, out
+    el = json.loads(out)["elements"]
+    assert el["dFD_dtau"] == {"distinct": 36, "stored": 6, "zero_right_hand_sides": 30}
+    assert "structurally_zero" in el["dP_dq"] and "structurally_zero" not in el["FD"]
+    code, out = _cli("status", "--db", puma_db)
+    line = next(x for x in out.splitlines() if x.strip().startswith("dFD_dtau:"))
+    assert "6 of 36 right-hand-side elements stored, 30 zero" in line
+    assert "structurally" not in line
+    assert "dFD_dqd, dFD_dtau: the right-hand sides; the solve is counted when printed" in out
+    q, qd, qdd, tau = states(6, 1, 5)
+    with Model(puma_db) as m:
+        minv = m.evaluate(q, qd, qdd, tau=tau, quantities=["dFD_dtau"])["dFD_dtau"][0]
+    model = pin_model("puma560.yaml")
+    data = model.createData()
+    ref = pin.computeMinverse(model, data, pinref.pin_configuration(model, q[0]))
+    ref = np.triu(ref) + np.triu(ref, 1).T
+    assert np.count_nonzero(np.abs(ref) > 1e-12) > 6  # dense where the right-hand side is not
+    assert _rel(minv, ref) <= TOL
+
+
 def test_eval_cli_json_states_and_refusals(puma_db: str, tmp_path: Path) -> None:
     q, qd, qdd, tau = states(6, 2, 4)
     ref = reference(pin_model("puma560.yaml"), q, qd, qdd, tau)

@@ -188,13 +188,13 @@ def test_cli_run_eval_and_printed_python(tmp_path: Path) -> None:
     assert set(got) == set(ref)
     _check(got, ref)
     with Model(db) as m:
-        for quantities, given in ((["dP_dq", "dP_dqd"], {"qdd": qdd}),
-                                  (["FD", "dFD_dq", "dFD_dqd", "dFD_dtau"], {"tau": tau})):
+        for quantities, inputs in ((["dP_dq", "dP_dqd"], {"qdd": qdd}),
+                                   (["FD", "dFD_dq", "dFD_dqd", "dFD_dtau"], {"tau": tau})):
             ns: dict[str, object] = {}
             py = m.print("python", quantities)
             exec(compile(py, "m.py", "exec"), ns)
             fname = re.search(r"^def (\w+)\(", py, re.M).group(1)  # type: ignore[union-attr]
-            out = ns[fname](q[None], qd=qd[None], **{k: v[None] for k, v in given.items()})  # type: ignore[operator]
+            out = ns[fname](q[None], qd=qd[None], **{k: v[None] for k, v in inputs.items()})  # type: ignore[operator]
             _check({k: np.asarray(out[k]) for k in quantities},
                    {k: ref[k] for k in quantities})
         if GCC is None:

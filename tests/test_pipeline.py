@@ -203,11 +203,9 @@ def test_reduce_interrupted_between_its_two_rounds_says_so_and_resumes_the_secon
             assert st.next.startswith("robosym reduce: its second round, over P, is still")
             assert st.options["pending_round"] == ["P"]
             assert m.models()[0].second_round == ["P"]  # robosym list says it too
-            if how == "reduce":
-                results = m.reduce()
-            else:
-                results = m.run(str(EXAMPLES / "puma560.yaml")).steps
-            assert [r.command for r in results][0] == "choose"
+            results = (m.reduce() if how == "reduce"
+                       else m.run(str(EXAMPLES / "puma560.yaml")).steps)
+            assert results[0].command == "choose"
             assert len(results) == 6  # one round: choose ... extract
             assert m.info().options["chosen"]["quantities"] == ["P"]
             st = m.status()

@@ -88,8 +88,7 @@ def read_status(s: Session, db: str, model: str | None = None) -> Status:
         joint_kinds=info.joint_kinds, n_constraints=k, reduced=reduced,
         variables_by_type_level=by_type_level,
         max_level=max((int(lv) for d in by_type_level.values() for lv in d), default=0),
-        elements={q: {"distinct": expected[q], "stored": stored.get(q, 0),
-                      "structurally_zero": expected[q] - stored.get(q, 0)}
+        elements={q: _element_counts(q, expected[q], stored.get(q, 0))
                   for q in expected if expected[q]},
         forms=store.element_forms(s, info.graph_id),
         operations=steps.load_cost(s, info, graph=graph).as_dict(),
@@ -100,6 +99,15 @@ def read_status(s: Session, db: str, model: str | None = None) -> Status:
         if info.options.get("identification")
         else None,
     )
+
+
+def _element_counts(q: str, distinct: int, stored: int) -> dict[str, int]:
+    """Stored and zero elements of quantity ``q``.  The forward-dynamics family stores the
+    right-hand sides of its solve (core/quantities.py): their zeros are zeros of the
+    right-hand side, not of the value (H⁻¹ of an identity is dense), so they are counted as
+    ``zero_right_hand_sides``."""
+    zero = "zero_right_hand_sides" if q in qty.FD_FAMILY else "structurally_zero"
+    return {"distinct": distinct, "stored": stored, zero: distinct - stored}
 
 
 def _by_quantity(info: ModelInfo, g: CalculatingGraph) -> dict[str, dict[str, int]]:

@@ -108,7 +108,11 @@ def skipped_lines(results: list[StepResult], out: Progress) -> None:
 def quantity_line(st: Status) -> str:
     """Each quantity's operation count alone, one line (a shared variable counts in each)."""
     counts = ", ".join(f"{q} {c['total']}" for q, c in st.operations_by_quantity.items())
-    return f"operations by quantity (each alone; a variable they share counts in each): {counts}"
+    solved = [q for q in st.operations_by_quantity if q in qty.FD_FAMILY]
+    tail = (f" ({', '.join(solved)}: the right-hand sides; the solve is counted when printed)"
+            if solved else "")
+    return ("operations by quantity (each alone; a variable they share counts in each): "
+            f"{counts}{tail}")
 
 
 def fmt_matrix(a: np.ndarray) -> str:
@@ -181,8 +185,13 @@ def print_status(st: Status) -> None:
         click.echo(quantity_line(st))
     for q, e in st.elements.items():
         form = st.forms.get(q, "")
-        click.echo(f"  {q}: {e['stored']} of {e['distinct']} distinct elements stored, "
-                   f"{e['structurally_zero']} structurally zero" + (f" ({form})" if form else ""))
+        if "zero_right_hand_sides" in e:  # the FD family: the solve's right-hand sides
+            what = (f"{e['stored']} of {e['distinct']} right-hand-side elements stored, "
+                    f"{e['zero_right_hand_sides']} zero; its value is the solve after the graph")
+        else:
+            what = (f"{e['stored']} of {e['distinct']} distinct elements stored, "
+                    f"{e['structurally_zero']} structurally zero")
+        click.echo(f"  {q}: {what}" + (f" ({form})" if form else ""))
     if st.parameters:
         click.echo("parameters (nominal): " + ", ".join(
             f"{k} = {format_constant(v)}" for k, v in st.parameters.items()))
