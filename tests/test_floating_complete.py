@@ -236,6 +236,52 @@ def test_random_floating_trees_match_pinocchio(seed: int, n: int, tree: bool,
         _check(out, ref, 0)
 
 
+_PLACED_URDF = """<robot name="placed">
+  <link name="world"/>
+  <link name="body"><inertial><origin xyz="0.01 0.02 0.03" rpy="0.2 0 0.1"/><mass value="3"/>
+    <inertia ixx="0.1" ixy="0.01" ixz="0.002" iyy="0.2" iyz="0.003" izz="0.3"/></inertial></link>
+  <joint name="root" type="floating"><parent link="world"/><child link="body"/>
+    <origin xyz="0.1 -0.2 0.3" rpy="0.1 0.2 0.3"/></joint>
+  <link name="arm"><inertial><origin xyz="0.1 0 0"/><mass value="1"/>
+    <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.03"/></inertial></link>
+  <joint name="j1" type="revolute"><parent link="body"/><child link="arm"/>
+    <origin xyz="0.2 0 0.1" rpy="0 0.3 0"/><axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" effort="10" velocity="10"/></joint>
+  <link name="hand"><inertial><mass value="0.5"/>
+    <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/></inertial></link>
+  <joint name="j2" type="prismatic"><parent link="arm"/><child link="hand"/>
+    <origin xyz="0.3 0 0" rpy="0.4 0 0"/><axis xyz="0 1 0"/>
+    <limit lower="-1" upper="1" effort="10" velocity="10"/></joint>
+  <link name="tip"/>
+  <joint name="fix" type="fixed"><parent link="hand"/><child link="tip"/>
+    <origin xyz="0 0.05 0" rpy="0 0 0.5"/></joint>
+</robot>
+"""
+
+
+def test_urdf_floating_joint_with_an_origin_matches_pinocchio(tmp_path: Path) -> None:
+    """A URDF's own floating joint with an <origin>: Pinocchio's free-flyer with that
+    placement.  The dynamics are the same in any frame; T, J, com, Jcom and Ag are in the
+    world (the placement applied), the base position q[0..2] in the joint's frame."""
+    path = tmp_path / "placed.urdf"
+    path.write_text(_PLACED_URDF)
+    mech = load_mechanism(str(path))
+    assert mech.floating and mech.base is not None and mech.base.placement is not None
+    model = pin.buildModelFromUrdf(str(path))
+    assert model.joints[1].shortname() == "JointModelFreeFlyer"
+    assert not model.jointPlacements[1].isIdentity()
+    frames = ["tip", "hand", "body"]
+    graph = form_graph(mech, frames=frames, forward_dynamics=True, coriolis_matrix=True,
+                       centroidal=True)
+    names = {"tip": "tip", "hand": "hand", "body": "body"}
+    for q, v, tau in _states(model.nq, model.nv, 3, seed=5):
+        a = np.linspace(-1.0, 1.0, model.nv)
+        out = evaluate_graph(graph, model.nv, 0, q, v, a, tau=tau, nq=model.nq)
+        ref = _reference(model, q, v, tau, [names[f] for f in frames])
+        _check(out, ref, 0)
+        _close(out["P"][0], pin.rnea(model, model.createData(), q, v, a), "P")
+
+
 # ---- refusals and the CLI -------------------------------------------------------------------
 def test_refusals() -> None:
     solo = load_mechanism(str(ROBOTS / ROBOT_FILES["solo12"])) if ROBOTS.is_dir() else None

@@ -174,6 +174,10 @@ class Base:
     com: tuple[Lin, Lin, Lin] = (Lin(), Lin(), Lin())
     inertia: tuple[tuple[Lin, Lin, Lin], tuple[Lin, Lin, Lin], tuple[Lin, Lin, Lin]] = (
         (Lin(), Lin(), Lin()), (Lin(), Lin(), Lin()), (Lin(), Lin(), Lin()))
+    # The frame the floating base moves in, placed in the world (numeric R, p): a URDF
+    # floating joint's <origin>, as Pinocchio's free-flyer joint placement.  q's base pose
+    # is in that frame; the frames, com, Jcom and Ag are given in the world.  None: the world.
+    placement: tuple[np.ndarray, np.ndarray] | None = None
 
 
 @dataclass(frozen=True)
@@ -361,7 +365,8 @@ class Mechanism:
         ]
         base = None if self.base is None else Base(
             self.base.name, num(self.base.mass), vec(self.base.com),
-            (vec(self.base.inertia[0]), vec(self.base.inertia[1]), vec(self.base.inertia[2])))
+            (vec(self.base.inertia[0]), vec(self.base.inertia[1]), vec(self.base.inertia[2])),
+            self.base.placement)
         return Mechanism(
             self.name, bodies, self.gravity.copy(), {}, closures,
             self.source_format, self.source_text, list(self.warnings), list(self.mimics),

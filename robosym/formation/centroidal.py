@@ -107,7 +107,7 @@ def form_centroidal(b: GraphBuilder, mech: Mechanism, kin: Kinematics,
     if mass <= 0.0:
         raise InputError("the centre of mass is not formed: the robot has no mass")
     inv = 1.0 / mass
-    pose = world_poses(b, mech, kin, range(mech.n), root_pose(b, root))
+    pose = world_poses(b, mech, kin, range(mech.n), root_pose(b, mech, root))
     if root is not None:
         R0, p0 = pose[-1]
     else:

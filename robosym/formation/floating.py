@@ -23,9 +23,12 @@ classical acceleration of its origin v̇₀ = (v̇₀, v̇₁, v̇₂) + ω₀ �
 (the root link's own Newton–Euler wrench plus its children's) is τ₀…τ₅.  The base velocity keys of
 the basis are 0…5 and joint j's are 6 + j.
 
-Not formed for a floating base yet (refused with one line): closed chains (B) and frame
-poses/Jacobians.  The Coriolis matrix Cm (:mod:`robosym.formation.coriolis_form`) takes the base as
-the root body of its recursion, with the six columns of S = 1₆.
+Not formed for a floating base yet (refused with one line): closed chains (B).  The Coriolis
+matrix Cm (:mod:`robosym.formation.coriolis_form`) takes the base as the root body of its
+recursion, with the six columns of S = 1₆; the frames and the centroidal quantities
+(:mod:`robosym.formation.frame_kinematics`, :mod:`robosym.formation.centroidal`) start from the
+base's world pose (:func:`~robosym.formation.frame_kinematics.root_pose`, placed by
+``Base.placement`` when a URDF floating joint has an origin).
 """
 
 from __future__ import annotations

@@ -129,17 +129,29 @@ def _matmul(b: GraphBuilder, A: Mat3, B: Mat3, name: str) -> Mat3:
     return tuple(rows)  # type: ignore[return-value]
 
 
-def root_pose(b: GraphBuilder, root: RootInputs | None) -> tuple[Mat3, Vec3] | None:
+def root_pose(b: GraphBuilder, mech: Mechanism, root: RootInputs | None
+              ) -> tuple[Mat3, Vec3] | None:
     """The pose of a floating base in the world, (R(quaternion), q[0..2]) as atoms (the
-    rotation's entries variables of the quaternion, Eigen's formula); None for a fixed
+    rotation's entries variables of the quaternion, Eigen's formula), placed by the base's
+    ``placement`` (a URDF floating joint's <origin>: (A R, A q[0..2] + t)); None for a fixed
     base."""
     if root is None:
         return None
     R = rotation_polys(root.quat)
+    pos = base_position(b, root)
+    p: list[Poly] = [P.var(pos[0]), P.var(pos[1]), P.var(pos[2])]
+    placement = mech.base.placement if mech.base is not None else None
+    if placement is not None:
+        A, t = placement
+        R = [[P.total(P.scale(R[m][c], float(A[r][m])) for m in range(3) if A[r][m] != 0.0)
+              for c in range(3)] for r in range(3)]
+        p = [P.add(P.total(P.scale(p[m], float(A[r][m])) for m in range(3)
+                           if A[r][m] != 0.0), P.const(float(t[r])) if t[r] else {})
+             for r in range(3)]
+        p = list(vnode(b, p, "p0"))
     Rn = tuple(tuple(b.node(R[r][c], f"R0_{r + 1}{c + 1}") for c in range(3))
                for r in range(3))
-    pos = base_position(b, root)
-    return Rn, (P.var(pos[0]), P.var(pos[1]), P.var(pos[2]))  # type: ignore[return-value]
+    return Rn, tuple(p)  # type: ignore[return-value]
 
 
 def world_poses(b: GraphBuilder, mech: Mechanism, kin: Kinematics, bodies: Sequence[int],
@@ -199,7 +211,7 @@ def form_frames(b: GraphBuilder, mech: Mechanism, kin: Kinematics, frames: Seque
     if not refs:
         return
     pose = world_poses(b, mech, kin, [f.body for f in refs if f.body >= 0],
-                       root_pose(b, root))
+                       root_pose(b, mech, root))
     off = mech.v_offset
     for f in refs:
         i = f.body

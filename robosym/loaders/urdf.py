@@ -15,10 +15,11 @@ after the motion.
 * A ``floating`` joint from the root link makes its child the floating base
   (:mod:`robosym.formation.floating`, Pinocchio's free-flyer): the child link and the links fixed
   to it are the base body; the root link and anything else fixed to it are the world, ignored as
-  Pinocchio ignores them; the joint's origin rotation R_o turns gravity into
-  R_oᵀ·(0, 0, −9.81), the frame the quaternion is measured in (its translation does not
-  enter the dynamics).  A floating joint anywhere else, or next to a moving joint of the
-  root link, is refused; ``planar`` joints are refused.
+  Pinocchio ignores them; the joint's origin (R_o, t_o) is Pinocchio's free-flyer placement:
+  R_o turns gravity into R_oᵀ·(0, 0, −9.81), the frame the base pose q[0..6] is measured in,
+  and ``Base.placement`` = (R_o, t_o) puts the frames, com, Jcom and Ag into the world (the
+  translation does not enter the dynamics).  A floating joint anywhere else, or next to a
+  moving joint of the root link, is refused; ``planar`` joints are refused.
 * ``<mimic joint= multiplier= offset=>`` on a moving joint makes it follow its source joint,
   q = multiplier·q_source + offset (defaults 1 and 0; :class:`~robosym.core.mechanism.Mimic`,
   formed by :mod:`robosym.formation.mimic`).  A chain (a mimic of a mimic) is resolved into one
@@ -228,7 +229,7 @@ def mechanism_from_urdf(root_el: Element, text: str,
         source_text=text,
         warnings=warnings,
         mimics=_mimics(joints, [b.joint.name for b in bodies], warnings),
-        base=_base(root, _combine(base_parts)),
+        base=_base(root, _combine(base_parts), free),
         gravity=gravity,
         floating=free is not None,
         frames=frames,
@@ -383,11 +384,17 @@ def _finish(draft: _Draft, inertial: Inertial, warnings: list[str],
     )
 
 
-def _base(name: str, inertial: Inertial) -> Base:
-    """The root link's merged inertial data (used when the base floats)."""
+def _base(name: str, inertial: Inertial, free: UrdfJoint | None = None) -> Base:
+    """The root link's merged inertial data (used when the base floats), and the placement
+    of the floating joint ``free`` (its <origin>; None when it is the identity)."""
+    placement = None
+    if free is not None and (np.any(free.xyz != 0.0)
+                             or not np.array_equal(free.rotation, np.eye(3))):
+        placement = (snap_array(free.rotation), snap_array(free.xyz))
     return Base(name, Lin.of(inertial.mass), (
         Lin.of(float(inertial.com[0])), Lin.of(float(inertial.com[1])),
-        Lin.of(float(inertial.com[2]))), numeric_tensor(snap_array(inertial.inertia)))
+        Lin.of(float(inertial.com[2]))), numeric_tensor(snap_array(inertial.inertia)),
+        placement)
 
 
 def load_urdf_text(text: str, accept_invalid_inertia: bool = False) -> Mechanism:
