@@ -2,9 +2,12 @@
 quantity, the cost of its expressions after exp_form and after trigonometric_ident against
 its recursive (formed) form, and its cost at the end of `run` (form + the whole reduce +
 its P round), with the early stop switched off (the default: the end figures are those the
-gate would see) or on (``--stop``).
+gate would see) or on (``--stop``).  ``--derivatives``: the model is formed with the
+derivatives and the forward dynamics too (dP_dq, dP_dqd, FD, dFD_dq, dFD_dqd, dFD_dtau), and
+after the whole reduce (whose second round leaves the derivatives out) they are reduced in a
+round of their own, as ``robosym reduce --quantity dP_dq,dP_dqd,dFD_dq,dFD_dqd`` does.
 
-    PYTHONPATH=$PWD python benchmarks/bench_quantity_costs.py OUT.jsonl CASE ...
+    PYTHONPATH=$PWD python benchmarks/bench_quantity_costs.py OUT.jsonl CASE ... [--derivatives]
     # CASE as benchmarks/bench_run_time.py: r:N random serial (random_mechanism(1, N)), t:N
     # random tree, a name of bench_run_time.ROBOTS (panda: fingers fixed) or a path
 
@@ -35,6 +38,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_run_time import case_mechanism
 
 STOP = "--stop" in sys.argv
+DERIVATIVES = "--derivatives" in sys.argv
 args = [a for a in sys.argv[1:] if not a.startswith("--")]
 out_path, cases = Path(args[0]), args[1:]
 
@@ -88,7 +92,8 @@ for case in cases:
         mech = case_mechanism(case, Path(d))
         t0 = time.process_time()
         with robosym.Model(str(Path(d) / "m.db")) as m:
-            m.form(mech, replace=True)
+            m.form(mech, replace=True, derivatives=DERIVATIVES,
+                   forward_dynamics=DERIVATIVES)
             g0 = m.graph()
             formed = {q: graph_cost(g0, [e.code for e in g0.elements if e.quantity == q]).total
                       for q in sorted({e.quantity for e in g0.elements})}
@@ -96,6 +101,8 @@ for case in cases:
             base = {q: graph_cost(g1, [e.code for e in g1.elements if e.quantity == q]).total
                     for q in formed}
             res = m.reduce()
+            if DERIVATIVES:
+                res += m.reduce(list(cost_gate.SECOND_ROUND_LEFT_OUT))
             g = m.graph()
         cpu = time.process_time() - t0
     end = {q: graph_cost(g, [e.code for e in g.elements if e.quantity == q]).total

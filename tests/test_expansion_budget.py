@@ -90,6 +90,59 @@ def test_a_quantity_not_expanded_still_equals_pinocchio_and_the_log_says_why(tmp
     assert np.allclose(out["P"], P, atol=1e-9)
 
 
+@pytest.mark.parametrize("path, pays", [(ARM7, False), ("examples/puma560.yaml", False),
+                                        ("examples/scara.yaml", True)])
+def test_derivatives_round_leaves_out_what_cannot_pay_before_expanding(tmp_path, path,
+                                                                       pays) -> None:
+    """`reduce --quantity dP_dq,dP_dqd,dFD_dq,dFD_dqd` after `form --derivatives
+    --forward-dynamics`: on arm7 (no parallel pair: budget 4 x) and the PUMA 560 (a pair:
+    9-10 x) every derivative's development passes its budget, so exp_form writes nothing and
+    the model keeps its formed counts; the scara's develop under it, are expanded and come out
+    cheaper.  Either way the values are Pinocchio's computeRNEADerivatives /
+    computeABADerivatives."""
+    pin = pytest.importorskip("pinocchio")
+    from robosym import Model
+    from tests.pin_document import build_model
+
+    quantities = ["dP_dq", "dP_dqd", "dFD_dq", "dFD_dqd"]
+    with Model(str(tmp_path / "d.db")) as m:
+        m.form(path, derivatives=True, forward_dynamics=True)
+        m.redundant()
+        g = m.graph()
+        before = {q: graph_cost(g, [e.code for e in g.elements if e.quantity == q]).total
+                  for q in quantities}
+        res = m.reduce(quantities)
+        exp = next(r for r in res if r.method == "exp_form")
+        skipped = dict(exp.skipped)
+        g = m.graph()
+        after = {q: graph_cost(g, [e.code for e in g.elements if e.quantity == q]).total
+                 for q in quantities}
+        n = m.info().n
+        rng = np.random.default_rng(7)
+        q, qd, qdd, tau = (rng.uniform(-1, 1, n) for _ in range(4))
+        out = m.evaluate(q, qd, qdd, tau=tau)
+    if pays:
+        assert not skipped, exp.note
+        assert all(after[x] < before[x] for x in quantities), (before, after)
+    else:
+        assert set(skipped) == set(quantities), exp.note
+        assert "0 expressions" in exp.note
+        assert after == before
+    if path.endswith(".urdf"):
+        model = pin.buildModelFromUrdf(str(Path(path).resolve()))
+    else:
+        import yaml
+
+        model = build_model(yaml.safe_load(Path(path).read_text()))[0]
+    data = model.createData()
+    pin.computeRNEADerivatives(model, data, q, qd, qdd)
+    assert np.allclose(np.squeeze(out["dP_dq"]), data.dtau_dq, atol=1e-9)
+    assert np.allclose(np.squeeze(out["dP_dqd"]), data.dtau_dv, atol=1e-9)
+    pin.computeABADerivatives(model, data, q, qd, tau)
+    assert np.allclose(np.squeeze(out["dFD_dq"]), data.ddq_dq, atol=1e-9)
+    assert np.allclose(np.squeeze(out["dFD_dqd"]), data.ddq_dv, atol=1e-9)
+
+
 def test_run_table_lists_what_was_skipped(tmp_path) -> None:
     from click.testing import CliRunner
 
