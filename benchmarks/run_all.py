@@ -95,7 +95,6 @@ SECTIONS: dict[str, Section] = {
         [Step("bench_reduce.py", ["planar_2r.yaml", "scara.yaml", "puma560.yaml",
                                   "stanford_arm.yaml", "torso_two_arms.yaml"], [],
               note="(arm7.urdf is in the full run: its SymPy baseline takes over 180 s.)"),
-         Step("bench_generation.py", []),
          Step("bench_run_time.py", ["robots", *ARMS_QUICK, "--cap", "400"],
               ["robots", *ARMS, "r:7", "r:9", "r:12", "talos_reduced", "--cap", "900"]),
          Step("bench_run_time.py", ["sweep", "--n", "3,4,5,6,7,8", "--cap", "300"],
