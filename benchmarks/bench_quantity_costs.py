@@ -2,12 +2,13 @@
 quantity, the cost of its expressions after exp_form and after trigonometric_ident against
 its recursive (formed) form, and its cost at the end of `run` (form + the whole reduce +
 its P round), with the early stop switched off (the default: the end figures are those the
-gate would see) or on (``--stop``).  ``--derivatives``: the model is formed with the
-derivatives and the forward dynamics too (dP_dq, dP_dqd, FD, dFD_dq, dFD_dqd, dFD_dtau), and
-after the whole reduce (whose second round leaves the derivatives out) they are reduced in a
-round of their own, as ``robosym reduce --quantity dP_dq,dP_dqd,dFD_dq,dFD_dqd`` does.
+gate would see) or on (``--stop``).  ``--own-round``: the model is formed with the
+derivatives, the forward dynamics, the Coriolis matrix and the centroidal quantities too, and
+after the whole reduce the quantities it leaves to a second round or leaves out (FD, Cm,
+com, Jcom, Ag, dP_dq, dP_dqd, dFD_dq, dFD_dqd) are reduced in a round of their own, as
+``robosym reduce --quantity FD,Cm,...`` does.
 
-    PYTHONPATH=$PWD python benchmarks/bench_quantity_costs.py OUT.jsonl CASE ... [--derivatives]
+    PYTHONPATH=$PWD python benchmarks/bench_quantity_costs.py OUT.jsonl CASE ... [--own-round]
     # CASE as benchmarks/bench_run_time.py: r:N random serial (random_mechanism(1, N)), t:N
     # random tree, a name of bench_run_time.ROBOTS (panda: fingers fixed) or a path
 
@@ -38,7 +39,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_run_time import case_mechanism
 
 STOP = "--stop" in sys.argv
-DERIVATIVES = "--derivatives" in sys.argv
+OWN_ROUND = "--own-round" in sys.argv
+OWN = ["FD", "Cm", "com", "Jcom", "Ag", *cost_gate.SECOND_ROUND_LEFT_OUT]
 args = [a for a in sys.argv[1:] if not a.startswith("--")]
 out_path, cases = Path(args[0]), args[1:]
 
@@ -92,8 +94,8 @@ for case in cases:
         mech = case_mechanism(case, Path(d))
         t0 = time.process_time()
         with robosym.Model(str(Path(d) / "m.db")) as m:
-            m.form(mech, replace=True, derivatives=DERIVATIVES,
-                   forward_dynamics=DERIVATIVES)
+            m.form(mech, replace=True, derivatives=OWN_ROUND, forward_dynamics=OWN_ROUND,
+                   coriolis_matrix=OWN_ROUND, centroidal=OWN_ROUND)
             g0 = m.graph()
             formed = {q: graph_cost(g0, [e.code for e in g0.elements if e.quantity == q]).total
                       for q in sorted({e.quantity for e in g0.elements})}
@@ -101,8 +103,8 @@ for case in cases:
             base = {q: graph_cost(g1, [e.code for e in g1.elements if e.quantity == q]).total
                     for q in formed}
             res = m.reduce()
-            if DERIVATIVES:
-                res += m.reduce(list(cost_gate.SECOND_ROUND_LEFT_OUT))
+            if OWN_ROUND:
+                res += m.reduce(OWN)
             g = m.graph()
         cpu = time.process_time() - t0
     end = {q: graph_cost(g, [e.code for e in g.elements if e.quantity == q]).total

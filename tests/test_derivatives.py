@@ -307,7 +307,7 @@ def test_eval_cli_json_states_and_refusals(puma_db: str, tmp_path: Path) -> None
     # without tau: no dFD; dFD asked without tau: one line
     code, out = _cli("eval", "--db", puma_db, "--q", json.dumps(q[0].tolist()), "--quantity",
                      "dFD_dq")
-    assert code == 2 and "needs tau" in out
+    assert code == 2 and "needs tau (--tau:" in out
     # a model formed without them: one line saying how to form them
     db2 = f"sqlite:///{tmp_path / 'plain.db'}"
     assert _cli("form", str(EXAMPLES / "planar_2r.yaml"), "--db", db2, "-q")[0] == 0

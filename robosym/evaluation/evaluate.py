@@ -96,7 +96,8 @@ def select_outputs(texts: Iterable[str], elements: Iterable[Element], n_constrai
             raise InputError(f"--quantity {name}: a closure row of the right-hand side the "
                              "constrained solve reads, not an output; ask for dFD_dq, dFD_dqd")
         if name in quantities.FD_FAMILY and st.tau is None:
-            raise InputError(f"--quantity {name} needs tau (the forward dynamics q̈ from τ)")
+            raise InputError(f"--quantity {name} needs tau (--tau: the forward dynamics gives q̈ "
+                             "from τ)")
         if name in ("dP_dq", "dP_dqd") and (st.qd is None or st.qdd is None):
             raise InputError(f"--quantity {name} needs qd and qdd (the derivative of P = "
                              "H q̈ + q̇ᵀCq̇ + hG + F at that state)")
