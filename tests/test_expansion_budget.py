@@ -31,7 +31,7 @@ def test_expand_factor_is_stop_factor_times_shrink_times_margin() -> None:
             f = cost_gate.expand_factor(q, sum_angles)
             stop = cost_gate.BUDGET_STOP[sum_angles].get(q, cost_gate.stop_factor(q))
             assert f == round(stop * shrink * cost_gate.EXPAND_MARGIN)
-            assert f is not None and f > stop
+            assert f is not None and f >= stop  # com, Jcom without a pair: shrink 1
     assert cost_gate.expand_factor("F", True) is None
     assert cost_gate.expand_factor("C", False) < cost_gate.expand_factor("C", True)
 
@@ -141,6 +141,57 @@ def test_derivatives_round_leaves_out_what_cannot_pay_before_expanding(tmp_path,
     pin.computeABADerivatives(model, data, q, qd, tau)
     assert np.allclose(np.squeeze(out["dFD_dq"]), data.ddq_dq, atol=1e-9)
     assert np.allclose(np.squeeze(out["dFD_dqd"]), data.ddq_dv, atol=1e-9)
+
+
+@pytest.mark.parametrize("path, expanded", [(ARM7, set()),
+                                             ("examples/scara.yaml", {"Cm", "com", "Jcom",
+                                                                      "Ag"})])
+def test_own_round_of_cm_and_the_centroidal_quantities_is_budgeted(tmp_path, path,
+                                                                   expanded) -> None:
+    """`reduce --quantity Cm,com,Jcom,Ag`: arm7's developments pass their budgets (Cm 4,
+    Ag 4, com and Jcom 1 x their recursive forms without a parallel pair), nothing is
+    expanded and the counts stay; the scara's are under theirs and go through the passes.
+    The values are Pinocchio's computeCoriolisMatrix, centerOfMass, jacobianCenterOfMass
+    and computeCentroidalMap."""
+    pin = pytest.importorskip("pinocchio")
+    from robosym import Model
+    from tests.pin_document import build_model
+
+    quantities = ["Cm", "com", "Jcom", "Ag"]
+    with Model(str(tmp_path / "c.db")) as m:
+        m.form(path, coriolis_matrix=True, centroidal=True)
+        m.redundant()
+        g = m.graph()
+        before = {q: graph_cost(g, [e.code for e in g.elements if e.quantity == q]).total
+                  for q in quantities}
+        res = m.reduce(quantities)
+        exp = next(r for r in res if r.method == "exp_form")
+        g = m.graph()
+        after = {q: graph_cost(g, [e.code for e in g.elements if e.quantity == q]).total
+                 for q in quantities}
+        n = m.info().n
+        rng = np.random.default_rng(11)
+        q, qd = rng.uniform(-1, 1, n), rng.uniform(-1, 1, n)
+        out = m.evaluate(q, qd)
+    assert set(quantities) - set(dict(exp.skipped)) == expanded, exp.note
+    if not expanded:
+        assert after == before
+    else:
+        assert all(after[x] <= before[x] for x in quantities), (before, after)
+    if path.endswith(".urdf"):
+        model = pin.buildModelFromUrdf(str(Path(path).resolve()))
+    else:
+        import yaml
+
+        model = build_model(yaml.safe_load(Path(path).read_text()))[0]
+    data = model.createData()
+    assert np.allclose(np.squeeze(out["Cm"]), pin.computeCoriolisMatrix(model, data, q, qd),
+                       atol=1e-9)
+    assert np.allclose(np.squeeze(out["com"]), pin.centerOfMass(model, data, q), atol=1e-9)
+    assert np.allclose(np.squeeze(out["Jcom"]), pin.jacobianCenterOfMass(model, data, q),
+                       atol=1e-9)
+    assert np.allclose(np.squeeze(out["Ag"]), pin.computeCentroidalMap(model, data, q),
+                       atol=1e-9)
 
 
 def test_run_table_lists_what_was_skipped(tmp_path) -> None:

@@ -60,7 +60,7 @@ EXPANDED, RECURSIVE = "expanded", "recursive"
 # or more (Jcom 1.1 and com 1.2 on ur5, Cm 3.0 and Ag 3.9 on stanford_arm, FD 6.0) ended
 # recursive.  Factor 1: a margin of 2 over the scara.
 # The derivatives (dP_dq, dP_dqd, dFD_dq, dFD_dqd) in the round of their own that `reduce
-# --quantity` gives them (benchmarks/bench_quantity_costs.py --derivatives, early stops off:
+# --quantity` gives them (benchmarks/bench_quantity_costs.py --own-round, early stops off:
 # scara, puma560, stanford_arm, r:4, ur5, z1, arm7, r:6, kinova; dFD's right-hand sides
 # develop exactly as dP's): they paid only on the scara, at 0.4 x their recursive form after
 # trig; at 3.0 x or more (stanford_arm's dP_dqd; 4.3-78.6 x elsewhere) every one ended at its
@@ -116,16 +116,22 @@ STALL_GAIN = 0.14
 # Pythagoras and shrank C at most 4.35x (arm7), H 1.56x (r:5), G 1.51x (xarm7), P 3.03x
 # (r:4).  Evidence: BENCHMARKS.md, "per-quantity costs after exp_form and trig on the final
 # formation" (17 cases) and "the budget before expansion"
-# (benchmarks/bench_expansion_budget.py).  The derivatives and FD in their rounds (the
-# evidence of their stop factors above): with a pair dP_dq (= dFD_dq) 7.98 x (puma560),
-# dP_dqd 7.77 x (puma560), FD 7.4 x (ur5); without one 3.38 x, 3.55 x (stanford_arm), FD
-# 3.36 x (r:4): the budget leaves every one of them out before exp_form except the scara's,
-# which pay.  A quantity not listed is always expanded.
+# (benchmarks/bench_expansion_budget.py).  The quantities with a round of their own (FD,
+# Cm, com, Jcom, Ag, the derivatives; stop factor 1 above), each reduced in that round on
+# scara, puma560, stanford_arm, r:4, ur5, z1, arm7, r:6, kinova (benchmarks/
+# bench_quantity_costs.py --own-round, early stops off): with a pair FD 7.42 (ur5), Cm 7.77
+# (puma560), com 4.20, Jcom 4.84, Ag 6.00 (z1), dP_dq = dFD_dq 7.98, dP_dqd = dFD_dqd 7.77
+# (puma560); without one FD 3.36 (r:4), Cm 3.55 (stanford_arm), com and Jcom 1.0 (never
+# shrunk), Ag 3.59 (r:4), dP_dq 3.38, dP_dqd 3.55 (stanford_arm).  The budget then leaves
+# out before exp_form every one that ended recursive there with a development over it, and
+# none that paid (the scara's).  A quantity not listed is always expanded.
 EXPAND_MARGIN = 1.2
 MAX_SHRINK: dict[bool, dict[str, float]] = {
-    True: {"C": 10.7, "H": 4.15, "G": 6.04, "P": 7.05, "FD": 7.4,    # a sum angle can form
+    True: {"C": 10.7, "H": 4.15, "G": 6.04, "P": 7.05,    # a sum angle can form
+           "FD": 7.42, "Cm": 7.77, "com": 4.20, "Jcom": 4.84, "Ag": 6.00,
            "dP_dq": 7.98, "dP_dqd": 7.77, "dFD_dq": 7.98, "dFD_dqd": 7.77},
-    False: {"C": 4.35, "H": 1.56, "G": 1.51, "P": 3.03, "FD": 3.36,  # no parallel revolute pair
+    False: {"C": 4.35, "H": 1.56, "G": 1.51, "P": 3.03,   # no parallel revolute pair
+            "FD": 3.36, "Cm": 3.55, "com": 1.0, "Jcom": 1.0, "Ag": 3.59,
             "dP_dq": 3.38, "dP_dqd": 3.55, "dFD_dq": 3.38, "dFD_dqd": 3.55},
 }
 # The stop the budget assumes, where a class has its own evidence (else stop_factor).  C
