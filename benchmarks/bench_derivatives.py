@@ -5,7 +5,9 @@ baseline (operations) and against Pinocchio C++'s analytic derivatives (time), a
     python benchmarks/bench_derivatives.py [--states N] [--repeats R] [--only NAME ...]
 
 Robots: examples/puma560.yaml, examples/arm7.urdf, example-robot-data's ur5_robot.urdf and
-panda.urdf (its fingers' mimic joint independent: 9 coordinates) and a random 7-DOF arm
+panda.urdf as the 7-DOF arm (``panda7``: its fingers fixed, as benchmarks/bench_run_time.py
+has it; ``--only panda``: the fingers' mimic joint independent, 9 coordinates) and a random
+7-DOF arm
 (robosym.samples.random_mechanism(7, 7, revolute), general axes).  Joint friction is left
 out on every side (the CasADi and Pinocchio functions have none).  For each:
 
@@ -85,13 +87,20 @@ ROBOTS: dict[str, tuple[Any, str]] = {
     "ur5": (ERD / "ur_description" / "urdf" / "ur5_robot.urdf", "coupled"),
     "panda": (ERD / "panda_description" / "urdf" / "panda.urdf", "independent"),
     "random7": (None, "coupled"),
+    "panda7": (ERD / "panda_description" / "urdf" / "panda.urdf", "fingers fixed"),
 }
+DEFAULT = ["puma560", "arm7", "ur5", "panda7", "random7"]
 
 
 def mechanism(name: str) -> Mechanism:
     path, mimic = ROBOTS[name]
     if path is None:
         mech = samples.random_mechanism(7, 7, tree=False, prismatic_fraction=0.0)
+    elif mimic == "fingers fixed":
+        from bench_run_time import fixed_fingers
+
+        with tempfile.TemporaryDirectory() as d:
+            mech = load_mechanism(str(fixed_fingers(path, Path(d) / "panda7.urdf")))
     else:
         mech = load_mechanism(str(path))
     if mimic == "independent":
@@ -258,7 +267,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--states", type=int, default=5_000)
     ap.add_argument("--repeats", type=int, default=20)
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--only", nargs="*", default=list(ROBOTS))
+    ap.add_argument("--only", nargs="*", default=DEFAULT, choices=list(ROBOTS))
     ap.add_argument("--no-run", action="store_true", help="skip the run timing")
     args = ap.parse_args(argv)
     main_obj = build_main()
