@@ -218,13 +218,16 @@ TRIED_AND_DROPPED = """\
 """
 
 
-def machine() -> str:
-    cpu = "?"
+def cpu_model() -> str:
     with open("/proc/cpuinfo") as f:
         for line in f:
             if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
+                return line.split(":", 1)[1].strip()
+    return "?"
+
+
+def machine() -> str:
+    cpu = cpu_model()
     import sqlite3
 
     return (f"{os.cpu_count()} cores (`nproc`), {cpu}, {platform.machine()}, Linux "
@@ -258,7 +261,7 @@ the repository root after `pip install -e '.[bench]'`; the PostgreSQL rows need
 Measured {datetime.date.today().isoformat()}{' (--quick sizes)' if quick else ''} on a shared
 virtual machine: {machine()}; {versions()}.  The two cores were shared with other jobs:
 times move by tens of percent between runs, so compare the ratios within one table (each
-measured side by side in one run), not absolute times across tables.
+measured side by side in one run), not absolute times across tables; a section run alone since names its CPU.
 <!-- /run_all: machine -->
 
 Operation counts (docs/DESIGN.md §5) are exact and do not depend on the machine.  Sections:
@@ -339,7 +342,8 @@ def run_section(name: str, quick: bool, work: Path) -> str:
         "  (ROBOSYM_TEST_PG was not set: no PostgreSQL rows.)")
     head = [f"## {sec.title}", "", f"<!-- run_all: {name} -->",
             f"Regenerate: `{command_of(name, quick)}` ({total:.0f} s on "
-            f"{datetime.date.today().isoformat()}, load average {load:.1f} at the start), "
+            f"{datetime.date.today().isoformat()}, {cpu_model()}, load average {load:.1f} at "
+            "the start), "
             "which runs " + ", ".join(cmds) + "." + pg,
             "", sec.text, ""]
     return "\n".join(head) + "\n" + "\n\n".join(parts) + f"\n<!-- /run_all: {name} -->\n"
@@ -351,8 +355,9 @@ def write(path: Path, blocks: dict[str, str], quick: bool) -> None:
         text = path.read_text()
         m = re.search(r"<!-- run_all: machine -->.*?<!-- /run_all: machine -->", hdr, re.S)
         assert m is not None
-        text = re.sub(r"<!-- run_all: machine -->.*?<!-- /run_all: machine -->",
-                      lambda _: m.group(0), text, flags=re.S)
+        if set(blocks) == set(SECTIONS):  # the machine of a whole run; a section names its CPU
+            text = re.sub(r"<!-- run_all: machine -->.*?<!-- /run_all: machine -->",
+                          lambda _: m.group(0), text, flags=re.S)
         for name, block in blocks.items():
             pat = re.compile(rf"## [^\n]*\n\n<!-- run_all: {re.escape(name)} -->.*?"
                              rf"<!-- /run_all: {re.escape(name)} -->\n", re.S)
