@@ -1,7 +1,7 @@
 """The printed C over a batch of states: NAME_batch(N, ...) against a loop that calls the
 one-state NAME(...) once per state, per state, side by side in one program.
 
-    python benchmarks/bench_batch.py [--n 1000,100000] [--repeat 7] [--work DIR]
+    python benchmarks/bench_batch.py [--n 1000,100000] [--repeat 7] [--no-fast-math] [--work DIR]
 
 For the PUMA 560 (P; H and G) and arm7.urdf (P), reduced by ``robosym run``, it prints the
 C with ``--batch`` in three layouts of NAME_batch (``block``, the printed one, with blocks of
@@ -111,6 +111,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--n", default="1000,100000", help="numbers of states, comma-separated")
     ap.add_argument("--repeat", type=int, default=7)
+    ap.add_argument("--no-fast-math", action="store_true",
+                    help="only -O3 -march=native (not again with -ffast-math)")
     ap.add_argument("--work", help="folder for the databases and code (default: a temporary "
                     "one)")
     a = ap.parse_args()
@@ -120,9 +122,11 @@ def main() -> None:
     work = Path(a.work) if a.work else Path(tempfile.mkdtemp(prefix="bench_batch_"))
     work.mkdir(parents=True, exist_ok=True)
     counts = [int(x) for x in a.n.split(",")]
-    print(f"per-state time, ns (best of {a.repeat}); speed-up = one-state loop / batch")
-    print(f"{'model':9s} {'quantity':8s} {'flags':30s} {'N':>7s} {'one/state':>10s} "
-          + " ".join(f"{lay:>15s}" for lay in LAYOUTS) + "  max rel diff")
+    print(f"#### The printed C over a batch of states (`print --lang c --batch`): ns per state, "
+          f"best of {a.repeat}; in brackets the speed-up against the loop of one-state calls")
+    print("| model, quantity | flags | N | loop of one-state calls | "
+          + " | ".join(f"`NAME_batch` {lay}" for lay in LAYOUTS) + " | max rel diff |")
+    print("|---|---|---:|---:|" + "---:|" * len(LAYOUTS) + "---:|")
     for model, path, quantities in CASES:
         db = work / f"{model}.db"
         fresh = not db.exists()
@@ -146,6 +150,8 @@ def main() -> None:
         (work / f"{stem}_main.c").write_text(driver(n, info.nq or n, outputs,
                                                     [f"f_{lay}" for lay in LAYOUTS], a.repeat))
         for label, flags in FLAGS.items():
+            if a.no_fast_math and "-ffast-math" in flags:
+                continue
             exe = work / f"{stem}_{len(flags)}"
             objs = []
             for src in [*srcs, work / f"{stem}_main.c"]:
@@ -161,11 +167,10 @@ def main() -> None:
                 cells = []
                 for lay in LAYOUTS:
                     t, _ = rows[f"f_{lay}"]
-                    cells.append(f"{float(t):7.1f} ({base / float(t):4.1f}x)")
+                    cells.append(f"{float(t):.1f} ({base / float(t):.1f}×)")
                 err = max(float(rows[f"f_{lay}"][1]) for lay in LAYOUTS)
-                print(f"{model:9s} {','.join(quantities):8s} {label:30s} {count:7d} "
-                      f"{base:10.1f} " + " ".join(f"{c:>15s}" for c in cells)
-                      + f"  {err:.1e}", flush=True)
+                print(f"| {model}, {','.join(quantities)} | {label} | {count:,} | {base:.1f} | "
+                      + " | ".join(cells) + f" | {err:.1e} |", flush=True)
 
 
 if __name__ == "__main__":

@@ -168,8 +168,12 @@ SECTIONS: dict[str, Section] = {
         "against a Python loop calling Pinocchio once per state for the same outputs (the "
         "tensor C from `computeCoriolisMatrix` at q̇ = e_k), reading the same JSON and "
         "writing the same JSON or .npz; each a fresh process, wall s and peak MB from "
-        "`os.wait4`.",
-        [Step("bench_eval_states.py", ["--states", "100000"], [])]),
+        "`os.wait4`.  Then the printed C over a batch of states (`NAME_batch`, blocks of 8 "
+        "states, the printed layout; blocks of 4 and 16 and one loop over the states beside "
+        "it) against a loop of one-state calls, each its own translation unit, one program.",
+        [Step("bench_eval_states.py", ["--states", "100000"], []),
+         Step("bench_batch.py", ["--n", "100000", "--repeat", "7", "--no-fast-math"],
+              ["--repeat", "7"])]),
     "derivatives": Section(
         "Derivatives of the dynamics",
         "`form --derivatives` (with `--forward-dynamics`): the printed C of dP_dq + dP_dqd "
