@@ -17,6 +17,7 @@ Parameter references ('l1', '-d3', '0.5*l2') are evaluated with the nominal valu
 from __future__ import annotations
 
 from collections.abc import Mapping
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -87,6 +88,17 @@ def _split(
         P = P * pin.SE3(pin.AngleAxis(offset, axis).matrix(), np.zeros(3))
         joint = pin.JointModelRevoluteUnaligned(axis)
     return P, joint, pin.SE3.Identity()
+
+
+def file_model(path: str | Path) -> pin.Model:
+    """Pinocchio's model of a mechanism file: ``buildModelFromUrdf`` for a URDF, this
+    module's independent conversion of a YAML/JSON document otherwise."""
+    path = Path(path)
+    if path.suffix == ".urdf":
+        return pin.buildModelFromUrdf(str(path.resolve()))
+    import yaml
+
+    return build_model(yaml.safe_load(path.read_text()))[0]
 
 
 def build_model(doc: Mapping[str, Any]) -> tuple[pin.Model, list[tuple[str, Frame, Frame]]]:

@@ -68,33 +68,32 @@ def pin_configuration(model: pin.Model, q: np.ndarray) -> np.ndarray:
     return np.array(out)
 
 
+def _urdf_joint_terms(path: str, mech: Mechanism) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(J, damping, friction): q̇_f = J q̇ (J of :func:`robosym.formation.mimic.jacobian`,
+    identity without mimic joints) and the joints' damping and friction as Pinocchio's URDF
+    parser reads them (the model without mimic, by joint name)."""
+    from robosym.formation.mimic import jacobian
+
+    full = pin.buildModelFromUrdf(path)
+    J = np.zeros((mech.n, mech.n_coordinates))
+    for i, row in enumerate(jacobian(mech)):
+        for a, k in row:
+            J[i, a] = k
+    idx = [full.joints[full.getJointId(name)].idx_v for name in mech.joint_names]
+    return J, np.asarray(full.damping)[idx], np.asarray(full.friction)[idx]
+
+
 def urdf_damping(path: str, mech: Mechanism) -> np.ndarray:
     """Jᵀ diag(damping) J: ∂/∂q̇ of :func:`urdf_friction` away from q̇_f = 0 (the Coulomb
     term's sign is constant there), in the model's coordinates."""
-    from robosym.formation.mimic import jacobian
-
-    full = pin.buildModelFromUrdf(path)
-    J = np.zeros((mech.n, mech.n_coordinates))
-    for i, row in enumerate(jacobian(mech)):
-        for a, k in row:
-            J[i, a] = k
-    idx = [full.joints[full.getJointId(name)].idx_v for name in mech.joint_names]
-    return J.T @ np.diag(np.asarray(full.damping)[idx]) @ J
+    J, damping, _ = _urdf_joint_terms(path, mech)
+    return J.T @ np.diag(damping) @ J
 
 
 def urdf_friction(path: str, mech: Mechanism, qd: np.ndarray) -> np.ndarray:
-    """Jᵀ(damping·q̇_f + friction·sign(q̇_f)) in the model's coordinates, q̇_f = J q̇ (J of
-    :func:`robosym.formation.mimic.jacobian`, identity without mimic joints), with damping and
-    friction as Pinocchio's URDF parser reads them (the model without mimic, by joint name)."""
-    from robosym.formation.mimic import jacobian
-
-    full = pin.buildModelFromUrdf(path)
-    J = np.zeros((mech.n, mech.n_coordinates))
-    for i, row in enumerate(jacobian(mech)):
-        for a, k in row:
-            J[i, a] = k
-    idx = [full.joints[full.getJointId(name)].idx_v for name in mech.joint_names]
-    damping, friction = np.asarray(full.damping)[idx], np.asarray(full.friction)[idx]
+    """Jᵀ(damping·q̇_f + friction·sign(q̇_f)) in the model's coordinates, q̇_f = J q̇
+    (:func:`_urdf_joint_terms`)."""
+    J, damping, friction = _urdf_joint_terms(path, mech)
     qdf = J @ qd
     return J.T @ (damping * qdf + friction * np.sign(qdf))
 

@@ -30,7 +30,7 @@ from robosym.loaders import load_mechanism
 from robosym.printing import PrintHeader, print_graph
 from tests import pinref
 from tests.conftest import EXAMPLES, ROBOTS
-from tests.pin_document import build_model
+from tests.pin_document import build_model, file_model
 
 GCC = shutil.which("gcc")
 TOL = 1e-9
@@ -47,10 +47,7 @@ def pin_model(robot: str | Mechanism) -> pin.Model:
     URDF, model_from_mechanism for a mechanism in memory."""
     if isinstance(robot, Mechanism):
         return pinref.model_from_mechanism(robot)
-    path = EXAMPLES / robot
-    if path.suffix == ".urdf":
-        return pin.buildModelFromUrdf(str(path))
-    return build_model(yaml.safe_load(path.read_text()))[0]
+    return file_model(EXAMPLES / robot)
 
 
 def states(n: int, count: int, seed: int) -> tuple[np.ndarray, ...]:
@@ -441,7 +438,7 @@ def test_floating_base_tangent_space_equals_pinocchio(robot: str) -> None:
         model = pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer())
     else:
         mech = load_mechanism(path)
-        model = build_model(yaml.safe_load(path.read_text()))[0]
+        model = file_model(path)
     assert mech.floating and model.nq == model.nv + 1
     check_floating(form_graph(mech, derivatives=True), model, 4)
 
@@ -450,7 +447,7 @@ def test_floating_base_symbolic_inertia_equals_pinocchio() -> None:
     """The analytical recursion with a floating base over symbolic inertial parameters (the
     base's own among them), evaluated at their nominal values."""
     path = EXAMPLES / "floating_biped.yaml"
-    model = build_model(yaml.safe_load(path.read_text()))[0]
+    model = file_model(path)
     check_floating(form_graph(load_mechanism(path), symbolic_inertia=True, derivatives=True),
                    model, 5)
 

@@ -9,13 +9,19 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from robosym.core.opcount import expression_cost, graph_cost
+from robosym.core.opcount import expression_cost, graph_cost, quantity_costs
 from robosym.loaders import load_mechanism
 from robosym.passes import cost_gate
 from robosym.passes.exp_form import Expander, expand
 from tests.conftest import ROBOTS
 
 ARM7 = "examples/arm7.urdf"
+
+
+def _costs(g, quantities: list[str]) -> dict[str, int]:
+    """Each of ``quantities``' operation count alone (opcount.quantity_costs)."""
+    costs = quantity_costs(g, str)
+    return {q: costs[q].total for q in quantities}
 
 
 def test_sum_angle_pairs_are_parallel_revolute_joints_with_only_prismatic_between() -> None:
@@ -102,21 +108,17 @@ def test_derivatives_round_leaves_out_what_cannot_pay_before_expanding(tmp_path,
     computeABADerivatives."""
     pin = pytest.importorskip("pinocchio")
     from robosym import Model
-    from tests.pin_document import build_model
+    from tests.pin_document import file_model
 
     quantities = ["dP_dq", "dP_dqd", "dFD_dq", "dFD_dqd"]
     with Model(str(tmp_path / "d.db")) as m:
         m.form(path, derivatives=True, forward_dynamics=True)
         m.redundant()
-        g = m.graph()
-        before = {q: graph_cost(g, [e.code for e in g.elements if e.quantity == q]).total
-                  for q in quantities}
+        before = _costs(m.graph(), quantities)
         res = m.reduce(quantities)
         exp = next(r for r in res if r.method == "exp_form")
         skipped = dict(exp.skipped)
-        g = m.graph()
-        after = {q: graph_cost(g, [e.code for e in g.elements if e.quantity == q]).total
-                 for q in quantities}
+        after = _costs(m.graph(), quantities)
         n = m.info().n
         rng = np.random.default_rng(7)
         q, qd, qdd, tau = (rng.uniform(-1, 1, n) for _ in range(4))
@@ -128,12 +130,7 @@ def test_derivatives_round_leaves_out_what_cannot_pay_before_expanding(tmp_path,
         assert set(skipped) == set(quantities), exp.note
         assert "0 expressions" in exp.note
         assert after == before
-    if path.endswith(".urdf"):
-        model = pin.buildModelFromUrdf(str(Path(path).resolve()))
-    else:
-        import yaml
-
-        model = build_model(yaml.safe_load(Path(path).read_text()))[0]
+    model = file_model(path)
     data = model.createData()
     pin.computeRNEADerivatives(model, data, q, qd, qdd)
     assert np.allclose(np.squeeze(out["dP_dq"]), data.dtau_dq, atol=1e-9)
@@ -155,20 +152,16 @@ def test_own_round_of_cm_and_the_centroidal_quantities_is_budgeted(tmp_path, pat
     and computeCentroidalMap."""
     pin = pytest.importorskip("pinocchio")
     from robosym import Model
-    from tests.pin_document import build_model
+    from tests.pin_document import file_model
 
     quantities = ["Cm", "com", "Jcom", "Ag"]
     with Model(str(tmp_path / "c.db")) as m:
         m.form(path, coriolis_matrix=True, centroidal=True)
         m.redundant()
-        g = m.graph()
-        before = {q: graph_cost(g, [e.code for e in g.elements if e.quantity == q]).total
-                  for q in quantities}
+        before = _costs(m.graph(), quantities)
         res = m.reduce(quantities)
         exp = next(r for r in res if r.method == "exp_form")
-        g = m.graph()
-        after = {q: graph_cost(g, [e.code for e in g.elements if e.quantity == q]).total
-                 for q in quantities}
+        after = _costs(m.graph(), quantities)
         n = m.info().n
         rng = np.random.default_rng(11)
         q, qd = rng.uniform(-1, 1, n), rng.uniform(-1, 1, n)
@@ -178,12 +171,7 @@ def test_own_round_of_cm_and_the_centroidal_quantities_is_budgeted(tmp_path, pat
         assert after == before
     else:
         assert all(after[x] <= before[x] for x in quantities), (before, after)
-    if path.endswith(".urdf"):
-        model = pin.buildModelFromUrdf(str(Path(path).resolve()))
-    else:
-        import yaml
-
-        model = build_model(yaml.safe_load(Path(path).read_text()))[0]
+    model = file_model(path)
     data = model.createData()
     assert np.allclose(np.squeeze(out["Cm"]), pin.computeCoriolisMatrix(model, data, q, qd),
                        atol=1e-9)

@@ -129,9 +129,12 @@ def combine(b: GraphBuilder, parts: Sequence[tuple[Raw, float]], name: str) -> S
 
 
 def velocities(b: GraphBuilder, mech: Mechanism, kin: Kinematics, qd: list[int],
-               root: Spatial | None = None) -> list[Spatial]:
+               root: Spatial | None = None, parents: list[Spatial] | None = None
+               ) -> list[Spatial]:
     """Vᵢ = (ωᵢ, vᵢ) of every body in its axes (ωᵢ the same variables as
-    :func:`robosym.formation.rnea_form.recursive_tau`'s); ``root``: the floating base's V₀."""
+    :func:`robosym.formation.rnea_form.recursive_tau`'s); ``root``: the floating base's V₀;
+    ``parents``: if given, receives V_λ of every body in its axes (its parent's velocity
+    before the joint's own motion, as atoms ``wq``, ``vl``)."""
     V: list[Spatial] = []
     for i, body in enumerate(mech.bodies):
         nm = str(i + 1)
@@ -145,6 +148,7 @@ def velocities(b: GraphBuilder, mech: Mechanism, kin: Kinematics, qd: list[int],
         v = rot.apply(b, vnode(b, u, f"vo{nm}"), f"vop{nm}", True)
         aqd = scaled(P.var(qd[i]), kin.axis[i])
         wq = rot.apply(b, w_p, f"wp{nm}", True)
+        vl = [dict(x) for x in v]  # the parent's linear velocity in i's axes
         if kin.kind[i] == "revolute":
             w = [dict(x) for x in vnode(b, wq, f"wq{nm}")]
             vadd_into(w, aqd)
@@ -152,6 +156,8 @@ def velocities(b: GraphBuilder, mech: Mechanism, kin: Kinematics, qd: list[int],
             w = wq
             vadd_into(v, aqd)
         V.append((vnode(b, w, f"w{nm}"), vnode(b, v, f"v{nm}")))
+        if parents is not None:
+            parents.append((vnode(b, wq, f"wq{nm}"), vnode(b, vl, f"vl{nm}")))
     return V
 
 

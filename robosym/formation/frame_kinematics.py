@@ -37,10 +37,12 @@ from robosym.formation.graph_builder import (
     Poly,
     Vec3,
     cross_into,
+    cvec,
     matvec,
+    vadd_into,
     vnode,
 )
-from robosym.formation.joint_rotation import Rotation
+from robosym.formation.joint_rotation import Rotation, const_matrix
 from robosym.formation.kinematics import Kinematics
 
 MAX_LINK_NAME = 200  # model_element.quantity holds "T:" + the name (String(210))
@@ -139,19 +141,14 @@ def root_pose(b: GraphBuilder, mech: Mechanism, root: RootInputs | None
         return None
     R = rotation_polys(root.quat)
     pos = base_position(b, root)
-    p: list[Poly] = [P.var(pos[0]), P.var(pos[1]), P.var(pos[2])]
+    p: Vec3 = (P.var(pos[0]), P.var(pos[1]), P.var(pos[2]))
     placement = mech.base.placement if mech.base is not None else None
+    A = const_matrix(placement[0] if placement is not None else np.eye(3))
     if placement is not None:
-        A, t = placement
-        R = [[P.total(P.scale(R[m][c], float(A[r][m])) for m in range(3) if A[r][m] != 0.0)
-              for c in range(3)] for r in range(3)]
-        p = [P.add(P.total(P.scale(p[m], float(A[r][m])) for m in range(3)
-                           if A[r][m] != 0.0), P.const(float(t[r])) if t[r] else {})
-             for r in range(3)]
-        p = list(vnode(b, p, "p0"))
-    Rn = tuple(tuple(b.node(R[r][c], f"R0_{r + 1}{c + 1}") for c in range(3))
-               for r in range(3))
-    return Rn, tuple(p)  # type: ignore[return-value]
+        raw = matvec(A, p, False)
+        vadd_into(raw, cvec(placement[1]))
+        p = vnode(b, raw, "p0")
+    return _matmul(b, A, R, "R0"), p  # type: ignore[arg-type]
 
 
 def world_poses(b: GraphBuilder, mech: Mechanism, kin: Kinematics, bodies: Sequence[int],

@@ -74,27 +74,17 @@ from robosym.formation.kinematics import JointInputs, Kinematics, wrench_to_pare
 Entries = dict[tuple[int, int], Poly]
 
 
-def _parent_motions(b: GraphBuilder, mech: Mechanism, kin: Kinematics, V: Sequence[Spatial],
-                    qd: Sequence[int], qdd: Sequence[int], a0: Spatial,
-                    root: Spatial | None) -> tuple[list[Spatial], list[Spatial], list[Spatial]]:
-    """Per body k, in its axes: V_λ and a_λ (the parent's velocity and spatial acceleration;
-    the base's: ``root`` and ``a0``, fixed: 0 and (0, −g)) and aₖ = a_λ + Sₖq̈ₖ + Ṡₖq̇ₖ."""
-    Vp: list[Spatial] = []
+def _accelerations(b: GraphBuilder, mech: Mechanism, kin: Kinematics, V: Sequence[Spatial],
+                   qd: Sequence[int], qdd: Sequence[int], a0: Spatial
+                   ) -> tuple[list[Spatial], list[Spatial]]:
+    """Per body k, in its axes: a_λ (the parent's spatial acceleration; the base's ``a0``,
+    fixed: (0, −g)) and aₖ = a_λ + Sₖq̈ₖ + Ṡₖq̇ₖ."""
     Ap: list[Spatial] = []
     A: list[Spatial] = []
     for i, body in enumerate(mech.bodies):
         nm = str(i + 1)
         rot, r = kin.rot[i], kin.r[i]
-        w_p, v_p = V[body.parent] if body.parent >= 0 else \
-            (root if root is not None else (ZERO, ZERO))
         al_p, a_p = A[body.parent] if body.parent >= 0 else a0
-        # V_λ in k's axes, as velocities() forms it before the joint's own motion (the same
-        # variables, hash-consed)
-        uv: list[Poly] = [dict(x) for x in v_p]
-        cross_into(uv, w_p, r)
-        vl = vnode(b, rot.apply(b, vnode(b, uv, f"vo{nm}"), f"vop{nm}", True), f"vl{nm}")
-        wl = vnode(b, rot.apply(b, w_p, f"wp{nm}", True), f"wq{nm}")
-        Vp.append((wl, vl))
         u: list[Poly] = [dict(x) for x in a_p]
         cross_into(u, al_p, r)
         ap = (vnode(b, rot.apply(b, al_p, f"alp{nm}", True), f"alq{nm}") if any(al_p) else ZERO,
@@ -111,7 +101,7 @@ def _parent_motions(b: GraphBuilder, mech: Mechanism, kin: Kinematics, V: Sequen
         vadd_into(al, [P.mul(x, P.var(qd[i])) for x in Sd[0]])
         vadd_into(a, [P.mul(x, P.var(qd[i])) for x in Sd[1]])
         A.append((vnode(b, al, f"al{nm}"), vnode(b, a, f"a{nm}")))
-    return Vp, Ap, A
+    return Ap, A
 
 
 # One column of a joint: (coordinate, S, Ṡ, Ψ̇, Ψ̈).  A joint's column has Ψ̇ = Ṡ; the
@@ -138,8 +128,9 @@ def rnea_derivatives(b: GraphBuilder, mech: Mechanism, kin: Kinematics, inputs: 
         lin = [P.add(P.var(root.qdd[c]), gb[c]) for c in range(3)]
         a0 = ((P.var(root.qdd[3]), P.var(root.qdd[4]), P.var(root.qdd[5])),
               vnode(b, lin, "ab"))
-    V = velocities(b, mech, kin, inputs.qd, V0)
-    Vp, Ap, Acc = _parent_motions(b, mech, kin, V, inputs.qd, inputs.qdd, a0, V0)
+    Vp: list[Spatial] = []  # V_λ of every body in its axes
+    V = velocities(b, mech, kin, inputs.qd, V0, Vp)
+    Ap, Acc = _accelerations(b, mech, kin, V, inputs.qd, inputs.qdd, a0)
     base = n if V0 is not None else -1
     parent = [x.parent if x.parent >= 0 else base for x in mech.bodies] + [-1]
     cols: list[list[Column]] = []
