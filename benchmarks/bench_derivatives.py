@@ -71,6 +71,7 @@ from bench_eval_speed import (  # noqa: E402
     log,
     model_text,
     pin_version,
+    rel_error,
     run,
     write_states,
 )
@@ -234,8 +235,7 @@ def one(name: str, work: Path, main_obj: Path, N: int, repeats: int, seed: int) 
                         str(work / "t.bin"), str(repeats)]))
 
     def err(a: str, b: str) -> float:
-        x, y = np.array(r[a]), np.array(r[b])
-        return float(np.abs(x - y).max() / max(1.0, np.abs(y).max()))
+        return rel_error(r[a], r[b])
 
     errs = {"dP_dq": err("dP_dq", "dtau_dq"), "dP_dqd": err("dP_dqd", "dtau_dv"),
             "dFD_dq": err("dFD_dq", "ddq_dq"), "dFD_dqd": err("dFD_dqd", "ddq_dv"),

@@ -198,6 +198,12 @@ def compiler_version(cc: str) -> str:
 # -- measurements --------------------------------------------------------------------------
 
 
+def rel_error(got: object, want: object) -> float:
+    """max |got − want| / max(1, max |want|): the cross-checks of the C++ programs."""
+    x, y = np.asarray(got, dtype=float), np.asarray(want, dtype=float)
+    return float(np.abs(x - y).max() / max(1.0, np.abs(y).max()))
+
+
 def write_states(path: Path, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> None:
     N, n = q.shape
     with open(path, "wb") as f:

@@ -55,6 +55,7 @@ from bench_eval_speed import (  # noqa: E402
     glue,
     log,
     pin_version,
+    rel_error,
     run,
 )
 
@@ -190,8 +191,7 @@ def one(robot: str, work: Path, main_obj: Path, N: int, repeats: int, seed: int,
     r = json.loads(run([str(exe), str(work / "model.txt"), str(work / "states.bin"), str(repeats), *feet]))
 
     def err(a: str, b: str) -> float:
-        x, y = np.array(r[a]), np.array(r[b])
-        return float(np.abs(x - y).max() / max(1.0, np.abs(y).max()))
+        return rel_error(r[a], r[b])
 
     # the printed FD subtracts the URDF's joint friction F = damping·q̇ + friction·sign(q̇)
     # (robosym.formation.friction), which aba leaves out: its reference gets τ − F

@@ -45,6 +45,7 @@ from bench_eval_speed import (  # noqa: E402
     glue,
     log,
     pin_version,
+    rel_error,
     run,
 )
 from bench_floating import FILES, build_main, model_text, ops_of, robots_dir  # noqa: E402
@@ -104,9 +105,8 @@ def one(robot: str, formation: str, work: Path, main_obj: Path, N: int, repeats:
     r = json.loads(run([str(exe), str(work / "model.txt"), str(work / "states.bin"),
                         str(repeats)]))
 
-    def err(x: str, y: str) -> float:
-        a_, b_ = np.array(r[x]), np.array(r[y])
-        return float(np.abs(a_ - b_).max() / max(1.0, np.abs(b_).max()))
+    def err(a: str, b: str) -> float:
+        return rel_error(r[a], r[b])
 
     return {"name": robot, "nv": nv, "formation": formation,
             "ops": {"dP": ops_of(dp), "dFD": ops_of(dfd)},

@@ -24,6 +24,23 @@ def _costs(g, quantities: list[str]) -> dict[str, int]:
     return {q: costs[q].total for q in quantities}
 
 
+def _own_round(tmp_path, path: str, quantities: list[str], seed: int, **form):
+    """Form ``path`` with ``form``, then `reduce --quantity` the ``quantities`` in their own
+    round: (exp_form's result, their counts before and after, a random state (q, q̇, q̈, τ)
+    in [−1, 1], the model's values there; τ read only with the forward dynamics)."""
+    from robosym import Model
+
+    with Model(str(tmp_path / "m.db")) as m:
+        m.form(path, **form)
+        m.redundant()
+        before = _costs(m.graph(), quantities)
+        exp = next(r for r in m.reduce(quantities) if r.method == "exp_form")
+        after = _costs(m.graph(), quantities)
+        state = tuple(np.random.default_rng(seed).uniform(-1, 1, (4, m.info().n)))
+        tau = state[3] if form.get("forward_dynamics") else None
+        return exp, before, after, state, m.evaluate(*state[:3], tau=tau)
+
+
 def test_sum_angle_pairs_are_parallel_revolute_joints_with_only_prismatic_between() -> None:
     assert cost_gate.sum_angle_pairs(load_mechanism("examples/puma560.yaml")) == [(2, 3)]
     assert cost_gate.sum_angle_pairs(load_mechanism("examples/scara.yaml")) == [(1, 2), (2, 4)]
@@ -107,22 +124,12 @@ def test_derivatives_round_leaves_out_what_cannot_pay_before_expanding(tmp_path,
     cheaper.  Either way the values are Pinocchio's computeRNEADerivatives /
     computeABADerivatives."""
     pin = pytest.importorskip("pinocchio")
-    from robosym import Model
     from tests.pin_document import file_model
 
     quantities = ["dP_dq", "dP_dqd", "dFD_dq", "dFD_dqd"]
-    with Model(str(tmp_path / "d.db")) as m:
-        m.form(path, derivatives=True, forward_dynamics=True)
-        m.redundant()
-        before = _costs(m.graph(), quantities)
-        res = m.reduce(quantities)
-        exp = next(r for r in res if r.method == "exp_form")
-        skipped = dict(exp.skipped)
-        after = _costs(m.graph(), quantities)
-        n = m.info().n
-        rng = np.random.default_rng(7)
-        q, qd, qdd, tau = (rng.uniform(-1, 1, n) for _ in range(4))
-        out = m.evaluate(q, qd, qdd, tau=tau)
+    exp, before, after, (q, qd, qdd, tau), out = _own_round(
+        tmp_path, path, quantities, 7, derivatives=True, forward_dynamics=True)
+    skipped = dict(exp.skipped)
     if pays:
         assert not skipped, exp.note
         assert all(after[x] < before[x] for x in quantities), (before, after)
@@ -151,21 +158,11 @@ def test_own_round_of_cm_and_the_centroidal_quantities_is_budgeted(tmp_path, pat
     The values are Pinocchio's computeCoriolisMatrix, centerOfMass, jacobianCenterOfMass
     and computeCentroidalMap."""
     pin = pytest.importorskip("pinocchio")
-    from robosym import Model
     from tests.pin_document import file_model
 
     quantities = ["Cm", "com", "Jcom", "Ag"]
-    with Model(str(tmp_path / "c.db")) as m:
-        m.form(path, coriolis_matrix=True, centroidal=True)
-        m.redundant()
-        before = _costs(m.graph(), quantities)
-        res = m.reduce(quantities)
-        exp = next(r for r in res if r.method == "exp_form")
-        after = _costs(m.graph(), quantities)
-        n = m.info().n
-        rng = np.random.default_rng(11)
-        q, qd = rng.uniform(-1, 1, n), rng.uniform(-1, 1, n)
-        out = m.evaluate(q, qd)
+    exp, before, after, (q, qd, _, _), out = _own_round(
+        tmp_path, path, quantities, 11, coriolis_matrix=True, centroidal=True)
     assert set(quantities) - set(dict(exp.skipped)) == expanded, exp.note
     if not expanded:
         assert after == before
